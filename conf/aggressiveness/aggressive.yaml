@@ -1,0 +1,7 @@
+# Every S driver is maximally aggressive (q_a = 1): the shortest lane-change gaps.
+defaults:
+  - aggressiveness_schema
+
+name: aggressive
+q_min: 1.0
+q_max: 1.0

@@ -1,0 +1,7 @@
+# True support, route probabilities perturbed per episode: p_i * exp(sigma * N(0, 1)), renormalised.
+defaults:
+  - prediction_schema
+
+name: noisy
+prob_noise_sigma: 0.5   # [-] ours: a factor of ~1.6 either way at one sigma
+support_scale: 1.0

@@ -1,0 +1,23 @@
+# python -m pipelines.sweep: one planner over `episodes` episodes.
+defaults:
+  - sweep_schema
+  - scenario: default
+  - planner: idm1
+  - prediction: oracle
+  - aggressiveness: uniform
+  - backend: loky
+  - _self_
+
+episodes: 1000   # [episodes] ids 0 .. episodes-1
+seed: 0          # root seed: episode K draws from SeedSequence([seed, K])
+n_jobs: 2        # [processes] worker processes, each with its own SUMO
+progress: true   # progress bar on stderr
+
+hydra:
+  run:
+    dir: outputs/sweep/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

@@ -1,0 +1,29 @@
+"""Register the schemas with Hydra's ConfigStore (each group YAML names its schema in ``defaults``)."""
+
+from __future__ import annotations
+
+from hydra.core.config_store import ConfigStore
+
+from spap.config.schema import (AggressivenessConfig, BackendConfig, IdmPlannerConfig, PredictionConfig,
+                                ScenarioConfig, SweepConfig)
+
+_SCHEMAS = {
+    ("scenario", "scenario_schema"): ScenarioConfig,
+    ("planner", "idm_schema"): IdmPlannerConfig,
+    ("prediction", "prediction_schema"): PredictionConfig,
+    ("aggressiveness", "aggressiveness_schema"): AggressivenessConfig,
+    ("backend", "backend_schema"): BackendConfig,
+}
+
+
+def register_configs() -> None:
+    """Store every schema under its group; idempotent."""
+    store = ConfigStore.instance()
+    for (group, name), node in _SCHEMAS.items():
+        store.store(group=group, name=name, node=node)
+    store.store(name="sweep_schema", node=SweepConfig)
+
+
+def add_planner_schema(name: str, node: type) -> None:
+    """Register a further planner schema (SPAP, MPC)."""
+    _SCHEMAS[("planner", name)] = node

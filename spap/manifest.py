@@ -1,0 +1,75 @@
+"""Provenance of a run: config, overrides, code version, packages, machine, wall time."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import platform
+import subprocess
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+PACKAGES = ("spap", "numpy", "pandas", "pyarrow", "hydra-core", "omegaconf", "libsumo", "eclipse-sumo",
+            "joblib", "scipy", "osqp", "rerun-sdk")
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def git_state(root: Path = REPO_ROOT) -> dict[str, Any]:
+    """{'commit': sha or None, 'dirty': bool or None} of the checkout holding the code."""
+    def _git(*args: str) -> str | None:
+        try:
+            out = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=10)
+        except (OSError, subprocess.TimeoutExpired):
+            return None
+        return out.stdout.strip() if out.returncode == 0 else None
+
+    commit = _git("rev-parse", "HEAD")
+    status = _git("status", "--porcelain", "--untracked-files=no")
+    return {"commit": commit, "dirty": None if status is None else bool(status)}
+
+
+def cpu_model() -> str:
+    """The CPU's model name (Linux), else platform.processor()."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def package_versions() -> dict[str, str]:
+    """Installed versions of the packages a result depends on."""
+    found = {"python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            found[name] = version(name)
+        except PackageNotFoundError:
+            found[name] = "not installed"
+    return found
+
+
+def utc_now() -> str:
+    """Current UTC time, ISO 8601."""
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def build_manifest(pipeline: str, config: dict[str, Any], overrides: list[str], started_utc: str,
+                   wall_time_s: float, **extra: Any) -> dict[str, Any]:
+    """The manifest.json content of a finished run."""
+    import os
+
+    return {
+        "pipeline": pipeline,
+        "config": config,
+        "overrides": overrides,
+        "git": git_state(),
+        "versions": package_versions(),
+        "cpu": cpu_model(),
+        "cpu_count": os.cpu_count(),
+        "started_utc": started_utc,
+        "finished_utc": utc_now(),
+        "wall_time_s": round(wall_time_s, 3),
+        **extra,
+    }

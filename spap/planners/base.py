@@ -1,0 +1,84 @@
+"""One planner interface for all seven planners; the base times every decision.
+
+A planner gets the current state (and, if it declares it, a prediction and the
+aggressiveness of S) and returns one acceleration. It never touches SUMO.
+"""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from spap.config.schema import PlannerConfig, ScenarioConfig
+from spap.sim.state import State
+
+
+@dataclass(frozen=True)
+class EpisodeContext:
+    """What a planner may know about an episode before step 0."""
+
+    seed: int
+    episode: int
+    prediction: Any = None  # spap.prediction.Prediction for planners that require one
+    told_q_a: float | None = None  # S's aggressiveness, for "+agg" planners only
+
+
+class Planner(ABC):
+    """Subclasses implement ``_plan``; ``plan`` records its wall time in ``decision_times_s``."""
+
+    requires_prediction: ClassVar[bool] = False
+    requires_aggressiveness: ClassVar[bool] = False
+
+    def __init__(self, config: PlannerConfig, scenario: ScenarioConfig) -> None:
+        self.config = config
+        self.scenario = scenario
+        self.display_name = config.display_name
+        self._times: list[float] = []
+
+    def reset(self, context: EpisodeContext) -> None:
+        """Start an episode; checks that the context holds what this planner declared it needs."""
+        if self.requires_prediction and context.prediction is None:
+            raise ValueError(f"planner {self.display_name} requires a prediction, and the episode context has none")
+        if self.requires_aggressiveness and context.told_q_a is None:
+            raise ValueError(f"planner {self.display_name} requires S's aggressiveness, and the context has none")
+        self._times = []
+        self._reset(context)
+
+    def _reset(self, context: EpisodeContext) -> None:
+        """Per-episode set-up of a subclass (optional)."""
+
+    def plan(self, state: State) -> float:
+        """[m/s^2] the acceleration to apply for this step."""
+        start = time.perf_counter()
+        try:
+            return float(self._plan(state))
+        finally:
+            self._times.append(time.perf_counter() - start)
+
+    @abstractmethod
+    def _plan(self, state: State) -> float:
+        """[m/s^2] the subclass's decision."""
+
+    @property
+    def decision_times_s(self) -> np.ndarray:
+        """[s] wall time of every ``plan`` call of the current episode."""
+        return np.asarray(self._times)
+
+    @property
+    def diagnostics(self) -> dict[str, Any]:
+        """Planner reasoning of the last decision, for recordings (empty by default)."""
+        return {}
+
+
+def build_planner(config: PlannerConfig, scenario: ScenarioConfig) -> Planner:
+    """Instantiate the planner class named by ``config._target_``."""
+    from hydra.utils import get_class
+
+    cls = get_class(config._target_)
+    if not (isinstance(cls, type) and issubclass(cls, Planner)):
+        raise ValueError(f"planner._target_={config._target_!r} is not a spap Planner")
+    return cls(config, scenario)

@@ -1,0 +1,62 @@
+"""The surrounding vehicle S: speed keeping towards v_d and its route's lane changes.
+
+Longitudinal (paper: "maintain v_d under an acceleration function phi(w)"):
+``a_S = clip(k (v_d - v_S), a_S_min, a_S_max)``, our choice of phi.
+Lateral: S indicates right from d_lc^0; when its position has reached d_lc^1
+(and, on routes 2 and 3, d_lc^2) it is commanded one lane to the right; the
+change shows in the next state. Route 3 then leaves by the ramp edge, which
+SUMO does on its own at the diverge point.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from spap.config.schema import ScenarioConfig
+from spap.lanes import S_START_LANE
+from spap.scenario.spec import EpisodeSpec
+from spap.sim.state import State
+
+
+def s_accel_mps2(speed_mps: float | np.ndarray, scenario: ScenarioConfig) -> float | np.ndarray:
+    """[m/s^2] S's acceleration at ``speed_mps`` (vectorised)."""
+    raw = scenario.s_speed_gain_per_s * (scenario.desired_speed - speed_mps)
+    return np.clip(raw, scenario.s_accel_min_mps2, scenario.s_accel_max_mps2)
+
+
+def lane_changes_of_route(route: int) -> int:
+    """Number of lane changes on the highway: 1 on route 1, 2 on routes 2 and 3."""
+    if route not in (1, 2, 3):
+        raise ValueError(f"route must be 1, 2 or 3, got {route}")
+    return 1 if route == 1 else 2
+
+
+class SurroundingDriver:
+    """S's commands for one episode: acceleration and lane-change requests."""
+
+    def __init__(self, spec: EpisodeSpec, scenario: ScenarioConfig) -> None:
+        self._scenario = scenario
+        points = spec.lane_change_points_m
+        self._targets_m = points[: lane_changes_of_route(spec.route)]
+
+    def target_lane(self, s_d_m: float) -> int:
+        """Paper lane S wants to be in once it has reached ``s_d_m``."""
+        passed = sum(1 for point in self._targets_m if s_d_m >= point)
+        return S_START_LANE + passed
+
+    def act(self, state: State) -> tuple[float, int | None]:
+        """(acceleration [m/s^2], lane to change to or None) for this step."""
+        accel = float(s_accel_mps2(state.s_v, self._scenario))
+        wanted = self.target_lane(state.s_d)
+        if state.s_lane < wanted <= 2:
+            return accel, state.s_lane + 1
+        return accel, None
+
+
+def indicating_right(spec: EpisodeSpec, s_d_m: float, s_lane: int) -> bool:
+    """S signals a right turn from d_lc^0 for as long as it is on the highway.
+
+    Our choice: the indicator says "right" but not how many lanes, so it does
+    not reveal the route (only IDM2 reads it).
+    """
+    return s_d_m >= spec.lc0_m and s_lane <= 2

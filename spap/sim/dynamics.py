@@ -1,0 +1,17 @@
+"""Longitudinal dynamics shared by the simulators and the planners' models."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def bounded_accel(speed_mps: float, accel_mps2: float, step_s: float, v_max_mps: float = np.inf) -> float:
+    """[m/s^2] ``accel_mps2`` limited so that the next speed stays in [0, v_max_mps]."""
+    lo = -speed_mps / step_s
+    hi = (v_max_mps - speed_mps) / step_s
+    return float(min(max(accel_mps2, lo), hi))
+
+
+def ballistic_step(d_m: float, v_mps: float, a_mps2: float, step_s: float) -> tuple[float, float]:
+    """Position and speed after one step of constant acceleration (SUMO's ballistic update)."""
+    return d_m + v_mps * step_s + 0.5 * a_mps2 * step_s * step_s, v_mps + a_mps2 * step_s

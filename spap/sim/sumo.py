@@ -1,0 +1,170 @@
+"""SUMO through libsumo: one simulation per process, reused across episodes.
+
+libsumo is imported in ``start()``, not at module import, so that importing
+spap never needs SUMO. Our code commands both vehicles every step: speed mode
+0 with ``setAcceleration`` applies the acceleration exactly (ballistic
+update), lane-change mode 0 with ``changeLane`` executes the commanded changes,
+and SUMO integrates, moves route-3 vehicles onto the ramp edge and reports
+collisions (``--collision.action warn`` keeps both vehicles in the network).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import warnings
+from typing import Any
+
+from spap.errors import SimulationError
+from spap.lanes import EGO_LANE, S_START_LANE, paper_lane, sumo_lane_index
+from spap.scenario.spec import EpisodeSpec
+from spap.sim.base import Simulator
+from spap.sim.network import NET_FILE, ROUTE_EDGES
+
+VEHICLE_TYPE = "car"
+_MAX_SPEED_MPS = 60.0  # SUMO's own cap, above anything we command
+_ACCEL_LIMIT_MPS2 = 50.0  # vType limits far above the commanded ones: never binding
+
+
+def import_libsumo() -> Any:
+    """Import libsumo without its pyarrow-version notice (harmless: it bundles its own arrow).
+
+    The notice is a ``print`` at import time, so stdout is captured while importing.
+    """
+    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+        warnings.simplefilter("ignore")
+        import libsumo  # noqa: PLC0415
+
+    return libsumo
+
+
+def sumo_version() -> str:
+    """SUMO's version string, e.g. '1.28.0', without starting a simulation."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("libsumo")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+class SumoSimulator(Simulator):
+    """The scenario in SUMO. ``close()`` is safe to call twice."""
+
+    name = "sumo"
+
+    def __init__(self, scenario, seed: int = 0) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(scenario)
+        self._seed = seed
+        self._sumo: Any = None
+        self._ids: tuple[str, str] | None = None
+        self._count = 0
+
+    def start(self) -> None:
+        if self._sumo is not None:
+            return
+        sumo = import_libsumo()
+        # stderr noise from SUMO is silenced; its errors still raise.
+        args = ["sumo", "-n", str(NET_FILE), "--step-length", str(self.scenario.step_s),
+                "--step-method.ballistic", "true", "--collision.action", "warn",
+                "--collision.mingap-factor", "0", "--insertion-checks", "none",
+                "--no-step-log", "true", "--no-warnings", "true", "--seed", str(self._seed),
+                "--default.action-step-length", str(self.scenario.step_s)]
+        try:
+            sumo.start(args)
+        except Exception as exc:  # libsumo errors do not pickle
+            raise SimulationError(f"SUMO failed to start: {exc}") from None
+        vt = sumo.vehicletype
+        vt.copy("DEFAULT_VEHTYPE", VEHICLE_TYPE)
+        vt.setLength(VEHICLE_TYPE, self.scenario.vehicle_length_m)
+        vt.setMinGap(VEHICLE_TYPE, 0.0)
+        vt.setMaxSpeed(VEHICLE_TYPE, _MAX_SPEED_MPS)
+        vt.setAccel(VEHICLE_TYPE, _ACCEL_LIMIT_MPS2)
+        vt.setDecel(VEHICLE_TYPE, _ACCEL_LIMIT_MPS2)
+        vt.setEmergencyDecel(VEHICLE_TYPE, _ACCEL_LIMIT_MPS2)
+        vt.setImperfection(VEHICLE_TYPE, 0.0)
+        for route, edges in ROUTE_EDGES.items():
+            sumo.route.add(f"route{route}", list(edges))
+        self._sumo = sumo
+
+    def _place(self, spec: EpisodeSpec) -> None:
+        sumo = self._sumo
+        try:
+            self._remove_vehicles()
+            self._count += 1
+            ego, surrounding = f"ego.{self._count}", f"s.{self._count}"
+            sumo.vehicle.add(ego, "route1", typeID=VEHICLE_TYPE, depart="now", departLane=str(sumo_lane_index(EGO_LANE)),
+                             departPos=repr(spec.ego_d0_m), departSpeed=repr(spec.ego_v0_mps))
+            sumo.vehicle.add(surrounding, f"route{spec.route}", typeID=VEHICLE_TYPE, depart="now",
+                             departLane=str(sumo_lane_index(S_START_LANE)), departPos=repr(spec.s_d0_m),
+                             departSpeed=repr(spec.s_v0_mps))
+            for vehicle in (ego, surrounding):
+                sumo.vehicle.setSpeedMode(vehicle, 0)
+                sumo.vehicle.setLaneChangeMode(vehicle, 0)
+            self._ids = (ego, surrounding)
+            self._depart_m = (spec.ego_d0_m, spec.s_d0_m)
+            sumo.simulationStep()  # inserts both at their exact positions; nobody moves
+            present = set(sumo.vehicle.getIDList())
+        except SimulationError:
+            raise
+        except Exception as exc:
+            raise SimulationError(f"SUMO failed to insert episode {spec.episode}: {exc}") from None
+        if not {ego, surrounding} <= present:
+            raise SimulationError(f"SUMO did not insert both vehicles of episode {spec.episode} (got {sorted(present)})")
+
+    def _advance(self, ego_accel_mps2: float, s_accel_mps2: float, s_lane_cmd: int | None) -> None:
+        assert self._ids is not None
+        ego, surrounding = self._ids
+        vehicle = self._sumo.vehicle
+        try:
+            vehicle.setAcceleration(ego, ego_accel_mps2, self.scenario.step_s)
+            vehicle.setAcceleration(surrounding, s_accel_mps2, self.scenario.step_s)
+            if s_lane_cmd is not None:
+                vehicle.changeLane(surrounding, sumo_lane_index(s_lane_cmd), self.scenario.step_s)
+            self._sumo.simulationStep()
+        except Exception as exc:
+            raise SimulationError(f"SUMO step {self._step} failed: {exc}") from None
+
+    def _read(self) -> tuple[float, float, int, float, float, int, bool]:
+        assert self._ids is not None
+        ego, surrounding = self._ids
+        vehicle = self._sumo.vehicle
+        try:
+            ego_d = self._depart_m[0] + vehicle.getDistance(ego)
+            s_d = self._depart_m[1] + vehicle.getDistance(surrounding)
+            ego_lane = paper_lane(vehicle.getRoadID(ego), vehicle.getLaneIndex(ego))
+            s_lane = paper_lane(vehicle.getRoadID(surrounding), vehicle.getLaneIndex(surrounding))
+            collision = any({c.collider, c.victim} == {ego, surrounding} for c in self._sumo.simulation.getCollisions())
+            return ego_d, vehicle.getSpeed(ego), ego_lane, s_d, vehicle.getSpeed(surrounding), s_lane, collision
+        except Exception as exc:
+            raise SimulationError(f"SUMO state read failed at step {self._step}: {exc}") from None
+
+    def _remove_vehicles(self) -> None:
+        if self._ids is None:
+            return
+        present = set(self._sumo.vehicle.getIDList())
+        for vehicle in self._ids:
+            if vehicle in present:
+                self._sumo.vehicle.remove(vehicle)
+        self._ids = None
+
+    def close(self) -> None:
+        if self._sumo is None:
+            return
+        try:
+            self._sumo.close()
+        finally:
+            self._sumo = None
+            self._ids = None
+
+
+def make_simulator(name: str, scenario, seed: int = 0) -> Simulator:  # type: ignore[no-untyped-def]
+    """Simulator by name: 'sumo' (the real one) or 'kinematic' (tests only)."""
+    if name == "sumo":
+        return SumoSimulator(scenario, seed=seed)
+    if name == "kinematic":
+        from spap.sim.kinematic import KinematicSimulator
+
+        return KinematicSimulator(scenario)
+    raise ValueError(f"unknown simulator {name!r}: expected 'sumo' or 'kinematic'")
+

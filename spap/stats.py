@@ -1,0 +1,31 @@
+"""Confidence intervals for rates and means (95 % by default)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import stats as _stats
+
+
+def wilson_interval(successes: int, trials: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a binomial rate."""
+    if trials <= 0:
+        return float("nan"), float("nan")
+    z = float(_stats.norm.ppf(0.5 + confidence / 2))
+    rate = successes / trials
+    denom = 1 + z * z / trials
+    centre = (rate + z * z / (2 * trials)) / denom
+    half = z * math.sqrt(rate * (1 - rate) / trials + z * z / (4 * trials * trials)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def mean_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
+    """Student-t interval of a mean."""
+    values = np.asarray(values, dtype=float)
+    n = values.size
+    if n < 2:
+        return float("nan"), float("nan")
+    mean = float(values.mean())
+    half = float(_stats.t.ppf(0.5 + confidence / 2, n - 1) * values.std(ddof=1) / math.sqrt(n))
+    return mean - half, mean + half

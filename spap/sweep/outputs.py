@@ -1,0 +1,67 @@
+"""Result files of a run, each written atomically (temp name, then rename)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from spap.stats import mean_interval, wilson_interval
+
+SUMMARY_COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed"]
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that a reader sees the old file or the whole new one."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def atomic_write_parquet(path: Path, frame: pd.DataFrame) -> None:
+    """``frame`` to parquet at ``path``, atomically."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    frame.to_parquet(tmp, index=False)
+    os.replace(tmp, path)
+
+
+def summarise(episodes: pd.DataFrame) -> pd.DataFrame:
+    """One row per planner: rates and mean speeds with 95 % intervals (Wilson, Student t)."""
+    rows = []
+    for planner, group in episodes.groupby("planner", sort=False):
+        n = len(group)
+        safe = int(group["safe"].sum())
+        lo, hi = wilson_interval(safe, n)
+        avg_lo, avg_hi = mean_interval(group["average_speed"].to_numpy())
+        fin_lo, fin_hi = mean_interval(group["final_speed"].to_numpy())
+        rows.append({
+            "planner": planner, "episodes": n, "safety_rate": safe / n,
+            "average_speed": float(group["average_speed"].mean()),
+            "final_speed": float(group["final_speed"].mean()),
+            "safety_rate_ci_low": lo, "safety_rate_ci_high": hi,
+            "average_speed_ci_low": avg_lo, "average_speed_ci_high": avg_hi,
+            "final_speed_ci_low": fin_lo, "final_speed_ci_high": fin_hi,
+            "plan_time_mean_s": float(group["plan_time_mean_s"].mean()),
+            "plan_time_max_s": float(group["plan_time_max_s"].max()),
+        })
+    return pd.DataFrame(rows)
+
+
+def format_summary(summary: pd.DataFrame) -> str:
+    """A short human-readable table of a summary."""
+    lines = [f"{'planner':<9} {'episodes':>8} {'safety rate':>20} {'average speed':>22} {'final speed':>22}"]
+    for row in summary.itertuples():
+        lines.append(
+            f"{row.planner:<9} {row.episodes:>8} "
+            f"{100 * row.safety_rate:>7.2f}% [{100 * row.safety_rate_ci_low:5.2f},{100 * row.safety_rate_ci_high:6.2f}] "
+            f"{row.average_speed:>7.2f} [{row.average_speed_ci_low:5.2f},{row.average_speed_ci_high:6.2f}] m/s "
+            f"{row.final_speed:>6.2f} [{row.final_speed_ci_low:5.2f},{row.final_speed_ci_high:6.2f}] m/s")
+    return "\n".join(lines)
+
+
+def write_json(path: Path, payload: dict[str, Any]) -> None:
+    """Pretty JSON, atomically."""
+    atomic_write_text(path, json.dumps(payload, indent=2, sort_keys=False, default=str) + "\n")

@@ -1,0 +1,34 @@
+"""The sweep pipeline as a plain function: ``run(cfg, run_dir)`` (tests call it directly)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from spap.cli import to_schema
+from spap.config.schema import SweepConfig
+from spap.manifest import build_manifest, utc_now
+from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, format_summary, summarise, write_json
+from spap.sweep.runner import run_sweep
+
+
+def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simulator: str = "sumo") -> Path:
+    """Simulate every episode of ``cfg``'s planner; write episodes.parquet, summary.csv, manifest.json."""
+    config: SweepConfig = to_schema(cfg)
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    started, clock = utc_now(), time.perf_counter()
+    episodes = run_sweep(config, simulator=simulator)
+    summary = summarise(episodes)
+    atomic_write_parquet(run_dir / "episodes.parquet", episodes)
+    atomic_write_text(run_dir / "summary.csv", summary.to_csv(index=False))
+    manifest = build_manifest("sweep", OmegaConf.to_container(cfg, resolve=True), overrides or [], started,
+                              time.perf_counter() - clock, n_jobs=config.n_jobs, episodes=config.episodes,
+                              simulator=simulator)
+    write_json(run_dir / "manifest.json", manifest)
+    print(format_summary(summary))
+    print(f"results in {run_dir}", file=sys.stderr)
+    return run_dir

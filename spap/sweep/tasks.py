@@ -1,0 +1,60 @@
+"""Worker side of a sweep: one simulator per process, reused across every chunk it runs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from spap.config.schema import AggressivenessConfig, PlannerConfig, PredictionConfig, ScenarioConfig
+from spap.episode import make_context, run_episode
+from spap.errors import SimulationError
+from spap.planners.base import build_planner
+from spap.scenario.spec import sample_episode
+from spap.sim.base import Simulator
+from spap.sim.sumo import make_simulator
+
+_SIMULATOR: Simulator | None = None
+_SIMULATOR_KEY: tuple[Any, ...] | None = None
+
+
+@dataclass(frozen=True)
+class ChunkJob:
+    """A run of consecutive episode ids for one planner; plain data, pickled to workers."""
+
+    episodes: tuple[int, ...]
+    seed: int
+    scenario: ScenarioConfig
+    planner: PlannerConfig
+    prediction: PredictionConfig
+    aggressiveness: AggressivenessConfig
+    simulator: str = "sumo"
+
+
+def worker_simulator(name: str, scenario: ScenarioConfig, seed: int) -> Simulator:
+    """This process's simulator, started once; restarted only if the physics settings change."""
+    global _SIMULATOR, _SIMULATOR_KEY
+    key = (name, scenario.step_s, scenario.vehicle_length_m, seed)
+    if _SIMULATOR is None or _SIMULATOR_KEY != key:
+        if _SIMULATOR is not None:
+            _SIMULATOR.close()
+        _SIMULATOR = make_simulator(name, scenario, seed=seed)
+        _SIMULATOR.start()
+        _SIMULATOR_KEY = key
+    return _SIMULATOR
+
+
+def run_chunk(job: ChunkJob) -> list[dict[str, Any]]:
+    """Metrics rows of every episode of ``job``, in episode order."""
+    simulator = worker_simulator(job.simulator, job.scenario, job.seed)
+    planner = build_planner(job.planner, job.scenario)
+    rows = []
+    for episode in job.episodes:
+        spec = sample_episode(job.seed, episode, job.scenario, job.aggressiveness)
+        try:
+            context = make_context(spec, planner, job.scenario, job.prediction, job.aggressiveness)
+            rows.append(run_episode(spec, planner, simulator, job.scenario, context).metrics)
+        except SimulationError as exc:
+            raise SimulationError(f"episode {episode}: {exc}") from None
+        except Exception as exc:  # keep the message; libsumo's own exceptions do not pickle
+            raise SimulationError(f"episode {episode}: {type(exc).__name__}: {exc}") from None
+    return rows

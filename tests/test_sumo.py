@@ -1,0 +1,67 @@
+"""Real SUMO through libsumo: the same physics as the kinematic model, collisions reported."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from spap.episode import make_context, run_episode
+from spap.planners.base import Planner, build_planner
+from spap.scenario.spec import sample_episode
+from spap.sim.kinematic import KinematicSimulator
+from spap.sweep.tasks import worker_simulator
+from tests.conftest import typed
+
+pytestmark = pytest.mark.sumo
+
+
+@pytest.mark.parametrize("planner", ["idm1", "idm3"])
+def test_sumo_trajectories_equal_the_kinematic_model(planner: str) -> None:
+    cfg = typed(overrides=[f"planner={planner}"])
+    sumo = worker_simulator("sumo", cfg.scenario, 0)
+    kin = KinematicSimulator(cfg.scenario)
+    plan = build_planner(cfg.planner, cfg.scenario)
+    for episode in range(12):
+        spec = sample_episode(0, episode, cfg.scenario, cfg.aggressiveness)
+        ctx = make_context(spec, plan, cfg.scenario)
+        a = run_episode(spec, plan, sumo, cfg.scenario, ctx, keep_trace=True).trace
+        b = run_episode(spec, plan, kin, cfg.scenario, ctx, keep_trace=True).trace
+        for key in ("ego_d", "ego_v", "s_d", "s_v", "s_lane", "unsafe"):
+            np.testing.assert_allclose(a[key], b[key], atol=1e-9, err_msg=f"episode {episode} {key}")
+
+
+def test_route_3_leaves_by_the_ramp_edge_in_sumo() -> None:
+    cfg = typed(overrides=["scenario.route_probs=[0,0,1]", "scenario.episode_s=20"])
+    sumo = worker_simulator("sumo", cfg.scenario, 0)
+    plan = build_planner(cfg.planner, cfg.scenario)
+    spec = sample_episode(0, 0, cfg.scenario, cfg.aggressiveness)
+    trace = run_episode(spec, plan, sumo, cfg.scenario, make_context(spec, plan, cfg.scenario), keep_trace=True).trace
+    lanes = trace["s_lane"]
+    assert lanes[-1] == 3
+    assert trace["s_d"][int(np.argmax(lanes == 3))] >= 600.0
+
+
+class _Blind(Planner):
+    """Holds its speed whatever S does."""
+
+    def _plan(self, state):  # type: ignore[no-untyped-def]
+        return 0.0
+
+
+def test_sumo_collision_is_reported_and_counted_unsafe() -> None:
+    """A speed-holding ego runs into a merging S: SUMO reports the collision on steps Eq. 6 calls unsafe."""
+    cfg = typed(overrides=["scenario.route_probs=[0,1,0]"])
+    kin, sumo = KinematicSimulator(cfg.scenario), worker_simulator("sumo", cfg.scenario, 0)
+    plan = _Blind(cfg.planner, cfg.scenario)
+    for episode in range(500):  # the first episode whose kinematic run overlaps the two cars
+        spec = sample_episode(0, episode, cfg.scenario, cfg.aggressiveness)
+        ctx = make_context(spec, plan, cfg.scenario)
+        if run_episode(spec, plan, kin, cfg.scenario, ctx).metrics["collision_steps"]:
+            break
+    else:
+        pytest.fail("no colliding episode in 500")
+    result = run_episode(spec, plan, sumo, cfg.scenario, ctx, keep_trace=True)
+    assert result.metrics["collision_steps"] > 0
+    assert not result.metrics["safe"]
+    collided = result.trace["collision"].astype(bool)
+    assert np.all(result.trace["unsafe"][collided] == 1)
