@@ -2,7 +2,7 @@
 defaults:
   - sweep_schema
   - scenario: default
-  - planner: idm1
+  - planner: spap
   - prediction: oracle
   - aggressiveness: uniform
   - backend: loky

@@ -39,15 +39,13 @@ def is_unsafe(state: State, min_gap_m: float) -> bool:
     return state.ego_lane == state.s_lane and abs(state.gap_m) < min_gap_m
 
 
-def make_context(spec: EpisodeSpec, planner: Planner, scenario: ScenarioConfig,
-                 prediction: PredictionConfig | None = None,
-                 aggressiveness: AggressivenessConfig | None = None) -> EpisodeContext:
+def make_context(spec: EpisodeSpec, planner: Planner, scenario: ScenarioConfig, prediction: PredictionConfig,
+                 aggressiveness: AggressivenessConfig) -> EpisodeContext:
     """What ``planner`` is told about episode ``spec`` before step 0."""
     built = None
     if planner.requires_prediction:
         from spap.prediction.model import build_prediction
 
-        assert prediction is not None and aggressiveness is not None
         built = build_prediction(spec, scenario, prediction, aggressiveness,
                                  told_q_a=spec.q_a if planner.requires_aggressiveness else None)
     told = spec.q_a if planner.requires_aggressiveness else None
@@ -116,6 +114,7 @@ def _metrics(spec: EpisodeSpec, planner: Planner, trace: dict[str, np.ndarray], 
         "final_speed": float(trace["ego_v"][-1]),
         "plan_time_mean_s": float(times.mean()),
         "plan_time_max_s": float(times.max()),
+        "fallback_steps": planner.fallback_steps,
         "lc1_m": spec.lane_change_points_m[0],
         "lc2_m": spec.lane_change_points_m[1],
         "ego_v0_mps": spec.ego_v0_mps,

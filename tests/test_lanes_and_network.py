@@ -37,5 +37,5 @@ def test_build_script_reproduces_committed_network(tmp_path: Path) -> None:
 
 
 def test_network_geometry() -> None:
-    assert diverge_position_m() == pytest.approx(600.0)
-    assert road_length_m() == pytest.approx(1200.0)
+    assert diverge_position_m() == pytest.approx(350.0)
+    assert road_length_m() == pytest.approx(1350.0)

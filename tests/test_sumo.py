@@ -9,13 +9,14 @@ from spap.episode import make_context, run_episode
 from spap.planners.base import Planner, build_planner
 from spap.scenario.spec import sample_episode
 from spap.sim.kinematic import KinematicSimulator
+from spap.sim.network import diverge_position_m
 from spap.sweep.tasks import worker_simulator
 from tests.conftest import typed
 
 pytestmark = pytest.mark.sumo
 
 
-@pytest.mark.parametrize("planner", ["idm1", "idm3"])
+@pytest.mark.parametrize("planner", ["idm1", "idm3", "spap"])
 def test_sumo_trajectories_equal_the_kinematic_model(planner: str) -> None:
     cfg = typed(overrides=[f"planner={planner}"])
     sumo = worker_simulator("sumo", cfg.scenario, 0)
@@ -23,22 +24,22 @@ def test_sumo_trajectories_equal_the_kinematic_model(planner: str) -> None:
     plan = build_planner(cfg.planner, cfg.scenario)
     for episode in range(12):
         spec = sample_episode(0, episode, cfg.scenario, cfg.aggressiveness)
-        ctx = make_context(spec, plan, cfg.scenario)
+        ctx = make_context(spec, plan, cfg.scenario, cfg.prediction, cfg.aggressiveness)
         a = run_episode(spec, plan, sumo, cfg.scenario, ctx, keep_trace=True).trace
         b = run_episode(spec, plan, kin, cfg.scenario, ctx, keep_trace=True).trace
-        for key in ("ego_d", "ego_v", "s_d", "s_v", "s_lane", "unsafe"):
+        for key in ("ego_d", "ego_v", "ego_accel", "s_d", "s_v", "s_lane", "unsafe"):
             np.testing.assert_allclose(a[key], b[key], atol=1e-9, err_msg=f"episode {episode} {key}")
 
 
 def test_route_3_leaves_by_the_ramp_edge_in_sumo() -> None:
-    cfg = typed(overrides=["scenario.route_probs=[0,0,1]", "scenario.episode_s=20"])
+    cfg = typed(overrides=["planner=idm3", "scenario.route_probs=[0,0,1]", "scenario.episode_s=20"])
     sumo = worker_simulator("sumo", cfg.scenario, 0)
     plan = build_planner(cfg.planner, cfg.scenario)
     spec = sample_episode(0, 0, cfg.scenario, cfg.aggressiveness)
-    trace = run_episode(spec, plan, sumo, cfg.scenario, make_context(spec, plan, cfg.scenario), keep_trace=True).trace
+    trace = run_episode(spec, plan, sumo, cfg.scenario, make_context(spec, plan, cfg.scenario, cfg.prediction, cfg.aggressiveness), keep_trace=True).trace
     lanes = trace["s_lane"]
     assert lanes[-1] == 3
-    assert trace["s_d"][int(np.argmax(lanes == 3))] >= 600.0
+    assert trace["s_d"][int(np.argmax(lanes == 3))] >= diverge_position_m()
 
 
 class _Blind(Planner):
@@ -55,7 +56,7 @@ def test_sumo_collision_is_reported_and_counted_unsafe() -> None:
     plan = _Blind(cfg.planner, cfg.scenario)
     for episode in range(500):  # the first episode whose kinematic run overlaps the two cars
         spec = sample_episode(0, episode, cfg.scenario, cfg.aggressiveness)
-        ctx = make_context(spec, plan, cfg.scenario)
+        ctx = make_context(spec, plan, cfg.scenario, cfg.prediction, cfg.aggressiveness)
         if run_episode(spec, plan, kin, cfg.scenario, ctx).metrics["collision_steps"]:
             break
     else:

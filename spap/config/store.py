@@ -6,10 +6,12 @@ from hydra.core.config_store import ConfigStore
 
 from spap.config.schema import (AggressivenessConfig, BackendConfig, IdmPlannerConfig, PredictionConfig,
                                 ScenarioConfig, SweepConfig)
+from spap.planners.spap import SpapPlannerConfig
 
 _SCHEMAS = {
     ("scenario", "scenario_schema"): ScenarioConfig,
     ("planner", "idm_schema"): IdmPlannerConfig,
+    ("planner", "spap_schema"): SpapPlannerConfig,
     ("prediction", "prediction_schema"): PredictionConfig,
     ("aggressiveness", "aggressiveness_schema"): AggressivenessConfig,
     ("backend", "backend_schema"): BackendConfig,
@@ -22,8 +24,3 @@ def register_configs() -> None:
     for (group, name), node in _SCHEMAS.items():
         store.store(group=group, name=name, node=node)
     store.store(name="sweep_schema", node=SweepConfig)
-
-
-def add_planner_schema(name: str, node: type) -> None:
-    """Register a further planner schema (SPAP, MPC)."""
-    _SCHEMAS[("planner", name)] = node

@@ -38,6 +38,7 @@ class Planner(ABC):
         self.scenario = scenario
         self.display_name = config.display_name
         self._times: list[float] = []
+        self.fallback_steps = 0  # decisions where no action was judged safe
 
     def reset(self, context: EpisodeContext) -> None:
         """Start an episode; checks that the context holds what this planner declared it needs."""
@@ -46,6 +47,7 @@ class Planner(ABC):
         if self.requires_aggressiveness and context.told_q_a is None:
             raise ValueError(f"planner {self.display_name} requires S's aggressiveness, and the context has none")
         self._times = []
+        self.fallback_steps = 0
         self._reset(context)
 
     def _reset(self, context: EpisodeContext) -> None:

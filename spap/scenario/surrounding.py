@@ -10,18 +10,16 @@ SUMO does on its own at the diverge point.
 
 from __future__ import annotations
 
-import numpy as np
-
 from spap.config.schema import ScenarioConfig
 from spap.lanes import S_START_LANE
 from spap.scenario.spec import EpisodeSpec
 from spap.sim.state import State
 
 
-def s_accel_mps2(speed_mps: float | np.ndarray, scenario: ScenarioConfig) -> float | np.ndarray:
-    """[m/s^2] S's acceleration at ``speed_mps`` (vectorised)."""
+def s_accel_mps2(speed_mps: float, scenario: ScenarioConfig) -> float:
+    """[m/s^2] S's acceleration at ``speed_mps``; plain floats, so the planners' model is bit-identical."""
     raw = scenario.s_speed_gain_per_s * (scenario.desired_speed - speed_mps)
-    return np.clip(raw, scenario.s_accel_min_mps2, scenario.s_accel_max_mps2)
+    return min(max(raw, scenario.s_accel_min_mps2), scenario.s_accel_max_mps2)
 
 
 def lane_changes_of_route(route: int) -> int:
@@ -46,7 +44,7 @@ class SurroundingDriver:
 
     def act(self, state: State) -> tuple[float, int | None]:
         """(acceleration [m/s^2], lane to change to or None) for this step."""
-        accel = float(s_accel_mps2(state.s_v, self._scenario))
+        accel = s_accel_mps2(state.s_v, self._scenario)
         wanted = self.target_lane(state.s_d)
         if state.s_lane < wanted <= 2:
             return accel, state.s_lane + 1

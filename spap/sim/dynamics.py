@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
 
-def bounded_accel(speed_mps: float, accel_mps2: float, step_s: float, v_max_mps: float = np.inf) -> float:
+def bounded_accel(speed_mps: float, accel_mps2: float, step_s: float, v_max_mps: float = math.inf) -> float:
     """[m/s^2] ``accel_mps2`` limited so that the next speed stays in [0, v_max_mps]."""
     lo = -speed_mps / step_s
     hi = (v_max_mps - speed_mps) / step_s
-    return float(min(max(accel_mps2, lo), hi))
+    return min(max(accel_mps2, lo), hi)
 
 
 def ballistic_step(d_m: float, v_mps: float, a_mps2: float, step_s: float) -> tuple[float, float]:

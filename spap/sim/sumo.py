@@ -38,6 +38,11 @@ def import_libsumo() -> Any:
     return libsumo
 
 
+def sumo_number(value: float) -> str:
+    """A float as SUMO parses it: exact round-trip ``repr``, with subnormal noise (< 1e-12) as 0."""
+    return repr(0.0 if abs(value) < 1e-12 else float(value))
+
+
 def sumo_version() -> str:
     """SUMO's version string, e.g. '1.28.0', without starting a simulation."""
     from importlib.metadata import PackageNotFoundError, version
@@ -94,10 +99,10 @@ class SumoSimulator(Simulator):
             self._count += 1
             ego, surrounding = f"ego.{self._count}", f"s.{self._count}"
             sumo.vehicle.add(ego, "route1", typeID=VEHICLE_TYPE, depart="now", departLane=str(sumo_lane_index(EGO_LANE)),
-                             departPos=repr(spec.ego_d0_m), departSpeed=repr(spec.ego_v0_mps))
+                             departPos=sumo_number(spec.ego_d0_m), departSpeed=sumo_number(spec.ego_v0_mps))
             sumo.vehicle.add(surrounding, f"route{spec.route}", typeID=VEHICLE_TYPE, depart="now",
-                             departLane=str(sumo_lane_index(S_START_LANE)), departPos=repr(spec.s_d0_m),
-                             departSpeed=repr(spec.s_v0_mps))
+                             departLane=str(sumo_lane_index(S_START_LANE)), departPos=sumo_number(spec.s_d0_m),
+                             departSpeed=sumo_number(spec.s_v0_mps))
             for vehicle in (ego, surrounding):
                 sumo.vehicle.setSpeedMode(vehicle, 0)
                 sumo.vehicle.setLaneChangeMode(vehicle, 0)

@@ -1,0 +1,13 @@
+# SPAP: speculative planning with adaptive prediction (paper Alg. 1-3); not told S's aggressiveness.
+defaults:
+  - spap_schema
+
+_target_: spap.planners.spap.SpapPlanner
+name: spap
+display_name: SPAP
+n_samples: 50              # [-] paper: N_s = 50, its Table II sweet spot
+accel_step_mps2: 0.5       # [m/s^2] ours: delta_a, 18 actions over [a_min, a_max]
+horizon_s: 8.0             # [s] ours: long enough to stop from 30 m/s at a_min or reach 30 m/s from 15
+safety_threshold_m: ${scenario.min_gap_m}  # [m] ours: delta_d_s = d_m, so "safe" in Alg. 2 is Eq. 6 with margin
+gap_weight_per_s: 0.01     # [1/s] ours: phi = Omega/H + w min(delta_d, cap); breaks ties towards larger gaps
+gap_cap_m: 30.0            # [m] ours: beyond 30 m more gap buys nothing in phi

@@ -1,0 +1,210 @@
+"""SPAP and SPAP+agg: speculative planning with adaptive prediction (paper Algorithms 1-3).
+
+Every decision, vectorised over actions x follow-ups x horizon (x samples):
+
+- **Adapt** the prediction to S's lane history (``PredictionTracker``).
+- **SafetyEval** (Alg. 2): for each action a, MinGap is the best, over
+  follow-up accelerations f held constant afterwards, of the smallest
+  |d_E - d_S| over the union set of S's possible steps in the ego's lane. The
+  follow-ups are the action grid itself, which contains a_min (stay behind)
+  and a_max (get ahead), so the continuation of a safe plan is again a plan
+  on the grid: this is what makes Theorem 3.1 hold step by step. A conflict
+  that may last past the horizon also needs a terminal check: behind S with
+  f <= 0 and no faster than S, or ahead with f >= 0 and no slower, so the gap
+  can only grow afterwards. Unsafe iff MinGap <= delta_d_s.
+- **ExpectedReward** (Alg. 3): N_s samples of the entry point per feasible
+  route; for each, the best follow-up that keeps that sample safe; the
+  reward of a plan is the sum of v_E over the horizon. Weighted by p'_i.
+- **Speculative planning** (Alg. 1): among safe actions the one with the
+  largest phi(Omega, delta_d) = Omega / H + w * min(delta_d, cap) (ties: the
+  larger acceleration, as Alg. 1's ">=" does). If no action is safe (never
+  under a conservative prediction from a safe start), our fallback takes the
+  action with the largest MinGap (Alg. 1 as printed would keep u = 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from spap.config.schema import PlannerConfig, ScenarioConfig
+from spap.errors import ConfigError
+from spap.planners.base import EpisodeContext, Planner
+from spap.planners.rollout import (ConflictWindow, EgoRolloutModel, EgoRollouts, action_grid, entry_steps, exit_step,
+                                   s_trajectory, union_window)
+from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
+from spap.scenario.spec import PLANNER_STREAM, episode_rng
+from spap.sim.state import State
+
+NO_CONFLICT_GAP_M = 100.0  # [m] paper Alg. 1-2: the initial "minimum gap"
+ROUNDING_MARGIN_M = 1e-9  # [m] our rollouts and the simulator round differently in the last bits
+
+
+@dataclass
+class SpapPlannerConfig(PlannerConfig):
+    """SPAP's parameters (all ours except N_s's default, the paper's sweet spot)."""
+
+    n_samples: int = 50  # [-] N_s, samples per feasible route (paper Table II: 50)
+    accel_step_mps2: float = 0.5  # [m/s^2] delta_a of the action grid
+    horizon_s: float = 8.0  # [s] planning horizon: time to stop from 30 m/s at a_min, or reach it from 15
+    safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
+    gap_weight_per_s: float = 0.01  # [1/s] w in phi: (m/s) of mean speed traded per m of MinGap
+    gap_cap_m: float = 30.0  # [m] MinGap counted in phi up to this
+
+    def __post_init__(self) -> None:
+        checks = [("planner.n_samples", self.n_samples, self.n_samples >= 1, ">= 1"),
+                  ("planner.accel_step_mps2", self.accel_step_mps2, self.accel_step_mps2 > 0, "> 0"),
+                  ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
+                  ("planner.safety_threshold_m", self.safety_threshold_m, self.safety_threshold_m >= 0, ">= 0"),
+                  ("planner.gap_weight_per_s", self.gap_weight_per_s, self.gap_weight_per_s >= 0, ">= 0"),
+                  ("planner.gap_cap_m", self.gap_cap_m, self.gap_cap_m >= 0, ">= 0")]
+        for key, value, ok, allowed in checks:
+            if not ok:
+                raise ConfigError(key, value, allowed)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Per-action results of one decision (A = number of actions)."""
+
+    actions: np.ndarray  # (A,) [m/s^2]
+    safe: np.ndarray  # (A,) Theta_t == 0
+    min_gap_m: np.ndarray  # (A,) delta_d_t, MinGap over the union set
+    expected_reward: np.ndarray  # (A,) Omega_t / H, mean ego speed over the horizon [m/s]
+    window: ConflictWindow
+
+
+class SafetyEvaluator:
+    """Alg. 2 and 3 for one decision; shared by SPAP and the reference tests."""
+
+    def __init__(self, scenario: ScenarioConfig, actions: np.ndarray, steps: int, threshold_m: float) -> None:
+        self.scenario, self.actions, self.steps, self.threshold_m = scenario, actions, steps, threshold_m
+        self._taus = np.arange(1, steps + 1, dtype=np.int32)[:, None, None]  # (H, 1, 1)
+        self.rollouts = EgoRolloutModel(actions, actions, scenario, steps)  # follow-ups = the action grid
+
+    def evaluate(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray,
+                 diverge_m: float) -> Evaluation:
+        """SafetyEval and ExpectedReward for every action; ``entry_points_m`` (N,) samples of d_lc^2."""
+        s_d, s_v = s_trajectory(state.s_d, state.s_v, self.scenario, self.steps)
+        ego = self.rollouts(state.ego_v)
+        gap = (s_d[1:] - state.ego_d)[:, None, None] - ego.positions_m  # (H, A, F): S minus E
+        abs_gap = np.abs(gap)
+        bad_step = np.where(abs_gap <= self.threshold_m + ROUNDING_MARGIN_M, self._taus, 0)  # (H, A, F) tau or 0
+        terminal_ok = self._terminal_ok(gap, abs_gap, ego, s_v)
+        window = union_window(adapted, s_d, diverge_m)
+
+        pair_gap = self._window_min_gap(abs_gap, window)  # (A, F)
+        pair_ok = pair_gap > self.threshold_m + ROUNDING_MARGIN_M
+        if window.beyond_horizon:
+            pair_ok &= terminal_ok
+        safe = pair_ok.any(axis=1)
+        min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
+
+        reward = self._expected_reward(adapted, ego, bad_step, terminal_ok, s_d, entry_points_m, diverge_m)
+        return Evaluation(self.actions, safe, min_gap, reward / self.steps, window)
+
+    def _terminal_ok(self, gap: np.ndarray, abs_gap: np.ndarray, ego: EgoRollouts, s_v: np.ndarray) -> np.ndarray:
+        """(A, F): after the horizon the gap can only grow, and starts above the threshold."""
+        v_d = self.scenario.desired_speed
+        s_v_low, s_v_high = min(s_v[-1], v_d), max(s_v[-1], v_d)  # S's speed moves monotonically to v_d
+        f = ego.followups[None, :]
+        v_end = ego.speeds_mps[-1]
+        behind = (gap[-1] > 0) & (f <= 0) & (v_end <= s_v_low)
+        ahead = (gap[-1] < 0) & (f >= 0) & (v_end >= s_v_high)
+        return (abs_gap[-1] > self.threshold_m + ROUNDING_MARGIN_M) & (behind | ahead)
+
+    def _window_min_gap(self, abs_gap: np.ndarray, window: ConflictWindow) -> np.ndarray:
+        """(A, F) smallest |gap| over the window's steps inside the horizon (cap if none)."""
+        lo, hi = window.start - 1, min(window.stop, self.steps + 1) - 1
+        if window.empty:
+            return np.full(abs_gap.shape[1:], NO_CONFLICT_GAP_M)
+        if lo >= hi:
+            return abs_gap[-1].copy()  # conflict only beyond the horizon: judged at its end
+        return np.minimum(abs_gap[lo:hi].min(axis=0), NO_CONFLICT_GAP_M)
+
+    def _expected_reward(self, adapted: AdaptedPrediction, ego: EgoRollouts, bad_step: np.ndarray,
+                         terminal_ok: np.ndarray, s_d: np.ndarray, entry_points_m: np.ndarray,
+                         diverge_m: float) -> np.ndarray:
+        """(A,) Alg. 3: sum over feasible routes of p'_i times the mean over samples of max_f Q."""
+        free = ego.reward.max(axis=1)  # (A,) no conflict: the best follow-up is unconstrained
+        if adapted.in_ego_lane or not adapted.consistent:
+            starts = np.ones(len(entry_points_m), dtype=np.intp)
+        else:
+            starts = np.minimum(entry_steps(s_d, entry_points_m), self.steps + 1)
+        total = np.zeros(len(self.actions))
+        for route in range(3):
+            p = adapted.probs[route]
+            if not adapted.feasible[route] or p == 0:
+                continue
+            if route == 0:
+                total += p * free
+                continue
+            stop = self.steps + 1 if route == 1 else exit_step(s_d, diverge_m)
+            total += p * self._sampled_reward(ego, bad_step, terminal_ok, starts, stop)
+        weight = adapted.probs[adapted.feasible].sum()
+        return total / weight if weight > 0 else free
+
+    def _sampled_reward(self, ego: EgoRollouts, bad_step: np.ndarray, terminal_ok: np.ndarray,
+                        starts: np.ndarray, stop: int) -> np.ndarray:
+        """(A,) mean over samples of the best reward among follow-ups safe for that sample.
+
+        A sample's window is [start, stop): it is safe for (a, f) iff the last bad step before
+        ``stop`` comes before ``start``.
+        """
+        stop_in = min(stop, self.steps + 1)
+        last_bad = bad_step[:stop_in - 1].max(axis=0) if stop_in > 1 else np.zeros(bad_step.shape[1:])  # (A, F)
+        ok = starts[:, None, None] > last_bad[None]  # (N, A, F)
+        if stop > self.steps:
+            ok &= terminal_ok[None]
+        best = np.where(ok, ego.reward[None], -np.inf).max(axis=2)  # (N, A)
+        worst = ego.reward.min(axis=1)[None]
+        return np.where(np.isfinite(best), best, worst).mean(axis=0)
+
+
+class SpapPlanner(Planner):
+    """SPAP: not told S's aggressiveness."""
+
+    requires_prediction = True
+    config: SpapPlannerConfig
+
+    def __init__(self, config: SpapPlannerConfig, scenario: ScenarioConfig) -> None:
+        super().__init__(config, scenario)
+        self.actions = action_grid(scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2, config.accel_step_mps2)
+        steps = int(round(config.horizon_s / scenario.step_s))
+        self.evaluator = SafetyEvaluator(scenario, self.actions, steps, config.safety_threshold_m)
+        self._last: dict[str, Any] = {}
+
+    def _reset(self, context: EpisodeContext) -> None:
+        self.tracker = PredictionTracker(context.prediction)
+        self.rng = episode_rng(context.seed, context.episode, PLANNER_STREAM)
+
+    def _plan(self, state: State) -> float:
+        adapted = self.tracker.update(state)
+        uniforms = self.rng.random((self.config.n_samples, 2))
+        entries = self.tracker.sample_entry_points(adapted, uniforms)
+        result = self.evaluator.evaluate(state, adapted, entries, self.tracker.prediction.diverge_m)
+        index, fallback = choose_action(result, self.config)
+        self.fallback_steps += fallback
+        self._last = {"adapted": adapted, "evaluation": result, "index": index, "fallback": fallback}
+        return float(result.actions[index])
+
+    @property
+    def diagnostics(self) -> dict[str, Any]:
+        return self._last
+
+
+class SpapAggPlanner(SpapPlanner):
+    """SPAP+agg: told S's aggressiveness q_a, which narrows the lane-change gap support."""
+
+    requires_aggressiveness = True
+
+
+def choose_action(result: Evaluation, config: SpapPlannerConfig) -> tuple[int, bool]:
+    """Alg. 1: index of the chosen action and whether it was the no-safe-action fallback."""
+    if not result.safe.any():
+        return int(np.argmax(result.min_gap_m)), True
+    phi = result.expected_reward + config.gap_weight_per_s * np.minimum(result.min_gap_m, config.gap_cap_m)
+    phi = np.where(result.safe, phi, -np.inf)
+    return int(np.flatnonzero(phi == phi.max())[-1]), False

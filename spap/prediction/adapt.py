@@ -1,0 +1,137 @@
+"""Adapt (paper Sec. III-C): condition the prediction on S's observed lane history.
+
+S's lane at step k+1 reflects its position at step k (a change is commanded
+once d_S(k) >= d_lc and shows in the next state). So at step k:
+
+- no change yet into S's next lane means that lane's change point lies beyond
+  d_S(k-1): the gap distribution is truncated there;
+- a change seen between steps j-1 and j puts its point in (d_S(j-2), d_S(j-1)].
+
+Routes inconsistent with the history drop out (route 1 once S is in lane 2;
+routes 2 and 3 once S has stayed in lane 1 past the last possible second
+change; route 3 once S is in lane 2 past the diverge point; routes 1 and 2 once
+S is on the ramp), and the probabilities are renormalised by Bayes' rule with
+the likelihood of "no second change yet". What a planner needs from the result
+is where S may enter the ego's lane 2 (the union set's bound and samples) and
+whether it leaves again by the ramp.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from spap.lanes import EGO_LANE, RAMP_LANE
+from spap.prediction.model import N_ROUTES, Prediction
+from spap.sim.state import State
+
+_LIKELIHOOD_NODES = 5  # points averaging P(no change yet) over the first change's interval
+
+
+@dataclass(frozen=True)
+class AdaptedPrediction:
+    """P conditioned on the history up to the current step.
+
+    probs: (3,) renormalised p'_i, 0 for infeasible routes.
+    feasible: (3,) bool, IsFeasible(r_i) for routes 1..3.
+    in_ego_lane: S is in the ego's lane now.
+    entry_low_m, entry_high_m: [m] support of the position d_lc^2 at which S is
+        commanded into lane 2 (NaN when S is already there or cannot enter).
+    consistent: False if no route of the prediction explains the history (a
+        non-conservative prediction); the planner then treats S as entering now.
+    """
+
+    probs: np.ndarray
+    feasible: np.ndarray
+    in_ego_lane: bool
+    entry_low_m: float
+    entry_high_m: float
+    consistent: bool
+    first_change_m: tuple[float, float] | None  # (low, high] of d_lc^1 once seen
+    previous_s_d_m: float  # d_S(k-1), -inf at step 0
+
+    @property
+    def conflict_routes(self) -> np.ndarray:
+        """(3,) bool: feasible routes that can put S in the ego's lane (2 and 3)."""
+        return self.feasible & np.array([False, True, True])
+
+
+class PredictionTracker:
+    """Per-episode Adapt: feed every state in order, get the adapted prediction."""
+
+    def __init__(self, prediction: Prediction) -> None:
+        self.prediction = prediction
+        self._previous_d = [-np.inf, -np.inf]  # d_S(k-1), d_S(k-2)
+        self._previous_lane: int | None = None
+        self._first_change: tuple[float, float] | None = None
+
+    def update(self, state: State) -> AdaptedPrediction:
+        """Adapt to ``state`` (the next state of the same episode)."""
+        x_prev, x_prev2 = self._previous_d
+        if self._previous_lane is not None and state.s_lane > self._previous_lane and self._previous_lane == 0:
+            self._first_change = (x_prev2, x_prev)
+        adapted = self._adapt(state, x_prev)
+        self._previous_d = [state.s_d, x_prev]
+        self._previous_lane = state.s_lane
+        return adapted
+
+    def _adapt(self, state: State, x_prev: float) -> AdaptedPrediction:
+        p = self.prediction
+        gap, lc0 = p.gap, p.lc0_m
+        consistent = np.ones(N_ROUTES, dtype=bool)
+        likelihood = np.ones(N_ROUTES)
+        entry = (np.nan, np.nan)
+        lane = state.s_lane
+        if lane == 0:
+            first_low = max(lc0 + gap.low_m, x_prev)
+            if x_prev >= lc0 + gap.high_m:  # it should have changed by now
+                consistent[:] = False
+            entry = (first_low + gap.low_m, lc0 + 2 * gap.high_m)
+        elif lane == 1:
+            low, high = self._first_change_interval()
+            if low > high:
+                consistent[:] = False
+            nodes = low + (np.arange(_LIKELIHOOD_NODES) + 0.5) / _LIKELIHOOD_NODES * (high - low)
+            no_second_yet = float(np.mean(gap.survival(x_prev - nodes)))
+            last_second = high + gap.high_m
+            consistent[1:] = x_prev < last_second
+            likelihood[1:] = no_second_yet
+            entry = (max(low + gap.low_m, x_prev), last_second)
+        elif lane == EGO_LANE:
+            consistent[0] = False
+            consistent[2] = state.s_d < p.diverge_m
+        elif lane == RAMP_LANE:
+            consistent[:2] = False
+        feasible = consistent & (p.probs > 0)
+        is_consistent = bool(feasible.any())
+        if not is_consistent:  # the prediction was not conservative: assume the worst, S may enter now
+            feasible = np.array([False, True, False])
+            entry = (-np.inf, np.inf) if lane != EGO_LANE else entry
+        weights = p.probs * likelihood * feasible
+        probs = weights / weights.sum() if weights.sum() > 0 else feasible / feasible.sum()
+        return AdaptedPrediction(probs=probs, feasible=feasible, in_ego_lane=lane == EGO_LANE,
+                                 entry_low_m=entry[0], entry_high_m=entry[1], consistent=is_consistent,
+                                 first_change_m=self._first_change, previous_s_d_m=x_prev)
+
+    def _first_change_interval(self) -> tuple[float, float]:
+        """(low, high] of d_lc^1, clipped to the prediction's support."""
+        gap, lc0 = self.prediction.gap, self.prediction.lc0_m
+        low, high = self._first_change if self._first_change is not None else (-np.inf, np.inf)
+        return max(low, lc0 + gap.low_m), min(high, lc0 + gap.high_m)
+
+    def sample_entry_points(self, adapted: AdaptedPrediction, uniforms: np.ndarray) -> np.ndarray:
+        """(N,) draws of d_lc^2 [m] from the adapted distribution; ``uniforms`` is (N, 2) in [0, 1).
+
+        In lane 0 both gaps are pending (the first truncated by the history); in
+        lane 1 the first change point is uniform over its observed interval and
+        the second gap is truncated so that the entry lies beyond d_S(k-1).
+        """
+        gap, lc0 = self.prediction.gap, self.prediction.lc0_m
+        x_prev = adapted.previous_s_d_m
+        if adapted.first_change_m is None:
+            first = lc0 + gap.sample_above(x_prev - lc0, uniforms[:, 0])
+        else:
+            low, high = self._first_change_interval()
+            first = low + uniforms[:, 0] * max(high - low, 0.0)
+        return first + gap.sample_above(x_prev - first, uniforms[:, 1])

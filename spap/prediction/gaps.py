@@ -1,0 +1,79 @@
+"""Distribution of one lane-change gap, paper Eq. 8: delta = d_a q_a + d_c + d_n.
+
+With q_a ~ U[q_lo, q_hi] and d_n ~ U[-w, w] the gap is the sum of two
+independent uniforms: a trapezoid on a bounded support. Exact CDF and inverse
+CDF make truncated sampling (Adapt) a matter of drawing u in [F(t), 1].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_POINT_WIDTH_M = 1e-9  # [m] a uniform narrower than this is treated as a point
+
+
+@dataclass(frozen=True)
+class GapDistribution:
+    """``low + U[0, width_a] + U[0, width_b]`` [m]; either width may be 0."""
+
+    low_m: float
+    width_a_m: float
+    width_b_m: float
+
+    @classmethod
+    def from_eq8(cls, d_a_m: float, d_c_m: float, noise_halfwidth_m: float, q_lo: float, q_hi: float,
+                 support_scale: float = 1.0) -> "GapDistribution":
+        """Eq. 8's gap for q_a in [q_lo, q_hi]; ``support_scale`` < 1 shrinks it about its centre."""
+        width_q = abs(d_a_m) * (q_hi - q_lo)
+        width_n = 2.0 * noise_halfwidth_m
+        centre = d_c_m + d_a_m * 0.5 * (q_lo + q_hi)
+        width_q, width_n = width_q * support_scale, width_n * support_scale
+        return cls(low_m=centre - 0.5 * (width_q + width_n), width_a_m=width_q, width_b_m=width_n)
+
+    @property
+    def high_m(self) -> float:
+        return self.low_m + self.width_a_m + self.width_b_m
+
+    def _widths(self) -> tuple[float, float]:
+        """(narrower, wider) width [m], each 0 when below a nanometre."""
+        a, b = sorted(w if w >= _POINT_WIDTH_M else 0.0 for w in (self.width_a_m, self.width_b_m))
+        return a, b
+
+    def cdf(self, x_m: np.ndarray | float) -> np.ndarray:
+        """P(gap <= x)."""
+        a, b = self._widths()
+        s = np.asarray(x_m, dtype=float) - self.low_m
+        if b == 0.0:
+            return (s >= 0).astype(float)
+        if a == 0.0:
+            return np.clip(s / b, 0.0, 1.0)
+        low = s * s / (2 * a * b)
+        mid = (s - 0.5 * a) / b
+        top = 1.0 - (a + b - s) ** 2 / (2 * a * b)
+        out = np.where(s < a, low, np.where(s < b, mid, top))
+        return np.clip(np.where(s <= 0, 0.0, np.where(s >= a + b, 1.0, out)), 0.0, 1.0)
+
+    def ppf(self, u: np.ndarray | float) -> np.ndarray:
+        """Inverse CDF for u in [0, 1]."""
+        a, b = self._widths()
+        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+        if b == 0.0:
+            return np.full_like(u, self.low_m)
+        if a == 0.0:
+            return self.low_m + u * b
+        knee = a / (2 * b)
+        low = np.sqrt(2 * a * b * u)
+        mid = u * b + 0.5 * a
+        top = a + b - np.sqrt(np.maximum(2 * a * b * (1.0 - u), 0.0))
+        return self.low_m + np.where(u < knee, low, np.where(u <= 1.0 - knee, mid, top))
+
+    def sample_above(self, lower_m: np.ndarray | float, u: np.ndarray) -> np.ndarray:
+        """Draws truncated to ``gap > lower_m`` (broadcast), from uniforms ``u`` in [0, 1)."""
+        start = self.cdf(lower_m)
+        return np.maximum(self.ppf(start + u * (1.0 - start)), lower_m)
+
+    def survival(self, x_m: np.ndarray | float) -> np.ndarray:
+        """P(gap > x)."""
+        return 1.0 - self.cdf(x_m)

@@ -1,0 +1,81 @@
+"""The prediction P = {(r_i, p_i, f_i(w_i))} a planner is given at the start of an episode.
+
+Routes are 1, 2, 3 (index 0, 1, 2 in arrays). Route 1's parameter is its one
+lane-change gap; routes 2 and 3 have two gaps, each distributed as Eq. 8's gap
+``f`` (independent draws in the planners' model; the supports are exact).
+Prediction models (config group ``prediction``) differ in what they tell:
+
+- ``oracle``: the episode's true p_i and the true gap support;
+- ``uniform``: the true support, p_i = 1/3;
+- ``noisy``: the true support, p_i * exp(sigma * N(0, 1)) renormalised;
+- ``overconfident``: the true p_i and a support narrower than the truth
+  (not conservative: Theorem 3.1 does not apply).
+
+Planners not told S's aggressiveness assume q_a in [-1, 1] (the paper's range);
+"+agg" planners are told q_a, which narrows the gap's support to the noise alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from spap.config.schema import AggressivenessConfig, PredictionConfig, PredictionKind, ScenarioConfig
+from spap.prediction.gaps import GapDistribution
+from spap.scenario.spec import PREDICTION_STREAM, EpisodeSpec, episode_rng
+from spap.sim.network import diverge_position_m
+
+N_ROUTES = 3
+Q_RANGE = (-1.0, 1.0)  # paper Eq. 8
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """P for one episode.
+
+    probs: (3,) prior p_i of routes 1..3, non-negative, summing to 1.
+    gap: distribution f of each lane-change gap [m] (shared by the routes).
+    lc0_m: d_lc^0 [m], where S starts indicating (observed).
+    diverge_m: [m] where route 3 leaves the ego's lane by the ramp (road geometry).
+    """
+
+    probs: np.ndarray
+    gap: GapDistribution
+    lc0_m: float
+    diverge_m: float
+
+    def validate(self) -> None:
+        """Shapes and probabilities; raises ValueError."""
+        if self.probs.shape != (N_ROUTES,):
+            raise ValueError(f"probs has shape {self.probs.shape}, expected ({N_ROUTES},)")
+        if np.any(self.probs < 0) or not np.isclose(self.probs.sum(), 1.0):
+            raise ValueError(f"probs {self.probs} must be non-negative and sum to 1")
+        if self.gap.low_m <= 0:
+            raise ValueError(f"lane-change gaps must be positive, support starts at {self.gap.low_m}")
+
+
+def route_probabilities(spec: EpisodeSpec, config: PredictionConfig) -> np.ndarray:
+    """(3,) the p_i the prediction model tells for episode ``spec``."""
+    true = np.asarray(spec.route_probs, dtype=float)
+    kind = PredictionKind(config.name)
+    if kind is PredictionKind.uniform:
+        return np.full(N_ROUTES, 1.0 / N_ROUTES)
+    if kind is PredictionKind.noisy:
+        rng = episode_rng(spec.seed, spec.episode, PREDICTION_STREAM)
+        noisy = true * np.exp(config.prob_noise_sigma * rng.standard_normal(N_ROUTES))
+        return noisy / noisy.sum()
+    return true
+
+
+def build_prediction(spec: EpisodeSpec, scenario: ScenarioConfig, config: PredictionConfig,
+                     aggressiveness: AggressivenessConfig, told_q_a: float | None = None) -> Prediction:
+    """The prediction a planner gets for ``spec`` (``told_q_a`` for "+agg" planners)."""
+    del aggressiveness  # the population is what S drivers are; planners assume Q_RANGE unless told
+    q_lo, q_hi = (told_q_a, told_q_a) if told_q_a is not None else Q_RANGE
+    gap = GapDistribution.from_eq8(scenario.lc_aggr_coeff_m, scenario.lc_const_m, scenario.lc_noise_halfwidth_m,
+                                   q_lo, q_hi, support_scale=config.support_scale)
+    prediction = Prediction(probs=route_probabilities(spec, config), gap=gap, lc0_m=spec.lc0_m,
+                            diverge_m=diverge_position_m())
+    prediction.validate()
+    return prediction

@@ -1,0 +1,109 @@
+"""A deliberately plain, loop-by-loop SafetyEval / ExpectedReward to check the vectorised one against.
+
+Written from the paper's Algorithms 2-3 and the rules in spap.planners.spap's
+docstring, sharing nothing with it but the dynamics helpers and the adapted
+prediction (the input).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from spap.prediction.adapt import AdaptedPrediction
+from spap.scenario.surrounding import s_accel_mps2
+from spap.sim.dynamics import ballistic_step, bounded_accel
+from spap.sim.state import State
+
+
+def _s_path(state: State, scenario, steps: int):  # type: ignore[no-untyped-def]
+    d, v = [state.s_d], [state.s_v]
+    for _ in range(steps):
+        accel = bounded_accel(v[-1], s_accel_mps2(v[-1], scenario), scenario.step_s)
+        nd, nv = ballistic_step(d[-1], v[-1], accel, scenario.step_s)
+        d.append(nd)
+        v.append(nv)
+    return d, v
+
+
+def _ego_path(state: State, a: float, f: float, scenario, steps: int):  # type: ignore[no-untyped-def]
+    d, v, out_d, out_v = state.ego_d, state.ego_v, [], []
+    for k in range(steps):
+        accel = bounded_accel(v, a if k == 0 else f, scenario.step_s, scenario.speed_limit_mps)
+        d, v = ballistic_step(d, v, accel, scenario.step_s)
+        out_d.append(d)
+        out_v.append(v)
+    return out_d, out_v  # tau = 1..H
+
+
+def _in_lane(tau: int, entry_m: float, s_d: list[float], in_lane_now: bool) -> bool:
+    return in_lane_now or s_d[tau - 1] >= entry_m
+
+
+def _on_ramp(tau: int, s_d: list[float], diverge_m: float) -> bool:
+    return s_d[tau] >= diverge_m
+
+
+def _plan_ok(ego_d, ego_v, f, s_d, s_v, steps, threshold, scenario, conflict):  # type: ignore[no-untyped-def]
+    """(ok, min_gap) for one ego plan against S occupying the ego's lane at steps ``conflict(tau)``."""
+    gaps = [abs(s_d[t] - ego_d[t - 1]) for t in range(1, steps + 1) if conflict(t)]
+    min_gap = min(gaps) if gaps else None
+    ok = all(g > threshold for g in gaps)
+    if conflict(steps + 1):  # the conflict may go on past the horizon
+        v_d = scenario.desired_speed
+        gap_end = s_d[steps] - ego_d[-1]
+        behind = gap_end > 0 and f <= 0 and ego_v[-1] <= min(s_v[steps], v_d)
+        ahead = gap_end < 0 and f >= 0 and ego_v[-1] >= max(s_v[steps], v_d)
+        ok = ok and abs(gap_end) > threshold and (behind or ahead)
+        if min_gap is None:
+            min_gap = abs(gap_end)
+    return ok, (100.0 if min_gap is None else min(min_gap, 100.0))
+
+
+def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.ndarray, actions: np.ndarray,
+                       scenario, steps: int, threshold: float, diverge_m: float):  # type: ignore[no-untyped-def]
+    """(safe (A,), min_gap (A,), mean-speed reward (A,)) by brute force."""
+    s_d, s_v = _s_path(state, scenario, steps)
+    routes = [r for r in (1, 2) if adapted.feasible[r]]  # array index 1 = route 2, 2 = route 3
+
+    def union(t: int) -> bool:
+        if not routes:
+            return False
+        if t > steps:  # beyond the horizon: route 2 stays for ever, route 3 only until the ramp
+            return 1 in routes or not _on_ramp(steps, s_d, diverge_m)
+        entered = _in_lane(t, adapted.entry_low_m, s_d, adapted.in_ego_lane)
+        return entered and (1 in routes or not _on_ramp(t, s_d, diverge_m))
+
+    safe, min_gap, reward = [], [], []
+    for a in actions:
+        plans = [(_ego_path(state, a, f, scenario, steps), f) for f in actions]
+        results = [_plan_ok(d, v, f, s_d, s_v, steps, threshold, scenario, union) for (d, v), f in plans]
+        any_ok = any(ok for ok, _ in results)
+        safe.append(any_ok)
+        min_gap.append(max(g for ok, g in results if ok) if any_ok else max(g for _, g in results))
+        sums = [sum(v) for (_, v), _ in plans]
+        total, weight = 0.0, 0.0
+        for index in range(3):
+            p = adapted.probs[index]
+            if not adapted.feasible[index] or p == 0:
+                continue
+            weight += p
+            if index == 0:
+                total += p * max(sums)
+                continue
+            per_sample = []
+            for entry in entries:
+                def conflict(t: int, entry=entry) -> bool:
+                    if t > steps:
+                        return index == 1 or not _on_ramp(steps, s_d, diverge_m)
+                    inside = adapted.in_ego_lane or (adapted.consistent and s_d[t - 1] >= entry) or not adapted.consistent
+                    return inside and (index == 1 or not _on_ramp(t, s_d, diverge_m))
+                best = -math.inf
+                for ((d, v), f), total_v in zip(plans, sums):
+                    if _plan_ok(d, v, f, s_d, s_v, steps, threshold, scenario, conflict)[0]:
+                        best = max(best, total_v)
+                per_sample.append(best if best > -math.inf else min(sums))
+            total += p * float(np.mean(per_sample))
+        reward.append((total / weight if weight > 0 else max(sums)) / steps)
+    return np.array(safe), np.array(min_gap), np.array(reward)

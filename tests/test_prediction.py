@@ -1,0 +1,202 @@
+"""The prediction interface, its models, and Adapt (Bayesian conditioning on S's lane history)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import stats
+
+from spap.config.schema import AggressivenessConfig, PredictionConfig
+from spap.prediction.adapt import PredictionTracker
+from spap.prediction.gaps import GapDistribution
+from spap.prediction.model import Prediction, build_prediction
+from spap.scenario.spec import sample_episode
+from spap.scenario.surrounding import SurroundingDriver
+from spap.sim.dynamics import bounded_accel
+from spap.sim.kinematic import KinematicSimulator
+from spap.sim.state import State
+from tests.conftest import typed
+
+SCENARIO = typed().scenario
+AGG = AggressivenessConfig()
+
+
+# ------------------------------------------------------------------------- gap distribution
+def test_gap_cdf_matches_eq8_sampling() -> None:
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-1, 1, 100_000)
+    noise = rng.uniform(-10, 10, 100_000)
+    gaps = -15.0 * q + 50.0 + noise
+    dist = GapDistribution.from_eq8(-15.0, 50.0, 10.0, -1.0, 1.0)
+    assert stats.kstest(gaps, dist.cdf).pvalue > 1e-3
+    assert dist.low_m <= gaps.min() < dist.low_m + 0.3 and dist.high_m - 0.3 < gaps.max() <= dist.high_m
+
+
+@settings(max_examples=100, deadline=None)
+@given(wa=st.floats(0, 40), wb=st.floats(0, 40), u=st.floats(0, 1))
+def test_ppf_inverts_cdf(wa: float, wb: float, u: float) -> None:
+    dist = GapDistribution(20.0, wa, wb)
+    x = float(dist.ppf(u))
+    assert dist.low_m - 1e-9 <= x <= dist.high_m + 1e-9
+    if wa + wb > 1e-6:
+        assert float(dist.cdf(x)) == pytest.approx(u, abs=1e-7)
+
+
+@settings(max_examples=100, deadline=None)
+@given(lower=st.floats(0, 100), u=st.floats(0, 0.999999))
+def test_truncated_draws_stay_above_the_bound_and_in_the_support(lower: float, u: float) -> None:
+    dist = GapDistribution.from_eq8(-15.0, 50.0, 10.0, -1.0, 1.0)
+    x = float(dist.sample_above(lower, np.array([u]))[0])
+    assert x >= lower and (x <= dist.high_m + 1e-9 or lower > dist.high_m)
+
+
+def test_truncated_draws_follow_the_conditional_distribution() -> None:
+    dist = GapDistribution.from_eq8(-15.0, 50.0, 10.0, -1.0, 1.0)
+    draws = dist.sample_above(55.0, np.random.default_rng(1).random(20_000))
+    conditional = lambda x: (dist.cdf(x) - dist.cdf(55.0)) / (1 - dist.cdf(55.0))  # noqa: E731
+    assert stats.kstest(draws, conditional).pvalue > 1e-3
+
+
+# -------------------------------------------------------------------------- prediction models
+def _spec(**changes):  # type: ignore[no-untyped-def]
+    return dataclasses.replace(sample_episode(0, 3, SCENARIO, AGG), **changes)
+
+
+def test_oracle_tells_the_true_probabilities_and_a_conservative_support() -> None:
+    spec = _spec(route_probs=(0.1, 0.6, 0.3))
+    p = build_prediction(spec, SCENARIO, PredictionConfig(), AGG)
+    assert p.probs == pytest.approx([0.1, 0.6, 0.3])
+    assert (p.gap.low_m, p.gap.high_m) == pytest.approx((SCENARIO.lc_gap_min_m, SCENARIO.lc_gap_max_m))
+
+
+def test_uniform_and_noisy_probabilities() -> None:
+    spec = _spec(route_probs=(0.0, 0.8, 0.2))
+    uniform = build_prediction(spec, SCENARIO, PredictionConfig(name="uniform"), AGG)
+    noisy = build_prediction(spec, SCENARIO, PredictionConfig(name="noisy", prob_noise_sigma=0.5), AGG)
+    assert uniform.probs == pytest.approx([1 / 3] * 3)
+    assert noisy.probs.sum() == pytest.approx(1.0) and noisy.probs[0] == 0.0
+    assert not np.allclose(noisy.probs, [0.0, 0.8, 0.2])
+    again = build_prediction(spec, SCENARIO, PredictionConfig(name="noisy", prob_noise_sigma=0.5), AGG)
+    np.testing.assert_array_equal(noisy.probs, again.probs)  # drawn from (seed, episode)
+
+
+def test_told_aggressiveness_narrows_the_support_around_the_truth() -> None:
+    spec = _spec()
+    told = build_prediction(spec, SCENARIO, PredictionConfig(), AGG, told_q_a=spec.q_a)
+    generic = build_prediction(spec, SCENARIO, PredictionConfig(), AGG)
+    assert told.gap.high_m - told.gap.low_m == pytest.approx(2 * SCENARIO.lc_noise_halfwidth_m)
+    assert generic.gap.low_m <= told.gap.low_m <= min(spec.lc_gaps_m) <= max(spec.lc_gaps_m) <= told.gap.high_m
+
+
+def test_overconfident_support_is_narrower_than_the_truth() -> None:
+    p = build_prediction(_spec(), SCENARIO, PredictionConfig(name="overconfident", support_scale=0.2), AGG)
+    assert p.gap.high_m - p.gap.low_m == pytest.approx(0.2 * (SCENARIO.lc_gap_max_m - SCENARIO.lc_gap_min_m))
+
+
+def test_validate_rejects_bad_probabilities() -> None:
+    gap = GapDistribution.from_eq8(-15.0, 50.0, 10.0, -1.0, 1.0)
+    with pytest.raises(ValueError, match="sum to 1"):
+        Prediction(np.array([0.5, 0.2, 0.2]), gap, 100.0, 350.0).validate()
+    with pytest.raises(ValueError, match="shape"):
+        Prediction(np.array([0.5, 0.5]), gap, 100.0, 350.0).validate()
+
+
+# ------------------------------------------------------------------------------------- Adapt
+PRIOR = Prediction(np.array([0.5, 0.3, 0.2]), GapDistribution.from_eq8(-15.0, 50.0, 10.0, -1.0, 1.0), 150.0, 350.0)
+
+
+def _state(k: int, s_d: float, lane: int) -> State:
+    return State(step=k, ego_d=100.0, ego_v=25.0, ego_lane=2, s_d=s_d, s_v=25.0, s_lane=lane, s_indicating_right=True)
+
+
+def _feed(history: list[tuple[float, int]]):  # type: ignore[no-untyped-def]
+    tracker = PredictionTracker(PRIOR)
+    adapted = [tracker.update(_state(k, d, lane)) for k, (d, lane) in enumerate(history)]
+    return tracker, adapted
+
+
+def test_lane_0_keeps_every_route_and_the_prior() -> None:
+    _, adapted = _feed([(150.0 + 2.5 * k, 0) for k in range(5)])
+    assert adapted[-1].feasible.all()
+    np.testing.assert_allclose(adapted[-1].probs, PRIOR.probs)
+    assert adapted[-1].entry_low_m == pytest.approx(150.0 + 2 * PRIOR.gap.low_m)
+
+
+def test_fig3_story_route_1_drops_in_lane_2_and_route_3_alone_on_the_ramp() -> None:
+    history = [(150.0 + 2.5 * k, 0) for k in range(20)] + [(200.0 + 2.5 * k, 1) for k in range(20)]
+    history += [(250.0 + 2.5 * k, 2) for k in range(30)] + [(352.0 + 2.5 * k, 3) for k in range(5)]
+    _, adapted = _feed(history)
+    in_lane_2, on_ramp = adapted[45], adapted[-1]
+    assert list(in_lane_2.feasible) == [False, True, True] and in_lane_2.in_ego_lane
+    assert in_lane_2.probs == pytest.approx([0.0, 0.3 / 0.5, 0.2 / 0.5])
+    assert list(on_ramp.feasible) == [False, False, True] and on_ramp.probs == pytest.approx([0, 0, 1])
+
+
+def test_route_3_drops_when_s_stays_in_lane_2_past_the_ramp() -> None:
+    history = [(150.0 + 2.5 * k, 0) for k in range(20)] + [(200.0 + 2.5 * k, 1) for k in range(20)]
+    history += [(250.0 + 2.5 * k, 2) for k in range(50)]  # reaches 372 m > 350 m in lane 2
+    _, adapted = _feed(history)
+    assert list(adapted[-1].feasible) == [False, True, False]
+
+
+def test_lingering_in_lane_1_raises_route_1_then_rules_out_routes_2_and_3() -> None:
+    history = [(150.0 + 2.5 * k, 0) for k in range(16)]  # first change seen at the 17th state
+    history += [(190.0 + 2.5 * k, 1) for k in range(40)]
+    _, adapted = _feed(history)
+    p1 = [a.probs[0] for a in adapted[17:]]
+    assert all(b >= a - 1e-12 for a, b in zip(p1, p1[1:]))  # monotone: no second change is evidence for route 1
+    last_second = adapted[17].entry_high_m
+    after = next(a for a, (d, _) in zip(adapted[17:], history[16:]) if d >= last_second)
+    assert list(after.feasible) == [True, False, False] and after.probs[0] == 1.0
+
+
+def test_adapted_probabilities_are_bayes_posteriors() -> None:
+    """Monte Carlo of the prediction's own model: P(route 1 | d_lc^1 in (a, b], no second change by x)."""
+    rng = np.random.default_rng(5)
+    n = 400_000
+    routes = rng.choice(3, size=n, p=PRIOR.probs)
+    gaps = PRIOR.gap.ppf(rng.random((n, 2)))
+    first = PRIOR.lc0_m + gaps[:, 0]
+    a, b, x = 195.0, 197.5, 240.0
+    keep = (first > a) & (first <= b) & ((routes == 0) | (first + gaps[:, 1] > x))
+    empirical = np.bincount(routes[keep], minlength=3) / keep.sum()
+    tracker = PredictionTracker(PRIOR)
+    tracker._first_change = (a, b)  # noqa: SLF001  (the interval the history would have recorded)
+    tracker._previous_d = [x, x - 2.5]  # noqa: SLF001
+    tracker._previous_lane = 1  # noqa: SLF001
+    adapted = tracker.update(_state(30, x + 2.5, 1))
+    np.testing.assert_allclose(adapted.probs, empirical, atol=0.01)
+
+
+def test_inconsistent_history_falls_back_to_s_entering_now() -> None:
+    narrow = Prediction(np.array([0.5, 0.5, 0.0]), GapDistribution(49.0, 0.0, 2.0), 150.0, 350.0)
+    tracker = PredictionTracker(narrow)
+    for k in range(40):  # S stays in lane 0 far past the predicted first change (at most 201 m)
+        adapted = tracker.update(_state(k, 150.0 + 2.5 * k, 0))
+    assert not adapted.consistent
+    assert adapted.conflict_routes.any() and adapted.entry_low_m == -np.inf
+
+
+@pytest.mark.parametrize("told", [False, True])
+def test_supports_contain_the_true_entry_point_along_real_trajectories(told: bool) -> None:
+    """Conservativeness (paper Eq. 5) of oracle and +agg predictions, step by step, over many episodes."""
+    sim = KinematicSimulator(SCENARIO)
+    for episode in range(150):
+        spec = sample_episode(11, episode, SCENARIO, AGG)
+        prediction = build_prediction(spec, SCENARIO, PredictionConfig(), AGG, told_q_a=spec.q_a if told else None)
+        tracker, driver = PredictionTracker(prediction), SurroundingDriver(spec, SCENARIO)
+        state = sim.reset(spec)
+        true_entry = spec.lane_change_points_m[1]
+        for _ in range(SCENARIO.n_steps):
+            adapted = tracker.update(state)
+            assert adapted.consistent and adapted.feasible[spec.route - 1]
+            if spec.route > 1 and state.s_lane < 2:
+                assert adapted.entry_low_m <= true_entry <= adapted.entry_high_m
+                draws = tracker.sample_entry_points(adapted, np.random.default_rng(episode).random((20, 2)))
+                assert np.all((draws >= adapted.entry_low_m - 1e-9) & (draws <= adapted.entry_high_m + 1e-9))
+            accel, lane = driver.act(state)
+            state = sim.step(0.0, bounded_accel(state.s_v, accel, SCENARIO.step_s), lane)

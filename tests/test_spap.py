@@ -1,0 +1,121 @@
+"""SPAP's vectorised Algorithms 2-3 against a plain reference, and its behaviour on hand-built cases."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from spap.episode import make_context, run_episode
+from spap.planners.base import build_planner
+from spap.planners.rollout import action_grid
+from spap.planners.spap import SafetyEvaluator
+from spap.prediction.adapt import AdaptedPrediction
+from spap.scenario.spec import sample_episode
+from spap.sim.kinematic import KinematicSimulator
+from spap.sim.state import State
+from tests.conftest import typed
+from tests.reference_spap import reference_evaluate
+
+SCENARIO = typed(overrides=["scenario.ego_accel_max_mps2=2.0"]).scenario
+ACTIONS = action_grid(-6.0, 2.0, 2.0)  # 5 actions keep the reference's loops short
+STEPS = 30
+DIVERGE_M = 350.0
+
+
+@st.composite
+def decision_inputs(draw):  # type: ignore[no-untyped-def]
+    ego_d = 100.0
+    s_d = ego_d + draw(st.floats(-40, 60))
+    lane = draw(st.sampled_from([0, 1, 2, 3]))
+    state = State(step=5, ego_d=ego_d, ego_v=draw(st.floats(0, 30)), ego_lane=2, s_d=s_d,
+                  s_v=draw(st.floats(0, 30)), s_lane=lane, s_indicating_right=True)
+    feasible = np.array(draw(st.lists(st.booleans(), min_size=3, max_size=3)))
+    if lane == 2:
+        feasible[0] = False
+    if not feasible.any():
+        feasible[1] = True
+    probs = np.array(draw(st.lists(st.floats(0.01, 1), min_size=3, max_size=3))) * feasible
+    low = s_d + draw(st.floats(-5, 60))
+    entries = low + np.array(draw(st.lists(st.floats(0, 40), min_size=4, max_size=4)))
+    adapted = AdaptedPrediction(probs=probs / probs.sum(), feasible=feasible, in_ego_lane=lane == 2,
+                                entry_low_m=low, entry_high_m=float(entries.max()),
+                                consistent=draw(st.booleans()) or lane == 2, first_change_m=None,
+                                previous_s_d_m=s_d - 2.5)
+    return state, adapted, entries
+
+
+@settings(max_examples=150, deadline=None)
+@given(decision_inputs())
+def test_vectorised_safety_eval_and_expected_reward_equal_the_reference(inputs) -> None:  # type: ignore[no-untyped-def]
+    state, adapted, entries = inputs
+    evaluator = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m)
+    got = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
+    safe, min_gap, reward = reference_evaluate(state, adapted, entries, ACTIONS, SCENARIO, STEPS,
+                                               SCENARIO.min_gap_m, DIVERGE_M)
+    np.testing.assert_array_equal(got.safe, safe)
+    np.testing.assert_allclose(got.min_gap_m, min_gap, atol=1e-6)
+    np.testing.assert_allclose(got.expected_reward, reward, atol=1e-6)
+
+
+def _run(planner_name: str, spec, *overrides: str):  # type: ignore[no-untyped-def]
+    cfg = typed(overrides=[f"planner={planner_name}", *overrides])
+    planner = build_planner(cfg.planner, cfg.scenario)
+    ctx = make_context(spec, planner, cfg.scenario, cfg.prediction, cfg.aggressiveness)
+    return planner, run_episode(spec, planner, KinematicSimulator(cfg.scenario), cfg.scenario, ctx, keep_trace=True)
+
+
+def _spec(route: int, episode: int = 0):  # type: ignore[no-untyped-def]
+    probs = ",".join("1" if r == route else "0" for r in (1, 2, 3))
+    cfg = typed(overrides=[f"scenario.route_probs=[{probs}]"])
+    return sample_episode(0, episode, cfg.scenario, cfg.aggressiveness)
+
+
+def test_certain_route_1_lets_spap_accelerate_to_the_limit() -> None:
+    _, result = _run("spap", _spec(1))
+    assert result.metrics["safe"] and result.metrics["final_speed"] == pytest.approx(30.0)
+    assert result.trace["ego_accel"][0] == pytest.approx(typed().scenario.ego_accel_max_mps2)
+
+
+def test_same_episode_same_decisions() -> None:
+    spec = _spec(2, episode=4)
+    a = _run("spap", spec)[1].trace["ego_accel"]
+    b = _run("spap", spec)[1].trace["ego_accel"]
+    np.testing.assert_array_equal(a, b)
+
+
+def test_spap_decision_time_is_recorded_for_every_step() -> None:
+    planner, result = _run("spap", _spec(3))
+    assert planner.decision_times_s.shape == (SCENARIO.n_steps,)
+    assert result.metrics["plan_time_mean_s"] > 0
+
+
+def test_agg_planner_requires_aggressiveness_and_plain_one_does_not_get_it() -> None:
+    spec = _spec(2)
+    cfg = typed(overrides=["planner=spap_agg"])
+    agg = build_planner(cfg.planner, cfg.scenario)
+    assert make_context(spec, agg, cfg.scenario, cfg.prediction, cfg.aggressiveness).told_q_a == spec.q_a
+    plain = build_planner(typed(overrides=["planner=spap"]).planner, cfg.scenario)
+    assert make_context(spec, plain, cfg.scenario, cfg.prediction, cfg.aggressiveness).told_q_a is None
+    from spap.planners.base import EpisodeContext
+
+    with pytest.raises(ValueError, match="aggressiveness"):
+        agg.reset(EpisodeContext(seed=0, episode=0, prediction=object()))
+    with pytest.raises(ValueError, match="prediction"):
+        plain.reset(EpisodeContext(seed=0, episode=0))
+
+
+def test_bad_action_step_is_a_config_error() -> None:
+    with pytest.raises(ValueError, match="accel_step_mps2"):
+        action_grid(-6.0, 2.5, 0.7)
+
+
+def test_knowing_route_2_for_sure_is_worth_at_least_as_much_as_guessing() -> None:
+    """Route 2 certain (oracle) vs p = 1/3 each (uniform) on the same S: both safe; the oracle is no slower."""
+    speeds = {}
+    for name in ("oracle", "uniform"):
+        runs = [_run("spap", _spec(2, episode=k), f"prediction={name}")[1].metrics for k in range(6)]
+        assert all(m["safe"] for m in runs)
+        speeds[name] = np.mean([m["average_speed"] for m in runs])
+    assert speeds["oracle"] >= speeds["uniform"] - 0.05

@@ -1,0 +1,111 @@
+"""Theorem 3.1 in SUMO: with a conservative prediction and a safe start, SPAP never has an unsafe step."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from spap.config.schema import AggressivenessConfig, PredictionConfig, ScenarioConfig
+from spap.episode import make_context, run_episode
+from spap.errors import ConfigError
+from spap.planners.base import build_planner
+from spap.planners.spap import SpapPlannerConfig
+from spap.scenario.spec import EpisodeSpec
+from spap.sweep.runner import run_sweep
+from spap.sweep.tasks import worker_simulator
+from tests.conftest import typed
+
+pytestmark = pytest.mark.sumo
+
+
+def _edge_or_inside(lo: float, hi: float) -> st.SearchStrategy[float]:
+    return st.one_of(st.just(lo), st.just(hi), st.floats(lo, hi))
+
+
+@st.composite
+def probabilities(draw, route: int):  # type: ignore[no-untyped-def]
+    """(p1, p2, p3) with zeros and ones allowed; the true route always has p > 0 (it was drawn from p)."""
+    raw = [draw(st.sampled_from([0.0, 0.0, 0.3, 1.0]) | st.floats(0, 1)) for _ in range(3)]
+    raw[route - 1] = max(raw[route - 1], draw(st.floats(0.01, 1)))
+    total = sum(raw)
+    return tuple(p / total for p in raw)
+
+
+@st.composite
+def theorem_cases(draw):  # type: ignore[no-untyped-def]
+    gap0 = draw(st.floats(5.0, 50.0))
+    try:
+        scenario = ScenarioConfig(
+            desired_speed=draw(st.floats(15.0, 30.0)), min_gap_m=draw(st.floats(6.0, 15.0)),
+            ego_accel_min_mps2=draw(st.sampled_from([-4.0, -5.0, -6.0, -8.0])),
+            ego_accel_max_mps2=draw(st.sampled_from([1.5, 2.0, 2.5, 3.0])),
+            s_gap0_m=[gap0, gap0], lc_aggr_coeff_m=draw(st.floats(-20.0, -5.0)),
+            lc_const_m=draw(st.floats(40.0, 60.0)), lc_noise_halfwidth_m=draw(st.floats(0.0, 15.0)))
+    except ConfigError:
+        assume(False)
+        raise
+    route = draw(st.sampled_from([1, 2, 3]))
+    q_a = draw(_edge_or_inside(-1.0, 1.0))
+    w = scenario.lc_noise_halfwidth_m
+    noise = np.array([draw(_edge_or_inside(-w, w)), draw(_edge_or_inside(-w, w))])
+    gaps = scenario.lc_aggr_coeff_m * q_a + scenario.lc_const_m + noise
+    s_d0 = scenario.ego_start_m + gap0
+    spec = EpisodeSpec(seed=0, episode=draw(st.integers(0, 10_000)), route_probs=draw(probabilities(route)),
+                       route=route, q_a=q_a, lc_gaps_m=(float(gaps[0]), float(gaps[1])), lc0_m=s_d0,
+                       ego_d0_m=scenario.ego_start_m, ego_v0_mps=draw(st.floats(0.0, 30.0)), s_d0_m=s_d0,
+                       s_v0_mps=draw(st.floats(0.0, 30.0)))
+    prediction = draw(st.sampled_from([PredictionConfig(), PredictionConfig(name="uniform"),
+                                       PredictionConfig(name="noisy", prob_noise_sigma=0.5)]))
+    agg = draw(st.booleans())
+    return scenario, spec, prediction, agg
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(theorem_cases())
+def test_spap_never_unsafe_with_a_conservative_prediction(case) -> None:  # type: ignore[no-untyped-def]
+    scenario, spec, prediction, agg = case
+    name = "spap_agg" if agg else "spap"
+    target = "spap.planners.spap.SpapAggPlanner" if agg else "spap.planners.spap.SpapPlanner"
+    planner = build_planner(SpapPlannerConfig(_target_=target, name=name, display_name=name,
+                                              safety_threshold_m=scenario.min_gap_m), scenario)
+    first_decision_safe: list[bool] = []
+
+    def premise(state, accel, p):  # type: ignore[no-untyped-def]
+        if not first_decision_safe:
+            first_decision_safe.append(p.fallback_steps == 0)
+
+    context = make_context(spec, planner, scenario, prediction, AggressivenessConfig())
+    result = run_episode(spec, planner, worker_simulator("sumo", scenario, 0), scenario, context, on_step=premise)
+    assume(first_decision_safe[0])  # Theorem 3.1: "there exists a safe planning decision at the initial state"
+    assert result.metrics["safe"], result.metrics
+    assert result.metrics["fallback_steps"] == 0  # a safe action existed at every step
+
+
+def test_overconfident_prediction_can_break_safety() -> None:
+    """The assumption matters: a support narrower than the truth is not conservative."""
+    episodes = run_sweep(typed(overrides=["planner=spap", "prediction=overconfident", "aggressiveness=aggressive",
+                                          "episodes=150", "n_jobs=2", "progress=false"]))
+    assert not episodes["safe"].all()
+    assert (episodes["fallback_steps"] > 0).any()
+
+
+SETTINGS = [
+    ("spap", ["prediction=uniform"]),
+    ("spap", ["prediction=noisy", "aggressiveness=aggressive"]),
+    ("spap_agg", ["aggressiveness=timid"]),
+    ("spap_agg", ["aggressiveness=aggressive", "scenario.min_gap_m=15"]),
+    ("spap", ["scenario.route_probs=[0,1,0]", "scenario.desired_speed=20"]),
+    ("spap", ["scenario.route_probs=[0.4,0.4,0.2]", "scenario.lc_noise_halfwidth_m=0"]),
+    ("spap", ["scenario.ego_accel_min_mps2=-4", "scenario.s_gap0_m=[5,30]"]),
+    ("spap_agg", ["scenario.s_speed0_mps=[20,30]", "scenario.ego_speed0_mps=[28,30]"]),
+]
+
+
+@pytest.mark.parametrize("planner, overrides", SETTINGS, ids=[" ".join(o) for _, o in SETTINGS])
+def test_spap_is_safe_under_other_settings(planner: str, overrides: list[str]) -> None:
+    episodes = run_sweep(typed(overrides=[f"planner={planner}", "episodes=40", "n_jobs=2", "progress=false",
+                                          *overrides]))
+    assert episodes["safe"].all()
+    assert (episodes["fallback_steps"] == 0).all()
