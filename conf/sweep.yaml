@@ -8,9 +8,9 @@ defaults:
   - backend: loky
   - _self_
 
-episodes: 1000   # [episodes] ids 0 .. episodes-1
+episodes: 1000   # [episodes] ours: ids 0 .. episodes-1 (the paper uses 10,000 per row)
 seed: 0          # root seed: episode K draws from SeedSequence([seed, K])
-n_jobs: 2        # [processes] worker processes, each with its own SUMO
+n_jobs: 2        # [processes] ours: worker processes, each with its own SUMO (this machine has 2 cores)
 progress: true   # progress bar on stderr
 
 hydra:

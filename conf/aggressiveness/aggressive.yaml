@@ -3,5 +3,5 @@ defaults:
   - aggressiveness_schema
 
 name: aggressive
-q_min: 1.0
-q_max: 1.0
+q_min: 1.0    # [-] the most aggressive driver of Eq. 8
+q_max: 1.0    # [-]

@@ -3,5 +3,5 @@ defaults:
   - aggressiveness_schema
 
 name: timid
-q_min: -1.0
-q_max: -1.0
+q_min: -1.0   # [-] the most timid driver of Eq. 8
+q_max: -1.0   # [-]

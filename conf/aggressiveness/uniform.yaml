@@ -3,5 +3,5 @@ defaults:
   - aggressiveness_schema
 
 name: uniform
-q_min: -1.0
-q_max: 1.0
+q_min: -1.0   # [-] paper: q_a in [-1, 1]
+q_max: 1.0    # [-] paper: q_a in [-1, 1]

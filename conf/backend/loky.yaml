@@ -3,4 +3,4 @@ defaults:
   - backend_schema
 
 name: loky
-chunk_episodes: 25   # [episodes] per task; ours: amortises task overhead, keeps the bar moving
+chunk_episodes: 25   # [episodes] ours: per task; amortises task overhead and keeps the progress bar moving

@@ -3,5 +3,5 @@ defaults:
   - prediction_schema
 
 name: noisy
-prob_noise_sigma: 0.5   # [-] ours: a factor of ~1.6 either way at one sigma
-support_scale: 1.0
+prob_noise_sigma: 0.5     # [-] ours: a factor of ~1.6 either way at one sigma, clearly wrong but not absurd
+support_scale: 1.0        # [-] the true support

@@ -3,5 +3,5 @@ defaults:
   - prediction_schema
 
 name: oracle
-prob_noise_sigma: 0.0
-support_scale: 1.0
+prob_noise_sigma: 0.0     # [-] no perturbation
+support_scale: 1.0        # [-] the true support

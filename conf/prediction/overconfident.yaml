@@ -3,5 +3,5 @@ defaults:
   - prediction_schema
 
 name: overconfident
-prob_noise_sigma: 0.0
-support_scale: 0.2      # [-] ours: gap support shrunk to 20 % of its width about its centre
+prob_noise_sigma: 0.0     # [-] the true probabilities
+support_scale: 0.2        # [-] ours: gap support at 20 % of its width about its centre, clearly not conservative

@@ -2,9 +2,9 @@
 defaults:
   - scenario_schema
 
-episode_s: 12.0            # [s] paper
+episode_s: 12.0            # [s] paper: Sec. IV, the horizon of each simulation
 step_s: 0.1                # [s] paper: simulation and control step
-speed_limit_mps: 30.0      # [m/s] paper
+speed_limit_mps: 30.0      # [m/s] paper: Sec. IV, the highway speed limit
 desired_speed: 25.0        # [m/s] paper: S's v_d and the IDM desired speed
 route_probs: null          # (p1, p2, p3); null = Dirichlet-sampled per episode (Table I)
 route_prob_concentration: 1.0  # [-] ours: Dirichlet(1,1,1) = uniform over the simplex
