@@ -62,8 +62,9 @@ def _plan_ok(ego_d, ego_v, f, s_d, s_v, steps, threshold, scenario, conflict):  
 
 
 def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.ndarray, actions: np.ndarray,
-                       scenario, steps: int, threshold: float, diverge_m: float):  # type: ignore[no-untyped-def]
-    """(safe (A,), min_gap (A,), mean-speed reward (A,)) by brute force."""
+                       scenario, steps: int, threshold: float, diverge_m: float,
+                       reward_steps: int):  # type: ignore[no-untyped-def]
+    """(safe (A,), min_gap (A,), mean-speed reward (A,)) by brute force; Q sums v_E over ``reward_steps``."""
     s_d, s_v = _s_path(state, scenario, steps)
     routes = [r for r in (1, 2) if adapted.feasible[r]]  # array index 1 = route 2, 2 = route 3
 
@@ -82,7 +83,7 @@ def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.nda
         any_ok = any(ok for ok, _ in results)
         safe.append(any_ok)
         min_gap.append(max(g for ok, g in results if ok) if any_ok else max(g for _, g in results))
-        sums = [sum(v) for (_, v), _ in plans]
+        sums = [sum(v[:reward_steps]) for (_, v), _ in plans]
         total, weight = 0.0, 0.0
         for index in range(3):
             p = adapted.probs[index]
@@ -99,11 +100,13 @@ def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.nda
                         return index == 1 or not _on_ramp(steps, s_d, diverge_m)
                     inside = adapted.in_ego_lane or (adapted.consistent and s_d[t - 1] >= entry) or not adapted.consistent
                     return inside and (index == 1 or not _on_ramp(t, s_d, diverge_m))
+                def within_horizon(t: int, conflict=conflict) -> bool:
+                    return t <= reward_steps and conflict(t)
                 best = -math.inf
                 for ((d, v), f), total_v in zip(plans, sums):
-                    if _plan_ok(d, v, f, s_d, s_v, steps, threshold, scenario, conflict)[0]:
+                    if _plan_ok(d, v, f, s_d, s_v, steps, threshold, scenario, within_horizon)[0]:
                         best = max(best, total_v)
                 per_sample.append(best if best > -math.inf else min(sums))
             total += p * float(np.mean(per_sample))
-        reward.append((total / weight if weight > 0 else max(sums)) / steps)
+        reward.append((total / weight if weight > 0 else max(sums)) / reward_steps)
     return np.array(safe), np.array(min_gap), np.array(reward)

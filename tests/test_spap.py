@@ -21,6 +21,7 @@ from tests.reference_spap import reference_evaluate
 SCENARIO = typed(overrides=["scenario.ego_accel_max_mps2=2.0"]).scenario
 ACTIONS = action_grid(-6.0, 2.0, 2.0)  # 5 actions keep the reference's loops short
 STEPS = 30
+REWARD_STEPS = 12
 DIVERGE_M = 350.0
 
 
@@ -50,10 +51,10 @@ def decision_inputs(draw):  # type: ignore[no-untyped-def]
 @given(decision_inputs())
 def test_vectorised_safety_eval_and_expected_reward_equal_the_reference(inputs) -> None:  # type: ignore[no-untyped-def]
     state, adapted, entries = inputs
-    evaluator = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m)
+    evaluator = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
     got = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
     safe, min_gap, reward = reference_evaluate(state, adapted, entries, ACTIONS, SCENARIO, STEPS,
-                                               SCENARIO.min_gap_m, DIVERGE_M)
+                                               SCENARIO.min_gap_m, DIVERGE_M, REWARD_STEPS)
     np.testing.assert_array_equal(got.safe, safe)
     np.testing.assert_allclose(got.min_gap_m, min_gap, atol=1e-6)
     np.testing.assert_allclose(got.expected_reward, reward, atol=1e-6)

@@ -6,12 +6,14 @@ from hydra.core.config_store import ConfigStore
 
 from spap.config.schema import (AggressivenessConfig, BackendConfig, IdmPlannerConfig, PredictionConfig,
                                 ScenarioConfig, SweepConfig)
+from spap.planners.mpc import MpcPlannerConfig
 from spap.planners.spap import SpapPlannerConfig
 
 _SCHEMAS = {
     ("scenario", "scenario_schema"): ScenarioConfig,
     ("planner", "idm_schema"): IdmPlannerConfig,
     ("planner", "spap_schema"): SpapPlannerConfig,
+    ("planner", "mpc_schema"): MpcPlannerConfig,
     ("prediction", "prediction_schema"): PredictionConfig,
     ("aggressiveness", "aggressiveness_schema"): AggressivenessConfig,
     ("backend", "backend_schema"): BackendConfig,

@@ -13,8 +13,11 @@ Every decision, vectorised over actions x follow-ups x horizon (x samples):
   f <= 0 and no faster than S, or ahead with f >= 0 and no slower, so the gap
   can only grow afterwards. Unsafe iff MinGap <= delta_d_s.
 - **ExpectedReward** (Alg. 3): N_s samples of the entry point per feasible
-  route; for each, the best follow-up that keeps that sample safe; the
-  reward of a plan is the sum of v_E over the horizon. Weighted by p'_i.
+  route; for each, the best follow-up that keeps that sample safe within the
+  reward horizon; Q of a plan is the sum of v_E over that horizon (Eq. 9).
+  Weighted by p'_i. The reward horizon is shorter than the safety horizon:
+  with the two equal, the best plan closes on S exactly at the horizon's end,
+  which the next step pushes one step further, so SPAP would never close in.
 - **Speculative planning** (Alg. 1): among safe actions the one with the
   largest phi(Omega, delta_d) = Omega / H + w * min(delta_d, cap) (ties: the
   larger acceleration, as Alg. 1's ">=" does). If no action is safe (never
@@ -52,6 +55,7 @@ class SpapPlannerConfig(PlannerConfig):
     safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
     gap_weight_per_s: float = 0.01  # [1/s] w in phi: (m/s) of mean speed traded per m of MinGap
     gap_cap_m: float = 30.0  # [m] MinGap counted in phi up to this
+    reward_horizon_s: float = 3.0  # [s] horizon of Q in ExpectedReward (<= horizon_s)
 
     def __post_init__(self) -> None:
         checks = [("planner.n_samples", self.n_samples, self.n_samples >= 1, ">= 1"),
@@ -59,7 +63,9 @@ class SpapPlannerConfig(PlannerConfig):
                   ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
                   ("planner.safety_threshold_m", self.safety_threshold_m, self.safety_threshold_m >= 0, ">= 0"),
                   ("planner.gap_weight_per_s", self.gap_weight_per_s, self.gap_weight_per_s >= 0, ">= 0"),
-                  ("planner.gap_cap_m", self.gap_cap_m, self.gap_cap_m >= 0, ">= 0")]
+                  ("planner.gap_cap_m", self.gap_cap_m, self.gap_cap_m >= 0, ">= 0"),
+                  ("planner.reward_horizon_s", self.reward_horizon_s,
+                   0 < self.reward_horizon_s <= self.horizon_s, "in (0, horizon_s]")]
         for key, value, ok, allowed in checks:
             if not ok:
                 raise ConfigError(key, value, allowed)
@@ -79,8 +85,10 @@ class Evaluation:
 class SafetyEvaluator:
     """Alg. 2 and 3 for one decision; shared by SPAP and the reference tests."""
 
-    def __init__(self, scenario: ScenarioConfig, actions: np.ndarray, steps: int, threshold_m: float) -> None:
+    def __init__(self, scenario: ScenarioConfig, actions: np.ndarray, steps: int, threshold_m: float,
+                 reward_steps: int | None = None) -> None:
         self.scenario, self.actions, self.steps, self.threshold_m = scenario, actions, steps, threshold_m
+        self.reward_steps = steps if reward_steps is None else min(reward_steps, steps)
         self._taus = np.arange(1, steps + 1, dtype=np.int32)[:, None, None]  # (H, 1, 1)
         self.rollouts = EgoRolloutModel(actions, actions, scenario, steps)  # follow-ups = the action grid
 
@@ -102,8 +110,8 @@ class SafetyEvaluator:
         safe = pair_ok.any(axis=1)
         min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
 
-        reward = self._expected_reward(adapted, ego, bad_step, terminal_ok, s_d, entry_points_m, diverge_m)
-        return Evaluation(self.actions, safe, min_gap, reward / self.steps, window)
+        reward = self._expected_reward(adapted, ego, bad_step, s_d, entry_points_m, diverge_m)
+        return Evaluation(self.actions, safe, min_gap, reward / self.reward_steps, window)
 
     def _terminal_ok(self, gap: np.ndarray, abs_gap: np.ndarray, ego: EgoRollouts, s_v: np.ndarray) -> np.ndarray:
         """(A, F): after the horizon the gap can only grow, and starts above the threshold."""
@@ -125,14 +133,14 @@ class SafetyEvaluator:
         return np.minimum(abs_gap[lo:hi].min(axis=0), NO_CONFLICT_GAP_M)
 
     def _expected_reward(self, adapted: AdaptedPrediction, ego: EgoRollouts, bad_step: np.ndarray,
-                         terminal_ok: np.ndarray, s_d: np.ndarray, entry_points_m: np.ndarray,
-                         diverge_m: float) -> np.ndarray:
+                         s_d: np.ndarray, entry_points_m: np.ndarray, diverge_m: float) -> np.ndarray:
         """(A,) Alg. 3: sum over feasible routes of p'_i times the mean over samples of max_f Q."""
-        free = ego.reward.max(axis=1)  # (A,) no conflict: the best follow-up is unconstrained
+        plan_reward = ego.speeds_mps[:self.reward_steps].sum(axis=0)  # (A, F) Q: sum of v_E over the reward horizon
+        free = plan_reward.max(axis=1)  # (A,) no conflict: the best follow-up is unconstrained
         if adapted.in_ego_lane or not adapted.consistent:
             starts = np.ones(len(entry_points_m), dtype=np.intp)
         else:
-            starts = np.minimum(entry_steps(s_d, entry_points_m), self.steps + 1)
+            starts = np.minimum(entry_steps(s_d, entry_points_m), self.reward_steps + 1)
         total = np.zeros(len(self.actions))
         for route in range(3):
             p = adapted.probs[route]
@@ -142,24 +150,23 @@ class SafetyEvaluator:
                 total += p * free
                 continue
             stop = self.steps + 1 if route == 1 else exit_step(s_d, diverge_m)
-            total += p * self._sampled_reward(ego, bad_step, terminal_ok, starts, stop)
+            total += p * self._sampled_reward(plan_reward, bad_step, starts, stop)
         weight = adapted.probs[adapted.feasible].sum()
         return total / weight if weight > 0 else free
 
-    def _sampled_reward(self, ego: EgoRollouts, bad_step: np.ndarray, terminal_ok: np.ndarray,
-                        starts: np.ndarray, stop: int) -> np.ndarray:
+    def _sampled_reward(self, plan_reward: np.ndarray, bad_step: np.ndarray, starts: np.ndarray,
+                        stop: int) -> np.ndarray:
         """(A,) mean over samples of the best reward among follow-ups safe for that sample.
 
-        A sample's window is [start, stop): it is safe for (a, f) iff the last bad step before
-        ``stop`` comes before ``start``.
+        A sample's window is [start, stop): (a, f) keeps it safe within the horizon iff the last bad
+        step before ``stop`` comes before ``start``. What may happen after the horizon is
+        SafetyEval's concern (its terminal check), not the reward's.
         """
-        stop_in = min(stop, self.steps + 1)
+        stop_in = min(stop, self.reward_steps + 1)
         last_bad = bad_step[:stop_in - 1].max(axis=0) if stop_in > 1 else np.zeros(bad_step.shape[1:])  # (A, F)
-        ok = starts[:, None, None] > last_bad[None]  # (N, A, F)
-        if stop > self.steps:
-            ok &= terminal_ok[None]
-        best = np.where(ok, ego.reward[None], -np.inf).max(axis=2)  # (N, A)
-        worst = ego.reward.min(axis=1)[None]
+        ok = starts[:, None, None] > last_bad[None]  # (N, A, F): Q counts the reward horizon only (paper Eq. 9)
+        best = np.where(ok, plan_reward[None], -np.inf).max(axis=2)  # (N, A)
+        worst = plan_reward.min(axis=1)[None]
         return np.where(np.isfinite(best), best, worst).mean(axis=0)
 
 
@@ -173,7 +180,8 @@ class SpapPlanner(Planner):
         super().__init__(config, scenario)
         self.actions = action_grid(scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2, config.accel_step_mps2)
         steps = int(round(config.horizon_s / scenario.step_s))
-        self.evaluator = SafetyEvaluator(scenario, self.actions, steps, config.safety_threshold_m)
+        reward_steps = int(round(config.reward_horizon_s / scenario.step_s))
+        self.evaluator = SafetyEvaluator(scenario, self.actions, steps, config.safety_threshold_m, reward_steps)
         self._last: dict[str, Any] = {}
 
     def _reset(self, context: EpisodeContext) -> None:

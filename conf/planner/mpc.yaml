@@ -1,0 +1,16 @@
+# MPC: robust receding-horizon planning against the union of every feasible route's trajectories, no probabilities.
+defaults:
+  - mpc_schema
+
+_target_: spap.planners.mpc.MpcPlanner
+name: mpc
+display_name: MPC
+horizon_s: 8.0             # [s] ours: SPAP's horizon, so both face the same look-ahead
+block_s: 0.5               # [s] ours: move blocking after the first step; 17 variables instead of 80
+accel_weight: 1.0          # [s^2] ours: w_a, comfort: 1 (m/s)^2 of speed error per (m/s^2)^2 of acceleration
+jerk_weight: 1.0           # [s^2] ours: w_j, smoothness between consecutive accelerations, same scale
+safety_threshold_m: ${scenario.min_gap_m}  # [m] ours: delta_d_s = d_m, as for SPAP
+margin_m: 0.05             # [m] ours: extra gap in the constraints that absorbs OSQP's tolerance
+solver_eps: 1.0e-6         # [-] ours: OSQP eps_abs = eps_rel; far below the margin
+solver_max_iter: 20000     # [-] ours: OSQP iteration cap; converged problems need far fewer
+fallback_accel_step_mps2: 0.5  # [m/s^2] ours: grid of the safest-action fallback, SPAP's delta_a

@@ -1,0 +1,231 @@
+"""MPC and MPC+agg: robust receding-horizon speed planning, solved by OSQP.
+
+Each decision solves, over the ego's accelerations u_0..u_{H-1} (the first step
+on its own, then held over blocks of ``block_s``: move blocking), the QP
+
+    minimise   mean_tau (v_E(tau) - v_max)^2 + w_a mean_j u_j^2 + w_j mean_j (u_j - u_{j-1})^2
+    subject to a_min <= u_j <= a_max,  0 <= v_E(tau) <= v_max,
+               ballistic dynamics (linear in u),
+               the safety gap against the **union of all possible S trajectories of every
+               feasible route** (worst case, no probabilities), adapted like SPAP's:
+               behind:  d_E(tau) <= d_S(tau) - delta_d_s - margin  on the conflict window,
+               ahead:   d_E(tau) >= d_S(tau) + delta_d_s + margin,
+               and, if the conflict may last past the horizon, a terminal speed
+               (behind: no faster than S will be; ahead: no slower), so holding the
+               final speed keeps the gap growing.
+
+The ahead/behind choice is made explicitly: both QPs are solved (each its own
+OSQP instance, warm-started from its last solution, matrices built once) and
+the better feasible plan is kept. Every solution is checked by simulating it;
+if neither is feasible, the planner falls back to the grid action with the
+largest worst-case gap (SPAP's SafetyEval) and counts a fallback.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import osqp
+from scipy import sparse
+
+from spap.config.schema import PlannerConfig, ScenarioConfig
+from spap.errors import ConfigError
+from spap.planners.base import EpisodeContext, Planner
+from spap.planners.rollout import ConflictWindow, action_grid, s_trajectory, union_window
+from spap.planners.spap import SafetyEvaluator
+from spap.prediction.adapt import PredictionTracker
+from spap.sim.state import State
+
+BRANCHES = ("behind", "ahead")
+_SOLVED = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
+
+
+@dataclass
+class MpcPlannerConfig(PlannerConfig):
+    """MPC's parameters (all ours)."""
+
+    horizon_s: float = 8.0  # [s] same horizon as SPAP, for a fair comparison
+    block_s: float = 0.5  # [s] accelerations held over blocks of this length after the first step
+    accel_weight: float = 1.0  # [s^2] w_a: comfort, (m/s)^2 of speed error per (m/s^2)^2
+    jerk_weight: float = 1.0  # [s^2] w_j: smoothness between consecutive accelerations
+    safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
+    margin_m: float = 0.05  # [m] extra gap that absorbs the solver's tolerance
+    solver_eps: float = 1e-6  # [-] OSQP eps_abs = eps_rel
+    solver_max_iter: int = 20000  # [-] OSQP iteration cap
+    fallback_accel_step_mps2: float = 0.5  # [m/s^2] grid of the safest-action fallback
+
+    def __post_init__(self) -> None:
+        checks = [("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
+                  ("planner.block_s", self.block_s, 0 < self.block_s <= self.horizon_s, "in (0, horizon_s]"),
+                  ("planner.accel_weight", self.accel_weight, self.accel_weight >= 0, ">= 0"),
+                  ("planner.jerk_weight", self.jerk_weight, self.jerk_weight >= 0, ">= 0"),
+                  ("planner.safety_threshold_m", self.safety_threshold_m, self.safety_threshold_m >= 0, ">= 0"),
+                  ("planner.margin_m", self.margin_m, self.margin_m > 0, "> 0"),
+                  ("planner.solver_eps", self.solver_eps, 0 < self.solver_eps < 1, "in (0, 1)"),
+                  ("planner.solver_max_iter", self.solver_max_iter, self.solver_max_iter >= 100, ">= 100"),
+                  ("planner.fallback_accel_step_mps2", self.fallback_accel_step_mps2,
+                   self.fallback_accel_step_mps2 > 0, "> 0")]
+        for key, value, ok, allowed in checks:
+            if not ok:
+                raise ConfigError(key, value, allowed)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A solved branch: step accelerations (H,) [m/s^2], its cost (lower is better), the branch name."""
+
+    accels_mps2: np.ndarray
+    cost: float
+    branch: str
+
+
+def blocking_matrix(steps: int, block_steps: int) -> np.ndarray:
+    """(H, nb) step accelerations from block values: step 0 alone, then blocks of ``block_steps``."""
+    block_of_step = np.concatenate([[0], 1 + np.arange(steps - 1) // block_steps])
+    return (block_of_step[:, None] == np.arange(block_of_step[-1] + 1)[None, :]).astype(float)
+
+
+class EgoQp:
+    """The QP's fixed structure over block accelerations z (u = B z).
+
+    Rows: [z (nb); v(tau) - v0 (H); d(tau) - d0 - tau dt v0 (H)]; only their bounds and the
+    linear cost change between decisions.
+    """
+
+    def __init__(self, steps: int, scenario: ScenarioConfig, config: MpcPlannerConfig) -> None:
+        dt = scenario.step_s
+        self.steps, self.dt, self.scenario, self.config = steps, dt, scenario, config
+        tau = np.arange(1, steps + 1)[:, None]
+        j = np.arange(steps)[None, :]
+        self.blocks = blocking_matrix(steps, max(1, int(round(config.block_s / dt))))  # (H, nb)
+        self.speed_rows = np.where(j < tau, dt, 0.0) @ self.blocks  # (H, nb)
+        self.position_rows = np.where(j < tau, dt * dt * (tau - j - 0.5), 0.0) @ self.blocks  # (H, nb)
+        nb = self.blocks.shape[1]
+        matrix = sparse.vstack([sparse.identity(nb), sparse.csc_matrix(self.speed_rows),
+                                sparse.csc_matrix(self.position_rows)], format="csc")
+        jerk = np.diff(np.vstack([np.zeros((1, steps)), np.eye(steps)]), axis=0) @ self.blocks  # (H, nb): u_j - u_{j-1}
+        self._jerk_first = jerk[0]  # u_0 - u_{-1}: u_{-1} (the last applied) enters the linear term
+        hessian = (self.speed_rows.T @ self.speed_rows + config.accel_weight * self.blocks.T @ self.blocks
+                   + config.jerk_weight * jerk.T @ jerk) * (2.0 / steps)
+        self._hessian = sparse.csc_matrix(np.triu(hessian))
+        lower, upper = self._bounds(25.0, np.zeros(steps), ConflictWindow.none(steps), "behind", (25.0, 25.0))
+        self.solvers = {}
+        for branch in BRANCHES:
+            solver = osqp.OSQP()
+            solver.setup(P=self._hessian, q=self._linear(25.0, 0.0), A=matrix, l=lower, u=upper,
+                         eps_abs=config.solver_eps, eps_rel=config.solver_eps, max_iter=config.solver_max_iter,
+                         polishing=False, warm_starting=True, verbose=False)
+            self.solvers[branch] = solver
+
+    def _linear(self, v0: float, last_accel: float) -> np.ndarray:
+        """(nb,) linear cost: speed error (v0 - v_max) and the jerk of the first step against ``last_accel``."""
+        speed_error = v0 - self.scenario.speed_limit_mps
+        return (2.0 / self.steps) * (self.speed_rows.sum(axis=0) * speed_error
+                                     - self.config.jerk_weight * self._jerk_first * last_accel)
+
+    def _bounds(self, v0: float, s_rel_m: np.ndarray, window: ConflictWindow, branch: str,
+                s_speed_range: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+        """Row bounds for one decision; ``s_rel_m`` (H,) is d_S(tau) - d_E(0) - tau dt v0."""
+        sc, cfg, h = self.scenario, self.config, self.steps
+        nb = self.blocks.shape[1]
+        lower = np.concatenate([np.full(nb, sc.ego_accel_min_mps2), np.full(h, -v0), np.full(h, -np.inf)])
+        upper = np.concatenate([np.full(nb, sc.ego_accel_max_mps2), np.full(h, sc.speed_limit_mps - v0),
+                                np.full(h, np.inf)])
+        speed, position = nb, nb + h  # first row of each block of rows
+        if window.empty:
+            return lower, upper
+        gap = cfg.safety_threshold_m + cfg.margin_m
+        first = min(window.start, h)  # a window starting past the horizon is held at its last step
+        last = h if window.beyond_horizon else window.stop - 1
+        steps = np.arange(first - 1, last)  # 0-based indices of the constrained steps
+        if branch == "behind":
+            upper[position + steps] = s_rel_m[steps] - gap
+        else:
+            lower[position + steps] = s_rel_m[steps] + gap
+        if window.beyond_horizon:  # hold the final speed afterwards: S must not close in
+            low_speed, high_speed = s_speed_range
+            last = speed + h - 1
+            if branch == "behind":
+                upper[last] = min(upper[last], low_speed - v0)
+            else:
+                lower[last] = max(lower[last], high_speed - v0)
+        return lower, upper
+
+    def solve(self, state: State, s_d: np.ndarray, s_v: np.ndarray, window: ConflictWindow,
+              last_accel: float) -> list[Plan]:
+        """Feasible, verified plans of both branches (one if there is no conflict), best cost first."""
+        h, dt, v0 = self.steps, self.dt, state.ego_v
+        tau = np.arange(1, h + 1)
+        s_rel = s_d[1:] - state.ego_d - tau * dt * v0
+        v_d = self.scenario.desired_speed
+        s_speed_range = (min(s_v[-1], v_d), max(s_v[-1], v_d))
+        linear = self._linear(v0, last_accel)
+        plans = []
+        for branch in BRANCHES[:1] if window.empty else BRANCHES:
+            lower, upper = self._bounds(v0, s_rel, window, branch, s_speed_range)
+            if np.any(lower > upper):  # e.g. ahead of an S that will be faster than v_max: no plan
+                continue
+            solver = self.solvers[branch]
+            solver.update(q=linear, l=lower, u=upper)
+            result = solver.solve(raise_error=False)
+            if int(result.info.status_val) not in _SOLVED:
+                continue
+            blocks = np.clip(result.x, self.scenario.ego_accel_min_mps2, self.scenario.ego_accel_max_mps2)
+            if self._satisfies(blocks, lower, upper):
+                plans.append(Plan(self.blocks @ blocks, float(result.info.obj_val), branch))
+        return sorted(plans, key=lambda plan: plan.cost)
+
+    def _satisfies(self, blocks: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+        """The plan meets every row within half the margin (the margin keeps it safe)."""
+        rows = np.concatenate([blocks, self.speed_rows @ blocks, self.position_rows @ blocks])
+        slack = 0.5 * self.config.margin_m
+        return bool(np.all(rows >= lower - slack) and np.all(rows <= upper + slack))
+
+
+class MpcPlanner(Planner):
+    """MPC: not told S's aggressiveness."""
+
+    requires_prediction = True
+    config: MpcPlannerConfig
+
+    def __init__(self, config: MpcPlannerConfig, scenario: ScenarioConfig) -> None:
+        super().__init__(config, scenario)
+        self.steps = int(round(config.horizon_s / scenario.step_s))
+        self.qp = EgoQp(self.steps, scenario, config)
+        grid = action_grid(scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2, config.fallback_accel_step_mps2)
+        self.fallback = SafetyEvaluator(scenario, grid, self.steps, config.safety_threshold_m)
+        self._last: dict[str, Any] = {}
+
+    def _reset(self, context: EpisodeContext) -> None:
+        self.tracker = PredictionTracker(context.prediction)
+        self._last_accel = 0.0
+
+    def _plan(self, state: State) -> float:
+        adapted = self.tracker.update(state)
+        s_d, s_v = s_trajectory(state.s_d, state.s_v, self.scenario, self.steps)
+        window = union_window(adapted, s_d, self.tracker.prediction.diverge_m)
+        plans = self.qp.solve(state, s_d, s_v, window, self._last_accel)
+        if plans:
+            best = plans[0]
+            self._last = {"adapted": adapted, "window": window, "plan": best, "fallback": False}
+            self._last_accel = float(best.accels_mps2[0])
+            return self._last_accel
+        self.fallback_steps += 1
+        one_sample = np.full(1, adapted.entry_low_m)  # the fallback needs MinGap only, not the reward
+        evaluation = self.fallback.evaluate(state, adapted, one_sample, self.tracker.prediction.diverge_m)
+        index = int(np.argmax(evaluation.min_gap_m))
+        self._last = {"adapted": adapted, "window": window, "plan": None, "fallback": True, "evaluation": evaluation}
+        self._last_accel = float(evaluation.actions[index])
+        return self._last_accel
+
+    @property
+    def diagnostics(self) -> dict[str, Any]:
+        return self._last
+
+
+class MpcAggPlanner(MpcPlanner):
+    """MPC+agg: told S's aggressiveness q_a (narrower union sets)."""
+
+    requires_aggressiveness = True

@@ -1,0 +1,102 @@
+"""MPC: every solved plan respects every constraint; the fallback path; the planner in SUMO."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from spap.planners.base import EpisodeContext, build_planner
+from spap.planners.mpc import EgoQp, blocking_matrix
+from spap.planners.rollout import s_trajectory, union_window
+from spap.prediction.adapt import AdaptedPrediction
+from spap.prediction.gaps import GapDistribution
+from spap.prediction.model import Prediction
+from spap.sim.dynamics import ballistic_step, bounded_accel
+from spap.sim.state import State
+from spap.sweep.runner import run_sweep
+from tests.conftest import typed
+
+CFG = typed(overrides=["planner=mpc"])
+SCENARIO, CONFIG = CFG.scenario, CFG.planner
+STEPS = int(round(CONFIG.horizon_s / SCENARIO.step_s))
+DIVERGE_M = 350.0
+
+
+def _adapted(feasible: list[bool], in_lane: bool, entry_low: float) -> AdaptedPrediction:
+    feasible_arr = np.array(feasible)
+    return AdaptedPrediction(probs=feasible_arr / feasible_arr.sum(), feasible=feasible_arr, in_ego_lane=in_lane,
+                             entry_low_m=entry_low, entry_high_m=entry_low + 40.0, consistent=True,
+                             first_change_m=None, previous_s_d_m=0.0)
+
+
+def _simulate(state: State, accels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    d, v, ds, vs = state.ego_d, state.ego_v, [], []
+    for a in accels:
+        assert SCENARIO.ego_accel_min_mps2 - 1e-6 <= a <= SCENARIO.ego_accel_max_mps2 + 1e-6
+        applied = bounded_accel(v, float(a), SCENARIO.step_s, SCENARIO.speed_limit_mps)
+        assert applied == pytest.approx(a, abs=1e-4)  # the plan itself keeps 0 <= v <= v_max
+        d, v = ballistic_step(d, v, applied, SCENARIO.step_s)
+        ds.append(d)
+        vs.append(v)
+    return np.array(ds), np.array(vs)
+
+
+CASES = {
+    # S in lane 1, 15 m ahead, may enter the ego's lane at any moment and stay (routes 2, 3).
+    "S merging just ahead": (State(0, 100.0, 26.0, 2, 115.0, 24.0, 1, True), [False, True, True], False, 115.0),
+    # S already in the ego's lane 20 m ahead, route 3 only: it leaves by the ramp at 350 m.
+    "S exiting": (State(0, 300.0, 25.0, 2, 320.0, 24.0, 2, True), [False, False, True], True, np.nan),
+    # S in lane 1 and only route 1 is left: no conflict at all.
+    "S staying in lane 1": (State(0, 100.0, 25.0, 2, 105.0, 25.0, 1, True), [True, False, False], False, np.nan),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_every_solved_plan_respects_every_constraint(name: str) -> None:
+    state, feasible, in_lane, entry = CASES[name]
+    qp = EgoQp(STEPS, SCENARIO, CONFIG)
+    s_d, s_v = s_trajectory(state.s_d, state.s_v, SCENARIO, STEPS)
+    window = union_window(_adapted(feasible, in_lane, entry), s_d, DIVERGE_M)
+    plans = qp.solve(state, s_d, s_v, window, last_accel=0.0)
+    assert plans, "a feasible plan exists in every hand-built case"
+    for plan in plans:
+        ego_d, ego_v = _simulate(state, plan.accels_mps2)
+        assert np.all(ego_v >= -1e-6) and np.all(ego_v <= SCENARIO.speed_limit_mps + 1e-6)
+        if window.empty:
+            continue
+        steps = np.arange(min(window.start, STEPS), (STEPS if window.beyond_horizon else window.stop - 1) + 1)
+        gaps = s_d[steps] - ego_d[steps - 1]
+        sign = 1.0 if plan.branch == "behind" else -1.0
+        assert np.all(sign * gaps >= CONFIG.safety_threshold_m + 0.5 * CONFIG.margin_m), (plan.branch, gaps.min())
+    if name == "S exiting":  # free after the exit: the plan speeds up once S is on the ramp
+        assert window.stop <= STEPS and plans[0].accels_mps2[window.stop:].max() > 0
+    if name == "S staying in lane 1":  # unconstrained: head for the speed limit at once
+        assert plans[0].accels_mps2[0] > 0
+
+
+def test_blocking_matrix_holds_accelerations_over_blocks() -> None:
+    blocks = blocking_matrix(11, 5)
+    assert blocks.shape == (11, 3)
+    np.testing.assert_array_equal(blocks @ np.array([1.0, 2.0, 3.0]), [1, 2, 2, 2, 2, 2, 3, 3, 3, 3, 3])
+
+
+def test_no_feasible_plan_falls_back_to_the_safest_action_and_records_it() -> None:
+    """S already in the ego's lane 3 m ahead: every plan violates d_m, so the QP has no solution."""
+    planner = build_planner(CONFIG, SCENARIO)
+    prediction = Prediction(np.array([0.0, 1.0, 0.0]), GapDistribution(40.0, 0.0, 10.0), 0.0, DIVERGE_M)
+    planner.reset(EpisodeContext(seed=0, episode=0, prediction=prediction))
+    accel = planner.plan(State(0, 100.0, 25.0, 2, 103.0, 20.0, 2, True))
+    assert planner.fallback_steps == 1 and planner.diagnostics["fallback"]
+    assert accel == SCENARIO.ego_accel_min_mps2  # the largest worst-case gap: brake hardest
+
+
+@pytest.mark.sumo
+def test_mpc_rows_safe_and_between_idm3_and_spap_on_the_same_episodes() -> None:
+    def sweep(planner: str):  # type: ignore[no-untyped-def]
+        return run_sweep(typed(overrides=[f"planner={planner}", "episodes=80", "n_jobs=2", "progress=false"]))
+
+    mpc, mpc_agg, idm3 = sweep("mpc"), sweep("mpc_agg"), sweep("idm3")
+    assert mpc["safe"].all() and mpc_agg["safe"].all()
+    assert (mpc["episode"] == idm3["episode"]).all() and (mpc["route"] == idm3["route"]).all()
+    assert mpc["average_speed"].mean() > idm3["average_speed"].mean() + 1.0
+    assert mpc_agg["average_speed"].mean() >= mpc["average_speed"].mean()
