@@ -22,7 +22,7 @@ test: install
 test-slow: install
 	$(BIN)/python -m pytest -m slow
 
-PLANNERS ?= idm1 idm2 idm3
+PLANNERS ?= idm1 idm2 idm3 mpc mpc_agg spap spap_agg
 EPISODES ?= 10000
 
 ## Table I's rows at full scale: one sweep per planner, all on the same episodes, under $(RUN_DIR)/.

@@ -12,6 +12,8 @@ episodes: 1000   # [episodes] ours: ids 0 .. episodes-1 (the paper uses 10,000 p
 seed: 0          # root seed: episode K draws from SeedSequence([seed, K])
 n_jobs: 2        # [processes] ours: worker processes, each with its own SUMO (this machine has 2 cores)
 progress: true   # progress bar on stderr
+record: unsafe   # rerun recordings in recordings/: unsafe | none | all | [3, 17]
+record_cap: 20   # [files] ours: at most 20 recordings for record=unsafe, so a sweep never writes thousands
 
 hydra:
   run:

@@ -60,6 +60,8 @@ def describe_error(exc: BaseException, overrides: list[str]) -> str:
         key = getattr(node, "full_key", None)
         if not key:
             continue
+        if type(node).__name__ == "MissingMandatoryValue":
+            return f"{key} is required: give {key}=VALUE on the command line"
         value = _override_value(overrides, key)
         first = str(node).splitlines()[0]
         if "not in" in first:

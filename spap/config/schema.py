@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import List, Optional
+from typing import Any, List, Optional
 
 from spap.errors import ConfigError
 
@@ -218,6 +218,9 @@ class BackendConfig:
 
 
 # ------------------------------------------------------------------------------ sweep
+RECORD_MODES = ("unsafe", "none", "all")
+
+
 @dataclass
 class SweepConfig:
     """Top-level config of ``python -m pipelines.sweep``."""
@@ -231,8 +234,19 @@ class SweepConfig:
     seed: int = 0  # [-] root seed; episode K uses SeedSequence([seed, K])
     n_jobs: int = 2  # [processes]
     progress: bool = True  # show a progress bar on stderr
+    record: Any = "unsafe"  # rerun recordings: unsafe | none | all | [ids]
+    record_cap: int = 20  # [files] at most this many recordings for record=unsafe
 
     def __post_init__(self) -> None:
         _require(self.episodes > 0, "episodes", self.episodes, "a positive number of episodes")
         _require(self.seed >= 0, "seed", self.seed, "a non-negative integer")
         _require(self.n_jobs >= 1, "n_jobs", self.n_jobs, "a positive number of worker processes")
+        _require(self.record_cap >= 0, "record_cap", self.record_cap, ">= 0")
+        if isinstance(self.record, (list, tuple)):
+            ids = list(self.record)
+            _require(all(isinstance(i, int) and not isinstance(i, bool) and 0 <= i < self.episodes for i in ids),
+                     "record", ids, f"episode ids in [0, {self.episodes - 1}]")
+            self.record = ids
+        else:
+            _require(self.record in RECORD_MODES, "record", self.record,
+                     f"one of {', '.join(RECORD_MODES)} or a list of episode ids")

@@ -8,6 +8,7 @@ from spap.config.schema import (AggressivenessConfig, BackendConfig, IdmPlannerC
                                 ScenarioConfig, SweepConfig)
 from spap.planners.mpc import MpcPlannerConfig
 from spap.planners.spap import SpapPlannerConfig
+from spap.replay import ReplayConfig
 
 _SCHEMAS = {
     ("scenario", "scenario_schema"): ScenarioConfig,
@@ -26,3 +27,4 @@ def register_configs() -> None:
     for (group, name), node in _SCHEMAS.items():
         store.store(group=group, name=name, node=node)
     store.store(name="sweep_schema", node=SweepConfig)
+    store.store(name="replay_schema", node=ReplayConfig)

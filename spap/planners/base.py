@@ -32,6 +32,7 @@ class Planner(ABC):
 
     requires_prediction: ClassVar[bool] = False
     requires_aggressiveness: ClassVar[bool] = False
+    config_class: ClassVar[type] = PlannerConfig  # the schema of this planner's config group files
 
     def __init__(self, config: PlannerConfig, scenario: ScenarioConfig) -> None:
         self.config = config

@@ -43,6 +43,7 @@ class IdmPlanner(Planner):
     """IDM with the leader rule of ``config.leader_rule``; output clipped to [a_min, a_max]."""
 
     config: IdmPlannerConfig
+    config_class = IdmPlannerConfig
 
     def __init__(self, config: IdmPlannerConfig, scenario: ScenarioConfig) -> None:
         super().__init__(config, scenario)

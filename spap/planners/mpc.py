@@ -110,12 +110,19 @@ class EgoQp:
         hessian = (self.speed_rows.T @ self.speed_rows + config.accel_weight * self.blocks.T @ self.blocks
                    + config.jerk_weight * jerk.T @ jerk) * (2.0 / steps)
         self._hessian = sparse.csc_matrix(np.triu(hessian))
-        lower, upper = self._bounds(25.0, np.zeros(steps), ConflictWindow.none(steps), "behind", (25.0, 25.0))
-        self.solvers = {}
+        self._matrix = matrix
+        self.solvers: dict[str, osqp.OSQP] = {}
+        self.reset()
+
+    def reset(self) -> None:
+        """Fresh solvers: warm starts and OSQP's adapted step size must not carry over between episodes,
+        or an episode's result would depend on which episodes its worker ran before."""
+        cfg, h = self.config, self.steps
+        lower, upper = self._bounds(25.0, np.zeros(h), ConflictWindow.none(h), "behind", (25.0, 25.0))
         for branch in BRANCHES:
             solver = osqp.OSQP()
-            solver.setup(P=self._hessian, q=self._linear(25.0, 0.0), A=matrix, l=lower, u=upper,
-                         eps_abs=config.solver_eps, eps_rel=config.solver_eps, max_iter=config.solver_max_iter,
+            solver.setup(P=self._hessian, q=self._linear(25.0, 0.0), A=self._matrix, l=lower, u=upper,
+                         eps_abs=cfg.solver_eps, eps_rel=cfg.solver_eps, max_iter=cfg.solver_max_iter,
                          polishing=False, warm_starting=True, verbose=False)
             self.solvers[branch] = solver
 
@@ -189,6 +196,7 @@ class MpcPlanner(Planner):
 
     requires_prediction = True
     config: MpcPlannerConfig
+    config_class = MpcPlannerConfig
 
     def __init__(self, config: MpcPlannerConfig, scenario: ScenarioConfig) -> None:
         super().__init__(config, scenario)
@@ -200,6 +208,7 @@ class MpcPlanner(Planner):
 
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
+        self.qp.reset()
         self._last_accel = 0.0
 
     def _plan(self, state: State) -> float:

@@ -175,6 +175,7 @@ class SpapPlanner(Planner):
 
     requires_prediction = True
     config: SpapPlannerConfig
+    config_class = SpapPlannerConfig
 
     def __init__(self, config: SpapPlannerConfig, scenario: ScenarioConfig) -> None:
         super().__init__(config, scenario)

@@ -12,7 +12,7 @@ from spap.cli import to_schema
 from spap.config.schema import SweepConfig
 from spap.manifest import build_manifest, utc_now
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, format_summary, summarise, write_json
-from spap.sweep.runner import run_sweep
+from spap.sweep.runner import episodes_to_record, record_episodes, run_sweep
 
 
 def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simulator: str = "sumo") -> Path:
@@ -22,13 +22,18 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
     run_dir.mkdir(parents=True, exist_ok=True)
     started, clock = utc_now(), time.perf_counter()
     episodes = run_sweep(config, simulator=simulator)
+    recorded = episodes_to_record(config, episodes)
+    if recorded:
+        record_episodes(config, recorded, run_dir / "recordings", episodes, simulator)
     summary = summarise(episodes)
     atomic_write_parquet(run_dir / "episodes.parquet", episodes)
     atomic_write_text(run_dir / "summary.csv", summary.to_csv(index=False))
     manifest = build_manifest("sweep", OmegaConf.to_container(cfg, resolve=True), overrides or [], started,
                               time.perf_counter() - clock, n_jobs=config.n_jobs, episodes=config.episodes,
-                              simulator=simulator)
+                              simulator=simulator, recorded_episodes=recorded)
     write_json(run_dir / "manifest.json", manifest)
     print(format_summary(summary))
+    if recorded:
+        print(f"{len(recorded)} recording(s) in {run_dir / 'recordings'}; open one with: rerun FILE.rrd", file=sys.stderr)
     print(f"results in {run_dir}", file=sys.stderr)
     return run_dir

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
+from pathlib import Path
 
 import pandas as pd
 from joblib import Parallel, delayed
@@ -39,3 +41,32 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
     finally:
         bar.close()
     return pd.DataFrame(rows).sort_values("episode", kind="stable").reset_index(drop=True)
+
+
+# Columns that are wall times, not simulation results: never compared between runs.
+TIMING_COLUMNS = ("plan_time_mean_s", "plan_time_max_s")
+
+
+def episodes_to_record(config: SweepConfig, episodes: pd.DataFrame) -> list[int]:
+    """Episode ids that ``config.record`` selects from a finished sweep."""
+    if isinstance(config.record, list):
+        return sorted(set(config.record))
+    if config.record == "all":
+        return episodes["episode"].tolist()
+    if config.record == "unsafe":
+        return episodes.loc[~episodes["safe"], "episode"].head(config.record_cap).tolist()
+    return []
+
+
+def record_episodes(config: SweepConfig, ids: list[int], directory: Path, expected: pd.DataFrame,
+                    simulator: str = "sumo") -> list[Path]:
+    """Re-simulate ``ids`` with recording; each must reproduce its sweep row bit for bit."""
+    job = chunk_jobs(config, simulator)[0]
+    size = config.backend.chunk_episodes
+    jobs = [replace(job, episodes=tuple(ids[i:i + size])) for i in range(0, len(ids), size)]
+    parallel = Parallel(n_jobs=min(config.n_jobs, len(jobs)), backend="loky")
+    rows = [row for chunk in parallel(delayed(run_chunk)(j, directory) for j in jobs) for row in chunk]
+    replayed = pd.DataFrame(rows).set_index("episode").drop(columns=list(TIMING_COLUMNS))
+    original = expected.set_index("episode").loc[replayed.index].drop(columns=list(TIMING_COLUMNS))
+    pd.testing.assert_frame_equal(replayed[original.columns], original, check_exact=True, obj="recorded episodes")
+    return [directory / f"{config.planner.name}_ep{k}.rrd" for k in ids]

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from spap.config.schema import AggressivenessConfig, PlannerConfig, PredictionConfig, ScenarioConfig
 from spap.episode import make_context, run_episode
 from spap.errors import SimulationError
 from spap.planners.base import build_planner
+from spap.recording import EpisodeRecorder
 from spap.scenario.spec import sample_episode
 from spap.sim.base import Simulator
 from spap.sim.sumo import make_simulator
@@ -43,8 +45,13 @@ def worker_simulator(name: str, scenario: ScenarioConfig, seed: int) -> Simulato
     return _SIMULATOR
 
 
-def run_chunk(job: ChunkJob) -> list[dict[str, Any]]:
-    """Metrics rows of every episode of ``job``, in episode order."""
+def recording_path(directory: Path, planner_name: str, episode: int) -> Path:
+    """``directory/<planner>_ep<K>.rrd`` (planner config name, e.g. spap_agg)."""
+    return Path(directory) / f"{planner_name}_ep{episode}.rrd"
+
+
+def run_chunk(job: ChunkJob, record_dir: Path | None = None) -> list[dict[str, Any]]:
+    """Metrics rows of every episode of ``job``, in episode order; with ``record_dir``, each is recorded."""
     simulator = worker_simulator(job.simulator, job.scenario, job.seed)
     planner = build_planner(job.planner, job.scenario)
     rows = []
@@ -52,7 +59,12 @@ def run_chunk(job: ChunkJob) -> list[dict[str, Any]]:
         spec = sample_episode(job.seed, episode, job.scenario, job.aggressiveness)
         try:
             context = make_context(spec, planner, job.scenario, job.prediction, job.aggressiveness)
-            rows.append(run_episode(spec, planner, simulator, job.scenario, context).metrics)
+            if record_dir is None:
+                rows.append(run_episode(spec, planner, simulator, job.scenario, context).metrics)
+                continue
+            path = recording_path(record_dir, job.planner.name, episode)
+            with EpisodeRecorder(path, spec, job.planner.display_name, job.scenario) as recorder:
+                rows.append(run_episode(spec, planner, simulator, job.scenario, context, on_step=recorder.on_step).metrics)
         except SimulationError as exc:
             raise SimulationError(f"episode {episode}: {exc}") from None
         except Exception as exc:  # keep the message; libsumo's own exceptions do not pickle

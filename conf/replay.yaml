@@ -1,0 +1,14 @@
+# python -m pipelines.replay run=DIR episode=K [planner=spap]: re-simulate one episode with a rerun recording.
+defaults:
+  - replay_schema
+  - planner: null   # planner=NAME (e.g. spap) checks the run ran that planner; null: the run's planner
+  - _self_
+
+run: ???        # a finished run directory (has .hydra/config.yaml and episodes.parquet)
+episode: ???    # episode id K
+
+hydra:
+  run:
+    dir: outputs/replay/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

@@ -1,0 +1,205 @@
+"""Per-episode rerun recordings: the road, both vehicles, and why the planner did what it did.
+
+An ``EpisodeRecorder`` is the ``on_step`` hook of ``run_episode``; it logs, on
+the timelines ``step`` and ``sim_time``:
+
+- ``road/...``: lane lines and the ramp (static), E and S as 2D boxes with
+  their lane and indicator in the label; for SPAP/MPC the predicted occupancy
+  of S in the ego's lane (the union set) and MPC's planned ego path;
+- ``speed/ego``, ``speed/s``, ``accel/ego`` (commanded), ``gap/actual``
+  (d_S - d_E), ``gap/worst_case`` (MinGap delta_d of the chosen action);
+- ``prediction/p1..p3``: route probabilities after Adapt (the paper's Fig. 3);
+- ``planner/candidates``: SPAP's actions (x: acceleration, y: expected mean
+  speed; green safe, red unsafe, large the chosen one);
+- ``events``: lane changes, route decided, S leaving by the ramp, unsafe
+  steps, planner fallbacks.
+
+A default blueprint lays these out so the viewer opens ready to read.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from spap.config.schema import ScenarioConfig
+from spap.lanes import EGO_LANE, RAMP_LANE
+from spap.planners.base import Planner
+from spap.planners.rollout import s_trajectory
+from spap.scenario.spec import EpisodeSpec
+from spap.sim.network import diverge_position_m, road_length_m
+from spap.sim.state import State
+
+LANE_DRAW_M = 12.0  # [m] lane width as drawn: the lateral axis is stretched ~4x so both cars show
+EGO_COLOR, S_COLOR = (40, 110, 230), (230, 120, 30)
+SAFE_COLOR, UNSAFE_COLOR, UNION_COLOR = (40, 170, 80), (210, 40, 40), (210, 40, 40, 90)
+ROUTES = ("p1", "p2", "p3")
+
+
+def lane_y_m(lane: int) -> float:
+    """Drawing ordinate of a lane's centre (rerun's 2D y points down): lane 0 on top, the ramp below lane 2."""
+    return LANE_DRAW_M * (lane + 0.5)
+
+
+def blueprint() -> Any:
+    """The default layout: road on top, time series below, candidates and events at the bottom."""
+    import rerun.blueprint as rrb
+
+    return rrb.Blueprint(
+        rrb.Vertical(
+            rrb.Spatial2DView(origin="road", name="road (x: position [m]; lanes drawn 4x wide)",
+                              visual_bounds=rrb.VisualBounds2D(x_range=[60.0, 560.0], y_range=[-10.0, 60.0])),
+            rrb.Horizontal(
+                rrb.TimeSeriesView(origin="speed", name="speed [m/s]"),
+                rrb.TimeSeriesView(origin="gap", name="gap [m]", axis_y=rrb.ScalarAxis(range=(-40.0, 100.0))),
+                rrb.TimeSeriesView(origin="prediction", name="route probabilities",
+                                   axis_y=rrb.ScalarAxis(range=(0.0, 1.05))),
+                rrb.TimeSeriesView(origin="accel", name="ego acceleration [m/s^2]"),
+            ),
+            rrb.Horizontal(
+                rrb.Spatial2DView(origin="planner", name="candidate actions (x: accel, y: expected speed)"),
+                rrb.TextLogView(origin="events", name="events"),
+            ),
+            row_shares=[2, 2, 1.5],
+        ),
+        rrb.TimePanel(timeline="step", play_state="following", state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.BlueprintPanel(state="collapsed"),
+    )
+
+
+class EpisodeRecorder:
+    """Writes one episode to ``path`` (.rrd); call ``close()`` (or use ``with``) to finish the file."""
+
+    def __init__(self, path: Path, spec: EpisodeSpec, planner_name: str, scenario: ScenarioConfig) -> None:
+        import rerun as rr
+
+        self.rr, self.spec, self.scenario = rr, spec, scenario
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.rec = rr.RecordingStream("spap", recording_id=f"{planner_name}_seed{spec.seed}_ep{spec.episode}")
+        self.rec.save(str(self.path), default_blueprint=blueprint())
+        self._previous: State | None = None
+        self._feasible: np.ndarray | None = None
+        self._log_static(planner_name)
+
+    def _log_static(self, planner_name: str) -> None:
+        rr, rec = self.rr, self.rec
+        end, diverge = road_length_m(), diverge_position_m()
+        w = LANE_DRAW_M
+        edges = [[[0.0, w * i], [end, w * i]] for i in range(4)]
+        ramp = [[[diverge, 3 * w], [diverge + 300.0, 3 * w + 60.0]], [[diverge, 4 * w], [diverge + 300.0, 4 * w + 60.0]]]
+        rec.log("road/lanes", rr.LineStrips2D(edges + ramp, colors=[(160, 160, 160)]), static=True)
+        rec.log("road/lane_ids", rr.Points2D([[70.0, lane_y_m(lane)] for lane in range(3)], radii=0.1,
+                                             labels=[f"lane {lane}" for lane in range(3)]), static=True)
+        self._style({"speed/ego": (EGO_COLOR, "ego"), "speed/s": (S_COLOR, "S"), "accel/ego": (EGO_COLOR, "commanded"),
+                     "gap/actual": ((230, 230, 230), "d_S - d_E")})
+        s = self.spec
+        rec.log("episode", rr.TextDocument(
+            f"planner {planner_name}, seed {s.seed}, episode {s.episode}: route {s.route}, q_a {s.q_a:.2f}, "
+            f"p = ({s.route_probs[0]:.2f}, {s.route_probs[1]:.2f}, {s.route_probs[2]:.2f}), "
+            f"lane changes at {s.lane_change_points_m[0]:.1f} m and {s.lane_change_points_m[1]:.1f} m"), static=True)
+
+    def _style(self, series: dict[str, tuple[tuple[int, int, int], str]]) -> None:
+        for path, (color, name) in series.items():
+            self.rec.log(path, self.rr.SeriesLines(colors=[color], names=[name], widths=[2.0]), static=True)
+
+    def on_step(self, state: State, ego_accel_mps2: float, planner: Planner) -> None:
+        """Log one step (``ego_accel_mps2`` is NaN on the final state: no decision there)."""
+        rr, rec = self.rr, self.rec
+        rec.set_time("step", sequence=state.step)
+        rec.set_time("sim_time", duration=state.step * self.scenario.step_s)
+        length = self.scenario.vehicle_length_m
+        height = 0.6 * LANE_DRAW_M
+        rec.log("road/ego", rr.Boxes2D(centers=[[state.ego_d - length / 2, lane_y_m(state.ego_lane)]],
+                                       sizes=[[length, height]], colors=[EGO_COLOR], labels=["E"]))
+        indicator = " >" if state.s_indicating_right else ""
+        s_y = lane_y_m(state.s_lane) + (20.0 * max(state.s_d - diverge_position_m(), 0.0) / 100.0 if state.s_lane == RAMP_LANE else 0.0)
+        rec.log("road/s", rr.Boxes2D(centers=[[state.s_d - length / 2, s_y]], sizes=[[length, height]],
+                                     colors=[S_COLOR], labels=[f"S lane {state.s_lane}{indicator}"]))
+        rec.log("speed/ego", rr.Scalars(state.ego_v))
+        rec.log("speed/s", rr.Scalars(state.s_v))
+        rec.log("gap/actual", rr.Scalars(state.gap_m))
+        if np.isfinite(ego_accel_mps2):
+            rec.log("accel/ego", rr.Scalars(ego_accel_mps2))
+            self._log_planner(state, planner.diagnostics)
+        self._log_events(state, planner)
+        self._previous = state
+
+    def _log_planner(self, state: State, diagnostics: dict[str, Any]) -> None:
+        rr, rec = self.rr, self.rec
+        adapted = diagnostics.get("adapted")
+        if adapted is None:
+            return
+        if self._feasible is None:  # first decision of a planner with a prediction
+            self._style({"gap/worst_case": (UNSAFE_COLOR, "MinGap of the chosen action"),
+                         "prediction/p1": ((120, 200, 255), "p1'"), "prediction/p2": ((255, 200, 60), "p2'"),
+                         "prediction/p3": ((180, 120, 255), "p3'")})
+        for name, p in zip(ROUTES, adapted.probs):
+            rec.log(f"prediction/{name}", rr.Scalars(float(p)))
+        self._feasible = adapted.feasible
+        evaluation = diagnostics.get("evaluation")
+        window = diagnostics.get("window", getattr(evaluation, "window", None))
+        if window is not None:
+            self._log_union(state, window)
+        if evaluation is not None and "index" in diagnostics:
+            chosen = diagnostics["index"]
+            rec.log("gap/worst_case", rr.Scalars(float(min(evaluation.min_gap_m[chosen], 100.0))))
+            colors = [SAFE_COLOR if ok else UNSAFE_COLOR for ok in evaluation.safe]
+            radii = [0.12 if i == chosen else 0.05 for i in range(len(evaluation.actions))]
+            rec.log("planner/candidates", rr.Points2D(np.column_stack([evaluation.actions, evaluation.expected_reward]),
+                                                      colors=colors, radii=radii))
+        plan = diagnostics.get("plan")
+        if plan is not None:
+            self._log_plan(state, plan.accels_mps2)
+
+    def _log_union(self, state: State, window: Any) -> None:
+        """S's possible positions while it may be in the ego's lane (the union set), as one strip."""
+        rr = self.rr
+        if window.empty:
+            self.rec.log("road/union", rr.Clear(recursive=False))
+            return
+        s_d, _ = s_trajectory(state.s_d, state.s_v, self.scenario, window.steps)
+        stop = min(window.stop, window.steps + 1)
+        span = s_d[min(window.start, window.steps):stop] if window.start <= window.steps else s_d[-1:]
+        y = lane_y_m(EGO_LANE)
+        self.rec.log("road/union", rr.LineStrips2D([[[float(span[0]) - self.scenario.vehicle_length_m, y],
+                                                     [float(span[-1]), y]]], radii=0.45 * LANE_DRAW_M, colors=[UNION_COLOR],
+                                                   labels=["S may be here"]))
+
+    def _log_plan(self, state: State, accels: np.ndarray) -> None:
+        dt = self.scenario.step_s
+        speeds = state.ego_v + dt * np.cumsum(accels)
+        previous = np.concatenate([[state.ego_v], speeds[:-1]])
+        path = state.ego_d + np.cumsum(0.5 * (previous + speeds) * dt)
+        y = lane_y_m(EGO_LANE) + 0.3 * LANE_DRAW_M
+        self.rec.log("road/plan", self.rr.LineStrips2D([np.column_stack([path, np.full_like(path, y)])],
+                                                       colors=[EGO_COLOR], radii=0.15))
+
+    def _log_events(self, state: State, planner: Planner) -> None:
+        rr, rec, before = self.rr, self.rec, self._previous
+        events = []
+        if before is not None and state.s_lane != before.s_lane:
+            events.append(("INFO", "S leaves by the ramp" if state.s_lane == RAMP_LANE
+                           else f"S changes lane {before.s_lane} -> {state.s_lane} at {before.s_d:.1f} m"))
+        if state.ego_lane == state.s_lane and abs(state.gap_m) < self.scenario.min_gap_m:
+            events.append(("ERROR", f"unsafe: |d_E - d_S| = {abs(state.gap_m):.2f} m < d_m"))
+        if self._feasible is not None and self._feasible.sum() == 1 and getattr(self, "_decided", None) is None:
+            self._decided = int(np.flatnonzero(self._feasible)[0]) + 1
+            events.append(("INFO", f"route decided: only route {self._decided} is still possible"))
+        if planner.diagnostics.get("fallback") and np.isfinite(state.step):
+            events.append(("WARN", "planner fallback: no action judged safe"))
+        for level, text in events:
+            rec.log("events", rr.TextLog(text, level=level))
+
+    def close(self) -> None:
+        """Write the footer (rerun does it on disconnect)."""
+        self.rec.disconnect()
+
+    def __enter__(self) -> "EpisodeRecorder":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
