@@ -12,7 +12,7 @@ from omegaconf import DictConfig
 
 from spap.cli import hydra_output_dir, precheck, task_overrides, user_errors
 from spap.config.store import register_configs
-from spap.sweep.pipeline import run
+from spap.sweep.pipeline import run, validate
 
 register_configs()
 
@@ -26,7 +26,7 @@ def _main(cfg: DictConfig) -> None:
 
 def main() -> None:
     """Check the command line, then hand over to Hydra."""
-    precheck("sweep", sys.argv[1:])
+    precheck("sweep", sys.argv[1:], validate=validate)
     _main()
 
 

@@ -23,10 +23,15 @@ CASES = [
     (["scenario.nonsense=1"], "scenario.nonsense", "unknown key"),
     (["nonsense=1"], "nonsense", "unknown key"),
     (["episodes=="], "episodes==", "key=value"),
+    (["planner=spap", "planner.n_samples=0"], "planner.n_samples=0", ">= 1"),
+    (["planner=spap", "planner.accel_step_mps2=0.7"], "planner.accel_step_mps2", "divide"),
+    (["planner=mpc", "planner.margin_m=-1"], "planner.margin_m=-1", "> 0"),
+    (["record=sometimes"], "record='sometimes'", "unsafe, none, all"),
+    (["episodes=10", "record=[3,99]"], "record=[3, 99]", "episode ids in [0, 9]"),
 ]
 
 
-@pytest.mark.parametrize("args, names, allowed", CASES, ids=[c[0][0] for c in CASES])
+@pytest.mark.parametrize("args, names, allowed", CASES, ids=[" ".join(c[0]) for c in CASES])
 def test_bad_input_is_one_clear_line(args: list[str], names: str, allowed: str, tmp_path: Path) -> None:
     out = tmp_path / "run"
     result = run_cli("pipelines.sweep", *args, f"hydra.run.dir={out}")

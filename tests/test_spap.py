@@ -108,7 +108,9 @@ def test_agg_planner_requires_aggressiveness_and_plain_one_does_not_get_it() -> 
 
 
 def test_bad_action_step_is_a_config_error() -> None:
-    with pytest.raises(ValueError, match="accel_step_mps2"):
+    from spap.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="accel_step_mps2"):
         action_grid(-6.0, 2.5, 0.7)
 
 

@@ -27,6 +27,12 @@ def _require(condition: bool, key: str, value: object, allowed: str) -> None:
         raise ConfigError(key, value, allowed)
 
 
+def require_all(checks: list[tuple[str, object, bool, str]]) -> None:
+    """``_require`` for each (key, value, condition, allowed), in order."""
+    for key, value, condition, allowed in checks:
+        _require(condition, key, value, allowed)
+
+
 def _check_range(key: str, lo: float, hi: float) -> None:
     _require(lo <= hi, key, [lo, hi], "a [low, high] pair with low <= high")
 

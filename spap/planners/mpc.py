@@ -30,8 +30,7 @@ import numpy as np
 import osqp
 from scipy import sparse
 
-from spap.config.schema import PlannerConfig, ScenarioConfig
-from spap.errors import ConfigError
+from spap.config.schema import PlannerConfig, ScenarioConfig, require_all
 from spap.planners.base import EpisodeContext, Planner
 from spap.planners.rollout import ConflictWindow, action_grid, s_trajectory, union_window
 from spap.planners.spap import SafetyEvaluator
@@ -57,7 +56,7 @@ class MpcPlannerConfig(PlannerConfig):
     fallback_accel_step_mps2: float = 0.5  # [m/s^2] grid of the safest-action fallback
 
     def __post_init__(self) -> None:
-        checks = [("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
+        checks: list[tuple[str, object, bool, str]] = [("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
                   ("planner.block_s", self.block_s, 0 < self.block_s <= self.horizon_s, "in (0, horizon_s]"),
                   ("planner.accel_weight", self.accel_weight, self.accel_weight >= 0, ">= 0"),
                   ("planner.jerk_weight", self.jerk_weight, self.jerk_weight >= 0, ">= 0"),
@@ -67,9 +66,7 @@ class MpcPlannerConfig(PlannerConfig):
                   ("planner.solver_max_iter", self.solver_max_iter, self.solver_max_iter >= 100, ">= 100"),
                   ("planner.fallback_accel_step_mps2", self.fallback_accel_step_mps2,
                    self.fallback_accel_step_mps2 > 0, "> 0")]
-        for key, value, ok, allowed in checks:
-            if not ok:
-                raise ConfigError(key, value, allowed)
+        require_all(checks)
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from spap.config.schema import ScenarioConfig
+from spap.errors import ConfigError
 from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.surrounding import s_accel_mps2
 from spap.sim.dynamics import ballistic_step, bounded_accel
@@ -25,7 +26,7 @@ def action_grid(a_min: float, a_max: float, step: float) -> np.ndarray:
     count = int(round((a_max - a_min) / step)) + 1
     grid = a_min + step * np.arange(count)
     if not np.isclose(grid[-1], a_max):
-        raise ValueError(f"planner.accel_step_mps2={step} must divide [a_min, a_max] = [{a_min}, {a_max}]")
+        raise ConfigError("planner.accel_step_mps2", step, f"a step that divides [a_min, a_max] = [{a_min}, {a_max}]")
     grid[-1] = a_max
     return grid
 

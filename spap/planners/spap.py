@@ -32,8 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from spap.config.schema import PlannerConfig, ScenarioConfig
-from spap.errors import ConfigError
+from spap.config.schema import PlannerConfig, ScenarioConfig, require_all
 from spap.planners.base import EpisodeContext, Planner
 from spap.planners.rollout import (ConflictWindow, EgoRolloutModel, EgoRollouts, action_grid, entry_steps, exit_step,
                                    s_trajectory, union_window)
@@ -58,7 +57,7 @@ class SpapPlannerConfig(PlannerConfig):
     reward_horizon_s: float = 3.0  # [s] horizon of Q in ExpectedReward (<= horizon_s)
 
     def __post_init__(self) -> None:
-        checks = [("planner.n_samples", self.n_samples, self.n_samples >= 1, ">= 1"),
+        checks: list[tuple[str, object, bool, str]] = [("planner.n_samples", self.n_samples, self.n_samples >= 1, ">= 1"),
                   ("planner.accel_step_mps2", self.accel_step_mps2, self.accel_step_mps2 > 0, "> 0"),
                   ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
                   ("planner.safety_threshold_m", self.safety_threshold_m, self.safety_threshold_m >= 0, ">= 0"),
@@ -66,9 +65,7 @@ class SpapPlannerConfig(PlannerConfig):
                   ("planner.gap_cap_m", self.gap_cap_m, self.gap_cap_m >= 0, ">= 0"),
                   ("planner.reward_horizon_s", self.reward_horizon_s,
                    0 < self.reward_horizon_s <= self.horizon_s, "in (0, horizon_s]")]
-        for key, value, ok, allowed in checks:
-            if not ok:
-                raise ConfigError(key, value, allowed)
+        require_all(checks)
 
 
 @dataclass(frozen=True)

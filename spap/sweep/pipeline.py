@@ -9,15 +9,23 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from spap.cli import to_schema
+from spap.planners.base import build_planner
 from spap.config.schema import SweepConfig
 from spap.manifest import build_manifest, utc_now
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, format_summary, summarise, write_json
 from spap.sweep.runner import episodes_to_record, record_episodes, run_sweep
 
 
+def validate(cfg: DictConfig) -> SweepConfig:
+    """The typed config, with the checks that span groups (a planner built against the scenario)."""
+    config: SweepConfig = to_schema(cfg)
+    build_planner(config.planner, config.scenario)
+    return config
+
+
 def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simulator: str = "sumo") -> Path:
     """Simulate every episode of ``cfg``'s planner; write episodes.parquet, summary.csv, manifest.json."""
-    config: SweepConfig = to_schema(cfg)
+    config = validate(cfg)
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     started, clock = utc_now(), time.perf_counter()
