@@ -122,3 +122,18 @@ def test_knowing_route_2_for_sure_is_worth_at_least_as_much_as_guessing() -> Non
         assert all(m["safe"] for m in runs)
         speeds[name] = np.mean([m["average_speed"] for m in runs])
     assert speeds["oracle"] >= speeds["uniform"] - 0.05
+
+
+def test_conflict_only_past_the_horizon_reports_a_capped_min_gap() -> None:
+    """Found by the reference comparison: S stopped behind E, its entry point out of reach within the horizon."""
+    state = State(step=5, ego_d=100.0, ego_v=22.0, ego_lane=2, s_d=65.0, s_v=0.0, s_lane=0, s_indicating_right=True)
+    adapted = AdaptedPrediction(probs=np.array([0.0, 1.0, 0.0]), feasible=np.array([False, True, False]),
+                                in_ego_lane=False, entry_low_m=74.0, entry_high_m=74.0, consistent=False,
+                                first_change_m=None, previous_s_d_m=62.5)
+    entries = np.full(4, 74.0)
+    got = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS).evaluate(state, adapted, entries,
+                                                                                              DIVERGE_M)
+    _, min_gap, _ = reference_evaluate(state, adapted, entries, ACTIONS, SCENARIO, STEPS, SCENARIO.min_gap_m,
+                                       DIVERGE_M, REWARD_STEPS)
+    assert got.min_gap_m.max() <= 100.0
+    np.testing.assert_allclose(got.min_gap_m, min_gap, atol=1e-6)

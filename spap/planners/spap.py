@@ -125,8 +125,8 @@ class SafetyEvaluator:
         lo, hi = window.start - 1, min(window.stop, self.steps + 1) - 1
         if window.empty:
             return np.full(abs_gap.shape[1:], NO_CONFLICT_GAP_M)
-        if lo >= hi:
-            return abs_gap[-1].copy()  # conflict only beyond the horizon: judged at its end
+        if lo >= hi:  # conflict only beyond the horizon: judged at its end
+            return np.minimum(abs_gap[-1], NO_CONFLICT_GAP_M)
         return np.minimum(abs_gap[lo:hi].min(axis=0), NO_CONFLICT_GAP_M)
 
     def _expected_reward(self, adapted: AdaptedPrediction, ego: EgoRollouts, bad_step: np.ndarray,
