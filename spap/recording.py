@@ -10,7 +10,8 @@ the timelines ``step`` and ``sim_time``:
   (d_S - d_E), ``gap/worst_case`` (MinGap delta_d of the chosen action);
 - ``prediction/p1..p3``: route probabilities after Adapt (the paper's Fig. 3);
 - ``planner/candidates``: SPAP's actions (x: acceleration, y: expected mean
-  speed; green safe, red unsafe, large the chosen one);
+  speed; green safe, red unsafe, large the chosen one); for MPC its feasible
+  branches (behind / ahead; x: first acceleration, y: minus the QP cost);
 - ``events``: lane changes, route decided, S leaving by the ramp, unsafe
   steps, planner fallbacks.
 
@@ -154,6 +155,11 @@ class EpisodeRecorder:
         plan = diagnostics.get("plan")
         if plan is not None:
             self._log_plan(state, plan.accels_mps2)
+            self.rec.log("gap/worst_case", rr.Scalars(diagnostics["min_gap_m"]))
+            plans = diagnostics["plans"]  # MPC's feasible branches, best (chosen) first
+            self.rec.log("planner/candidates", rr.Points2D(
+                [[p.accels_mps2[0], -p.cost] for p in plans], colors=[SAFE_COLOR] * len(plans),
+                radii=[0.12] + [0.05] * (len(plans) - 1), labels=[p.branch for p in plans]))
 
     def _log_union(self, state: State, window: Any) -> None:
         """S's possible positions while it may be in the ego's lane (the union set), as one strip."""

@@ -76,6 +76,13 @@ def test_spap_recording_holds_the_planners_reasoning_and_the_episode(sweeps: dic
     assert any("S changes lane 0 -> 1" in text for text in events)
 
 
+def test_mpc_recording_shows_its_branches_and_worst_case_gap(sweeps: dict[str, Path]) -> None:
+    series = _series(sweeps["mpc"] / "recordings" / "mpc_ep4.rrd")
+    assert {"/planner/candidates", "/road/plan", "/road/union", "/prediction/p1"} <= set(series)
+    worst = series["/gap/worst_case"]
+    assert len(worst) >= 100 and all(gap > 10.0 for gap in worst.values() if gap < 100.0)  # above d_m
+
+
 def test_idm_recording_has_no_planner_panels_and_unsafe_episodes_are_capped(sweeps: dict[str, Path]) -> None:
     run_dir = sweeps["idm1"]
     episodes = pd.read_parquet(run_dir / "episodes.parquet")
