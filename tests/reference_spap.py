@@ -95,7 +95,7 @@ def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.nda
                 continue
             per_sample = []
             for entry in entries:
-                def conflict(t: int, entry=entry) -> bool:
+                def conflict(t: int, entry=entry, index=index) -> bool:
                     if t > steps:
                         return index == 1 or not _on_ramp(steps, s_d, diverge_m)
                     inside = adapted.in_ego_lane or (adapted.consistent and s_d[t - 1] >= entry) or not adapted.consistent
