@@ -14,6 +14,7 @@ n_jobs: 2        # [processes] ours: worker processes, each with its own SUMO (t
 progress: true   # progress bar on stderr
 record: unsafe   # rerun recordings in recordings/: unsafe | none | all | [3, 17]
 record_cap: 20   # [files] ours: at most 20 recordings for record=unsafe, so a sweep never writes thousands
+resume: false    # true: finish an interrupted sweep in the same hydra.run.dir (same settings required)
 
 hydra:
   run:

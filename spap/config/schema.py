@@ -242,6 +242,7 @@ class SweepConfig:
     progress: bool = True  # show a progress bar on stderr
     record: Any = "unsafe"  # rerun recordings: unsafe | none | all | [ids]
     record_cap: int = 20  # [files] at most this many recordings for record=unsafe
+    resume: bool = False  # finish an interrupted sweep in the same hydra.run.dir
 
     def __post_init__(self) -> None:
         _require(self.episodes > 0, "episodes", self.episodes, "a positive number of episodes")

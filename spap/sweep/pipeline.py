@@ -13,6 +13,7 @@ from spap.planners.base import build_planner
 from spap.config.schema import SweepConfig
 from spap.manifest import build_manifest, utc_now
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, format_summary, summarise, write_json
+from spap.sweep.chunks import ChunkStore
 from spap.sweep.runner import episodes_to_record, record_episodes, run_sweep
 
 
@@ -29,14 +30,27 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     started, clock = utc_now(), time.perf_counter()
-    episodes = run_sweep(config, simulator=simulator)
+    resolved = OmegaConf.to_container(cfg, resolve=True)
+    store = ChunkStore(run_dir)
+    done = store.open(resolved, config.resume)
+    if done:
+        print(f"resuming: {len(done)} of {config.episodes} episodes already done in {store.directory}", file=sys.stderr)
+    try:
+        episodes = run_sweep(config, simulator=simulator, store=store, done=done)
+    except KeyboardInterrupt:
+        saved = sum(1 for _ in store.files())
+        print(f"\ninterrupted: {saved} finished chunk(s) are saved in {store.directory}; finish the run with\n"
+              f"  python -m pipelines.sweep {' '.join(overrides or [])} resume=true hydra.run.dir={run_dir}",
+              file=sys.stderr)
+        sys.exit(130)
     recorded = episodes_to_record(config, episodes)
     if recorded:
         record_episodes(config, recorded, run_dir / "recordings", episodes, simulator)
     summary = summarise(episodes)
     atomic_write_parquet(run_dir / "episodes.parquet", episodes)
     atomic_write_text(run_dir / "summary.csv", summary.to_csv(index=False))
-    manifest = build_manifest("sweep", OmegaConf.to_container(cfg, resolve=True), overrides or [], started,
+    store.remove()
+    manifest = build_manifest("sweep", resolved, overrides or [], started,
                               time.perf_counter() - clock, n_jobs=config.n_jobs, episodes=config.episodes,
                               simulator=simulator, recorded_episodes=recorded)
     write_json(run_dir / "manifest.json", manifest)

@@ -11,35 +11,48 @@ from joblib import Parallel, delayed
 from tqdm import tqdm
 
 from spap.config.schema import SweepConfig
+from spap.sweep.chunks import ChunkStore
 from spap.sweep.tasks import ChunkJob, run_chunk
 
 
-def chunk_jobs(config: SweepConfig, simulator: str = "sumo") -> list[ChunkJob]:
-    """Split episode ids 0..episodes-1 into consecutive chunks of ``backend.chunk_episodes``."""
+def chunk_jobs(config: SweepConfig, simulator: str = "sumo", ids: list[int] | None = None) -> list[ChunkJob]:
+    """Split episode ids (default 0..episodes-1) into consecutive chunks of ``backend.chunk_episodes``."""
     size = config.backend.chunk_episodes
-    ids = range(config.episodes)
+    ids = list(range(config.episodes)) if ids is None else ids
     return [ChunkJob(episodes=tuple(ids[i:i + size]), seed=config.seed, scenario=config.scenario,
                      planner=config.planner, prediction=config.prediction,
                      aggressiveness=config.aggressiveness, simulator=simulator)
-            for i in range(0, config.episodes, size)]
+            for i in range(0, len(ids), size)]
 
 
-def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | None = None) -> pd.DataFrame:
-    """All episodes of ``config`` with loky workers; rows sorted by episode."""
-    jobs = chunk_jobs(config, simulator)
+def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | None = None,
+              store: ChunkStore | None = None, done: set[int] | None = None) -> pd.DataFrame:
+    """All episodes of ``config`` with loky workers; rows sorted by episode.
+
+    With ``store``, each finished chunk is written there as it arrives and the episodes in ``done``
+    (already in the store) are not run again; the result is then read back from the store.
+    """
+    done = done or set()
+    todo = [k for k in range(config.episodes) if k not in done]
+    jobs = chunk_jobs(config, simulator, todo)
     show = config.progress if progress is None else progress
-    bar = tqdm(total=config.episodes, desc=config.planner.display_name, unit="ep", file=sys.stderr,
-               disable=not show, dynamic_ncols=True)
+    bar = tqdm(total=config.episodes, initial=len(done), desc=config.planner.display_name, unit="ep",
+               file=sys.stderr, disable=not show, dynamic_ncols=True)
     rows: list[dict] = []
     # The backend is always named: inside another pool's worker joblib would otherwise use threads,
     # and libsumo is one simulation per process.
     parallel = Parallel(n_jobs=config.n_jobs, backend="loky", return_as="generator_unordered")
     try:
         for chunk_rows in parallel(delayed(run_chunk)(job) for job in jobs):
-            rows.extend(chunk_rows)
+            if store is not None:
+                store.write(chunk_rows)
+            else:
+                rows.extend(chunk_rows)
             bar.update(len(chunk_rows))
     finally:
         bar.close()
+    if store is not None:
+        return store.read_all()
     return pd.DataFrame(rows).sort_values("episode", kind="stable").reset_index(drop=True)
 
 
