@@ -4,3 +4,4 @@ defaults:
 
 name: loky
 chunk_episodes: 25   # [episodes] ours: per task; amortises task overhead and keeps the progress bar moving
+address: null        # unused by loky (dask only)

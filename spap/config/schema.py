@@ -210,17 +210,24 @@ class IdmPlannerConfig(PlannerConfig):
 # ---------------------------------------------------------------------------- backend
 class BackendKind(str, Enum):
     loky = "loky"
+    dask = "dask"
 
 
 @dataclass
 class BackendConfig:
-    """Where episodes run: joblib's loky worker processes."""
+    """Where episodes run: joblib's loky worker processes, or a dask.distributed cluster."""
 
     name: BackendKind = BackendKind.loky
     chunk_episodes: int = 25  # [episodes] per task; ours: amortises task overhead, keeps the bar moving
+    address: Optional[str] = None  # dask only: tcp://HOST:PORT of a running scheduler; null = a LocalCluster
 
     def __post_init__(self) -> None:
         _require(self.chunk_episodes >= 1, "backend.chunk_episodes", self.chunk_episodes, ">= 1")
+        if self.address is not None:
+            _require(BackendKind(self.name) is BackendKind.dask, "backend.address", self.address,
+                     "no address with backend=loky (use backend=dask)")
+            _require(str(self.address).startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")),
+                     "backend.address", self.address, "a scheduler address such as tcp://HOST:8786")
 
 
 # ------------------------------------------------------------------------------ sweep

@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 from joblib import Parallel, delayed
 from tqdm import tqdm
 
-from spap.config.schema import SweepConfig
+from spap.config.schema import BackendKind, SweepConfig
+from spap.errors import UserError
 from spap.sweep.chunks import ChunkStore
 from spap.sweep.tasks import ChunkJob, run_chunk
 
@@ -25,6 +29,46 @@ def chunk_jobs(config: SweepConfig, simulator: str = "sumo", ids: list[int] | No
             for i in range(0, len(ids), size)]
 
 
+RunJobs = Callable[[list[ChunkJob]], Iterator[list[dict[str, Any]]]]
+
+
+@contextmanager
+def executor(config: SweepConfig) -> Iterator[RunJobs]:
+    """Connect to the configured backend; yields a function giving each job's rows as it finishes.
+
+    loky: ``n_jobs`` processes on this machine. dask: the cluster at ``backend.address``, or a
+    LocalCluster on 127.0.0.1 of ``n_jobs`` one-thread worker processes (libsumo is one
+    simulation per process). Connection errors are user errors, raised before any work starts.
+    """
+    if BackendKind(config.backend.name) is not BackendKind.dask:
+        # The backend is always named: inside another pool's worker joblib would otherwise use threads.
+        parallel = Parallel(n_jobs=config.n_jobs, backend="loky", return_as="generator_unordered")
+        yield lambda jobs: iter(parallel(delayed(run_chunk)(job) for job in jobs)) if jobs else iter(())
+        return
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise UserError("backend=dask is not allowed: dask.distributed is not installed "
+                        "(pip install -e '.[dask]')") from None
+    cluster = None
+    if config.backend.address is None:
+        cluster = LocalCluster(n_workers=config.n_jobs, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(config.backend.address, timeout=10)
+        except OSError as exc:
+            raise UserError(f"backend.address={config.backend.address!r} is not allowed: no dask scheduler "
+                            f"answers there ({exc})") from None
+    try:
+        yield lambda jobs: (future.result() for future in as_completed(client.map(run_chunk, jobs, pure=False)))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
 def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | None = None,
               store: ChunkStore | None = None, done: set[int] | None = None) -> pd.DataFrame:
     """All episodes of ``config`` with loky workers; rows sorted by episode.
@@ -36,21 +80,19 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
     todo = [k for k in range(config.episodes) if k not in done]
     jobs = chunk_jobs(config, simulator, todo)
     show = config.progress if progress is None else progress
-    bar = tqdm(total=config.episodes, initial=len(done), desc=config.planner.display_name, unit="ep",
-               file=sys.stderr, disable=not show, dynamic_ncols=True)
     rows: list[dict] = []
-    # The backend is always named: inside another pool's worker joblib would otherwise use threads,
-    # and libsumo is one simulation per process.
-    parallel = Parallel(n_jobs=config.n_jobs, backend="loky", return_as="generator_unordered")
-    try:
-        for chunk_rows in parallel(delayed(run_chunk)(job) for job in jobs):
-            if store is not None:
-                store.write(chunk_rows)
-            else:
-                rows.extend(chunk_rows)
-            bar.update(len(chunk_rows))
-    finally:
-        bar.close()
+    with executor(config) as run_jobs:
+        bar = tqdm(total=config.episodes, initial=len(done), desc=config.planner.display_name, unit="ep",
+                   file=sys.stderr, disable=not show, dynamic_ncols=True)
+        try:
+            for chunk_rows in run_jobs(jobs):
+                if store is not None:
+                    store.write(chunk_rows)
+                else:
+                    rows.extend(chunk_rows)
+                bar.update(len(chunk_rows))
+        finally:
+            bar.close()
     if store is not None:
         return store.read_all()
     return pd.DataFrame(rows).sort_values("episode", kind="stable").reset_index(drop=True)

@@ -1,0 +1,7 @@
+# dask.distributed: a LocalCluster on 127.0.0.1 (n_jobs workers, one thread each), or an existing cluster.
+defaults:
+  - backend_schema
+
+name: dask
+chunk_episodes: 25   # [episodes] ours: per task; amortises task overhead and keeps the progress bar moving
+address: null        # tcp://HOST:PORT of a running `dask scheduler`; null starts a LocalCluster on this machine
