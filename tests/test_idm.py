@@ -65,7 +65,7 @@ def test_accel_is_within_bounds_and_speed_within_limit(v: float, gap: float, lea
     accel = planner.plan(_state(ego_v=v, s_d=100.0 + gap + scenario.vehicle_length_m, s_v=leader_v))
     assert scenario.ego_accel_min_mps2 <= accel <= scenario.ego_accel_max_mps2
     next_v = v + bounded_accel(v, accel, scenario.step_s, scenario.speed_limit_mps) * scenario.step_s
-    assert 0.0 <= next_v <= scenario.speed_limit_mps + 1e-9
+    assert -1e-9 <= next_v <= scenario.speed_limit_mps + 1e-9  # rounding only
 
 
 def test_closer_leader_means_harder_braking(scenario) -> None:  # type: ignore[no-untyped-def]

@@ -62,15 +62,18 @@ class ChunkStore:
             done.update(pd.read_parquet(path, columns=["episode"])["episode"].tolist())
         return done
 
-    def write(self, rows: list[dict[str, Any]]) -> None:
-        """One finished chunk, atomically."""
-        episodes = sorted(row["episode"] for row in rows)
-        atomic_write_parquet(self.directory / f"episodes_{episodes[0]:07d}_{episodes[-1]:07d}.parquet",
-                             pd.DataFrame(rows))
+    def write(self, rows: list[dict[str, Any]], failures: list[dict[str, Any]] = ()) -> None:
+        """One finished chunk's rows (and its failed episodes, which a resume runs again), atomically."""
+        if rows:
+            episodes = sorted(row["episode"] for row in rows)
+            atomic_write_parquet(self.directory / f"episodes_{episodes[0]:07d}_{episodes[-1]:07d}.parquet",
+                                 pd.DataFrame(rows))
 
     def read_all(self) -> pd.DataFrame:
         """Every chunk's rows, sorted by episode."""
         frames = [pd.read_parquet(path) for path in self.files()]
+        if not frames:
+            return pd.DataFrame(columns=["episode"])
         return pd.concat(frames, ignore_index=True).sort_values("episode", kind="stable").reset_index(drop=True)
 
     def remove(self) -> None:

@@ -6,6 +6,8 @@ import sys
 import time
 from pathlib import Path
 
+import pandas as pd
+
 from omegaconf import DictConfig, OmegaConf
 
 from spap.cli import to_schema
@@ -35,8 +37,9 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
     done = store.open(resolved, config.resume)
     if done:
         print(f"resuming: {len(done)} of {config.episodes} episodes already done in {store.directory}", file=sys.stderr)
+    failures: list[dict] = []
     try:
-        episodes = run_sweep(config, simulator=simulator, store=store, done=done)
+        episodes = run_sweep(config, simulator=simulator, store=store, done=done, failures=failures)
     except KeyboardInterrupt:
         saved = sum(1 for _ in store.files())
         print(f"\ninterrupted: {saved} finished chunk(s) are saved in {store.directory}; finish the run with\n"
@@ -47,14 +50,21 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
     if recorded:
         record_episodes(config, recorded, run_dir / "recordings", episodes, simulator)
     summary = summarise(episodes)
+    summary["failed_episodes"] = len(failures)
     atomic_write_parquet(run_dir / "episodes.parquet", episodes)
     atomic_write_text(run_dir / "summary.csv", summary.to_csv(index=False))
+    if failures:
+        atomic_write_text(run_dir / "failures.csv", pd.DataFrame(failures).to_csv(index=False))
     store.remove()
     manifest = build_manifest("sweep", resolved, overrides or [], started,
                               time.perf_counter() - clock, n_jobs=config.n_jobs, episodes=config.episodes,
-                              simulator=simulator, recorded_episodes=recorded)
+                              simulator=simulator, recorded_episodes=recorded,
+                              failed_episodes=[f["episode"] for f in failures])
     write_json(run_dir / "manifest.json", manifest)
     print(format_summary(summary))
+    if failures:
+        print(f"{len(failures)} episode(s) failed twice and are left out: see {run_dir / 'failures.csv'}",
+              file=sys.stderr)
     if recorded:
         print(f"{len(recorded)} recording(s) in {run_dir / 'recordings'}; open one with: rerun FILE.rrd", file=sys.stderr)
     print(f"results in {run_dir}", file=sys.stderr)

@@ -14,7 +14,7 @@ from joblib import Parallel, delayed
 from tqdm import tqdm
 
 from spap.config.schema import BackendKind, SweepConfig
-from spap.errors import UserError
+from spap.errors import SimulationError, UserError
 from spap.sweep.chunks import ChunkStore
 from spap.sweep.tasks import ChunkJob, run_chunk
 
@@ -69,30 +69,54 @@ def executor(config: SweepConfig) -> Iterator[RunJobs]:
             cluster.close()
 
 
+WORKER_DEATH_RETRIES = 2  # times the unfinished chunks are re-run after a worker process died
+
+
 def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | None = None,
-              store: ChunkStore | None = None, done: set[int] | None = None) -> pd.DataFrame:
-    """All episodes of ``config`` with loky workers; rows sorted by episode.
+              store: ChunkStore | None = None, done: set[int] | None = None,
+              failures: list[dict[str, Any]] | None = None) -> pd.DataFrame:
+    """All episodes of ``config`` on the configured backend; rows sorted by episode.
 
     With ``store``, each finished chunk is written there as it arrives and the episodes in ``done``
-    (already in the store) are not run again; the result is then read back from the store.
+    (already in the store) are not run again; the result is then read back from the store. Episodes
+    that failed twice are left out and appended to ``failures``. If a worker process dies, the
+    chunks not yet finished are run again on fresh workers.
     """
-    done = done or set()
-    todo = [k for k in range(config.episodes) if k not in done]
-    jobs = chunk_jobs(config, simulator, todo)
+    from joblib.externals.loky.process_executor import TerminatedWorkerError
+
+    finished = set(done or set())
     show = config.progress if progress is None else progress
     rows: list[dict] = []
-    with executor(config) as run_jobs:
-        bar = tqdm(total=config.episodes, initial=len(done), desc=config.planner.display_name, unit="ep",
-                   file=sys.stderr, disable=not show, dynamic_ncols=True)
-        try:
-            for chunk_rows in run_jobs(jobs):
-                if store is not None:
-                    store.write(chunk_rows)
-                else:
-                    rows.extend(chunk_rows)
-                bar.update(len(chunk_rows))
-        finally:
+    failed: list[dict[str, Any]] = []
+    bar = None
+    try:
+        for attempt in range(WORKER_DEATH_RETRIES + 1):
+            jobs = chunk_jobs(config, simulator, [k for k in range(config.episodes) if k not in finished])
+            try:
+                with executor(config) as run_jobs:  # connect first: a bad backend fails before the bar shows
+                    if bar is None:
+                        bar = tqdm(total=config.episodes, initial=len(finished), desc=config.planner.display_name,
+                                   unit="ep", file=sys.stderr, disable=not show, dynamic_ncols=True)
+                    for chunk_rows in run_jobs(jobs):
+                        good = [row for row in chunk_rows if "failed" not in row]
+                        bad = [row for row in chunk_rows if "failed" in row]
+                        if store is not None:
+                            store.write(good, bad)
+                        rows.extend(good if store is None else [])
+                        failed.extend(bad)
+                        finished.update(row["episode"] for row in chunk_rows)
+                        bar.update(len(chunk_rows))
+                break
+            except TerminatedWorkerError as exc:
+                if attempt == WORKER_DEATH_RETRIES:
+                    raise SimulationError(f"worker processes died {attempt + 1} times: {exc}") from None
+                print(f"\na worker process died; running the {config.episodes - len(finished)} unfinished "
+                      "episodes again on fresh workers", file=sys.stderr)
+    finally:
+        if bar is not None:
             bar.close()
+    if failures is not None:
+        failures.extend(sorted(failed, key=lambda row: row["episode"]))
     if store is not None:
         return store.read_all()
     return pd.DataFrame(rows).sort_values("episode", kind="stable").reset_index(drop=True)

@@ -51,22 +51,45 @@ def recording_path(directory: Path, planner_name: str, episode: int) -> Path:
 
 
 def run_chunk(job: ChunkJob, record_dir: Path | None = None) -> list[dict[str, Any]]:
-    """Metrics rows of every episode of ``job``, in episode order; with ``record_dir``, each is recorded."""
-    simulator = worker_simulator(job.simulator, job.scenario, job.seed)
+    """Metrics rows of every episode of ``job``, in episode order; with ``record_dir``, each is recorded.
+
+    An episode that raises is retried once (with a fresh simulator if the simulator failed); if it fails
+    again its row is a failure, ``{"episode", "planner", "failed": <message>}``, and the chunk goes on.
+    """
     planner = build_planner(job.planner, job.scenario)
     rows = []
     for episode in job.episodes:
-        spec = sample_episode(job.seed, episode, job.scenario, job.aggressiveness)
-        try:
-            context = make_context(spec, planner, job.scenario, job.prediction, job.aggressiveness)
-            if record_dir is None:
-                rows.append(run_episode(spec, planner, simulator, job.scenario, context).metrics)
-                continue
-            path = recording_path(record_dir, job.planner.name, episode)
-            with EpisodeRecorder(path, spec, job.planner.display_name, job.scenario) as recorder:
-                rows.append(run_episode(spec, planner, simulator, job.scenario, context, on_step=recorder.on_step).metrics)
-        except SimulationError as exc:
-            raise SimulationError(f"episode {episode}: {exc}") from None
-        except Exception as exc:  # keep the message; libsumo's own exceptions do not pickle
-            raise SimulationError(f"episode {episode}: {type(exc).__name__}: {exc}") from None
+        for attempt in (1, 2):
+            try:
+                rows.append(_run_one(job, planner, episode, record_dir))
+                break
+            except Exception as exc:  # keep the message; libsumo's own exceptions do not pickle
+                message = f"{type(exc).__name__}: {exc}"
+                if isinstance(exc, SimulationError):
+                    _restart_simulator()
+                if attempt == 2:
+                    rows.append({"episode": episode, "planner": job.planner.display_name,
+                                 "failed": f"failed twice, last: {message}"})
     return rows
+
+
+def _run_one(job: ChunkJob, planner: Any, episode: int, record_dir: Path | None) -> dict[str, Any]:
+    simulator = worker_simulator(job.simulator, job.scenario, job.seed)
+    spec = sample_episode(job.seed, episode, job.scenario, job.aggressiveness)
+    context = make_context(spec, planner, job.scenario, job.prediction, job.aggressiveness)
+    if record_dir is None:
+        return run_episode(spec, planner, simulator, job.scenario, context).metrics
+    path = recording_path(record_dir, job.planner.name, episode)
+    with EpisodeRecorder(path, spec, job.planner.display_name, job.scenario) as recorder:
+        return run_episode(spec, planner, simulator, job.scenario, context, on_step=recorder.on_step).metrics
+
+
+def _restart_simulator() -> None:
+    """Drop this process's simulator; the next episode starts a fresh one."""
+    global _SIMULATOR, _SIMULATOR_KEY
+    if _SIMULATOR is not None:
+        try:
+            _SIMULATOR.close()
+        except Exception:  # a broken simulation may fail to close; it is replaced either way
+            pass
+    _SIMULATOR, _SIMULATOR_KEY = None, None

@@ -1,0 +1,48 @@
+"""An episode that fails is retried once, then recorded in failures.csv; a dead worker is replaced."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from tests.conftest import ROOT, run_cli
+
+pytestmark = pytest.mark.sumo
+FAULTY = ["planner=idm1", "planner._target_=tests.faulty.FaultyPlanner", "episodes=12", "n_jobs=2",
+          "backend.chunk_episodes=2", "record=none", "progress=false"]
+
+
+def test_failing_episode_is_retried_then_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    result = run_cli("pipelines.sweep", *FAULTY, f"hydra.run.dir={out}")
+    assert result.returncode == 0, result.stderr
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    assert sorted(episodes["episode"]) == [k for k in range(12) if k != 3]  # 5 failed once, then succeeded
+    failures = pd.read_csv(out / "failures.csv")
+    assert failures["episode"].tolist() == [3]
+    assert "injected fault: episode 3 always fails" in failures.loc[0, "failed"]
+    assert pd.read_csv(out / "summary.csv").loc[0, "failed_episodes"] == 1
+    assert "1 episode(s) failed twice" in result.stderr
+
+
+def test_a_worker_that_dies_is_replaced_and_the_sweep_completes(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    os.environ["SPAP_TEST_KILL_MARKER"] = str(tmp_path)
+    try:
+        result = run_cli("pipelines.sweep", *FAULTY, f"hydra.run.dir={out}")
+    finally:
+        del os.environ["SPAP_TEST_KILL_MARKER"]
+    assert (tmp_path / "killed").exists(), "the injected worker death did not happen"
+    assert result.returncode == 0, result.stderr
+    assert "a worker process died" in result.stderr
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    assert sorted(episodes["episode"]) == [k for k in range(12) if k != 3]
+    clean = tmp_path / "clean"
+    assert run_cli("pipelines.sweep", "planner=idm1", "episodes=12", "record=none", "progress=false",
+                   f"hydra.run.dir={clean}", cwd=ROOT).returncode == 0
+    reference = pd.read_parquet(clean / "episodes.parquet").set_index("episode").drop(index=3)
+    got = episodes.set_index("episode")
+    pd.testing.assert_frame_equal(got[["route", "safe", "average_speed"]], reference[["route", "safe", "average_speed"]])
