@@ -70,3 +70,21 @@ def test_resume_with_different_settings_is_refused(tmp_path: Path) -> None:
     assert result.returncode == EXIT_USER_ERROR
     assert result.stderr.strip().splitlines() == [result.stderr.strip()] and "seed" in result.stderr
     assert not (run_dir / "episodes.parquet").exists()
+
+
+def test_ctrl_c_stops_cleanly_and_says_how_to_resume(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    process = subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *ARGS, f"hydra.run.dir={run_dir}"], cwd=ROOT,
+                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not list((run_dir / "chunks").glob("episodes_*.parquet")):
+        assert process.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C sends to the terminal's process group
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr.decode()
+    text = stderr.decode()
+    assert "interrupted:" in text and "resume=true" in text and f"hydra.run.dir={run_dir}" in text
+    assert "Traceback" not in text
+    assert not (run_dir / "episodes.parquet").exists() and list((run_dir / "chunks").glob("episodes_*.parquet"))
