@@ -42,13 +42,12 @@ def is_unsafe(state: State, min_gap_m: float) -> bool:
 def make_context(spec: EpisodeSpec, planner: Planner, scenario: ScenarioConfig, prediction: PredictionConfig,
                  aggressiveness: AggressivenessConfig) -> EpisodeContext:
     """What ``planner`` is told about episode ``spec`` before step 0."""
+    told = spec.q_a if planner.requires_aggressiveness else None
     built = None
     if planner.requires_prediction:
         from spap.prediction.model import build_prediction
 
-        built = build_prediction(spec, scenario, prediction, aggressiveness,
-                                 told_q_a=spec.q_a if planner.requires_aggressiveness else None)
-    told = spec.q_a if planner.requires_aggressiveness else None
+        built = build_prediction(spec, scenario, prediction, aggressiveness, told_q_a=told)
     return EpisodeContext(seed=spec.seed, episode=spec.episode, prediction=built, told_q_a=told)
 
 

@@ -28,7 +28,7 @@ import numpy as np
 from spap.config.schema import ScenarioConfig
 from spap.lanes import EGO_LANE, RAMP_LANE
 from spap.planners.base import Planner
-from spap.planners.rollout import s_trajectory
+from spap.planners.rollout import plan_path, s_trajectory
 from spap.scenario.spec import EpisodeSpec
 from spap.sim.network import diverge_position_m, road_length_m
 from spap.sim.state import State
@@ -84,6 +84,7 @@ class EpisodeRecorder:
         self.rec.save(str(self.path), default_blueprint=blueprint())
         self._previous: State | None = None
         self._feasible: np.ndarray | None = None
+        self._decided: int | None = None  # the route once it is the only feasible one
         self._log_static(planner_name)
 
     def _log_static(self, planner_name: str) -> None:
@@ -143,8 +144,10 @@ class EpisodeRecorder:
         self._feasible = adapted.feasible
         evaluation = diagnostics.get("evaluation")
         window = diagnostics.get("window", getattr(evaluation, "window", None))
+        s_d = None
         if window is not None:
-            self._log_union(state, window)
+            s_d, _ = s_trajectory(state.s_d, state.s_v, self.scenario, window.steps)
+            self._log_union(window, s_d)
         if evaluation is not None and "index" in diagnostics:
             chosen = diagnostics["index"]
             rec.log("gap/worst_case", rr.Scalars(float(min(evaluation.min_gap_m[chosen], 100.0))))
@@ -154,35 +157,32 @@ class EpisodeRecorder:
                                                       colors=colors, radii=radii))
         plan = diagnostics.get("plan")
         if plan is not None:
-            self._log_plan(state, plan.accels_mps2)
-            self.rec.log("gap/worst_case", rr.Scalars(diagnostics["min_gap_m"]))
+            path = plan_path(state.ego_d, state.ego_v, plan.accels_mps2, self.scenario.step_s)
+            self.rec.log("road/plan", rr.LineStrips2D(
+                [np.column_stack([path, np.full_like(path, lane_y_m(EGO_LANE) + 0.3 * LANE_DRAW_M)])],
+                colors=[EGO_COLOR], radii=0.15))
+            gap = 100.0  # the chosen plan's smallest gap over the conflict window (paper's cap if none)
+            if not window.empty:
+                first, last = window.horizon_steps()
+                gap = min(float(np.abs(s_d[first:last + 1] - path[first - 1:last]).min()), gap)
+            self.rec.log("gap/worst_case", rr.Scalars(gap))
             plans = diagnostics["plans"]  # MPC's feasible branches, best (chosen) first
             self.rec.log("planner/candidates", rr.Points2D(
                 [[p.accels_mps2[0], -p.cost] for p in plans], colors=[SAFE_COLOR] * len(plans),
                 radii=[0.12] + [0.05] * (len(plans) - 1), labels=[p.branch for p in plans]))
 
-    def _log_union(self, state: State, window: Any) -> None:
+    def _log_union(self, window: Any, s_d: np.ndarray) -> None:
         """S's possible positions while it may be in the ego's lane (the union set), as one strip."""
         rr = self.rr
         if window.empty:
             self.rec.log("road/union", rr.Clear(recursive=False))
             return
-        s_d, _ = s_trajectory(state.s_d, state.s_v, self.scenario, window.steps)
-        stop = min(window.stop, window.steps + 1)
-        span = s_d[min(window.start, window.steps):stop] if window.start <= window.steps else s_d[-1:]
+        first, last = window.horizon_steps()
+        span = s_d[first:last + 1]
         y = lane_y_m(EGO_LANE)
         self.rec.log("road/union", rr.LineStrips2D([[[float(span[0]) - self.scenario.vehicle_length_m, y],
                                                      [float(span[-1]), y]]], radii=0.45 * LANE_DRAW_M, colors=[UNION_COLOR],
                                                    labels=["S may be here"]))
-
-    def _log_plan(self, state: State, accels: np.ndarray) -> None:
-        dt = self.scenario.step_s
-        speeds = state.ego_v + dt * np.cumsum(accels)
-        previous = np.concatenate([[state.ego_v], speeds[:-1]])
-        path = state.ego_d + np.cumsum(0.5 * (previous + speeds) * dt)
-        y = lane_y_m(EGO_LANE) + 0.3 * LANE_DRAW_M
-        self.rec.log("road/plan", self.rr.LineStrips2D([np.column_stack([path, np.full_like(path, y)])],
-                                                       colors=[EGO_COLOR], radii=0.15))
 
     def _log_events(self, state: State, planner: Planner) -> None:
         rr, rec, before = self.rr, self.rec, self._previous
@@ -192,10 +192,10 @@ class EpisodeRecorder:
                            else f"S changes lane {before.s_lane} -> {state.s_lane} at {before.s_d:.1f} m"))
         if state.ego_lane == state.s_lane and abs(state.gap_m) < self.scenario.min_gap_m:
             events.append(("ERROR", f"unsafe: |d_E - d_S| = {abs(state.gap_m):.2f} m < d_m"))
-        if self._feasible is not None and self._feasible.sum() == 1 and getattr(self, "_decided", None) is None:
+        if self._feasible is not None and self._feasible.sum() == 1 and self._decided is None:
             self._decided = int(np.flatnonzero(self._feasible)[0]) + 1
             events.append(("INFO", f"route decided: only route {self._decided} is still possible"))
-        if planner.diagnostics.get("fallback") and np.isfinite(state.step):
+        if planner.diagnostics.get("fallback"):
             events.append(("WARN", "planner fallback: no action judged safe"))
         for level, text in events:
             rec.log("events", rr.TextLog(text, level=level))

@@ -141,8 +141,7 @@ class EgoQp:
         if window.empty:
             return lower, upper
         gap = cfg.safety_threshold_m + cfg.margin_m
-        first = min(window.start, h)  # a window starting past the horizon is held at its last step
-        last = h if window.beyond_horizon else window.stop - 1
+        first, last = window.horizon_steps()
         steps = np.arange(first - 1, last)  # 0-based indices of the constrained steps
         if branch == "behind":
             upper[position + steps] = s_rel_m[steps] - gap
@@ -215,8 +214,7 @@ class MpcPlanner(Planner):
         plans = self.qp.solve(state, s_d, s_v, window, self._last_accel)
         if plans:
             best = plans[0]
-            self._last = {"adapted": adapted, "window": window, "plan": best, "plans": plans, "fallback": False,
-                          "min_gap_m": self._plan_min_gap(state, best, s_d, window)}
+            self._last = {"adapted": adapted, "window": window, "plan": best, "plans": plans, "fallback": False}
             self._last_accel = float(best.accels_mps2[0])
             return self._last_accel
         self.fallback_steps += 1
@@ -226,17 +224,6 @@ class MpcPlanner(Planner):
         self._last = {"adapted": adapted, "window": window, "plan": None, "fallback": True, "evaluation": evaluation}
         self._last_accel = float(evaluation.actions[index])
         return self._last_accel
-
-    def _plan_min_gap(self, state: State, plan: Plan, s_d: np.ndarray, window: ConflictWindow) -> float:
-        """[m] smallest |d_S - d_E| of ``plan`` over the conflict window inside the horizon (100 if none)."""
-        if window.empty:
-            return 100.0
-        speeds = state.ego_v + self.scenario.step_s * np.cumsum(plan.accels_mps2)
-        previous = np.concatenate([[state.ego_v], speeds[:-1]])
-        ego_d = state.ego_d + np.cumsum(0.5 * (previous + speeds) * self.scenario.step_s)
-        first, last = min(window.start, self.steps), self.steps if window.beyond_horizon else window.stop - 1
-        gaps = np.abs(s_d[first:last + 1] - ego_d[first - 1:last])
-        return float(min(gaps.min(), 100.0)) if gaps.size else 100.0
 
     @property
     def diagnostics(self) -> dict[str, Any]:

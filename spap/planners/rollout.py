@@ -95,6 +95,13 @@ def ego_rollouts(v0_mps: float, actions: np.ndarray, followups: np.ndarray, scen
     return EgoRolloutModel(actions, followups, scenario, steps)(v0_mps)
 
 
+def plan_path(d0_m: float, v0_mps: float, accels_mps2: np.ndarray, step_s: float) -> np.ndarray:
+    """(H,) positions [m] at tau = 1..H of a plan of step accelerations (ballistic update)."""
+    speeds = v0_mps + step_s * np.cumsum(accels_mps2)
+    previous = np.concatenate([[v0_mps], speeds[:-1]])
+    return d0_m + np.cumsum(0.5 * (previous + speeds) * step_s)
+
+
 def entry_steps(s_positions_m: np.ndarray, entry_points_m: np.ndarray) -> np.ndarray:
     """First horizon step tau >= 1 with S in the ego's lane for each entry point d_lc^2 (H+1 = beyond)."""
     return 1 + np.searchsorted(s_positions_m, entry_points_m, side="left")
@@ -130,6 +137,11 @@ class ConflictWindow:
     @property
     def empty(self) -> bool:
         return self.start >= self.stop and not self.beyond_horizon
+
+    def horizon_steps(self) -> tuple[int, int]:
+        """(first, last), 1-based and inclusive: the window's steps inside the horizon. A window that
+        starts past the horizon is judged at the horizon's last step."""
+        return min(self.start, self.steps), self.steps if self.beyond_horizon else self.stop - 1
 
 
 def union_window(adapted: AdaptedPrediction, s_positions_m: np.ndarray, diverge_m: float) -> ConflictWindow:

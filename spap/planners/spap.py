@@ -122,12 +122,10 @@ class SafetyEvaluator:
 
     def _window_min_gap(self, abs_gap: np.ndarray, window: ConflictWindow) -> np.ndarray:
         """(A, F) smallest |gap| over the window's steps inside the horizon (cap if none)."""
-        lo, hi = window.start - 1, min(window.stop, self.steps + 1) - 1
         if window.empty:
             return np.full(abs_gap.shape[1:], NO_CONFLICT_GAP_M)
-        if lo >= hi:  # conflict only beyond the horizon: judged at its end
-            return np.minimum(abs_gap[-1], NO_CONFLICT_GAP_M)
-        return np.minimum(abs_gap[lo:hi].min(axis=0), NO_CONFLICT_GAP_M)
+        first, last = window.horizon_steps()
+        return np.minimum(abs_gap[first - 1:last].min(axis=0), NO_CONFLICT_GAP_M)
 
     def _expected_reward(self, adapted: AdaptedPrediction, ego: EgoRollouts, bad_step: np.ndarray,
                          s_d: np.ndarray, entry_points_m: np.ndarray, diverge_m: float) -> np.ndarray:

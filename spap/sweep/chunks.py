@@ -62,8 +62,8 @@ class ChunkStore:
             done.update(pd.read_parquet(path, columns=["episode"])["episode"].tolist())
         return done
 
-    def write(self, rows: list[dict[str, Any]], failures: list[dict[str, Any]] = ()) -> None:
-        """One finished chunk's rows (and its failed episodes, which a resume runs again), atomically."""
+    def write(self, rows: list[dict[str, Any]]) -> None:
+        """One finished chunk's rows, atomically (its failed episodes are not stored: a resume runs them again)."""
         if rows:
             episodes = sorted(row["episode"] for row in rows)
             atomic_write_parquet(self.directory / f"episodes_{episodes[0]:07d}_{episodes[-1]:07d}.parquet",

@@ -101,8 +101,9 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
                         good = [row for row in chunk_rows if "failed" not in row]
                         bad = [row for row in chunk_rows if "failed" in row]
                         if store is not None:
-                            store.write(good, bad)
-                        rows.extend(good if store is None else [])
+                            store.write(good)
+                        else:
+                            rows.extend(good)
                         failed.extend(bad)
                         finished.update(row["episode"] for row in chunk_rows)
                         bar.update(len(chunk_rows))
