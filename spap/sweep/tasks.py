@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import multiprocessing
+import signal
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -56,6 +58,7 @@ def run_chunk(job: ChunkJob, record_dir: Path | None = None) -> list[dict[str, A
     An episode that raises is retried once (with a fresh simulator if the simulator failed); if it fails
     again its row is a failure, ``{"episode", "planner", "failed": <message>}``, and the chunk goes on.
     """
+    _leave_interrupts_to_the_main_process()
     planner = build_planner(job.planner, job.scenario)
     rows = []
     for episode in job.episodes:
@@ -82,6 +85,13 @@ def _run_one(job: ChunkJob, planner: Any, episode: int, record_dir: Path | None)
     path = recording_path(record_dir, job.planner.name, episode)
     with EpisodeRecorder(path, spec, job.planner.display_name, job.scenario) as recorder:
         return run_episode(spec, planner, simulator, job.scenario, context, on_step=recorder.on_step).metrics
+
+
+def _leave_interrupts_to_the_main_process() -> None:
+    """In a worker process, ignore Ctrl-C: the terminal sends it to every process of the group, and the
+    main process stops the workers itself (otherwise each idle worker prints a traceback)."""
+    if multiprocessing.parent_process() is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _restart_simulator() -> None:
