@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 import signal
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -90,7 +91,8 @@ def _run_one(job: ChunkJob, planner: Any, episode: int, record_dir: Path | None)
 def _leave_interrupts_to_the_main_process() -> None:
     """In a worker process, ignore Ctrl-C: the terminal sends it to every process of the group, and the
     main process stops the workers itself (otherwise each idle worker prints a traceback)."""
-    if multiprocessing.parent_process() is not None:
+    in_worker = multiprocessing.parent_process() is not None
+    if in_worker and threading.current_thread() is threading.main_thread():  # dask runs tasks in threads
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
