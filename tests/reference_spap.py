@@ -17,7 +17,7 @@ from spap.sim.dynamics import ballistic_step, bounded_accel
 from spap.sim.state import State
 
 
-def _s_path(state: State, scenario, steps: int):  # type: ignore[no-untyped-def]
+def s_path_by_steps(state: State, scenario, steps: int):  # type: ignore[no-untyped-def]
     d, v = [state.s_d], [state.s_v]
     for _ in range(steps):
         accel = bounded_accel(v[-1], s_accel_mps2(v[-1], scenario), scenario.step_s)
@@ -27,7 +27,7 @@ def _s_path(state: State, scenario, steps: int):  # type: ignore[no-untyped-def]
     return d, v
 
 
-def _ego_path(state: State, a: float, f: float, scenario, steps: int):  # type: ignore[no-untyped-def]
+def ego_path_by_steps(state: State, a: float, f: float, scenario, steps: int):  # type: ignore[no-untyped-def]
     d, v, out_d, out_v = state.ego_d, state.ego_v, [], []
     for k in range(steps):
         accel = bounded_accel(v, a if k == 0 else f, scenario.step_s, scenario.speed_limit_mps)
@@ -65,7 +65,7 @@ def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.nda
                        scenario, steps: int, threshold: float, diverge_m: float,
                        reward_steps: int):  # type: ignore[no-untyped-def]
     """(safe (A,), min_gap (A,), mean-speed reward (A,)) by brute force; Q sums v_E over ``reward_steps``."""
-    s_d, s_v = _s_path(state, scenario, steps)
+    s_d, s_v = s_path_by_steps(state, scenario, steps)
     routes = [r for r in (1, 2) if adapted.feasible[r]]  # array index 1 = route 2, 2 = route 3
 
     def union(t: int) -> bool:
@@ -78,7 +78,7 @@ def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.nda
 
     safe, min_gap, reward = [], [], []
     for a in actions:
-        plans = [(_ego_path(state, a, f, scenario, steps), f) for f in actions]
+        plans = [(ego_path_by_steps(state, a, f, scenario, steps), f) for f in actions]
         results = [_plan_ok(d, v, f, s_d, s_v, steps, threshold, scenario, union) for (d, v), f in plans]
         any_ok = any(ok for ok, _ in results)
         safe.append(any_ok)

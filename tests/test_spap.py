@@ -9,14 +9,14 @@ from hypothesis import strategies as st
 
 from spap.episode import make_context, run_episode
 from spap.planners.base import build_planner
-from spap.planners.rollout import action_grid
+from spap.planners.rollout import EgoRolloutModel, action_grid, s_trajectory
 from spap.planners.spap import SafetyEvaluator
 from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.spec import sample_episode
 from spap.sim.kinematic import KinematicSimulator
 from spap.sim.state import State
 from tests.conftest import typed
-from tests.reference_spap import reference_evaluate
+from tests.reference_spap import ego_path_by_steps, s_path_by_steps, reference_evaluate
 
 SCENARIO = typed(overrides=["scenario.ego_accel_max_mps2=2.0"]).scenario
 ACTIONS = action_grid(-6.0, 2.0, 2.0)  # 5 actions keep the reference's loops short
@@ -137,3 +137,21 @@ def test_conflict_only_past_the_horizon_reports_a_capped_min_gap() -> None:
                                        DIVERGE_M, REWARD_STEPS)
     assert got.min_gap_m.max() <= 100.0
     np.testing.assert_allclose(got.min_gap_m, min_gap, atol=1e-6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-50, 500), st.floats(0, 35), st.floats(0, 30))
+def test_compiled_rollouts_follow_the_step_by_step_dynamics(s_d: float, s_v: float, ego_v: float) -> None:
+    """S's path is bit-identical to stepping the simulator's dynamics; the ego's closed form matches them."""
+    state = State(step=0, ego_d=0.0, ego_v=ego_v, ego_lane=2, s_d=s_d, s_v=s_v, s_lane=1, s_indicating_right=False)
+    got_d, got_v = s_trajectory(s_d, s_v, SCENARIO, STEPS)
+    want_d, want_v = s_path_by_steps(state, SCENARIO, STEPS)
+    np.testing.assert_array_equal(got_d, want_d)
+    np.testing.assert_array_equal(got_v, want_v)
+    rollouts = EgoRolloutModel(ACTIONS, ACTIONS, SCENARIO, STEPS)(ego_v)
+    for i, a in enumerate(ACTIONS):
+        for j, f in enumerate(ACTIONS):
+            d, v = ego_path_by_steps(state, a, f, SCENARIO, STEPS)
+            np.testing.assert_allclose(rollouts.positions_m[:, i, j], d, atol=1e-9)
+            np.testing.assert_allclose(rollouts.speeds_mps[:, i, j], v, atol=1e-12)
+            assert rollouts.reward[i, j] == pytest.approx(sum(v), abs=1e-9)

@@ -16,9 +16,8 @@ import numpy as np
 
 from spap.config.schema import ScenarioConfig
 from spap.errors import ConfigError
+from spap.planners.kernels import ego_rollouts, s_path
 from spap.prediction.adapt import AdaptedPrediction
-from spap.scenario.surrounding import s_accel_mps2
-from spap.sim.dynamics import ballistic_step, bounded_accel
 
 
 def action_grid(a_min: float, a_max: float, step: float) -> np.ndarray:
@@ -32,15 +31,12 @@ def action_grid(a_min: float, a_max: float, step: float) -> np.ndarray:
 
 
 def s_trajectory(s_d_m: float, s_v_mps: float, scenario: ScenarioConfig, steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """(H+1,) positions [m] and speeds [m/s] of S under its speed keeping, tau = 0..H."""
-    d, v = [float(s_d_m)], [float(s_v_mps)]
-    dt = scenario.step_s
-    for _ in range(steps):
-        accel = bounded_accel(v[-1], s_accel_mps2(v[-1], scenario), dt)
-        nd, nv = ballistic_step(d[-1], v[-1], accel, dt)
-        d.append(nd)
-        v.append(nv)
-    return np.array(d), np.array(v)
+    """(H+1,) positions [m] and speeds [m/s] of S under its speed keeping, tau = 0..H.
+
+    Bit-identical to stepping ``s_accel_mps2`` / ``bounded_accel`` / ``ballistic_step`` (compiled loop).
+    """
+    return s_path(float(s_d_m), float(s_v_mps), scenario.s_speed_gain_per_s, scenario.desired_speed,
+                  scenario.s_accel_min_mps2, scenario.s_accel_max_mps2, scenario.step_s, steps)
 
 
 @dataclass(frozen=True)
@@ -60,39 +56,21 @@ class EgoRollouts:
 
 
 class EgoRolloutModel:
-    """Ego trajectories for every (action, follow-up) pair from any speed; the grids are built once.
+    """Ego trajectories for every (action, follow-up) pair from any speed.
 
     Positions use sum_{j<=tau} (v_{j-1} + v_j) dt / 2 = dt (V(tau) - v_tau / 2 + v_0 / 2) with V the
-    running sum of speeds, in closed form: the ramp's arithmetic series up to the step where it
-    reaches its bound, the bound afterwards.
+    running sum of speeds, in closed form (``spap.planners.kernels.ego_rollouts``).
     """
 
     def __init__(self, actions: np.ndarray, followups: np.ndarray, scenario: ScenarioConfig, steps: int) -> None:
-        self.actions, self.followups, self.steps = actions, followups, steps
-        self.dt, self.v_max = scenario.step_s, scenario.speed_limit_mps
-        f = followups[None, None, :]  # (1, 1, F)
-        self._tau = np.arange(1, steps + 1, dtype=float)[:, None, None]  # (H, 1, 1)
-        self._ramp = f * self.dt * (self._tau - 1.0)  # (H, 1, F) speed gained since tau = 1
-        self._bound = np.where(f > 0, self.v_max, 0.0)  # (1, 1, F) the speed a follow-up ends at
-        self._half_f_dt = 0.5 * f * self.dt  # (1, 1, F)
-        self._holds = f == 0  # (1, 1, F) follow-ups that never reach a bound
-        self._divisor = np.where(self._holds, 1.0, f * self.dt)  # (1, 1, F) speed change per step
+        self.actions = np.ascontiguousarray(actions, dtype=float)
+        self.followups = np.ascontiguousarray(followups, dtype=float)
+        self.steps, self.dt, self.v_max = steps, scenario.step_s, scenario.speed_limit_mps
 
     def __call__(self, v0_mps: float) -> EgoRollouts:
-        dt, steps = self.dt, float(self.steps)
-        v1 = np.minimum(np.maximum(v0_mps + self.actions * dt, 0.0), self.v_max)[None, :, None]  # (1, A, 1)
-        speeds = np.minimum(np.maximum(v1 + self._ramp, 0.0), self.v_max)  # (H, A, F)
-        ramp_steps = np.where(self._holds, steps, np.ceil((self._bound - v1) / self._divisor))  # (1, A, F)
-        on_ramp = np.minimum(self._tau, np.minimum(np.maximum(ramp_steps, 0.0), steps))  # (H, A, F)
-        summed = on_ramp * (v1 + self._half_f_dt * (on_ramp - 1.0)) + (self._tau - on_ramp) * self._bound
-        positions = dt * (summed - 0.5 * speeds + 0.5 * v0_mps)
-        return EgoRollouts(self.actions, self.followups, positions, speeds, summed[-1])
-
-
-def ego_rollouts(v0_mps: float, actions: np.ndarray, followups: np.ndarray, scenario: ScenarioConfig,
-                 steps: int) -> EgoRollouts:
-    """One-off ``EgoRolloutModel(actions, followups, scenario, steps)(v0_mps)``."""
-    return EgoRolloutModel(actions, followups, scenario, steps)(v0_mps)
+        positions, speeds, summed = ego_rollouts(float(v0_mps), self.actions, self.followups, self.dt, self.v_max,
+                                                 self.steps)
+        return EgoRollouts(self.actions, self.followups, positions, speeds, summed)
 
 
 def plan_path(d0_m: float, v0_mps: float, accels_mps2: np.ndarray, step_s: float) -> np.ndarray:

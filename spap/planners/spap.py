@@ -34,6 +34,7 @@ import numpy as np
 
 from spap.config.schema import PlannerConfig, ScenarioConfig, require_all
 from spap.planners.base import EpisodeContext, Planner
+from spap.planners.kernels import best_reward_by_start, gap_profile
 from spap.planners.rollout import (ConflictWindow, EgoRolloutModel, EgoRollouts, action_grid, entry_steps, exit_step,
                                    s_trajectory, union_window)
 from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
@@ -86,7 +87,6 @@ class SafetyEvaluator:
                  reward_steps: int | None = None) -> None:
         self.scenario, self.actions, self.steps, self.threshold_m = scenario, actions, steps, threshold_m
         self.reward_steps = steps if reward_steps is None else min(reward_steps, steps)
-        self._taus = np.arange(1, steps + 1, dtype=np.int32)[:, None, None]  # (H, 1, 1)
         self.rollouts = EgoRolloutModel(actions, actions, scenario, steps)  # follow-ups = the action grid
 
     def evaluate(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray,
@@ -94,42 +94,45 @@ class SafetyEvaluator:
         """SafetyEval and ExpectedReward for every action; ``entry_points_m`` (N,) samples of d_lc^2."""
         s_d, s_v = s_trajectory(state.s_d, state.s_v, self.scenario, self.steps)
         ego = self.rollouts(state.ego_v)
-        gap = (s_d[1:] - state.ego_d)[:, None, None] - ego.positions_m  # (H, A, F): S minus E
-        abs_gap = np.abs(gap)
-        bad_step = np.where(abs_gap <= self.threshold_m + ROUNDING_MARGIN_M, self._taus, 0)  # (H, A, F) tau or 0
-        terminal_ok = self._terminal_ok(gap, abs_gap, ego, s_v)
         window = union_window(adapted, s_d, diverge_m)
+        first, last = (1, 0) if window.empty else window.horizon_steps()
+        limit_m = self.threshold_m + ROUNDING_MARGIN_M
+        exit_at = exit_step(s_d, diverge_m)
+        window_min, gap_end, bad_stay, bad_exit = gap_profile(  # (A, F) each; "bad": last step with |gap| <= limit
+            ego.positions_m, s_d[1:] - state.ego_d, limit_m, first, last,
+            self._reward_rows(self.steps + 1), self._reward_rows(exit_at))
 
-        pair_gap = self._window_min_gap(abs_gap, window)  # (A, F)
-        pair_ok = pair_gap > self.threshold_m + ROUNDING_MARGIN_M
+        pair_gap = np.minimum(window_min, NO_CONFLICT_GAP_M)  # (A, F): MinGap of each (action, follow-up)
+        pair_ok = pair_gap > limit_m
         if window.beyond_horizon:
-            pair_ok &= terminal_ok
+            pair_ok &= self._terminal_ok(gap_end, ego, s_v)
         safe = pair_ok.any(axis=1)
         min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
 
-        reward = self._expected_reward(adapted, ego, bad_step, s_d, entry_points_m, diverge_m)
+        reward = self._expected_reward(adapted, ego, (bad_stay, bad_exit), s_d, entry_points_m)
         return Evaluation(self.actions, safe, min_gap, reward / self.reward_steps, window)
 
-    def _terminal_ok(self, gap: np.ndarray, abs_gap: np.ndarray, ego: EgoRollouts, s_v: np.ndarray) -> np.ndarray:
+    def _reward_rows(self, stop: int) -> int:
+        """Steps 1..rows of the reward horizon in which a conflict ending at ``stop`` (exclusive) can occur."""
+        return min(stop, self.reward_steps + 1) - 1
+
+    def _terminal_ok(self, gap_end: np.ndarray, ego: EgoRollouts, s_v: np.ndarray) -> np.ndarray:
         """(A, F): after the horizon the gap can only grow, and starts above the threshold."""
         v_d = self.scenario.desired_speed
         s_v_low, s_v_high = min(s_v[-1], v_d), max(s_v[-1], v_d)  # S's speed moves monotonically to v_d
         f = ego.followups[None, :]
         v_end = ego.speeds_mps[-1]
-        behind = (gap[-1] > 0) & (f <= 0) & (v_end <= s_v_low)
-        ahead = (gap[-1] < 0) & (f >= 0) & (v_end >= s_v_high)
-        return (abs_gap[-1] > self.threshold_m + ROUNDING_MARGIN_M) & (behind | ahead)
+        behind = (gap_end > 0) & (f <= 0) & (v_end <= s_v_low)
+        ahead = (gap_end < 0) & (f >= 0) & (v_end >= s_v_high)
+        return (np.abs(gap_end) > self.threshold_m + ROUNDING_MARGIN_M) & (behind | ahead)
 
-    def _window_min_gap(self, abs_gap: np.ndarray, window: ConflictWindow) -> np.ndarray:
-        """(A, F) smallest |gap| over the window's steps inside the horizon (cap if none)."""
-        if window.empty:
-            return np.full(abs_gap.shape[1:], NO_CONFLICT_GAP_M)
-        first, last = window.horizon_steps()
-        return np.minimum(abs_gap[first - 1:last].min(axis=0), NO_CONFLICT_GAP_M)
+    def _expected_reward(self, adapted: AdaptedPrediction, ego: EgoRollouts, last_bad: tuple[np.ndarray, np.ndarray],
+                         s_d: np.ndarray, entry_points_m: np.ndarray) -> np.ndarray:
+        """(A,) Alg. 3: sum over feasible routes of p'_i times the mean over samples of max_f Q.
 
-    def _expected_reward(self, adapted: AdaptedPrediction, ego: EgoRollouts, bad_step: np.ndarray,
-                         s_d: np.ndarray, entry_points_m: np.ndarray, diverge_m: float) -> np.ndarray:
-        """(A,) Alg. 3: sum over feasible routes of p'_i times the mean over samples of max_f Q."""
+        ``last_bad``: (A, F) last unsafe step within the reward horizon for a conflict that stays
+        (route 2) and one that ends at the ramp (route 3).
+        """
         plan_reward = ego.speeds_mps[:self.reward_steps].sum(axis=0)  # (A, F) Q: sum of v_E over the reward horizon
         free = plan_reward.max(axis=1)  # (A,) no conflict: the best follow-up is unconstrained
         if adapted.in_ego_lane or not adapted.consistent:
@@ -144,25 +147,12 @@ class SafetyEvaluator:
             if route == 0:
                 total += p * free
                 continue
-            stop = self.steps + 1 if route == 1 else exit_step(s_d, diverge_m)
-            total += p * self._sampled_reward(plan_reward, bad_step, starts, stop)
+            # A sample (start s) is safe under (a, f) iff its last unsafe step comes before s; what may
+            # happen past the horizon is SafetyEval's concern (its terminal check), not the reward's.
+            table = best_reward_by_start(plan_reward, last_bad[route - 1], self.reward_steps)  # (A, T + 1)
+            total += p * table.T[starts - 1].mean(axis=0)  # (N, A) -> (A,): the mean over samples
         weight = adapted.probs[adapted.feasible].sum()
         return total / weight if weight > 0 else free
-
-    def _sampled_reward(self, plan_reward: np.ndarray, bad_step: np.ndarray, starts: np.ndarray,
-                        stop: int) -> np.ndarray:
-        """(A,) mean over samples of the best reward among follow-ups safe for that sample.
-
-        A sample's window is [start, stop): (a, f) keeps it safe within the horizon iff the last bad
-        step before ``stop`` comes before ``start``. What may happen after the horizon is
-        SafetyEval's concern (its terminal check), not the reward's.
-        """
-        stop_in = min(stop, self.reward_steps + 1)
-        last_bad = bad_step[:stop_in - 1].max(axis=0) if stop_in > 1 else np.zeros(bad_step.shape[1:])  # (A, F)
-        ok = starts[:, None, None] > last_bad[None]  # (N, A, F): Q counts the reward horizon only (paper Eq. 9)
-        best = np.where(ok, plan_reward[None], -np.inf).max(axis=2)  # (N, A)
-        worst = plan_reward.min(axis=1)[None]
-        return np.where(np.isfinite(best), best, worst).mean(axis=0)
 
 
 class SpapPlanner(Planner):

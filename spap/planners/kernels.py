@@ -1,0 +1,119 @@
+"""Compiled inner loops of the planners' models (numba, no fast-math: IEEE results as in numpy/Python).
+
+Each kernel performs the same floating-point operations in the same order as
+the plain code it replaces (``spap.sim.dynamics`` for S, the closed form of
+``EgoRolloutModel`` for the ego), so the results are bit-identical; tests
+compare both with the plain reference implementations. Compiled on first use
+and cached on disk (``cache=True``), so a worker pays the compile once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def s_path(d0_m: float, v0_mps: float, gain_per_s: float, desired_mps: float, accel_min_mps2: float,
+           accel_max_mps2: float, step_s: float, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """(H+1,) positions [m] and speeds [m/s] of S's speed keeping (``s_accel_mps2``, ``bounded_accel``,
+    ``ballistic_step`` step by step)."""
+    d = np.empty(steps + 1)
+    v = np.empty(steps + 1)
+    d[0], v[0] = d0_m, v0_mps
+    for k in range(steps):
+        raw = gain_per_s * (desired_mps - v[k])
+        accel = min(max(raw, accel_min_mps2), accel_max_mps2)
+        accel = max(accel, -v[k] / step_s)  # no upper speed bound for S (bounded_accel's v_max = inf)
+        d[k + 1] = d[k] + v[k] * step_s + 0.5 * accel * step_s * step_s
+        v[k + 1] = v[k] + accel * step_s
+    return d, v
+
+
+@njit(cache=True)
+def ego_rollouts(v0_mps: float, actions: np.ndarray, followups: np.ndarray, step_s: float, v_max_mps: float,
+                 steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(H, A, F) positions d_E(tau) - d_E(0) [m], speeds [m/s], and (A, F) summed speeds, tau = 1..H.
+
+    The closed form of ``EgoRolloutModel``: speeds ramp by f dt per step from v_1 = v_0 + a dt (both
+    clipped to [0, v_max]); the running sum of speeds is the ramp's arithmetic series up to the step
+    where it reaches its bound, the bound afterwards.
+    """
+    n_a, n_f = actions.shape[0], followups.shape[0]
+    positions = np.empty((steps, n_a, n_f))
+    speeds = np.empty((steps, n_a, n_f))
+    summed_end = np.empty((n_a, n_f))
+    h = float(steps)
+    for i in range(n_a):
+        v1 = min(max(v0_mps + actions[i] * step_s, 0.0), v_max_mps)
+        for j in range(n_f):
+            f = followups[j]
+            f_dt = f * step_s
+            half_f_dt = 0.5 * f * step_s
+            bound = v_max_mps if f > 0 else 0.0
+            ramp_steps = h if f == 0 else np.ceil((bound - v1) / f_dt)
+            ramp_cap = min(max(ramp_steps, 0.0), h)
+            summed = 0.0
+            for k in range(steps):
+                tau = float(k + 1)
+                speed = min(max(v1 + f_dt * (tau - 1.0), 0.0), v_max_mps)
+                on_ramp = min(tau, ramp_cap)
+                summed = on_ramp * (v1 + half_f_dt * (on_ramp - 1.0)) + (tau - on_ramp) * bound
+                speeds[k, i, j] = speed
+                positions[k, i, j] = step_s * (summed - 0.5 * speed + 0.5 * v0_mps)
+            summed_end[i, j] = summed
+    return positions, speeds, summed_end
+
+
+@njit(cache=True)
+def gap_profile(positions_m: np.ndarray, s_ahead_m: np.ndarray, threshold_m: float, first: int, last: int,
+                rows_a: int, rows_b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What SafetyEval and ExpectedReward need of the gaps g = s_ahead_m[tau] - positions_m[tau] (H, A, F).
+
+    Returns (A, F) arrays: the smallest |g| over the 1-based steps first..last (inf if none), g at the
+    horizon's end, and for ``rows_a`` / ``rows_b`` the last step tau <= rows with |g| <= threshold (0 if
+    none).
+    """
+    steps, n_a, n_f = positions_m.shape
+    window_min = np.full((n_a, n_f), np.inf)
+    gap_end = np.empty((n_a, n_f))
+    last_bad_a = np.zeros((n_a, n_f), np.int64)
+    last_bad_b = np.zeros((n_a, n_f), np.int64)
+    for k in range(steps):
+        tau = k + 1
+        in_window = first <= tau <= last
+        for i in range(n_a):
+            for j in range(n_f):
+                gap = s_ahead_m[k] - positions_m[k, i, j]
+                size = abs(gap)
+                if in_window and size < window_min[i, j]:
+                    window_min[i, j] = size
+                if size <= threshold_m:
+                    if tau <= rows_a:
+                        last_bad_a[i, j] = tau
+                    if tau <= rows_b:
+                        last_bad_b[i, j] = tau
+                if tau == steps:
+                    gap_end[i, j] = gap
+    return window_min, gap_end, last_bad_a, last_bad_b
+
+
+@njit(cache=True)
+def best_reward_by_start(plan_reward: np.ndarray, last_bad: np.ndarray, reward_steps: int) -> np.ndarray:
+    """(A, T + 1) [a, s - 1]: the largest plan_reward[a, f] among follow-ups with last_bad[a, f] < s, or the
+    smallest plan_reward[a, :] when there is none (every follow-up conflicts with a sample entering at s)."""
+    n_a, n_f = plan_reward.shape
+    table = np.empty((n_a, reward_steps + 1))
+    for i in range(n_a):
+        worst = np.inf
+        by_last_bad = np.full(reward_steps + 1, -np.inf)
+        for j in range(n_f):
+            worst = min(worst, plan_reward[i, j])
+            t = last_bad[i, j]
+            if t <= reward_steps:
+                by_last_bad[t] = max(by_last_bad[t], plan_reward[i, j])
+        best = -np.inf
+        for s in range(reward_steps + 1):  # column s holds starts s + 1: last bad step <= s
+            best = max(best, by_last_bad[s])
+            table[i, s] = best if best > -np.inf else worst
+    return table
