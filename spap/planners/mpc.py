@@ -51,7 +51,7 @@ class MpcPlannerConfig(PlannerConfig):
     jerk_weight: float = 1.0  # [s^2] w_j: smoothness between consecutive accelerations
     safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
     margin_m: float = 0.05  # [m] extra gap that absorbs the solver's tolerance
-    solver_eps: float = 1e-6  # [-] OSQP eps_abs = eps_rel
+    solver_eps: float = 1e-4  # [-] OSQP eps_abs = eps_rel (every plan is verified afterwards)
     solver_max_iter: int = 20000  # [-] OSQP iteration cap
     fallback_accel_step_mps2: float = 0.5  # [m/s^2] grid of the safest-action fallback
 
