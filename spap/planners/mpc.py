@@ -32,6 +32,7 @@ from scipy import sparse
 
 from spap.config.schema import PlannerConfig, ScenarioConfig, require_all
 from spap.planners.base import EpisodeContext, Planner
+from spap.planners.kernels import ego_rollouts
 from spap.planners.rollout import ConflictWindow, action_grid, s_trajectory, union_window
 from spap.planners.spap import SafetyEvaluator
 from spap.prediction.adapt import PredictionTracker
@@ -168,7 +169,7 @@ class EgoQp:
         plans = []
         for branch in BRANCHES[:1] if window.empty else BRANCHES:
             lower, upper = self._bounds(v0, s_rel, window, branch, s_speed_range)
-            if np.any(lower > upper):  # e.g. ahead of an S that will be faster than v_max: no plan
+            if np.any(lower > upper) or not self._reachable(v0, lower, upper):  # no plan can pass verification
                 continue
             solver = self.solvers[branch]
             solver.update(q=linear, l=lower, u=upper)
@@ -179,6 +180,20 @@ class EgoQp:
             if self._satisfies(blocks, lower, upper):
                 plans.append(Plan(self.blocks @ blocks, float(result.info.obj_val), branch))
         return sorted(plans, key=lambda plan: plan.cost)
+
+    def _reachable(self, v0: float, lower: np.ndarray, upper: np.ndarray) -> bool:
+        """False when even full acceleration (or full braking) misses a position bound by more than the
+        verification's slack: every plan lies between those two extremes, so the QP need not be solved."""
+        sc, h, nb = self.scenario, self.steps, self.blocks.shape[1]
+        slack = 0.5 * self.config.margin_m
+        offset = np.arange(1, h + 1) * self.dt * v0  # the position rows leave out d0 + tau dt v0
+        extremes = []
+        for accel in (sc.ego_accel_max_mps2, sc.ego_accel_min_mps2):
+            a = np.array([accel])
+            extremes.append(ego_rollouts(v0, a, a, self.dt, sc.speed_limit_mps, h)[0][:, 0, 0] - offset)
+        farthest, nearest = extremes
+        rows = slice(nb + h, nb + 2 * h)
+        return bool(np.all(farthest >= lower[rows] - slack) and np.all(nearest <= upper[rows] + slack))
 
     def _satisfies(self, blocks: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
         """The plan meets every row within half the margin (the margin keeps it safe)."""
