@@ -130,3 +130,20 @@ def hydra_output_dir() -> Path:
     from hydra.core.hydra_config import HydraConfig
 
     return Path(HydraConfig.get().runtime.output_dir)
+
+
+def key_values(argv: list[str], allowed: dict[str, str | None]) -> dict[str, str]:
+    """``key=value`` arguments of a plain (non-Hydra) command; ``allowed`` maps each key to its default
+    (None: required). Anything else is a user error."""
+    values: dict[str, str] = {}
+    for arg in argv:
+        key, sep, value = arg.partition("=")
+        if not sep or key not in allowed:
+            fail(f"{arg!r} is not allowed: expected {' '.join(f'{k}=...' for k in allowed)}")
+        values[key] = value
+    for key, default in allowed.items():
+        if key not in values:
+            if default is None:
+                fail(f"{key} is required: give {key}=VALUE on the command line")
+            values[key] = default
+    return values

@@ -7,6 +7,8 @@ safe is a bug and raises.
 
 from __future__ import annotations
 
+import time
+
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -54,6 +56,7 @@ def make_context(spec: EpisodeSpec, planner: Planner, scenario: ScenarioConfig, 
 def run_episode(spec: EpisodeSpec, planner: Planner, simulator: Simulator, scenario: ScenarioConfig,
                 context: EpisodeContext, keep_trace: bool = False, on_step: StepHook | None = None) -> EpisodeResult:
     """Simulate ``spec`` with ``planner`` for ``scenario.n_steps`` control steps."""
+    clock = time.perf_counter()
     driver = SurroundingDriver(spec, scenario)
     planner.reset(context)
     state = simulator.reset(spec)
@@ -73,6 +76,7 @@ def run_episode(spec: EpisodeSpec, planner: Planner, simulator: Simulator, scena
     if on_step is not None:
         on_step(state, float("nan"), planner)
     metrics = _metrics(spec, planner, trace, scenario)
+    metrics["step_time_mean_s"] = (time.perf_counter() - clock) / n  # planner, driver and simulator
     return EpisodeResult(metrics=metrics, trace=trace if keep_trace else {})
 
 

@@ -29,3 +29,10 @@ def mean_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[float, 
     mean = float(values.mean())
     half = float(_stats.t.ppf(0.5 + confidence / 2, n - 1) * values.std(ddof=1) / math.sqrt(n))
     return mean - half, mean + half
+
+
+def paired_difference(values: np.ndarray, reference: np.ndarray, confidence: float = 0.95) -> tuple[float, float, float]:
+    """(mean, low, high) of ``values - reference`` over the same episodes (Student t on the differences)."""
+    diff = np.asarray(values, dtype=float) - np.asarray(reference, dtype=float)
+    low, high = mean_interval(diff, confidence)
+    return float(diff.mean()) if diff.size else float("nan"), low, high

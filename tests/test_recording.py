@@ -11,6 +11,7 @@ import pytest
 
 from spap.cli import EXIT_USER_ERROR
 from spap.sweep.pipeline import run as run_sweep_pipeline
+from spap.sweep.runner import TIMING_COLUMNS
 from tests.conftest import compose_config, run_cli
 
 pytestmark = pytest.mark.sumo
@@ -113,7 +114,7 @@ def test_replay_reproduces_the_runs_row_bit_for_bit(sweeps: dict[str, Path], pla
     replayed = json.loads((out / "episode.json").read_text())
     row = pd.read_parquet(sweeps[planner] / "episodes.parquet").set_index("episode").loc[episode]
     for key, value in row.items():
-        if key.startswith("plan_time"):
+        if key in TIMING_COLUMNS:
             continue
         assert replayed[key] == (None if isinstance(value, float) and np.isnan(value) else value), key
     assert set(replayed) == set(row.index) | {"episode"}

@@ -9,11 +9,11 @@ import pandas as pd
 import pytest
 
 from spap.sweep.pipeline import run
-from spap.sweep.runner import run_sweep
+from spap.sweep.runner import TIMING_COLUMNS, run_sweep
 from tests.conftest import run_cli, typed
 
 pytestmark = pytest.mark.sumo
-TIMING = ["plan_time_mean_s", "plan_time_max_s"]
+TIMING = list(TIMING_COLUMNS)
 EPISODE_COLUMNS = ["episode", "planner", "route", "q_a", "p1", "p2", "p3", "safe", "min_gap_m",
                    "average_speed", "final_speed", "plan_time_mean_s", "plan_time_max_s"]
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, List, Optional
+from typing import Any, Dict, List, Optional
 
 from spap.errors import ConfigError
 
@@ -264,3 +264,72 @@ class SweepConfig:
         else:
             _require(self.record in RECORD_MODES, "record", self.record,
                      f"one of {', '.join(RECORD_MODES)} or a list of episode ids")
+
+
+# ------------------------------------------------------------------------------ experiments
+PLANNER_NAMES = ("idm1", "idm2", "idm3", "mpc", "mpc_agg", "spap", "spap_agg")
+
+
+@dataclass
+class ExperimentConfig:
+    """Settings shared by Table I, Fig. 2 and Table II: every row is a sweep with these groups.
+
+    ``planner`` holds planner-key overrides (``planner.n_samples=100``) applied to every row whose
+    planner has that key.
+    """
+
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    prediction: PredictionConfig = field(default_factory=PredictionConfig)
+    aggressiveness: AggressivenessConfig = field(default_factory=AggressivenessConfig)
+    backend: BackendConfig = field(default_factory=BackendConfig)
+    planner: Dict[str, Any] = field(default_factory=dict)
+    planners: List[str] = field(default_factory=lambda: list(PLANNER_NAMES))
+    episodes: int = 10000  # [episodes] per row
+    seed: int = 0
+    n_jobs: int = 2
+    progress: bool = True
+    record: Any = "unsafe"
+    record_cap: int = 20
+    resume: bool = False
+
+    def __post_init__(self) -> None:
+        _require(self.episodes > 0, "episodes", self.episodes, "a positive number of episodes")
+        _require(self.seed >= 0, "seed", self.seed, "a non-negative integer")
+        _require(self.n_jobs >= 1, "n_jobs", self.n_jobs, "a positive number of worker processes")
+        _require(len(self.planners) > 0, "planners", list(self.planners), f"a non-empty list of {', '.join(PLANNER_NAMES)}")
+        for name in self.planners:
+            _require(name in PLANNER_NAMES, "planners", list(self.planners), f"names from {', '.join(PLANNER_NAMES)}")
+        _require(len(set(self.planners)) == len(self.planners), "planners", list(self.planners), "no repeated names")
+
+
+@dataclass
+class Table1Config(ExperimentConfig):
+    """``python -m pipelines.table1``: every planner on the same episodes."""
+
+
+@dataclass
+class FigureP1Config(ExperimentConfig):
+    """``python -m pipelines.figure_p1``: p = (p1, 1 - p3 - p1, p3) for each p1."""
+
+    p1_values: List[float] = field(default_factory=lambda: [round(0.1 * k, 10) for k in range(9)])
+    p3: float = 0.2  # [-] paper Fig. 2
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _require(0.0 <= self.p3 <= 1.0, "p3", self.p3, "a probability in [0, 1]")
+        _require(len(self.p1_values) >= 1, "p1_values", list(self.p1_values), "a non-empty list")
+        for p1 in self.p1_values:
+            _require(0.0 <= p1 <= 1.0 - self.p3 + 1e-9, "p1_values", list(self.p1_values),
+                     f"values in [0, 1 - p3] = [0, {1.0 - self.p3:g}]")
+
+
+@dataclass
+class Table2Config(ExperimentConfig):
+    """``python -m pipelines.table2``: SPAP for each N_s at fixed route probabilities."""
+
+    n_samples_values: List[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _require(len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
+                 "n_samples_values", list(self.n_samples_values), "a non-empty list of integers >= 1")

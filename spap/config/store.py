@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from hydra.core.config_store import ConfigStore
 
-from spap.config.schema import (AggressivenessConfig, BackendConfig, IdmPlannerConfig, PredictionConfig,
-                                ScenarioConfig, SweepConfig)
+from spap.config.schema import (AggressivenessConfig, BackendConfig, FigureP1Config, IdmPlannerConfig,
+                                PredictionConfig, ScenarioConfig, SweepConfig, Table1Config, Table2Config)
 from spap.planners.mpc import MpcPlannerConfig
 from spap.planners.spap import SpapPlannerConfig
 from spap.replay import ReplayConfig
@@ -28,3 +28,8 @@ def register_configs() -> None:
         store.store(group=group, name=name, node=node)
     store.store(name="sweep_schema", node=SweepConfig)
     store.store(name="replay_schema", node=ReplayConfig)
+    from spap.bench import BenchConfig  # imports the planners and the sweep machinery
+
+    for name, node in (("bench_schema", BenchConfig), ("table1_schema", Table1Config), ("figure_p1_schema", FigureP1Config),
+                       ("table2_schema", Table2Config)):
+        store.store(name=name, node=node)

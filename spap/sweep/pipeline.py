@@ -26,8 +26,12 @@ def validate(cfg: DictConfig) -> SweepConfig:
     return config
 
 
-def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simulator: str = "sumo") -> Path:
-    """Simulate every episode of ``cfg``'s planner; write episodes.parquet, summary.csv, manifest.json."""
+def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simulator: str = "sumo",
+        resume_command: str | None = None) -> Path:
+    """Simulate every episode of ``cfg``'s planner; write episodes.parquet, summary.csv, manifest.json.
+
+    ``resume_command``: what to tell the user to run after Ctrl-C (default: this sweep with resume=true).
+    """
     config = validate(cfg)
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -42,9 +46,10 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
         episodes = run_sweep(config, simulator=simulator, store=store, done=done, failures=failures)
     except KeyboardInterrupt:
         saved = sum(1 for _ in store.files())
+        command = resume_command or (f"python -m pipelines.sweep {' '.join(overrides or [])} resume=true "
+                                     f"hydra.run.dir={run_dir}")
         print(f"\ninterrupted: {saved} finished chunk(s) are saved in {store.directory}; finish the run with\n"
-              f"  python -m pipelines.sweep {' '.join(overrides or [])} resume=true hydra.run.dir={run_dir}",
-              file=sys.stderr)
+              f"  {command}", file=sys.stderr)
         sys.exit(130)
     recorded = episodes_to_record(config, episodes)
     if recorded:

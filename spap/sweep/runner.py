@@ -124,7 +124,7 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
 
 
 # Columns that are wall times, not simulation results: never compared between runs.
-TIMING_COLUMNS = ("plan_time_mean_s", "plan_time_max_s")
+TIMING_COLUMNS = ("plan_time_mean_s", "plan_time_max_s", "step_time_mean_s")  # wall times: differ between runs
 
 
 def episodes_to_record(config: SweepConfig, episodes: pd.DataFrame) -> list[int]:

@@ -1,0 +1,28 @@
+# python -m pipelines.bench: decision and episode times in SUMO, time against N_s, speed-up of two workers.
+defaults:
+  - bench_schema
+  - scenario: default
+  - prediction: oracle
+  - aggressiveness: uniform
+  - backend: loky
+  - _self_
+
+planners: [idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg]   # planners timed
+decision_episodes: 40   # [episodes] ours: per planner, in SUMO, in one process (4,800 decisions each)
+n_samples: 50           # [-] N_s of the SPAP rows, the paper's Table II sweet spot
+n_samples_values: [10, 25, 50, 100, 200]   # [-] paper Table II: N_s for the time-against-N_s curve
+speedup_planner: spap   # planner of the n_jobs = 1 vs 2 comparison
+speedup_episodes: 400   # [episodes] ours: long enough that worker start-up is a small part
+episodes: 1             # unused by the bench (each measurement sets its own count)
+seed: 0                 # root seed of the timed episodes
+n_jobs: 2               # unused by the bench (the speed-up runs 1 and 2)
+progress: false         # no progress bars inside the timings
+record: none            # no recordings inside the timings
+record_cap: 0           # [files] no recordings inside the timings
+resume: false           # unused by the bench
+
+hydra:
+  run:
+    dir: outputs/bench/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

@@ -1,0 +1,29 @@
+# @package _global_
+# python -m pipelines.figure_p1: Fig. 2, every planner at p = (p1, 0.8 - p1, 0.2) for each p1.
+defaults:
+  - /figure_p1_schema
+  - /scenario: default
+  - /prediction: oracle
+  - /aggressiveness: uniform
+  - /backend: loky
+  - _self_
+
+planners: [idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg]   # lines of the figure
+p1_values: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]     # [-] paper Fig. 2: p1 from 0 to 0.8
+p3: 0.2          # [-] paper Fig. 2: p3 = 0.2, p2 = 0.8 - p1
+episodes: 2000   # [episodes] ours: per point (9 x 7 x 2,000 = 126,000 episodes); +-0.6 points on a 95% safety rate
+seed: 0          # root seed: the same episodes at every point and for every planner
+n_jobs: 2        # [processes] ours: worker processes, each with its own SUMO (this machine has 2 cores)
+progress: true   # progress bar on stderr, one per row
+record: none     # recordings off: 63 rows; replay any episode afterwards with pipelines.replay
+record_cap: 20   # [files] ours: at most 20 recordings per row for record=unsafe
+resume: false    # true: finish an interrupted run in the same hydra.run.dir (finished rows are kept)
+
+hydra:
+  run:
+    dir: outputs/figure_p1/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

@@ -1,0 +1,30 @@
+# @package _global_
+# python -m pipelines.table2: Table II, SPAP for each N_s at p = (0.4, 0.4, 0.2).
+defaults:
+  - /table2_schema
+  - /scenario: default
+  - /prediction: oracle
+  - /aggressiveness: uniform
+  - /backend: loky
+  - _self_
+
+scenario:
+  route_probs: [0.4, 0.4, 0.2]   # [-] paper Table II
+planners: [spap]                 # the planner whose N_s is swept (spap or spap_agg)
+n_samples_values: [10, 25, 50, 100, 200]   # [-] paper Table II: N_s
+episodes: 2000   # [episodes] ours: per N_s; separates the speeds of N_s = 10 and 50 (about 0.1 m/s CI)
+seed: 0          # root seed: the same episodes for every N_s
+n_jobs: 2        # [processes] ours: worker processes; the time cost is per step inside one worker
+progress: true   # progress bar on stderr, one per row
+record: unsafe   # rerun recordings of unsafe episodes (there should be none)
+record_cap: 20   # [files] ours: at most 20 recordings per row
+resume: false    # true: finish an interrupted run in the same hydra.run.dir (finished rows are kept)
+
+hydra:
+  run:
+    dir: outputs/table2/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

@@ -1,0 +1,183 @@
+"""Benchmarks (DESIGN 7): decision and episode times per planner in SUMO, time against N_s, two workers
+against one, memory. Measured, never asserted: results go to bench.json and the console."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import resource
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, List
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+from scipy import stats as _stats
+
+from spap.cli import to_schema
+from spap.config.schema import ExperimentConfig, SweepConfig, _require
+from spap.episode import make_context, run_episode
+from spap.experiments.rows import Row, row_config, validate_rows
+from spap.manifest import build_manifest, cpu_model, utc_now
+from spap.planners.base import build_planner
+from spap.scenario.spec import sample_episode
+from spap.sweep.outputs import write_json
+from spap.sweep.tasks import worker_simulator
+
+TARGETS = {"spap_decision_ms_median": 0.3, "mpc_decision_ms_median": 1.0, "table1_minutes": 15.0,
+           "speedup_two_workers": 1.8, "worker_memory_mib": 1024.0}  # DESIGN 7
+TABLE1_EPISODES = 10000  # per row of Table I
+
+
+@dataclass
+class BenchConfig(ExperimentConfig):
+    """``python -m pipelines.bench``."""
+
+    decision_episodes: int = 40  # [episodes] per planner, in SUMO in this process
+    n_samples: int = 50  # [-] N_s of the SPAP rows (paper Table II's sweet spot)
+    n_samples_values: List[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
+    speedup_planner: str = "spap"
+    speedup_episodes: int = 400  # [episodes] timed with n_jobs = 1 and with n_jobs = 2
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _require(self.decision_episodes >= 1, "decision_episodes", self.decision_episodes, ">= 1")
+        _require(self.speedup_episodes >= 2, "speedup_episodes", self.speedup_episodes, ">= 2")
+        _require(len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
+                 "n_samples_values", list(self.n_samples_values), "a non-empty list of integers >= 1")
+
+
+def rows(cfg: DictConfig) -> list[Row]:
+    """The planners timed (their N_s set for the SPAP rows), and the speed-up planner."""
+    spap_keys = {"n_samples": cfg.n_samples}
+    planners = list(dict.fromkeys([*cfg.planners, cfg.speedup_planner]))
+    return [Row(key=name, planner=name, planner_keys=spap_keys) for name in planners]
+
+
+def validate(cfg: DictConfig) -> BenchConfig:
+    typed = to_schema(cfg)
+    validate_rows(cfg, rows(cfg))
+    return typed
+
+
+def _sweep_config(cfg: DictConfig, row: Row) -> SweepConfig:
+    return to_schema(row_config(cfg, row))
+
+
+def time_planner(config: SweepConfig, episodes: int) -> dict[str, Any]:
+    """Decision times over every step of ``episodes`` SUMO episodes, and each episode's wall time."""
+    planner = build_planner(config.planner, config.scenario)
+    simulator = worker_simulator("sumo", config.scenario, config.seed)
+    decisions, episode_s = [], []
+    for episode in range(episodes):
+        spec = sample_episode(config.seed, episode, config.scenario, config.aggressiveness)
+        context = make_context(spec, planner, config.scenario, config.prediction, config.aggressiveness)
+        clock = time.perf_counter()
+        run_episode(spec, planner, simulator, config.scenario, context)
+        episode_s.append(time.perf_counter() - clock)
+        decisions.append(planner.decision_times_s)
+    ms = np.concatenate(decisions) * 1e3
+    return {"decision_ms_median": float(np.median(ms)), "decision_ms_p95": float(np.percentile(ms, 95)),
+            "decision_ms_mean": float(ms.mean()), "episode_s_median": float(np.median(episode_s)),
+            "episode_s_mean": float(np.mean(episode_s)), "decisions": int(ms.size), "episodes": episodes}
+
+
+def time_sweep(config: SweepConfig, n_jobs: int) -> float:
+    """[s] wall time of a whole sweep with ``n_jobs`` workers (after a warm-up that starts them)."""
+    from spap.sweep.runner import run_sweep
+
+    run_sweep(dataclasses.replace(config, n_jobs=n_jobs, episodes=2 * n_jobs), progress=False)
+    clock = time.perf_counter()
+    run_sweep(dataclasses.replace(config, n_jobs=n_jobs), progress=False)
+    return time.perf_counter() - clock
+
+
+def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> dict[str, Any]:
+    """Every measurement; bench.json (and manifest.json) in ``run_dir``."""
+    validate(cfg)
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    started, clock = utc_now(), time.perf_counter()
+    planners: dict[str, Any] = {}
+    for row in rows(cfg):
+        if row.planner not in cfg.planners:
+            continue
+        config = _sweep_config(cfg, row)
+        print(f"timing {config.planner.display_name}: {cfg.decision_episodes} episodes in SUMO", file=sys.stderr)
+        planners[config.planner.display_name] = time_planner(config, cfg.decision_episodes)
+    by_n = []
+    for n in cfg.n_samples_values:
+        config = _sweep_config(cfg, Row(key="spap", planner="spap", planner_keys={"n_samples": n}))
+        print(f"timing SPAP at N_s = {n}", file=sys.stderr)
+        by_n.append({"n_samples": int(n), **time_planner(config, cfg.decision_episodes)})
+    fit = _stats.linregress([r["n_samples"] for r in by_n], [r["decision_ms_median"] for r in by_n]) \
+        if len(by_n) >= 2 else None
+    speed_config = _sweep_config(cfg, Row(key="speedup", planner=cfg.speedup_planner,
+                                          planner_keys={"n_samples": cfg.n_samples}))
+    speed_config = dataclasses.replace(speed_config, episodes=cfg.speedup_episodes, record="none", progress=False)
+    print(f"timing {cfg.speedup_episodes} {speed_config.planner.display_name} episodes with n_jobs = 1 and 2",
+          file=sys.stderr)
+    one, two = time_sweep(speed_config, 1), time_sweep(speed_config, 2)
+    speedup = one / two
+    table1_s = sum(p["episode_s_mean"] for p in planners.values()) * TABLE1_EPISODES / speedup
+    memory_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # this process ran SUMO episodes
+    result = {
+        "n_samples": int(cfg.n_samples), "cpu": cpu_model(), "cpu_count": os.cpu_count(),
+        "planners": planners,
+        "n_samples_sweep": by_n,
+        "n_samples_linear_fit": None if fit is None else {"ms_per_sample": fit.slope, "intercept_ms": fit.intercept,
+                                                          "r2": fit.rvalue ** 2},
+        "speedup": {"planner": speed_config.planner.display_name, "episodes": cfg.speedup_episodes,
+                    "n_jobs_1_s": one, "n_jobs_2_s": two, "ratio": speedup},
+        "table1_estimate_minutes": table1_s / 60 if planners else None,
+        "worker_memory_mib": memory_mib,
+        "targets": TARGETS,
+        "targets_met": _targets_met(planners, speedup, table1_s / 60, memory_mib),
+    }
+    write_json(run_dir / "bench.json", result)
+    write_json(run_dir / "manifest.json", build_manifest("bench", OmegaConf.to_container(cfg, resolve=True),
+                                                         overrides or [], started, time.perf_counter() - clock))
+    print(format_bench(result))
+    print(f"results in {run_dir}", file=sys.stderr)
+    return result
+
+
+def _targets_met(planners: dict[str, Any], speedup: float, table1_minutes: float, memory_mib: float) -> dict[str, bool]:
+    met = {"speedup_two_workers": speedup >= TARGETS["speedup_two_workers"],
+           "worker_memory_mib": memory_mib < TARGETS["worker_memory_mib"]}
+    if "SPAP" in planners:
+        met["spap_decision_ms_median"] = planners["SPAP"]["decision_ms_median"] <= TARGETS["spap_decision_ms_median"]
+    if "MPC" in planners:
+        met["mpc_decision_ms_median"] = planners["MPC"]["decision_ms_median"] <= TARGETS["mpc_decision_ms_median"]
+    if len(planners) == 7:
+        met["table1_minutes"] = table1_minutes <= TARGETS["table1_minutes"]
+    return met
+
+
+def format_bench(result: dict[str, Any]) -> str:
+    """The console table of a bench.json."""
+    lines = [f"CPU: {result['cpu']} ({result['cpu_count']} cores); N_s = {result['n_samples']}", "",
+             f"{'planner':<9} {'decision median ms':>18} {'p95 ms':>8} {'mean ms':>8} {'episode median s':>16}"]
+    for name, p in result["planners"].items():
+        lines.append(f"{name:<9} {p['decision_ms_median']:>18.3f} {p['decision_ms_p95']:>8.3f} "
+                     f"{p['decision_ms_mean']:>8.3f} {p['episode_s_median']:>16.4f}")
+    lines += ["", f"{'N_s':>5} {'SPAP decision median ms':>24} {'p95 ms':>8} {'episode median s':>16}"]
+    for r in result["n_samples_sweep"]:
+        lines.append(f"{r['n_samples']:>5} {r['decision_ms_median']:>24.3f} {r['decision_ms_p95']:>8.3f} "
+                     f"{r['episode_s_median']:>16.4f}")
+    fit = result["n_samples_linear_fit"]
+    if fit:
+        lines.append(f"linear fit: {fit['ms_per_sample'] * 1e3:.2f} us per sample + {fit['intercept_ms']:.3f} ms, "
+                     f"R^2 = {fit['r2']:.3f}")
+    s = result["speedup"]
+    lines += ["", f"{s['episodes']} {s['planner']} episodes: n_jobs=1 {s['n_jobs_1_s']:.1f} s, n_jobs=2 "
+              f"{s['n_jobs_2_s']:.1f} s, speed-up {s['ratio']:.2f}x"]
+    if result["table1_estimate_minutes"] is not None:
+        lines.append(f"Table I estimate (7 x {TABLE1_EPISODES} episodes, n_jobs=2): "
+                     f"{result['table1_estimate_minutes']:.1f} min")
+    lines.append(f"peak memory of a process running SUMO episodes: {result['worker_memory_mib']:.0f} MiB")
+    lines += ["", "targets (DESIGN 7): " + ", ".join(f"{k} {'met' if v else 'NOT met'}"
+                                                      for k, v in result["targets_met"].items())]
+    return "\n".join(lines)

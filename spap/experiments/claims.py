@@ -1,0 +1,174 @@
+"""The paper's claims (DESIGN 6), checked on our own results: holds / does not hold, with the numbers.
+
+Speed orderings are judged on paired differences over the same episodes: "A > B"
+holds when the mean of A - B is positive, and the 95 % interval says whether that
+is also significant.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy import stats as _stats
+
+from spap.stats import paired_difference
+
+SPEED_ORDER = ("SPAP+agg", "SPAP", "MPC+agg", "MPC", "IDM1", "IDM2", "IDM3")  # paper Table I, fastest first
+ALWAYS_SAFE = ("IDM3", "MPC", "MPC+agg", "SPAP", "SPAP+agg")
+NEAR_LIMIT_MPS = 28.0  # [m/s] ours: "near the 30 m/s limit" for the final speeds of MPC and SPAP rows
+SPEED_AIM_MPS = 1.0  # [m/s] DESIGN 6: every speed within 1 m/s of the paper's
+SAFETY_AIM = 0.015  # DESIGN 6: IDM1/IDM2 safety within 1.5 points of the paper's
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One checked statement."""
+
+    text: str
+    holds: bool
+    evidence: str
+
+
+def report(title: str, claims: list[Claim]) -> str:
+    """Markdown: a line per claim, then how many hold."""
+    lines = [f"# {title}", ""]
+    for claim in claims:
+        lines.append(f"- **{'holds' if claim.holds else 'does not hold'}**: {claim.text}. {claim.evidence}")
+    held = sum(claim.holds for claim in claims)
+    lines += ["", f"{held} of {len(claims)} claims hold."]
+    return "\n".join(lines) + "\n"
+
+
+def _by_planner(episodes: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    return {name: group.set_index("episode").sort_index() for name, group in episodes.groupby("planner")}
+
+
+def _ordering(groups: dict[str, pd.DataFrame], order: list[str], where: str = "") -> Claim:
+    """Average speed strictly decreasing along ``order`` (paired, same episodes)."""
+    failures, parts = [], []
+    for faster, slower in zip(order, order[1:]):
+        a, b = groups[faster], groups[slower]
+        common = a.index.intersection(b.index)
+        mean, low, high = paired_difference(a.loc[common, "average_speed"], b.loc[common, "average_speed"])
+        parts.append(f"{faster} - {slower} = {mean:+.2f} [{low:+.2f}, {high:+.2f}]")
+        if not mean > 0:
+            failures.append(f"{faster} > {slower}")
+    text = f"average speed {' > '.join(order)}{where}"
+    evidence = ("paired differences (m/s, 95% CI): " + "; ".join(parts)
+                + (f". Fails: {', '.join(failures)}" if failures else ""))
+    return Claim(text, not failures, evidence)
+
+
+def table1_claims(table: pd.DataFrame, episodes: pd.DataFrame) -> list[Claim]:
+    """Table I's pattern on the rows present (a claim about a missing row is left out)."""
+    rows = table.set_index("planner")
+    present = set(rows.index)
+    claims = []
+    if {"IDM1", "IDM2"} <= present:
+        r1, r2 = rows.loc["IDM1", "safety_rate"], rows.loc["IDM2", "safety_rate"]
+        claims.append(Claim("safety IDM1 < IDM2 < 100%", bool(r1 < r2 < 1.0),
+                            f"IDM1 {100 * r1:.2f}%, IDM2 {100 * r2:.2f}%"))
+    safe_rows = [name for name in ALWAYS_SAFE if name in present]
+    if safe_rows:
+        unsafe = {name: int(round(rows.loc[name, "episodes"] * (1 - rows.loc[name, "safety_rate"]))) for name in safe_rows}
+        claims.append(Claim(f"exactly 100% safe (zero unsafe episodes): {', '.join(safe_rows)}",
+                            not any(unsafe.values()),
+                            "unsafe episodes: " + ", ".join(f"{k} {v}" for k, v in unsafe.items())))
+    order = [name for name in SPEED_ORDER if name in present]
+    if len(order) >= 2:
+        claims.append(_ordering(_by_planner(episodes), order))
+    fast = [name for name in ("MPC", "MPC+agg", "SPAP", "SPAP+agg") if name in present]
+    if fast:
+        finals = {name: rows.loc[name, "final_speed"] for name in fast}
+        claims.append(Claim(f"final speeds of {', '.join(fast)} near the 30 m/s limit (>= {NEAR_LIMIT_MPS:g} m/s, ours)",
+                            all(v >= NEAR_LIMIT_MPS for v in finals.values()),
+                            ", ".join(f"{k} {v:.2f}" for k, v in finals.items())))
+    idm = [name for name in ("IDM1", "IDM2", "IDM3") if name in present]
+    if idm:
+        finals = {name: rows.loc[name, "final_speed"] for name in idm}
+        claims.append(Claim(f"final speeds of {', '.join(idm)} below 25 m/s", all(v < 25.0 for v in finals.values()),
+                            ", ".join(f"{k} {v:.2f}" for k, v in finals.items())))
+    claims += _paper_aims(rows)
+    return claims
+
+
+def _paper_aims(rows: pd.DataFrame) -> list[Claim]:
+    """DESIGN 6's aims: speeds within 1 m/s of the paper's, IDM1/IDM2 safety within 1.5 points."""
+    if "paper_average_speed" not in rows:
+        return []
+    with_paper = rows.dropna(subset=["paper_average_speed"])
+    off = []
+    for name, row in with_paper.iterrows():
+        for metric in ("average_speed", "final_speed"):
+            delta = row[metric] - row[f"paper_{metric}"]
+            if abs(delta) > SPEED_AIM_MPS:
+                off.append(f"{name} {metric.replace('_', ' ')} {delta:+.2f}")
+    claims = [Claim(f"(aim) every average and final speed within {SPEED_AIM_MPS:g} m/s of the paper's", not off,
+                    "outside: " + ", ".join(off) if off else "all within")]
+    idm = [name for name in ("IDM1", "IDM2") if name in with_paper.index]
+    if idm:
+        deltas = {name: with_paper.loc[name, "safety_rate"] - with_paper.loc[name, "paper_safety_rate"] for name in idm}
+        claims.append(Claim(f"(aim) {' and '.join(idm)} safety within {100 * SAFETY_AIM:g} points of the paper's",
+                            all(abs(d) <= SAFETY_AIM for d in deltas.values()),
+                            ", ".join(f"{k} {100 * d:+.2f} points" for k, d in deltas.items())))
+    return claims
+
+
+def figure_p1_claims(figure: pd.DataFrame, episodes: pd.DataFrame) -> list[Claim]:
+    """Fig. 2: IDM1/IDM2 safety lowest at the smallest p1 and rising; the others 100%; Table I's speed order."""
+    claims = []
+    for name in ("IDM1", "IDM2"):
+        curve = figure[figure["planner"] == name].sort_values("p1")
+        if len(curve) < 2:
+            continue
+        rates = curve["safety_rate"].to_numpy()
+        rho = float(_stats.spearmanr(curve["p1"], rates).statistic) if np.ptp(rates) > 0 else float("nan")
+        lowest = bool(rates[0] <= rates.min() + 1e-12)
+        claims.append(Claim(f"{name} safety lowest at p1 = {curve['p1'].iloc[0]:g} and rising with p1",
+                            lowest and rho > 0,
+                            f"safety {', '.join(f'{100 * r:.1f}%' for r in rates)} at p1 = "
+                            f"{', '.join(f'{p:g}' for p in curve['p1'])}; Spearman rho {rho:.2f}"))
+    safe = [name for name in ALWAYS_SAFE if name in set(figure["planner"])]
+    if safe:
+        bad = figure[figure["planner"].isin(safe) & (figure["safety_rate"] < 1.0)]
+        claims.append(Claim(f"{', '.join(safe)} 100% safe at every p1", bad.empty,
+                            "all 100%" if bad.empty else "below 100%: " + ", ".join(
+                                f"{r.planner} at p1 = {r.p1:g} ({100 * r.safety_rate:.2f}%)" for r in bad.itertuples())))
+    order = [name for name in SPEED_ORDER if name in set(figure["planner"])]
+    if len(order) >= 2:
+        failing = []
+        for p1, group in episodes.groupby("p1_setting"):
+            claim = _ordering(_by_planner(group), order, f" at p1 = {p1:g}")
+            if not claim.holds:
+                failing.append(f"p1 = {p1:g}: {claim.evidence.split('Fails: ')[-1]}")
+        claims.append(Claim(f"average speed {' > '.join(order)} at every p1", not failing,
+                            "fails at " + "; ".join(failing) if failing else "holds at every p1"))
+    return claims
+
+
+def table2_claims(table: pd.DataFrame) -> list[Claim]:
+    """Table II: time grows (roughly linearly) with N_s; speed rises to N_s = 50, then flattens; always safe."""
+    rows = table.sort_values("n_samples")
+    n, time_s, speed = (rows[c].to_numpy(dtype=float) for c in ("n_samples", "time_cost_s", "average_speed"))
+    claims = []
+    if len(rows) >= 2:
+        fit = _stats.linregress(n, time_s)
+        claims.append(Claim("time cost per control step grows with N_s, roughly linearly",
+                            bool(np.all(np.diff(time_s) > 0) and fit.rvalue ** 2 >= 0.9),
+                            f"{', '.join(f'{t * 1e3:.2f} ms' for t in time_s)} at N_s = "
+                            f"{', '.join(str(int(k)) for k in n)}; linear fit R^2 = {fit.rvalue ** 2:.3f}"))
+    if {10, 50}.issubset(set(n.astype(int))):
+        at = dict(zip(n.astype(int), speed))
+        rise = at[50] - at[10]
+        later = [at[k] - at[50] for k in n.astype(int) if k > 50]
+        flat = all(abs(d) < abs(rise) for d in later) if later else True
+        claims.append(Claim("average speed rises from N_s = 10 to 50, then flattens", bool(rise > 0 and flat),
+                            f"N_s = 10 -> 50: {rise:+.3f} m/s; beyond 50: "
+                            + (", ".join(f"{d:+.3f}" for d in later) if later else "no rows")))
+    unsafe = rows[rows["safety_rate"] < 1.0]
+    claims.append(Claim("100% safe at every N_s", unsafe.empty,
+                        "all 100%" if unsafe.empty else "below 100% at N_s = " + ", ".join(
+                            str(int(k)) for k in unsafe["n_samples"])))
+    return claims

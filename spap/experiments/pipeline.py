@@ -1,0 +1,74 @@
+"""Run an experiment (its rows, then its tables) or re-render a finished one; tests call these directly."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from types import ModuleType
+from typing import Any, Callable
+
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from spap.cli import to_schema
+from spap.errors import UserError
+from spap.experiments import figure_p1, table1, table2
+from spap.experiments.claims import report
+from spap.experiments.rows import ROWS_DIR, run_rows, validate_rows
+from spap.manifest import build_manifest, utc_now
+from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, write_json
+
+EXPERIMENTS: dict[str, ModuleType] = {"table1": table1, "figure_p1": figure_p1, "table2": table2}
+
+
+def validator(name: str) -> Callable[[DictConfig], Any]:
+    """The check run before any simulation: the typed config and every row's sweep config."""
+    def check(cfg: DictConfig) -> Any:
+        typed = to_schema(cfg)
+        validate_rows(cfg, EXPERIMENTS[name].rows(cfg))
+        return typed
+    return check
+
+
+def run(name: str, cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None,
+        simulator: str = "sumo") -> Path:
+    """Simulate every row of experiment ``name``; write episodes.parquet, manifest.json, its tables, claims.md."""
+    module = EXPERIMENTS[name]
+    validator(name)(cfg)
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    started, clock = utc_now(), time.perf_counter()
+    rows = module.rows(cfg)
+    shown = " ".join(o for o in overrides or [] if not o.startswith("resume="))
+    resume_command = f"python -m pipelines.{name} {shown} resume=true hydra.run.dir={run_dir}".replace("  ", " ")
+    episodes = pd.concat(list(run_rows(cfg, rows, run_dir, resume_command, simulator)), ignore_index=True)
+    atomic_write_parquet(run_dir / "episodes.parquet", episodes)
+    manifest = build_manifest(name, OmegaConf.to_container(cfg, resolve=True), overrides or [], started,
+                              time.perf_counter() - clock, n_jobs=cfg.n_jobs, episodes=cfg.episodes,
+                              simulator=simulator, rows=[f"{ROWS_DIR}/{row.key}" for row in rows])
+    write_json(run_dir / "manifest.json", manifest)
+    render(run_dir)
+    print(f"results in {run_dir}", file=sys.stderr)
+    return run_dir
+
+
+def render(run_dir: Path) -> str:
+    """Rebuild a finished experiment's tables, figure and claims.md from its episodes.parquet (no simulation)."""
+    run_dir = Path(run_dir)
+    manifest_path = run_dir / "manifest.json"
+    if not (manifest_path.is_file() and (run_dir / "episodes.parquet").is_file()):
+        raise UserError(f"run={str(run_dir)!r} is not allowed: expected a finished experiment directory with "
+                        "manifest.json and episodes.parquet")
+    name = json.loads(manifest_path.read_text()).get("pipeline")
+    if name not in EXPERIMENTS:
+        raise UserError(f"run={str(run_dir)!r} is not allowed: it is a {name!r} run; render rebuilds "
+                        f"{', '.join(EXPERIMENTS)} runs")
+    module = EXPERIMENTS[name]
+    text, claims = module.render(run_dir, pd.read_parquet(run_dir / "episodes.parquet"))
+    claims_text = report(f"{module.TITLE}: the paper's claims on this run", claims)
+    atomic_write_text(run_dir / "claims.md", claims_text)
+    print(text)
+    print(claims_text)
+    return name

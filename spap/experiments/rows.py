@@ -1,0 +1,118 @@
+"""An experiment is a list of rows; each row is a sweep (one planner, one setting) in ``DIR/rows/<key>``.
+
+Every row reuses the sweep pipeline, so rows get its resume, failure handling,
+recordings and manifest; the experiment then concatenates the rows' episodes
+into ``DIR/episodes.parquet`` (simulate once) and renders its tables from that
+file (render many). All rows use the same seed, hence the same episodes.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator
+
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+from spap.cli import CONF_DIR
+from spap.errors import ConfigError
+from spap.sweep.chunks import results_defining
+
+ROWS_DIR = "rows"
+SHARED_GROUPS = ("scenario", "prediction", "aggressiveness", "backend")
+SHARED_KEYS = ("episodes", "seed", "n_jobs", "progress", "record", "record_cap")
+
+
+@dataclass(frozen=True)
+class Row:
+    """One sweep of an experiment."""
+
+    key: str  # directory name under rows/
+    planner: str  # planner config name, e.g. spap
+    labels: dict[str, Any] = field(default_factory=dict)  # columns added to the row's episodes, e.g. n_samples
+    scenario: dict[str, Any] = field(default_factory=dict)  # scenario keys set for this row
+    planner_keys: dict[str, Any] = field(default_factory=dict)  # planner keys set for this row
+
+
+def _compose_sweep(overrides: list[str]) -> DictConfig:
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():
+        return compose("sweep", overrides=overrides)
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return compose("sweep", overrides=overrides)
+
+
+def row_config(experiment: DictConfig, row: Row) -> DictConfig:
+    """The sweep config of ``row``: the experiment's groups and settings, the row's planner and keys."""
+    cfg = _compose_sweep([f"planner={row.planner}"])
+    for group in SHARED_GROUPS:
+        for key, value in OmegaConf.to_container(experiment[group], resolve=True).items():
+            cfg[group][key] = value
+    for key in SHARED_KEYS:
+        cfg[key] = experiment[key]
+    for key, value in row.scenario.items():
+        cfg.scenario[key] = value
+    for key, value in {**OmegaConf.to_container(experiment.planner), **row.planner_keys}.items():
+        if key in cfg.planner:
+            cfg.planner[key] = value
+    return cfg
+
+
+def check_planner_keys(experiment: DictConfig, rows: list[Row]) -> None:
+    """Every ``planner.KEY`` override must be a key of at least one row's planner."""
+    known: set[str] = set()
+    for planner in sorted({row.planner for row in rows}):
+        known.update(_compose_sweep([f"planner={planner}"]).planner.keys())
+    for key, value in OmegaConf.to_container(experiment.planner).items():
+        if key not in known:
+            names = ", ".join(sorted({row.planner for row in rows}))
+            raise ConfigError(f"planner.{key}", value, f"a key of the rows' planners ({names}): "
+                              f"{', '.join(sorted(k for k in known if not k.startswith('_')))}")
+
+
+def validate_rows(experiment: DictConfig, rows: list[Row]) -> None:
+    """Compose and check every row's sweep config (bad input fails before any simulation)."""
+    from spap.sweep.pipeline import validate
+
+    check_planner_keys(experiment, rows)
+    for row in rows:
+        validate(row_config(experiment, row))
+
+
+def _finished(row_dir: Path, cfg: DictConfig) -> bool:
+    """A row directory holding the finished results of exactly this config."""
+    manifest = row_dir / "manifest.json"
+    if not (manifest.is_file() and (row_dir / "episodes.parquet").is_file()):
+        return False
+    saved = json.loads(manifest.read_text())["config"]
+    current = json.loads(json.dumps(OmegaConf.to_container(cfg, resolve=True), default=str))
+    return results_defining(saved) == results_defining(current)
+
+
+def run_rows(experiment: DictConfig, rows: list[Row], run_dir: Path, resume_command: str,
+             simulator: str = "sumo") -> Iterator[pd.DataFrame]:
+    """Run (or, with resume, reuse) each row; yields each row's episodes with its label columns."""
+    from spap.sweep.pipeline import run as run_sweep
+
+    resume = bool(experiment.resume)
+    for index, row in enumerate(rows, start=1):
+        row_dir = run_dir / ROWS_DIR / row.key
+        cfg = row_config(experiment, row)
+        label = ", ".join(f"{k}={v}" for k, v in row.labels.items())
+        title = f"[{index}/{len(rows)}] {cfg.planner.display_name}{f' ({label})' if label else ''}"
+        if resume and _finished(row_dir, cfg):
+            print(f"{title}: finished earlier, reused from {row_dir}", file=sys.stderr)
+        else:
+            print(f"{title}: {cfg.episodes} episodes -> {row_dir}", file=sys.stderr)
+            with open_dict(cfg):
+                cfg.resume = resume and (row_dir / "chunks" / "config.json").is_file()
+            run_sweep(cfg, row_dir, [f"planner={row.planner}"], simulator=simulator, resume_command=resume_command)
+        episodes = pd.read_parquet(row_dir / "episodes.parquet")
+        for key, value in row.labels.items():
+            episodes[key] = value
+        yield episodes

@@ -1,0 +1,97 @@
+"""Table I: every planner on the same episodes, next to the paper's numbers, with paired differences."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+from omegaconf import DictConfig
+
+from spap.experiments.claims import Claim, table1_claims
+from spap.experiments.paper import paper_table1
+from spap.experiments.rows import Row
+from spap.stats import paired_difference
+from spap.sweep.outputs import atomic_write_text, summarise
+
+TITLE = "Table I"
+COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed", "paper_safety_rate",
+           "paper_average_speed", "paper_final_speed", "safety_rate_ci_low", "safety_rate_ci_high",
+           "average_speed_ci_low", "average_speed_ci_high", "final_speed_ci_low", "final_speed_ci_high",
+           "average_speed_minus_paper", "final_speed_minus_paper", "plan_time_mean_s"]
+REFERENCE = "SPAP"
+
+
+def rows(cfg: DictConfig) -> list[Row]:
+    """One row per planner, named by its config name."""
+    return [Row(key=name, planner=name) for name in cfg.planners]
+
+
+def with_paper(summary: pd.DataFrame) -> pd.DataFrame:
+    """``summarise``'s rows with the paper's Table I beside them (NaN for a planner the paper lacks)."""
+    paper = paper_table1().rename(columns=lambda c: c if c == "planner" else f"paper_{c}")
+    table = summary.merge(paper, on="planner", how="left")
+    table["average_speed_minus_paper"] = table["average_speed"] - table["paper_average_speed"]
+    table["final_speed_minus_paper"] = table["final_speed"] - table["paper_final_speed"]
+    return table
+
+
+def paired_against(episodes: pd.DataFrame, reference: str = REFERENCE) -> pd.DataFrame:
+    """Each planner minus ``reference`` on the episodes both ran: speeds (mean, 95% t CI) and safety."""
+    if reference not in set(episodes["planner"]):
+        return pd.DataFrame()
+    ref = episodes[episodes["planner"] == reference].set_index("episode")
+    out = []
+    for name, group in episodes.groupby("planner", sort=False):
+        if name == reference:
+            continue
+        other = group.set_index("episode")
+        common = other.index.intersection(ref.index)
+        row: dict = {"planner": name, "reference": reference, "episodes": len(common)}
+        for metric in ("average_speed", "final_speed"):
+            mean, low, high = paired_difference(other.loc[common, metric], ref.loc[common, metric])
+            row.update({f"{metric}_diff": mean, f"{metric}_diff_ci_low": low, f"{metric}_diff_ci_high": high})
+        mine, theirs = other.loc[common, "safe"].astype(bool), ref.loc[common, "safe"].astype(bool)
+        row.update({"safety_rate_diff": float(mine.mean() - theirs.mean()),
+                    "only_reference_safe": int((theirs & ~mine).sum()), "only_planner_safe": int((mine & ~theirs).sum())})
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def _markdown(table: pd.DataFrame, paired: pd.DataFrame) -> str:
+    lines = ["| planner | episodes | safety rate [95% CI] | paper | average speed [95% CI] (m/s) | paper | "
+             "final speed [95% CI] (m/s) | paper |", "|---|---|---|---|---|---|---|---|"]
+    for r in table.itertuples():
+        lines.append(
+            f"| {r.planner} | {r.episodes} | {100 * r.safety_rate:.2f}% [{100 * r.safety_rate_ci_low:.2f}, "
+            f"{100 * r.safety_rate_ci_high:.2f}] | {_pct(r.paper_safety_rate)} | {r.average_speed:.2f} "
+            f"[{r.average_speed_ci_low:.2f}, {r.average_speed_ci_high:.2f}] | {_num(r.paper_average_speed)} | "
+            f"{r.final_speed:.2f} [{r.final_speed_ci_low:.2f}, {r.final_speed_ci_high:.2f}] | {_num(r.paper_final_speed)} |")
+    if not paired.empty:
+        lines += ["", f"Paired against {REFERENCE} on the same episodes (planner minus {REFERENCE}, 95% t CI):", "",
+                  "| planner | average speed (m/s) | final speed (m/s) | safety rate | unsafe only for the planner | "
+                  f"unsafe only for {REFERENCE} |", "|---|---|---|---|---|---|"]
+        for r in paired.itertuples():
+            lines.append(f"| {r.planner} | {r.average_speed_diff:+.2f} [{r.average_speed_diff_ci_low:+.2f}, "
+                         f"{r.average_speed_diff_ci_high:+.2f}] | {r.final_speed_diff:+.2f} [{r.final_speed_diff_ci_low:+.2f}, "
+                         f"{r.final_speed_diff_ci_high:+.2f}] | {100 * r.safety_rate_diff:+.2f} points | "
+                         f"{r.only_reference_safe} | {r.only_planner_safe} |")
+    return "\n".join(lines) + "\n"
+
+
+def _pct(value: float) -> str:
+    return "-" if pd.isna(value) else f"{100 * value:.2f}%"
+
+
+def _num(value: float) -> str:
+    return "-" if pd.isna(value) else f"{value:.2f}"
+
+
+def render(run_dir: Path, episodes: pd.DataFrame) -> tuple[str, list[Claim]]:
+    """Write table1.csv, table1.md and paired_vs_spap.csv; return the markdown and the claims."""
+    table = with_paper(summarise(episodes))[COLUMNS]
+    paired = paired_against(episodes)
+    text = _markdown(table, paired)
+    atomic_write_text(run_dir / "table1.csv", table.to_csv(index=False))
+    atomic_write_text(run_dir / "table1.md", text)
+    atomic_write_text(run_dir / "paired_vs_spap.csv", paired.to_csv(index=False))
+    return text, table1_claims(table, episodes)
