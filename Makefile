@@ -3,9 +3,8 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
-RUN_DIR ?= outputs/table1
 
-.PHONY: install test test-slow reproduce network clean
+.PHONY: install test test-slow reproduce reproduce-all network clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -22,14 +21,25 @@ test: install
 test-slow: install
 	$(BIN)/python -m pytest -m slow
 
-PLANNERS ?= idm1 idm2 idm3 mpc mpc_agg spap spap_agg
-EPISODES ?= 10000
+RESULTS := outputs/published
+TABLE1_DIR ?= outputs/table1/reproduce
+FIGURE_DIR ?= outputs/figure_p1/reproduce
+TABLE2_DIR ?= outputs/table2/reproduce
+BENCH_DIR ?= outputs/bench/reproduce
+# `make reproduce RESUME=true` finishes an interrupted run (finished rows are kept).
+RESUME_FLAG := $(if $(filter true,$(RESUME)),resume=true,)
 
-## Table I's rows at full scale: one sweep per planner, all on the same episodes, under $(RUN_DIR)/.
+## Table I at full scale (7 planners x 10,000 episodes, the same episodes for all), then publish it.
 reproduce: install
-	@for planner in $(PLANNERS); do \
-	    $(BIN)/python -m pipelines.sweep planner=$$planner episodes=$(EPISODES) hydra.run.dir=$(RUN_DIR)/$$planner || exit 1; \
-	done
+	$(BIN)/python -m pipelines.table1 $(RESUME_FLAG) hydra.run.dir=$(TABLE1_DIR)
+	$(BIN)/python -m pipelines.publish table1=$(TABLE1_DIR)
+
+## Everything the README publishes: Table I, Fig. 2, Table II and the benchmarks.
+reproduce-all: reproduce
+	$(BIN)/python -m pipelines.figure_p1 $(RESUME_FLAG) hydra.run.dir=$(FIGURE_DIR)
+	$(BIN)/python -m pipelines.table2 $(RESUME_FLAG) hydra.run.dir=$(TABLE2_DIR)
+	$(BIN)/python -m pipelines.bench hydra.run.dir=$(BENCH_DIR)
+	$(BIN)/python -m pipelines.publish table1=$(TABLE1_DIR) figure_p1=$(FIGURE_DIR) table2=$(TABLE2_DIR) bench=$(BENCH_DIR)
 
 ## Rebuild the committed SUMO network from its plain XML sources.
 network: install

@@ -4,7 +4,7 @@ Every parameter line in a group YAML reads ``key: value  # [unit] ours: reason``
 (or ``paper: ...``). This collects them into two tables, the paper's facts and
 our choices, so the docs can never drift from the configs.
 
-    python -m spap.docs_table > docs/parameters.md
+    python -m spap.docs_table      # rewrites docs/parameters.md and the README's table of our choices
 """
 
 from __future__ import annotations
@@ -20,14 +20,16 @@ _SOURCE = re.compile(r"^(?P<source>paper|ours)\b:?\s*(?P<reason>.*)$")
 # One representative file per set of parameters (idm1/2/3 share theirs, spap/spap_agg and mpc/mpc_agg theirs).
 FILES = ["sweep.yaml", "scenario/default.yaml", "planner/idm1.yaml", "planner/spap.yaml", "planner/mpc.yaml",
          "prediction/noisy.yaml", "prediction/overconfident.yaml", "aggressiveness/uniform.yaml",
-         "backend/loky.yaml"]
+         "backend/loky.yaml", "experiment/figure_p1.yaml", "experiment/table2.yaml", "bench.yaml"]
+TOP_LEVEL = ("sweep.yaml", "bench.yaml", "experiment/")  # files whose keys are top-level keys
+README_START, README_END = "<!-- parameters:start -->", "<!-- parameters:end -->"
 
 
 def parameter_rows(conf_dir: Path = CONF_DIR) -> list[dict[str, str]]:
     """Rows (key, value, unit, source, reason) of every commented parameter of FILES."""
     rows = []
     for name in FILES:
-        prefix = "" if "/" not in name else name.split("/")[0] + "."
+        prefix = "" if name.startswith(TOP_LEVEL) else name.split("/")[0] + "."
         for line in (conf_dir / name).read_text().splitlines():
             match = _LINE.match(line)
             if not match:
@@ -49,7 +51,7 @@ def render(conf_dir: Path = CONF_DIR) -> str:
     """The Markdown page."""
     rows = parameter_rows(conf_dir)
     out = ["# Parameters", "",
-           "Generated from the comments in `conf/` by `python -m spap.docs_table > docs/parameters.md`;",
+           "Generated from the comments in `conf/` by `python -m spap.docs_table`;",
            "a test fails when this page and the configs disagree. Every value is a Hydra override,",
            "e.g. `scenario.min_gap_m=12` or `planner.n_samples=100`.", "",
            "## Fixed by the paper", ""]
@@ -60,5 +62,25 @@ def render(conf_dir: Path = CONF_DIR) -> str:
     return "\n".join(out) + "\n"
 
 
+def readme_section(conf_dir: Path = CONF_DIR) -> str:
+    """The README's table of our choices, between its markers."""
+    lines = _table([r for r in parameter_rows(conf_dir) if r["source"] == "ours"])
+    return "\n".join([README_START, *lines, README_END])
+
+
+def with_readme_section(readme_text: str, conf_dir: Path = CONF_DIR) -> str:
+    """``readme_text`` with its parameters section regenerated."""
+    start, end = readme_text.index(README_START), readme_text.index(README_END) + len(README_END)
+    return readme_text[:start] + readme_section(conf_dir) + readme_text[end:]
+
+
+def main() -> None:
+    root = CONF_DIR.parent
+    (root / "docs" / "parameters.md").write_text(render())
+    readme = root / "README.md"
+    readme.write_text(with_readme_section(readme.read_text()))
+    print("wrote docs/parameters.md and the README's parameter table", file=sys.stderr)
+
+
 if __name__ == "__main__":
-    sys.stdout.write(render())
+    main()

@@ -11,7 +11,7 @@ defaults:
 planners: [idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg]   # lines of the figure
 p1_values: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]     # [-] paper Fig. 2: p1 from 0 to 0.8
 p3: 0.2          # [-] paper Fig. 2: p3 = 0.2, p2 = 0.8 - p1
-episodes: 2000   # [episodes] ours: per point (9 x 7 x 2,000 = 126,000 episodes); +-0.6 points on a 95% safety rate
+episodes: 1000   # [episodes] ours: per point (9 x 7 x 1,000 = 63,000 episodes, like Table I); +-1.4 points on a 95% safety rate
 seed: 0          # root seed: the same episodes at every point and for every planner
 n_jobs: 2        # [processes] ours: worker processes, each with its own SUMO (this machine has 2 cores)
 progress: true   # progress bar on stderr, one per row

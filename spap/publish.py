@@ -1,0 +1,74 @@
+"""Publish finished runs: copy their tables into outputs/published/ and regenerate the README's results.
+
+The README's results sections sit between ``<!-- published:NAME:start -->`` and
+``<!-- published:NAME:end -->`` markers; this module rewrites what is between them
+from the run directories (tables, claims, machine, wall time, commit), so no
+published number is typed by hand.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+from typing import Any
+
+from spap.bench import format_bench
+from spap.errors import UserError
+from spap.sweep.outputs import atomic_write_text
+
+PUBLISHED_DIR = Path("outputs/published")
+FILES = {"table1": ["table1.csv", "table1.md", "paired_vs_spap.csv", "claims.md", "manifest.json"],
+         "figure_p1": ["figure_p1.csv", "figure_p1.md", "figure_p1.png", "claims.md", "manifest.json"],
+         "table2": ["table2.csv", "table2.md", "claims.md", "manifest.json"],
+         "bench": ["bench.json", "manifest.json"]}
+COMMANDS = {"table1": "make reproduce  (python -m pipelines.table1)", "figure_p1": "python -m pipelines.figure_p1",
+            "table2": "python -m pipelines.table2", "bench": "python -m pipelines.bench"}
+
+
+def _provenance(manifest: dict[str, Any], name: str) -> str:
+    git = manifest.get("git") or {}
+    commit = (git.get("commit") or "unknown")[:10] + (" (uncommitted changes)" if git.get("dirty") else "")
+    minutes = manifest.get("wall_time_s", float("nan")) / 60
+    overrides = " ".join(manifest.get("overrides", [])) or "none"
+    return (f"`{COMMANDS[name]}`, overrides: `{overrides}`; {manifest.get('cpu', '?')}, "
+            f"{manifest.get('cpu_count', '?')} cores, Python {manifest.get('versions', {}).get('python', '?')}, "
+            f"SUMO {manifest.get('versions', {}).get('libsumo', '?')}; wall time {minutes:.1f} min; "
+            f"commit {commit}; finished {manifest.get('finished_utc', '?')}.")
+
+
+def _section(name: str, folder: Path, readme_dir: Path) -> str:
+    manifest = json.loads((folder / "manifest.json").read_text())
+    lines = [_provenance(manifest, name), ""]
+    if name == "bench":
+        lines += ["```", format_bench(json.loads((folder / "bench.json").read_text())), "```"]
+        return "\n".join(lines)
+    if name == "figure_p1":
+        lines += [f"![Fig. 2 reproduced]({(folder / 'figure_p1.png').resolve().relative_to(readme_dir)})", ""]
+    lines += [(folder / f"{name}.md").read_text().strip(), ""]
+    claims = (folder / "claims.md").read_text().strip().splitlines()[1:]  # drop the title
+    lines += ["The paper's claims on this run (written by the pipeline to `claims.md`):", *claims]
+    return "\n".join(lines)
+
+
+def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED_DIR) -> list[str]:
+    """Copy each run's files to ``published_dir/NAME/`` and rewrite its README section; names published."""
+    text = readme.read_text()
+    for name, run_dir in runs.items():
+        missing = [f for f in FILES[name] if not (run_dir / f).is_file()]
+        if missing:
+            raise UserError(f"{name}={str(run_dir)!r} is not allowed: expected a finished {name} run "
+                            f"(missing {', '.join(missing)})")
+        target = published_dir / name
+        target.mkdir(parents=True, exist_ok=True)
+        for file in FILES[name]:
+            shutil.copyfile(run_dir / file, target / file)
+        start, end = f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
+        pattern = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
+        if not pattern.search(text):
+            raise UserError(f"{name} cannot be published: {readme} has no '{start}' ... '{end}' section")
+        body = _section(name, target, readme.resolve().parent)
+        text = pattern.sub(lambda _: f"{start}\n{body}\n{end}", text)
+    atomic_write_text(readme, text)
+    return list(runs)

@@ -1,0 +1,188 @@
+"""Table I, Fig. 2, Table II, render, runs and publish through the real commands, at smoke scale in SUMO."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import matplotlib.image
+import numpy as np
+import pandas as pd
+import pytest
+
+from spap.experiments.paper import paper_table1, paper_table2
+from tests.conftest import run_cli
+
+pytestmark = pytest.mark.sumo
+SMOKE = ["n_jobs=2", "progress=false", "record=none"]
+EPISODE_COLUMNS = ["episode", "planner", "route", "q_a", "p1", "p2", "p3", "safe", "min_gap_m", "average_speed",
+                   "final_speed", "plan_time_mean_s", "plan_time_max_s"]
+SPEC_COLUMNS = ["route", "q_a", "p1", "p2", "p3", "lc1_m", "lc2_m", "ego_v0_mps", "s_gap0_m", "s_v0_mps"]
+
+
+def _ok(module: str, *args: str) -> str:
+    result = run_cli(module, *args)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "Traceback" not in result.stderr
+    return result.stdout + result.stderr
+
+
+@pytest.fixture(scope="module")
+def table1_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("table1") / "run"
+    _ok("pipelines.table1", "episodes=8", "planners=[idm1,idm3,mpc,spap]", *SMOKE, f"hydra.run.dir={out}")
+    return out
+
+
+def test_table1_writes_the_contract_files_with_the_papers_numbers_beside_ours(table1_run: Path) -> None:
+    table = pd.read_csv(table1_run / "table1.csv")
+    assert list(table.columns[:8]) == ["planner", "episodes", "safety_rate", "average_speed", "final_speed",
+                                       "paper_safety_rate", "paper_average_speed", "paper_final_speed"]
+    assert list(table["planner"]) == ["IDM1", "IDM3", "MPC", "SPAP"]
+    paper = paper_table1().set_index("planner")
+    for row in table.itertuples():
+        assert row.paper_average_speed == paper.loc[row.planner, "average_speed"]
+        assert row.paper_safety_rate == paper.loc[row.planner, "safety_rate"]
+        assert row.safety_rate_ci_low <= row.safety_rate <= row.safety_rate_ci_high
+        assert row.average_speed_ci_low < row.average_speed < row.average_speed_ci_high
+    assert (table["episodes"] == 8).all()
+    assert "| SPAP |" in (table1_run / "table1.md").read_text()
+    claims = (table1_run / "claims.md").read_text()
+    assert "exactly 100% safe" in claims and "claims hold" in claims
+    assert json.loads((table1_run / "manifest.json").read_text())["pipeline"] == "table1"
+
+
+def test_table1_rows_face_the_same_episodes_and_are_paired_against_spap(table1_run: Path) -> None:
+    episodes = pd.read_parquet(table1_run / "episodes.parquet")
+    assert set(EPISODE_COLUMNS) <= set(episodes.columns)
+    specs = [group.set_index("episode")[SPEC_COLUMNS] for _, group in episodes.groupby("planner")]
+    for spec in specs[1:]:
+        pd.testing.assert_frame_equal(spec, specs[0])
+    paired = pd.read_csv(table1_run / "paired_vs_spap.csv").set_index("planner")
+    by = episodes.set_index(["planner", "episode"])["average_speed"]
+    assert paired.loc["IDM1", "average_speed_diff"] == pytest.approx((by["IDM1"] - by["SPAP"]).mean())
+    assert set(paired.index) == {"IDM1", "IDM3", "MPC"}
+
+
+def test_render_rebuilds_the_tables_from_the_episodes_without_simulating(table1_run: Path, tmp_path: Path) -> None:
+    copy = tmp_path / "copy"
+    shutil.copytree(table1_run, copy, ignore=shutil.ignore_patterns("rows"))  # no rows: nothing to re-simulate
+    for name in ("table1.csv", "table1.md", "claims.md", "paired_vs_spap.csv"):
+        (copy / name).unlink()
+    _ok("pipelines.render", f"run={copy}")
+    for name in ("table1.csv", "table1.md", "claims.md", "paired_vs_spap.csv"):
+        assert (copy / name).read_text() == (table1_run / name).read_text(), name
+
+
+def test_resume_reuses_finished_rows(table1_run: Path, tmp_path: Path) -> None:
+    copy = tmp_path / "copy"
+    shutil.copytree(table1_run, copy)
+    output = _ok("pipelines.table1", "episodes=8", "planners=[idm1,idm3,mpc,spap]", *SMOKE, "resume=true",
+                 f"hydra.run.dir={copy}")
+    assert output.count("finished earlier, reused") == 4
+    columns = [c for c in EPISODE_COLUMNS if not c.startswith("plan_time")]
+    pd.testing.assert_frame_equal(pd.read_parquet(copy / "episodes.parquet")[columns],
+                                  pd.read_parquet(table1_run / "episodes.parquet")[columns])
+
+
+def test_planner_keys_apply_to_the_rows_that_have_them(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    _ok("pipelines.table1", "episodes=2", "planners=[idm1,spap]", "planner.n_samples=7", *SMOKE,
+        f"hydra.run.dir={out}")
+    spap = json.loads((out / "rows" / "spap" / "manifest.json").read_text())["config"]["planner"]
+    idm = json.loads((out / "rows" / "idm1" / "manifest.json").read_text())["config"]["planner"]
+    assert spap["n_samples"] == 7 and "n_samples" not in idm
+
+
+def test_figure_p1_sweeps_p1_with_p3_fixed_and_draws_two_panels(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    _ok("pipelines.figure_p1", "episodes=4", "planners=[idm1,spap]", "p1_values=[0.0,0.3,0.8]", *SMOKE,
+        f"hydra.run.dir={out}")
+    figure = pd.read_csv(out / "figure_p1.csv")
+    assert list(figure.columns[:5]) == ["planner", "p1", "safety_rate", "average_speed", "final_speed"]
+    assert sorted(set(figure["p1"])) == [0.0, 0.3, 0.8] and set(figure["planner"]) == {"IDM1", "SPAP"}
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    np.testing.assert_allclose(episodes["p1"], episodes["p1_setting"])
+    np.testing.assert_allclose(episodes["p3"], 0.2)
+    np.testing.assert_allclose(episodes["p2"], 0.8 - episodes["p1"], atol=1e-9)
+    image = matplotlib.image.imread(out / "figure_p1.png")
+    assert image.shape[1] > 1000 and image.shape[0] > 400
+    assert "100% safe at every p1" in (out / "claims.md").read_text()
+
+
+def test_table2_reports_time_per_step_next_to_the_papers_column(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    _ok("pipelines.table2", "episodes=3", "n_samples_values=[5,10]", *SMOKE, f"hydra.run.dir={out}")
+    table = pd.read_csv(out / "table2.csv")
+    assert list(table.columns[:5]) == ["n_samples", "time_cost_s", "safety_rate", "average_speed", "final_speed"]
+    assert list(table["n_samples"]) == [5, 10]
+    assert (table["time_cost_s"] > table["plan_time_s"]).all() and (table["plan_time_s"] > 0).all()
+    paper = paper_table2().set_index("n_samples")
+    assert np.isnan(table.loc[0, "paper_time_cost_s"])
+    assert table.loc[1, "paper_time_cost_s"] == paper.loc[10, "time_cost_s"]
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    np.testing.assert_allclose(episodes[["p1", "p2", "p3"]].to_numpy(), [[0.4, 0.4, 0.2]] * len(episodes))
+    saved = json.loads((out / "rows" / "n_samples_5" / "spap" / "manifest.json").read_text())["config"]
+    assert saved["planner"]["n_samples"] == 5
+
+
+def test_runs_lists_finished_runs_and_compares_two(table1_run: Path, tmp_path: Path) -> None:
+    listing = _ok("pipelines.runs", f"root={table1_run.parent}")
+    assert "table1" in listing and "episodes=8" in listing and "rows/" not in listing
+    other = tmp_path / "other"
+    _ok("pipelines.table1", "episodes=3", "planners=[idm1,idm3,mpc,spap]", *SMOKE, f"hydra.run.dir={other}")
+    comparison = _ok("pipelines.runs", "compare", str(table1_run), str(other))
+    assert "config keys that differ" in comparison and "episodes" in comparison and "SPAP" in comparison
+
+
+def test_publish_regenerates_the_readme_section_from_the_run(table1_run: Path, tmp_path: Path) -> None:
+    readme = tmp_path / "README.md"
+    readme.write_text("intro\n<!-- published:table1:start -->\nold\n<!-- published:table1:end -->\nrest\n")
+    _ok("pipelines.publish", f"table1={table1_run}", f"readme={readme}", f"published={tmp_path / 'published'}")
+    text = readme.read_text()
+    assert "\nold\n" not in text and text.startswith("intro") and text.rstrip().endswith("rest")
+    assert (table1_run / "table1.md").read_text().strip() in text
+    assert "cores" in text and "wall time" in text and "commit" in text
+    assert (tmp_path / "published" / "table1" / "table1.csv").read_text() == (table1_run / "table1.csv").read_text()
+
+
+BAD = [
+    ("pipelines.table1", ["planners=[idm1,foo]"], "planners", "idm1"),
+    ("pipelines.table1", ["episodes=0"], "episodes=0", "positive"),
+    ("pipelines.table1", ["planner.nonsense=1"], "planner.nonsense", "a key of the rows' planners"),
+    ("pipelines.table1", ["planners=[spap]", "planner.n_samples=0"], "planner.n_samples=0", ">= 1"),
+    ("pipelines.figure_p1", ["p1_values=[0.2,0.9]"], "p1_values", "[0, 0.8]"),
+    ("pipelines.table2", ["n_samples_values=[0]"], "n_samples_values", ">= 1"),
+    ("pipelines.table2", ["scenario.route_probs=[0.5,0.6,0.2]"], "scenario.route_probs", "sum to 1"),
+    ("pipelines.render", ["run=/nonexistent"], "run='/nonexistent'", "finished experiment"),
+    ("pipelines.runs", ["compare", "/nonexistent", "/nonexistent2"], "/nonexistent", "manifest.json"),
+    ("pipelines.bench", ["decision_episodes=0"], "decision_episodes=0", ">= 1"),
+]
+
+
+@pytest.mark.parametrize("module, args, names, allowed", BAD, ids=[f"{m} {' '.join(a)}" for m, a, _, _ in BAD])
+def test_bad_input_is_one_clear_line(module: str, args: list[str], names: str, allowed: str, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    plain = module in ("pipelines.render", "pipelines.runs")  # not Hydra commands: no hydra.run.dir
+    result = run_cli(module, *args, *([] if plain else [f"hydra.run.dir={out}"]))
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("error: ") and names in lines[0] and allowed in lines[0], lines[0]
+    assert "Traceback" not in result.stderr + result.stdout
+    assert not out.exists() or not any(out.glob("*.csv")) and not any(out.glob("*.parquet"))
+
+
+def test_bench_writes_the_contract_keys(tmp_path: Path) -> None:
+    out = tmp_path / "bench"
+    _ok("pipelines.bench", "planners=[idm1,spap]", "decision_episodes=1", "speedup_episodes=4",
+        "n_samples_values=[10,20]", f"hydra.run.dir={out}")
+    bench = json.loads((out / "bench.json").read_text())
+    assert bench["n_samples"] == 50 and bench["cpu"]
+    assert set(bench["planners"]) == {"IDM1", "SPAP"}
+    for entry in bench["planners"].values():
+        assert entry["decision_ms_median"] > 0 and entry["decision_ms_p95"] >= entry["decision_ms_median"]
+        assert entry["episode_s_median"] > 0 and entry["decisions"] == 120
+    assert [r["n_samples"] for r in bench["n_samples_sweep"]] == [10, 20]
+    assert bench["speedup"]["ratio"] > 0
