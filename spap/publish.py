@@ -31,10 +31,12 @@ def _provenance(manifest: dict[str, Any], name: str) -> str:
     git = manifest.get("git") or {}
     commit = (git.get("commit") or "unknown")[:10] + (" (uncommitted changes)" if git.get("dirty") else "")
     minutes = manifest.get("wall_time_s", float("nan")) / 60
+    rows_s = manifest.get("rows_wall_time_s")
+    rows_note = f" (its rows' sweeps: {rows_s / 60:.1f} min in all, resumed parts included)" if rows_s else ""
     overrides = " ".join(manifest.get("overrides", [])) or "none"
     return (f"`{COMMANDS[name]}`, overrides: `{overrides}`; {manifest.get('cpu', '?')}, "
             f"{manifest.get('cpu_count', '?')} cores, Python {manifest.get('versions', {}).get('python', '?')}, "
-            f"SUMO {manifest.get('versions', {}).get('libsumo', '?')}; wall time {minutes:.1f} min; "
+            f"SUMO {manifest.get('versions', {}).get('libsumo', '?')}; wall time {minutes:.1f} min{rows_note}; "
             f"commit {commit}; finished {manifest.get('finished_utc', '?')}.")
 
 

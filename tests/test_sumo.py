@@ -66,3 +66,16 @@ def test_sumo_collision_is_reported_and_counted_unsafe() -> None:
     assert not result.metrics["safe"]
     collided = result.trace["collision"].astype(bool)
     assert np.all(result.trace["unsafe"][collided] == 1)
+
+
+def test_a_collision_sumo_lists_again_on_later_steps_counts_once() -> None:
+    """Found at full scale (IDM2, episode 2014 of seed 0): SUMO kept listing a side collision from step 70 on
+    later steps, by then 10.04 m apart; only its first report is a collision."""
+    cfg = typed(overrides=["planner=idm2"])
+    plan = build_planner(cfg.planner, cfg.scenario)
+    spec = sample_episode(0, 2014, cfg.scenario, cfg.aggressiveness)
+    ctx = make_context(spec, plan, cfg.scenario, cfg.prediction, cfg.aggressiveness)
+    result = run_episode(spec, plan, worker_simulator("sumo", cfg.scenario, 0), cfg.scenario, ctx, keep_trace=True)
+    collided = result.trace["collision"].astype(bool)
+    assert result.metrics["collision_steps"] == 1 and not result.metrics["safe"]
+    assert np.all(result.trace["unsafe"][collided] == 1)

@@ -45,9 +45,11 @@ def run(name: str, cfg: DictConfig, run_dir: Path, overrides: list[str] | None =
     resume_command = f"python -m pipelines.{name} {shown} resume=true hydra.run.dir={run_dir}".replace("  ", " ")
     episodes = pd.concat(list(run_rows(cfg, rows, run_dir, resume_command, simulator)), ignore_index=True)
     atomic_write_parquet(run_dir / "episodes.parquet", episodes)
+    row_dirs = [f"{ROWS_DIR}/{row.key}" for row in rows]
+    rows_wall_s = sum(json.loads((run_dir / d / "manifest.json").read_text())["wall_time_s"] for d in row_dirs)
     manifest = build_manifest(name, OmegaConf.to_container(cfg, resolve=True), overrides or [], started,
                               time.perf_counter() - clock, n_jobs=cfg.n_jobs, episodes=cfg.episodes,
-                              simulator=simulator, rows=[f"{ROWS_DIR}/{row.key}" for row in rows])
+                              simulator=simulator, rows=row_dirs, rows_wall_time_s=round(rows_wall_s, 3))
     write_json(run_dir / "manifest.json", manifest)
     render(run_dir)
     print(f"results in {run_dir}", file=sys.stderr)

@@ -107,6 +107,7 @@ class SumoSimulator(Simulator):
                 sumo.vehicle.setSpeedMode(vehicle, 0)
                 sumo.vehicle.setLaneChangeMode(vehicle, 0)
             self._ids = (ego, surrounding)
+            self._collisions_seen: set[tuple] = set()
             self._depart_m = (spec.ego_d0_m, spec.s_d0_m)
             sumo.simulationStep()  # inserts both at their exact positions; nobody moves
             present = set(sumo.vehicle.getIDList())
@@ -139,10 +140,26 @@ class SumoSimulator(Simulator):
             s_d = self._depart_m[1] + vehicle.getDistance(surrounding)
             ego_lane = paper_lane(vehicle.getRoadID(ego), vehicle.getLaneIndex(ego))
             s_lane = paper_lane(vehicle.getRoadID(surrounding), vehicle.getLaneIndex(surrounding))
-            collision = any({c.collider, c.victim} == {ego, surrounding} for c in self._sumo.simulation.getCollisions())
+            collision = self._new_collision(ego, surrounding)
             return ego_d, vehicle.getSpeed(ego), ego_lane, s_d, vehicle.getSpeed(surrounding), s_lane, collision
         except Exception as exc:
             raise SimulationError(f"SUMO state read failed at step {self._step}: {exc}") from None
+
+    def _new_collision(self, ego: str, surrounding: str) -> bool:
+        """Whether SUMO reports a collision of the two vehicles that it had not reported before.
+
+        SUMO (1.28, ``collision.action warn``) may list a past collision again on later steps with the
+        same position and speeds; such a repeat is not a new collision.
+        """
+        found = False
+        for c in self._sumo.simulation.getCollisions():
+            if {c.collider, c.victim} != {ego, surrounding}:
+                continue
+            key = (c.collider, c.victim, c.type, c.lane, c.pos, c.colliderSpeed, c.victimSpeed)
+            if key not in self._collisions_seen:
+                self._collisions_seen.add(key)
+                found = True
+        return found
 
     def _remove_vehicles(self) -> None:
         if self._ids is None:
