@@ -20,7 +20,7 @@ from spap.cli import to_schema
 from spap.config.schema import ExperimentConfig, SweepConfig, _require
 from spap.episode import make_context, run_episode
 from spap.experiments.rows import Row, row_config, validate_rows
-from spap.manifest import build_manifest, cpu_model, utc_now
+from spap.manifest import build_manifest, cpu_model, run_start
 from spap.planners.base import build_planner
 from spap.scenario.spec import sample_episode
 from spap.sweep.outputs import write_json
@@ -99,7 +99,7 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     validate(cfg)
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    started, clock = utc_now(), time.perf_counter()
+    start = run_start()
     planners: dict[str, Any] = {}
     for row in rows(cfg):
         if row.planner not in cfg.planners:
@@ -138,7 +138,7 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     }
     write_json(run_dir / "bench.json", result)
     write_json(run_dir / "manifest.json", build_manifest("bench", OmegaConf.to_container(cfg, resolve=True),
-                                                         overrides or [], started, time.perf_counter() - clock))
+                                                         overrides or [], start))
     print(format_bench(result))
     print(f"results in {run_dir}", file=sys.stderr)
     return result

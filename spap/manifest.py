@@ -5,6 +5,8 @@ from __future__ import annotations
 import datetime as _dt
 import platform
 import subprocess
+import time
+from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
@@ -55,8 +57,22 @@ def utc_now() -> str:
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
-def build_manifest(pipeline: str, config: dict[str, Any], overrides: list[str], started_utc: str,
-                   wall_time_s: float, **extra: Any) -> dict[str, Any]:
+@dataclass(frozen=True)
+class RunStart:
+    """When a run started and the code it started with (read then: the checkout may change during a long run)."""
+
+    utc: str
+    clock_s: float
+    git: dict[str, Any]
+
+
+def run_start() -> RunStart:
+    """Call at the start of a run; pass the result to ``build_manifest`` at its end."""
+    return RunStart(utc_now(), time.perf_counter(), git_state())
+
+
+def build_manifest(pipeline: str, config: dict[str, Any], overrides: list[str], start: RunStart,
+                   **extra: Any) -> dict[str, Any]:
     """The manifest.json content of a finished run."""
     import os
 
@@ -64,12 +80,12 @@ def build_manifest(pipeline: str, config: dict[str, Any], overrides: list[str], 
         "pipeline": pipeline,
         "config": config,
         "overrides": overrides,
-        "git": git_state(),
+        "git": start.git,
         "versions": package_versions(),
         "cpu": cpu_model(),
         "cpu_count": os.cpu_count(),
-        "started_utc": started_utc,
+        "started_utc": start.utc,
         "finished_utc": utc_now(),
-        "wall_time_s": round(wall_time_s, 3),
+        "wall_time_s": round(time.perf_counter() - start.clock_s, 3),
         **extra,
     }

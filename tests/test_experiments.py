@@ -186,3 +186,14 @@ def test_bench_writes_the_contract_keys(tmp_path: Path) -> None:
         assert entry["episode_s_median"] > 0 and entry["decisions"] == 120
     assert [r["n_samples"] for r in bench["n_samples_sweep"]] == [10, 20]
     assert bench["speedup"]["ratio"] > 0
+
+
+def test_a_manifest_records_the_code_a_run_started_with(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A long run must not stamp the commit the checkout reached by its end."""
+    from spap import manifest
+
+    states = iter([{"commit": "a" * 40, "dirty": False}, {"commit": "b" * 40, "dirty": True}])
+    monkeypatch.setattr(manifest, "git_state", lambda: next(states))
+    start = manifest.run_start()
+    manifest.git_state()  # the checkout moves on
+    assert manifest.build_manifest("sweep", {}, [], start)["git"] == {"commit": "a" * 40, "dirty": False}

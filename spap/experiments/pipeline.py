@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path
 from types import ModuleType
 from typing import Any, Callable
@@ -17,7 +16,7 @@ from spap.errors import UserError
 from spap.experiments import figure_p1, table1, table2
 from spap.experiments.claims import report
 from spap.experiments.rows import ROWS_DIR, run_rows, validate_rows
-from spap.manifest import build_manifest, utc_now
+from spap.manifest import build_manifest, run_start
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, write_json
 
 EXPERIMENTS: dict[str, ModuleType] = {"table1": table1, "figure_p1": figure_p1, "table2": table2}
@@ -39,7 +38,7 @@ def run(name: str, cfg: DictConfig, run_dir: Path, overrides: list[str] | None =
     validator(name)(cfg)
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    started, clock = utc_now(), time.perf_counter()
+    start = run_start()
     rows = module.rows(cfg)
     shown = " ".join(o for o in overrides or [] if not o.startswith("resume="))
     resume_command = f"python -m pipelines.{name} {shown} resume=true hydra.run.dir={run_dir}".replace("  ", " ")
@@ -47,8 +46,7 @@ def run(name: str, cfg: DictConfig, run_dir: Path, overrides: list[str] | None =
     atomic_write_parquet(run_dir / "episodes.parquet", episodes)
     row_dirs = [f"{ROWS_DIR}/{row.key}" for row in rows]
     rows_wall_s = sum(json.loads((run_dir / d / "manifest.json").read_text())["wall_time_s"] for d in row_dirs)
-    manifest = build_manifest(name, OmegaConf.to_container(cfg, resolve=True), overrides or [], started,
-                              time.perf_counter() - clock, n_jobs=cfg.n_jobs, episodes=cfg.episodes,
+    manifest = build_manifest(name, OmegaConf.to_container(cfg, resolve=True), overrides or [], start, n_jobs=cfg.n_jobs, episodes=cfg.episodes,
                               simulator=simulator, rows=row_dirs, rows_wall_time_s=round(rows_wall_s, 3))
     write_json(run_dir / "manifest.json", manifest)
     render(run_dir)

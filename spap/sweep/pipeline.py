@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 import pandas as pd
@@ -13,7 +12,7 @@ from omegaconf import DictConfig, OmegaConf
 from spap.cli import to_schema
 from spap.planners.base import build_planner
 from spap.config.schema import SweepConfig
-from spap.manifest import build_manifest, utc_now
+from spap.manifest import build_manifest, run_start
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, format_summary, summarise, write_json
 from spap.sweep.chunks import ChunkStore
 from spap.sweep.runner import episodes_to_record, record_episodes, run_sweep
@@ -35,7 +34,7 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
     config = validate(cfg)
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    started, clock = utc_now(), time.perf_counter()
+    start = run_start()
     resolved = OmegaConf.to_container(cfg, resolve=True)
     store = ChunkStore(run_dir)
     done = store.open(resolved, config.resume)
@@ -61,8 +60,7 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
     if failures:
         atomic_write_text(run_dir / "failures.csv", pd.DataFrame(failures).to_csv(index=False))
     store.remove()
-    manifest = build_manifest("sweep", resolved, overrides or [], started,
-                              time.perf_counter() - clock, n_jobs=config.n_jobs, episodes=config.episodes,
+    manifest = build_manifest("sweep", resolved, overrides or [], start, n_jobs=config.n_jobs, episodes=config.episodes,
                               simulator=simulator, recorded_episodes=recorded,
                               failed_episodes=[f["episode"] for f in failures])
     write_json(run_dir / "manifest.json", manifest)
