@@ -36,6 +36,7 @@ class BenchConfig(ExperimentConfig):
     """``python -m pipelines.bench``."""
 
     decision_episodes: int = 40  # [episodes] per planner, in SUMO in this process
+    rounds: int = 4  # [-] interleaved slices of those episodes (a slow spell hits every planner alike)
     n_samples: int = 50  # [-] N_s of the SPAP rows (paper Table II's sweet spot)
     n_samples_values: List[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
     speedup_planner: str = "spap"
@@ -44,6 +45,8 @@ class BenchConfig(ExperimentConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         _require(self.decision_episodes >= 1, "decision_episodes", self.decision_episodes, ">= 1")
+        _require(1 <= self.rounds <= self.decision_episodes, "rounds", self.rounds,
+                 f"in [1, decision_episodes] = [1, {self.decision_episodes}]")
         _require(self.speedup_episodes >= 2, "speedup_episodes", self.speedup_episodes, ">= 2")
         _require(len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
                  "n_samples_values", list(self.n_samples_values), "a non-empty list of integers >= 1")
@@ -66,22 +69,37 @@ def _sweep_config(cfg: DictConfig, row: Row) -> SweepConfig:
     return to_schema(row_config(cfg, row))
 
 
-def time_planner(config: SweepConfig, episodes: int) -> dict[str, Any]:
-    """Decision times over every step of ``episodes`` SUMO episodes, and each episode's wall time."""
+def time_planner(config: SweepConfig, episodes: range) -> dict[str, np.ndarray]:
+    """Decision times [ms] over every step of SUMO ``episodes``, and each episode's wall time [s]."""
     planner = build_planner(config.planner, config.scenario)
     simulator = worker_simulator("sumo", config.scenario, config.seed)
     decisions, episode_s = [], []
-    for episode in range(episodes):
+    for episode in episodes:
         spec = sample_episode(config.seed, episode, config.scenario, config.aggressiveness)
         context = make_context(spec, planner, config.scenario, config.prediction, config.aggressiveness)
         clock = time.perf_counter()
         run_episode(spec, planner, simulator, config.scenario, context)
         episode_s.append(time.perf_counter() - clock)
-        decisions.append(planner.decision_times_s)
-    ms = np.concatenate(decisions) * 1e3
-    return {"decision_ms_median": float(np.median(ms)), "decision_ms_p95": float(np.percentile(ms, 95)),
-            "decision_ms_mean": float(ms.mean()), "episode_s_median": float(np.median(episode_s)),
-            "episode_s_mean": float(np.mean(episode_s)), "decisions": int(ms.size), "episodes": episodes}
+        decisions.append(planner.decision_times_s * 1e3)
+    return {"decision_ms": np.concatenate(decisions), "episode_s": np.array(episode_s)}
+
+
+def time_interleaved(configs: dict[str, SweepConfig], episodes: int, rounds: int) -> dict[str, dict[str, Any]]:
+    """Time every config on the same episodes, in ``rounds`` interleaved slices, so that a slow spell of a
+    shared machine hits every config alike; the statistics pool all slices."""
+    slices = np.array_split(np.arange(episodes), rounds)
+    pooled: dict[str, list[dict[str, np.ndarray]]] = {name: [] for name in configs}
+    for ids in slices:
+        for name, config in configs.items():
+            pooled[name].append(time_planner(config, range(int(ids[0]), int(ids[-1]) + 1)))
+    out = {}
+    for name, parts in pooled.items():
+        ms = np.concatenate([p["decision_ms"] for p in parts])
+        seconds = np.concatenate([p["episode_s"] for p in parts])
+        out[name] = {"decision_ms_median": float(np.median(ms)), "decision_ms_p95": float(np.percentile(ms, 95)),
+                     "decision_ms_mean": float(ms.mean()), "episode_s_median": float(np.median(seconds)),
+                     "episode_s_mean": float(seconds.mean()), "decisions": int(ms.size), "episodes": episodes}
+    return out
 
 
 def time_sweep(config: SweepConfig, n_jobs: int) -> float:
@@ -100,18 +118,19 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     start = run_start()
-    planners: dict[str, Any] = {}
+    timed = {}
     for row in rows(cfg):
-        if row.planner not in cfg.planners:
-            continue
-        config = _sweep_config(cfg, row)
-        print(f"timing {config.planner.display_name}: {cfg.decision_episodes} episodes in SUMO", file=sys.stderr)
-        planners[config.planner.display_name] = time_planner(config, cfg.decision_episodes)
-    by_n = []
-    for n in cfg.n_samples_values:
-        config = _sweep_config(cfg, Row(key="spap", planner="spap", planner_keys={"n_samples": n}))
-        print(f"timing SPAP at N_s = {n}", file=sys.stderr)
-        by_n.append({"n_samples": int(n), **time_planner(config, cfg.decision_episodes)})
+        if row.planner in cfg.planners:
+            config = _sweep_config(cfg, row)
+            timed[config.planner.display_name] = config
+    print(f"timing {', '.join(timed)}: {cfg.decision_episodes} episodes each in SUMO, {cfg.rounds} rounds",
+          file=sys.stderr)
+    planners = time_interleaved(timed, cfg.decision_episodes, cfg.rounds)
+    by_samples = {int(n): _sweep_config(cfg, Row(key="spap", planner="spap", planner_keys={"n_samples": n}))
+                  for n in cfg.n_samples_values}
+    print(f"timing SPAP at N_s = {', '.join(map(str, by_samples))}", file=sys.stderr)
+    by_n = [{"n_samples": n, **stats} for n, stats in time_interleaved(by_samples, cfg.decision_episodes,
+                                                                        cfg.rounds).items()]
     fit = _stats.linregress([r["n_samples"] for r in by_n], [r["decision_ms_median"] for r in by_n]) \
         if len(by_n) >= 2 else None
     speed_config = _sweep_config(cfg, Row(key="speedup", planner=cfg.speedup_planner,

@@ -158,6 +158,7 @@ BAD = [
     ("pipelines.render", ["run=/nonexistent"], "run='/nonexistent'", "finished experiment"),
     ("pipelines.runs", ["compare", "/nonexistent", "/nonexistent2"], "/nonexistent", "manifest.json"),
     ("pipelines.bench", ["decision_episodes=0"], "decision_episodes=0", ">= 1"),
+    ("pipelines.bench", ["decision_episodes=3", "rounds=5"], "rounds=5", "[1, 3]"),
 ]
 
 
@@ -176,14 +177,14 @@ def test_bad_input_is_one_clear_line(module: str, args: list[str], names: str, a
 
 def test_bench_writes_the_contract_keys(tmp_path: Path) -> None:
     out = tmp_path / "bench"
-    _ok("pipelines.bench", "planners=[idm1,spap]", "decision_episodes=1", "speedup_episodes=4",
+    _ok("pipelines.bench", "planners=[idm1,spap]", "decision_episodes=2", "rounds=2", "speedup_episodes=4",
         "n_samples_values=[10,20]", f"hydra.run.dir={out}")
     bench = json.loads((out / "bench.json").read_text())
     assert bench["n_samples"] == 50 and bench["cpu"]
     assert set(bench["planners"]) == {"IDM1", "SPAP"}
     for entry in bench["planners"].values():
         assert entry["decision_ms_median"] > 0 and entry["decision_ms_p95"] >= entry["decision_ms_median"]
-        assert entry["episode_s_median"] > 0 and entry["decisions"] == 120
+        assert entry["episode_s_median"] > 0 and entry["decisions"] == 240
     assert [r["n_samples"] for r in bench["n_samples_sweep"]] == [10, 20]
     assert bench["speedup"]["ratio"] > 0
 
