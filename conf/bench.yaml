@@ -14,6 +14,7 @@ n_samples: 50           # [-] N_s of the SPAP rows, the paper's Table II sweet s
 n_samples_values: [10, 25, 50, 100, 200]   # [-] paper Table II: N_s for the time-against-N_s curve
 speedup_planner: spap   # planner of the n_jobs = 1 vs 2 comparison
 speedup_episodes: 400   # [episodes] ours: long enough that worker start-up is a small part
+speedup_repeats: 3      # [-] ours: alternated timings of n_jobs = 1 and 2; the speed-up is the ratio of medians
 episodes: 1             # unused by the bench (each measurement sets its own count)
 seed: 0                 # root seed of the timed episodes
 n_jobs: 2               # unused by the bench (the speed-up runs 1 and 2)

@@ -41,6 +41,7 @@ class BenchConfig(ExperimentConfig):
     n_samples_values: List[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
     speedup_planner: str = "spap"
     speedup_episodes: int = 400  # [episodes] timed with n_jobs = 1 and with n_jobs = 2
+    speedup_repeats: int = 3  # [-] alternated timings of each; the ratio of the medians
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -48,6 +49,7 @@ class BenchConfig(ExperimentConfig):
         _require(1 <= self.rounds <= self.decision_episodes, "rounds", self.rounds,
                  f"in [1, decision_episodes] = [1, {self.decision_episodes}]")
         _require(self.speedup_episodes >= 2, "speedup_episodes", self.speedup_episodes, ">= 2")
+        _require(self.speedup_repeats >= 1, "speedup_repeats", self.speedup_repeats, ">= 1")
         _require(len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
                  "n_samples_values", list(self.n_samples_values), "a non-empty list of integers >= 1")
 
@@ -106,7 +108,9 @@ def time_sweep(config: SweepConfig, n_jobs: int) -> float:
     """[s] wall time of a whole sweep with ``n_jobs`` workers (after a warm-up that starts them)."""
     from spap.sweep.runner import run_sweep
 
-    run_sweep(dataclasses.replace(config, n_jobs=n_jobs, episodes=2 * n_jobs), progress=False)
+    warm_up = dataclasses.replace(config, n_jobs=n_jobs, episodes=4 * n_jobs,  # one-episode chunks reach every worker
+                                  backend=dataclasses.replace(config.backend, chunk_episodes=1))
+    run_sweep(warm_up, progress=False)
     clock = time.perf_counter()
     run_sweep(dataclasses.replace(config, n_jobs=n_jobs), progress=False)
     return time.perf_counter() - clock
@@ -138,7 +142,11 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     speed_config = dataclasses.replace(speed_config, episodes=cfg.speedup_episodes, record="none", progress=False)
     print(f"timing {cfg.speedup_episodes} {speed_config.planner.display_name} episodes with n_jobs = 1 and 2",
           file=sys.stderr)
-    one, two = time_sweep(speed_config, 1), time_sweep(speed_config, 2)
+    ones, twos = [], []
+    for _ in range(cfg.speedup_repeats):  # alternated, so drift of a shared machine hits both alike
+        ones.append(time_sweep(speed_config, 1))
+        twos.append(time_sweep(speed_config, 2))
+    one, two = float(np.median(ones)), float(np.median(twos))
     speedup = one / two
     table1_s = sum(p["episode_s_mean"] for p in planners.values()) * TABLE1_EPISODES / speedup
     memory_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # this process ran SUMO episodes
@@ -149,7 +157,8 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
         "n_samples_linear_fit": None if fit is None else {"ms_per_sample": fit.slope, "intercept_ms": fit.intercept,
                                                           "r2": fit.rvalue ** 2},
         "speedup": {"planner": speed_config.planner.display_name, "episodes": cfg.speedup_episodes,
-                    "n_jobs_1_s": one, "n_jobs_2_s": two, "ratio": speedup},
+                    "n_jobs_1_s": one, "n_jobs_2_s": two, "ratio": speedup, "repeats": cfg.speedup_repeats,
+                    "n_jobs_1_all_s": ones, "n_jobs_2_all_s": twos},
         "table1_estimate_minutes": table1_s / 60 if planners else None,
         "worker_memory_mib": memory_mib,
         "targets": TARGETS,
@@ -191,8 +200,8 @@ def format_bench(result: dict[str, Any]) -> str:
         lines.append(f"linear fit: {fit['ms_per_sample'] * 1e3:.2f} us per sample + {fit['intercept_ms']:.3f} ms, "
                      f"R^2 = {fit['r2']:.3f}")
     s = result["speedup"]
-    lines += ["", f"{s['episodes']} {s['planner']} episodes: n_jobs=1 {s['n_jobs_1_s']:.1f} s, n_jobs=2 "
-              f"{s['n_jobs_2_s']:.1f} s, speed-up {s['ratio']:.2f}x"]
+    lines += ["", f"{s['episodes']} {s['planner']} episodes, median of {s.get('repeats', 1)} alternated runs: "
+              f"n_jobs=1 {s['n_jobs_1_s']:.1f} s, n_jobs=2 {s['n_jobs_2_s']:.1f} s, speed-up {s['ratio']:.2f}x"]
     if result["table1_estimate_minutes"] is not None:
         lines.append(f"Table I estimate (7 x {TABLE1_EPISODES} episodes, n_jobs=2): "
                      f"{result['table1_estimate_minutes']:.1f} min")

@@ -178,7 +178,7 @@ def test_bad_input_is_one_clear_line(module: str, args: list[str], names: str, a
 def test_bench_writes_the_contract_keys(tmp_path: Path) -> None:
     out = tmp_path / "bench"
     _ok("pipelines.bench", "planners=[idm1,spap]", "decision_episodes=2", "rounds=2", "speedup_episodes=4",
-        "n_samples_values=[10,20]", f"hydra.run.dir={out}")
+        "n_samples_values=[10,20]", "speedup_repeats=1", f"hydra.run.dir={out}")
     bench = json.loads((out / "bench.json").read_text())
     assert bench["n_samples"] == 50 and bench["cpu"]
     assert set(bench["planners"]) == {"IDM1", "SPAP"}
