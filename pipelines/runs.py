@@ -15,10 +15,12 @@ from spap.cli import fail, key_values, user_errors
 from spap.runs import compare, list_runs
 
 
-def _print(frame: pd.DataFrame) -> None:
-    with pd.option_context("display.max_rows", None, "display.max_columns", None, "display.width", 250,
-                           "display.max_colwidth", 90):
-        print(frame.to_string(index=False))
+def _print(frame: pd.DataFrame, width: int = 60) -> None:
+    """The whole frame, each text cell cut to ``width`` characters (a run's full record is its manifest.json)."""
+    cut = frame.apply(lambda col: col.map(lambda v: v if not isinstance(v, str) or len(v) <= width
+                                          else v[:width - 3] + "...")) if not frame.empty else frame
+    with pd.option_context("display.max_rows", None, "display.max_columns", None, "display.width", 250):
+        print(cut.to_string(index=False))
 
 
 def main() -> None:

@@ -2,7 +2,8 @@
 
 Every finished run directory holds a manifest.json (pipeline, config, overrides,
 commit, machine, wall time); that is all this needs. Rows of an experiment
-(``rows/...``) are sweeps of their own and are listed only with ``rows=true``.
+(``rows/...``) are sweeps of their own and are listed only with ``rows=true``;
+``published/`` holds copies of runs and is not listed.
 """
 
 from __future__ import annotations
@@ -30,6 +31,11 @@ def _manifest(run_dir: Path) -> dict[str, Any]:
 
 def _headline(run_dir: Path, pipeline: str) -> str:
     """A few numbers that identify a run's result."""
+    if pipeline == "bench" and (run_dir / "bench.json").is_file():
+        bench = json.loads((run_dir / "bench.json").read_text())
+        times = [f"{name} {p['decision_ms_median']:.3f} ms" for name, p in bench["planners"].items()
+                 if name in ("SPAP", "MPC")]
+        return "; ".join([*times, f"speed-up {bench['speedup']['ratio']:.2f}x"])
     table_path = run_dir / MAIN_TABLE.get(pipeline, "")
     if not table_path.is_file():
         return ""
@@ -51,7 +57,8 @@ def list_runs(root: Path, include_rows: bool = False) -> pd.DataFrame:
     records = []
     for path in root.rglob("manifest.json"):
         run_dir = path.parent
-        if not include_rows and "rows" in run_dir.relative_to(root).parts:
+        parts = run_dir.relative_to(root).parts
+        if (not include_rows and "rows" in parts) or "published" in parts:  # published/: copies of listed runs
             continue
         manifest = json.loads(path.read_text())
         pipeline = manifest.get("pipeline", "?")
