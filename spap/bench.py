@@ -122,11 +122,8 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     start = run_start()
-    timed = {}
-    for row in rows(cfg):
-        if row.planner in cfg.planners:
-            config = _sweep_config(cfg, row)
-            timed[config.planner.display_name] = config
+    timed = {config.planner.display_name: config
+             for config in (_sweep_config(cfg, row) for row in rows(cfg) if row.planner in cfg.planners)}
     print(f"timing {', '.join(timed)}: {cfg.decision_episodes} episodes each in SUMO, {cfg.rounds} rounds",
           file=sys.stderr)
     planners = time_interleaved(timed, cfg.decision_episodes, cfg.rounds)

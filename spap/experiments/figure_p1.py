@@ -9,7 +9,7 @@ from omegaconf import DictConfig
 
 from spap.experiments.claims import Claim, figure_p1_claims
 from spap.experiments.rows import Row
-from spap.sweep.outputs import atomic_write_text, summarise
+from spap.sweep.outputs import summarise, write_table
 
 TITLE = "Fig. 2"
 LABEL = "p1_setting"  # the row's p1 (equal to every episode's p1 column)
@@ -84,7 +84,6 @@ def render(run_dir: Path, episodes: pd.DataFrame) -> tuple[str, list[Claim]]:
     """Write figure_p1.csv, figure_p1.md and figure_p1.png; return the markdown and the claims."""
     figure = curves(episodes)
     text = _markdown(figure)
-    atomic_write_text(run_dir / "figure_p1.csv", figure.to_csv(index=False))
-    atomic_write_text(run_dir / "figure_p1.md", text)
+    write_table(run_dir, "figure_p1", figure, text)
     plot(figure, run_dir / "figure_p1.png")
     return text, figure_p1_claims(figure, episodes)

@@ -11,7 +11,7 @@ from spap.experiments.claims import Claim, table1_claims
 from spap.experiments.paper import paper_table1
 from spap.experiments.rows import Row
 from spap.stats import paired_difference
-from spap.sweep.outputs import atomic_write_text, summarise
+from spap.sweep.outputs import atomic_write_text, summarise, write_table
 
 TITLE = "Table I"
 COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed", "paper_safety_rate",
@@ -91,7 +91,6 @@ def render(run_dir: Path, episodes: pd.DataFrame) -> tuple[str, list[Claim]]:
     table = with_paper(summarise(episodes))[COLUMNS]
     paired = paired_against(episodes)
     text = _markdown(table, paired)
-    atomic_write_text(run_dir / "table1.csv", table.to_csv(index=False))
-    atomic_write_text(run_dir / "table1.md", text)
+    write_table(run_dir, "table1", table, text)
     atomic_write_text(run_dir / "paired_vs_spap.csv", paired.to_csv(index=False))
     return text, table1_claims(table, episodes)

@@ -10,7 +10,7 @@ from omegaconf import DictConfig
 from spap.experiments.claims import Claim, table2_claims
 from spap.experiments.paper import paper_table2
 from spap.experiments.rows import Row
-from spap.sweep.outputs import atomic_write_text, summarise
+from spap.sweep.outputs import summarise, write_table
 
 TITLE = "Table II"
 COLUMNS = ["n_samples", "time_cost_s", "safety_rate", "average_speed", "final_speed", "planner", "episodes",
@@ -55,8 +55,7 @@ def render(run_dir: Path, episodes: pd.DataFrame) -> tuple[str, list[Claim]]:
     """Write table2.csv and table2.md; return the markdown and the claims (per planner)."""
     frame = table(episodes)
     text = _markdown(frame)
-    atomic_write_text(run_dir / "table2.csv", frame.to_csv(index=False))
-    atomic_write_text(run_dir / "table2.md", text)
+    write_table(run_dir, "table2", frame, text)
     claims = []
     for name, group in frame.groupby("planner", sort=False):
         for claim in table2_claims(group):

@@ -161,15 +161,16 @@ class EgoQp:
               last_accel: float) -> list[Plan]:
         """Feasible, verified plans of both branches (one if there is no conflict), best cost first."""
         h, dt, v0 = self.steps, self.dt, state.ego_v
-        tau = np.arange(1, h + 1)
-        s_rel = s_d[1:] - state.ego_d - tau * dt * v0
+        free_run_m = np.arange(1, h + 1) * dt * v0  # d0 + tau dt v0 is left out of the position rows
+        s_rel = s_d[1:] - state.ego_d - free_run_m
+        extremes = self._position_extremes(v0, free_run_m)
         v_d = self.scenario.desired_speed
         s_speed_range = (min(s_v[-1], v_d), max(s_v[-1], v_d))
         linear = self._linear(v0, last_accel)
         plans = []
         for branch in BRANCHES[:1] if window.empty else BRANCHES:
             lower, upper = self._bounds(v0, s_rel, window, branch, s_speed_range)
-            if np.any(lower > upper) or not self._reachable(v0, lower, upper):  # no plan can pass verification
+            if np.any(lower > upper) or not self._reachable(extremes, lower, upper):  # no plan can pass verification
                 continue
             solver = self.solvers[branch]
             solver.update(q=linear, l=lower, u=upper)
@@ -181,17 +182,19 @@ class EgoQp:
                 plans.append(Plan(self.blocks @ blocks, float(result.info.obj_val), branch))
         return sorted(plans, key=lambda plan: plan.cost)
 
-    def _reachable(self, v0: float, lower: np.ndarray, upper: np.ndarray) -> bool:
+    def _position_extremes(self, v0: float, free_run_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(H,) position rows of full acceleration and of full braking from ``v0``: every plan lies between."""
+        sc = self.scenario
+        full = np.array([sc.ego_accel_max_mps2, sc.ego_accel_min_mps2])
+        positions = ego_rollouts(v0, full, full, self.dt, sc.speed_limit_mps, self.steps)[0]  # (H, 2, 2)
+        return positions[:, 0, 0] - free_run_m, positions[:, 1, 1] - free_run_m
+
+    def _reachable(self, extremes: tuple[np.ndarray, np.ndarray], lower: np.ndarray, upper: np.ndarray) -> bool:
         """False when even full acceleration (or full braking) misses a position bound by more than the
-        verification's slack: every plan lies between those two extremes, so the QP need not be solved."""
-        sc, h, nb = self.scenario, self.steps, self.blocks.shape[1]
-        slack = 0.5 * self.config.margin_m
-        offset = np.arange(1, h + 1) * self.dt * v0  # the position rows leave out d0 + tau dt v0
-        extremes = []
-        for accel in (sc.ego_accel_max_mps2, sc.ego_accel_min_mps2):
-            a = np.array([accel])
-            extremes.append(ego_rollouts(v0, a, a, self.dt, sc.speed_limit_mps, h)[0][:, 0, 0] - offset)
+        verification's slack, so the QP need not be solved."""
         farthest, nearest = extremes
+        h, nb = self.steps, self.blocks.shape[1]
+        slack = 0.5 * self.config.margin_m
         rows = slice(nb + h, nb + 2 * h)
         return bool(np.all(farthest >= lower[rows] - slack) and np.all(nearest <= upper[rows] + slack))
 

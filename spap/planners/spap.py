@@ -105,7 +105,7 @@ class SafetyEvaluator:
         pair_gap = np.minimum(window_min, NO_CONFLICT_GAP_M)  # (A, F): MinGap of each (action, follow-up)
         pair_ok = pair_gap > limit_m
         if window.beyond_horizon:
-            pair_ok &= self._terminal_ok(gap_end, ego, s_v)
+            pair_ok &= self._terminal_ok(gap_end, ego, s_v, limit_m)
         safe = pair_ok.any(axis=1)
         min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
 
@@ -116,7 +116,7 @@ class SafetyEvaluator:
         """Steps 1..rows of the reward horizon in which a conflict ending at ``stop`` (exclusive) can occur."""
         return min(stop, self.reward_steps + 1) - 1
 
-    def _terminal_ok(self, gap_end: np.ndarray, ego: EgoRollouts, s_v: np.ndarray) -> np.ndarray:
+    def _terminal_ok(self, gap_end: np.ndarray, ego: EgoRollouts, s_v: np.ndarray, limit_m: float) -> np.ndarray:
         """(A, F): after the horizon the gap can only grow, and starts above the threshold."""
         v_d = self.scenario.desired_speed
         s_v_low, s_v_high = min(s_v[-1], v_d), max(s_v[-1], v_d)  # S's speed moves monotonically to v_d
@@ -124,7 +124,7 @@ class SafetyEvaluator:
         v_end = ego.speeds_mps[-1]
         behind = (gap_end > 0) & (f <= 0) & (v_end <= s_v_low)
         ahead = (gap_end < 0) & (f >= 0) & (v_end >= s_v_high)
-        return (np.abs(gap_end) > self.threshold_m + ROUNDING_MARGIN_M) & (behind | ahead)
+        return (np.abs(gap_end) > limit_m) & (behind | ahead)
 
     def _expected_reward(self, adapted: AdaptedPrediction, ego: EgoRollouts, last_bad: tuple[np.ndarray, np.ndarray],
                          s_d: np.ndarray, entry_points_m: np.ndarray) -> np.ndarray:

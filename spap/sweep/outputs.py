@@ -21,6 +21,12 @@ def atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def write_table(run_dir: Path, stem: str, frame: pd.DataFrame, markdown: str) -> None:
+    """``run_dir/stem.csv`` (the frame) and ``run_dir/stem.md`` (its readable form), each atomically."""
+    atomic_write_text(run_dir / f"{stem}.csv", frame.to_csv(index=False))
+    atomic_write_text(run_dir / f"{stem}.md", markdown)
+
+
 def atomic_write_parquet(path: Path, frame: pd.DataFrame) -> None:
     """``frame`` to parquet at ``path``, atomically."""
     tmp = path.with_name(f".{path.name}.tmp")
