@@ -64,7 +64,10 @@ def _plan_ok(ego_d, ego_v, f, s_d, s_v, steps, threshold, scenario, conflict):  
 def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.ndarray, actions: np.ndarray,
                        scenario, steps: int, threshold: float, diverge_m: float,
                        reward_steps: int):  # type: ignore[no-untyped-def]
-    """(safe (A,), min_gap (A,), mean-speed reward (A,)) by brute force; Q sums v_E over ``reward_steps``."""
+    """(safe (A,), min_gap (A,), mean-speed reward (A,)) by brute force; Q sums v_E over ``reward_steps``.
+
+    ``entries``: (N,) entry points shared by all actions, or (A, N), row a for action a.
+    """
     s_d, s_v = s_path_by_steps(state, scenario, steps)
     routes = [r for r in (1, 2) if adapted.feasible[r]]  # array index 1 = route 2, 2 = route 3
 
@@ -77,7 +80,8 @@ def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.nda
         return entered and (1 in routes or not _on_ramp(t, s_d, diverge_m))
 
     safe, min_gap, reward = [], [], []
-    for a in actions:
+    for action_index, a in enumerate(actions):
+        samples = entries[action_index] if entries.ndim == 2 else entries
         plans = [(ego_path_by_steps(state, a, f, scenario, steps), f) for f in actions]
         results = [_plan_ok(d, v, f, s_d, s_v, steps, threshold, scenario, union) for (d, v), f in plans]
         any_ok = any(ok for ok, _ in results)
@@ -94,7 +98,7 @@ def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.nda
                 total += p * max(sums)
                 continue
             per_sample = []
-            for entry in entries:
+            for entry in samples:
                 def conflict(t: int, entry=entry, index=index) -> bool:
                     if t > steps:
                         return index == 1 or not _on_ramp(steps, s_d, diverge_m)

@@ -39,7 +39,9 @@ def decision_inputs(draw):  # type: ignore[no-untyped-def]
         feasible[1] = True
     probs = np.array(draw(st.lists(st.floats(0.01, 1), min_size=3, max_size=3))) * feasible
     low = s_d + draw(st.floats(-5, 60))
-    entries = low + np.array(draw(st.lists(st.floats(0, 40), min_size=4, max_size=4)))
+    shape = (len(ACTIONS), 3) if draw(st.booleans()) else (4,)  # per-action samples (Alg. 3 per a_t) or shared
+    entries = low + np.array(draw(st.lists(st.floats(0, 40), min_size=int(np.prod(shape)),
+                                           max_size=int(np.prod(shape))))).reshape(shape)
     adapted = AdaptedPrediction(probs=probs / probs.sum(), feasible=feasible, in_ego_lane=lane == 2,
                                 entry_low_m=low, entry_high_m=float(entries.max()),
                                 consistent=draw(st.booleans()) or lane == 2, first_change_m=None,

@@ -70,8 +70,8 @@ def test_sumo_collision_is_reported_and_counted_unsafe() -> None:
 
 def test_a_collision_sumo_lists_again_on_later_steps_counts_once() -> None:
     """Found at full scale (IDM2, episode 2014 of seed 0): SUMO kept listing a side collision from step 70 on
-    later steps, by then 10.04 m apart; only its first report is a collision."""
-    cfg = typed(overrides=["planner=idm2"])
+    later steps, by then 10.04 m apart; only its first report is a collision. (The run had S start 15-70 m ahead.)"""
+    cfg = typed(overrides=["planner=idm2", "scenario.s_gap0_m=[15,70]"])
     plan = build_planner(cfg.planner, cfg.scenario)
     spec = sample_episode(0, 2014, cfg.scenario, cfg.aggressiveness)
     ctx = make_context(spec, plan, cfg.scenario, cfg.prediction, cfg.aggressiveness)

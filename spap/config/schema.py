@@ -56,7 +56,7 @@ class ScenarioConfig:
     ego_accel_max_mps2: float = 2.5  # [m/s^2] a_max
     ego_start_m: float = 100.0  # [m] ego position at t=0 along the road
     ego_speed0_mps: List[float] = field(default_factory=lambda: [24.0, 26.0])  # [m/s] U[lo, hi]
-    s_gap0_m: List[float] = field(default_factory=lambda: [15.0, 70.0])  # [m] S ahead of E, U[lo, hi]
+    s_gap0_m: List[float] = field(default_factory=lambda: [20.0, 70.0])  # [m] S ahead of E, U[lo, hi]
     s_speed0_mps: List[float] = field(default_factory=lambda: [15.0, 25.0])  # [m/s] U[lo, hi]
     s_speed_gain_per_s: float = 0.5  # [1/s] S's speed controller a = k (v_d - v)
     s_accel_min_mps2: float = -3.0  # [m/s^2] S's acceleration bounds

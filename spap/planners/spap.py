@@ -13,7 +13,8 @@ Every decision, vectorised over actions x follow-ups x horizon (x samples):
   f <= 0 and no faster than S, or ahead with f >= 0 and no slower, so the gap
   can only grow afterwards. Unsafe iff MinGap <= delta_d_s.
 - **ExpectedReward** (Alg. 3): N_s samples of the entry point per feasible
-  route; for each, the best follow-up that keeps that sample safe within the
+  route, drawn afresh for every action (Alg. 1 calls Alg. 3 once per a_t;
+  ``samples_per_action: false`` shares one set); for each, the best follow-up that keeps that sample safe within the
   reward horizon; Q of a plan is the sum of v_E over that horizon (Eq. 9).
   Weighted by p'_i. The reward horizon is shorter than the safety horizon:
   with the two equal, the best plan closes on S exactly at the horizon's end,
@@ -56,6 +57,7 @@ class SpapPlannerConfig(PlannerConfig):
     gap_weight_per_s: float = 0.01  # [1/s] w in phi: (m/s) of mean speed traded per m of MinGap
     gap_cap_m: float = 30.0  # [m] MinGap counted in phi up to this
     reward_horizon_s: float = 3.0  # [s] horizon of Q in ExpectedReward (<= horizon_s)
+    samples_per_action: bool = True  # paper Alg. 1 calls Alg. 3 per action, which draws its own N_s samples
 
     def __post_init__(self) -> None:
         checks: list[tuple[str, object, bool, str]] = [("planner.n_samples", self.n_samples, self.n_samples >= 1, ">= 1"),
@@ -91,7 +93,10 @@ class SafetyEvaluator:
 
     def evaluate(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray,
                  diverge_m: float) -> Evaluation:
-        """SafetyEval and ExpectedReward for every action; ``entry_points_m`` (N,) samples of d_lc^2."""
+        """SafetyEval and ExpectedReward for every action.
+
+        ``entry_points_m``: samples of d_lc^2, (N,) shared by all actions or (A, N), one set per action.
+        """
         s_d, s_v = s_trajectory(state.s_d, state.s_v, self.scenario, self.steps)
         ego = self.rollouts(state.ego_v)
         window = union_window(adapted, s_d, diverge_m)
@@ -136,9 +141,10 @@ class SafetyEvaluator:
         plan_reward = ego.speeds_mps[:self.reward_steps].sum(axis=0)  # (A, F) Q: sum of v_E over the reward horizon
         free = plan_reward.max(axis=1)  # (A,) no conflict: the best follow-up is unconstrained
         if adapted.in_ego_lane or not adapted.consistent:
-            starts = np.ones(len(entry_points_m), dtype=np.intp)
+            starts = np.ones(entry_points_m.shape, dtype=np.intp)
         else:
             starts = np.minimum(entry_steps(s_d, entry_points_m), self.reward_steps + 1)
+        starts = np.broadcast_to(starts, (len(self.actions), starts.shape[-1]))  # (A, N)
         total = np.zeros(len(self.actions))
         for route in range(3):
             p = adapted.probs[route]
@@ -150,7 +156,7 @@ class SafetyEvaluator:
             # A sample (start s) is safe under (a, f) iff its last unsafe step comes before s; what may
             # happen past the horizon is SafetyEval's concern (its terminal check), not the reward's.
             table = best_reward_by_start(plan_reward, last_bad[route - 1], self.reward_steps)  # (A, T + 1)
-            total += p * table.T[starts - 1].mean(axis=0)  # (N, A) -> (A,): the mean over samples
+            total += p * np.take_along_axis(table, starts - 1, axis=1).mean(axis=1)  # (A,): the mean over samples
         weight = adapted.probs[adapted.feasible].sum()
         return total / weight if weight > 0 else free
 
@@ -176,7 +182,8 @@ class SpapPlanner(Planner):
 
     def _plan(self, state: State) -> float:
         adapted = self.tracker.update(state)
-        uniforms = self.rng.random((self.config.n_samples, 2))
+        shape = (len(self.actions),) if self.config.samples_per_action else ()
+        uniforms = self.rng.random((*shape, self.config.n_samples, 2))
         entries = self.tracker.sample_entry_points(adapted, uniforms)
         result = self.evaluator.evaluate(state, adapted, entries, self.tracker.prediction.diverge_m)
         index, fallback = choose_action(result, self.config)

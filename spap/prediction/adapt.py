@@ -121,7 +121,7 @@ class PredictionTracker:
         return max(low, lc0 + gap.low_m), min(high, lc0 + gap.high_m)
 
     def sample_entry_points(self, adapted: AdaptedPrediction, uniforms: np.ndarray) -> np.ndarray:
-        """(N,) draws of d_lc^2 [m] from the adapted distribution; ``uniforms`` is (N, 2) in [0, 1).
+        """(...) draws of d_lc^2 [m] from the adapted distribution; ``uniforms`` is (..., 2) in [0, 1).
 
         In lane 0 both gaps are pending (the first truncated by the history); in
         lane 1 the first change point is uniform over its observed interval and
@@ -130,8 +130,8 @@ class PredictionTracker:
         gap, lc0 = self.prediction.gap, self.prediction.lc0_m
         x_prev = adapted.previous_s_d_m
         if adapted.first_change_m is None:
-            first = lc0 + gap.sample_above(x_prev - lc0, uniforms[:, 0])
+            first = lc0 + gap.sample_above(x_prev - lc0, uniforms[..., 0])
         else:
             low, high = self._first_change_interval()
-            first = low + uniforms[:, 0] * max(high - low, 0.0)
-        return first + gap.sample_above(x_prev - first, uniforms[:, 1])
+            first = low + uniforms[..., 0] * max(high - low, 0.0)
+        return first + gap.sample_above(x_prev - first, uniforms[..., 1])

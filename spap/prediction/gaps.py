@@ -7,9 +7,11 @@ CDF make truncated sampling (Adapt) a matter of drawing u in [F(t), 1].
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 _POINT_WIDTH_M = 1e-9  # [m] a uniform narrower than this is treated as a point
 
@@ -45,29 +47,13 @@ class GapDistribution:
         """P(gap <= x)."""
         a, b = self._widths()
         s = np.asarray(x_m, dtype=float) - self.low_m
-        if b == 0.0:
-            return (s >= 0).astype(float)
-        if a == 0.0:
-            return np.clip(s / b, 0.0, 1.0)
-        low = s * s / (2 * a * b)
-        mid = (s - 0.5 * a) / b
-        top = 1.0 - (a + b - s) ** 2 / (2 * a * b)
-        out = np.where(s < a, low, np.where(s < b, mid, top))
-        return np.clip(np.where(s <= 0, 0.0, np.where(s >= a + b, 1.0, out)), 0.0, 1.0)
+        return _trapezoid_cdf(s.ravel(), a, b).reshape(s.shape)
 
     def ppf(self, u: np.ndarray | float) -> np.ndarray:
         """Inverse CDF for u in [0, 1]."""
         a, b = self._widths()
-        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
-        if b == 0.0:
-            return np.full_like(u, self.low_m)
-        if a == 0.0:
-            return self.low_m + u * b
-        knee = a / (2 * b)
-        low = np.sqrt(2 * a * b * u)
-        mid = u * b + 0.5 * a
-        top = a + b - np.sqrt(np.maximum(2 * a * b * (1.0 - u), 0.0))
-        return self.low_m + np.where(u < knee, low, np.where(u <= 1.0 - knee, mid, top))
+        u = np.asarray(u, dtype=float)
+        return self.low_m + _trapezoid_ppf(u.ravel(), a, b).reshape(u.shape)
 
     def sample_above(self, lower_m: np.ndarray | float, u: np.ndarray) -> np.ndarray:
         """Draws truncated to ``gap > lower_m`` (broadcast), from uniforms ``u`` in [0, 1)."""
@@ -77,3 +63,48 @@ class GapDistribution:
     def survival(self, x_m: np.ndarray | float) -> np.ndarray:
         """P(gap > x)."""
         return 1.0 - self.cdf(x_m)
+
+
+@njit(cache=True)
+def _trapezoid_cdf(s_m: np.ndarray, a: float, b: float) -> np.ndarray:
+    """P(U[0, a] + U[0, b] <= s) elementwise, a <= b (either may be 0)."""
+    out = np.empty(s_m.shape[0])
+    for i in range(s_m.shape[0]):
+        s = s_m[i]
+        if b == 0.0:
+            p = 1.0 if s >= 0 else 0.0
+        elif s <= 0:
+            p = 0.0
+        elif s >= a + b:
+            p = 1.0
+        elif a == 0.0:
+            p = s / b
+        elif s < a:
+            p = s * s / (2 * a * b)
+        elif s < b:
+            p = (s - 0.5 * a) / b
+        else:
+            p = 1.0 - (a + b - s) ** 2 / (2 * a * b)
+        out[i] = min(max(p, 0.0), 1.0)
+    return out
+
+
+@njit(cache=True)
+def _trapezoid_ppf(u_in: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Inverse of ``_trapezoid_cdf`` for u in [0, 1] (clipped), a <= b."""
+    out = np.empty(u_in.shape[0])
+    knee = a / (2 * b) if b > 0 else 0.0
+    for i in range(u_in.shape[0]):
+        u = min(max(u_in[i], 0.0), 1.0)
+        if b == 0.0:
+            x = 0.0
+        elif a == 0.0:
+            x = u * b
+        elif u < knee:
+            x = math.sqrt(2 * a * b * u)
+        elif u <= 1.0 - knee:
+            x = u * b + 0.5 * a
+        else:
+            x = a + b - math.sqrt(max(2 * a * b * (1.0 - u), 0.0))
+        out[i] = x
+    return out
