@@ -62,6 +62,39 @@ def test_vectorised_safety_eval_and_expected_reward_equal_the_reference(inputs) 
     np.testing.assert_allclose(got.expected_reward, reward, atol=1e-6)
 
 
+@settings(max_examples=40, deadline=None)
+@given(decision_inputs(), st.integers(0, 2**32 - 1))
+def test_each_action_is_rewarded_on_its_own_samples(inputs, seed: int) -> None:  # type: ignore[no-untyped-def]
+    """Alg. 1 calls Alg. 3 per action: row a of (A, N) samples drives action a's reward and nothing else."""
+    state, adapted, _ = inputs
+    draws = np.random.default_rng(seed).uniform(0.0, 40.0, (len(ACTIONS), 3))
+    entries = adapted.entry_low_m + draws
+    evaluator = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
+    per_action = evaluator.evaluate(state, adapted, entries, DIVERGE_M).expected_reward
+    for a in range(len(ACTIONS)):
+        alone = evaluator.evaluate(state, adapted, entries[a], DIVERGE_M).expected_reward[a]
+        assert per_action[a] == pytest.approx(alone, abs=1e-12)
+
+
+@pytest.mark.parametrize("per_action", [True, False])
+def test_spap_draws_a_sample_set_per_action_unless_told_to_share(per_action: bool) -> None:
+    cfg = typed(overrides=["planner=spap", f"planner.samples_per_action={str(per_action).lower()}"])
+    planner = build_planner(cfg.planner, cfg.scenario)
+    shapes = []
+    evaluate = planner.evaluator.evaluate
+
+    def spy(state, adapted, entries, diverge_m):  # type: ignore[no-untyped-def]
+        shapes.append(entries.shape)
+        return evaluate(state, adapted, entries, diverge_m)
+
+    planner.evaluator.evaluate = spy  # type: ignore[method-assign]
+    spec = _spec(2)
+    run_episode(spec, planner, KinematicSimulator(cfg.scenario), cfg.scenario,
+                make_context(spec, planner, cfg.scenario, cfg.prediction, cfg.aggressiveness))
+    n, actions = cfg.planner.n_samples, len(planner.actions)
+    assert set(shapes) == {(actions, n) if per_action else (n,)}
+
+
 def _run(planner_name: str, spec, *overrides: str):  # type: ignore[no-untyped-def]
     cfg = typed(overrides=[f"planner={planner_name}", *overrides])
     planner = build_planner(cfg.planner, cfg.scenario)
