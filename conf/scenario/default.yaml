@@ -14,7 +14,7 @@ ego_accel_min_mps2: -6.0   # [m/s^2] ours: a_min, firm braking on dry asphalt
 ego_accel_max_mps2: 2.5    # [m/s^2] ours: a_max, brisk highway acceleration
 ego_start_m: 100.0         # [m] ours: room behind the ego on the approach edge
 ego_speed0_mps: [24.0, 26.0]   # [m/s] ours: the ego cruises near v_d
-s_gap0_m: [20.0, 70.0]     # [m] ours, calibrated: S starts ahead (IDM3 100% safe); from 15 m MPC+agg out-runs SPAP (docs/scenario.md)
+s_gap0_m: [20.0, 70.0]     # [m] ours: calibrated; S starts ahead (IDM3 100% safe), and from 15 m MPC+agg out-runs SPAP (docs/scenario.md)
 s_speed0_mps: [15.0, 25.0] # [m/s] ours: S starts at or below v_d and speeds up to it
 s_speed_gain_per_s: 0.5    # [1/s] ours: S's phi = k (v_d - v), a 2 s time constant
 s_accel_min_mps2: -3.0     # [m/s^2] ours: S's comfortable braking
