@@ -18,13 +18,10 @@ from scipy import stats as _stats
 
 from spap.cli import to_schema
 from spap.config.schema import ExperimentConfig, SweepConfig, _require
-from spap.episode import make_context, run_episode
 from spap.experiments.rows import Row, row_config, validate_rows
 from spap.manifest import build_manifest, cpu_model, run_start
-from spap.planners.base import build_planner
-from spap.scenario.spec import sample_episode
 from spap.sweep.outputs import write_json
-from spap.sweep.tasks import worker_simulator
+from spap.timing import time_interleaved
 
 TARGETS = {"spap_decision_ms_median": 0.3, "mpc_decision_ms_median": 1.0, "table1_minutes": 15.0,
            "speedup_two_workers": 1.8, "worker_memory_mib": 1024.0}  # DESIGN 7
@@ -69,39 +66,6 @@ def validate(cfg: DictConfig) -> BenchConfig:
 
 def _sweep_config(cfg: DictConfig, row: Row) -> SweepConfig:
     return to_schema(row_config(cfg, row))
-
-
-def time_planner(config: SweepConfig, episodes: range) -> dict[str, np.ndarray]:
-    """Decision times [ms] over every step of SUMO ``episodes``, and each episode's wall time [s]."""
-    planner = build_planner(config.planner, config.scenario)
-    simulator = worker_simulator("sumo", config.scenario, config.seed)
-    decisions, episode_s = [], []
-    for episode in episodes:
-        spec = sample_episode(config.seed, episode, config.scenario, config.aggressiveness)
-        context = make_context(spec, planner, config.scenario, config.prediction, config.aggressiveness)
-        clock = time.perf_counter()
-        run_episode(spec, planner, simulator, config.scenario, context)
-        episode_s.append(time.perf_counter() - clock)
-        decisions.append(planner.decision_times_s * 1e3)
-    return {"decision_ms": np.concatenate(decisions), "episode_s": np.array(episode_s)}
-
-
-def time_interleaved(configs: dict[str, SweepConfig], episodes: int, rounds: int) -> dict[str, dict[str, Any]]:
-    """Time every config on the same episodes, in ``rounds`` interleaved slices, so that a slow spell of a
-    shared machine hits every config alike; the statistics pool all slices."""
-    slices = np.array_split(np.arange(episodes), rounds)
-    pooled: dict[str, list[dict[str, np.ndarray]]] = {name: [] for name in configs}
-    for ids in slices:
-        for name, config in configs.items():
-            pooled[name].append(time_planner(config, range(int(ids[0]), int(ids[-1]) + 1)))
-    out = {}
-    for name, parts in pooled.items():
-        ms = np.concatenate([p["decision_ms"] for p in parts])
-        seconds = np.concatenate([p["episode_s"] for p in parts])
-        out[name] = {"decision_ms_median": float(np.median(ms)), "decision_ms_p95": float(np.percentile(ms, 95)),
-                     "decision_ms_mean": float(ms.mean()), "episode_s_median": float(np.median(seconds)),
-                     "episode_s_mean": float(seconds.mean()), "decisions": int(ms.size), "episodes": episodes}
-    return out
 
 
 def time_sweep(config: SweepConfig, n_jobs: int) -> float:

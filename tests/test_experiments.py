@@ -113,11 +113,17 @@ def test_figure_p1_sweeps_p1_with_p3_fixed_and_draws_two_panels(tmp_path: Path) 
 
 def test_table2_reports_time_per_step_next_to_the_papers_column(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    _ok("pipelines.table2", "episodes=3", "n_samples_values=[5,10]", *SMOKE, f"hydra.run.dir={out}")
+    _ok("pipelines.table2", "episodes=3", "n_samples_values=[5,10]", "timing_episodes=2", "timing_rounds=2", *SMOKE,
+        f"hydra.run.dir={out}")
     table = pd.read_csv(out / "table2.csv")
     assert list(table.columns[:5]) == ["n_samples", "time_cost_s", "safety_rate", "average_speed", "final_speed"]
     assert list(table["n_samples"]) == [5, 10]
     assert (table["time_cost_s"] > table["plan_time_s"]).all() and (table["plan_time_s"] > 0).all()
+    timing = pd.read_csv(out / "time_cost.csv")  # the interleaved timing is the time cost column
+    assert list(timing["n_samples"]) == [5, 10] and (timing["episodes"] == 2).all()
+    np.testing.assert_allclose(table["time_cost_s"], timing["step_s_median"])
+    assert (table["sweep_time_cost_s"] > 0).all() and (table["timing_episodes"] == 2).all()
+    assert "interleaved" in (out / "table2.md").read_text()
     paper = paper_table2().set_index("n_samples")
     assert np.isnan(table.loc[0, "paper_time_cost_s"])
     assert table.loc[1, "paper_time_cost_s"] == paper.loc[10, "time_cost_s"]
@@ -155,6 +161,7 @@ BAD = [
     ("pipelines.figure_p1", ["p1_values=[0.2,0.9]"], "p1_values", "[0, 0.8]"),
     ("pipelines.table2", ["n_samples_values=[0]"], "n_samples_values", ">= 1"),
     ("pipelines.table2", ["scenario.route_probs=[0.5,0.6,0.2]"], "scenario.route_probs", "sum to 1"),
+    ("pipelines.table2", ["timing_episodes=2", "timing_rounds=3"], "timing_rounds=3", "[1, 2]"),
     ("pipelines.render", ["run=/nonexistent"], "run='/nonexistent'", "finished experiment"),
     ("pipelines.runs", ["compare", "/nonexistent", "/nonexistent2"], "/nonexistent", "manifest.json"),
     ("pipelines.bench", ["decision_episodes=0"], "decision_episodes=0", ">= 1"),

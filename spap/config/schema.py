@@ -328,8 +328,13 @@ class Table2Config(ExperimentConfig):
     """``python -m pipelines.table2``: SPAP for each N_s at fixed route probabilities."""
 
     n_samples_values: List[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
+    timing_episodes: int = 40  # [episodes] per N_s, timed in one process after the sweeps
+    timing_rounds: int = 4  # [-] interleaved slices of those episodes
 
     def __post_init__(self) -> None:
         super().__post_init__()
         _require(len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
                  "n_samples_values", list(self.n_samples_values), "a non-empty list of integers >= 1")
+        _require(self.timing_episodes >= 1, "timing_episodes", self.timing_episodes, ">= 1")
+        _require(1 <= self.timing_rounds <= self.timing_episodes, "timing_rounds", self.timing_rounds,
+                 f"in [1, timing_episodes] = [1, {self.timing_episodes}]")

@@ -1,0 +1,50 @@
+"""Timing of planners in one process: every decision and every episode, on the same episodes for every
+config, interleaved so that a slow spell of a shared machine hits every config alike (bench, Table II)."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from spap.config.schema import SweepConfig
+from spap.episode import make_context, run_episode
+from spap.planners.base import build_planner
+from spap.scenario.spec import sample_episode
+from spap.sweep.tasks import worker_simulator
+
+
+def time_planner(config: SweepConfig, episodes: range, simulator_name: str = "sumo") -> dict[str, np.ndarray]:
+    """Decision times [ms] over every step of ``episodes``, and each episode's wall time [s]."""
+    planner = build_planner(config.planner, config.scenario)
+    simulator = worker_simulator(simulator_name, config.scenario, config.seed)
+    decisions, episode_s = [], []
+    for episode in episodes:
+        spec = sample_episode(config.seed, episode, config.scenario, config.aggressiveness)
+        context = make_context(spec, planner, config.scenario, config.prediction, config.aggressiveness)
+        clock = time.perf_counter()
+        run_episode(spec, planner, simulator, config.scenario, context)
+        episode_s.append(time.perf_counter() - clock)
+        decisions.append(planner.decision_times_s * 1e3)
+    return {"decision_ms": np.concatenate(decisions), "episode_s": np.array(episode_s)}
+
+
+def time_interleaved(configs: dict[str, SweepConfig], episodes: int, rounds: int,
+                     simulator_name: str = "sumo") -> dict[str, dict[str, Any]]:
+    """Time every config on the same episodes, in ``rounds`` interleaved slices, so that a slow spell of a
+    shared machine hits every config alike; the statistics pool all slices."""
+    slices = np.array_split(np.arange(episodes), rounds)
+    pooled: dict[str, list[dict[str, np.ndarray]]] = {name: [] for name in configs}
+    for ids in slices:
+        for name, config in configs.items():
+            pooled[name].append(time_planner(config, range(int(ids[0]), int(ids[-1]) + 1), simulator_name))
+    out = {}
+    for name, parts in pooled.items():
+        ms = np.concatenate([p["decision_ms"] for p in parts])
+        seconds = np.concatenate([p["episode_s"] for p in parts])
+        out[name] = {"decision_ms_median": float(np.median(ms)), "decision_ms_p95": float(np.percentile(ms, 95)),
+                     "decision_ms_mean": float(ms.mean()), "episode_s_median": float(np.median(seconds)),
+                     "step_ms_median": float(np.median(seconds)) * 1e3 / (ms.size / len(seconds)),
+                     "episode_s_mean": float(seconds.mean()), "decisions": int(ms.size), "episodes": episodes}
+    return out
