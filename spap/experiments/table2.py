@@ -18,7 +18,8 @@ from spap.timing import time_interleaved
 TITLE = "Table II"
 TIMING_FILE = "time_cost.csv"  # the interleaved timing of every row, written by ``measure``
 COLUMNS = ["n_samples", "time_cost_s", "safety_rate", "average_speed", "final_speed", "planner", "episodes",
-           "plan_time_s", "sweep_time_cost_s", "timing_episodes", "paper_time_cost_s", "paper_safety_rate", "paper_average_speed", "paper_final_speed",
+           "plan_time_s", "sweep_time_cost_s", "timing_episodes", "paper_time_cost_s", "paper_safety_rate",
+           "paper_average_speed", "paper_final_speed",
            "average_speed_ci_low", "average_speed_ci_high", "final_speed_ci_low", "final_speed_ci_high"]
 
 
