@@ -17,8 +17,9 @@ Every decision, vectorised over actions x follow-ups x horizon (x samples):
   ``samples_per_action: false`` shares one set); for each sample, the best
   follow-up that keeps that sample safe within the reward horizon; Q of a
   plan is the sum of v_E over that horizon (Eq. 9). Weighted by p'_i. The
-  reward horizon is shorter than the safety horizon: with the two equal, the best plan closes on S exactly at the horizon's end,
-  which the next step pushes one step further, so SPAP would never close in.
+  reward horizon is shorter than the safety horizon: with the two equal, the
+  best plan closes on S exactly at the horizon's end, which the next step
+  pushes one step further, so SPAP would never close in.
 - **Speculative planning** (Alg. 1): among safe actions the one with the
   largest phi(Omega, delta_d) = Omega / H + w * min(delta_d, cap) (ties: the
   larger acceleration, as Alg. 1's ">=" does). If no action is safe (never
