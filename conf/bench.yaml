@@ -27,4 +27,5 @@ hydra:
   run:
     dir: outputs/bench/${now:%Y-%m-%d_%H-%M-%S}
   job:
+    name: bench      # the log file's name, bench.log
     chdir: false

@@ -11,4 +11,5 @@ hydra:
   run:
     dir: outputs/replay/${now:%Y-%m-%d_%H-%M-%S}
   job:
+    name: replay      # the log file's name, replay.log
     chdir: false

@@ -23,4 +23,5 @@ hydra:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}
   job:
+    name: sweep      # the log file's name, sweep.log
     chdir: false

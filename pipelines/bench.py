@@ -5,31 +5,13 @@
 
 from __future__ import annotations
 
-import sys
-
-import hydra
-from omegaconf import DictConfig
-
 from spap.bench import run, validate
-from spap.cli import hydra_output_dir, precheck, task_overrides, user_errors
-from spap.config.store import register_configs
+from spap.cli import hydra_command
 from spap.experiments.cli import planner_key
-
-register_configs()
-
-
-@hydra.main(config_path="../conf", config_name="bench", version_base="1.3")
-def _main(cfg: DictConfig) -> None:
-    overrides = task_overrides()
-    with user_errors(overrides):
-        run(cfg, hydra_output_dir(), overrides)
 
 
 def main() -> None:
-    """Check the command line, then hand over to Hydra."""
-    sys.argv = [sys.argv[0], *map(planner_key, sys.argv[1:])]
-    precheck("bench", sys.argv[1:], validate=validate)
-    _main()
+    hydra_command("bench", validate, run, rewrite=planner_key)
 
 
 if __name__ == "__main__":

@@ -5,28 +5,12 @@
 
 from __future__ import annotations
 
-import sys
-
-import hydra
-from omegaconf import DictConfig
-
-from spap.cli import hydra_output_dir, precheck, task_overrides, user_errors
-from spap.config.store import register_configs
+from spap.cli import hydra_command
 from spap.replay import replay_schema, run
-
-register_configs()
-
-
-@hydra.main(config_path="../conf", config_name="replay", version_base="1.3")
-def _main(cfg: DictConfig) -> None:
-    with user_errors(task_overrides()):
-        run(replay_schema(cfg), hydra_output_dir())
 
 
 def main() -> None:
-    """Check the command line, then hand over to Hydra."""
-    precheck("replay", sys.argv[1:], validate=replay_schema)
-    _main()
+    hydra_command("replay", replay_schema, lambda cfg, out_dir, _: run(replay_schema(cfg), out_dir))
 
 
 if __name__ == "__main__":

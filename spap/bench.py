@@ -18,7 +18,7 @@ from scipy import stats as _stats
 
 from spap.cli import to_schema
 from spap.config.schema import ExperimentConfig, SweepConfig, _require
-from spap.experiments.rows import Row, row_config, validate_rows
+from spap.experiments.rows import Row, row_sweep_config, validate_rows
 from spap.manifest import build_manifest, cpu_model, run_start
 from spap.sweep.outputs import write_json
 from spap.timing import time_interleaved
@@ -64,10 +64,6 @@ def validate(cfg: DictConfig) -> BenchConfig:
     return typed
 
 
-def _sweep_config(cfg: DictConfig, row: Row) -> SweepConfig:
-    return to_schema(row_config(cfg, row))
-
-
 def time_sweep(config: SweepConfig, n_jobs: int) -> float:
     """[s] wall time of a whole sweep with ``n_jobs`` workers (after a warm-up that starts them)."""
     from spap.sweep.runner import run_sweep
@@ -87,18 +83,18 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     run_dir.mkdir(parents=True, exist_ok=True)
     start = run_start()
     timed = {config.planner.display_name: config
-             for config in (_sweep_config(cfg, row) for row in rows(cfg) if row.planner in cfg.planners)}
+             for config in (row_sweep_config(cfg, row) for row in rows(cfg) if row.planner in cfg.planners)}
     print(f"timing {', '.join(timed)}: {cfg.decision_episodes} episodes each in SUMO, {cfg.rounds} rounds",
           file=sys.stderr)
     planners = time_interleaved(timed, cfg.decision_episodes, cfg.rounds)
-    by_samples = {int(n): _sweep_config(cfg, Row(key="spap", planner="spap", planner_keys={"n_samples": n}))
+    by_samples = {int(n): row_sweep_config(cfg, Row(key="spap", planner="spap", planner_keys={"n_samples": n}))
                   for n in cfg.n_samples_values}
     print(f"timing SPAP at N_s = {', '.join(map(str, by_samples))}", file=sys.stderr)
     by_n = [{"n_samples": n, **stats} for n, stats in time_interleaved(by_samples, cfg.decision_episodes,
                                                                         cfg.rounds).items()]
     fit = _stats.linregress([r["n_samples"] for r in by_n], [r["decision_ms_median"] for r in by_n]) \
         if len(by_n) >= 2 else None
-    speed_config = _sweep_config(cfg, Row(key="speedup", planner=cfg.speedup_planner,
+    speed_config = row_sweep_config(cfg, Row(key="speedup", planner=cfg.speedup_planner,
                                           planner_keys={"n_samples": cfg.n_samples}))
     speed_config = dataclasses.replace(speed_config, episodes=cfg.speedup_episodes, record="none", progress=False)
     print(f"timing {cfg.speedup_episodes} {speed_config.planner.display_name} episodes with n_jobs = 1 and 2",

@@ -132,6 +132,29 @@ def hydra_output_dir() -> Path:
     return Path(HydraConfig.get().runtime.output_dir)
 
 
+def hydra_command(config_name: str, validate: Callable[[DictConfig], Any],
+                  job: Callable[[DictConfig, Path, list[str]], Any], rewrite: Callable[[str], str] | None = None) -> None:
+    """A pipeline's ``main``: ``rewrite`` each argument, ``precheck`` the command line (one-line errors before
+    any work), then hand over to Hydra, which calls ``job(cfg, output_dir, overrides)`` with user errors
+    turned into one line. The log file is named after the config's ``hydra.job.name``."""
+    from hydra import main as hydra_main
+
+    from spap.config.store import register_configs
+
+    register_configs()
+    if rewrite is not None:
+        sys.argv = [sys.argv[0], *map(rewrite, sys.argv[1:])]
+    precheck(config_name, sys.argv[1:], validate=validate)
+
+    @hydra_main(config_path=str(CONF_DIR), config_name=config_name, version_base="1.3")
+    def _main(cfg: DictConfig) -> None:
+        overrides = task_overrides()
+        with user_errors(overrides):
+            job(cfg, hydra_output_dir(), overrides)
+
+    _main()
+
+
 def key_values(argv: list[str], allowed: dict[str, str | None]) -> dict[str, str]:
     """``key=value`` arguments of a plain (non-Hydra) command; ``allowed`` maps each key to its default
     (None: required). Anything else is a user error."""

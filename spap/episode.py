@@ -8,7 +8,6 @@ safe is a bug and raises.
 from __future__ import annotations
 
 import time
-
 from dataclasses import dataclass, field
 from typing import Any, Callable
 

@@ -26,4 +26,5 @@ hydra:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}
   job:
+    name: figure_p1      # the log file's name, figure_p1.log
     chdir: false

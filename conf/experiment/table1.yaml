@@ -24,4 +24,5 @@ hydra:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}
   job:
+    name: table1      # the log file's name, table1.log
     chdir: false

@@ -29,4 +29,5 @@ hydra:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}
   job:
+    name: table2      # the log file's name, table2.log
     chdir: false

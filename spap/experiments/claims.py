@@ -45,8 +45,9 @@ def _by_planner(episodes: pd.DataFrame) -> dict[str, pd.DataFrame]:
     return {name: group.set_index("episode").sort_index() for name, group in episodes.groupby("planner")}
 
 
-def _ordering(groups: dict[str, pd.DataFrame], order: list[str], where: str = "") -> Claim:
-    """Average speed strictly decreasing along ``order`` (paired, same episodes)."""
+def _order_check(groups: dict[str, pd.DataFrame], order: list[str]) -> tuple[list[str], list[str]]:
+    """(each adjacent pair's paired difference as text, the pairs "A > B" that fail) for average speed
+    strictly decreasing along ``order`` (paired, same episodes)."""
     failures, parts = [], []
     for faster, slower in zip(order, order[1:]):
         a, b = groups[faster], groups[slower]
@@ -55,10 +56,15 @@ def _ordering(groups: dict[str, pd.DataFrame], order: list[str], where: str = ""
         parts.append(f"{faster} - {slower} = {mean:+.2f} [{low:+.2f}, {high:+.2f}]")
         if not mean > 0:
             failures.append(f"{faster} > {slower}")
-    text = f"average speed {' > '.join(order)}{where}"
+    return parts, failures
+
+
+def _ordering(groups: dict[str, pd.DataFrame], order: list[str]) -> Claim:
+    """Average speed strictly decreasing along ``order``, with every paired difference as evidence."""
+    parts, failures = _order_check(groups, order)
     evidence = ("paired differences (m/s, 95% CI): " + "; ".join(parts)
                 + (f". Fails: {', '.join(failures)}" if failures else ""))
-    return Claim(text, not failures, evidence)
+    return Claim(f"average speed {' > '.join(order)}", not failures, evidence)
 
 
 def table1_claims(table: pd.DataFrame, episodes: pd.DataFrame) -> list[Claim]:
@@ -140,9 +146,9 @@ def figure_p1_claims(figure: pd.DataFrame, episodes: pd.DataFrame) -> list[Claim
     if len(order) >= 2:
         failing = []
         for p1, group in episodes.groupby("p1_setting"):
-            claim = _ordering(_by_planner(group), order, f" at p1 = {p1:g}")
-            if not claim.holds:
-                failing.append(f"p1 = {p1:g}: {claim.evidence.split('Fails: ')[-1]}")
+            failures = _order_check(_by_planner(group), order)[1]
+            if failures:
+                failing.append(f"p1 = {p1:g}: {', '.join(failures)}")
         claims.append(Claim(f"average speed {' > '.join(order)} at every p1", not failing,
                             "fails at " + "; ".join(failing) if failing else "holds at every p1"))
     return claims

@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-import sys
+from functools import partial
 
-import hydra
-from omegaconf import DictConfig
-
-from spap.cli import CONF_DIR, hydra_output_dir, precheck, task_overrides, user_errors
-from spap.config.store import register_configs
+from spap.cli import hydra_command
 from spap.experiments.pipeline import run, validator
 
 
@@ -20,16 +16,4 @@ def planner_key(arg: str) -> str:
 
 def main(name: str) -> None:
     """Check the command line, then run experiment ``name`` under Hydra."""
-    register_configs()
-    argv = [planner_key(arg) for arg in sys.argv[1:]]
-    sys.argv = [sys.argv[0], *argv]
-    config_name = f"experiment/{name}"
-    precheck(config_name, argv, validate=validator(name))
-
-    @hydra.main(config_path=str(CONF_DIR), config_name=config_name, version_base="1.3")
-    def _main(cfg: DictConfig) -> None:
-        overrides = task_overrides()
-        with user_errors(overrides):
-            run(name, cfg, hydra_output_dir(), overrides)
-
-    _main()
+    hydra_command(f"experiment/{name}", validator(name), partial(run, name), rewrite=planner_key)

@@ -17,7 +17,8 @@ from typing import Any, Iterator
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from spap.cli import CONF_DIR
+from spap.cli import CONF_DIR, to_schema
+from spap.config.schema import SweepConfig
 from spap.errors import ConfigError
 from spap.sweep.chunks import results_defining
 
@@ -61,6 +62,11 @@ def row_config(experiment: DictConfig, row: Row) -> DictConfig:
         if key in cfg.planner:
             cfg.planner[key] = value
     return cfg
+
+
+def row_sweep_config(experiment: DictConfig, row: Row) -> SweepConfig:
+    """The typed (checked) sweep config of ``row``."""
+    return to_schema(row_config(experiment, row))
 
 
 def check_planner_keys(experiment: DictConfig, rows: list[Row]) -> None:

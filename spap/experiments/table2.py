@@ -8,10 +8,9 @@ from pathlib import Path
 import pandas as pd
 from omegaconf import DictConfig
 
-from spap.cli import to_schema
 from spap.experiments.claims import Claim, table2_claims
 from spap.experiments.paper import paper_table2
-from spap.experiments.rows import Row, row_config
+from spap.experiments.rows import Row, row_sweep_config
 from spap.sweep.outputs import atomic_write_text, summarise, write_table
 from spap.timing import time_interleaved
 
@@ -35,7 +34,7 @@ def measure(cfg: DictConfig, rows_: list[Row], run_dir: Path, simulator: str = "
     The sweeps' own timings come from rows run one after the other, minutes apart, so a shared
     machine's load drifts between them by more than the sampling cost of SPAP; interleaving cancels it.
     """
-    configs = {row.key: to_schema(row_config(cfg, row)) for row in rows_}
+    configs = {row.key: row_sweep_config(cfg, row) for row in rows_}
     print(f"timing {len(configs)} rows interleaved: {cfg.timing_episodes} episodes each, {cfg.timing_rounds} rounds",
           file=sys.stderr)
     timed = time_interleaved(configs, cfg.timing_episodes, cfg.timing_rounds, simulator)
