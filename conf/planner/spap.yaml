@@ -11,5 +11,5 @@ horizon_s: 8.0             # [s] ours: long enough to stop from 30 m/s at a_min 
 safety_threshold_m: ${scenario.min_gap_m}  # [m] ours: delta_d_s = d_m, so "safe" in Alg. 2 is Eq. 6 with margin
 gap_weight_per_s: 0.01     # [1/s] ours: phi = Omega/H + w min(delta_d, cap); breaks ties towards larger gaps
 gap_cap_m: 30.0            # [m] ours: beyond 30 m more gap buys nothing in phi
-reward_horizon_s: 3.0      # [s] ours: horizon of Q; shorter than horizon_s so SPAP closes in now, not at the horizon's end
+reward_horizon_s: 1.0      # [s] ours: calibrated, horizon of Q; SPAP's speed falls as it grows past 1 s (docs/scenario.md)
 samples_per_action: true   # [-] paper: Alg. 1 calls Alg. 3 once per a_t and Alg. 3 draws its N_s samples inside; false shares one set (ours, an ablation)

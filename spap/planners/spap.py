@@ -57,7 +57,7 @@ class SpapPlannerConfig(PlannerConfig):
     safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
     gap_weight_per_s: float = 0.01  # [1/s] w in phi: (m/s) of mean speed traded per m of MinGap
     gap_cap_m: float = 30.0  # [m] MinGap counted in phi up to this
-    reward_horizon_s: float = 3.0  # [s] horizon of Q in ExpectedReward (<= horizon_s)
+    reward_horizon_s: float = 1.0  # [s] horizon of Q in ExpectedReward (<= horizon_s), calibrated
     samples_per_action: bool = True  # paper Alg. 1 calls Alg. 3 per action, which draws its own N_s samples
 
     def __post_init__(self) -> None:
