@@ -95,8 +95,10 @@ def test_mpc_rows_safe_and_between_idm3_and_spap_on_the_same_episodes() -> None:
     def sweep(planner: str):  # type: ignore[no-untyped-def]
         return run_sweep(typed(overrides=[f"planner={planner}", "episodes=80", "n_jobs=2", "progress=false"]))
 
-    mpc, mpc_agg, idm3 = sweep("mpc"), sweep("mpc_agg"), sweep("idm3")
+    mpc, mpc_agg, idm3, spap = sweep("mpc"), sweep("mpc_agg"), sweep("idm3"), sweep("spap")
     assert mpc["safe"].all() and mpc_agg["safe"].all()
-    assert (mpc["episode"] == idm3["episode"]).all() and (mpc["route"] == idm3["route"]).all()
+    for other in (idm3, spap):
+        assert (mpc["episode"] == other["episode"]).all() and (mpc["route"] == other["route"]).all()
     assert mpc["average_speed"].mean() > idm3["average_speed"].mean() + 1.0
     assert mpc_agg["average_speed"].mean() >= mpc["average_speed"].mean()
+    assert spap["average_speed"].mean() > mpc_agg["average_speed"].mean()  # the paper's Table I relation
