@@ -141,10 +141,10 @@ class SafetyEvaluator:
         """
         plan_reward = ego.speeds_mps[:self.reward_steps].sum(axis=0)  # (A, F) Q: sum of v_E over the reward horizon
         free = plan_reward.max(axis=1)  # (A,) no conflict: the best follow-up is unconstrained
-        if adapted.in_ego_lane or not adapted.consistent:
-            starts = np.ones(entry_points_m.shape, dtype=np.intp)
-        else:
+        if adapted.entry_is_uncertain:
             starts = np.minimum(entry_steps(s_d, entry_points_m), self.reward_steps + 1)
+        else:  # S is in the lane, may be entering now, or cannot enter: only the samples' shape matters
+            starts = np.ones(entry_points_m.shape, dtype=np.intp)
         starts = np.broadcast_to(starts, (len(self.actions), starts.shape[-1]))  # (A, N)
         total = np.zeros(len(self.actions))
         for route in range(3):
@@ -184,8 +184,9 @@ class SpapPlanner(Planner):
     def _plan(self, state: State) -> float:
         adapted = self.tracker.update(state)
         shape = (len(self.actions),) if self.config.samples_per_action else ()
-        uniforms = self.rng.random((*shape, self.config.n_samples, 2))
-        entries = self.tracker.sample_entry_points(adapted, uniforms)
+        uniforms = self.rng.random((*shape, self.config.n_samples, 2))  # every step, so later draws never depend on use
+        entries = (self.tracker.sample_entry_points(adapted, uniforms) if adapted.entry_is_uncertain
+                   else np.full(uniforms.shape[:-1], np.nan))  # unused (ExpectedReward needs their shape only)
         result = self.evaluator.evaluate(state, adapted, entries, self.tracker.prediction.diverge_m)
         index, fallback = choose_action(result, self.config)
         self.fallback_steps += fallback

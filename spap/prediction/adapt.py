@@ -56,6 +56,11 @@ class AdaptedPrediction:
         """(3,) bool: feasible routes that can put S in the ego's lane (2 and 3)."""
         return self.feasible & np.array([False, True, True])
 
+    @property
+    def entry_is_uncertain(self) -> bool:
+        """Whether S's entry point is still open: S may enter the ego's lane and has not yet."""
+        return self.consistent and not self.in_ego_lane and bool(self.conflict_routes.any())
+
 
 class PredictionTracker:
     """Per-episode Adapt: feed every state in order, get the adapted prediction."""
