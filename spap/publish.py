@@ -21,7 +21,7 @@ from spap.sweep.outputs import atomic_write_text
 PUBLISHED_DIR = Path("outputs/published")
 FILES = {"table1": ["table1.csv", "table1.md", "paired_vs_spap.csv", "claims.md", "manifest.json"],
          "figure_p1": ["figure_p1.csv", "figure_p1.md", "figure_p1.png", "claims.md", "manifest.json"],
-         "table2": ["table2.csv", "table2.md", "time_cost.csv", "claims.md", "manifest.json"],
+         "table2": ["table2.csv", "table2.md", "time_cost.csv", "sampling.csv", "claims.md", "manifest.json"],
          "bench": ["bench.json", "manifest.json"]}
 COMMANDS = {"table1": "make reproduce  (python -m pipelines.table1)", "figure_p1": "python -m pipelines.figure_p1",
             "table2": "python -m pipelines.table2", "bench": "python -m pipelines.bench"}

@@ -113,8 +113,8 @@ def test_figure_p1_sweeps_p1_with_p3_fixed_and_draws_two_panels(tmp_path: Path) 
 
 def test_table2_reports_time_per_step_next_to_the_papers_column(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    _ok("pipelines.table2", "episodes=3", "n_samples_values=[5,10]", "timing_episodes=2", "timing_rounds=2", *SMOKE,
-        f"hydra.run.dir={out}")
+    _ok("pipelines.table2", "episodes=3", "n_samples_values=[5,10]", "timing_episodes=2", "timing_rounds=2",
+        "sampling_check_episodes=2", "sampling_check_reference=100", *SMOKE, f"hydra.run.dir={out}")
     table = pd.read_csv(out / "table2.csv")
     assert list(table.columns[:5]) == ["n_samples", "time_cost_s", "safety_rate", "average_speed", "final_speed"]
     assert list(table["n_samples"]) == [5, 10]
@@ -131,6 +131,10 @@ def test_table2_reports_time_per_step_next_to_the_papers_column(tmp_path: Path) 
     np.testing.assert_allclose(episodes[["p1", "p2", "p3"]].to_numpy(), [[0.4, 0.4, 0.2]] * len(episodes))
     saved = json.loads((out / "rows" / "n_samples_5" / "spap" / "manifest.json").read_text())["config"]
     assert saved["planner"]["n_samples"] == 5
+    check = pd.read_csv(out / "sampling.csv")  # how much the draw matters, on the sweeps' first episodes
+    assert list(check["n_samples"]) == [5, 10] and (check["episodes"] == 2).all()
+    assert (check["decisions"] == 2 * 120).all() and check["choice_changed_share"].between(0, 1).all()
+    assert "How much the draw of samples matters" in (out / "table2.md").read_text()
 
 
 def test_runs_lists_finished_runs_and_compares_two(table1_run: Path, tmp_path: Path) -> None:
@@ -162,6 +166,7 @@ BAD = [
     ("pipelines.table2", ["n_samples_values=[0]"], "n_samples_values", ">= 1"),
     ("pipelines.table2", ["scenario.route_probs=[0.5,0.6,0.2]"], "scenario.route_probs", "sum to 1"),
     ("pipelines.table2", ["timing_episodes=2", "timing_rounds=3"], "timing_rounds=3", "[1, 2]"),
+    ("pipelines.table2", ["sampling_check_reference=100"], "sampling_check_reference=100", ">= the largest N_s (200)"),
     ("pipelines.render", ["run=/nonexistent"], "run='/nonexistent'", "finished experiment"),
     ("pipelines.runs", ["compare", "/nonexistent", "/nonexistent2"], "/nonexistent", "manifest.json"),
     ("pipelines.bench", ["decision_episodes=0"], "decision_episodes=0", ">= 1"),

@@ -15,6 +15,9 @@ n_samples_values: [10, 25, 50, 100, 200]   # [-] paper Table II: N_s
 episodes: 2000   # [episodes] ours: per N_s; separates the speeds of N_s = 10 and 50 (about 0.1 m/s CI)
 timing_episodes: 40  # [episodes] ours: per N_s, timed again in one process, all N_s interleaved: the time cost column
 timing_rounds: 4     # [-] ours: interleaved slices, so a slow spell of a shared machine hits every N_s alike
+sampling_check_episodes: 100    # [episodes] ours: after the sweeps, how often SPAP's choice depends on its draw (0: skip); about 30 s
+sampling_check_reference: 1000  # [-] ours: samples per action of the check's reference SPAP, near the exact expectation
+sampling_check_resamples: 20    # [-] ours: subsets of N_s of those samples per decision and N_s
 seed: 0          # root seed: the same episodes for every N_s
 n_jobs: 2        # [processes] ours: worker processes; the time cost is per step inside one worker
 progress: true   # progress bar on stderr, one per row

@@ -330,6 +330,9 @@ class Table2Config(ExperimentConfig):
     n_samples_values: List[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
     timing_episodes: int = 40  # [episodes] per N_s, timed in one process after the sweeps
     timing_rounds: int = 4  # [-] interleaved slices of those episodes
+    sampling_check_episodes: int = 100  # [episodes] of the sampling check after the sweeps (0: none)
+    sampling_check_reference: int = 1000  # [-] samples per action of the check's reference SPAP
+    sampling_check_resamples: int = 20  # [-] subsets of N_s samples per decision and N_s
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -338,3 +341,9 @@ class Table2Config(ExperimentConfig):
         _require(self.timing_episodes >= 1, "timing_episodes", self.timing_episodes, ">= 1")
         _require(1 <= self.timing_rounds <= self.timing_episodes, "timing_rounds", self.timing_rounds,
                  f"in [1, timing_episodes] = [1, {self.timing_episodes}]")
+        _require(self.sampling_check_episodes >= 0, "sampling_check_episodes", self.sampling_check_episodes,
+                 ">= 0 (0 skips the check)")
+        largest = max(self.n_samples_values)
+        _require(self.sampling_check_reference >= largest, "sampling_check_reference", self.sampling_check_reference,
+                 f">= the largest N_s ({largest})")
+        _require(self.sampling_check_resamples >= 1, "sampling_check_resamples", self.sampling_check_resamples, ">= 1")

@@ -8,6 +8,7 @@ from pathlib import Path
 import pandas as pd
 from omegaconf import DictConfig
 
+from spap.experiments import sampling
 from spap.experiments.claims import Claim, table2_claims
 from spap.experiments.paper import paper_table2
 from spap.experiments.rows import Row, row_sweep_config
@@ -16,6 +17,7 @@ from spap.timing import time_interleaved
 
 TITLE = "Table II"
 TIMING_FILE = "time_cost.csv"  # the interleaved timing of every row, written by ``measure``
+SAMPLING_FILE = "sampling.csv"  # how much SPAP's choice depends on its draw, written by ``measure``
 COLUMNS = ["n_samples", "time_cost_s", "safety_rate", "average_speed", "final_speed", "planner", "episodes",
            "plan_time_s", "sweep_time_cost_s", "timing_episodes", "paper_time_cost_s", "paper_safety_rate",
            "paper_average_speed", "paper_final_speed",
@@ -29,6 +31,24 @@ def rows(cfg: DictConfig) -> list[Row]:
 
 
 def measure(cfg: DictConfig, rows_: list[Row], run_dir: Path, simulator: str = "sumo") -> None:
+    """After the sweeps: the interleaved timing (time_cost.csv), then the sampling check (sampling.csv)."""
+    measure_time(cfg, rows_, run_dir, simulator)
+    if cfg.sampling_check_episodes > 0:
+        measure_sampling(cfg, rows_, run_dir, simulator)
+
+
+def measure_sampling(cfg: DictConfig, rows_: list[Row], run_dir: Path, simulator: str = "sumo") -> None:
+    """For each planner, how often and how much its choice depends on its draw of N_s samples."""
+    first_rows: dict[str, Row] = {}
+    for row in rows_:  # any row of a planner will do: the check sets N_s itself
+        first_rows.setdefault(row.planner, row)
+    frames = [sampling.measure(row_sweep_config(cfg, row), cfg.sampling_check_episodes, list(cfg.n_samples_values),
+                               cfg.sampling_check_reference, cfg.sampling_check_resamples, simulator)
+              for row in first_rows.values()]
+    atomic_write_text(run_dir / SAMPLING_FILE, pd.concat(frames, ignore_index=True).to_csv(index=False))
+
+
+def measure_time(cfg: DictConfig, rows_: list[Row], run_dir: Path, simulator: str = "sumo") -> None:
     """Time every row again in this process, all rows interleaved on the same episodes, into time_cost.csv.
 
     The sweeps' own timings come from rows run one after the other, minutes apart, so a shared
@@ -94,6 +114,9 @@ def render(run_dir: Path, episodes: pd.DataFrame) -> tuple[str, list[Claim]]:
     timing_path = Path(run_dir) / TIMING_FILE
     frame = table(episodes, pd.read_csv(timing_path) if timing_path.is_file() else None)
     text = _markdown(frame)
+    sampling_path = Path(run_dir) / SAMPLING_FILE
+    if sampling_path.is_file():
+        text += "\n" + sampling.markdown(pd.read_csv(sampling_path))
     write_table(run_dir, "table2", frame, text)
     claims = []
     for name, group in frame.groupby("planner", sort=False):

@@ -81,14 +81,16 @@ class Evaluation:
     min_gap_m: np.ndarray  # (A,) delta_d_t, MinGap over the union set
     expected_reward: np.ndarray  # (A,) Omega_t / H, mean ego speed over the horizon [m/s]
     window: ConflictWindow
+    reward_samples: np.ndarray | None = None  # (A, N) each sample's p'-weighted max Q / H [m/s]; mean = expected_reward
 
 
 class SafetyEvaluator:
     """Alg. 2 and 3 for one decision; shared by SPAP and the reference tests."""
 
     def __init__(self, scenario: ScenarioConfig, actions: np.ndarray, steps: int, threshold_m: float,
-                 reward_steps: int | None = None) -> None:
+                 reward_steps: int | None = None, keep_samples: bool = False) -> None:
         self.scenario, self.actions, self.steps, self.threshold_m = scenario, actions, steps, threshold_m
+        self.keep_samples = keep_samples  # also return each sample's reward (the sampling-sensitivity check)
         self.reward_steps = steps if reward_steps is None else min(reward_steps, steps)
         self.rollouts = EgoRolloutModel(actions, actions, scenario, steps)  # follow-ups = the action grid
 
@@ -115,8 +117,9 @@ class SafetyEvaluator:
         safe = pair_ok.any(axis=1)
         min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
 
-        reward = self._expected_reward(adapted, ego, (bad_stay, bad_exit), s_d, entry_points_m)
-        return Evaluation(self.actions, safe, min_gap, reward / self.reward_steps, window)
+        reward, samples = self._expected_reward(adapted, ego, (bad_stay, bad_exit), s_d, entry_points_m)
+        return Evaluation(self.actions, safe, min_gap, reward / self.reward_steps, window,
+                          None if samples is None else samples / self.reward_steps)
 
     def _reward_rows(self, stop: int) -> int:
         """Steps 1..rows of the reward horizon in which a conflict ending at ``stop`` (exclusive) can occur."""
@@ -133,8 +136,10 @@ class SafetyEvaluator:
         return (np.abs(gap_end) > limit_m) & (behind | ahead)
 
     def _expected_reward(self, adapted: AdaptedPrediction, ego: EgoRollouts, last_bad: tuple[np.ndarray, np.ndarray],
-                         s_d: np.ndarray, entry_points_m: np.ndarray) -> np.ndarray:
-        """(A,) Alg. 3: sum over feasible routes of p'_i times the mean over samples of max_f Q.
+                         s_d: np.ndarray, entry_points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """(A,) Alg. 3: sum over feasible routes of p'_i times the mean over samples of max_f Q; with
+        ``keep_samples`` also (A, N), each sample's sum over routes (its mean over samples is the same
+        expectation, summed in another order, so it is kept apart from the planner's own sum).
 
         ``last_bad``: (A, F) last unsafe step within the reward horizon for a conflict that stays
         (route 2) and one that ends at the ramp (route 3).
@@ -147,19 +152,26 @@ class SafetyEvaluator:
             starts = np.ones(entry_points_m.shape, dtype=np.intp)
         starts = np.broadcast_to(starts, (len(self.actions), starts.shape[-1]))  # (A, N)
         total = np.zeros(len(self.actions))
+        per_sample = np.zeros(starts.shape) if self.keep_samples else None
         for route in range(3):
             p = adapted.probs[route]
             if not adapted.feasible[route] or p == 0:
                 continue
             if route == 0:
                 total += p * free
-                continue
-            # A sample (start s) is safe under (a, f) iff its last unsafe step comes before s; what may
-            # happen past the horizon is SafetyEval's concern (its terminal check), not the reward's.
-            table = best_reward_by_start(plan_reward, last_bad[route - 1], self.reward_steps)  # (A, T + 1)
-            total += p * np.take_along_axis(table, starts - 1, axis=1).mean(axis=1)  # (A,): the mean over samples
+                values = free[:, None]
+            else:
+                # A sample (start s) is safe under (a, f) iff its last unsafe step comes before s; what may
+                # happen past the horizon is SafetyEval's concern (its terminal check), not the reward's.
+                table = best_reward_by_start(plan_reward, last_bad[route - 1], self.reward_steps)  # (A, T + 1)
+                values = np.take_along_axis(table, starts - 1, axis=1)  # (A, N)
+                total += p * values.mean(axis=1)  # (A,): the mean over samples
+            if per_sample is not None:
+                per_sample += p * values
         weight = adapted.probs[adapted.feasible].sum()
-        return total / weight if weight > 0 else free
+        if weight <= 0:
+            return free, None if per_sample is None else np.broadcast_to(free[:, None], starts.shape).copy()
+        return total / weight, None if per_sample is None else per_sample / weight
 
 
 class SpapPlanner(Planner):
@@ -204,10 +216,21 @@ class SpapAggPlanner(SpapPlanner):
     requires_aggressiveness = True
 
 
+def safe_phi(expected_reward: np.ndarray, min_gap_m: np.ndarray, safe: np.ndarray,
+             config: SpapPlannerConfig) -> np.ndarray:
+    """(..., A) phi(Omega, delta_d) of Alg. 1 for the safe actions, -inf for the others."""
+    phi = expected_reward + config.gap_weight_per_s * np.minimum(min_gap_m, config.gap_cap_m)
+    return np.where(safe, phi, -np.inf)
+
+
+def last_argmax(values: np.ndarray) -> np.ndarray:
+    """(...) index of the last maximum along the last axis: Alg. 1's ">=" keeps the larger action on ties."""
+    flipped = np.argmax(values[..., ::-1], axis=-1)
+    return values.shape[-1] - 1 - flipped
+
+
 def choose_action(result: Evaluation, config: SpapPlannerConfig) -> tuple[int, bool]:
     """Alg. 1: index of the chosen action and whether it was the no-safe-action fallback."""
     if not result.safe.any():
         return int(np.argmax(result.min_gap_m)), True
-    phi = result.expected_reward + config.gap_weight_per_s * np.minimum(result.min_gap_m, config.gap_cap_m)
-    phi = np.where(result.safe, phi, -np.inf)
-    return int(np.flatnonzero(phi == phi.max())[-1]), False
+    return int(last_argmax(safe_phi(result.expected_reward, result.min_gap_m, result.safe, config))), False

@@ -16,6 +16,7 @@ from spap.config.schema import AggressivenessConfig, ScenarioConfig
 SPEC_STREAM = 0  # SeedSequence spawn key of the episode draws
 PREDICTION_STREAM = 1  # of the prediction model's own noise (e.g. 'noisy')
 PLANNER_STREAM = 2  # of a planner's sampling
+CHECK_STREAM = 3  # of Table II's sampling check (its resampling of SPAP's samples)
 
 
 def episode_rng(seed: int, episode: int, stream: int) -> np.random.Generator:

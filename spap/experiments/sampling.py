@@ -1,0 +1,123 @@
+"""How much SPAP's choice depends on its draw of N_s samples: the mechanism behind Table II's speed column.
+
+SPAP runs with a large reference draw (``reference_samples`` per action, close to the exact expectation)
+and keeps each sample's reward at every decision. For each N_s, ``resamples`` subsets of N_s of those
+samples (one subset per action when the planner draws per action, as Alg. 1-3 do) give the Omega a
+planner with N_s samples would have computed there, and so its choice. Per N_s this yields the share of
+decisions whose choice changes, the acceleration that costs, and how Omega's noise compares with the
+margin between the best and second-best safe action. It is a diagnostic of ours, not in the paper.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from spap.config.schema import SweepConfig
+from spap.episode import make_context, run_episode
+from spap.planners.base import build_planner
+from spap.planners.spap import Evaluation, SpapPlanner, SpapPlannerConfig, last_argmax, safe_phi
+from spap.scenario.spec import CHECK_STREAM, episode_rng, sample_episode
+from spap.sim.state import State
+from spap.sweep.tasks import worker_simulator
+
+DRAW_TOLERANCE_MPS = 1e-9  # [m/s] samples whose rewards differ by less are the same reward
+COLUMNS = ["planner", "n_samples", "decisions", "draw_dependent_share", "choice_changed_share", "accel_lost_mps2",
+           "omega_noise_sd_mps", "phi_margin_mps", "episodes", "reference_samples", "resamples"]
+
+
+def resampled_choices(evaluation: Evaluation, config: SpapPlannerConfig, n_samples: int, resamples: int,
+                      rng: np.random.Generator) -> np.ndarray:
+    """(resamples,) the action index Alg. 1 picks from ``n_samples`` of the evaluation's kept samples."""
+    samples = evaluation.reward_samples  # (A, M)
+    assert samples is not None, "the evaluator must keep its samples (keep_samples=True)"
+    rows = samples.shape[0] if config.samples_per_action else 1  # per action: every action its own subset
+    picks = rng.integers(0, samples.shape[1], size=(resamples, rows, n_samples))
+    omega = np.take_along_axis(samples[None], np.broadcast_to(picks, (resamples, samples.shape[0], n_samples)),
+                               axis=2).mean(axis=2)  # (resamples, A)
+    return last_argmax(safe_phi(omega, evaluation.min_gap_m, evaluation.safe, config))
+
+
+def decision_effects(evaluation: Evaluation, reference_index: int, config: SpapPlannerConfig,
+                     n_samples_values: list[int], resamples: int, rng: np.random.Generator) -> dict[str, Any]:
+    """One decision: does Omega depend on the draw, Omega's noise and margin, and per N_s the changed choices."""
+    samples = evaluation.reward_samples
+    assert samples is not None
+    safe = evaluation.safe
+    spread = np.ptp(samples[safe], axis=1)  # (safe A,)
+    phi = np.sort(safe_phi(evaluation.expected_reward, evaluation.min_gap_m, safe, config)[safe])
+    out: dict[str, Any] = {"draw_dependent": bool(np.any(spread > DRAW_TOLERANCE_MPS)),
+                           "sample_sd_mps": float(samples[safe].std(axis=1).mean()),
+                           "phi_margin_mps": float(phi[-1] - phi[-2]) if phi.size > 1 else np.nan}
+    for n in n_samples_values:
+        chosen = resampled_choices(evaluation, config, n, resamples, rng)
+        out[n] = (float(np.mean(chosen != reference_index)),
+                  float(np.mean(evaluation.actions[reference_index] - evaluation.actions[chosen])))
+    return out
+
+
+def measure(config: SweepConfig, episodes: int, n_samples_values: list[int], reference_samples: int,
+            resamples: int, simulator_name: str = "sumo") -> pd.DataFrame:
+    """Run SPAP with ``reference_samples`` on episodes 0 .. episodes-1 and summarise each N_s (COLUMNS)."""
+    planner_config = dataclasses.replace(config.planner, n_samples=reference_samples)
+    planner = build_planner(planner_config, config.scenario)
+    if not isinstance(planner, SpapPlanner):
+        raise TypeError(f"the sampling check needs a SPAP planner, not {type(planner).__name__}")
+    planner.evaluator.keep_samples = True
+    simulator = worker_simulator(simulator_name, config.scenario, config.seed)
+    records: list[dict[str, Any]] = []
+    for episode in range(episodes):
+        rng = episode_rng(config.seed, episode, CHECK_STREAM)
+
+        def check(state: State, ego_accel: float, _: Any) -> None:
+            last = planner.diagnostics
+            if np.isnan(ego_accel) or last["fallback"]:  # after the last step, or no safe action to choose from
+                return
+            records.append(decision_effects(last["evaluation"], last["index"], planner.config, n_samples_values,
+                                            resamples, rng))
+
+        spec = sample_episode(config.seed, episode, config.scenario, config.aggressiveness)
+        context = make_context(spec, planner, config.scenario, config.prediction, config.aggressiveness)
+        run_episode(spec, planner, simulator, config.scenario, context, on_step=check)
+    print(f"sampling check: {episodes} episodes, {len(records)} decisions", file=sys.stderr)
+    return summarise(records, planner_config, n_samples_values, episodes, resamples)
+
+
+def summarise(records: list[dict[str, Any]], config: SpapPlannerConfig, n_samples_values: list[int],
+              episodes: int, resamples: int) -> pd.DataFrame:
+    """One row per N_s; noise and margin are medians over the decisions whose Omega depends on the draw."""
+    dependent = [r for r in records if r["draw_dependent"]]
+    rows = []
+    for n in n_samples_values:
+        changed = np.array([r[n] for r in records]).reshape(-1, 2)
+        rows.append({"planner": config.display_name, "n_samples": int(n), "decisions": len(records),
+                     "draw_dependent_share": len(dependent) / len(records) if records else np.nan,
+                     "choice_changed_share": float(changed[:, 0].mean()) if records else np.nan,
+                     "accel_lost_mps2": float(changed[:, 1].mean()) if records else np.nan,
+                     "omega_noise_sd_mps": float(np.median([r["sample_sd_mps"] for r in dependent]) / np.sqrt(n))
+                     if dependent else 0.0,
+                     "phi_margin_mps": float(np.nanmedian([r["phi_margin_mps"] for r in dependent]))
+                     if dependent and not all(np.isnan(r["phi_margin_mps"]) for r in dependent) else np.nan,
+                     "episodes": episodes, "reference_samples": config.n_samples, "resamples": resamples})
+    return pd.DataFrame(rows, columns=COLUMNS)
+
+
+def markdown(frame: pd.DataFrame) -> str:
+    """The check as a table with a sentence on how it was made."""
+    first = frame.iloc[0]
+    lines = [f"How much the draw of samples matters (ours, not in the paper): SPAP with {first.reference_samples} "
+             f"samples per action on episodes 0-{first.episodes - 1}, {first.decisions} decisions; at each, "
+             f"{first.resamples} subsets of N_s of its samples give the choice a planner with N_s samples would make. "
+             "Noise and margin: medians over the decisions whose Omega depends on the draw at all.", "",
+             "| planner | N_s | Omega depends on the draw | choice changes | acceleration lost (m/s^2) | "
+             "noise sd of Omega (m/s) | margin best - second phi (m/s) |", "|---|---|---|---|---|---|---|"]
+    for r in frame.itertuples():
+        margin = "-" if pd.isna(r.phi_margin_mps) else f"{r.phi_margin_mps:.3f}"
+        lines.append(f"| {r.planner} | {r.n_samples} | {100 * r.draw_dependent_share:.1f}% | "
+                     f"{100 * r.choice_changed_share:.2f}% | {r.accel_lost_mps2:.4f} | {r.omega_noise_sd_mps:.3f} | "
+                     f"{margin} |")
+    return "\n".join(lines) + "\n"
