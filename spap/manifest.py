@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 PACKAGES = ("spap", "numpy", "pandas", "pyarrow", "hydra-core", "omegaconf", "libsumo", "eclipse-sumo",
-            "joblib", "scipy", "osqp", "rerun-sdk")
+            "joblib", "scipy", "osqp", "daqp", "rerun-sdk")
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
 

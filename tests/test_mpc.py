@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from spap.planners.base import EpisodeContext, build_planner
 from spap.planners.mpc import EgoQp, blocking_matrix
@@ -51,10 +55,11 @@ CASES = {
 }
 
 
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
 @pytest.mark.parametrize("name", list(CASES))
-def test_every_solved_plan_respects_every_constraint(name: str) -> None:
+def test_every_solved_plan_respects_every_constraint(name: str, solver: str) -> None:
     state, feasible, in_lane, entry = CASES[name]
-    qp = EgoQp(STEPS, SCENARIO, CONFIG)
+    qp = EgoQp(STEPS, SCENARIO, dataclasses.replace(CONFIG, qp_solver=solver))
     s_d, s_v = s_trajectory(state.s_d, state.s_v, SCENARIO, STEPS)
     window = union_window(_adapted(feasible, in_lane, entry), s_d, DIVERGE_M)
     plans = qp.solve(state, s_d, s_v, window, last_accel=0.0)
@@ -72,6 +77,31 @@ def test_every_solved_plan_respects_every_constraint(name: str) -> None:
         assert window.stop <= STEPS and plans[0].accels_mps2[window.stop:].max() > 0
     if name == "S staying in lane 1":  # unconstrained: head for the speed limit at once
         assert plans[0].accels_mps2[0] > 0
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-30, 80), st.floats(15, 30), st.floats(12, 28), st.sampled_from([1, 2]),
+       st.sampled_from([[False, True, True], [False, True, False], [False, False, True], [True, True, True]]),
+       st.floats(0, 60))
+def test_daqp_and_osqp_find_the_same_plans(gap_m: float, ego_v: float, s_v: float, s_lane: int,
+                                           feasible: list[bool], entry_ahead_m: float) -> None:
+    """Two different QP methods (dual active set, ADMM) on the same QP: the same cost within OSQP's
+    tolerance, and where both find both branches and their costs are apart, the same best branch."""
+    in_lane = s_lane == 2
+    if in_lane:
+        feasible = [False, *feasible[1:]] if any(feasible[1:]) else [False, True, False]
+    state = State(0, 100.0, ego_v, 2, 100.0 + gap_m, s_v, s_lane, True)
+    s_d, s_v_path = s_trajectory(state.s_d, state.s_v, SCENARIO, STEPS)
+    window = union_window(_adapted(feasible, in_lane, state.s_d + entry_ahead_m), s_d, DIVERGE_M)
+    plans = {solver: EgoQp(STEPS, SCENARIO, dataclasses.replace(CONFIG, qp_solver=solver)).solve(
+        state, s_d, s_v_path, window, last_accel=0.0) for solver in ("daqp", "osqp")}
+    costs = {solver: {plan.branch: plan.cost for plan in found} for solver, found in plans.items()}
+    for branch in set(costs["daqp"]) & set(costs["osqp"]):
+        assert costs["daqp"][branch] == pytest.approx(costs["osqp"][branch], rel=5e-3)  # OSQP: within its eps
+    if set(costs["daqp"]) != set(costs["osqp"]):  # a branch only one finds sits on the edge of feasibility
+        return
+    if len(costs["daqp"]) == 2 and abs(np.diff(list(costs["daqp"].values()))[0]) > 0.1:
+        assert plans["daqp"][0].branch == plans["osqp"][0].branch
 
 
 def test_blocking_matrix_holds_accelerations_over_blocks() -> None:

@@ -14,11 +14,13 @@ on its own, then held over blocks of ``block_s``: move blocking), the QP
                (behind: no faster than S will be; ahead: no slower), so holding the
                final speed keeps the gap growing.
 
-The ahead/behind choice is made explicitly: both QPs are solved (each its own
-OSQP instance, warm-started from its last solution, matrices built once) and
-the better feasible plan is kept. Every solution is checked by simulating it;
-if neither is feasible, the planner falls back to the grid action with the
-largest worst-case gap (SPAP's SafetyEval) and counts a fallback.
+The ahead/behind choice is made explicitly: both QPs are solved and the better
+feasible plan is kept. The solver (``qp_solver``) is DAQP, a dual active-set
+method for small dense QPs that returns the exact optimum, or OSQP (ADMM, each
+branch its own instance, warm-started from its last solution); the matrices are
+built once. Every solution is checked by simulating it; if neither is feasible,
+the planner falls back to the grid action with the largest worst-case gap
+(SPAP's SafetyEval) and counts a fallback.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import daqp
 import numpy as np
 import osqp
 from scipy import sparse
@@ -39,6 +42,7 @@ from spap.prediction.adapt import PredictionTracker
 from spap.sim.state import State
 
 BRANCHES = ("behind", "ahead")
+QP_SOLVERS = ("daqp", "osqp")
 _SOLVED = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
 
 
@@ -52,6 +56,7 @@ class MpcPlannerConfig(PlannerConfig):
     jerk_weight: float = 1.0  # [s^2] w_j: smoothness between consecutive accelerations
     safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
     margin_m: float = 0.05  # [m] extra gap that absorbs the solver's tolerance
+    qp_solver: str = "daqp"  # daqp (dual active set, exact) or osqp (ADMM)
     solver_eps: float = 1e-4  # [-] OSQP eps_abs = eps_rel (every plan is verified afterwards)
     solver_max_iter: int = 20000  # [-] OSQP iteration cap
     fallback_accel_step_mps2: float = 0.5  # [m/s^2] grid of the safest-action fallback
@@ -63,6 +68,7 @@ class MpcPlannerConfig(PlannerConfig):
                   ("planner.jerk_weight", self.jerk_weight, self.jerk_weight >= 0, ">= 0"),
                   ("planner.safety_threshold_m", self.safety_threshold_m, self.safety_threshold_m >= 0, ">= 0"),
                   ("planner.margin_m", self.margin_m, self.margin_m > 0, "> 0"),
+                  ("planner.qp_solver", self.qp_solver, self.qp_solver in QP_SOLVERS, " or ".join(QP_SOLVERS)),
                   ("planner.solver_eps", self.solver_eps, 0 < self.solver_eps < 1, "in (0, 1)"),
                   ("planner.solver_max_iter", self.solver_max_iter, self.solver_max_iter >= 100, ">= 100"),
                   ("planner.fallback_accel_step_mps2", self.fallback_accel_step_mps2,
@@ -109,13 +115,17 @@ class EgoQp:
                    + config.jerk_weight * jerk.T @ jerk) * (2.0 / steps)
         self._hessian = sparse.csc_matrix(np.triu(hessian))
         self._matrix = matrix
+        self._dense_hessian = np.ascontiguousarray(hessian)  # DAQP: dense H and the rows below the z bounds
+        self._dense_rows = np.ascontiguousarray(np.vstack([self.speed_rows, self.position_rows]))
         self.solvers: dict[str, osqp.OSQP] = {}
         self.reset()
 
     def reset(self) -> None:
         """Fresh solvers: warm starts and OSQP's adapted step size must not carry over between episodes,
-        or an episode's result would depend on which episodes its worker ran before."""
+        or an episode's result would depend on which episodes its worker ran before (DAQP keeps no state)."""
         cfg, h = self.config, self.steps
+        if cfg.qp_solver != "osqp":
+            return
         lower, upper = self._bounds(25.0, np.zeros(h), ConflictWindow.none(h), "behind", (25.0, 25.0))
         for branch in BRANCHES:
             solver = osqp.OSQP()
@@ -172,15 +182,26 @@ class EgoQp:
             lower, upper = self._bounds(v0, s_rel, window, branch, s_speed_range)
             if np.any(lower > upper) or not self._reachable(extremes, lower, upper):  # no plan can pass verification
                 continue
-            solver = self.solvers[branch]
-            solver.update(q=linear, l=lower, u=upper)
-            result = solver.solve(raise_error=False)
-            if int(result.info.status_val) not in _SOLVED:
+            solved = self._solve_branch(branch, linear, lower, upper)
+            if solved is None:
                 continue
-            blocks = np.clip(result.x, self.scenario.ego_accel_min_mps2, self.scenario.ego_accel_max_mps2)
+            blocks = np.clip(solved[0], self.scenario.ego_accel_min_mps2, self.scenario.ego_accel_max_mps2)
             if self._satisfies(blocks, lower, upper):
-                plans.append(Plan(self.blocks @ blocks, float(result.info.obj_val), branch))
+                plans.append(Plan(self.blocks @ blocks, solved[1], branch))
         return sorted(plans, key=lambda plan: plan.cost)
+
+    def _solve_branch(self, branch: str, linear: np.ndarray, lower: np.ndarray,
+                      upper: np.ndarray) -> tuple[np.ndarray, float] | None:
+        """Block accelerations and cost (0.5 z'Hz + q'z) of one branch's QP, or None if not solved."""
+        if self.config.qp_solver == "daqp":  # the first nb bounds are DAQP's simple bounds on z
+            z, cost, flag, _ = daqp.solve(self._dense_hessian, linear, self._dense_rows, upper, lower)
+            return (np.asarray(z), float(cost)) if flag >= 1 else None
+        solver = self.solvers[branch]
+        solver.update(q=linear, l=lower, u=upper)
+        result = solver.solve(raise_error=False)
+        if int(result.info.status_val) not in _SOLVED:
+            return None
+        return result.x, float(result.info.obj_val)
 
     def _position_extremes(self, v0: float, free_run_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(H,) position rows of full acceleration and of full braking from ``v0``: every plan lies between."""
