@@ -44,7 +44,7 @@ def run(name: str, cfg: DictConfig, run_dir: Path, overrides: list[str] | None =
     resume_command = f"python -m pipelines.{name} {shown} resume=true hydra.run.dir={run_dir}".replace("  ", " ")
     episodes = pd.concat(list(run_rows(cfg, rows, run_dir, resume_command, simulator)), ignore_index=True)
     atomic_write_parquet(run_dir / "episodes.parquet", episodes)
-    measure = getattr(module, "measure", None)  # an experiment's own measurement after its rows (Table II's timing)
+    measure = getattr(module, "measure", None)  # an experiment's own measurements after its rows (Table II: timing, sampling check)
     if measure is not None:
         measure(cfg, rows, run_dir, simulator)
     row_dirs = [f"{ROWS_DIR}/{row.key}" for row in rows]

@@ -44,14 +44,14 @@ def resampled_choices(evaluation: Evaluation, config: SpapPlannerConfig, n_sampl
 
 def decision_effects(evaluation: Evaluation, reference_index: int, config: SpapPlannerConfig,
                      n_samples_values: list[int], resamples: int, rng: np.random.Generator) -> dict[str, Any]:
-    """One decision: does Omega depend on the draw, Omega's noise and margin, and per N_s the changed choices."""
+    """One decision: does Omega depend on the draw, Omega's noise and margin, and under each N_s as key
+    (share of changed choices, mean acceleration lost)."""
     samples = evaluation.reward_samples
     assert samples is not None
-    safe = evaluation.safe
-    spread = np.ptp(samples[safe], axis=1)  # (safe A,)
-    phi = np.sort(safe_phi(evaluation.expected_reward, evaluation.min_gap_m, safe, config)[safe])
-    out: dict[str, Any] = {"draw_dependent": bool(np.any(spread > DRAW_TOLERANCE_MPS)),
-                           "sample_sd_mps": float(samples[safe].std(axis=1).mean()),
+    safe_samples = samples[evaluation.safe]  # (safe A, M)
+    phi = np.sort(safe_phi(evaluation.expected_reward, evaluation.min_gap_m, evaluation.safe, config)[evaluation.safe])
+    out: dict[Any, Any] = {"draw_dependent": bool(np.any(np.ptp(safe_samples, axis=1) > DRAW_TOLERANCE_MPS)),
+                           "sample_sd_mps": float(safe_samples.std(axis=1).mean()),
                            "phi_margin_mps": float(phi[-1] - phi[-2]) if phi.size > 1 else np.nan}
     for n in n_samples_values:
         chosen = resampled_choices(evaluation, config, n, resamples, rng)
@@ -70,16 +70,16 @@ def measure(config: SweepConfig, episodes: int, n_samples_values: list[int], ref
     planner.evaluator.keep_samples = True
     simulator = worker_simulator(simulator_name, config.scenario, config.seed)
     records: list[dict[str, Any]] = []
+
+    def check(state: State, ego_accel: float, _: Any) -> None:
+        last = planner.diagnostics
+        if np.isnan(ego_accel) or last["fallback"]:  # after the last step, or no safe action to choose from
+            return
+        records.append(decision_effects(last["evaluation"], last["index"], planner.config, n_samples_values,
+                                        resamples, rng))
+
     for episode in range(episodes):
-        rng = episode_rng(config.seed, episode, CHECK_STREAM)
-
-        def check(state: State, ego_accel: float, _: Any) -> None:
-            last = planner.diagnostics
-            if np.isnan(ego_accel) or last["fallback"]:  # after the last step, or no safe action to choose from
-                return
-            records.append(decision_effects(last["evaluation"], last["index"], planner.config, n_samples_values,
-                                            resamples, rng))
-
+        rng = episode_rng(config.seed, episode, CHECK_STREAM)  # read by ``check`` during this episode
         spec = sample_episode(config.seed, episode, config.scenario, config.aggressiveness)
         context = make_context(spec, planner, config.scenario, config.prediction, config.aggressiveness)
         run_episode(spec, planner, simulator, config.scenario, context, on_step=check)
@@ -91,17 +91,18 @@ def summarise(records: list[dict[str, Any]], config: SpapPlannerConfig, n_sample
               episodes: int, resamples: int) -> pd.DataFrame:
     """One row per N_s; noise and margin are medians over the decisions whose Omega depends on the draw."""
     dependent = [r for r in records if r["draw_dependent"]]
+    sample_sd = np.array([r["sample_sd_mps"] for r in dependent])
+    margins = np.array([r["phi_margin_mps"] for r in dependent])
+    margin = float(np.nanmedian(margins)) if np.isfinite(margins).any() else np.nan
     rows = []
     for n in n_samples_values:
-        changed = np.array([r[n] for r in records]).reshape(-1, 2)
+        changed = np.array([r[n] for r in records]).reshape(-1, 2)  # (decisions, 2)
+        share, lost = changed.mean(axis=0) if records else (np.nan, np.nan)
         rows.append({"planner": config.display_name, "n_samples": int(n), "decisions": len(records),
                      "draw_dependent_share": len(dependent) / len(records) if records else np.nan,
-                     "choice_changed_share": float(changed[:, 0].mean()) if records else np.nan,
-                     "accel_lost_mps2": float(changed[:, 1].mean()) if records else np.nan,
-                     "omega_noise_sd_mps": float(np.median([r["sample_sd_mps"] for r in dependent]) / np.sqrt(n))
-                     if dependent else 0.0,
-                     "phi_margin_mps": float(np.nanmedian([r["phi_margin_mps"] for r in dependent]))
-                     if dependent and not all(np.isnan(r["phi_margin_mps"]) for r in dependent) else np.nan,
+                     "choice_changed_share": float(share), "accel_lost_mps2": float(lost),
+                     "omega_noise_sd_mps": float(np.median(sample_sd) / np.sqrt(n)) if dependent else 0.0,
+                     "phi_margin_mps": margin,
                      "episodes": episodes, "reference_samples": config.n_samples, "resamples": resamples})
     return pd.DataFrame(rows, columns=COLUMNS)
 
