@@ -43,7 +43,7 @@ reproduce-all: reproduce
 
 ## Rebuild the committed SUMO network from its plain XML sources.
 network: install
-	$(BIN)/python -m spap.sim.network.build
+	$(BIN)/python -m spap.network.build
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis

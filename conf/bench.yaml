@@ -6,6 +6,8 @@ defaults:
   - aggressiveness: uniform
   - backend: loky
   - _self_
+  - debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
+  - override hydra/job_logging: spap
 
 planners: [idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg]   # planners timed
 decision_episodes: 40   # [episodes] ours: per planner, in SUMO, in one process (4,800 decisions each)

@@ -3,6 +3,7 @@ defaults:
   - replay_schema
   - planner: null   # planner=NAME (e.g. spap) checks the run ran that planner; null: the run's planner
   - _self_
+  - override hydra/job_logging: spap
 
 run: ???        # a finished run directory (has .hydra/config.yaml and episodes.parquet)
 episode: ???    # episode id K

@@ -7,6 +7,8 @@ defaults:
   - aggressiveness: uniform
   - backend: loky
   - _self_
+  - debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
+  - override hydra/job_logging: spap
 
 episodes: 1000   # [episodes] ours: ids 0 .. episodes-1 (the paper uses 10,000 per row)
 seed: 0          # root seed: episode K draws from SeedSequence([seed, K])

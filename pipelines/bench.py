@@ -5,9 +5,9 @@
 
 from __future__ import annotations
 
-from spap.bench import run, validate
-from spap.cli import hydra_command
-from spap.experiments.cli import planner_key
+from spap.tools.bench import run, validate
+from spap.cli import hydra_command, planner_key
+
 
 
 def main() -> None:

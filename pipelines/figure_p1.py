@@ -7,7 +7,12 @@ Re-render a finished run without simulating: python -m pipelines.render run=DIR
 
 from __future__ import annotations
 
-from spap.experiments.cli import main
+from spap.cli import experiment_command
+
+
+def main() -> None:
+    experiment_command("figure_p1")
+
 
 if __name__ == "__main__":
-    main("figure_p1")
+    main()

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from spap.cli import fail, key_values, user_errors
-from spap.publish import FILES, PUBLISHED_DIR, publish
+from spap.tools.publish import FILES, PUBLISHED_DIR, publish
 
 
 def main() -> None:

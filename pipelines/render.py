@@ -15,7 +15,7 @@ from spap.experiments.pipeline import render
 def main() -> None:
     args = key_values(sys.argv[1:], {"run": None})
     with user_errors():
-        render(Path(args["run"]))
+        print(render(Path(args["run"])))
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@
 from __future__ import annotations
 
 from spap.cli import hydra_command
-from spap.replay import replay_schema, run
+from spap.tools.replay import replay_schema, run
 
 
 def main() -> None:

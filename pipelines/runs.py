@@ -12,7 +12,7 @@ from pathlib import Path
 import pandas as pd
 
 from spap.cli import fail, key_values, user_errors
-from spap.runs import compare, list_runs
+from spap.tools.runs import compare, list_runs
 
 
 def _print(frame: pd.DataFrame, width: int = 60) -> None:

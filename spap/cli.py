@@ -1,9 +1,10 @@
-"""Command-line plumbing shared by the pipelines: config checks and one-line user errors.
+"""Command-line plumbing shared by the pipelines: config checks, one-line user errors, Hydra entry points.
 
-Before Hydra starts a run, ``precheck`` composes the same config with the same
-overrides and converts it to the typed schemas, so that a bad key, value or
-group option ends the program with one line naming the key, the value and what
-is allowed, exit code 2, no traceback and no result file.
+Before Hydra starts a run, ``precheck`` composes the same config with the same overrides (for a
+multirun, every job's) and converts it to the typed schemas, so that a bad key, value or group option
+ends the program with one line naming the key, the value and what is allowed, exit code 2, no
+traceback and no result file. Inside a run, the library logs (Hydra's job log, ``<job name>.log`` in
+the run directory, holds every message; the console shows them without decoration).
 """
 
 from __future__ import annotations
@@ -11,25 +12,24 @@ from __future__ import annotations
 import re
 import sys
 from contextlib import contextmanager
+from functools import partial
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from spap.errors import UserError
+from spap.config.paths import CONF_DIR, group_options
+from spap.config.typed import to_schema
+from spap.errors import SimulationError, UserError
 
-CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 EXIT_USER_ERROR = 2
+EXIT_RUN_FAILED = 1  # the run could not finish for a reason not in the input (e.g. worker processes kept dying)
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
+MULTIRUN_FLAGS = ("--multirun", "-m")
 _HYDRA_FLAGS_THAT_SKIP_CHECK = {"--help", "-h", "--hydra-help", "--info", "-i", "--cfg", "-c", "--version",
-                                "--shell-completion", "-sc", "--multirun", "-m", "--resolve", "-p", "--package",
+                                "--shell-completion", "-sc", "--resolve", "-p", "--package",
                                 "--config-path", "-cp", "--config-name", "-cn", "--config-dir", "-cd",
                                 "--experimental-rerun"}
-
-
-def group_options(group: str) -> list[str]:
-    """Config names available in ``conf/<group>/`` (schemas excluded)."""
-    folder = CONF_DIR / group
-    return sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
 
 
 def _override_value(overrides: list[str], key: str) -> str | None:
@@ -84,34 +84,47 @@ def fail(message: str) -> None:
 
 @contextmanager
 def user_errors(overrides: list[str] | None = None) -> Iterator[None]:
-    """Turn UserError (and config validation errors) inside a run into ``fail``."""
+    """Turn UserError (and config validation errors) inside a run into ``fail``; a SimulationError into one
+    line and exit 1; Ctrl-C into exit 130 (the run has said how to resume in both cases)."""
+    from omegaconf.errors import OmegaConfBaseException
+
     try:
         yield
     except UserError as exc:
         fail(str(exc))
-    except Exception as exc:
-        from omegaconf.errors import OmegaConfBaseException
+    except SimulationError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(EXIT_RUN_FAILED)
+    except KeyboardInterrupt:
+        sys.exit(EXIT_INTERRUPTED)
+    except OmegaConfBaseException as exc:
+        fail(describe_error(exc, overrides or []))
 
-        if isinstance(exc, OmegaConfBaseException):
-            fail(describe_error(exc, overrides or []))
-        raise
 
+def job_overrides(argv: list[str]) -> list[list[str]]:
+    """The overrides of every job the command line asks for: one list, or one per multirun job (``-m``)."""
+    overrides = [arg for arg in argv if arg not in MULTIRUN_FLAGS and not arg.lstrip("+~").startswith("hydra.")]
+    if not any(arg in MULTIRUN_FLAGS for arg in argv):
+        return [overrides]
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
 
-def to_schema(cfg: DictConfig) -> Any:
-    """The typed schema object of ``cfg`` (runs every ``__post_init__`` check)."""
-    return OmegaConf.to_object(cfg)
+    parsed = OverridesParser.create().parse_overrides(overrides)
+    return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
 
 
 def precheck(config_name: str, argv: list[str], validate: Callable[[DictConfig], Any] = to_schema) -> None:
-    """Compose ``config_name`` with ``argv``'s overrides and validate it, or ``fail``."""
+    """Compose ``config_name`` with the overrides of every job of ``argv`` and validate it, or ``fail``."""
     if any(arg.split("=", 1)[0] in _HYDRA_FLAGS_THAT_SKIP_CHECK for arg in argv):
         return
     from hydra import compose, initialize_config_dir
 
-    overrides = [arg for arg in argv if not arg.lstrip("+~").startswith("hydra.")]
+    overrides: list[str] = [arg for arg in argv if arg not in MULTIRUN_FLAGS]
     try:
+        jobs = job_overrides(argv)
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            validate(compose(config_name, overrides=overrides))
+            for overrides in jobs:
+                validate(compose(config_name, overrides=overrides))
     except Exception as exc:  # every failure here is the user's input
         fail(describe_error(exc, overrides))
 
@@ -153,6 +166,19 @@ def hydra_command(config_name: str, validate: Callable[[DictConfig], Any],
             job(cfg, hydra_output_dir(), overrides)
 
     _main()
+
+
+def planner_key(arg: str) -> str:
+    """``planner.KEY=V`` sets a key of an experiment's rows' planners; the experiment's ``planner`` node starts
+    empty, so Hydra needs it as ``++planner.KEY=V``."""
+    return f"++{arg}" if arg.startswith("planner.") else arg
+
+
+def experiment_command(name: str) -> None:
+    """``python -m pipelines.<name>`` for an experiment (table1, figure_p1, table2)."""
+    from spap.experiments.pipeline import run, validator
+
+    hydra_command(f"experiment/{name}", validator(name), partial(run, name), rewrite=planner_key)
 
 
 def key_values(argv: list[str], allowed: dict[str, str | None]) -> dict[str, str]:

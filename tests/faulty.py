@@ -10,7 +10,7 @@ from spap.planners.idm import IdmPlanner
 
 ALWAYS_FAILS = 3  # raises on every attempt
 FAILS_ONCE = 5  # raises on its first attempt in a process, then works
-KILLS_WORKER_ONCE = 7  # the worker process dies (once per marker directory)
+KILLS_WORKER_ONCE = 7  # the worker process dies (once per marker directory; always with SPAP_TEST_KILL_ALWAYS)
 _attempted: set[int] = set()
 
 
@@ -27,6 +27,6 @@ class FaultyPlanner(IdmPlanner):
         marker_dir = os.environ.get("SPAP_TEST_KILL_MARKER")
         if context.episode == KILLS_WORKER_ONCE and marker_dir:
             marker = Path(marker_dir) / "killed"
-            if not marker.exists():
+            if not marker.exists() or os.environ.get("SPAP_TEST_KILL_ALWAYS"):
                 marker.write_text("the worker of episode 7 died here\n")
                 os._exit(1)

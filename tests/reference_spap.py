@@ -14,7 +14,7 @@ import numpy as np
 from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.surrounding import s_accel_mps2
 from spap.sim.dynamics import ballistic_step, bounded_accel
-from spap.sim.state import State
+from spap.scenario.state import State
 
 
 def s_path_by_steps(state: State, scenario, steps: int):  # type: ignore[no-untyped-def]

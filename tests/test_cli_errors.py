@@ -1,4 +1,4 @@
-"""Bad input through the real command line: one clear line, exit 2, no traceback, no result file."""
+"""Bad input through the command line: one clear line, exit 2, no traceback, no result file (also in a multirun)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import run_cli
+from tests.conftest import assert_no_results, assert_one_line_error, run_cli, run_process
 
 CASES = [
     (["planner=foo"], "planner='foo'", "idm1, idm2, idm3"),
@@ -34,10 +34,37 @@ CASES = [
 @pytest.mark.parametrize("args, names, allowed", CASES, ids=[" ".join(c[0]) for c in CASES])
 def test_bad_input_is_one_clear_line(args: list[str], names: str, allowed: str, tmp_path: Path) -> None:
     out = tmp_path / "run"
-    result = run_cli("pipelines.sweep", *args, f"hydra.run.dir={out}")
-    assert result.returncode == 2
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("error: ") and names in lines[0] and allowed in lines[0]
-    assert "Traceback" not in result.stderr + result.stdout
-    assert not out.exists() or not any(out.glob("*.parquet")) and not (out / "summary.csv").exists()
+    assert_one_line_error(run_cli("pipelines.sweep", *args, f"hydra.run.dir={out}"), names, allowed)
+    assert_no_results(out)
+
+
+def test_bad_input_from_a_fresh_process_is_one_clear_line(tmp_path: Path) -> None:
+    """The same, through a real ``python -m`` (the interpreter, imports and exit code of a user's shell)."""
+    out = tmp_path / "run"
+    assert_one_line_error(run_process("pipelines.sweep", "planner=foo", f"hydra.run.dir={out}"), "planner='foo'", "idm1")
+    assert_no_results(out)
+
+
+@pytest.mark.parametrize("args, names, allowed", [
+    (["-m", "planner=idm1,foo", "episodes=2"], "planner='foo'", "idm1, idm2, idm3"),
+    (["--multirun", "episodes=5,0"], "episodes=0", "positive"),
+    (["-m", "planner=idm1", "episodes=2", "seed=1,-2"], "seed=-2", "non-negative"),
+], ids=["group option", "value", "second key"])
+def test_bad_input_in_a_multirun_is_one_clear_line_before_any_job(args: list[str], names: str, allowed: str,
+                                                                  tmp_path: Path) -> None:
+    """Every job of ``-m`` is checked before the first runs: no job of a bad sweep leaves results."""
+    out = tmp_path / "multi"
+    line = assert_one_line_error(run_cli("pipelines.sweep", *args, f"hydra.sweep.dir={out}"), names, allowed)
+    assert "schema" not in line  # the choices are the config files, not Hydra's stored schemas
+    assert not out.exists()
+
+
+@pytest.mark.sumo
+def test_a_good_multirun_runs_every_job(tmp_path: Path) -> None:
+    out = tmp_path / "multi"
+    result = run_cli("pipelines.sweep", "-m", "planner=idm1,idm3", "debug=smoke", "episodes=3",
+                     f"hydra.sweep.dir={out}")
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["0", "1"]
+    for job in ("0", "1"):
+        assert (out / job / "episodes.parquet").is_file() and (out / job / "sweep.log").is_file()

@@ -3,27 +3,34 @@
 from __future__ import annotations
 
 import pytest
+from omegaconf import OmegaConf
 
-from spap.cli import group_options
-from spap.config.schema import ConfigError, ScenarioConfig
-from spap.planners.base import build_planner
-from tests.conftest import typed
+from spap.config.paths import CONF_DIR, group_options
+from spap.config.schema import ScenarioConfig
+from spap.errors import ConfigError
+from spap.experiments.paper import paper_table1
+from spap.planners.base import build_planner, planner_class
+from tests.conftest import compose_config, typed
 
 GROUPS = ["scenario", "planner", "prediction", "aggressiveness", "backend"]
 
 
 @pytest.mark.parametrize("group, option", [(g, o) for g in GROUPS for o in group_options(g)])
-def test_every_group_option_composes(group: str, option: str) -> None:
-    config = typed(overrides=[f"{group}={option}"])
-    node = getattr(config, group)
-    assert getattr(node, "name", option) == option or group == "scenario"
+def test_every_group_option_composes_with_its_own_values(group: str, option: str) -> None:
+    """Selecting ``group=option`` gives the values that option's file sets (its interpolations resolved)."""
+    composed = compose_config(overrides=[f"{group}={option}"])
+    own = OmegaConf.load(CONF_DIR / group / f"{option}.yaml")
+    for key in (k for k in own if k != "defaults" and not OmegaConf.is_interpolation(own, k)):
+        assert composed[group][key] == own[key], f"{group}/{option}.yaml sets {key}={own[key]!r}"
+    node = getattr(OmegaConf.to_object(composed), group)
     if group == "planner":
-        assert build_planner(node, config.scenario).display_name == node.display_name
+        planner = build_planner(node, typed().scenario)
+        assert type(planner) is planner_class(node._target_) and planner.config is node
 
 
 def test_planner_display_names_are_the_paper_names() -> None:
-    names = {o: typed(overrides=[f"planner={o}"]).planner.display_name for o in group_options("planner")}
-    assert {k: v for k, v in names.items() if k.startswith("idm")} == {"idm1": "IDM1", "idm2": "IDM2", "idm3": "IDM3"}
+    names = {typed(overrides=[f"planner={o}"]).planner.display_name for o in group_options("planner")}
+    assert names == set(paper_table1()["planner"])
 
 
 def test_idm_desired_speed_follows_the_scenario() -> None:
@@ -39,3 +46,11 @@ def test_idm_desired_speed_follows_the_scenario() -> None:
 def test_scenario_cross_checks_name_the_key(field: str, value: object, key: str) -> None:
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         ScenarioConfig(**{field: value})
+
+
+def test_the_smoke_config_shrinks_a_sweep_and_an_experiment() -> None:
+    sweep = typed(overrides=["debug=smoke"])
+    table1 = OmegaConf.to_object(compose_config("experiment/table1", ["debug=smoke"]))
+    for config in (sweep, table1):
+        assert (config.episodes, config.progress, config.record) == (8, False, "none")
+    assert typed(overrides=["debug=smoke", "episodes=3"]).episodes == 3  # a later override still wins

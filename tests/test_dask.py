@@ -13,9 +13,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from spap.cli import EXIT_USER_ERROR
-from spap.sweep.runner import TIMING_COLUMNS, run_sweep
-from tests.conftest import run_cli, typed
+from spap.episode.simulate import TIMING_COLUMNS
+from spap.sweep.runner import run_sweep
+from tests.conftest import assert_one_line_error, run_cli, typed
 
 pytestmark = pytest.mark.sumo
 BASE = ["planner=spap", "episodes=16", "seed=2", "progress=false", "backend.chunk_episodes=3"]
@@ -66,14 +66,12 @@ def test_dask_on_a_separately_started_cluster_equals_loky(loky_result: pd.DataFr
 
 
 @pytest.mark.parametrize("args, message", [
-    (["backend=dask", "backend.address=tcp://127.0.0.1:1"], "no dask scheduler answers"),
+    (["backend=dask", "backend.address=tcp://127.0.0.1:1", "backend.connect_timeout_s=1"], "no dask scheduler answers"),
     (["backend=dask", "backend.address=localhost"], "tcp://HOST:8786"),
     (["backend.address=tcp://127.0.0.1:8786"], "backend=dask"),
 ])
 def test_bad_dask_settings_are_one_clear_line(args: list[str], message: str, tmp_path: Path) -> None:
     out = tmp_path / "run"
-    result = run_cli("pipelines.sweep", "planner=idm1", "episodes=5", *args, f"hydra.run.dir={out}")
-    assert result.returncode == EXIT_USER_ERROR, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0] and "Traceback" not in result.stderr
+    assert_one_line_error(run_cli("pipelines.sweep", "planner=idm1", "episodes=5", *args, f"hydra.run.dir={out}"),
+                          message)
     assert not (out / "episodes.parquet").exists()

@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-from spap.docs_table import parameter_rows, render, with_readme_section
+from spap.tools.docs_table import parameter_rows, render, with_readme_section
 from tests.conftest import ROOT
 
 
 def test_parameters_page_is_up_to_date() -> None:
     assert (ROOT / "docs" / "parameters.md").read_text() == render(), \
-        "run: python -m spap.docs_table"
+        "run: python -m spap.tools.docs_table"
 
 
 def test_readme_lists_our_parameter_choices_as_generated() -> None:
     text = (ROOT / "README.md").read_text()
-    assert with_readme_section(text) == text, "run: python -m spap.docs_table"
+    assert with_readme_section(text) == text, "run: python -m spap.tools.docs_table"
     assert "`planner.reward_horizon_s`" in text
 
 

@@ -1,4 +1,4 @@
-"""Table I, Fig. 2, Table II, render, runs and publish through the real commands, at smoke scale in SUMO."""
+"""Table I, Fig. 2, Table II, render, runs, publish and bench through their commands, at smoke scale in SUMO."""
 
 from __future__ import annotations
 
@@ -12,10 +12,10 @@ import pandas as pd
 import pytest
 
 from spap.experiments.paper import paper_table1, paper_table2
-from tests.conftest import run_cli
+from tests.conftest import SMOKE, assert_no_results, assert_one_line_error, run_cli
 
 pytestmark = pytest.mark.sumo
-SMOKE = ["n_jobs=2", "progress=false", "record=none"]
+PAPER_ORDER = ["IDM1", "IDM2", "IDM3", "MPC", "MPC+agg", "SPAP", "SPAP+agg"]
 EPISODE_COLUMNS = ["episode", "planner", "route", "q_a", "p1", "p2", "p3", "safe", "min_gap_m", "average_speed",
                    "final_speed", "plan_time_mean_s", "plan_time_max_s"]
 SPEC_COLUMNS = ["route", "q_a", "p1", "p2", "p3", "lc1_m", "lc2_m", "ego_v0_mps", "s_gap0_m", "s_v0_mps"]
@@ -28,25 +28,18 @@ def _ok(module: str, *args: str) -> str:
     return result.stdout + result.stderr
 
 
-@pytest.fixture(scope="module")
-def table1_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("table1") / "run"
-    _ok("pipelines.table1", "episodes=8", "planners=[idm1,idm3,mpc,spap]", *SMOKE, f"hydra.run.dir={out}")
-    return out
-
-
 def test_table1_writes_the_contract_files_with_the_papers_numbers_beside_ours(table1_run: Path) -> None:
     table = pd.read_csv(table1_run / "table1.csv")
     assert list(table.columns[:8]) == ["planner", "episodes", "safety_rate", "average_speed", "final_speed",
                                        "paper_safety_rate", "paper_average_speed", "paper_final_speed"]
-    assert list(table["planner"]) == ["IDM1", "IDM3", "MPC", "SPAP"]
+    assert list(table["planner"]) == PAPER_ORDER == list(paper_table1()["planner"])
     paper = paper_table1().set_index("planner")
     for row in table.itertuples():
         assert row.paper_average_speed == paper.loc[row.planner, "average_speed"]
         assert row.paper_safety_rate == paper.loc[row.planner, "safety_rate"]
         assert row.safety_rate_ci_low <= row.safety_rate <= row.safety_rate_ci_high
         assert row.average_speed_ci_low < row.average_speed < row.average_speed_ci_high
-    assert (table["episodes"] == 8).all()
+    assert (table["episodes"] == 40).all()
     assert "| SPAP |" in (table1_run / "table1.md").read_text()
     claims = (table1_run / "claims.md").read_text()
     assert "exactly 100% safe" in claims and "claims hold" in claims
@@ -62,7 +55,7 @@ def test_table1_rows_face_the_same_episodes_and_are_paired_against_spap(table1_r
     paired = pd.read_csv(table1_run / "paired_vs_spap.csv").set_index("planner")
     by = episodes.set_index(["planner", "episode"])["average_speed"]
     assert paired.loc["IDM1", "average_speed_diff"] == pytest.approx((by["IDM1"] - by["SPAP"]).mean())
-    assert set(paired.index) == {"IDM1", "IDM3", "MPC"}
+    assert set(paired.index) == set(PAPER_ORDER) - {"SPAP"}
 
 
 def test_render_rebuilds_the_tables_from_the_episodes_without_simulating(table1_run: Path, tmp_path: Path) -> None:
@@ -78,9 +71,9 @@ def test_render_rebuilds_the_tables_from_the_episodes_without_simulating(table1_
 def test_resume_reuses_finished_rows(table1_run: Path, tmp_path: Path) -> None:
     copy = tmp_path / "copy"
     shutil.copytree(table1_run, copy)
-    output = _ok("pipelines.table1", "episodes=8", "planners=[idm1,idm3,mpc,spap]", *SMOKE, "resume=true",
+    output = _ok("pipelines.table1", SMOKE, "episodes=40", "record=unsafe", "record_cap=2", "resume=true",
                  f"hydra.run.dir={copy}")
-    assert output.count("finished earlier, reused") == 4
+    assert output.count("finished earlier, reused") == 7
     columns = [c for c in EPISODE_COLUMNS if not c.startswith("plan_time")]
     pd.testing.assert_frame_equal(pd.read_parquet(copy / "episodes.parquet")[columns],
                                   pd.read_parquet(table1_run / "episodes.parquet")[columns])
@@ -88,7 +81,7 @@ def test_resume_reuses_finished_rows(table1_run: Path, tmp_path: Path) -> None:
 
 def test_planner_keys_apply_to_the_rows_that_have_them(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    _ok("pipelines.table1", "episodes=2", "planners=[idm1,spap]", "planner.n_samples=7", *SMOKE,
+    _ok("pipelines.table1", SMOKE, "episodes=2", "planners=[idm1,spap]", "planner.n_samples=7",
         f"hydra.run.dir={out}")
     spap = json.loads((out / "rows" / "spap" / "manifest.json").read_text())["config"]["planner"]
     idm = json.loads((out / "rows" / "idm1" / "manifest.json").read_text())["config"]["planner"]
@@ -97,7 +90,7 @@ def test_planner_keys_apply_to_the_rows_that_have_them(tmp_path: Path) -> None:
 
 def test_figure_p1_sweeps_p1_with_p3_fixed_and_draws_two_panels(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    _ok("pipelines.figure_p1", "episodes=4", "planners=[idm1,spap]", "p1_values=[0.0,0.3,0.8]", *SMOKE,
+    _ok("pipelines.figure_p1", SMOKE, "episodes=4", "planners=[idm1,spap]", "p1_values=[0.0,0.3,0.8]",
         f"hydra.run.dir={out}")
     figure = pd.read_csv(out / "figure_p1.csv")
     assert list(figure.columns[:5]) == ["planner", "p1", "safety_rate", "average_speed", "final_speed"]
@@ -113,8 +106,8 @@ def test_figure_p1_sweeps_p1_with_p3_fixed_and_draws_two_panels(tmp_path: Path) 
 
 def test_table2_reports_time_per_step_next_to_the_papers_column(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    _ok("pipelines.table2", "episodes=3", "n_samples_values=[5,10]", "timing_episodes=2", "timing_rounds=2",
-        "sampling_check_episodes=2", "sampling_check_reference=100", *SMOKE, f"hydra.run.dir={out}")
+    _ok("pipelines.table2", SMOKE, "episodes=3", "n_samples_values=[5,10]", "timing_episodes=2", "timing_rounds=2",
+        "sampling_check_episodes=2", "sampling_check_reference=100", f"hydra.run.dir={out}")
     table = pd.read_csv(out / "table2.csv")
     assert list(table.columns[:5]) == ["n_samples", "time_cost_s", "safety_rate", "average_speed", "final_speed"]
     assert list(table["n_samples"]) == [5, 10]
@@ -139,9 +132,9 @@ def test_table2_reports_time_per_step_next_to_the_papers_column(tmp_path: Path) 
 
 def test_runs_lists_finished_runs_and_compares_two(table1_run: Path, tmp_path: Path) -> None:
     listing = _ok("pipelines.runs", f"root={table1_run.parent}")
-    assert "table1" in listing and "episodes=8" in listing and "rows/" not in listing
+    assert "table1" in listing and "episodes=40" in listing and "rows/" not in listing
     other = tmp_path / "other"
-    _ok("pipelines.table1", "episodes=3", "planners=[idm1,idm3,mpc,spap]", *SMOKE, f"hydra.run.dir={other}")
+    _ok("pipelines.table1", SMOKE, "episodes=3", "planners=[idm1,idm3,mpc,spap]", f"hydra.run.dir={other}")
     comparison = _ok("pipelines.runs", "compare", str(table1_run), str(other))
     assert "config keys that differ" in comparison and "episodes" in comparison and "SPAP" in comparison
 
@@ -178,18 +171,13 @@ BAD = [
 def test_bad_input_is_one_clear_line(module: str, args: list[str], names: str, allowed: str, tmp_path: Path) -> None:
     out = tmp_path / "run"
     plain = module in ("pipelines.render", "pipelines.runs")  # not Hydra commands: no hydra.run.dir
-    result = run_cli(module, *args, *([] if plain else [f"hydra.run.dir={out}"]))
-    assert result.returncode == 2, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("error: ") and names in lines[0] and allowed in lines[0], lines[0]
-    assert "Traceback" not in result.stderr + result.stdout
-    assert not out.exists() or not any(out.glob("*.csv")) and not any(out.glob("*.parquet"))
+    assert_one_line_error(run_cli(module, *args, *([] if plain else [f"hydra.run.dir={out}"])), names, allowed)
+    assert_no_results(out)
 
 
 def test_bench_writes_the_contract_keys(tmp_path: Path) -> None:
     out = tmp_path / "bench"
-    _ok("pipelines.bench", "planners=[idm1,spap]", "decision_episodes=2", "rounds=2", "speedup_episodes=4",
+    _ok("pipelines.bench", SMOKE, "planners=[idm1,spap]", "decision_episodes=2", "rounds=2", "speedup_episodes=4",
         "n_samples_values=[10,20]", "speedup_repeats=1", f"hydra.run.dir={out}")
     bench = json.loads((out / "bench.json").read_text())
     assert bench["n_samples"] == 50 and bench["cpu"]
@@ -198,12 +186,15 @@ def test_bench_writes_the_contract_keys(tmp_path: Path) -> None:
         assert entry["decision_ms_median"] > 0 and entry["decision_ms_p95"] >= entry["decision_ms_median"]
         assert entry["episode_s_median"] > 0 and entry["decisions"] == 240
     assert [r["n_samples"] for r in bench["n_samples_sweep"]] == [10, 20]
-    assert bench["speedup"]["ratio"] > 0
+    speedup = bench["speedup"]
+    assert speedup["n_jobs_1_all_s"] == [speedup["n_jobs_1_s"]] and speedup["n_jobs_2_all_s"] == [speedup["n_jobs_2_s"]]
+    assert speedup["ratio"] == pytest.approx(speedup["n_jobs_1_s"] / speedup["n_jobs_2_s"])
+    assert min(speedup["n_jobs_1_s"], speedup["n_jobs_2_s"]) > 0
 
 
 def test_a_manifest_records_the_code_a_run_started_with(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """A long run must not stamp the commit the checkout reached by its end."""
-    from spap import manifest
+    from spap.sweep import manifest
 
     states = iter([{"commit": "a" * 40, "dirty": False}, {"commit": "b" * 40, "dirty": True}])
     monkeypatch.setattr(manifest, "git_state", lambda: next(states))

@@ -1,14 +1,18 @@
-"""An episode that fails is retried once, then recorded in failures.csv; a dead worker is replaced."""
+"""An episode that fails is retried once, then recorded in failures.csv; a dead worker is replaced, and a
+sweep whose workers keep dying stops with one line and its finished chunks kept for resume=true.
+
+These run in processes of their own: the injected faults are switched on by environment variables that
+the loky workers must see when they start."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from tests.conftest import ROOT, run_cli
+from spap.cli import EXIT_RUN_FAILED
+from tests.conftest import assert_one_line_error, run_cli, run_process
 
 pytestmark = pytest.mark.sumo
 FAULTY = ["planner=idm1", "planner._target_=tests.faulty.FaultyPlanner", "episodes=12", "n_jobs=2",
@@ -17,7 +21,7 @@ FAULTY = ["planner=idm1", "planner._target_=tests.faulty.FaultyPlanner", "episod
 
 def test_failing_episode_is_retried_then_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    result = run_cli("pipelines.sweep", *FAULTY, f"hydra.run.dir={out}")
+    result = run_process("pipelines.sweep", *FAULTY, f"hydra.run.dir={out}")
     assert result.returncode == 0, result.stderr
     episodes = pd.read_parquet(out / "episodes.parquet")
     assert sorted(episodes["episode"]) == [k for k in range(12) if k != 3]  # 5 failed once, then succeeded
@@ -30,11 +34,7 @@ def test_failing_episode_is_retried_then_recorded_and_the_sweep_goes_on(tmp_path
 
 def test_a_worker_that_dies_is_replaced_and_the_sweep_completes(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    os.environ["SPAP_TEST_KILL_MARKER"] = str(tmp_path)
-    try:
-        result = run_cli("pipelines.sweep", *FAULTY, f"hydra.run.dir={out}")
-    finally:
-        del os.environ["SPAP_TEST_KILL_MARKER"]
+    result = run_process("pipelines.sweep", *FAULTY, f"hydra.run.dir={out}", env={"SPAP_TEST_KILL_MARKER": str(tmp_path)})
     assert (tmp_path / "killed").exists(), "the injected worker death did not happen"
     assert result.returncode == 0, result.stderr
     assert "a worker process died" in result.stderr
@@ -42,7 +42,21 @@ def test_a_worker_that_dies_is_replaced_and_the_sweep_completes(tmp_path: Path) 
     assert sorted(episodes["episode"]) == [k for k in range(12) if k != 3]
     clean = tmp_path / "clean"
     assert run_cli("pipelines.sweep", "planner=idm1", "episodes=12", "record=none", "progress=false",
-                   f"hydra.run.dir={clean}", cwd=ROOT).returncode == 0
+                   f"hydra.run.dir={clean}").returncode == 0
     reference = pd.read_parquet(clean / "episodes.parquet").set_index("episode").drop(index=3)
     got = episodes.set_index("episode")
     pd.testing.assert_frame_equal(got[["route", "safe", "average_speed"]], reference[["route", "safe", "average_speed"]])
+
+
+def test_workers_that_keep_dying_stop_the_sweep_with_one_line_and_keep_its_chunks(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    result = run_process("pipelines.sweep", *FAULTY, f"hydra.run.dir={out}",
+                         env={"SPAP_TEST_KILL_MARKER": str(tmp_path), "SPAP_TEST_KILL_ALWAYS": "1"})
+    assert result.stderr.count("a worker process died") == 2  # WORKER_DEATH_RETRIES, then it gives up
+    assert "stopped:" in result.stderr and "resume=true" in result.stderr
+    error = [line for line in result.stderr.splitlines() if line.startswith("error: ")]
+    assert result.returncode == EXIT_RUN_FAILED and len(error) == 1 and "died 3 times" in error[0], result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (out / "episodes.parquet").exists()
+    kept = pd.concat([pd.read_parquet(p) for p in (out / "chunks").glob("episodes_*.parquet")])
+    assert 7 not in set(kept["episode"]) and {0, 1} <= set(kept["episode"])  # the chunks before the fault

@@ -6,10 +6,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from spap.config.schema import IdmPlannerConfig, LeaderRule
+from spap.config.planners import IdmPlannerConfig, LeaderRule
 from spap.planners.idm import IdmPlanner, idm_accel_mps2, is_leader
 from spap.sim.dynamics import ballistic_step, bounded_accel
-from spap.sim.state import State
+from spap.scenario.state import State
 from tests.conftest import typed
 
 _SCENARIO = typed().scenario

@@ -3,21 +3,23 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from spap.planners.base import EpisodeContext, build_planner
-from spap.planners.mpc import EgoQp, blocking_matrix
-from spap.planners.rollout import s_trajectory, union_window
+from spap.planners.mpc import BRANCHES, EgoQp, blocking_matrix
+from spap.planners.rollout import s_trajectory
+from spap.planners.safety import union_window
 from spap.prediction.adapt import AdaptedPrediction
 from spap.prediction.gaps import GapDistribution
 from spap.prediction.model import Prediction
 from spap.sim.dynamics import ballistic_step, bounded_accel
-from spap.sim.state import State
-from spap.sweep.runner import run_sweep
+from spap.scenario.state import State
 from tests.conftest import typed
 
 CFG = typed(overrides=["planner=mpc"])
@@ -96,12 +98,12 @@ def test_daqp_and_osqp_find_the_same_plans(gap_m: float, ego_v: float, s_v: floa
     plans = {solver: EgoQp(STEPS, SCENARIO, dataclasses.replace(CONFIG, qp_solver=solver)).solve(
         state, s_d, s_v_path, window, last_accel=0.0) for solver in ("daqp", "osqp")}
     costs = {solver: {plan.branch: plan.cost for plan in found} for solver, found in plans.items()}
-    for branch in set(costs["daqp"]) & set(costs["osqp"]):
+    both = set(costs["daqp"]) & set(costs["osqp"])
+    assume(both)  # a case where neither finds a plan has nothing to compare (the health check counts these)
+    for branch in both:
         assert costs["daqp"][branch] == pytest.approx(costs["osqp"][branch], rel=5e-3)  # OSQP: within its eps
-    if set(costs["daqp"]) != set(costs["osqp"]):  # a branch only one finds sits on the edge of feasibility
-        return
-    if len(costs["daqp"]) == 2 and abs(np.diff(list(costs["daqp"].values()))[0]) > 0.1:
-        assert plans["daqp"][0].branch == plans["osqp"][0].branch
+    if set(costs["daqp"]) == set(costs["osqp"]) == set(BRANCHES) and abs(np.diff(list(costs["daqp"].values()))[0]) > 0.1:
+        assert plans["daqp"][0].branch == plans["osqp"][0].branch  # (a branch only one finds is on feasibility's edge)
 
 
 def test_blocking_matrix_holds_accelerations_over_blocks() -> None:
@@ -121,14 +123,14 @@ def test_no_feasible_plan_falls_back_to_the_safest_action_and_records_it() -> No
 
 
 @pytest.mark.sumo
-def test_mpc_rows_safe_and_between_idm3_and_spap_on_the_same_episodes() -> None:
-    def sweep(planner: str):  # type: ignore[no-untyped-def]
-        return run_sweep(typed(overrides=[f"planner={planner}", "episodes=80", "n_jobs=2", "progress=false"]))
-
-    mpc, mpc_agg, idm3, spap = sweep("mpc"), sweep("mpc_agg"), sweep("idm3"), sweep("spap")
+def test_mpc_rows_safe_and_between_idm3_and_spap_on_the_same_episodes(table1_run: Path) -> None:
+    """On the shared Table I run's 40 episodes (the same for every planner)."""
+    episodes = pd.read_parquet(table1_run / "episodes.parquet")
+    by = {name: group.set_index("episode").sort_index() for name, group in episodes.groupby("planner")}
+    mpc, mpc_agg, idm3, spap = by["MPC"], by["MPC+agg"], by["IDM3"], by["SPAP"]
     assert mpc["safe"].all() and mpc_agg["safe"].all()
     for other in (idm3, spap):
-        assert (mpc["episode"] == other["episode"]).all() and (mpc["route"] == other["route"]).all()
+        assert (mpc.index == other.index).all() and (mpc["route"] == other["route"]).all()
     assert mpc["average_speed"].mean() > idm3["average_speed"].mean() + 1.0
     assert mpc_agg["average_speed"].mean() >= mpc["average_speed"].mean()
     assert spap["average_speed"].mean() > mpc_agg["average_speed"].mean()  # the paper's Table I relation

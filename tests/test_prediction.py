@@ -18,7 +18,7 @@ from spap.scenario.spec import sample_episode
 from spap.scenario.surrounding import SurroundingDriver
 from spap.sim.dynamics import bounded_accel
 from spap.sim.kinematic import KinematicSimulator
-from spap.sim.state import State
+from spap.scenario.state import State
 from tests.conftest import typed
 
 SCENARIO = typed().scenario
@@ -68,32 +68,32 @@ def _spec(**changes):  # type: ignore[no-untyped-def]
 
 def test_oracle_tells_the_true_probabilities_and_a_conservative_support() -> None:
     spec = _spec(route_probs=(0.1, 0.6, 0.3))
-    p = build_prediction(spec, SCENARIO, PredictionConfig(), AGG)
+    p = build_prediction(spec, SCENARIO, PredictionConfig())
     assert p.probs == pytest.approx([0.1, 0.6, 0.3])
     assert (p.gap.low_m, p.gap.high_m) == pytest.approx((SCENARIO.lc_gap_min_m, SCENARIO.lc_gap_max_m))
 
 
 def test_uniform_and_noisy_probabilities() -> None:
     spec = _spec(route_probs=(0.0, 0.8, 0.2))
-    uniform = build_prediction(spec, SCENARIO, PredictionConfig(name="uniform"), AGG)
-    noisy = build_prediction(spec, SCENARIO, PredictionConfig(name="noisy", prob_noise_sigma=0.5), AGG)
+    uniform = build_prediction(spec, SCENARIO, PredictionConfig(name="uniform"))
+    noisy = build_prediction(spec, SCENARIO, PredictionConfig(name="noisy", prob_noise_sigma=0.5))
     assert uniform.probs == pytest.approx([1 / 3] * 3)
     assert noisy.probs.sum() == pytest.approx(1.0) and noisy.probs[0] == 0.0
     assert not np.allclose(noisy.probs, [0.0, 0.8, 0.2])
-    again = build_prediction(spec, SCENARIO, PredictionConfig(name="noisy", prob_noise_sigma=0.5), AGG)
+    again = build_prediction(spec, SCENARIO, PredictionConfig(name="noisy", prob_noise_sigma=0.5))
     np.testing.assert_array_equal(noisy.probs, again.probs)  # drawn from (seed, episode)
 
 
 def test_told_aggressiveness_narrows_the_support_around_the_truth() -> None:
     spec = _spec()
-    told = build_prediction(spec, SCENARIO, PredictionConfig(), AGG, told_q_a=spec.q_a)
-    generic = build_prediction(spec, SCENARIO, PredictionConfig(), AGG)
+    told = build_prediction(spec, SCENARIO, PredictionConfig(), told_q_a=spec.q_a)
+    generic = build_prediction(spec, SCENARIO, PredictionConfig())
     assert told.gap.high_m - told.gap.low_m == pytest.approx(2 * SCENARIO.lc_noise_halfwidth_m)
     assert generic.gap.low_m <= told.gap.low_m <= min(spec.lc_gaps_m) <= max(spec.lc_gaps_m) <= told.gap.high_m
 
 
 def test_overconfident_support_is_narrower_than_the_truth() -> None:
-    p = build_prediction(_spec(), SCENARIO, PredictionConfig(name="overconfident", support_scale=0.2), AGG)
+    p = build_prediction(_spec(), SCENARIO, PredictionConfig(name="overconfident", support_scale=0.2))
     assert p.gap.high_m - p.gap.low_m == pytest.approx(0.2 * (SCENARIO.lc_gap_max_m - SCENARIO.lc_gap_min_m))
 
 
@@ -187,7 +187,7 @@ def test_supports_contain_the_true_entry_point_along_real_trajectories(told: boo
     sim = KinematicSimulator(SCENARIO)
     for episode in range(150):
         spec = sample_episode(11, episode, SCENARIO, AGG)
-        prediction = build_prediction(spec, SCENARIO, PredictionConfig(), AGG, told_q_a=spec.q_a if told else None)
+        prediction = build_prediction(spec, SCENARIO, PredictionConfig(), told_q_a=spec.q_a if told else None)
         tracker, driver = PredictionTracker(prediction), SurroundingDriver(spec, SCENARIO)
         state = sim.reset(spec)
         true_entry = spec.lane_change_points_m[1]

@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from omegaconf import OmegaConf
 
-from spap.cli import EXIT_USER_ERROR
 from spap.sweep.pipeline import run as run_sweep_pipeline
-from spap.sweep.runner import TIMING_COLUMNS
-from tests.conftest import compose_config, run_cli
+from spap.episode.simulate import TIMING_COLUMNS
+from spap.sweep.saved import sweep_config_from_saved
+from tests.conftest import SMOKE, assert_one_line_error, compose_config, run_cli, run_process
 
 pytestmark = pytest.mark.sumo
 PLANNER_ENTITIES = {"/prediction/p1", "/prediction/p2", "/prediction/p3", "/gap/worst_case", "/planner/candidates",
@@ -52,8 +54,7 @@ def sweeps(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     runs = {}
     for planner, record in [("spap", "[2,9]"), ("idm1", "unsafe"), ("mpc", "[4]")]:
         run_dir = tmp_path_factory.mktemp(planner)
-        cfg = compose_config("sweep", [f"planner={planner}", "episodes=40", "n_jobs=2", "progress=false",
-                                       f"record={record}", "record_cap=2"])
+        cfg = compose_config("sweep", [SMOKE, f"planner={planner}", "episodes=40", f"record={record}", "record_cap=2"])
         run_sweep_pipeline(cfg, run_dir)
         runs[planner] = run_dir
     return runs
@@ -99,9 +100,17 @@ def test_idm_recording_has_no_planner_panels_and_unsafe_episodes_are_capped(swee
 
 
 def test_record_none_writes_no_recordings(tmp_path: Path) -> None:
-    run_sweep_pipeline(compose_config("sweep", ["planner=idm1", "episodes=30", "n_jobs=1", "progress=false",
-                                                "record=none"]), tmp_path)
+    run_sweep_pipeline(compose_config("sweep", [SMOKE, "planner=idm1", "episodes=30", "n_jobs=1"]), tmp_path)
     assert not (tmp_path / "recordings").exists()
+
+
+def _assert_replayed(out: Path, row: pd.Series) -> None:
+    replayed = json.loads((out / "episode.json").read_text())
+    for key, value in row.items():
+        if key in TIMING_COLUMNS:
+            continue
+        assert replayed[key] == (None if isinstance(value, float) and np.isnan(value) else value), key
+    assert set(replayed) == set(row.index) | {"episode"}
 
 
 @pytest.mark.parametrize("planner, episode", [("spap", 9), ("idm1", 5), ("mpc", 4)])
@@ -111,15 +120,45 @@ def test_replay_reproduces_the_runs_row_bit_for_bit(sweeps: dict[str, Path], pla
     result = run_cli("pipelines.replay", f"run={sweeps[planner]}", f"episode={episode}", f"planner={planner}",
                      f"hydra.run.dir={out}")
     assert result.returncode == 0, result.stderr
-    replayed = json.loads((out / "episode.json").read_text())
-    row = pd.read_parquet(sweeps[planner] / "episodes.parquet").set_index("episode").loc[episode]
-    for key, value in row.items():
-        if key in TIMING_COLUMNS:
-            continue
-        assert replayed[key] == (None if isinstance(value, float) and np.isnan(value) else value), key
-    assert set(replayed) == set(row.index) | {"episode"}
+    _assert_replayed(out, pd.read_parquet(sweeps[planner] / "episodes.parquet").set_index("episode").loc[episode])
     assert (out / f"{planner}_ep{episode}.rrd").is_file()
     assert f"rerun {out / f'{planner}_ep{episode}.rrd'}" in result.stderr
+    assert "identical to the run's row" in (out / "replay.log").read_text()  # the job log holds the run's messages
+
+
+def test_replay_of_a_table1_row_directory_in_a_fresh_process(table1_run: Path, tmp_path: Path) -> None:
+    """A row of an experiment is a run of its own (docs: run=DIR/rows/spap)."""
+    out = tmp_path / "replay"
+    episodes = pd.read_parquet(table1_run / "rows" / "spap_agg" / "episodes.parquet").set_index("episode")
+    result = run_process("pipelines.replay", f"run={table1_run / 'rows' / 'spap_agg'}", "episode=17",
+                         f"hydra.run.dir={out}")
+    assert result.returncode == 0, result.stderr
+    _assert_replayed(out, episodes.loc[17])
+    assert (out / "spap_agg_ep17.rrd").is_file()
+
+
+def test_replay_that_does_not_reproduce_its_row_says_so(sweeps: dict[str, Path], tmp_path: Path) -> None:
+    """A run whose row was changed after the fact (or a non-deterministic simulation) fails loudly."""
+    run_dir = tmp_path / "run"
+    shutil.copytree(sweeps["idm1"], run_dir)
+    episodes = pd.read_parquet(run_dir / "episodes.parquet")
+    episodes.loc[episodes["episode"] == 5, "average_speed"] += 1e-9
+    episodes.to_parquet(run_dir / "episodes.parquet", index=False)
+    result = run_cli("pipelines.replay", f"run={run_dir}", "episode=5", f"hydra.run.dir={tmp_path / 'out'}")
+    assert_one_line_error(result, "episode 5 of IDM1", "average_speed", "not deterministic", code=1)
+
+
+def test_a_run_without_its_manifest_is_read_from_hydras_saved_config(sweeps: dict[str, Path], tmp_path: Path) -> None:
+    """An interrupted run has no manifest.json yet; Hydra's .hydra/config.yaml (interpolations resolved) serves."""
+    cfg = compose_config("sweep", [SMOKE, "planner=spap", "scenario.min_gap_m=12"])
+    run_dir = tmp_path / "run"
+    (run_dir / ".hydra").mkdir(parents=True)
+    (run_dir / ".hydra" / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
+    saved = sweep_config_from_saved(run_dir)
+    assert saved.planner.safety_threshold_m == 12.0 and saved.scenario.min_gap_m == 12.0  # ${scenario.min_gap_m}
+    assert saved == OmegaConf.to_object(cfg)
+    with_manifest = sweep_config_from_saved(sweeps["spap"])
+    assert with_manifest.episodes == 40 and with_manifest.planner.name == "spap"
 
 
 @pytest.mark.parametrize("args, message", [
@@ -134,8 +173,5 @@ def test_bad_replay_input_is_one_clear_line(sweeps: dict[str, Path], args: list[
                                             tmp_path: Path) -> None:
     args = [f"run={sweeps['idm1']}" if a == "RUN" else a for a in args]
     out = tmp_path / "replay"
-    result = run_cli("pipelines.replay", *args, f"hydra.run.dir={out}")
-    assert result.returncode == EXIT_USER_ERROR, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], result.stderr
-    assert "Traceback" not in result.stderr and not (out / "episode.json").exists()
+    assert_one_line_error(run_cli("pipelines.replay", *args, f"hydra.run.dir={out}"), message)
+    assert not (out / "episode.json").exists()

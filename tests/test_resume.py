@@ -12,29 +12,34 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from spap.cli import EXIT_USER_ERROR
-from spap.sweep.runner import TIMING_COLUMNS
-from tests.conftest import ROOT, run_cli
+from spap.cli import EXIT_INTERRUPTED, EXIT_USER_ERROR
+from spap.episode.simulate import TIMING_COLUMNS
+from tests.conftest import ROOT, assert_one_line_error, run_cli
 
 pytestmark = pytest.mark.sumo
 ARGS = ["planner=spap", "episodes=60", "seed=4", "n_jobs=2", "backend.chunk_episodes=4", "record=none",
         "progress=false"]
 
 
-def _start(run_dir: Path) -> subprocess.Popen[bytes]:
+def _start(run_dir: Path, args: list[str] = ARGS, stderr: int = subprocess.DEVNULL) -> subprocess.Popen[bytes]:
+    """The sweep in a process group of its own (so that a signal reaches it and its loky workers)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *ARGS, f"hydra.run.dir={run_dir}"], cwd=ROOT,
-                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    return subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *args, f"hydra.run.dir={run_dir}"], cwd=ROOT,
+                            env=env, stdout=subprocess.DEVNULL, stderr=stderr, start_new_session=True)
+
+
+def _wait_for_chunks(process: subprocess.Popen[bytes], run_dir: Path, count: int) -> None:
+    deadline = time.monotonic() + 120
+    while len(list((run_dir / "chunks").glob("episodes_*.parquet"))) < count:
+        assert process.poll() is None, "the sweep ended before it could be stopped"
+        assert time.monotonic() < deadline, f"fewer than {count} chunks written within 120 s"
+        time.sleep(0.05)
 
 
 def test_kill_9_mid_sweep_then_resume_equals_an_uninterrupted_run(tmp_path: Path) -> None:
     killed = tmp_path / "killed"
     process = _start(killed)
-    deadline = time.monotonic() + 120
-    while len(list((killed / "chunks").glob("episodes_*.parquet"))) < 3:
-        assert process.poll() is None, "the sweep ended before it could be killed"
-        assert time.monotonic() < deadline, "no chunks written within 120 s"
-        time.sleep(0.05)
+    _wait_for_chunks(process, killed, 3)
     os.killpg(process.pid, signal.SIGKILL)  # the sweep and its loky workers, no clean-up
     process.wait()
     assert not (killed / "episodes.parquet").exists()
@@ -50,7 +55,7 @@ def test_kill_9_mid_sweep_then_resume_equals_an_uninterrupted_run(tmp_path: Path
     assert not (killed / "chunks").exists()
 
     clean = tmp_path / "clean"
-    assert run_cli("pipelines.sweep", *ARGS, f"hydra.run.dir={clean}").returncode == 0
+    assert run_cli("pipelines.sweep", *ARGS, f"hydra.run.dir={clean}").returncode == 0  # in this process
     a = pd.read_parquet(killed / "episodes.parquet").drop(columns=list(TIMING_COLUMNS))
     b = pd.read_parquet(clean / "episodes.parquet").drop(columns=list(TIMING_COLUMNS))
     pd.testing.assert_frame_equal(a, b, check_exact=True)
@@ -59,32 +64,25 @@ def test_kill_9_mid_sweep_then_resume_equals_an_uninterrupted_run(tmp_path: Path
 def test_resume_with_different_settings_is_refused(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     process = _start(run_dir)
-    deadline = time.monotonic() + 120
-    while not list((run_dir / "chunks").glob("episodes_*.parquet")):
-        assert process.poll() is None and time.monotonic() < deadline
-        time.sleep(0.05)
+    _wait_for_chunks(process, run_dir, 1)
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
     other = [a if not a.startswith("seed=") else "seed=5" for a in ARGS]
     result = run_cli("pipelines.sweep", *other, "resume=true", f"hydra.run.dir={run_dir}")
-    assert result.returncode == EXIT_USER_ERROR
-    assert result.stderr.strip().splitlines() == [result.stderr.strip()] and "seed" in result.stderr
+    assert_one_line_error(result, "resume=true", "seed", code=EXIT_USER_ERROR)
     assert not (run_dir / "episodes.parquet").exists()
 
 
 def test_ctrl_c_stops_cleanly_and_says_how_to_resume(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    process = subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *ARGS, f"hydra.run.dir={run_dir}"], cwd=ROOT,
-                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
-    deadline = time.monotonic() + 120
-    while not list((run_dir / "chunks").glob("episodes_*.parquet")):
-        assert process.poll() is None and time.monotonic() < deadline
-        time.sleep(0.05)
+    long = [a if not a.startswith("episodes=") else "episodes=2000" for a in ARGS]  # still running when signalled
+    process = _start(run_dir, long, stderr=subprocess.PIPE)
+    _wait_for_chunks(process, run_dir, 1)
     os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C sends to the terminal's process group
     _, stderr = process.communicate(timeout=60)
-    assert process.returncode == 130, stderr.decode()
+    assert process.returncode == EXIT_INTERRUPTED, stderr.decode()
     text = stderr.decode()
     assert "interrupted:" in text and "resume=true" in text and f"hydra.run.dir={run_dir}" in text
     assert "Traceback" not in text
     assert not (run_dir / "episodes.parquet").exists() and list((run_dir / "chunks").glob("episodes_*.parquet"))
+    assert "interrupted:" in (run_dir / "sweep.log").read_text()

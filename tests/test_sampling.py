@@ -7,8 +7,9 @@ import pandas as pd
 from hypothesis import given, settings
 
 from spap.experiments import sampling
-from spap.planners.rollout import ConflictWindow
-from spap.planners.spap import Evaluation, SafetyEvaluator, SpapPlannerConfig, choose_action
+from spap.planners.safety import ConflictWindow
+from spap.config.planners import SpapPlannerConfig
+from spap.planners.spap import Evaluation, SpapEvaluator, choose_action
 from tests.conftest import typed
 from tests.test_spap import ACTIONS, DIVERGE_M, REWARD_STEPS, SCENARIO, STEPS, decision_inputs
 
@@ -21,8 +22,8 @@ def test_kept_samples_average_to_the_expected_reward(inputs) -> None:  # type: i
     """The check's per-sample rewards are the planner's: their mean over samples is Omega, and keeping
     them changes nothing the planner computes."""
     state, adapted, entries = inputs
-    plain = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
-    kept = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS, keep_samples=True)
+    plain = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
+    kept = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS, keep_samples=True)
     a, b = plain.evaluate(state, adapted, entries, DIVERGE_M), kept.evaluate(state, adapted, entries, DIVERGE_M)
     assert a.reward_samples is None and b.reward_samples is not None
     assert b.reward_samples.shape == (len(ACTIONS), entries.shape[-1])

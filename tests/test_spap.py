@@ -7,14 +7,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from spap.episode import make_context, run_episode
+from spap.episode.simulate import make_context, run_episode
 from spap.planners.base import build_planner
 from spap.planners.rollout import EgoRolloutModel, action_grid, s_trajectory
-from spap.planners.spap import SafetyEvaluator
+from spap.planners.spap import SpapEvaluator
 from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.spec import sample_episode
 from spap.sim.kinematic import KinematicSimulator
-from spap.sim.state import State
+from spap.scenario.state import State
 from tests.conftest import typed
 from tests.reference_spap import ego_path_by_steps, s_path_by_steps, reference_evaluate
 
@@ -53,7 +53,7 @@ def decision_inputs(draw):  # type: ignore[no-untyped-def]
 @given(decision_inputs())
 def test_vectorised_safety_eval_and_expected_reward_equal_the_reference(inputs) -> None:  # type: ignore[no-untyped-def]
     state, adapted, entries = inputs
-    evaluator = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
+    evaluator = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
     got = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
     safe, min_gap, reward = reference_evaluate(state, adapted, entries, ACTIONS, SCENARIO, STEPS,
                                                SCENARIO.min_gap_m, DIVERGE_M, REWARD_STEPS)
@@ -69,7 +69,7 @@ def test_each_action_is_rewarded_on_its_own_samples(inputs, seed: int) -> None: 
     state, adapted, _ = inputs
     draws = np.random.default_rng(seed).uniform(0.0, 40.0, (len(ACTIONS), 3))
     entries = adapted.entry_low_m + draws
-    evaluator = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
+    evaluator = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
     per_action = evaluator.evaluate(state, adapted, entries, DIVERGE_M).expected_reward
     for a in range(len(ACTIONS)):
         alone = evaluator.evaluate(state, adapted, entries[a], DIVERGE_M).expected_reward[a]
@@ -90,7 +90,7 @@ def test_spap_draws_a_sample_set_per_action_unless_told_to_share(per_action: boo
     planner.evaluator.evaluate = spy  # type: ignore[method-assign]
     spec = _spec(2)
     run_episode(spec, planner, KinematicSimulator(cfg.scenario), cfg.scenario,
-                make_context(spec, planner, cfg.scenario, cfg.prediction, cfg.aggressiveness))
+                make_context(spec, planner, cfg.scenario, cfg.prediction))
     n, actions = cfg.planner.n_samples, len(planner.actions)
     assert set(shapes) == {(actions, n) if per_action else (n,)}
 
@@ -98,7 +98,7 @@ def test_spap_draws_a_sample_set_per_action_unless_told_to_share(per_action: boo
 def _run(planner_name: str, spec, *overrides: str):  # type: ignore[no-untyped-def]
     cfg = typed(overrides=[f"planner={planner_name}", *overrides])
     planner = build_planner(cfg.planner, cfg.scenario)
-    ctx = make_context(spec, planner, cfg.scenario, cfg.prediction, cfg.aggressiveness)
+    ctx = make_context(spec, planner, cfg.scenario, cfg.prediction)
     return planner, run_episode(spec, planner, KinematicSimulator(cfg.scenario), cfg.scenario, ctx, keep_trace=True)
 
 
@@ -131,9 +131,9 @@ def test_agg_planner_requires_aggressiveness_and_plain_one_does_not_get_it() -> 
     spec = _spec(2)
     cfg = typed(overrides=["planner=spap_agg"])
     agg = build_planner(cfg.planner, cfg.scenario)
-    assert make_context(spec, agg, cfg.scenario, cfg.prediction, cfg.aggressiveness).told_q_a == spec.q_a
+    assert make_context(spec, agg, cfg.scenario, cfg.prediction).told_q_a == spec.q_a
     plain = build_planner(typed(overrides=["planner=spap"]).planner, cfg.scenario)
-    assert make_context(spec, plain, cfg.scenario, cfg.prediction, cfg.aggressiveness).told_q_a is None
+    assert make_context(spec, plain, cfg.scenario, cfg.prediction).told_q_a is None
     from spap.planners.base import EpisodeContext
 
     with pytest.raises(ValueError, match="aggressiveness"):
@@ -166,7 +166,7 @@ def test_conflict_only_past_the_horizon_reports_a_capped_min_gap() -> None:
                                 in_ego_lane=False, entry_low_m=74.0, entry_high_m=74.0, consistent=False,
                                 first_change_m=None, previous_s_d_m=62.5)
     entries = np.full(4, 74.0)
-    got = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS).evaluate(state, adapted, entries,
+    got = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS).evaluate(state, adapted, entries,
                                                                                               DIVERGE_M)
     _, min_gap, _ = reference_evaluate(state, adapted, entries, ACTIONS, SCENARIO, STEPS, SCENARIO.min_gap_m,
                                        DIVERGE_M, REWARD_STEPS)

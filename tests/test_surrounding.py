@@ -64,7 +64,9 @@ def test_episode_draws_depend_only_on_seed_and_episode(scenario, aggressiveness)
 def test_fixing_route_probs_keeps_the_rest_of_the_episode(scenario, aggressiveness) -> None:  # type: ignore[no-untyped-def]
     fixed = typed(overrides=["scenario.route_probs=[0.4,0.4,0.2]"]).scenario
     a, b = sample_episode(0, 5, scenario, aggressiveness), sample_episode(0, 5, fixed, aggressiveness)
-    assert (a.q_a, a.lc_gaps_m, a.s_gap0_m if hasattr(a, "s_gap0_m") else a.s_d0_m) == (b.q_a, b.lc_gaps_m, b.s_d0_m)
+    assert (a.q_a, a.lc_gaps_m, a.lc0_m, a.ego_v0_mps, a.s_d0_m, a.s_v0_mps) == \
+        (b.q_a, b.lc_gaps_m, b.lc0_m, b.ego_v0_mps, b.s_d0_m, b.s_v0_mps)
+    assert a.route_probs != b.route_probs
     assert b.route_probs == pytest.approx((0.4, 0.4, 0.2))
 
 

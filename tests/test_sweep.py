@@ -9,8 +9,9 @@ import pandas as pd
 import pytest
 
 from spap.sweep.pipeline import run
-from spap.sweep.runner import TIMING_COLUMNS, run_sweep
-from tests.conftest import run_cli, typed
+from spap.episode.simulate import TIMING_COLUMNS
+from spap.sweep.runner import run_sweep
+from tests.conftest import run_process, typed
 
 pytestmark = pytest.mark.sumo
 TIMING = list(TIMING_COLUMNS)
@@ -49,7 +50,7 @@ def test_idm1_unsafe_sometimes_idm3_always_safe_and_slower_on_the_same_episodes(
 
 def test_sweep_command_writes_the_contract_files(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    result = run_cli("pipelines.sweep", "planner=idm3", "episodes=40", "seed=3", "n_jobs=2",
+    result = run_process("pipelines.sweep", "planner=idm3", "episodes=40", "seed=3", "n_jobs=2",
                      "scenario.route_probs=[0.4,0.4,0.2]", f"hydra.run.dir={out}")
     assert result.returncode == 0, result.stderr
     episodes = pd.read_parquet(out / "episodes.parquet")
@@ -64,9 +65,11 @@ def test_sweep_command_writes_the_contract_files(tmp_path: Path) -> None:
     assert manifest["overrides"][:3] == ["planner=idm3", "episodes=40", "seed=3"]
     assert manifest["config"]["seed"] == 3 and manifest["wall_time_s"] > 0
     assert {"commit", "dirty"} <= set(manifest["git"]) and manifest["versions"]["libsumo"] != "not installed"
-    assert "IDM3" in result.stdout  # the summary table is printed
+    assert "IDM3" in result.stderr and f"results in {out}" in result.stderr  # the summary and where it is
+    log = (out / "sweep.log").read_text()  # Hydra's job log holds the run's messages, with times and levels
+    assert "[spap.sweep.pipeline][INFO]" in log and "IDM3" in log and f"results in {out}" in log
 
 
 def test_run_can_be_called_directly_with_a_composed_config(sweep_cfg, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     run(sweep_cfg("planner=idm1"), tmp_path)
-    assert pd.read_parquet(tmp_path / "episodes.parquet")["episode"].tolist() == list(range(20))
+    assert pd.read_parquet(tmp_path / "episodes.parquet")["episode"].tolist() == list(range(8))  # debug=smoke

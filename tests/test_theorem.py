@@ -8,13 +8,13 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from spap.config.schema import AggressivenessConfig, PredictionConfig, ScenarioConfig
-from spap.episode import make_context, run_episode
+from spap.episode.simulate import make_context, run_episode
 from spap.errors import ConfigError
 from spap.planners.base import build_planner
-from spap.planners.spap import SpapPlannerConfig
+from spap.config.planners import SpapPlannerConfig
 from spap.scenario.spec import EpisodeSpec
 from spap.sweep.runner import run_sweep
-from spap.sweep.tasks import worker_simulator
+from spap.episode.worker import worker_simulator
 from tests.conftest import typed
 
 pytestmark = pytest.mark.sumo
@@ -62,7 +62,7 @@ def theorem_cases(draw):  # type: ignore[no-untyped-def]
     return scenario, spec, prediction, agg
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])  # SUMO episodes are slow
 @given(theorem_cases())
 def test_spap_never_unsafe_with_a_conservative_prediction(case) -> None:  # type: ignore[no-untyped-def]
     scenario, spec, prediction, agg = case
@@ -76,7 +76,7 @@ def test_spap_never_unsafe_with_a_conservative_prediction(case) -> None:  # type
         if not first_decision_safe:
             first_decision_safe.append(p.fallback_steps == 0)
 
-    context = make_context(spec, planner, scenario, prediction, AggressivenessConfig())
+    context = make_context(spec, planner, scenario, prediction)
     result = run_episode(spec, planner, worker_simulator("sumo", scenario, 0), scenario, context, on_step=premise)
     assume(first_decision_safe[0])  # Theorem 3.1: "there exists a safe planning decision at the initial state"
     assert result.metrics["safe"], result.metrics

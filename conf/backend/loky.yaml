@@ -5,3 +5,4 @@ defaults:
 name: loky
 chunk_episodes: 25   # [episodes] ours: per task; amortises task overhead and keeps the progress bar moving
 address: null        # unused by loky (dask only)
+connect_timeout_s: 10.0   # [s] ours: dask only, how long to wait for a scheduler at `address` before giving up

@@ -7,6 +7,8 @@ defaults:
   - /aggressiveness: uniform
   - /backend: loky
   - _self_
+  - /debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
+  - override /hydra/job_logging: spap
 
 planners: [idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg]   # lines of the figure
 p1_values: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]     # [-] paper Fig. 2: p1 from 0 to 0.8

@@ -7,6 +7,8 @@ defaults:
   - /aggressiveness: uniform
   - /backend: loky
   - _self_
+  - /debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
+  - override /hydra/job_logging: spap
 
 planners: [idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg]   # rows, in the paper's order
 episodes: 10000  # [episodes] paper: 10,000 simulations per row

@@ -7,6 +7,8 @@ defaults:
   - /aggressiveness: uniform
   - /backend: loky
   - _self_
+  - /debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
+  - override /hydra/job_logging: spap
 
 scenario:
   route_probs: [0.4, 0.4, 0.2]   # [-] paper Table II

@@ -13,10 +13,16 @@ import numpy as np
 import pandas as pd
 from scipy import stats as _stats
 
-from spap.stats import paired_difference
+from spap.config.schema import ScenarioConfig
+from spap.experiments.paper import paper_table1
+from spap.sweep.stats import paired_difference
 
-SPEED_ORDER = ("SPAP+agg", "SPAP", "MPC+agg", "MPC", "IDM1", "IDM2", "IDM3")  # paper Table I, fastest first
-ALWAYS_SAFE = ("IDM3", "MPC", "MPC+agg", "SPAP", "SPAP+agg")
+# The planners each claim is about, read off the paper's Table I (spap/data/paper_table1.csv), in its row order.
+_PAPER = paper_table1()
+SPEED_ORDER = tuple(_PAPER.sort_values("average_speed", ascending=False, kind="stable")["planner"])  # fastest first
+ALWAYS_SAFE = tuple(_PAPER.loc[_PAPER["safety_rate"] == 1.0, "planner"])
+SOMETIMES_UNSAFE = tuple(_PAPER.loc[_PAPER["safety_rate"] < 1.0].sort_values("safety_rate", kind="stable")["planner"])
+PAPER_DESIRED_SPEED_MPS = ScenarioConfig.desired_speed  # [m/s] the paper's v_d: its IDM rows end below it
 NEAR_LIMIT_MPS = 28.0  # [m/s] ours: "near the 30 m/s limit" for the final speeds of MPC and SPAP rows
 SPEED_AIM_MPS = 1.0  # [m/s] DESIGN 6: every speed within 1 m/s of the paper's
 SAFETY_AIM = 0.015  # DESIGN 6: IDM1/IDM2 safety within 1.5 points of the paper's
@@ -67,15 +73,17 @@ def _ordering(groups: dict[str, pd.DataFrame], order: list[str]) -> Claim:
     return Claim(f"average speed {' > '.join(order)}", not failures, evidence)
 
 
-def table1_claims(table: pd.DataFrame, episodes: pd.DataFrame) -> list[Claim]:
-    """Table I's pattern on the rows present (a claim about a missing row is left out)."""
+def table1_claims(table: pd.DataFrame, episodes: pd.DataFrame, desired_speed_mps: float) -> list[Claim]:
+    """Table I's pattern on the rows present (a claim about a missing row is left out); the baselines' final
+    speeds are judged against S's (and IDM's) desired speed ``desired_speed_mps``."""
     rows = table.set_index("planner")
     present = set(rows.index)
     claims = []
-    if {"IDM1", "IDM2"} <= present:
-        r1, r2 = rows.loc["IDM1", "safety_rate"], rows.loc["IDM2", "safety_rate"]
-        claims.append(Claim("safety IDM1 < IDM2 < 100%", bool(r1 < r2 < 1.0),
-                            f"IDM1 {100 * r1:.2f}%, IDM2 {100 * r2:.2f}%"))
+    unsafe_rows = [name for name in SOMETIMES_UNSAFE if name in present]
+    if len(unsafe_rows) == len(SOMETIMES_UNSAFE):
+        rates = [rows.loc[name, "safety_rate"] for name in unsafe_rows]
+        claims.append(Claim(f"safety {' < '.join(unsafe_rows)} < 100%", bool(all(np.diff(rates) > 0) and rates[-1] < 1.0),
+                            ", ".join(f"{name} {100 * r:.2f}%" for name, r in zip(unsafe_rows, rates))))
     safe_rows = [name for name in ALWAYS_SAFE if name in present]
     if safe_rows:
         unsafe = {name: int(round(rows.loc[name, "episodes"] * (1 - rows.loc[name, "safety_rate"]))) for name in safe_rows}
@@ -85,16 +93,17 @@ def table1_claims(table: pd.DataFrame, episodes: pd.DataFrame) -> list[Claim]:
     order = [name for name in SPEED_ORDER if name in present]
     if len(order) >= 2:
         claims.append(_ordering(_by_planner(episodes), order))
-    fast = [name for name in ("MPC", "MPC+agg", "SPAP", "SPAP+agg") if name in present]
+    fast = [name for name in _PAPER.loc[_PAPER["final_speed"] >= NEAR_LIMIT_MPS, "planner"] if name in present]
     if fast:
         finals = {name: rows.loc[name, "final_speed"] for name in fast}
         claims.append(Claim(f"final speeds of {', '.join(fast)} near the 30 m/s limit (>= {NEAR_LIMIT_MPS:g} m/s, ours)",
                             all(v >= NEAR_LIMIT_MPS for v in finals.values()),
                             ", ".join(f"{k} {v:.2f}" for k, v in finals.items())))
-    idm = [name for name in ("IDM1", "IDM2", "IDM3") if name in present]
-    if idm:
-        finals = {name: rows.loc[name, "final_speed"] for name in idm}
-        claims.append(Claim(f"final speeds of {', '.join(idm)} below 25 m/s", all(v < 25.0 for v in finals.values()),
+    slow = [name for name in _PAPER.loc[_PAPER["final_speed"] < PAPER_DESIRED_SPEED_MPS, "planner"] if name in present]
+    if slow:
+        finals = {name: rows.loc[name, "final_speed"] for name in slow}
+        claims.append(Claim(f"final speeds of {', '.join(slow)} below {desired_speed_mps:g} m/s",
+                            all(v < desired_speed_mps for v in finals.values()),
                             ", ".join(f"{k} {v:.2f}" for k, v in finals.items())))
     claims += _paper_aims(rows)
     return claims
@@ -113,7 +122,7 @@ def _paper_aims(rows: pd.DataFrame) -> list[Claim]:
                 off.append(f"{name} {metric.replace('_', ' ')} {delta:+.2f}")
     claims = [Claim(f"(aim) every average and final speed within {SPEED_AIM_MPS:g} m/s of the paper's", not off,
                     "outside: " + ", ".join(off) if off else "all within")]
-    idm = [name for name in ("IDM1", "IDM2") if name in with_paper.index]
+    idm = [name for name in SOMETIMES_UNSAFE if name in with_paper.index]
     if idm:
         deltas = {name: with_paper.loc[name, "safety_rate"] - with_paper.loc[name, "paper_safety_rate"] for name in idm}
         claims.append(Claim(f"(aim) {' and '.join(idm)} safety within {100 * SAFETY_AIM:g} points of the paper's",
@@ -125,7 +134,7 @@ def _paper_aims(rows: pd.DataFrame) -> list[Claim]:
 def figure_p1_claims(figure: pd.DataFrame, episodes: pd.DataFrame) -> list[Claim]:
     """Fig. 2: IDM1/IDM2 safety lowest at the smallest p1 and rising; the others 100%; Table I's speed order."""
     claims = []
-    for name in ("IDM1", "IDM2"):
+    for name in SOMETIMES_UNSAFE:
         curve = figure[figure["planner"] == name].sort_values("p1")
         if len(curve) < 2:
             continue

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 from omegaconf import DictConfig
@@ -40,7 +41,10 @@ def curves(episodes: pd.DataFrame) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True)[COLUMNS]
 
 
-def plot(figure: pd.DataFrame, path: Path) -> None:
+MARKERS = "ov^sDP*XdhH<>p"  # one per line, in the order the planners appear
+
+
+def plot(figure: pd.DataFrame, path: Path, p3: float) -> None:
     """Two panels, paper-style: safety rate and average speed against p1, one line per planner."""
     import matplotlib
 
@@ -48,10 +52,9 @@ def plot(figure: pd.DataFrame, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, (ax_safe, ax_speed) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
-    markers = dict(zip(["IDM1", "IDM2", "IDM3", "MPC", "MPC+agg", "SPAP", "SPAP+agg"], "ov^sDP*"))
-    for name, curve in figure.groupby("planner", sort=False):
+    for index, (name, curve) in enumerate(figure.groupby("planner", sort=False)):
         curve = curve.sort_values("p1")
-        style = {"marker": markers.get(name, "o"), "label": name, "linewidth": 1.5, "markersize": 5}
+        style = {"marker": MARKERS[index % len(MARKERS)], "label": name, "linewidth": 1.5, "markersize": 5}
         ax_safe.plot(curve["p1"], 100 * curve["safety_rate"], **style)
         ax_speed.plot(curve["p1"], curve["average_speed"], **style)
         ax_speed.fill_between(curve["p1"], curve["average_speed_ci_low"], curve["average_speed_ci_high"], alpha=0.15)
@@ -61,7 +64,7 @@ def plot(figure: pd.DataFrame, path: Path) -> None:
         ax.grid(alpha=0.3)
     ax_speed.legend(loc="best", fontsize=8)
     episodes = int(figure["episodes"].min())
-    fig.suptitle(f"p3 = 0.2, p2 = 0.8 - p1; {episodes} episodes per point (95% CI shaded)", fontsize=9)
+    fig.suptitle(f"p3 = {p3:g}, p2 = {1.0 - p3:g} - p1; {episodes} episodes per point (95% CI shaded)", fontsize=9)
     tmp = path.with_name(f".{path.stem}.tmp.png")
     fig.savefig(tmp, dpi=150)
     plt.close(fig)
@@ -80,10 +83,10 @@ def _markdown(figure: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def render(run_dir: Path, episodes: pd.DataFrame) -> tuple[str, list[Claim]]:
+def render(run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]) -> tuple[str, list[Claim]]:
     """Write figure_p1.csv, figure_p1.md and figure_p1.png; return the markdown and the claims."""
     figure = curves(episodes)
     text = _markdown(figure)
     write_table(run_dir, "figure_p1", figure, text)
-    plot(figure, run_dir / "figure_p1.png")
+    plot(figure, run_dir / "figure_p1.png", config["p3"])
     return text, figure_p1_claims(figure, episodes)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-import sys
+import logging
 from pathlib import Path
 from types import ModuleType
 from typing import Any, Callable
@@ -11,13 +11,15 @@ from typing import Any, Callable
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from spap.cli import to_schema
+from spap.config.typed import to_schema
 from spap.errors import UserError
 from spap.experiments import figure_p1, table1, table2
 from spap.experiments.claims import report
 from spap.experiments.rows import ROWS_DIR, run_rows, validate_rows
-from spap.manifest import build_manifest, run_start
+from spap.sweep.manifest import build_manifest, run_start
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, write_json
+
+log = logging.getLogger(__name__)
 
 EXPERIMENTS: dict[str, ModuleType] = {"table1": table1, "figure_p1": figure_p1, "table2": table2}
 
@@ -52,26 +54,26 @@ def run(name: str, cfg: DictConfig, run_dir: Path, overrides: list[str] | None =
     manifest = build_manifest(name, OmegaConf.to_container(cfg, resolve=True), overrides or [], start, n_jobs=cfg.n_jobs, episodes=cfg.episodes,
                               simulator=simulator, rows=row_dirs, rows_wall_time_s=round(rows_wall_s, 3))
     write_json(run_dir / "manifest.json", manifest)
-    render(run_dir)
-    print(f"results in {run_dir}", file=sys.stderr)
+    log.info("%s", render(run_dir))
+    log.info("results in %s", run_dir)
     return run_dir
 
 
 def render(run_dir: Path) -> str:
-    """Rebuild a finished experiment's tables, figure and claims.md from its episodes.parquet (no simulation)."""
+    """Rebuild a finished experiment's tables, figure and claims.md from its episodes.parquet (no simulation);
+    returns the tables and claims as Markdown."""
     run_dir = Path(run_dir)
     manifest_path = run_dir / "manifest.json"
     if not (manifest_path.is_file() and (run_dir / "episodes.parquet").is_file()):
         raise UserError(f"run={str(run_dir)!r} is not allowed: expected a finished experiment directory with "
                         "manifest.json and episodes.parquet")
-    name = json.loads(manifest_path.read_text()).get("pipeline")
+    manifest = json.loads(manifest_path.read_text())
+    name = manifest.get("pipeline")
     if name not in EXPERIMENTS:
         raise UserError(f"run={str(run_dir)!r} is not allowed: it is a {name!r} run; render rebuilds "
                         f"{', '.join(EXPERIMENTS)} runs")
     module = EXPERIMENTS[name]
-    text, claims = module.render(run_dir, pd.read_parquet(run_dir / "episodes.parquet"))
+    text, claims = module.render(run_dir, pd.read_parquet(run_dir / "episodes.parquet"), manifest["config"])
     claims_text = report(f"{module.TITLE}: the paper's claims on this run", claims)
     atomic_write_text(run_dir / "claims.md", claims_text)
-    print(text)
-    print(claims_text)
-    return name
+    return f"{text}\n{claims_text}"

@@ -8,8 +8,10 @@ file (render many). All rows use the same seed, hence the same episodes.
 
 from __future__ import annotations
 
+import copy
+import functools
 import json
-import sys
+import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator
@@ -17,10 +19,15 @@ from typing import Any, Iterator
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from spap.cli import CONF_DIR, to_schema
-from spap.config.schema import SweepConfig
+from spap.config.paths import CONF_DIR
+from spap.config.pipelines import SweepConfig
+from spap.config.typed import to_schema
 from spap.errors import ConfigError
 from spap.sweep.chunks import results_defining
+from spap.sweep.pipeline import run as run_sweep
+from spap.sweep.pipeline import validate
+
+log = logging.getLogger(__name__)
 
 ROWS_DIR = "rows"
 SHARED_GROUPS = ("scenario", "prediction", "aggressiveness", "backend")
@@ -38,10 +45,18 @@ class Row:
     planner_keys: dict[str, Any] = field(default_factory=dict)  # planner keys set for this row
 
 
-def _compose_sweep(overrides: list[str]) -> DictConfig:
+def sweep_of(planner: str) -> DictConfig:
+    """A fresh copy of the sweep config with ``planner=<planner>`` (composed once per planner and process:
+    an experiment asks for each of its rows' configs several times, and a composition costs ~0.2 s)."""
+    return copy.deepcopy(_composed_sweep(planner))
+
+
+@functools.lru_cache(maxsize=None)
+def _composed_sweep(planner: str) -> DictConfig:
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
+    overrides = [f"planner={planner}"]
     if GlobalHydra.instance().is_initialized():
         return compose("sweep", overrides=overrides)
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
@@ -50,7 +65,7 @@ def _compose_sweep(overrides: list[str]) -> DictConfig:
 
 def row_config(experiment: DictConfig, row: Row) -> DictConfig:
     """The sweep config of ``row``: the experiment's groups and settings, the row's planner and keys."""
-    cfg = _compose_sweep([f"planner={row.planner}"])
+    cfg = sweep_of(row.planner)
     for group in SHARED_GROUPS:
         for key, value in OmegaConf.to_container(experiment[group], resolve=True).items():
             cfg[group][key] = value
@@ -73,7 +88,7 @@ def check_planner_keys(experiment: DictConfig, rows: list[Row]) -> None:
     """Every ``planner.KEY`` override must be a key of at least one row's planner."""
     known: set[str] = set()
     for planner in sorted({row.planner for row in rows}):
-        known.update(_compose_sweep([f"planner={planner}"]).planner.keys())
+        known.update(sweep_of(planner).planner.keys())
     for key, value in OmegaConf.to_container(experiment.planner).items():
         if key not in known:
             names = ", ".join(sorted({row.planner for row in rows}))
@@ -83,8 +98,6 @@ def check_planner_keys(experiment: DictConfig, rows: list[Row]) -> None:
 
 def validate_rows(experiment: DictConfig, rows: list[Row]) -> None:
     """Compose and check every row's sweep config (bad input fails before any simulation)."""
-    from spap.sweep.pipeline import validate
-
     check_planner_keys(experiment, rows)
     for row in rows:
         validate(row_config(experiment, row))
@@ -103,8 +116,6 @@ def _finished(row_dir: Path, cfg: DictConfig) -> bool:
 def run_rows(experiment: DictConfig, rows: list[Row], run_dir: Path, resume_command: str,
              simulator: str = "sumo") -> Iterator[pd.DataFrame]:
     """Run (or, with resume, reuse) each row; yields each row's episodes with its label columns."""
-    from spap.sweep.pipeline import run as run_sweep
-
     resume = bool(experiment.resume)
     for index, row in enumerate(rows, start=1):
         row_dir = run_dir / ROWS_DIR / row.key
@@ -112,9 +123,9 @@ def run_rows(experiment: DictConfig, rows: list[Row], run_dir: Path, resume_comm
         label = ", ".join(f"{k}={v}" for k, v in row.labels.items())
         title = f"[{index}/{len(rows)}] {cfg.planner.display_name}{f' ({label})' if label else ''}"
         if resume and _finished(row_dir, cfg):
-            print(f"{title}: finished earlier, reused from {row_dir}", file=sys.stderr)
+            log.info("%s: finished earlier, reused from %s", title, row_dir)
         else:
-            print(f"{title}: {cfg.episodes} episodes -> {row_dir}", file=sys.stderr)
+            log.info("%s: %d episodes -> %s", title, cfg.episodes, row_dir)
             with open_dict(cfg):
                 cfg.resume = resume and (row_dir / "chunks" / "config.json").is_file()
             run_sweep(cfg, row_dir, [f"planner={row.planner}"], simulator=simulator, resume_command=resume_command)

@@ -11,19 +11,22 @@ margin between the best and second-best safe action. It is a diagnostic of ours,
 from __future__ import annotations
 
 import dataclasses
-import sys
+import logging
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from spap.config.schema import SweepConfig
-from spap.episode import make_context, run_episode
+from spap.config.pipelines import SweepConfig
+from spap.config.planners import SpapPlannerConfig
+from spap.episode.simulate import simulate_episode
+from spap.episode.worker import worker_simulator
 from spap.planners.base import build_planner
-from spap.planners.spap import Evaluation, SpapPlanner, SpapPlannerConfig, last_argmax, safe_phi
-from spap.scenario.spec import CHECK_STREAM, episode_rng, sample_episode
-from spap.sim.state import State
-from spap.sweep.tasks import worker_simulator
+from spap.planners.spap import Evaluation, SpapPlanner, last_argmax, safe_phi
+from spap.scenario.spec import CHECK_STREAM, episode_rng
+from spap.scenario.state import State
+
+log = logging.getLogger(__name__)
 
 DRAW_TOLERANCE_MPS = 1e-9  # [m/s] samples whose rewards differ by less are the same reward
 COLUMNS = ["planner", "n_samples", "decisions", "draw_dependent_share", "choice_changed_share", "accel_lost_mps2",
@@ -80,10 +83,8 @@ def measure(config: SweepConfig, episodes: int, n_samples_values: list[int], ref
 
     for episode in range(episodes):
         rng = episode_rng(config.seed, episode, CHECK_STREAM)  # read by ``check`` during this episode
-        spec = sample_episode(config.seed, episode, config.scenario, config.aggressiveness)
-        context = make_context(spec, planner, config.scenario, config.prediction, config.aggressiveness)
-        run_episode(spec, planner, simulator, config.scenario, context, on_step=check)
-    print(f"sampling check: {episodes} episodes, {len(records)} decisions", file=sys.stderr)
+        simulate_episode(config, episode, planner, simulator, on_step=check)
+    log.info("sampling check: %d episodes, %d decisions", episodes, len(records))
     return summarise(records, planner_config, n_samples_values, episodes, resamples)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 from omegaconf import DictConfig
@@ -10,7 +11,7 @@ from omegaconf import DictConfig
 from spap.experiments.claims import Claim, table1_claims
 from spap.experiments.paper import paper_table1
 from spap.experiments.rows import Row
-from spap.stats import paired_difference
+from spap.sweep.stats import paired_difference
 from spap.sweep.outputs import atomic_write_text, summarise, write_table
 
 TITLE = "Table I"
@@ -86,11 +87,11 @@ def _num(value: float) -> str:
     return "-" if pd.isna(value) else f"{value:.2f}"
 
 
-def render(run_dir: Path, episodes: pd.DataFrame) -> tuple[str, list[Claim]]:
+def render(run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]) -> tuple[str, list[Claim]]:
     """Write table1.csv, table1.md and paired_vs_spap.csv; return the markdown and the claims."""
     table = with_paper(summarise(episodes))[COLUMNS]
     paired = paired_against(episodes)
     text = _markdown(table, paired)
     write_table(run_dir, "table1", table, text)
     atomic_write_text(run_dir / "paired_vs_spap.csv", paired.to_csv(index=False))
-    return text, table1_claims(table, episodes)
+    return text, table1_claims(table, episodes, config["scenario"]["desired_speed"])

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import sys
+import logging
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 from omegaconf import DictConfig
@@ -13,7 +14,9 @@ from spap.experiments.claims import Claim, table2_claims
 from spap.experiments.paper import paper_table2
 from spap.experiments.rows import Row, row_sweep_config
 from spap.sweep.outputs import atomic_write_text, summarise, write_table
-from spap.timing import time_interleaved
+from spap.episode.timing import time_interleaved
+
+log = logging.getLogger(__name__)
 
 TITLE = "Table II"
 TIMING_FILE = "time_cost.csv"  # the interleaved timing of every row, written by ``measure``
@@ -55,8 +58,8 @@ def measure_time(cfg: DictConfig, rows_: list[Row], run_dir: Path, simulator: st
     machine's load drifts between them by more than the sampling cost of SPAP; interleaving cancels it.
     """
     configs = {row.key: row_sweep_config(cfg, row) for row in rows_}
-    print(f"timing {len(configs)} rows interleaved: {cfg.timing_episodes} episodes each, {cfg.timing_rounds} rounds",
-          file=sys.stderr)
+    log.info("timing %d rows interleaved: %d episodes each, %d rounds", len(configs), cfg.timing_episodes,
+             cfg.timing_rounds)
     timed = time_interleaved(configs, cfg.timing_episodes, cfg.timing_rounds, simulator)
     frame = pd.DataFrame([{"n_samples": int(row.labels["n_samples"]), "planner": configs[row.key].planner.display_name,
                            "step_s_median": timed[row.key]["step_ms_median"] / 1e3,
@@ -109,7 +112,7 @@ def _markdown(frame: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def render(run_dir: Path, episodes: pd.DataFrame) -> tuple[str, list[Claim]]:
+def render(run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]) -> tuple[str, list[Claim]]:
     """Write table2.csv and table2.md; return the markdown and the claims (per planner)."""
     timing_path = Path(run_dir) / TIMING_FILE
     frame = table(episodes, pd.read_csv(timing_path) if timing_path.is_file() else None)

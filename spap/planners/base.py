@@ -13,8 +13,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from spap.config.schema import PlannerConfig, ScenarioConfig
-from spap.sim.state import State
+from spap.config.planners import PlannerConfig
+from spap.config.schema import ScenarioConfig
+from spap.scenario.state import State
 
 
 @dataclass(frozen=True)
@@ -77,11 +78,16 @@ class Planner(ABC):
         return {}
 
 
-def build_planner(config: PlannerConfig, scenario: ScenarioConfig) -> Planner:
-    """Instantiate the planner class named by ``config._target_``."""
+def planner_class(target: str) -> type[Planner]:
+    """The Planner subclass named by a config's ``_target_`` (a dotted class path)."""
     from hydra.utils import get_class
 
-    cls = get_class(config._target_)
+    cls = get_class(target)
     if not (isinstance(cls, type) and issubclass(cls, Planner)):
-        raise ValueError(f"planner._target_={config._target_!r} is not a spap Planner")
-    return cls(config, scenario)
+        raise ValueError(f"planner._target_={target!r} is not a spap Planner")
+    return cls
+
+
+def build_planner(config: PlannerConfig, scenario: ScenarioConfig) -> Planner:
+    """Instantiate the planner class named by ``config._target_``."""
+    return planner_class(config._target_)(config, scenario)

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import math
 
-from spap.config.schema import IdmPlannerConfig, LeaderRule, ScenarioConfig
-from spap.lanes import EGO_LANE, HIGHWAY_LANES
+from spap.config.planners import IdmPlannerConfig, LeaderRule
+from spap.config.schema import ScenarioConfig
+from spap.scenario.lanes import EGO_LANE, HIGHWAY_LANES
 from spap.planners.base import Planner
-from spap.sim.state import State
+from spap.scenario.state import State
 
 
 def idm_accel_mps2(v_mps: float, v0_mps: float, gap_m: float | None, leader_v_mps: float,

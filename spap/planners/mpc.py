@@ -1,4 +1,4 @@
-"""MPC and MPC+agg: robust receding-horizon speed planning, solved by OSQP.
+"""MPC and MPC+agg: robust receding-horizon speed planning, a QP solved by DAQP (or OSQP).
 
 Each decision solves, over the ego's accelerations u_0..u_{H-1} (the first step
 on its own, then held over blocks of ``block_s``: move blocking), the QP
@@ -33,47 +33,18 @@ import numpy as np
 import osqp
 from scipy import sparse
 
-from spap.config.schema import PlannerConfig, ScenarioConfig, require_all
+from spap.config.planners import MpcPlannerConfig
+from spap.config.schema import ScenarioConfig
 from spap.planners.base import EpisodeContext, Planner
 from spap.planners.kernels import ego_rollouts
-from spap.planners.rollout import ConflictWindow, action_grid, s_trajectory, union_window
-from spap.planners.spap import SafetyEvaluator
+from spap.planners.rollout import action_grid, s_trajectory
+from spap.planners.safety import ConflictWindow, SafetyEvaluator, safest_action, union_window
 from spap.prediction.adapt import PredictionTracker
-from spap.sim.state import State
+from spap.scenario.state import State
 
 BRANCHES = ("behind", "ahead")
-QP_SOLVERS = ("daqp", "osqp")
+OSQP_SETUP_SPEED_MPS = 25.0  # [m/s] speed of the set-up problem only: every solve replaces its vectors
 _SOLVED = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
-
-
-@dataclass
-class MpcPlannerConfig(PlannerConfig):
-    """MPC's parameters (all ours)."""
-
-    horizon_s: float = 8.0  # [s] same horizon as SPAP, for a fair comparison
-    block_s: float = 0.5  # [s] accelerations held over blocks of this length after the first step
-    accel_weight: float = 1.0  # [s^2] w_a: comfort, (m/s)^2 of speed error per (m/s^2)^2
-    jerk_weight: float = 1.0  # [s^2] w_j: smoothness between consecutive accelerations
-    safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
-    margin_m: float = 0.05  # [m] extra gap that absorbs the solver's tolerance
-    qp_solver: str = "daqp"  # daqp (dual active set, exact) or osqp (ADMM)
-    solver_eps: float = 1e-4  # [-] OSQP eps_abs = eps_rel (every plan is verified afterwards)
-    solver_max_iter: int = 20000  # [-] OSQP iteration cap
-    fallback_accel_step_mps2: float = 0.5  # [m/s^2] grid of the safest-action fallback
-
-    def __post_init__(self) -> None:
-        checks: list[tuple[str, object, bool, str]] = [("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
-                  ("planner.block_s", self.block_s, 0 < self.block_s <= self.horizon_s, "in (0, horizon_s]"),
-                  ("planner.accel_weight", self.accel_weight, self.accel_weight >= 0, ">= 0"),
-                  ("planner.jerk_weight", self.jerk_weight, self.jerk_weight >= 0, ">= 0"),
-                  ("planner.safety_threshold_m", self.safety_threshold_m, self.safety_threshold_m >= 0, ">= 0"),
-                  ("planner.margin_m", self.margin_m, self.margin_m > 0, "> 0"),
-                  ("planner.qp_solver", self.qp_solver, self.qp_solver in QP_SOLVERS, " or ".join(QP_SOLVERS)),
-                  ("planner.solver_eps", self.solver_eps, 0 < self.solver_eps < 1, "in (0, 1)"),
-                  ("planner.solver_max_iter", self.solver_max_iter, self.solver_max_iter >= 100, ">= 100"),
-                  ("planner.fallback_accel_step_mps2", self.fallback_accel_step_mps2,
-                   self.fallback_accel_step_mps2 > 0, "> 0")]
-        require_all(checks)
 
 
 @dataclass(frozen=True)
@@ -126,10 +97,11 @@ class EgoQp:
         cfg, h = self.config, self.steps
         if cfg.qp_solver != "osqp":
             return
-        lower, upper = self._bounds(25.0, np.zeros(h), ConflictWindow.none(h), "behind", (25.0, 25.0))
+        v = OSQP_SETUP_SPEED_MPS
+        lower, upper = self._bounds(v, np.zeros(h), ConflictWindow.none(h), "behind", (v, v))
         for branch in BRANCHES:
             solver = osqp.OSQP()
-            solver.setup(P=self._hessian, q=self._linear(25.0, 0.0), A=self._matrix, l=lower, u=upper,
+            solver.setup(P=self._hessian, q=self._linear(v, 0.0), A=self._matrix, l=lower, u=upper,
                          eps_abs=cfg.solver_eps, eps_rel=cfg.solver_eps, max_iter=cfg.solver_max_iter,
                          polishing=False, warm_starting=True, verbose=False)
             self.solvers[branch] = solver
@@ -257,11 +229,9 @@ class MpcPlanner(Planner):
             self._last_accel = float(best.accels_mps2[0])
             return self._last_accel
         self.fallback_steps += 1
-        one_sample = np.full(1, adapted.entry_low_m)  # the fallback needs MinGap only, not the reward
-        evaluation = self.fallback.evaluate(state, adapted, one_sample, self.tracker.prediction.diverge_m)
-        index = int(np.argmax(evaluation.min_gap_m))
-        self._last = {"adapted": adapted, "window": window, "plan": None, "fallback": True, "evaluation": evaluation}
-        self._last_accel = float(evaluation.actions[index])
+        safety = self.fallback.evaluate(state, adapted, self.tracker.prediction.diverge_m)
+        self._last = {"adapted": adapted, "window": window, "plan": None, "fallback": True, "safety": safety}
+        self._last_accel = float(safety.actions[safest_action(safety.min_gap_m)])
         return self._last_accel
 
     @property

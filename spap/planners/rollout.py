@@ -17,7 +17,6 @@ import numpy as np
 from spap.config.schema import ScenarioConfig
 from spap.errors import ConfigError
 from spap.planners.kernels import ego_rollouts, s_path
-from spap.prediction.adapt import AdaptedPrediction
 
 
 def action_grid(a_min: float, a_max: float, step: float) -> np.ndarray:
@@ -89,45 +88,3 @@ def exit_step(s_positions_m: np.ndarray, diverge_m: float) -> int:
     """First tau at which a route-3 S is on the ramp (H+1 = beyond the horizon)."""
     steps = len(s_positions_m) - 1
     return int(min(np.searchsorted(s_positions_m, diverge_m, side="left"), steps + 1))
-
-
-@dataclass(frozen=True)
-class ConflictWindow:
-    """Horizon steps [start, stop) where S may be in the ego's lane, of a horizon of ``steps``.
-
-    ``stop = steps + 1`` means the conflict may go on past the horizon: such a window is never
-    empty, even when it starts past the horizon too.
-    """
-
-    start: int
-    stop: int
-    steps: int
-
-    @classmethod
-    def none(cls, steps: int) -> "ConflictWindow":
-        """No feasible route can put S in the ego's lane."""
-        return cls(0, 0, steps)
-
-    @property
-    def beyond_horizon(self) -> bool:
-        return self.stop > self.steps
-
-    @property
-    def empty(self) -> bool:
-        return self.start >= self.stop and not self.beyond_horizon
-
-    def horizon_steps(self) -> tuple[int, int]:
-        """(first, last), 1-based and inclusive: the window's steps inside the horizon. A window that
-        starts past the horizon is judged at the horizon's last step."""
-        return min(self.start, self.steps), self.steps if self.beyond_horizon else self.stop - 1
-
-
-def union_window(adapted: AdaptedPrediction, s_positions_m: np.ndarray, diverge_m: float) -> ConflictWindow:
-    """The union over every feasible route and parameter of S's steps in the ego's lane (Traj, Alg. 2)."""
-    steps = len(s_positions_m) - 1
-    routes = adapted.conflict_routes
-    if not routes.any():
-        return ConflictWindow.none(steps)
-    start = 1 if adapted.in_ego_lane else int(min(entry_steps(s_positions_m, np.array([adapted.entry_low_m]))[0], steps + 1))
-    stop = steps + 1 if routes[1] else exit_step(s_positions_m, diverge_m)
-    return ConflictWindow(start, stop, steps)

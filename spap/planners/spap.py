@@ -3,15 +3,7 @@
 Every decision, vectorised over actions x follow-ups x horizon (x samples):
 
 - **Adapt** the prediction to S's lane history (``PredictionTracker``).
-- **SafetyEval** (Alg. 2): for each action a, MinGap is the best, over
-  follow-up accelerations f held constant afterwards, of the smallest
-  |d_E - d_S| over the union set of S's possible steps in the ego's lane. The
-  follow-ups are the action grid itself, which contains a_min (stay behind)
-  and a_max (get ahead), so the continuation of a safe plan is again a plan
-  on the grid: this is what makes Theorem 3.1 hold step by step. A conflict
-  that may last past the horizon also needs a terminal check: behind S with
-  f <= 0 and no faster than S, or ahead with f >= 0 and no slower, so the gap
-  can only grow afterwards. Unsafe iff MinGap <= delta_d_s.
+- **SafetyEval** (Alg. 2) against the union set, shared with MPC: ``spap.planners.safety``.
 - **ExpectedReward** (Alg. 3): N_s samples of the entry point per feasible
   route, drawn afresh for every action (Alg. 1 calls Alg. 3 once per a_t;
   ``samples_per_action: false`` shares one set); for each sample, the best
@@ -22,9 +14,8 @@ Every decision, vectorised over actions x follow-ups x horizon (x samples):
   pushes one step further, so SPAP would never close in.
 - **Speculative planning** (Alg. 1): among safe actions the one with the
   largest phi(Omega, delta_d) = Omega / H + w * min(delta_d, cap) (ties: the
-  larger acceleration, as Alg. 1's ">=" does). If no action is safe (never
-  under a conservative prediction from a safe start), our fallback takes the
-  action with the largest MinGap (Alg. 1 as printed would keep u = 0).
+  larger acceleration, as Alg. 1's ">=" does). If no action is safe, the
+  shared fallback (``safety.safest_action``).
 """
 
 from __future__ import annotations
@@ -34,42 +25,15 @@ from typing import Any
 
 import numpy as np
 
-from spap.config.schema import PlannerConfig, ScenarioConfig, require_all
+from spap.config.planners import SpapPlannerConfig
+from spap.config.schema import ScenarioConfig
 from spap.planners.base import EpisodeContext, Planner
-from spap.planners.kernels import best_reward_by_start, gap_profile
-from spap.planners.rollout import (ConflictWindow, EgoRolloutModel, EgoRollouts, action_grid, entry_steps, exit_step,
-                                   s_trajectory, union_window)
+from spap.planners.kernels import best_reward_by_start
+from spap.planners.rollout import EgoRollouts, action_grid, entry_steps
+from spap.planners.safety import ConflictWindow, SafetyEvaluator, SafetyResult, safest_action
 from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
 from spap.scenario.spec import PLANNER_STREAM, episode_rng
-from spap.sim.state import State
-
-NO_CONFLICT_GAP_M = 100.0  # [m] paper Alg. 1-2: the initial "minimum gap"
-ROUNDING_MARGIN_M = 1e-9  # [m] our rollouts and the simulator round differently in the last bits
-
-
-@dataclass
-class SpapPlannerConfig(PlannerConfig):
-    """SPAP's parameters (all ours except N_s's default, the paper's sweet spot)."""
-
-    n_samples: int = 50  # [-] N_s, samples per feasible route (paper Table II: 50)
-    accel_step_mps2: float = 0.5  # [m/s^2] delta_a of the action grid
-    horizon_s: float = 8.0  # [s] planning horizon: time to stop from 30 m/s at a_min, or reach it from 15
-    safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
-    gap_weight_per_s: float = 0.01  # [1/s] w in phi: (m/s) of mean speed traded per m of MinGap
-    gap_cap_m: float = 30.0  # [m] MinGap counted in phi up to this
-    reward_horizon_s: float = 1.0  # [s] horizon of Q in ExpectedReward (<= horizon_s), calibrated
-    samples_per_action: bool = True  # paper Alg. 1 calls Alg. 3 per action, which draws its own N_s samples
-
-    def __post_init__(self) -> None:
-        checks: list[tuple[str, object, bool, str]] = [("planner.n_samples", self.n_samples, self.n_samples >= 1, ">= 1"),
-                  ("planner.accel_step_mps2", self.accel_step_mps2, self.accel_step_mps2 > 0, "> 0"),
-                  ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
-                  ("planner.safety_threshold_m", self.safety_threshold_m, self.safety_threshold_m >= 0, ">= 0"),
-                  ("planner.gap_weight_per_s", self.gap_weight_per_s, self.gap_weight_per_s >= 0, ">= 0"),
-                  ("planner.gap_cap_m", self.gap_cap_m, self.gap_cap_m >= 0, ">= 0"),
-                  ("planner.reward_horizon_s", self.reward_horizon_s,
-                   0 < self.reward_horizon_s <= self.horizon_s, "in (0, horizon_s]")]
-        require_all(checks)
+from spap.scenario.state import State
 
 
 @dataclass(frozen=True)
@@ -84,15 +48,15 @@ class Evaluation:
     reward_samples: np.ndarray | None = None  # (A, N) each sample's p'-weighted max Q / H [m/s]; mean = expected_reward
 
 
-class SafetyEvaluator:
-    """Alg. 2 and 3 for one decision; shared by SPAP and the reference tests."""
+class SpapEvaluator:
+    """SafetyEval (shared with MPC) and ExpectedReward (Alg. 3) for one decision; the planner's and the
+    reference tests' entry point."""
 
     def __init__(self, scenario: ScenarioConfig, actions: np.ndarray, steps: int, threshold_m: float,
                  reward_steps: int | None = None, keep_samples: bool = False) -> None:
-        self.scenario, self.actions, self.steps, self.threshold_m = scenario, actions, steps, threshold_m
+        self.safety = SafetyEvaluator(scenario, actions, steps, threshold_m, reward_steps)
+        self.actions, self.reward_steps = actions, self.safety.reward_steps
         self.keep_samples = keep_samples  # also return each sample's reward (the sampling-sensitivity check)
-        self.reward_steps = steps if reward_steps is None else min(reward_steps, steps)
-        self.rollouts = EgoRolloutModel(actions, actions, scenario, steps)  # follow-ups = the action grid
 
     def evaluate(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray,
                  diverge_m: float) -> Evaluation:
@@ -100,54 +64,26 @@ class SafetyEvaluator:
 
         ``entry_points_m``: samples of d_lc^2, (N,) shared by all actions or (A, N), one set per action.
         """
-        s_d, s_v = s_trajectory(state.s_d, state.s_v, self.scenario, self.steps)
-        ego = self.rollouts(state.ego_v)
-        window = union_window(adapted, s_d, diverge_m)
-        first, last = (1, 0) if window.empty else window.horizon_steps()
-        limit_m = self.threshold_m + ROUNDING_MARGIN_M
-        exit_at = exit_step(s_d, diverge_m)
-        window_min, gap_end, bad_stay, bad_exit = gap_profile(  # (A, F) each; "bad": last step with |gap| <= limit
-            ego.positions_m, s_d[1:] - state.ego_d, limit_m, first, last,
-            self._reward_rows(self.steps + 1), self._reward_rows(exit_at))
-
-        pair_gap = np.minimum(window_min, NO_CONFLICT_GAP_M)  # (A, F): MinGap of each (action, follow-up)
-        pair_ok = pair_gap > limit_m
-        if window.beyond_horizon:
-            pair_ok &= self._terminal_ok(gap_end, ego, s_v, limit_m)
-        safe = pair_ok.any(axis=1)
-        min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
-
-        reward, samples = self._expected_reward(adapted, ego, (bad_stay, bad_exit), s_d, entry_points_m)
-        return Evaluation(self.actions, safe, min_gap, reward / self.reward_steps, window,
+        safety = self.safety.evaluate(state, adapted, diverge_m)
+        reward, samples = self._expected_reward(adapted, safety, entry_points_m)
+        return Evaluation(self.actions, safety.safe, safety.min_gap_m, reward / self.reward_steps, safety.window,
                           None if samples is None else samples / self.reward_steps)
 
-    def _reward_rows(self, stop: int) -> int:
-        """Steps 1..rows of the reward horizon in which a conflict ending at ``stop`` (exclusive) can occur."""
-        return min(stop, self.reward_steps + 1) - 1
-
-    def _terminal_ok(self, gap_end: np.ndarray, ego: EgoRollouts, s_v: np.ndarray, limit_m: float) -> np.ndarray:
-        """(A, F): after the horizon the gap can only grow, and starts above the threshold."""
-        v_d = self.scenario.desired_speed
-        s_v_low, s_v_high = min(s_v[-1], v_d), max(s_v[-1], v_d)  # S's speed moves monotonically to v_d
-        f = ego.followups[None, :]
-        v_end = ego.speeds_mps[-1]
-        behind = (gap_end > 0) & (f <= 0) & (v_end <= s_v_low)
-        ahead = (gap_end < 0) & (f >= 0) & (v_end >= s_v_high)
-        return (np.abs(gap_end) > limit_m) & (behind | ahead)
-
-    def _expected_reward(self, adapted: AdaptedPrediction, ego: EgoRollouts, last_bad: tuple[np.ndarray, np.ndarray],
-                         s_d: np.ndarray, entry_points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    def _expected_reward(self, adapted: AdaptedPrediction, safety: SafetyResult,
+                         entry_points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """(A,) Alg. 3: sum over feasible routes of p'_i times the mean over samples of max_f Q; with
         ``keep_samples`` also (A, N), each sample's sum over routes (its mean over samples is the same
         expectation, summed in another order, so it is kept apart from the planner's own sum).
 
-        ``last_bad``: (A, F) last unsafe step within the reward horizon for a conflict that stays
-        (route 2) and one that ends at the ramp (route 3).
+        A conflict that stays (route 2) or ends at the ramp (route 3) is judged by SafetyEval's last
+        unsafe step within the reward horizon (``safety.last_bad_stay`` / ``last_bad_exit``, (A, F)).
         """
+        ego: EgoRollouts = safety.ego
+        last_bad = (safety.last_bad_stay, safety.last_bad_exit)
         plan_reward = ego.speeds_mps[:self.reward_steps].sum(axis=0)  # (A, F) Q: sum of v_E over the reward horizon
         free = plan_reward.max(axis=1)  # (A,) no conflict: the best follow-up is unconstrained
         if adapted.entry_is_uncertain:
-            starts = np.minimum(entry_steps(s_d, entry_points_m), self.reward_steps + 1)
+            starts = np.minimum(entry_steps(safety.s_d_m, entry_points_m), self.reward_steps + 1)
         else:  # S is in the lane, may be entering now, or cannot enter: only the samples' shape matters
             starts = np.ones(entry_points_m.shape, dtype=np.intp)
         starts = np.broadcast_to(starts, (len(self.actions), starts.shape[-1]))  # (A, N)
@@ -186,7 +122,7 @@ class SpapPlanner(Planner):
         self.actions = action_grid(scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2, config.accel_step_mps2)
         steps = int(round(config.horizon_s / scenario.step_s))
         reward_steps = int(round(config.reward_horizon_s / scenario.step_s))
-        self.evaluator = SafetyEvaluator(scenario, self.actions, steps, config.safety_threshold_m, reward_steps)
+        self.evaluator = SpapEvaluator(scenario, self.actions, steps, config.safety_threshold_m, reward_steps)
         self._last: dict[str, Any] = {}
 
     def _reset(self, context: EpisodeContext) -> None:
@@ -232,5 +168,5 @@ def last_argmax(values: np.ndarray) -> np.ndarray:
 def choose_action(result: Evaluation, config: SpapPlannerConfig) -> tuple[int, bool]:
     """Alg. 1: index of the chosen action and whether it was the no-safe-action fallback."""
     if not result.safe.any():
-        return int(np.argmax(result.min_gap_m)), True
+        return safest_action(result.min_gap_m), True
     return int(last_argmax(safe_phi(result.expected_reward, result.min_gap_m, result.safe, config))), False

@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spap.lanes import EGO_LANE, RAMP_LANE
+from spap.scenario.lanes import EGO_LANE, RAMP_LANE
 from spap.prediction.model import N_ROUTES, Prediction
-from spap.sim.state import State
+from spap.scenario.state import State
 
 _LIKELIHOOD_NODES = 5  # points averaging P(no change yet) over the first change's interval
 

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spap.config.schema import AggressivenessConfig, PredictionConfig, PredictionKind, ScenarioConfig
+from spap.config.schema import PredictionConfig, PredictionKind, ScenarioConfig
 from spap.prediction.gaps import GapDistribution
 from spap.scenario.spec import PREDICTION_STREAM, EpisodeSpec, episode_rng
-from spap.sim.network import diverge_position_m
+from spap.network import diverge_position_m
 
 N_ROUTES = 3
 Q_RANGE = (-1.0, 1.0)  # paper Eq. 8
@@ -69,9 +69,9 @@ def route_probabilities(spec: EpisodeSpec, config: PredictionConfig) -> np.ndarr
 
 
 def build_prediction(spec: EpisodeSpec, scenario: ScenarioConfig, config: PredictionConfig,
-                     aggressiveness: AggressivenessConfig, told_q_a: float | None = None) -> Prediction:
-    """The prediction a planner gets for ``spec`` (``told_q_a`` for "+agg" planners)."""
-    del aggressiveness  # the population is what S drivers are; planners assume Q_RANGE unless told
+                     told_q_a: float | None = None) -> Prediction:
+    """The prediction a planner gets for ``spec`` (``told_q_a`` for "+agg" planners); planners not told
+    S's aggressiveness assume Q_RANGE, whatever the population of drivers is."""
     q_lo, q_hi = (told_q_a, told_q_a) if told_q_a is not None else Q_RANGE
     gap = GapDistribution.from_eq8(scenario.lc_aggr_coeff_m, scenario.lc_const_m, scenario.lc_noise_halfwidth_m,
                                    q_lo, q_hi, support_scale=config.support_scale)

@@ -11,9 +11,9 @@ SUMO does on its own at the diverge point.
 from __future__ import annotations
 
 from spap.config.schema import ScenarioConfig
-from spap.lanes import S_START_LANE
+from spap.scenario.lanes import S_START_LANE
 from spap.scenario.spec import EpisodeSpec
-from spap.sim.state import State
+from spap.scenario.state import State
 
 
 def s_accel_mps2(speed_mps: float, scenario: ScenarioConfig) -> float:

@@ -5,16 +5,14 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 from spap.config.schema import ScenarioConfig
-from spap.lanes import EGO_LANE, S_START_LANE
+from spap.scenario.lanes import EGO_LANE, S_START_LANE
 from spap.scenario.spec import EpisodeSpec
 from spap.scenario.surrounding import indicating_right
-from spap.sim.state import State
+from spap.scenario.state import State
 
 
 class Simulator(ABC):
     """``start()`` once per process, ``reset(spec)`` per episode, ``step`` per control step."""
-
-    name: str = "?"
 
     def __init__(self, scenario: ScenarioConfig) -> None:
         self.scenario = scenario

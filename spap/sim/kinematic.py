@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-from spap.lanes import EGO_LANE, RAMP_LANE, S_START_LANE
+from spap.scenario.lanes import EGO_LANE, RAMP_LANE, S_START_LANE
 from spap.scenario.spec import EpisodeSpec
 from spap.sim.base import Simulator
 from spap.sim.dynamics import ballistic_step
-from spap.sim.network import diverge_position_m
+from spap.network import diverge_position_m
 
 
 class KinematicSimulator(Simulator):
     """Same integration, lane changes and ramp exit as the SUMO network, without SUMO."""
-
-    name = "kinematic"
 
     def start(self) -> None:
         self._diverge_m = diverge_position_m()

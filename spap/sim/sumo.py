@@ -15,11 +15,12 @@ import io
 import warnings
 from typing import Any
 
+from spap.config.schema import ScenarioConfig
 from spap.errors import SimulationError
-from spap.lanes import EGO_LANE, S_START_LANE, paper_lane, sumo_lane_index
+from spap.scenario.lanes import EGO_LANE, S_START_LANE, paper_lane, sumo_lane_index
 from spap.scenario.spec import EpisodeSpec
 from spap.sim.base import Simulator
-from spap.sim.network import NET_FILE, ROUTE_EDGES
+from spap.network import NET_FILE, ROUTE_EDGES
 
 VEHICLE_TYPE = "car"
 _MAX_SPEED_MPS = 60.0  # SUMO's own cap, above anything we command
@@ -43,22 +44,10 @@ def sumo_number(value: float) -> str:
     return repr(0.0 if abs(value) < 1e-12 else float(value))
 
 
-def sumo_version() -> str:
-    """SUMO's version string, e.g. '1.28.0', without starting a simulation."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("libsumo")
-    except PackageNotFoundError:
-        return "unknown"
-
-
 class SumoSimulator(Simulator):
     """The scenario in SUMO. ``close()`` is safe to call twice."""
 
-    name = "sumo"
-
-    def __init__(self, scenario, seed: int = 0) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, scenario: ScenarioConfig, seed: int = 0) -> None:
         super().__init__(scenario)
         self._seed = seed
         self._sumo: Any = None
@@ -178,15 +167,3 @@ class SumoSimulator(Simulator):
         finally:
             self._sumo = None
             self._ids = None
-
-
-def make_simulator(name: str, scenario, seed: int = 0) -> Simulator:  # type: ignore[no-untyped-def]
-    """Simulator by name: 'sumo' (the real one) or 'kinematic' (tests only)."""
-    if name == "sumo":
-        return SumoSimulator(scenario, seed=seed)
-    if name == "kinematic":
-        from spap.sim.kinematic import KinematicSimulator
-
-        return KinematicSimulator(scenario)
-    raise ValueError(f"unknown simulator {name!r}: expected 'sumo' or 'kinematic'")
-

@@ -13,17 +13,19 @@ from typing import Any
 
 import pandas as pd
 
+from spap.config.diff import differences
 from spap.errors import UserError
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text
 
 # Keys that do not change any episode's result: they may differ on resume.
 RESUME_FREE_KEYS = ("n_jobs", "progress", "record", "record_cap", "resume")
+BACKEND_RESUME_FREE_KEYS = ("chunk_episodes", "connect_timeout_s")
 
 
 def results_defining(config: dict[str, Any]) -> dict[str, Any]:
     """The part of a resolved config that determines the episodes' results."""
     out = {k: v for k, v in config.items() if k not in RESUME_FREE_KEYS}
-    out["backend"] = {k: v for k, v in out.get("backend", {}).items() if k != "chunk_episodes"}
+    out["backend"] = {k: v for k, v in out.get("backend", {}).items() if k not in BACKEND_RESUME_FREE_KEYS}
     return out
 
 
@@ -54,7 +56,7 @@ class ChunkStore:
         previous = json.loads(saved.read_text())
         current = json.loads(json.dumps(defining, sort_keys=True, default=str))
         if previous != current:
-            differing = sorted(_differences(previous, current))
+            differing = [key for key, _, _ in differences(previous, current)]
             raise UserError(f"resume=true is not allowed: the config differs from the interrupted run's in "
                             f"{', '.join(differing)}; resume with the same settings")
         done: set[int] = set()
@@ -82,10 +84,3 @@ class ChunkStore:
             path.unlink()
         (self.directory / "config.json").unlink(missing_ok=True)
         self.directory.rmdir()
-
-
-def _differences(a: Any, b: Any, prefix: str = "") -> list[str]:
-    if isinstance(a, dict) and isinstance(b, dict):
-        return [d for key in sorted(set(a) | set(b))
-                for d in _differences(a.get(key), b.get(key), f"{prefix}{key}.")]
-    return [] if a == b else [prefix.rstrip(".")]

@@ -9,7 +9,7 @@ from typing import Any
 
 import pandas as pd
 
-from spap.stats import mean_interval, wilson_interval
+from spap.sweep.stats import mean_interval, wilson_interval
 
 SUMMARY_COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed"]
 

@@ -2,20 +2,22 @@
 
 from __future__ import annotations
 
-import sys
+import logging
 from pathlib import Path
 
 import pandas as pd
-
 from omegaconf import DictConfig, OmegaConf
 
-from spap.cli import to_schema
+from spap.config.pipelines import SweepConfig
+from spap.config.typed import to_schema
+from spap.errors import SimulationError
 from spap.planners.base import build_planner
-from spap.config.schema import SweepConfig
-from spap.manifest import build_manifest, run_start
-from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, format_summary, summarise, write_json
 from spap.sweep.chunks import ChunkStore
+from spap.sweep.manifest import build_manifest, run_start
+from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, format_summary, summarise, write_json
 from spap.sweep.runner import episodes_to_record, record_episodes, run_sweep
+
+log = logging.getLogger(__name__)
 
 
 def validate(cfg: DictConfig) -> SweepConfig:
@@ -29,7 +31,8 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
         resume_command: str | None = None) -> Path:
     """Simulate every episode of ``cfg``'s planner; write episodes.parquet, summary.csv, manifest.json.
 
-    ``resume_command``: what to tell the user to run after Ctrl-C (default: this sweep with resume=true).
+    ``resume_command``: what to tell the user to run after Ctrl-C or when worker processes keep dying
+    (default: this sweep with resume=true); the KeyboardInterrupt or SimulationError is then raised again.
     """
     config = validate(cfg)
     run_dir = Path(run_dir)
@@ -39,17 +42,17 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
     store = ChunkStore(run_dir)
     done = store.open(resolved, config.resume)
     if done:
-        print(f"resuming: {len(done)} of {config.episodes} episodes already done in {store.directory}", file=sys.stderr)
+        log.info("resuming: %d of %d episodes already done in %s", len(done), config.episodes, store.directory)
     failures: list[dict] = []
     try:
         episodes = run_sweep(config, simulator=simulator, store=store, done=done, failures=failures)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SimulationError) as exc:
         saved = sum(1 for _ in store.files())
         command = resume_command or (f"python -m pipelines.sweep {' '.join(overrides or [])} resume=true "
                                      f"hydra.run.dir={run_dir}")
-        print(f"\ninterrupted: {saved} finished chunk(s) are saved in {store.directory}; finish the run with\n"
-              f"  {command}", file=sys.stderr)
-        sys.exit(130)
+        log.warning("%s: %d finished chunk(s) are saved in %s; finish the run with\n  %s",
+                    "interrupted" if isinstance(exc, KeyboardInterrupt) else "stopped", saved, store.directory, command)
+        raise
     recorded = episodes_to_record(config, episodes)
     if recorded:
         record_episodes(config, recorded, run_dir / "recordings", episodes, simulator)
@@ -64,11 +67,10 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
                               simulator=simulator, recorded_episodes=recorded,
                               failed_episodes=[f["episode"] for f in failures])
     write_json(run_dir / "manifest.json", manifest)
-    print(format_summary(summary))
+    log.info("%s", format_summary(summary))
     if failures:
-        print(f"{len(failures)} episode(s) failed twice and are left out: see {run_dir / 'failures.csv'}",
-              file=sys.stderr)
+        log.warning("%d episode(s) failed twice and are left out: see %s", len(failures), run_dir / "failures.csv")
     if recorded:
-        print(f"{len(recorded)} recording(s) in {run_dir / 'recordings'}; open one with: rerun FILE.rrd", file=sys.stderr)
-    print(f"results in {run_dir}", file=sys.stderr)
+        log.info("%d recording(s) in %s; open one with: rerun FILE.rrd", len(recorded), run_dir / "recordings")
+    log.info("results in %s", run_dir)
     return run_dir

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -13,10 +14,15 @@ import pandas as pd
 from joblib import Parallel, delayed
 from tqdm import tqdm
 
-from spap.config.schema import BackendKind, SweepConfig
+from spap.config.pipelines import SweepConfig
+from spap.config.schema import BackendKind
+from spap.episode.recording import recording_path
+from spap.episode.simulate import check_reproduced
 from spap.errors import SimulationError, UserError
 from spap.sweep.chunks import ChunkStore
 from spap.sweep.tasks import ChunkJob, run_chunk
+
+log = logging.getLogger(__name__)
 
 
 def chunk_jobs(config: SweepConfig, simulator: str = "sumo", ids: list[int] | None = None) -> list[ChunkJob]:
@@ -57,7 +63,7 @@ def executor(config: SweepConfig) -> Iterator[RunJobs]:
         client = Client(cluster)
     else:
         try:
-            client = Client(config.backend.address, timeout=10)
+            client = Client(config.backend.address, timeout=config.backend.connect_timeout_s)
         except OSError as exc:
             raise UserError(f"backend.address={config.backend.address!r} is not allowed: no dask scheduler "
                             f"answers there ({exc})") from None
@@ -110,9 +116,10 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
                 break
             except TerminatedWorkerError as exc:
                 if attempt == WORKER_DEATH_RETRIES:
-                    raise SimulationError(f"worker processes died {attempt + 1} times: {exc}") from None
-                print(f"\na worker process died; running the {config.episodes - len(finished)} unfinished "
-                      "episodes again on fresh workers", file=sys.stderr)
+                    first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                    raise SimulationError(f"worker processes died {attempt + 1} times, the last: {first_line}") from None
+                log.warning("a worker process died; running the %d unfinished episodes again on fresh workers",
+                            config.episodes - len(finished))
     finally:
         if bar is not None:
             bar.close()
@@ -121,10 +128,6 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
     if store is not None:
         return store.read_all()
     return pd.DataFrame(rows).sort_values("episode", kind="stable").reset_index(drop=True)
-
-
-# Columns that are wall times, not simulation results: never compared between runs.
-TIMING_COLUMNS = ("plan_time_mean_s", "plan_time_max_s", "step_time_mean_s")  # wall times: differ between runs
 
 
 def episodes_to_record(config: SweepConfig, episodes: pd.DataFrame) -> list[int]:
@@ -145,8 +148,7 @@ def record_episodes(config: SweepConfig, ids: list[int], directory: Path, expect
     size = config.backend.chunk_episodes
     jobs = [replace(job, episodes=tuple(ids[i:i + size])) for i in range(0, len(ids), size)]
     parallel = Parallel(n_jobs=min(config.n_jobs, len(jobs)), backend="loky")
-    rows = [row for chunk in parallel(delayed(run_chunk)(j, directory) for j in jobs) for row in chunk]
-    replayed = pd.DataFrame(rows).set_index("episode").drop(columns=list(TIMING_COLUMNS))
-    original = expected.set_index("episode").loc[replayed.index].drop(columns=list(TIMING_COLUMNS))
-    pd.testing.assert_frame_equal(replayed[original.columns], original, check_exact=True, obj="recorded episodes")
-    return [directory / f"{config.planner.name}_ep{k}.rrd" for k in ids]
+    rows = {row["episode"]: row for chunk in parallel(delayed(run_chunk)(j, directory) for j in jobs) for row in chunk}
+    for expected in expected.set_index("episode", drop=False).loc[ids].to_dict("records"):
+        check_reproduced(expected, rows[expected["episode"]])
+    return [recording_path(directory, config.planner.name, k) for k in ids]

@@ -1,7 +1,8 @@
-"""Worker side of a sweep: one simulator per process, reused across every chunk it runs."""
+"""Worker side of a sweep: chunks of episodes, each on this process's simulator (reused across chunks)."""
 
 from __future__ import annotations
 
+import logging
 import multiprocessing
 import signal
 import threading
@@ -9,17 +10,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from spap.config.schema import AggressivenessConfig, PlannerConfig, PredictionConfig, ScenarioConfig
-from spap.episode import make_context, run_episode
+from spap.config.planners import PlannerConfig
+from spap.config.schema import AggressivenessConfig, PredictionConfig, ScenarioConfig
+from spap.episode.recording import recording_path
+from spap.episode.simulate import simulate_episode
+from spap.episode.worker import restart_simulator, worker_simulator
 from spap.errors import SimulationError
-from spap.planners.base import build_planner
-from spap.recording import EpisodeRecorder
-from spap.scenario.spec import sample_episode
-from spap.sim.base import Simulator
-from spap.sim.sumo import make_simulator
+from spap.planners.base import Planner, build_planner
 
-_SIMULATOR: Simulator | None = None
-_SIMULATOR_KEY: tuple[Any, ...] | None = None
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -33,24 +32,6 @@ class ChunkJob:
     prediction: PredictionConfig
     aggressiveness: AggressivenessConfig
     simulator: str = "sumo"
-
-
-def worker_simulator(name: str, scenario: ScenarioConfig, seed: int) -> Simulator:
-    """This process's simulator, started once; restarted only if the physics settings change."""
-    global _SIMULATOR, _SIMULATOR_KEY
-    key = (name, scenario.step_s, scenario.vehicle_length_m, seed)
-    if _SIMULATOR is None or _SIMULATOR_KEY != key:
-        if _SIMULATOR is not None:
-            _SIMULATOR.close()
-        _SIMULATOR = make_simulator(name, scenario, seed=seed)
-        _SIMULATOR.start()
-        _SIMULATOR_KEY = key
-    return _SIMULATOR
-
-
-def recording_path(directory: Path, planner_name: str, episode: int) -> Path:
-    """``directory/<planner>_ep<K>.rrd`` (planner config name, e.g. spap_agg)."""
-    return Path(directory) / f"{planner_name}_ep{episode}.rrd"
 
 
 def run_chunk(job: ChunkJob, record_dir: Path | None = None) -> list[dict[str, Any]]:
@@ -69,23 +50,20 @@ def run_chunk(job: ChunkJob, record_dir: Path | None = None) -> list[dict[str, A
                 break
             except Exception as exc:  # keep the message; libsumo's own exceptions do not pickle
                 message = f"{type(exc).__name__}: {exc}"
+                log.warning("episode %d of %s failed (attempt %d): %s", episode, job.planner.display_name, attempt,
+                            message)
                 if isinstance(exc, SimulationError):
-                    _restart_simulator()
+                    restart_simulator()
                 if attempt == 2:
                     rows.append({"episode": episode, "planner": job.planner.display_name,
                                  "failed": f"failed twice, last: {message}"})
     return rows
 
 
-def _run_one(job: ChunkJob, planner: Any, episode: int, record_dir: Path | None) -> dict[str, Any]:
+def _run_one(job: ChunkJob, planner: Planner, episode: int, record_dir: Path | None) -> dict[str, Any]:
     simulator = worker_simulator(job.simulator, job.scenario, job.seed)
-    spec = sample_episode(job.seed, episode, job.scenario, job.aggressiveness)
-    context = make_context(spec, planner, job.scenario, job.prediction, job.aggressiveness)
-    if record_dir is None:
-        return run_episode(spec, planner, simulator, job.scenario, context).metrics
-    path = recording_path(record_dir, job.planner.name, episode)
-    with EpisodeRecorder(path, spec, job.planner.display_name, job.scenario) as recorder:
-        return run_episode(spec, planner, simulator, job.scenario, context, on_step=recorder.on_step).metrics
+    path = None if record_dir is None else recording_path(record_dir, job.planner.name, episode)
+    return simulate_episode(job, episode, planner, simulator, record_to=path).metrics
 
 
 def _leave_interrupts_to_the_main_process() -> None:
@@ -94,14 +72,3 @@ def _leave_interrupts_to_the_main_process() -> None:
     in_worker = multiprocessing.parent_process() is not None
     if in_worker and threading.current_thread() is threading.main_thread():  # dask runs tasks in threads
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _restart_simulator() -> None:
-    """Drop this process's simulator; the next episode starts a fresh one."""
-    global _SIMULATOR, _SIMULATOR_KEY
-    if _SIMULATOR is not None:
-        try:
-            _SIMULATOR.close()
-        except Exception:  # a broken simulation may fail to close; it is replaced either way
-            pass
-    _SIMULATOR, _SIMULATOR_KEY = None, None

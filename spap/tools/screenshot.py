@@ -1,6 +1,6 @@
 """Render a recording with rerun's own viewer, headless, to a PNG (for the README).
 
-    python -m spap.screenshot FILE.rrd OUT.png [--tries 6]
+    python -m spap.tools.screenshot FILE.rrd OUT.png [--tries 6]
 
 The headless viewer sometimes saves its screenshot before every plot has drawn
 (software Vulkan is slow), so this renders a few times and keeps the frame with

@@ -4,7 +4,7 @@ Every parameter line in a group YAML reads ``key: value  # [unit] ours: reason``
 (or ``paper: ...``). This collects them into two tables, the paper's facts and
 our choices, so the docs can never drift from the configs.
 
-    python -m spap.docs_table      # rewrites docs/parameters.md and the README's table of our choices
+    python -m spap.tools.docs_table      # rewrites docs/parameters.md and the README's table of our choices
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import re
 import sys
 from pathlib import Path
 
-from spap.cli import CONF_DIR
+from spap.config.paths import CONF_DIR
 
 _LINE = re.compile(r"^(?P<key>[A-Za-z_]\w*):\s*(?P<value>[^#]*?)\s*#\s*\[(?P<unit>[^\]]*)\]\s*(?P<rest>.*)$")
 _SOURCE = re.compile(r"^(?P<source>paper|ours)\b:?\s*(?P<reason>.*)$")
@@ -51,7 +51,7 @@ def render(conf_dir: Path = CONF_DIR) -> str:
     """The Markdown page."""
     rows = parameter_rows(conf_dir)
     out = ["# Parameters", "",
-           "Generated from the comments in `conf/` by `python -m spap.docs_table`;",
+           "Generated from the comments in `conf/` by `python -m spap.tools.docs_table`;",
            "a test fails when this page and the configs disagree. Every value is a Hydra override,",
            "e.g. `scenario.min_gap_m=12` or `planner.n_samples=100`.", "",
            "## Fixed by the paper", ""]

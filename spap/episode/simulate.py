@@ -1,30 +1,47 @@
-"""Run one episode: planner and S's driver command, the simulator integrates, metrics are taken.
+"""Simulate one episode: the planner and S's driver command, the simulator integrates, metrics are taken.
 
-Safety (paper Eq. 6): a step is safe iff ``l_E != l_S`` or ``|d_E - d_S| >= d_m``.
-SUMO's own collision report is cross-checked: a collision on a step we call
-safe is a bug and raises.
+``simulate_episode`` is the one way from a config to an episode's metrics (sweeps, replay, timing and
+Table II's sampling check all use it): draw episode K of the seed, tell the planner what it may know,
+run, and optionally record it for rerun and call a hook every step.
+
+Safety (paper Eq. 6) is ``State.is_unsafe``. SUMO's own collision report is cross-checked: a
+collision on a step we call safe is a bug and raises.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from pathlib import Path
+from typing import Any, Callable, Protocol
 
 import numpy as np
 
 from spap.config.schema import AggressivenessConfig, PredictionConfig, ScenarioConfig
-from spap.lanes import EGO_LANE
+from spap.episode.recording import EpisodeRecorder
+from spap.errors import SimulationError
 from spap.planners.base import EpisodeContext, Planner
-from spap.scenario.spec import EpisodeSpec
+from spap.prediction.model import build_prediction
+from spap.scenario.lanes import EGO_LANE
+from spap.scenario.spec import EpisodeSpec, sample_episode
+from spap.scenario.state import State
 from spap.scenario.surrounding import SurroundingDriver
 from spap.sim.base import Simulator
 from spap.sim.dynamics import bounded_accel
-from spap.sim.state import State
 
-StepHook = Callable[[State, float, Planner], None]
+StepHook = Callable[[State, float, Planner], None]  # (state, commanded ego acceleration or NaN after the last step, planner)
 
 TRACE_FIELDS = ("time_s", "ego_d", "ego_v", "ego_accel", "s_d", "s_v", "s_lane", "s_indicating", "unsafe", "collision")
+TIMING_COLUMNS = ("plan_time_mean_s", "plan_time_max_s", "step_time_mean_s")  # wall times: differ between runs
+
+
+class EpisodeSetting(Protocol):
+    """What defines the episodes of a run (a SweepConfig or a sweep's ChunkJob)."""
+
+    seed: int
+    scenario: ScenarioConfig
+    prediction: PredictionConfig
+    aggressiveness: AggressivenessConfig
 
 
 @dataclass(frozen=True)
@@ -35,26 +52,36 @@ class EpisodeResult:
     trace: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def is_unsafe(state: State, min_gap_m: float) -> bool:
-    """Paper Eq. 6 violated at this step."""
-    return state.ego_lane == state.s_lane and abs(state.gap_m) < min_gap_m
-
-
-def make_context(spec: EpisodeSpec, planner: Planner, scenario: ScenarioConfig, prediction: PredictionConfig,
-                 aggressiveness: AggressivenessConfig) -> EpisodeContext:
+def make_context(spec: EpisodeSpec, planner: Planner, scenario: ScenarioConfig,
+                 prediction: PredictionConfig) -> EpisodeContext:
     """What ``planner`` is told about episode ``spec`` before step 0."""
     told = spec.q_a if planner.requires_aggressiveness else None
-    built = None
-    if planner.requires_prediction:
-        from spap.prediction.model import build_prediction
-
-        built = build_prediction(spec, scenario, prediction, aggressiveness, told_q_a=told)
+    built = build_prediction(spec, scenario, prediction, told_q_a=told) if planner.requires_prediction else None
     return EpisodeContext(seed=spec.seed, episode=spec.episode, prediction=built, told_q_a=told)
+
+
+def simulate_episode(setting: EpisodeSetting, episode: int, planner: Planner, simulator: Simulator,
+                     record_to: Path | None = None, on_step: StepHook | None = None,
+                     keep_trace: bool = False) -> EpisodeResult:
+    """Episode ``episode`` of ``setting`` with ``planner``; with ``record_to``, also a rerun recording there."""
+    spec = sample_episode(setting.seed, episode, setting.scenario, setting.aggressiveness)
+    context = make_context(spec, planner, setting.scenario, setting.prediction)
+    if record_to is None:
+        return run_episode(spec, planner, simulator, setting.scenario, context, keep_trace, on_step)
+    with EpisodeRecorder(record_to, spec, planner.display_name, setting.scenario) as recorder:
+        hooks = [recorder.on_step] + ([on_step] if on_step is not None else [])
+
+        def both(state: State, ego_accel: float, planner_: Planner) -> None:
+            for hook in hooks:
+                hook(state, ego_accel, planner_)
+
+        return run_episode(spec, planner, simulator, setting.scenario, context, keep_trace, both)
 
 
 def run_episode(spec: EpisodeSpec, planner: Planner, simulator: Simulator, scenario: ScenarioConfig,
                 context: EpisodeContext, keep_trace: bool = False, on_step: StepHook | None = None) -> EpisodeResult:
-    """Simulate ``spec`` with ``planner`` for ``scenario.n_steps`` control steps."""
+    """Simulate ``spec`` with ``planner`` for ``scenario.n_steps`` control steps (an episode drawn elsewhere:
+    the theorem's property test builds its own)."""
     clock = time.perf_counter()
     driver = SurroundingDriver(spec, scenario)
     planner.reset(context)
@@ -74,13 +101,32 @@ def run_episode(spec: EpisodeSpec, planner: Planner, simulator: Simulator, scena
         _store(trace, k + 1, state, (k + 1) * scenario.step_s, scenario)
     if on_step is not None:
         on_step(state, float("nan"), planner)
-    metrics = _metrics(spec, planner, trace, scenario)
+    metrics = _metrics(spec, planner, trace)
     metrics["step_time_mean_s"] = (time.perf_counter() - clock) / n  # planner, driver and simulator
     return EpisodeResult(metrics=metrics, trace=trace if keep_trace else {})
 
 
+def differing_metrics(expected: dict[str, Any], got: dict[str, Any]) -> list[str]:
+    """Keys of ``expected`` (an episode's row) whose value ``got`` does not reproduce exactly, wall times aside."""
+    return [k for k, v in expected.items() if k not in TIMING_COLUMNS and not _same(v, got.get(k))]
+
+
+def check_reproduced(expected: dict[str, Any], got: dict[str, Any]) -> None:
+    """Raise if a re-simulated episode's metrics differ from its row in any non-timing column."""
+    differing = differing_metrics(expected, got)
+    if differing:
+        raise SimulationError(f"re-simulating episode {expected.get('episode')} of {expected.get('planner')} gave other "
+                           f"{', '.join(differing)} than its row: the simulation is not deterministic")
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, float) and np.isnan(a):
+        return isinstance(b, float) and np.isnan(b)
+    return bool(a == b)
+
+
 def _store(trace: dict[str, np.ndarray], k: int, state: State, time_s: float, scenario: ScenarioConfig) -> None:
-    unsafe = is_unsafe(state, scenario.min_gap_m)
+    unsafe = state.is_unsafe(scenario.min_gap_m)
     if state.collision and not unsafe:
         raise RuntimeError(f"SUMO reports a collision at step {k} that Eq. 6 calls safe: {state}")
     trace["time_s"][k] = time_s
@@ -94,7 +140,7 @@ def _store(trace: dict[str, np.ndarray], k: int, state: State, time_s: float, sc
     trace["collision"][k] = state.collision
 
 
-def _metrics(spec: EpisodeSpec, planner: Planner, trace: dict[str, np.ndarray], scenario: ScenarioConfig) -> dict[str, Any]:
+def _metrics(spec: EpisodeSpec, planner: Planner, trace: dict[str, np.ndarray]) -> dict[str, Any]:
     unsafe = trace["unsafe"].astype(bool)
     same_lane = trace["s_lane"] == EGO_LANE
     gaps = np.abs(trace["s_d"] - trace["ego_d"])[same_lane]

@@ -14,7 +14,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from spap.bench import format_bench
+from spap.tools.bench import format_bench
 from spap.errors import UserError
 from spap.sweep.outputs import atomic_write_text
 

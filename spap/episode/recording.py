@@ -26,17 +26,24 @@ from typing import Any
 import numpy as np
 
 from spap.config.schema import ScenarioConfig
-from spap.lanes import EGO_LANE, RAMP_LANE
+from spap.scenario.lanes import EGO_LANE, RAMP_LANE
 from spap.planners.base import Planner
 from spap.planners.rollout import plan_path, s_trajectory
+from spap.planners.safety import NO_CONFLICT_GAP_M
 from spap.scenario.spec import EpisodeSpec
-from spap.sim.network import diverge_position_m, road_length_m
-from spap.sim.state import State
+from spap.network import diverge_position_m, road_length_m
+from spap.scenario.state import State
 
 LANE_DRAW_M = 12.0  # [m] lane width as drawn: the lateral axis is stretched ~4x so both cars show
 EGO_COLOR, S_COLOR = (40, 110, 230), (230, 120, 30)
 SAFE_COLOR, UNSAFE_COLOR, UNION_COLOR = (40, 170, 80), (210, 40, 40), (210, 40, 40, 90)
 ROUTES = ("p1", "p2", "p3")
+RAMP_DRAW_M = (300.0, 60.0)  # [m] the ramp as drawn: (along the road, sideways) from the diverge point
+
+
+def recording_path(directory: Path, planner_name: str, episode: int) -> Path:
+    """``directory/<planner>_ep<K>.rrd`` (planner config name, e.g. spap_agg)."""
+    return Path(directory) / f"{planner_name}_ep{episode}.rrd"
 
 
 def lane_y_m(lane: int) -> float:
@@ -92,7 +99,8 @@ class EpisodeRecorder:
         end, diverge = road_length_m(), diverge_position_m()
         w = LANE_DRAW_M
         edges = [[[0.0, w * i], [end, w * i]] for i in range(4)]
-        ramp = [[[diverge, 3 * w], [diverge + 300.0, 3 * w + 60.0]], [[diverge, 4 * w], [diverge + 300.0, 4 * w + 60.0]]]
+        along, side = RAMP_DRAW_M
+        ramp = [[[diverge, k * w], [diverge + along, k * w + side]] for k in (3, 4)]
         rec.log("road/lanes", rr.LineStrips2D(edges + ramp, colors=[(160, 160, 160)]), static=True)
         rec.log("road/lane_ids", rr.Points2D([[70.0, lane_y_m(lane)] for lane in range(3)], radii=0.1,
                                              labels=[f"lane {lane}" for lane in range(3)]), static=True)
@@ -118,7 +126,8 @@ class EpisodeRecorder:
         rec.log("road/ego", rr.Boxes2D(centers=[[state.ego_d - length / 2, lane_y_m(state.ego_lane)]],
                                        sizes=[[length, height]], colors=[EGO_COLOR], labels=["E"]))
         indicator = " >" if state.s_indicating_right else ""
-        s_y = lane_y_m(state.s_lane) + (20.0 * max(state.s_d - diverge_position_m(), 0.0) / 100.0 if state.s_lane == RAMP_LANE else 0.0)
+        on_ramp_m = max(state.s_d - diverge_position_m(), 0.0) if state.s_lane == RAMP_LANE else 0.0
+        s_y = lane_y_m(state.s_lane) + on_ramp_m * RAMP_DRAW_M[1] / RAMP_DRAW_M[0]  # along the drawn ramp
         rec.log("road/s", rr.Boxes2D(centers=[[state.s_d - length / 2, s_y]], sizes=[[length, height]],
                                      colors=[S_COLOR], labels=[f"S lane {state.s_lane}{indicator}"]))
         rec.log("speed/ego", rr.Scalars(state.ego_v))
@@ -150,7 +159,7 @@ class EpisodeRecorder:
             self._log_union(window, s_d)
         if evaluation is not None and "index" in diagnostics:
             chosen = diagnostics["index"]
-            rec.log("gap/worst_case", rr.Scalars(float(min(evaluation.min_gap_m[chosen], 100.0))))
+            rec.log("gap/worst_case", rr.Scalars(float(min(evaluation.min_gap_m[chosen], NO_CONFLICT_GAP_M))))
             colors = [SAFE_COLOR if ok else UNSAFE_COLOR for ok in evaluation.safe]
             radii = [0.12 if i == chosen else 0.05 for i in range(len(evaluation.actions))]
             rec.log("planner/candidates", rr.Points2D(np.column_stack([evaluation.actions, evaluation.expected_reward]),
@@ -161,7 +170,7 @@ class EpisodeRecorder:
             self.rec.log("road/plan", rr.LineStrips2D(
                 [np.column_stack([path, np.full_like(path, lane_y_m(EGO_LANE) + 0.3 * LANE_DRAW_M)])],
                 colors=[EGO_COLOR], radii=0.15))
-            gap = 100.0  # the chosen plan's smallest gap over the conflict window (paper's cap if none)
+            gap = NO_CONFLICT_GAP_M  # the chosen plan's smallest gap over the conflict window (the cap if none)
             if not window.empty:
                 first, last = window.horizon_steps()
                 gap = min(float(np.abs(s_d[first:last + 1] - path[first - 1:last]).min()), gap)
@@ -190,7 +199,7 @@ class EpisodeRecorder:
         if before is not None and state.s_lane != before.s_lane:
             events.append(("INFO", "S leaves by the ramp" if state.s_lane == RAMP_LANE
                            else f"S changes lane {before.s_lane} -> {state.s_lane} at {before.s_d:.1f} m"))
-        if state.ego_lane == state.s_lane and abs(state.gap_m) < self.scenario.min_gap_m:
+        if state.is_unsafe(self.scenario.min_gap_m):
             events.append(("ERROR", f"unsafe: |d_E - d_S| = {abs(state.gap_m):.2f} m < d_m"))
         if self._feasible is not None and self._feasible.sum() == 1 and self._decided is None:
             self._decided = int(np.flatnonzero(self._feasible)[0]) + 1

@@ -27,3 +27,7 @@ class State:
     def gap_m(self) -> float:
         """[m] d_S - d_E (positive: S ahead)."""
         return self.s_d - self.ego_d
+
+    def is_unsafe(self, min_gap_m: float) -> bool:
+        """Paper Eq. 6 violated at this step: same lane and |d_E - d_S| < d_m."""
+        return self.ego_lane == self.s_lane and abs(self.gap_m) < min_gap_m

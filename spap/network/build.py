@@ -1,6 +1,6 @@
 """Rebuild highway.net.xml from the plain node/edge/connection XML with netconvert.
 
-    python -m spap.sim.network.build [--output PATH]
+    python -m spap.network.build [--output PATH]
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from spap.sim.network import NET_FILE, NETCONVERT_OPTIONS, SOURCES
+from spap.network import NET_FILE, NETCONVERT_OPTIONS, SOURCES
 
 _HEADER = re.compile(r"<!-- generated on .*?-->", re.DOTALL)
 

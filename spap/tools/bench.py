@@ -4,51 +4,30 @@ against one, memory. Measured, never asserted: results go to bench.json and the 
 from __future__ import annotations
 
 import dataclasses
+import logging
 import os
 import resource
-import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, List
+from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from scipy import stats as _stats
 
-from spap.cli import to_schema
-from spap.config.schema import ExperimentConfig, SweepConfig, _require
+from spap.config.pipelines import BenchConfig, SweepConfig
+from spap.config.typed import to_schema
+from spap.episode.timing import time_interleaved
 from spap.experiments.rows import Row, row_sweep_config, validate_rows
-from spap.manifest import build_manifest, cpu_model, run_start
+from spap.sweep.manifest import build_manifest, cpu_model, run_start
 from spap.sweep.outputs import write_json
-from spap.timing import time_interleaved
+from spap.sweep.runner import run_sweep
+
+log = logging.getLogger(__name__)
 
 TARGETS = {"spap_decision_ms_median": 0.3, "mpc_decision_ms_median": 1.0, "table1_minutes": 15.0,
            "speedup_two_workers": 1.8, "worker_memory_mib": 1024.0}  # DESIGN 7
 TABLE1_EPISODES = 10000  # per row of Table I
-
-
-@dataclass
-class BenchConfig(ExperimentConfig):
-    """``python -m pipelines.bench``."""
-
-    decision_episodes: int = 40  # [episodes] per planner, in SUMO in this process
-    rounds: int = 4  # [-] interleaved slices of those episodes (a slow spell hits every planner alike)
-    n_samples: int = 50  # [-] N_s of the SPAP rows (paper Table II's sweet spot)
-    n_samples_values: List[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
-    speedup_planner: str = "spap"
-    speedup_episodes: int = 400  # [episodes] timed with n_jobs = 1 and with n_jobs = 2
-    speedup_repeats: int = 3  # [-] alternated timings of each; the ratio of the medians
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        _require(self.decision_episodes >= 1, "decision_episodes", self.decision_episodes, ">= 1")
-        _require(1 <= self.rounds <= self.decision_episodes, "rounds", self.rounds,
-                 f"in [1, decision_episodes] = [1, {self.decision_episodes}]")
-        _require(self.speedup_episodes >= 2, "speedup_episodes", self.speedup_episodes, ">= 2")
-        _require(self.speedup_repeats >= 1, "speedup_repeats", self.speedup_repeats, ">= 1")
-        _require(len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
-                 "n_samples_values", list(self.n_samples_values), "a non-empty list of integers >= 1")
 
 
 def rows(cfg: DictConfig) -> list[Row]:
@@ -59,6 +38,7 @@ def rows(cfg: DictConfig) -> list[Row]:
 
 
 def validate(cfg: DictConfig) -> BenchConfig:
+    """The typed bench config and every timed row's sweep config (bad input fails before any timing)."""
     typed = to_schema(cfg)
     validate_rows(cfg, rows(cfg))
     return typed
@@ -66,8 +46,6 @@ def validate(cfg: DictConfig) -> BenchConfig:
 
 def time_sweep(config: SweepConfig, n_jobs: int) -> float:
     """[s] wall time of a whole sweep with ``n_jobs`` workers (after a warm-up that starts them)."""
-    from spap.sweep.runner import run_sweep
-
     warm_up = dataclasses.replace(config, n_jobs=n_jobs, episodes=4 * n_jobs,  # one-episode chunks reach every worker
                                   backend=dataclasses.replace(config.backend, chunk_episodes=1))
     run_sweep(warm_up, progress=False)
@@ -84,12 +62,11 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     start = run_start()
     timed = {config.planner.display_name: config
              for config in (row_sweep_config(cfg, row) for row in rows(cfg) if row.planner in cfg.planners)}
-    print(f"timing {', '.join(timed)}: {cfg.decision_episodes} episodes each in SUMO, {cfg.rounds} rounds",
-          file=sys.stderr)
+    log.info("timing %s: %d episodes each in SUMO, %d rounds", ", ".join(timed), cfg.decision_episodes, cfg.rounds)
     planners = time_interleaved(timed, cfg.decision_episodes, cfg.rounds)
     by_samples = {int(n): row_sweep_config(cfg, Row(key="spap", planner="spap", planner_keys={"n_samples": n}))
                   for n in cfg.n_samples_values}
-    print(f"timing SPAP at N_s = {', '.join(map(str, by_samples))}", file=sys.stderr)
+    log.info("timing SPAP at N_s = %s", ", ".join(map(str, by_samples)))
     by_n = [{"n_samples": n, **stats} for n, stats in time_interleaved(by_samples, cfg.decision_episodes,
                                                                         cfg.rounds).items()]
     fit = _stats.linregress([r["n_samples"] for r in by_n], [r["decision_ms_median"] for r in by_n]) \
@@ -97,8 +74,7 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     speed_config = row_sweep_config(cfg, Row(key="speedup", planner=cfg.speedup_planner,
                                           planner_keys={"n_samples": cfg.n_samples}))
     speed_config = dataclasses.replace(speed_config, episodes=cfg.speedup_episodes, record="none", progress=False)
-    print(f"timing {cfg.speedup_episodes} {speed_config.planner.display_name} episodes with n_jobs = 1 and 2",
-          file=sys.stderr)
+    log.info("timing %d %s episodes with n_jobs = 1 and 2", cfg.speedup_episodes, speed_config.planner.display_name)
     ones, twos = [], []
     for _ in range(cfg.speedup_repeats):  # alternated, so drift of a shared machine hits both alike
         ones.append(time_sweep(speed_config, 1))
@@ -124,8 +100,8 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     write_json(run_dir / "bench.json", result)
     write_json(run_dir / "manifest.json", build_manifest("bench", OmegaConf.to_container(cfg, resolve=True),
                                                          overrides or [], start))
-    print(format_bench(result))
-    print(f"results in {run_dir}", file=sys.stderr)
+    log.info("%s", format_bench(result))
+    log.info("results in %s", run_dir)
     return result
 
 

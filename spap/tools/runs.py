@@ -14,6 +14,7 @@ from typing import Any
 
 import pandas as pd
 
+from spap.config.diff import differences
 from spap.errors import UserError
 
 MAIN_TABLE = {"sweep": "summary.csv", "table1": "table1.csv", "figure_p1": "figure_p1.csv", "table2": "table2.csv"}
@@ -72,21 +73,9 @@ def list_runs(root: Path, include_rows: bool = False) -> pd.DataFrame:
     return frame.sort_values("finished_utc", ascending=False, kind="stable").reset_index(drop=True)
 
 
-def _flatten(node: Any, prefix: str = "") -> dict[str, Any]:
-    if isinstance(node, dict):
-        out: dict[str, Any] = {}
-        for key, value in node.items():
-            out.update(_flatten(value, f"{prefix}{key}."))
-        return out
-    return {prefix[:-1]: node}
-
-
 def config_differences(a: dict[str, Any], b: dict[str, Any]) -> pd.DataFrame:
     """key, value in A, value in B for every config key that differs (missing on one side: <absent>)."""
-    fa, fb = _flatten(a), _flatten(b)
-    rows = [{"key": key, "a": fa.get(key, "<absent>"), "b": fb.get(key, "<absent>")}
-            for key in sorted(set(fa) | set(fb)) if fa.get(key, "<absent>") != fb.get(key, "<absent>")]
-    return pd.DataFrame(rows, columns=["key", "a", "b"])
+    return pd.DataFrame(differences(a, b), columns=["key", "a", "b"])
 
 
 def compare(run_a: Path, run_b: Path) -> tuple[pd.DataFrame, pd.DataFrame]:

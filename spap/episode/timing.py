@@ -8,11 +8,10 @@ from typing import Any
 
 import numpy as np
 
-from spap.config.schema import SweepConfig
-from spap.episode import make_context, run_episode
+from spap.config.pipelines import SweepConfig
+from spap.episode.simulate import simulate_episode
+from spap.episode.worker import worker_simulator
 from spap.planners.base import build_planner
-from spap.scenario.spec import sample_episode
-from spap.sweep.tasks import worker_simulator
 
 
 def time_planner(config: SweepConfig, episodes: range, simulator_name: str = "sumo") -> dict[str, np.ndarray]:
@@ -21,10 +20,8 @@ def time_planner(config: SweepConfig, episodes: range, simulator_name: str = "su
     simulator = worker_simulator(simulator_name, config.scenario, config.seed)
     decisions, episode_s = [], []
     for episode in episodes:
-        spec = sample_episode(config.seed, episode, config.scenario, config.aggressiveness)
-        context = make_context(spec, planner, config.scenario, config.prediction, config.aggressiveness)
         clock = time.perf_counter()
-        run_episode(spec, planner, simulator, config.scenario, context)
+        simulate_episode(config, episode, planner, simulator)
         episode_s.append(time.perf_counter() - clock)
         decisions.append(planner.decision_times_s * 1e3)
     return {"decision_ms": np.concatenate(decisions), "episode_s": np.array(episode_s)}

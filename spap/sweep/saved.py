@@ -1,4 +1,4 @@
-"""Typed configs of a finished run, rebuilt from what it saved (for replay)."""
+"""A finished run's config, rebuilt as typed schemas from what the run saved (for replay)."""
 
 from __future__ import annotations
 
@@ -6,12 +6,15 @@ import json
 from pathlib import Path
 from typing import Any
 
-from hydra.utils import get_class
 from omegaconf import OmegaConf
 
-from spap.config.schema import (AggressivenessConfig, BackendConfig, PredictionConfig, ScenarioConfig,
-                                SweepConfig)
+from spap.config.pipelines import SweepConfig
+from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionConfig, ScenarioConfig
 from spap.errors import UserError
+from spap.planners.base import planner_class
+
+GROUP_SCHEMAS = {"scenario": ScenarioConfig, "prediction": PredictionConfig, "aggressiveness": AggressivenessConfig,
+                 "backend": BackendConfig}
 
 
 def saved_config(run_dir: Path) -> Any:
@@ -33,15 +36,9 @@ def _typed(schema: type, node: Any) -> Any:
 
 
 def sweep_config_from_saved(run_dir: Path) -> SweepConfig:
-    """The run's SweepConfig, rebuilt group by group with each group's schema."""
+    """The run's SweepConfig, rebuilt group by group with each group's schema (the planner's from its class)."""
     saved = saved_config(run_dir)
-    planner_cls = get_class(saved.planner._target_)
-    top = {k: saved[k] for k in saved if k not in ("scenario", "planner", "prediction", "aggressiveness", "backend")}
-    return SweepConfig(
-        scenario=_typed(ScenarioConfig, saved.scenario),
-        planner=_typed(planner_cls.config_class, saved.planner),
-        prediction=_typed(PredictionConfig, saved.prediction),
-        aggressiveness=_typed(AggressivenessConfig, saved.aggressiveness),
-        backend=_typed(BackendConfig, saved.backend),
-        **{k: OmegaConf.to_object(v) if OmegaConf.is_config(v) else v for k, v in top.items()},
-    )
+    top = {k: saved[k] for k in saved if k not in ("planner", *GROUP_SCHEMAS)}
+    groups = {name: _typed(schema, saved[name]) for name, schema in GROUP_SCHEMAS.items()}
+    return SweepConfig(planner=_typed(planner_class(saved.planner._target_).config_class, saved.planner), **groups,
+                       **{k: OmegaConf.to_object(v) if OmegaConf.is_config(v) else v for k, v in top.items()})

@@ -1,0 +1,24 @@
+"""Differences between two resolved configs (plain nested dicts), key by dotted key."""
+
+from __future__ import annotations
+
+from typing import Any
+
+ABSENT = "<absent>"  # shown for a key that one config lacks
+
+
+def flatten(node: Any, prefix: str = "") -> dict[str, Any]:
+    """``{"planner.n_samples": 50, ...}`` of a nested dict; non-dict values are leaves."""
+    if isinstance(node, dict):
+        out: dict[str, Any] = {}
+        for key, value in node.items():
+            out.update(flatten(value, f"{prefix}{key}."))
+        return out
+    return {prefix[:-1]: node}
+
+
+def differences(a: dict[str, Any], b: dict[str, Any]) -> list[tuple[str, Any, Any]]:
+    """(dotted key, value in a, value in b) for every key whose values differ, sorted by key."""
+    fa, fb = flatten(a), flatten(b)
+    return [(key, fa.get(key, ABSENT), fb.get(key, ABSENT)) for key in sorted(set(fa) | set(fb))
+            if fa.get(key, ABSENT) != fb.get(key, ABSENT)]

@@ -1,0 +1,168 @@
+"""Typed schemas of the pipelines' primary configs: sweep, the experiments, bench and replay.
+
+``conf/sweep.yaml``, ``conf/experiment/*.yaml``, ``conf/bench.yaml`` and ``conf/replay.yaml``
+name these in their ``defaults``; the checks run in ``__post_init__`` (``spap.config.typed.to_schema``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Dict, List
+
+from omegaconf import MISSING
+
+from spap.config.checks import require
+from spap.config.paths import group_options
+from spap.config.planners import PlannerConfig
+from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionConfig, ScenarioConfig
+
+
+RECORD_MODES = ("unsafe", "none", "all")
+
+
+def check_run_settings(config: "SweepConfig | ExperimentConfig") -> None:
+    """The checks of the settings every sweep and experiment has (episodes, seed, n_jobs, record)."""
+    require(config.episodes > 0, "episodes", config.episodes, "a positive number of episodes")
+    require(config.seed >= 0, "seed", config.seed, "a non-negative integer")
+    require(config.n_jobs >= 1, "n_jobs", config.n_jobs, "a positive number of worker processes")
+    require(config.record_cap >= 0, "record_cap", config.record_cap, ">= 0")
+    if isinstance(config.record, (list, tuple)):
+        ids = list(config.record)
+        require(all(isinstance(i, int) and not isinstance(i, bool) and 0 <= i < config.episodes for i in ids),
+                "record", ids, f"episode ids in [0, {config.episodes - 1}]")
+        config.record = ids
+    else:
+        require(config.record in RECORD_MODES, "record", config.record,
+                f"one of {', '.join(RECORD_MODES)} or a list of episode ids")
+
+
+@dataclass
+class SweepConfig:
+    """Top-level config of ``python -m pipelines.sweep``."""
+
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    prediction: PredictionConfig = field(default_factory=PredictionConfig)
+    aggressiveness: AggressivenessConfig = field(default_factory=AggressivenessConfig)
+    backend: BackendConfig = field(default_factory=BackendConfig)
+    episodes: int = 1000  # [episodes] ids 0 .. episodes-1
+    seed: int = 0  # [-] root seed; episode K uses SeedSequence([seed, K])
+    n_jobs: int = 2  # [processes]
+    progress: bool = True  # show a progress bar on stderr
+    record: Any = "unsafe"  # rerun recordings: unsafe | none | all | [ids]
+    record_cap: int = 20  # [files] at most this many recordings for record=unsafe
+    resume: bool = False  # finish an interrupted sweep in the same hydra.run.dir
+
+    def __post_init__(self) -> None:
+        check_run_settings(self)
+
+
+# ------------------------------------------------------------------------------ experiments
+@dataclass
+class ExperimentConfig:
+    """Settings shared by Table I, Fig. 2 and Table II: every row is a sweep with these groups.
+
+    ``planner`` holds planner-key overrides (``planner.n_samples=100``) applied to every row whose
+    planner has that key.
+    """
+
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    prediction: PredictionConfig = field(default_factory=PredictionConfig)
+    aggressiveness: AggressivenessConfig = field(default_factory=AggressivenessConfig)
+    backend: BackendConfig = field(default_factory=BackendConfig)
+    planner: Dict[str, Any] = field(default_factory=dict)
+    planners: List[str] = field(default_factory=list)  # planner config names (conf/planner/NAME.yaml)
+    episodes: int = 10000  # [episodes] per row
+    seed: int = 0
+    n_jobs: int = 2
+    progress: bool = True
+    record: Any = "unsafe"
+    record_cap: int = 20
+    resume: bool = False
+
+    def __post_init__(self) -> None:
+        check_run_settings(self)
+        known = group_options("planner")
+        require(len(self.planners) > 0, "planners", list(self.planners), f"a non-empty list of {', '.join(known)}")
+        for name in self.planners:
+            require(name in known, "planners", list(self.planners), f"names from {', '.join(known)}")
+        require(len(set(self.planners)) == len(self.planners), "planners", list(self.planners), "no repeated names")
+
+
+@dataclass
+class Table1Config(ExperimentConfig):
+    """``python -m pipelines.table1``: every planner on the same episodes."""
+
+
+@dataclass
+class FigureP1Config(ExperimentConfig):
+    """``python -m pipelines.figure_p1``: p = (p1, 1 - p3 - p1, p3) for each p1."""
+
+    p1_values: List[float] = field(default_factory=lambda: [round(0.1 * k, 10) for k in range(9)])
+    p3: float = 0.2  # [-] paper Fig. 2
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        require(0.0 <= self.p3 <= 1.0, "p3", self.p3, "a probability in [0, 1]")
+        require(len(self.p1_values) >= 1, "p1_values", list(self.p1_values), "a non-empty list")
+        for p1 in self.p1_values:
+            require(0.0 <= p1 <= 1.0 - self.p3 + 1e-9, "p1_values", list(self.p1_values),
+                     f"values in [0, 1 - p3] = [0, {1.0 - self.p3:g}]")
+
+
+@dataclass
+class Table2Config(ExperimentConfig):
+    """``python -m pipelines.table2``: SPAP for each N_s at fixed route probabilities."""
+
+    n_samples_values: List[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
+    timing_episodes: int = 40  # [episodes] per N_s, timed in one process after the sweeps
+    timing_rounds: int = 4  # [-] interleaved slices of those episodes
+    sampling_check_episodes: int = 100  # [episodes] of the sampling check after the sweeps (0: none)
+    sampling_check_reference: int = 1000  # [-] samples per action of the check's reference SPAP
+    sampling_check_resamples: int = 20  # [-] subsets of N_s samples per decision and N_s
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        require(len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
+                 "n_samples_values", list(self.n_samples_values), "a non-empty list of integers >= 1")
+        require(self.timing_episodes >= 1, "timing_episodes", self.timing_episodes, ">= 1")
+        require(1 <= self.timing_rounds <= self.timing_episodes, "timing_rounds", self.timing_rounds,
+                 f"in [1, timing_episodes] = [1, {self.timing_episodes}]")
+        require(self.sampling_check_episodes >= 0, "sampling_check_episodes", self.sampling_check_episodes,
+                 ">= 0 (0 skips the check)")
+        largest = max(self.n_samples_values)
+        require(self.sampling_check_reference >= largest, "sampling_check_reference", self.sampling_check_reference,
+                 f">= the largest N_s ({largest})")
+        require(self.sampling_check_resamples >= 1, "sampling_check_resamples", self.sampling_check_resamples, ">= 1")
+
+
+@dataclass
+class BenchConfig(ExperimentConfig):
+    """``python -m pipelines.bench``."""
+
+    decision_episodes: int = 40  # [episodes] per planner, in SUMO in this process
+    rounds: int = 4  # [-] interleaved slices of those episodes (a slow spell hits every planner alike)
+    n_samples: int = 50  # [-] N_s of the SPAP rows (paper Table II's sweet spot)
+    n_samples_values: List[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
+    speedup_planner: str = "spap"
+    speedup_episodes: int = 400  # [episodes] timed with n_jobs = 1 and with n_jobs = 2
+    speedup_repeats: int = 3  # [-] alternated timings of each; the ratio of the medians
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        require(self.decision_episodes >= 1, "decision_episodes", self.decision_episodes, ">= 1")
+        require(1 <= self.rounds <= self.decision_episodes, "rounds", self.rounds,
+                 f"in [1, decision_episodes] = [1, {self.decision_episodes}]")
+        require(self.speedup_episodes >= 2, "speedup_episodes", self.speedup_episodes, ">= 2")
+        require(self.speedup_repeats >= 1, "speedup_repeats", self.speedup_repeats, ">= 1")
+        require(len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
+                 "n_samples_values", list(self.n_samples_values), "a non-empty list of integers >= 1")
+
+
+@dataclass
+class ReplayConfig:
+    """Top-level config of ``python -m pipelines.replay``."""
+
+    run: str = MISSING  # a finished run directory (its .hydra/config.yaml and episodes.parquet)
+    episode: int = MISSING  # episode id K
+    planner: Any = None  # planner=NAME selects conf/planner/NAME.yaml; only its name is used

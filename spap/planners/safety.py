@@ -1,0 +1,144 @@
+"""What SPAP and MPC share: the union set of S's possible steps in the ego's lane, SafetyEval, the fallback.
+
+- **Traj / the union set** (Alg. 2): ``union_window`` is the union, over every feasible route and
+  every parameter value still possible after Adapt, of the horizon steps in which S may be in the
+  ego's lane.
+- **SafetyEval / MinGap** (Alg. 2): for each action a, MinGap is the best, over follow-up
+  accelerations f held constant afterwards, of the smallest |d_E - d_S| over the union set. The
+  follow-ups are the action grid itself, which contains a_min (stay behind) and a_max (get ahead),
+  so the continuation of a safe plan is again a plan on the grid: this is what makes Theorem 3.1
+  hold step by step. A conflict that may last past the horizon also needs a terminal check: behind S
+  with f <= 0 and no faster than S, or ahead with f >= 0 and no slower, so the gap can only grow
+  afterwards. Unsafe iff MinGap <= delta_d_s.
+- **The fallback**: if no action is safe (never under a conservative prediction from a safe start),
+  the action with the largest MinGap (Alg. 1 as printed would keep u = 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from spap.config.schema import ScenarioConfig
+from spap.planners.kernels import gap_profile
+from spap.planners.rollout import EgoRolloutModel, EgoRollouts, entry_steps, exit_step, s_trajectory
+from spap.prediction.adapt import AdaptedPrediction
+from spap.scenario.state import State
+
+NO_CONFLICT_GAP_M = 100.0  # [m] paper Alg. 1-2: the initial "minimum gap", and MinGap's cap
+ROUNDING_MARGIN_M = 1e-9  # [m] our rollouts and the simulator round differently in the last bits
+
+
+@dataclass(frozen=True)
+class ConflictWindow:
+    """Horizon steps [start, stop) where S may be in the ego's lane, of a horizon of ``steps``.
+
+    ``stop = steps + 1`` means the conflict may go on past the horizon: such a window is never
+    empty, even when it starts past the horizon too.
+    """
+
+    start: int
+    stop: int
+    steps: int
+
+    @classmethod
+    def none(cls, steps: int) -> "ConflictWindow":
+        """No feasible route can put S in the ego's lane."""
+        return cls(0, 0, steps)
+
+    @property
+    def beyond_horizon(self) -> bool:
+        return self.stop > self.steps
+
+    @property
+    def empty(self) -> bool:
+        return self.start >= self.stop and not self.beyond_horizon
+
+    def horizon_steps(self) -> tuple[int, int]:
+        """(first, last), 1-based and inclusive: the window's steps inside the horizon. A window that
+        starts past the horizon is judged at the horizon's last step."""
+        return min(self.start, self.steps), self.steps if self.beyond_horizon else self.stop - 1
+
+
+def union_window(adapted: AdaptedPrediction, s_positions_m: np.ndarray, diverge_m: float) -> ConflictWindow:
+    """The union over every feasible route and parameter of S's steps in the ego's lane (Traj, Alg. 2)."""
+    steps = len(s_positions_m) - 1
+    routes = adapted.conflict_routes
+    if not routes.any():
+        return ConflictWindow.none(steps)
+    start = 1 if adapted.in_ego_lane else int(min(entry_steps(s_positions_m, np.array([adapted.entry_low_m]))[0], steps + 1))
+    stop = steps + 1 if routes[1] else exit_step(s_positions_m, diverge_m)
+    return ConflictWindow(start, stop, steps)
+
+
+@dataclass(frozen=True)
+class SafetyResult:
+    """SafetyEval of one decision (A actions, F follow-ups, H horizon steps).
+
+    safe: (A,) Theta_t == 0. min_gap_m: (A,) delta_d_t, MinGap over the union set.
+    ego: the rollouts of every (action, follow-up); s_d_m: (H+1,) S's positions [m].
+    last_bad_stay, last_bad_exit: (A, F) the last step within the reward horizon with |gap| <= the
+        threshold for a conflict that stays (route 2) or ends at the ramp (route 3); ExpectedReward's input.
+    """
+
+    actions: np.ndarray
+    safe: np.ndarray
+    min_gap_m: np.ndarray
+    window: ConflictWindow
+    ego: EgoRollouts
+    s_d_m: np.ndarray
+    last_bad_stay: np.ndarray
+    last_bad_exit: np.ndarray
+
+
+class SafetyEvaluator:
+    """Alg. 2 for every action of a grid, over ``steps`` horizon steps.
+
+    ``reward_steps`` (<= steps) bounds where ``SafetyResult.last_bad_*`` look (ExpectedReward's horizon).
+    """
+
+    def __init__(self, scenario: ScenarioConfig, actions: np.ndarray, steps: int, threshold_m: float,
+                 reward_steps: int | None = None) -> None:
+        self.scenario, self.actions, self.steps, self.threshold_m = scenario, actions, steps, threshold_m
+        self.reward_steps = steps if reward_steps is None else min(reward_steps, steps)
+        self.rollouts = EgoRolloutModel(actions, actions, scenario, steps)  # follow-ups = the action grid
+
+    def evaluate(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> SafetyResult:
+        """SafetyEval of every action against the union set of ``adapted``."""
+        s_d, s_v = s_trajectory(state.s_d, state.s_v, self.scenario, self.steps)
+        ego = self.rollouts(state.ego_v)
+        window = union_window(adapted, s_d, diverge_m)
+        first, last = (1, 0) if window.empty else window.horizon_steps()
+        limit_m = self.threshold_m + ROUNDING_MARGIN_M
+        exit_at = exit_step(s_d, diverge_m)
+        window_min, gap_end, bad_stay, bad_exit = gap_profile(  # (A, F) each; "bad": last step with |gap| <= limit
+            ego.positions_m, s_d[1:] - state.ego_d, limit_m, first, last,
+            self._reward_rows(self.steps + 1), self._reward_rows(exit_at))
+
+        pair_gap = np.minimum(window_min, NO_CONFLICT_GAP_M)  # (A, F): MinGap of each (action, follow-up)
+        pair_ok = pair_gap > limit_m
+        if window.beyond_horizon:
+            pair_ok &= self._terminal_ok(gap_end, ego, s_v, limit_m)
+        safe = pair_ok.any(axis=1)
+        min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
+        return SafetyResult(self.actions, safe, min_gap, window, ego, s_d, bad_stay, bad_exit)
+
+    def _reward_rows(self, stop: int) -> int:
+        """Steps 1..rows of the reward horizon in which a conflict ending at ``stop`` (exclusive) can occur."""
+        return min(stop, self.reward_steps + 1) - 1
+
+    def _terminal_ok(self, gap_end: np.ndarray, ego: EgoRollouts, s_v: np.ndarray, limit_m: float) -> np.ndarray:
+        """(A, F): after the horizon the gap can only grow, and starts above the threshold."""
+        v_d = self.scenario.desired_speed
+        s_v_low, s_v_high = min(s_v[-1], v_d), max(s_v[-1], v_d)  # S's speed moves monotonically to v_d
+        f = ego.followups[None, :]
+        v_end = ego.speeds_mps[-1]
+        behind = (gap_end > 0) & (f <= 0) & (v_end <= s_v_low)
+        ahead = (gap_end < 0) & (f >= 0) & (v_end >= s_v_high)
+        return (np.abs(gap_end) > limit_m) & (behind | ahead)
+
+
+def safest_action(min_gap_m: np.ndarray) -> int:
+    """The fallback when no action is safe: the index of the largest MinGap."""
+    return int(np.argmax(min_gap_m))
