@@ -15,10 +15,10 @@ import pytest
 
 from spap.episode.simulate import TIMING_COLUMNS
 from spap.sweep.runner import run_sweep
-from tests.conftest import assert_one_line_error, run_cli, typed
+from tests.conftest import SMOKE, assert_one_line_error, run_cli, typed
 
 pytestmark = pytest.mark.sumo
-BASE = ["planner=spap", "episodes=16", "seed=2", "progress=false", "backend.chunk_episodes=3"]
+BASE = [SMOKE, "planner=spap", "episodes=16", "seed=2", "backend.chunk_episodes=3"]
 
 
 def _frame(*overrides: str) -> pd.DataFrame:

@@ -1,8 +1,8 @@
 """An episode that fails is retried once, then recorded in failures.csv; a dead worker is replaced, and a
 sweep whose workers keep dying stops with one line and its finished chunks kept for resume=true.
 
-These run in processes of their own: the injected faults are switched on by environment variables that
-the loky workers must see when they start."""
+The worker-death tests run in processes of their own: their faults are switched on by environment
+variables that the loky workers must see when they start."""
 
 from __future__ import annotations
 
@@ -12,19 +12,19 @@ import pandas as pd
 import pytest
 
 from spap.cli import EXIT_RUN_FAILED
-from tests.conftest import assert_one_line_error, run_cli, run_process
+from tests.conftest import SMOKE, run_cli, run_process
 
 pytestmark = pytest.mark.sumo
-FAULTY = ["planner=idm1", "planner._target_=tests.faulty.FaultyPlanner", "episodes=12", "n_jobs=2",
-          "backend.chunk_episodes=2", "record=none", "progress=false"]
+FAULTY = [SMOKE, "planner=idm1", "planner._target_=tests.faulty.FaultyPlanner", "episodes=12",
+          "backend.chunk_episodes=2"]
 
 
 def test_failing_episode_is_retried_then_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    result = run_process("pipelines.sweep", *FAULTY, f"hydra.run.dir={out}")
+    result = run_cli("pipelines.sweep", *FAULTY, f"hydra.run.dir={out}")  # needs no environment: in this process
     assert result.returncode == 0, result.stderr
     episodes = pd.read_parquet(out / "episodes.parquet")
-    assert sorted(episodes["episode"]) == [k for k in range(12) if k != 3]  # 5 failed once, then succeeded
+    assert sorted(episodes["episode"]) == [k for k in range(12) if k != 3]  # 5 may fail once, then succeeds
     failures = pd.read_csv(out / "failures.csv")
     assert failures["episode"].tolist() == [3]
     assert "injected fault: episode 3 always fails" in failures.loc[0, "failed"]
@@ -41,8 +41,7 @@ def test_a_worker_that_dies_is_replaced_and_the_sweep_completes(tmp_path: Path) 
     episodes = pd.read_parquet(out / "episodes.parquet")
     assert sorted(episodes["episode"]) == [k for k in range(12) if k != 3]
     clean = tmp_path / "clean"
-    assert run_cli("pipelines.sweep", "planner=idm1", "episodes=12", "record=none", "progress=false",
-                   f"hydra.run.dir={clean}").returncode == 0
+    assert run_cli("pipelines.sweep", SMOKE, "planner=idm1", "episodes=12", f"hydra.run.dir={clean}").returncode == 0
     reference = pd.read_parquet(clean / "episodes.parquet").set_index("episode").drop(index=3)
     got = episodes.set_index("episode")
     pd.testing.assert_frame_equal(got[["route", "safe", "average_speed"]], reference[["route", "safe", "average_speed"]])

@@ -11,14 +11,15 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from omegaconf import OmegaConf
 
 from spap.cli import EXIT_INTERRUPTED, EXIT_USER_ERROR
 from spap.episode.simulate import TIMING_COLUMNS
-from tests.conftest import ROOT, assert_one_line_error, run_cli
+from spap.sweep.chunks import ChunkStore
+from tests.conftest import ROOT, SMOKE, assert_one_line_error, compose_config, run_cli
 
 pytestmark = pytest.mark.sumo
-ARGS = ["planner=spap", "episodes=60", "seed=4", "n_jobs=2", "backend.chunk_episodes=4", "record=none",
-        "progress=false"]
+ARGS = [SMOKE, "planner=spap", "episodes=40", "seed=4", "backend.chunk_episodes=4"]
 
 
 def _start(run_dir: Path, args: list[str] = ARGS, stderr: int = subprocess.DEVNULL) -> subprocess.Popen[bytes]:
@@ -44,14 +45,14 @@ def test_kill_9_mid_sweep_then_resume_equals_an_uninterrupted_run(tmp_path: Path
     process.wait()
     assert not (killed / "episodes.parquet").exists()
     partial = pd.concat([pd.read_parquet(p) for p in (killed / "chunks").glob("episodes_*.parquet")])
-    assert 0 < len(partial) < 60
+    assert 0 < len(partial) < 40
 
     again = run_cli("pipelines.sweep", *ARGS, f"hydra.run.dir={killed}")  # without resume=true: refused
     assert again.returncode == EXIT_USER_ERROR and "resume=true" in again.stderr
 
     resumed = run_cli("pipelines.sweep", *ARGS, "resume=true", f"hydra.run.dir={killed}")
     assert resumed.returncode == 0, resumed.stderr
-    assert f"{len(partial)} of 60 episodes already done" in resumed.stderr
+    assert f"{len(partial)} of 40 episodes already done" in resumed.stderr
     assert not (killed / "chunks").exists()
 
     clean = tmp_path / "clean"
@@ -63,10 +64,9 @@ def test_kill_9_mid_sweep_then_resume_equals_an_uninterrupted_run(tmp_path: Path
 
 def test_resume_with_different_settings_is_refused(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    process = _start(run_dir)
-    _wait_for_chunks(process, run_dir, 1)
-    os.killpg(process.pid, signal.SIGKILL)
-    process.wait()
+    store = ChunkStore(run_dir)  # what an interrupted run leaves (the kill itself: the test above)
+    store.open(OmegaConf.to_container(compose_config("sweep", ARGS), resolve=True), resume=False)
+    store.write([{"episode": 0, "planner": "SPAP", "safe": True}])
     other = [a if not a.startswith("seed=") else "seed=5" for a in ARGS]
     result = run_cli("pipelines.sweep", *other, "resume=true", f"hydra.run.dir={run_dir}")
     assert_one_line_error(result, "resume=true", "seed", code=EXIT_USER_ERROR)

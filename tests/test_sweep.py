@@ -11,7 +11,7 @@ import pytest
 from spap.sweep.pipeline import run
 from spap.episode.simulate import TIMING_COLUMNS
 from spap.sweep.runner import run_sweep
-from tests.conftest import run_process, typed
+from tests.conftest import SMOKE, run_process, typed
 
 pytestmark = pytest.mark.sumo
 TIMING = list(TIMING_COLUMNS)
@@ -20,7 +20,7 @@ EPISODE_COLUMNS = ["episode", "planner", "route", "q_a", "p1", "p2", "p3", "safe
 
 
 def _sweep(*overrides: str) -> pd.DataFrame:
-    return run_sweep(typed(overrides=["progress=false", *overrides]))
+    return run_sweep(typed(overrides=[SMOKE, *overrides]))
 
 
 def test_results_identical_for_one_and_two_workers_and_any_chunking() -> None:

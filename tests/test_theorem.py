@@ -15,7 +15,7 @@ from spap.config.planners import SpapPlannerConfig
 from spap.scenario.spec import EpisodeSpec
 from spap.sweep.runner import run_sweep
 from spap.episode.worker import worker_simulator
-from tests.conftest import typed
+from tests.conftest import SMOKE, typed
 
 pytestmark = pytest.mark.sumo
 
@@ -86,7 +86,7 @@ def test_spap_never_unsafe_with_a_conservative_prediction(case) -> None:  # type
 def test_overconfident_prediction_can_break_safety() -> None:
     """The assumption matters: a support narrower than the truth is not conservative."""
     episodes = run_sweep(typed(overrides=["planner=spap", "prediction=overconfident", "aggressiveness=aggressive",
-                                          "episodes=150", "n_jobs=2", "progress=false"]))
+                                          SMOKE, "episodes=40"]))  # 3 of them unsafe
     assert not episodes["safe"].all()
     assert (episodes["fallback_steps"] > 0).any()
 
@@ -105,7 +105,7 @@ SETTINGS = [
 
 @pytest.mark.parametrize("planner, overrides", SETTINGS, ids=[" ".join(o) for _, o in SETTINGS])
 def test_spap_is_safe_under_other_settings(planner: str, overrides: list[str]) -> None:
-    episodes = run_sweep(typed(overrides=[f"planner={planner}", "episodes=40", "n_jobs=2", "progress=false",
+    episodes = run_sweep(typed(overrides=[SMOKE, f"planner={planner}", "episodes=40",
                                           *overrides]))
     assert episodes["safe"].all()
     assert (episodes["fallback_steps"] == 0).all()

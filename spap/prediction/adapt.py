@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spap.scenario.lanes import EGO_LANE, RAMP_LANE
+from spap.scenario.lanes import EGO_LANE, MIDDLE_LANE, RAMP_LANE, S_START_LANE
 from spap.prediction.model import N_ROUTES, Prediction
 from spap.scenario.state import State
 
@@ -74,7 +74,7 @@ class PredictionTracker:
     def update(self, state: State) -> AdaptedPrediction:
         """Adapt to ``state`` (the next state of the same episode)."""
         x_prev, x_prev2 = self._previous_d
-        if self._previous_lane is not None and state.s_lane > self._previous_lane and self._previous_lane == 0:
+        if self._previous_lane is not None and state.s_lane > self._previous_lane and self._previous_lane == S_START_LANE:
             self._first_change = (x_prev2, x_prev)
         adapted = self._adapt(state, x_prev)
         self._previous_d = [state.s_d, x_prev]
@@ -88,12 +88,12 @@ class PredictionTracker:
         likelihood = np.ones(N_ROUTES)
         entry = (np.nan, np.nan)
         lane = state.s_lane
-        if lane == 0:
+        if lane == S_START_LANE:
             first_low = max(lc0 + gap.low_m, x_prev)
             if x_prev >= lc0 + gap.high_m:  # it should have changed by now
                 consistent[:] = False
             entry = (first_low + gap.low_m, lc0 + 2 * gap.high_m)
-        elif lane == 1:
+        elif lane == MIDDLE_LANE:
             low, high = self._first_change_interval()
             if low > high:
                 consistent[:] = False

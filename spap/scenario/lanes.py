@@ -1,4 +1,4 @@
-"""The one place where paper lane ids meet SUMO lane indices.
+"""Lanes and routes, and the one place where paper lane ids meet SUMO lane indices.
 
 The paper numbers lanes 0..3 from the **leftmost**: 0-2 are highway lanes and
 3 is the off-ramp. SUMO numbers the lanes of an edge from the **rightmost**
@@ -11,6 +11,9 @@ HIGHWAY_LANES = 3  # paper lanes 0, 1, 2
 RAMP_LANE = 3  # paper id of the off-ramp
 EGO_LANE = 2  # our reading: the ego drives in the rightmost highway lane (DESIGN 2)
 S_START_LANE = 0  # our reading: S starts in the leftmost lane
+MIDDLE_LANE = 1  # between S's start and the ego's lane: where route 1 ends
+ONE_CHANGE_ROUTE = 1  # route 1: one lane change (paper Sec. II)
+RAMP_ROUTE = 3  # route 3: two lane changes, then the off-ramp
 RAMP_EDGE = "ramp"
 
 

@@ -11,7 +11,7 @@ SUMO does on its own at the diverge point.
 from __future__ import annotations
 
 from spap.config.schema import ScenarioConfig
-from spap.scenario.lanes import S_START_LANE
+from spap.scenario.lanes import HIGHWAY_LANES, ONE_CHANGE_ROUTE, S_START_LANE
 from spap.scenario.spec import EpisodeSpec
 from spap.scenario.state import State
 
@@ -26,7 +26,7 @@ def lane_changes_of_route(route: int) -> int:
     """Number of lane changes on the highway: 1 on route 1, 2 on routes 2 and 3."""
     if route not in (1, 2, 3):
         raise ValueError(f"route must be 1, 2 or 3, got {route}")
-    return 1 if route == 1 else 2
+    return 1 if route == ONE_CHANGE_ROUTE else 2
 
 
 class SurroundingDriver:
@@ -46,7 +46,7 @@ class SurroundingDriver:
         """(acceleration [m/s^2], lane to change to or None) for this step."""
         accel = s_accel_mps2(state.s_v, self._scenario)
         wanted = self.target_lane(state.s_d)
-        if state.s_lane < wanted <= 2:
+        if state.s_lane < wanted < HIGHWAY_LANES:
             return accel, state.s_lane + 1
         return accel, None
 
@@ -57,4 +57,4 @@ def indicating_right(spec: EpisodeSpec, s_d_m: float, s_lane: int) -> bool:
     Our choice: the indicator says "right" but not how many lanes, so it does
     not reveal the route (only IDM2 reads it).
     """
-    return s_d_m >= spec.lc0_m and s_lane <= 2
+    return s_d_m >= spec.lc0_m and s_lane < HIGHWAY_LANES

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from spap.scenario.lanes import EGO_LANE, RAMP_LANE, S_START_LANE
+from spap.scenario.lanes import EGO_LANE, RAMP_LANE, RAMP_ROUTE, S_START_LANE
 from spap.scenario.spec import EpisodeSpec
 from spap.sim.base import Simulator
 from spap.sim.dynamics import ballistic_step
@@ -27,7 +27,7 @@ class KinematicSimulator(Simulator):
         self._s = list(ballistic_step(*self._s, s_accel_mps2, dt))
         if s_lane_cmd is not None:
             self._s_lane = s_lane_cmd
-        if self._route == 3 and self._s_lane == 2 and self._s[0] >= self._diverge_m:
+        if self._route == RAMP_ROUTE and self._s_lane == EGO_LANE and self._s[0] >= self._diverge_m:
             self._s_lane = RAMP_LANE
 
     def _read(self) -> tuple[float, float, int, float, float, int, bool]:

@@ -148,7 +148,7 @@ def record_episodes(config: SweepConfig, ids: list[int], directory: Path, expect
     size = config.backend.chunk_episodes
     jobs = [replace(job, episodes=tuple(ids[i:i + size])) for i in range(0, len(ids), size)]
     parallel = Parallel(n_jobs=min(config.n_jobs, len(jobs)), backend="loky")
-    rows = {row["episode"]: row for chunk in parallel(delayed(run_chunk)(j, directory) for j in jobs) for row in chunk}
-    for expected in expected.set_index("episode", drop=False).loc[ids].to_dict("records"):
-        check_reproduced(expected, rows[expected["episode"]])
+    replayed = {row["episode"]: row for chunk in parallel(delayed(run_chunk)(j, directory) for j in jobs) for row in chunk}
+    for row in expected.set_index("episode", drop=False).loc[ids].to_dict("records"):
+        check_reproduced(row, replayed[row["episode"]])
     return [recording_path(directory, config.planner.name, k) for k in ids]
