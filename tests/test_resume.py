@@ -26,7 +26,14 @@ def _start(run_dir: Path, args: list[str] = ARGS, stderr: int = subprocess.DEVNU
     """The sweep in a process group of its own (so that a signal reaches it and its loky workers)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *args, f"hydra.run.dir={run_dir}"], cwd=ROOT,
-                            env=env, stdout=subprocess.DEVNULL, stderr=stderr, start_new_session=True)
+                            env=env, stdout=subprocess.DEVNULL, stderr=stderr, start_new_session=True,
+                            preexec_fn=_as_from_a_terminal)
+
+
+def _as_from_a_terminal() -> None:
+    """Ctrl-C's default action, as a shell gives it to a foreground command: a test run in the background
+    (nohup, ``&``) passes SIGINT on ignored, and Python would then never raise KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _wait_for_chunks(process: subprocess.Popen[bytes], run_dir: Path, count: int) -> None:

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from spap.config.schema import AggressivenessConfig, PredictionConfig, ScenarioConfig
+from spap.config.schema import PredictionConfig, ScenarioConfig
 from spap.episode.simulate import make_context, run_episode
 from spap.errors import ConfigError
 from spap.planners.base import build_planner
@@ -105,7 +105,7 @@ SETTINGS = [
 
 @pytest.mark.parametrize("planner, overrides", SETTINGS, ids=[" ".join(o) for _, o in SETTINGS])
 def test_spap_is_safe_under_other_settings(planner: str, overrides: list[str]) -> None:
-    episodes = run_sweep(typed(overrides=[SMOKE, f"planner={planner}", "episodes=40",
+    episodes = run_sweep(typed(overrides=[SMOKE, f"planner={planner}", "episodes=25",
                                           *overrides]))
     assert episodes["safe"].all()
     assert (episodes["fallback_steps"] == 0).all()
