@@ -10,6 +10,7 @@ the run directory, holds every message; the console shows them without decoratio
 from __future__ import annotations
 
 import re
+import signal
 import sys
 from contextlib import contextmanager
 from functools import partial
@@ -21,10 +22,11 @@ from omegaconf import DictConfig
 from spap.config.paths import CONF_DIR, group_options
 from spap.config.typed import to_schema
 from spap.errors import SimulationError, UserError
+from spap.sweep.lock import RunLock
 
 EXIT_USER_ERROR = 2
 EXIT_RUN_FAILED = 1  # the run could not finish for a reason not in the input (e.g. worker processes kept dying)
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
+EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, what a shell reports for Ctrl-C (128 + SIGTERM = 143 for SIGTERM)
 MULTIRUN_FLAGS = ("--multirun", "-m")
 _HYDRA_FLAGS_THAT_SKIP_CHECK = {"--help", "-h", "--hydra-help", "--info", "-i", "--cfg", "-c", "--version",
                                 "--shell-completion", "-sc", "--resolve", "-p", "--package",
@@ -85,7 +87,7 @@ def fail(message: str) -> None:
 @contextmanager
 def user_errors(overrides: list[str] | None = None) -> Iterator[None]:
     """Turn UserError (and config validation errors) inside a run into ``fail``; a SimulationError into one
-    line and exit 1; Ctrl-C into exit 130 (the run has said how to resume in both cases)."""
+    line and exit 1; Ctrl-C into exit 130 and SIGTERM into 143 (the run has said how to resume)."""
     from omegaconf.errors import OmegaConfBaseException
 
     try:
@@ -95,10 +97,22 @@ def user_errors(overrides: list[str] | None = None) -> Iterator[None]:
     except SimulationError as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(EXIT_RUN_FAILED)
-    except KeyboardInterrupt:
-        sys.exit(EXIT_INTERRUPTED)
+    except KeyboardInterrupt as exc:
+        sys.exit(128 + getattr(exc, "signum", signal.SIGINT))
     except OmegaConfBaseException as exc:
         fail(describe_error(exc, overrides or []))
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (a batch scheduler's stop, ``kill PID``), handled as Ctrl-C: finished chunks kept, resume told."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"signal {signum}")
+        self.signum = signum
+
+
+def _terminate(signum: int, _frame: object) -> None:
+    raise Terminated(signum)
 
 
 def job_overrides(argv: list[str]) -> list[list[str]]:
@@ -158,6 +172,13 @@ def hydra_command(config_name: str, validate: Callable[[DictConfig], Any],
     if rewrite is not None:
         sys.argv = [sys.argv[0], *map(rewrite, sys.argv[1:])]
     precheck(config_name, sys.argv[1:], validate=validate)
+    run_dir = _override_value(sys.argv[1:], "hydra.run.dir")
+    if run_dir and not any(arg in MULTIRUN_FLAGS for arg in sys.argv[1:]):
+        try:  # before Hydra writes its files there
+            RunLock.check_free(Path(run_dir))
+        except UserError as exc:
+            fail(str(exc))
+    signal.signal(signal.SIGTERM, _terminate)
 
     @hydra_main(config_path=str(CONF_DIR), config_name=config_name, version_base="1.3")
     def _main(cfg: DictConfig) -> None:

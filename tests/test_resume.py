@@ -1,4 +1,6 @@
-"""A killed sweep resumes to exactly the uninterrupted result; resuming with other settings is refused."""
+"""Interrupted runs: a killed sweep resumes to exactly the uninterrupted result; resuming with other settings is
+refused; Ctrl-C and SIGTERM stop cleanly and say how to resume; damaged or foreign chunks are set aside and run
+again; a live run's directory is refused to a second run, a killed run's lock is not."""
 
 from __future__ import annotations
 
@@ -16,10 +18,12 @@ from omegaconf import OmegaConf
 from spap.cli import EXIT_INTERRUPTED, EXIT_USER_ERROR
 from spap.episode.simulate import TIMING_COLUMNS
 from spap.sweep.chunks import ChunkStore
+from spap.sweep.chunks import SET_ASIDE_DIR
 from tests.conftest import ROOT, SMOKE, assert_one_line_error, compose_config, run_cli
 
 pytestmark = pytest.mark.sumo
 ARGS = [SMOKE, "planner=spap", "episodes=40", "seed=4", "backend.chunk_episodes=4"]
+LONG = [a if not a.startswith("episodes=") else "episodes=2000" for a in ARGS]  # still running when signalled
 
 
 def _start(run_dir: Path, args: list[str] = ARGS, stderr: int = subprocess.DEVNULL) -> subprocess.Popen[bytes]:
@@ -82,8 +86,7 @@ def test_resume_with_different_settings_is_refused(tmp_path: Path) -> None:
 
 def test_ctrl_c_stops_cleanly_and_says_how_to_resume(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    long = [a if not a.startswith("episodes=") else "episodes=2000" for a in ARGS]  # still running when signalled
-    process = _start(run_dir, long, stderr=subprocess.PIPE)
+    process = _start(run_dir, LONG, stderr=subprocess.PIPE)
     _wait_for_chunks(process, run_dir, 1)
     os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C sends to the terminal's process group
     _, stderr = process.communicate(timeout=60)
@@ -93,3 +96,72 @@ def test_ctrl_c_stops_cleanly_and_says_how_to_resume(tmp_path: Path) -> None:
     assert "Traceback" not in text
     assert not (run_dir / "episodes.parquet").exists() and list((run_dir / "chunks").glob("episodes_*.parquet"))
     assert "interrupted:" in (run_dir / "sweep.log").read_text()
+
+
+@pytest.mark.parametrize("to_group", [False, True], ids=["to the sweep", "to its process group"])
+def test_sigterm_stops_like_ctrl_c(tmp_path: Path, to_group: bool) -> None:
+    """What a batch scheduler sends (to the job's processes) or ``kill PID`` (to one)."""
+    run_dir = tmp_path / "run"
+    process = _start(run_dir, LONG, stderr=subprocess.PIPE)
+    _wait_for_chunks(process, run_dir, 1)
+    (os.killpg if to_group else os.kill)(process.pid, signal.SIGTERM)
+    _, stderr = process.communicate(timeout=60)
+    text = stderr.decode()
+    assert process.returncode == 128 + signal.SIGTERM, text
+    assert "interrupted:" in text and "resume=true" in text and "Traceback" not in text
+    assert not (run_dir / "episodes.parquet").exists() and list((run_dir / "chunks").glob("episodes_*.parquet"))
+
+
+def _resolved(args: list[str]) -> dict:
+    return OmegaConf.to_container(compose_config("sweep", args), resolve=True)
+
+
+def test_damaged_and_foreign_chunks_are_set_aside_and_their_episodes_run_again(tmp_path: Path) -> None:
+    args = [SMOKE, "planner=spap", "episodes=16", "seed=6", "backend.chunk_episodes=4"]
+    clean = tmp_path / "clean"
+    assert run_cli("pipelines.sweep", *args, f"hydra.run.dir={clean}").returncode == 0
+    rows = pd.read_parquet(clean / "episodes.parquet").to_dict("records")
+    run_dir = tmp_path / "run"  # what an interrupted run of ``args`` leaves: four finished chunks ...
+    store = ChunkStore(run_dir)
+    store.open(_resolved(args), resume=False)
+    for first in (0, 4, 8, 12):
+        store.write(rows[first:first + 4])
+    chunks = run_dir / "chunks"
+    name = "episodes_{:07d}_{:07d}.parquet".format
+    truncated = chunks / name(4, 7)  # ... then damaged: a chunk cut short,
+    truncated.write_bytes(truncated.read_bytes()[:100])
+    other = ChunkStore(tmp_path / "other")  # one from a run with another seed,
+    other.open(_resolved([*args, "seed=7"]), resume=False)
+    other.write(rows[8:12])
+    (other.directory / name(8, 11)).replace(chunks / name(8, 11))
+    (chunks / name(0, 3)).replace(chunks / name(12, 15))  # and one whose episodes are not those its name says
+    result = run_cli("pipelines.sweep", *args, "resume=true", f"hydra.run.dir={run_dir}")
+    assert result.returncode == 0, result.stderr
+    for file, reason in [(name(4, 7), "cannot be read"), (name(8, 11), "another config"),
+                         (name(12, 15), "not those its name says")]:
+        assert f"set aside chunk {file}: it" in result.stderr and reason in result.stderr, (file, result.stderr)
+        assert (run_dir / SET_ASIDE_DIR / file).is_file()
+    assert "resuming: 0 of 16 episodes already done" not in result.stderr  # nothing was merged from them
+    a = pd.read_parquet(run_dir / "episodes.parquet").drop(columns=list(TIMING_COLUMNS))
+    b = pd.read_parquet(clean / "episodes.parquet").drop(columns=list(TIMING_COLUMNS))
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def test_a_live_runs_directory_is_refused_and_a_killed_runs_lock_is_not(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    process = _start(run_dir)
+    _wait_for_chunks(process, run_dir, 1)
+    os.killpg(process.pid, signal.SIGSTOP)  # alive (it holds the lock) but frozen, so it cannot finish meanwhile
+    try:
+        for module, args in [("pipelines.sweep", ARGS), ("pipelines.sweep", [*ARGS, "resume=true"]),
+                             ("pipelines.table1", [SMOKE])]:
+            assert_one_line_error(run_cli(module, *args, f"hydra.run.dir={run_dir}"), "is writing there now",
+                                  f"a sweep (pid {process.pid}")
+        assert not (run_dir / "episodes.parquet").exists() and not (run_dir / "table1.csv").exists()
+    finally:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+    assert (run_dir / ".spap.lock").is_file()  # left behind by the killed run ...
+    resumed = run_cli("pipelines.sweep", *ARGS, "resume=true", f"hydra.run.dir={run_dir}")
+    assert resumed.returncode == 0, resumed.stderr  # ... but the kernel dropped its lock
+    assert len(pd.read_parquet(run_dir / "episodes.parquet")) == 40 and not (run_dir / ".spap.lock").exists()

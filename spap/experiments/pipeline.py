@@ -17,6 +17,7 @@ from spap.experiments import figure_p1, table1, table2
 from spap.experiments.claims import report
 from spap.experiments.rows import ROWS_DIR, run_rows, validate_rows
 from spap.sweep.manifest import build_manifest, run_start
+from spap.sweep.lock import RunLock
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, write_json
 
 log = logging.getLogger(__name__)
@@ -36,10 +37,13 @@ def validator(name: str) -> Callable[[DictConfig], Any]:
 def run(name: str, cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None,
         simulator: str = "sumo") -> Path:
     """Simulate every row of experiment ``name``; write episodes.parquet, manifest.json, its tables, claims.md."""
-    module = EXPERIMENTS[name]
     validator(name)(cfg)
-    run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
+    with RunLock(Path(run_dir), name):
+        return _run(name, cfg, Path(run_dir), overrides, simulator)
+
+
+def _run(name: str, cfg: DictConfig, run_dir: Path, overrides: list[str] | None, simulator: str) -> Path:
+    module = EXPERIMENTS[name]
     start = run_start()
     rows = module.rows(cfg)
     shown = " ".join(o for o in overrides or [] if not o.startswith("resume="))

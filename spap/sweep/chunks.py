@@ -2,24 +2,37 @@
 
 Each finished chunk goes to ``DIR/chunks/episodes_<first>_<last>.parquet`` atomically
 (temp name, then rename): a killed run leaves only complete chunks. ``DIR/chunks/config.json``
-holds what defines the episodes' results; resuming with anything else there is refused.
+holds what defines the episodes' results; resuming with anything else there is refused. Each
+chunk also carries a fingerprint of that config in its parquet metadata; on resume, a chunk that
+cannot be read, carries another fingerprint, or holds episodes it should not (outside the run,
+not those its name says, or already in another chunk) is reported, moved to ``DIR/set_aside/``
+and its episodes run again, so nothing that does not belong to the run is ever merged.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import logging
+import os
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from spap.config.diff import differences
 from spap.errors import UserError
-from spap.sweep.outputs import atomic_write_parquet, atomic_write_text
+from spap.sweep.outputs import atomic_write_text
 
 # Keys that do not change any episode's result: they may differ on resume.
 RESUME_FREE_KEYS = ("n_jobs", "progress", "record", "record_cap", "resume")
 BACKEND_RESUME_FREE_KEYS = ("chunk_episodes", "connect_timeout_s")
+FINGERPRINT_KEY = b"spap.results_defining_sha256"  # parquet metadata of each chunk
+SET_ASIDE_DIR = "set_aside"  # chunks that a resume found damaged or foreign, kept for inspection
+
+log = logging.getLogger(__name__)
 
 
 def results_defining(config: dict[str, Any]) -> dict[str, Any]:
@@ -34,6 +47,7 @@ class ChunkStore:
 
     def __init__(self, run_dir: Path) -> None:
         self.directory = Path(run_dir) / "chunks"
+        self.fingerprint = b""  # of the run's results-defining config, set by ``open``
 
     def files(self) -> list[Path]:
         return sorted(self.directory.glob("episodes_*.parquet"))
@@ -42,6 +56,8 @@ class ChunkStore:
         """Start or resume: the episode ids already done (empty for a new run)."""
         saved = self.directory / "config.json"
         defining = results_defining(config)
+        canonical = json.dumps(defining, sort_keys=True, default=str)
+        self.fingerprint = hashlib.sha256(canonical.encode()).hexdigest().encode()
         if not resume:
             if self.files():
                 raise UserError(f"hydra.run.dir={str(self.directory.parent)!r} is not allowed: it holds the partial "
@@ -54,22 +70,58 @@ class ChunkStore:
             raise UserError(f"resume=true is not allowed: {self.directory.parent} holds no interrupted sweep "
                             "(no chunks/config.json)")
         previous = json.loads(saved.read_text())
-        current = json.loads(json.dumps(defining, sort_keys=True, default=str))
+        current = json.loads(canonical)
         if previous != current:
             differing = [key for key, _, _ in differences(previous, current)]
             raise UserError(f"resume=true is not allowed: the config differs from the interrupted run's in "
                             f"{', '.join(differing)}; resume with the same settings")
         done: set[int] = set()
         for path in self.files():
-            done.update(pd.read_parquet(path, columns=["episode"])["episode"].tolist())
+            episodes, problem = self._check(path, int(config["episodes"]), done)
+            if problem:
+                self._set_aside(path, problem)
+            else:
+                done.update(episodes)
         return done
 
+    def _check(self, path: Path, n_episodes: int, done: set[int]) -> tuple[list[int], str]:
+        """(the chunk's episode ids, "") if it belongs to this run, else ([], what is wrong with it)."""
+        try:
+            table = pq.read_table(path)
+        except (OSError, pa.ArrowException) as exc:
+            return [], f"it cannot be read ({str(exc).splitlines()[0]})"
+        fingerprint = (table.schema.metadata or {}).get(FINGERPRINT_KEY)
+        if fingerprint != self.fingerprint:
+            return [], "it was written by a run with another config" if fingerprint else "it carries no run fingerprint"
+        if "episode" not in table.column_names:
+            return [], "it has no episode column"
+        episodes = table.column("episode").to_pylist()
+        first, last = (int(part) for part in path.stem.split("_")[1:3])
+        if not episodes or min(episodes) != first or max(episodes) != last or len(set(episodes)) != len(episodes):
+            return [], f"its episodes are not those its name says ({first}..{last}, each once)"
+        if last >= n_episodes:
+            return [], f"it holds episodes beyond this run's {n_episodes}"
+        if done & set(episodes):
+            return [], f"episodes {sorted(done & set(episodes))[:5]} are in another chunk too"
+        return episodes, ""
+
+    def _set_aside(self, path: Path, problem: str) -> None:
+        target = self.directory.parent / SET_ASIDE_DIR
+        target.mkdir(exist_ok=True)
+        os.replace(path, target / path.name)
+        log.warning("set aside chunk %s: %s; its episodes run again (the file is in %s)", path.name, problem, target)
+
     def write(self, rows: list[dict[str, Any]]) -> None:
-        """One finished chunk's rows, atomically (its failed episodes are not stored: a resume runs them again)."""
+        """One finished chunk's rows, atomically, with the run's fingerprint (its failed episodes are not stored:
+        a resume runs them again)."""
         if rows:
             episodes = sorted(row["episode"] for row in rows)
-            atomic_write_parquet(self.directory / f"episodes_{episodes[0]:07d}_{episodes[-1]:07d}.parquet",
-                                 pd.DataFrame(rows))
+            table = pa.Table.from_pandas(pd.DataFrame(rows), preserve_index=False)
+            table = table.replace_schema_metadata({**(table.schema.metadata or {}), FINGERPRINT_KEY: self.fingerprint})
+            path = self.directory / f"episodes_{episodes[0]:07d}_{episodes[-1]:07d}.parquet"
+            tmp = path.with_name(f".{path.name}.tmp")
+            pq.write_table(table, tmp)
+            os.replace(tmp, path)
 
     def read_all(self) -> pd.DataFrame:
         """Every chunk's rows, sorted by episode."""

@@ -13,6 +13,7 @@ from spap.config.typed import to_schema
 from spap.errors import SimulationError
 from spap.planners.base import build_planner
 from spap.sweep.chunks import ChunkStore
+from spap.sweep.lock import RunLock
 from spap.sweep.manifest import build_manifest, run_start
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, format_summary, summarise, write_json
 from spap.sweep.runner import episodes_to_record, record_episodes, run_sweep
@@ -35,8 +36,12 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
     (default: this sweep with resume=true); the KeyboardInterrupt or SimulationError is then raised again.
     """
     config = validate(cfg)
-    run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
+    with RunLock(Path(run_dir), "sweep"):
+        return _run(cfg, config, Path(run_dir), overrides, simulator, resume_command)
+
+
+def _run(cfg: DictConfig, config: SweepConfig, run_dir: Path, overrides: list[str] | None, simulator: str,
+         resume_command: str | None) -> Path:
     start = run_start()
     resolved = OmegaConf.to_container(cfg, resolve=True)
     store = ChunkStore(run_dir)
