@@ -17,6 +17,8 @@ n_samples_values: [10, 25, 50, 100, 200]   # [-] paper Table II: N_s for the tim
 speedup_planner: spap   # planner of the n_jobs = 1 vs 2 comparison
 speedup_episodes: 400   # [episodes] ours: long enough that worker start-up is a small part
 speedup_repeats: 3      # [-] ours: alternated timings of n_jobs = 1 and 2; the speed-up is the ratio of medians
+memory_planner: idm1    # planner of the memory-at-scale sweeps: a cheap one, memory is the point
+memory_episodes: [10000, 100000]   # [episodes] ours: sweep sizes whose peak memory is compared (DESIGN 7: flat)
 episodes: 1             # unused by the bench (each measurement sets its own count)
 seed: 0                 # root seed of the timed episodes
 n_jobs: 2               # unused by the bench (the speed-up runs 1 and 2)

@@ -23,6 +23,7 @@ from spap.config.paths import CONF_DIR, group_options
 from spap.config.typed import to_schema
 from spap.errors import SimulationError, UserError
 from spap.sweep.lock import RunLock
+from spap.sweep.outputs import unwritable_reason
 
 EXIT_USER_ERROR = 2
 EXIT_RUN_FAILED = 1  # the run could not finish for a reason not in the input (e.g. worker processes kept dying)
@@ -173,8 +174,11 @@ def hydra_command(config_name: str, validate: Callable[[DictConfig], Any],
         sys.argv = [sys.argv[0], *map(rewrite, sys.argv[1:])]
     precheck(config_name, sys.argv[1:], validate=validate)
     run_dir = _override_value(sys.argv[1:], "hydra.run.dir")
-    if run_dir and not any(arg in MULTIRUN_FLAGS for arg in sys.argv[1:]):
-        try:  # before Hydra writes its files there
+    if run_dir and not any(arg in MULTIRUN_FLAGS for arg in sys.argv[1:]):  # before Hydra writes its files there
+        problem = unwritable_reason(Path(run_dir))
+        if problem:
+            fail(f"hydra.run.dir={run_dir!r} is not allowed: {problem}")
+        try:
             RunLock.check_free(Path(run_dir))
         except UserError as exc:
             fail(str(exc))

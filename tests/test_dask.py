@@ -1,4 +1,5 @@
-"""backend=dask gives the loky results, on a LocalCluster and on a separately started scheduler + workers."""
+"""backend=dask gives the loky results, on a LocalCluster and on a separately started scheduler + workers, also
+when a worker is killed mid-sweep; with every worker gone the sweep stops and keeps its chunks."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -15,7 +18,8 @@ import pytest
 
 from spap.episode.simulate import TIMING_COLUMNS
 from spap.sweep.runner import run_sweep
-from tests.conftest import SMOKE, assert_one_line_error, run_cli, typed
+from spap.cli import EXIT_RUN_FAILED
+from tests.conftest import ROOT, SMOKE, assert_one_line_error, run_cli, typed
 
 pytestmark = pytest.mark.sumo
 BASE = [SMOKE, "planner=spap", "episodes=16", "seed=2", "backend.chunk_episodes=3"]
@@ -40,16 +44,39 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
-def test_dask_on_a_separately_started_cluster_equals_loky(loky_result: pd.DataFrame) -> None:
+@dataclass
+class Cluster:
+    """A scheduler and worker processes started by the dask CLI on 127.0.0.1, each in its own process group."""
+
+    address: str
+    scheduler: subprocess.Popen[bytes]
+    workers: list[subprocess.Popen[bytes]]
+
+    def kill_worker(self, index: int) -> None:
+        """SIGKILL a worker's nanny and worker process: the machine it ran on is gone."""
+        os.killpg(self.workers[index].pid, signal.SIGKILL)
+        self.workers[index].wait(timeout=30)
+
+    def stop(self) -> None:
+        for process in [*self.workers, self.scheduler]:
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGTERM)
+                process.wait(timeout=30)
+
+
+@pytest.fixture
+def cluster() -> Iterator[Cluster]:
+    """``dask scheduler`` and two separate ``dask worker --nthreads 1`` on a free port; stopped afterwards."""
     dask = str(Path(sys.executable).with_name("dask"))
-    address = f"tcp://127.0.0.1:{_free_port()}"
-    port = address.rsplit(":", 1)[1]
-    started = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", port, "--no-dashboard"],
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)]
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "start_new_session": True}
+    started = Cluster(address, subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                                                 "--no-dashboard"], **quiet), [])
     try:
-        started.append(subprocess.Popen([dask, "worker", address, "--nworkers", "2", "--nthreads", "1",
-                                         "--no-dashboard", "--host", "127.0.0.1"],
-                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True))
+        for _ in range(2):
+            started.workers.append(subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--no-dashboard",
+                                                     "--host", "127.0.0.1"], **quiet))
         from dask.distributed import Client
 
         deadline = time.monotonic() + 60
@@ -57,12 +84,59 @@ def test_dask_on_a_separately_started_cluster_equals_loky(loky_result: pd.DataFr
             while len(client.scheduler_info()["workers"]) < 2:
                 assert time.monotonic() < deadline, "dask workers did not start"
                 time.sleep(0.2)
-        result = _frame("backend=dask", f"backend.address={address}")
-        pd.testing.assert_frame_equal(result, loky_result, check_exact=True)
+        yield started
     finally:
-        for process in reversed(started):
-            os.killpg(process.pid, signal.SIGTERM)
-            process.wait(timeout=30)
+        started.stop()
+
+
+def test_dask_on_a_separately_started_cluster_equals_loky(loky_result: pd.DataFrame, cluster: Cluster) -> None:
+    pd.testing.assert_frame_equal(_frame("backend=dask", f"backend.address={cluster.address}"), loky_result,
+                                  check_exact=True)
+
+
+LOSS = [SMOKE, "planner=spap", "episodes=30", "seed=2", "backend.chunk_episodes=3"]
+
+
+def _start_sweep(run_dir: Path, *args: str) -> subprocess.Popen[bytes]:
+    return subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *args, f"hydra.run.dir={run_dir}"], cwd=ROOT,
+                            env={**os.environ, "PYTHONPATH": str(ROOT)}, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, start_new_session=True)
+
+
+def _wait_for_chunks(process: subprocess.Popen[bytes], run_dir: Path, count: int) -> None:
+    deadline = time.monotonic() + 120
+    while len(list((run_dir / "chunks").glob("episodes_*.parquet"))) < count:
+        assert process.poll() is None, "the sweep ended before its workers could be killed"
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+
+
+def test_a_worker_killed_mid_sweep_changes_no_result(cluster: Cluster, tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    process = _start_sweep(run_dir, *LOSS, "backend=dask", f"backend.address={cluster.address}")
+    _wait_for_chunks(process, run_dir, 2)
+    cluster.kill_worker(0)
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0, stderr.decode()[-3000:]
+    expected = run_sweep(typed(overrides=LOSS)).drop(columns=list(TIMING_COLUMNS))  # loky, in this process
+    got = pd.read_parquet(run_dir / "episodes.parquet").drop(columns=list(TIMING_COLUMNS))
+    pd.testing.assert_frame_equal(got, expected, check_exact=True)
+
+
+def test_with_every_worker_gone_the_sweep_stops_and_keeps_its_chunks(cluster: Cluster, tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    process = _start_sweep(run_dir, *LOSS, "backend=dask", f"backend.address={cluster.address}",
+                           "backend.no_worker_timeout_s=3")
+    _wait_for_chunks(process, run_dir, 1)
+    cluster.kill_worker(0)
+    cluster.kill_worker(1)
+    _, stderr = process.communicate(timeout=120)
+    text = stderr.decode()
+    errors = [line for line in text.splitlines() if line.startswith("error: ")]
+    assert process.returncode == EXIT_RUN_FAILED and len(errors) == 1, text[-3000:]
+    assert "no dask worker" in errors[0] and "backend.no_worker_timeout_s" in errors[0]
+    assert "resume=true" in text and "Traceback" not in text
+    assert list((run_dir / "chunks").glob("episodes_*.parquet")) and not (run_dir / "episodes.parquet").exists()
 
 
 @pytest.mark.parametrize("args, message", [

@@ -178,7 +178,7 @@ def test_bad_input_is_one_clear_line(module: str, args: list[str], names: str, a
 def test_bench_writes_the_contract_keys(tmp_path: Path) -> None:
     out = tmp_path / "bench"
     _ok("pipelines.bench", SMOKE, "planners=[idm1,spap]", "decision_episodes=2", "rounds=2", "speedup_episodes=4",
-        "n_samples_values=[10,20]", "speedup_repeats=1", f"hydra.run.dir={out}")
+        "n_samples_values=[10,20]", "speedup_repeats=1", "memory_episodes=[20,60]", f"hydra.run.dir={out}")
     bench = json.loads((out / "bench.json").read_text())
     assert bench["n_samples"] == 50 and bench["cpu"]
     assert set(bench["planners"]) == {"IDM1", "SPAP"}
@@ -190,6 +190,11 @@ def test_bench_writes_the_contract_keys(tmp_path: Path) -> None:
     assert speedup["n_jobs_1_all_s"] == [speedup["n_jobs_1_s"]] and speedup["n_jobs_2_all_s"] == [speedup["n_jobs_2_s"]]
     assert speedup["ratio"] == pytest.approx(speedup["n_jobs_1_s"] / speedup["n_jobs_2_s"])
     assert min(speedup["n_jobs_1_s"], speedup["n_jobs_2_s"]) > 0
+    small, large = bench["memory_at_scale"]  # each sweep in a fresh process: driver and workers measured apart
+    assert (small["episodes"], large["episodes"]) == (20, 60) and small["workers"] >= 2
+    assert 50 < small["driver_peak_mib"] < 4096 and 50 < small["worker_peak_mib"] < 4096
+    assert bench["memory_largest_over_smallest"] == pytest.approx(large["driver_peak_mib"] / small["driver_peak_mib"])
+    assert "memory_largest_over_smallest" in bench["targets_met"]
 
 
 def test_a_manifest_records_the_code_a_run_started_with(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

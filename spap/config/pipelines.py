@@ -147,6 +147,8 @@ class BenchConfig(ExperimentConfig):
     speedup_planner: str = "spap"
     speedup_episodes: int = 400  # [episodes] timed with n_jobs = 1 and with n_jobs = 2
     speedup_repeats: int = 3  # [-] alternated timings of each; the ratio of the medians
+    memory_planner: str = "idm1"  # planner of the memory-at-scale sweeps (a cheap one: memory is the point)
+    memory_episodes: List[int] = field(default_factory=lambda: [10000, 100000])  # [episodes] sweep sizes compared
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -157,6 +159,8 @@ class BenchConfig(ExperimentConfig):
         require(self.speedup_repeats >= 1, "speedup_repeats", self.speedup_repeats, ">= 1")
         require(len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
                  "n_samples_values", list(self.n_samples_values), "a non-empty list of integers >= 1")
+        require(len(self.memory_episodes) >= 1 and all(n >= 1 for n in self.memory_episodes), "memory_episodes",
+                list(self.memory_episodes), "a non-empty list of integers >= 1")
 
 
 @dataclass

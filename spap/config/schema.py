@@ -164,10 +164,12 @@ class BackendConfig:
     chunk_episodes: int = 25  # [episodes] per task; ours: amortises task overhead, keeps the bar moving
     address: Optional[str] = None  # dask only: tcp://HOST:PORT of a running scheduler; null = a LocalCluster
     connect_timeout_s: float = 10.0  # [s] dask only: how long to wait for the scheduler at ``address``
+    no_worker_timeout_s: float = 60.0  # [s] dask only: how long a sweep waits with no worker at all before it stops
 
     def __post_init__(self) -> None:
         require(self.chunk_episodes >= 1, "backend.chunk_episodes", self.chunk_episodes, ">= 1")
         require(self.connect_timeout_s > 0, "backend.connect_timeout_s", self.connect_timeout_s, "> 0")
+        require(self.no_worker_timeout_s > 0, "backend.no_worker_timeout_s", self.no_worker_timeout_s, "> 0")
         if self.address is not None:
             require(BackendKind(self.name) is BackendKind.dask, "backend.address", self.address,
                      "no address with backend=loky (use backend=dask)")

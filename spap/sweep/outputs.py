@@ -14,6 +14,18 @@ from spap.sweep.stats import mean_interval, wilson_interval
 SUMMARY_COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed"]
 
 
+def unwritable_reason(run_dir: Path) -> str | None:
+    """Why results could not be written under ``run_dir`` (its nearest existing folder), or None."""
+    existing = Path(run_dir).absolute()
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        return f"{existing} is a file, not a folder"
+    if not os.access(existing, os.W_OK | os.X_OK):
+        return f"{existing} cannot be written (read-only, or no permission)"
+    return None
+
+
 def atomic_write_text(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` so that a reader sees the old file or the whole new one."""
     tmp = path.with_name(f".{path.name}.tmp")

@@ -63,10 +63,15 @@ def _run(cfg: DictConfig, config: SweepConfig, run_dir: Path, overrides: list[st
         record_episodes(config, recorded, run_dir / "recordings", episodes, simulator)
     summary = summarise(episodes)
     summary["failed_episodes"] = len(failures)
-    atomic_write_parquet(run_dir / "episodes.parquet", episodes)
-    atomic_write_text(run_dir / "summary.csv", summary.to_csv(index=False))
-    if failures:
-        atomic_write_text(run_dir / "failures.csv", pd.DataFrame(failures).to_csv(index=False))
+    try:
+        atomic_write_parquet(run_dir / "episodes.parquet", episodes)
+        atomic_write_text(run_dir / "summary.csv", summary.to_csv(index=False))
+        if failures:
+            atomic_write_text(run_dir / "failures.csv", pd.DataFrame(failures).to_csv(index=False))
+    except OSError as exc:  # every episode is still in the chunks, which a resume reads back
+        raise SimulationError(f"cannot write the results in {run_dir}: {exc.strerror or exc}; every episode is "
+                              f"kept in {store.directory}: free space there, then run the same command with "
+                              "resume=true") from None
     store.remove()
     manifest = build_manifest("sweep", resolved, overrides or [], start, n_jobs=config.n_jobs, episodes=config.episodes,
                               simulator=simulator, recorded_episodes=recorded,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import sys
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import replace
@@ -52,7 +53,7 @@ def executor(config: SweepConfig) -> Iterator[RunJobs]:
         yield lambda jobs: iter(parallel(delayed(run_chunk)(job) for job in jobs)) if jobs else iter(())
         return
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import Client, LocalCluster
     except ImportError:
         raise UserError("backend=dask is not allowed: dask.distributed is not installed "
                         "(pip install -e '.[dask]')") from None
@@ -68,11 +69,51 @@ def executor(config: SweepConfig) -> Iterator[RunJobs]:
             raise UserError(f"backend.address={config.backend.address!r} is not allowed: no dask scheduler "
                             f"answers there ({exc})") from None
     try:
-        yield lambda jobs: (future.result() for future in as_completed(client.map(run_chunk, jobs, pure=False)))
+        where = config.backend.address or "the local cluster"
+        yield lambda jobs: _dask_results(client, jobs, config.backend.no_worker_timeout_s, where)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+DASK_POLL_S = 1.0  # [s] how often a dask sweep looks for finished chunks and for live workers
+
+
+def _dask_results(client: Any, jobs: list[ChunkJob], no_worker_timeout_s: float,
+                  where: str) -> Iterator[list[dict[str, Any]]]:
+    """Each job's rows as it finishes. A worker lost mid-task is dask's to handle (it runs the task again
+    elsewhere); with no worker at all for ``no_worker_timeout_s`` the sweep stops (SimulationError)."""
+    from dask.distributed import wait
+
+    pending = set(client.map(run_chunk, jobs, pure=False))
+    alone_since: float | None = None
+    while pending:
+        try:
+            done, pending = wait(pending, timeout=DASK_POLL_S, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            done = set()
+        for future in done:
+            yield future.result()
+        if done or client.scheduler_info()["workers"]:
+            alone_since = None
+            continue
+        alone_since = time.monotonic() if alone_since is None else alone_since
+        if time.monotonic() - alone_since > no_worker_timeout_s:
+            raise SimulationError(f"no dask worker has been connected to {where} for "
+                                  f"{no_worker_timeout_s:g} s (backend.no_worker_timeout_s): start workers there")
+
+
+def _worker_death_errors() -> tuple[type[BaseException], ...]:
+    """What a backend raises when the processes running its tasks die: loky's, and dask's after it has
+    given up running a task again elsewhere."""
+    from joblib.externals.loky.process_executor import TerminatedWorkerError
+
+    try:
+        from distributed import KilledWorker
+    except ImportError:
+        return (TerminatedWorkerError,)
+    return (TerminatedWorkerError, KilledWorker)
 
 
 WORKER_DEATH_RETRIES = 2  # times the unfinished chunks are re-run after a worker process died
@@ -88,8 +129,7 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
     that failed twice are left out and appended to ``failures``. If a worker process dies, the
     chunks not yet finished are run again on fresh workers.
     """
-    from joblib.externals.loky.process_executor import TerminatedWorkerError
-
+    worker_died = _worker_death_errors()
     finished = set(done or set())
     show = config.progress if progress is None else progress
     rows: list[dict] = []
@@ -107,14 +147,18 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
                         good = [row for row in chunk_rows if "failed" not in row]
                         bad = [row for row in chunk_rows if "failed" in row]
                         if store is not None:
-                            store.write(good)
+                            try:
+                                store.write(good)
+                            except OSError as exc:  # no space, a quota, a folder gone read-only
+                                raise SimulationError(f"cannot write results in {store.directory}: "
+                                                      f"{exc.strerror or exc}") from None
                         else:
                             rows.extend(good)
                         failed.extend(bad)
                         finished.update(row["episode"] for row in chunk_rows)
                         bar.update(len(chunk_rows))
                 break
-            except TerminatedWorkerError as exc:
+            except worker_died as exc:
                 if attempt == WORKER_DEATH_RETRIES:
                     first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
                     raise SimulationError(f"worker processes died {attempt + 1} times, the last: {first_line}") from None

@@ -7,6 +7,7 @@ import dataclasses
 import logging
 import os
 import resource
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -22,18 +23,20 @@ from spap.experiments.rows import Row, row_sweep_config, validate_rows
 from spap.sweep.manifest import build_manifest, cpu_model, run_start
 from spap.sweep.outputs import write_json
 from spap.sweep.runner import run_sweep
+from spap.tools import memory
 
 log = logging.getLogger(__name__)
 
 TARGETS = {"spap_decision_ms_median": 0.3, "mpc_decision_ms_median": 1.0, "table1_minutes": 15.0,
-           "speedup_two_workers": 1.8, "worker_memory_mib": 1024.0}  # DESIGN 7
+           "speedup_two_workers": 1.8, "worker_memory_mib": 1024.0,
+           "memory_largest_over_smallest": 1.1}  # DESIGN 7 (the last: "no larger", with 10 % for noise, ours)
 TABLE1_EPISODES = 10000  # per row of Table I
 
 
 def rows(cfg: DictConfig) -> list[Row]:
     """The planners timed (their N_s set for the SPAP rows), and the speed-up planner."""
     spap_keys = {"n_samples": cfg.n_samples}
-    planners = list(dict.fromkeys([*cfg.planners, cfg.speedup_planner]))
+    planners = list(dict.fromkeys([*cfg.planners, cfg.speedup_planner, cfg.memory_planner]))
     return [Row(key=name, planner=name, planner_keys=spap_keys) for name in planners]
 
 
@@ -83,6 +86,7 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     speedup = one / two
     table1_s = sum(p["episode_s_mean"] for p in planners.values()) * TABLE1_EPISODES / speedup
     memory_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # this process ran SUMO episodes
+    scale = memory_at_scale(cfg)
     result = {
         "n_samples": int(cfg.n_samples), "cpu": cpu_model(), "cpu_count": os.cpu_count(),
         "planners": planners,
@@ -94,8 +98,11 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
                     "n_jobs_1_all_s": ones, "n_jobs_2_all_s": twos},
         "table1_estimate_minutes": table1_s / 60 if planners else None,
         "worker_memory_mib": memory_mib,
+        **scale,
         "targets": TARGETS,
-        "targets_met": _targets_met(planners, speedup, table1_s / 60, memory_mib),
+        "targets_met": {**_targets_met(planners, speedup, table1_s / 60, memory_mib),
+                        **({"memory_largest_over_smallest": scale["memory_largest_over_smallest"]
+                            <= TARGETS["memory_largest_over_smallest"]} if len(scale["memory_at_scale"]) > 1 else {})},
     }
     write_json(run_dir / "bench.json", result)
     write_json(run_dir / "manifest.json", build_manifest("bench", OmegaConf.to_container(cfg, resolve=True),
@@ -103,6 +110,19 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     log.info("%s", format_bench(result))
     log.info("results in %s", run_dir)
     return result
+
+
+def memory_at_scale(cfg: DictConfig) -> dict[str, Any]:
+    """Peak memory of the driver and the workers for a sweep of each of ``memory_episodes`` (fresh processes),
+    and the driver's largest over its smallest."""
+    sizes = sorted(int(n) for n in cfg.memory_episodes)
+    log.info("memory of %s sweeps of %s episodes, each in a fresh process", cfg.memory_planner,
+             ", ".join(map(str, sizes)))
+    with tempfile.TemporaryDirectory() as tmp:
+        found = [memory.measure(n, Path(tmp) / str(n), [f"planner={cfg.memory_planner}", f"seed={cfg.seed}"])
+                 for n in sizes]
+    return {"memory_at_scale": found, "memory_largest_over_smallest":
+            found[-1]["driver_peak_mib"] / found[0]["driver_peak_mib"]}
 
 
 def _targets_met(planners: dict[str, Any], speedup: float, table1_minutes: float, memory_mib: float) -> dict[str, bool]:
@@ -139,6 +159,13 @@ def format_bench(result: dict[str, Any]) -> str:
         lines.append(f"Table I estimate (7 x {TABLE1_EPISODES} episodes, n_jobs=2): "
                      f"{result['table1_estimate_minutes']:.1f} min")
     lines.append(f"peak memory of a process running SUMO episodes: {result['worker_memory_mib']:.0f} MiB")
+    for m in result.get("memory_at_scale", []):  # absent from benches published before it was measured
+        lines.append(f"a sweep of {m['episodes']} episodes: driver peak {m['driver_peak_mib']:.0f} MiB, "
+                     f"worker peak {m['worker_peak_mib']:.0f} MiB")
+    if len(result.get("memory_at_scale", [])) > 1:
+        sizes = result["memory_at_scale"]
+        lines.append(f"driver memory at {sizes[-1]['episodes']} episodes over at {sizes[0]['episodes']}: "
+                     f"{result['memory_largest_over_smallest']:.3f}")
     lines += ["", "targets (DESIGN 7): " + ", ".join(f"{k} {'met' if v else 'NOT met'}"
                                                       for k, v in result["targets_met"].items())]
     return "\n".join(lines)
