@@ -19,7 +19,7 @@ import pytest
 from spap.episode.simulate import TIMING_COLUMNS
 from spap.sweep.runner import run_sweep
 from spap.cli import EXIT_RUN_FAILED
-from tests.conftest import ROOT, SMOKE, assert_one_line_error, run_cli, typed
+from tests.conftest import ROOT, SMOKE, assert_one_line_error, run_cli, run_process, typed
 
 pytestmark = pytest.mark.sumo
 BASE = [SMOKE, "planner=spap", "episodes=16", "seed=2", "backend.chunk_episodes=3"]
@@ -149,3 +149,18 @@ def test_bad_dask_settings_are_one_clear_line(args: list[str], message: str, tmp
     assert_one_line_error(run_cli("pipelines.sweep", "planner=idm1", "episodes=5", *args, f"hydra.run.dir={out}"),
                           message)
     assert not (out / "episodes.parquet").exists()
+
+
+def test_a_task_that_keeps_killing_its_dask_worker_stops_the_sweep_with_one_line(tmp_path: Path) -> None:
+    """dask gives up on a task whose workers all died (KilledWorker); the sweep runs its unfinished chunks
+    again like loky's, then stops with one line, its finished chunks kept."""
+    out = tmp_path / "run"
+    result = run_process("pipelines.sweep", SMOKE, "planner=idm1", "planner._target_=tests.faulty.FaultyPlanner",
+                         "episodes=12", "backend.chunk_episodes=2", "backend=dask", f"hydra.run.dir={out}",
+                         env={"SPAP_TEST_KILL_MARKER": str(tmp_path), "SPAP_TEST_KILL_ALWAYS": "1",
+                              "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"})  # give up at the first death
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error: ")]
+    assert result.returncode == EXIT_RUN_FAILED and len(errors) == 1, result.stderr[-3000:]
+    assert "died 3 times" in errors[0] and result.stderr.count("a worker process died") == 2
+    assert "Traceback" not in result.stderr and not (out / "episodes.parquet").exists()
+    assert list((out / "chunks").glob("episodes_*.parquet"))
