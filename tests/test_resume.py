@@ -165,3 +165,23 @@ def test_a_live_runs_directory_is_refused_and_a_killed_runs_lock_is_not(tmp_path
     resumed = run_cli("pipelines.sweep", *ARGS, "resume=true", f"hydra.run.dir={run_dir}")
     assert resumed.returncode == 0, resumed.stderr  # ... but the kernel dropped its lock
     assert len(pd.read_parquet(run_dir / "episodes.parquet")) == 40 and not (run_dir / ".spap.lock").exists()
+
+
+def test_resuming_with_another_chunk_size_fills_the_gaps_and_keeps_episode_order(tmp_path: Path) -> None:
+    """Chunks of 4 with a gap, finished in chunks of 6: one new chunk spans the gap (4..7 and 12..13), so the
+    merged table cannot be the chunks end to end and is sorted instead; it equals an uninterrupted run."""
+    args = [SMOKE, "planner=spap", "episodes=16", "seed=6", "backend.chunk_episodes=4"]
+    clean = tmp_path / "clean"
+    assert run_cli("pipelines.sweep", *args, f"hydra.run.dir={clean}").returncode == 0
+    rows = pd.read_parquet(clean / "episodes.parquet").to_dict("records")
+    run_dir = tmp_path / "run"
+    store = ChunkStore(run_dir)
+    store.open(_resolved(args), resume=False)
+    store.write(rows[0:4])
+    store.write(rows[8:12])
+    result = run_cli("pipelines.sweep", *args, "backend.chunk_episodes=6", "resume=true", f"hydra.run.dir={run_dir}")
+    assert result.returncode == 0, result.stderr
+    assert "resuming: 8 of 16 episodes already done" in result.stderr
+    a = pd.read_parquet(run_dir / "episodes.parquet").drop(columns=list(TIMING_COLUMNS))
+    b = pd.read_parquet(clean / "episodes.parquet").drop(columns=list(TIMING_COLUMNS))
+    pd.testing.assert_frame_equal(a, b, check_exact=True)

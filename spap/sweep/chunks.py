@@ -24,7 +24,7 @@ import pyarrow.parquet as pq
 
 from spap.config.diff import differences
 from spap.errors import UserError
-from spap.sweep.outputs import atomic_write_text
+from spap.sweep.outputs import atomic_write_parquet, atomic_write_text
 
 # Keys that do not change any episode's result: they may differ on resume.
 RESUME_FREE_KEYS = ("n_jobs", "progress", "record", "record_cap", "resume")
@@ -123,12 +123,39 @@ class ChunkStore:
             pq.write_table(table, tmp)
             os.replace(tmp, path)
 
-    def read_all(self) -> pd.DataFrame:
-        """Every chunk's rows, sorted by episode."""
-        frames = [pd.read_parquet(path) for path in self.files()]
+    def read(self, columns: list[str] | None = None, episodes: list[int] | None = None) -> pd.DataFrame:
+        """The chunks' rows (only ``columns``, only ``episodes`` if given), sorted by episode."""
+        wanted = None if episodes is None else set(episodes)
+        frames = []
+        for path in self.files():
+            frame = pd.read_parquet(path, columns=columns)
+            frames.append(frame if wanted is None else frame[frame["episode"].isin(wanted)])
         if not frames:
             return pd.DataFrame(columns=["episode"])
         return pd.concat(frames, ignore_index=True).sort_values("episode", kind="stable").reset_index(drop=True)
+
+    def write_merged(self, path: Path) -> None:
+        """Every chunk into one parquet file at ``path``, in episode order, atomically, holding one chunk in
+        memory at a time (the chunks hold consecutive, non-overlapping ranges unless a resume filled gaps
+        across chunk boundaries; then the rows are sorted in memory instead)."""
+        files = self.files()
+        ranges = [tuple(int(part) for part in f.stem.split("_")[1:3]) for f in files]
+        if not files or any(prev[1] >= nxt[0] for prev, nxt in zip(ranges, ranges[1:])):
+            atomic_write_parquet(path, self.read())
+            return
+        tmp = path.with_name(f".{path.name}.tmp")
+        writer = None
+        try:
+            for file in files:
+                table = pq.read_table(file)
+                table = table.replace_schema_metadata({k: v for k, v in (table.schema.metadata or {}).items()
+                                                       if k != FINGERPRINT_KEY})
+                writer = writer or pq.ParquetWriter(tmp, table.schema)
+                writer.write_table(table.cast(writer.schema))
+        finally:
+            if writer is not None:
+                writer.close()
+        os.replace(tmp, path)
 
     def remove(self) -> None:
         """Drop the chunks once the run's episodes.parquet is written."""

@@ -12,6 +12,8 @@ import pandas as pd
 from spap.sweep.stats import mean_interval, wilson_interval
 
 SUMMARY_COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed"]
+SUMMARY_INPUT_COLUMNS = ["episode", "planner", "safe", "average_speed", "final_speed", "plan_time_mean_s",
+                         "plan_time_max_s"]  # what ``summarise`` and the choice of episodes to record read
 
 
 def unwritable_reason(run_dir: Path) -> str | None:

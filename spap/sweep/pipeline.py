@@ -15,7 +15,7 @@ from spap.planners.base import build_planner
 from spap.sweep.chunks import ChunkStore
 from spap.sweep.lock import RunLock
 from spap.sweep.manifest import build_manifest, run_start
-from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, format_summary, summarise, write_json
+from spap.sweep.outputs import atomic_write_text, format_summary, summarise, write_json
 from spap.sweep.runner import episodes_to_record, record_episodes, run_sweep
 
 log = logging.getLogger(__name__)
@@ -58,13 +58,13 @@ def _run(cfg: DictConfig, config: SweepConfig, run_dir: Path, overrides: list[st
         log.warning("%s: %d finished chunk(s) are saved in %s; finish the run with\n  %s",
                     "interrupted" if isinstance(exc, KeyboardInterrupt) else "stopped", saved, store.directory, command)
         raise
-    recorded = episodes_to_record(config, episodes)
+    recorded = episodes_to_record(config, episodes)  # ``episodes``: only the summary's columns
     if recorded:
-        record_episodes(config, recorded, run_dir / "recordings", episodes, simulator)
+        record_episodes(config, recorded, run_dir / "recordings", store.read(episodes=recorded), simulator)
     summary = summarise(episodes)
     summary["failed_episodes"] = len(failures)
     try:
-        atomic_write_parquet(run_dir / "episodes.parquet", episodes)
+        store.write_merged(run_dir / "episodes.parquet")
         atomic_write_text(run_dir / "summary.csv", summary.to_csv(index=False))
         if failures:
             atomic_write_text(run_dir / "failures.csv", pd.DataFrame(failures).to_csv(index=False))

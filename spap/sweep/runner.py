@@ -21,6 +21,7 @@ from spap.episode.recording import recording_path
 from spap.episode.simulate import check_reproduced
 from spap.errors import SimulationError, UserError
 from spap.sweep.chunks import ChunkStore
+from spap.sweep.outputs import SUMMARY_INPUT_COLUMNS
 from spap.sweep.tasks import ChunkJob, run_chunk
 
 log = logging.getLogger(__name__)
@@ -125,7 +126,8 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
     """All episodes of ``config`` on the configured backend; rows sorted by episode.
 
     With ``store``, each finished chunk is written there as it arrives and the episodes in ``done``
-    (already in the store) are not run again; the result is then read back from the store. Episodes
+    (already in the store) are not run again; only the summary's columns are then read back from the store
+    (``SUMMARY_INPUT_COLUMNS``: the whole table never has to be in memory). Episodes
     that failed twice are left out and appended to ``failures``. If a worker process dies, the
     chunks not yet finished are run again on fresh workers.
     """
@@ -170,7 +172,7 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
     if failures is not None:
         failures.extend(sorted(failed, key=lambda row: row["episode"]))
     if store is not None:
-        return store.read_all()
+        return store.read(SUMMARY_INPUT_COLUMNS)
     return pd.DataFrame(rows).sort_values("episode", kind="stable").reset_index(drop=True)
 
 
@@ -187,7 +189,7 @@ def episodes_to_record(config: SweepConfig, episodes: pd.DataFrame) -> list[int]
 
 def record_episodes(config: SweepConfig, ids: list[int], directory: Path, expected: pd.DataFrame,
                     simulator: str = "sumo") -> list[Path]:
-    """Re-simulate ``ids`` with recording; each must reproduce its sweep row bit for bit."""
+    """Re-simulate ``ids`` with recording; each must reproduce its row of ``expected`` (full rows) bit for bit."""
     job = chunk_jobs(config, simulator)[0]
     size = config.backend.chunk_episodes
     jobs = [replace(job, episodes=tuple(ids[i:i + size])) for i in range(0, len(ids), size)]
