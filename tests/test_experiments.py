@@ -194,6 +194,7 @@ def test_bench_writes_the_contract_keys(tmp_path: Path) -> None:
     assert (small["episodes"], large["episodes"]) == (20, 60) and small["workers"] >= 2
     assert 50 < small["driver_peak_mib"] < 4096 and 50 < small["worker_peak_mib"] < 4096
     assert bench["memory_largest_over_smallest"] == pytest.approx(large["driver_peak_mib"] / small["driver_peak_mib"])
+    assert bench["worker_memory_largest_over_smallest"] == pytest.approx(large["worker_peak_mib"] / small["worker_peak_mib"])
     assert "memory_largest_over_smallest" in bench["targets_met"]
 
 

@@ -101,7 +101,8 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
         **scale,
         "targets": TARGETS,
         "targets_met": {**_targets_met(planners, speedup, table1_s / 60, memory_mib),
-                        **({"memory_largest_over_smallest": scale["memory_largest_over_smallest"]
+                        **({"memory_largest_over_smallest": max(scale["memory_largest_over_smallest"],
+                                                                scale["worker_memory_largest_over_smallest"])
                             <= TARGETS["memory_largest_over_smallest"]} if len(scale["memory_at_scale"]) > 1 else {})},
     }
     write_json(run_dir / "bench.json", result)
@@ -114,15 +115,16 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
 
 def memory_at_scale(cfg: DictConfig) -> dict[str, Any]:
     """Peak memory of the driver and the workers for a sweep of each of ``memory_episodes`` (fresh processes),
-    and the driver's largest over its smallest."""
+    and the largest sweep's over the smallest's, for the driver and for the workers."""
     sizes = sorted(int(n) for n in cfg.memory_episodes)
     log.info("memory of %s sweeps of %s episodes, each in a fresh process", cfg.memory_planner,
              ", ".join(map(str, sizes)))
     with tempfile.TemporaryDirectory() as tmp:
         found = [memory.measure(n, Path(tmp) / str(n), [f"planner={cfg.memory_planner}", f"seed={cfg.seed}"])
                  for n in sizes]
-    return {"memory_at_scale": found, "memory_largest_over_smallest":
-            found[-1]["driver_peak_mib"] / found[0]["driver_peak_mib"]}
+    return {"memory_at_scale": found,
+            "memory_largest_over_smallest": found[-1]["driver_peak_mib"] / found[0]["driver_peak_mib"],
+            "worker_memory_largest_over_smallest": found[-1]["worker_peak_mib"] / found[0]["worker_peak_mib"]}
 
 
 def _targets_met(planners: dict[str, Any], speedup: float, table1_minutes: float, memory_mib: float) -> dict[str, bool]:
@@ -164,8 +166,10 @@ def format_bench(result: dict[str, Any]) -> str:
                      f"worker peak {m['worker_peak_mib']:.0f} MiB")
     if len(result.get("memory_at_scale", [])) > 1:
         sizes = result["memory_at_scale"]
-        lines.append(f"driver memory at {sizes[-1]['episodes']} episodes over at {sizes[0]['episodes']}: "
-                     f"{result['memory_largest_over_smallest']:.3f}")
+        lines.append(f"memory at {sizes[-1]['episodes']} episodes over at {sizes[0]['episodes']}: driver "
+                     f"{result['memory_largest_over_smallest']:.3f}, workers "
+                     f"{result['worker_memory_largest_over_smallest']:.3f} (target <= "
+                     f"{TARGETS['memory_largest_over_smallest']:g})")
     lines += ["", "targets (DESIGN 7): " + ", ".join(f"{k} {'met' if v else 'NOT met'}"
                                                       for k, v in result["targets_met"].items())]
     return "\n".join(lines)
