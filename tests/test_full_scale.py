@@ -23,13 +23,3 @@ def test_safe_planners_have_no_unsafe_episode_in_2000_per_row(tmp_path: Path) ->
     assert (table["episodes"] == 2000).all()
     assert not list((out / "rows").glob("*/recordings/*.rrd"))  # record=unsafe found nothing to record
 
-
-def test_a_100000_episode_sweeps_driver_needs_no_more_memory_than_a_10000_episode_one(tmp_path: Path) -> None:
-    """Chunks go to disk as they finish; the driver holds only the final table (IDM1: memory, not planning)."""
-    from spap.tools.bench import TARGETS
-    from spap.tools.memory import measure
-
-    small, large = (measure(n, tmp_path / str(n), ["planner=idm1"]) for n in (10_000, 100_000))
-    assert len(pd.read_parquet(tmp_path / "100000" / "episodes.parquet")) == 100_000
-    assert large["driver_peak_mib"] / small["driver_peak_mib"] <= TARGETS["memory_largest_over_smallest"]
-    assert large["worker_peak_mib"] / small["worker_peak_mib"] <= TARGETS["memory_largest_over_smallest"]

@@ -20,6 +20,7 @@ from typing import Any
 
 import pandas as pd
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from spap.config.diff import differences
@@ -31,6 +32,7 @@ RESUME_FREE_KEYS = ("n_jobs", "progress", "record", "record_cap", "resume")
 BACKEND_RESUME_FREE_KEYS = ("chunk_episodes", "connect_timeout_s", "no_worker_timeout_s")
 FINGERPRINT_KEY = b"spap.results_defining_sha256"  # parquet metadata of each chunk
 SET_ASIDE_DIR = "set_aside"  # chunks that a resume found damaged or foreign, kept for inspection
+ROW_GROUP_EPISODES = 10_000  # [episodes] ours: rows per row group of episodes.parquet (bounds the merge's memory)
 
 log = logging.getLogger(__name__)
 
@@ -125,14 +127,15 @@ class ChunkStore:
 
     def read(self, columns: list[str] | None = None, episodes: list[int] | None = None) -> pd.DataFrame:
         """The chunks' rows (only ``columns``, only ``episodes`` if given), sorted by episode."""
-        wanted = None if episodes is None else set(episodes)
-        frames = []
+        wanted = None if episodes is None else pa.array(sorted(set(episodes)), type=pa.int64())
+        tables = []
         for path in self.files():
-            frame = pd.read_parquet(path, columns=columns)
-            frames.append(frame if wanted is None else frame[frame["episode"].isin(wanted)])
-        if not frames:
+            table = pq.read_table(path, columns=columns)
+            tables.append(table if wanted is None else table.filter(pc.is_in(table.column("episode"), wanted)))
+        if not tables:
             return pd.DataFrame(columns=["episode"])
-        return pd.concat(frames, ignore_index=True).sort_values("episode", kind="stable").reset_index(drop=True)
+        frame = pa.concat_tables(tables).to_pandas()
+        return frame.sort_values("episode", kind="stable").reset_index(drop=True)
 
     def write_merged(self, path: Path) -> None:
         """Every chunk into one parquet file at ``path``, in episode order, atomically, holding one chunk in
@@ -144,14 +147,18 @@ class ChunkStore:
             atomic_write_parquet(path, self.read())
             return
         tmp = path.with_name(f".{path.name}.tmp")
-        writer = None
+        writer, batch, rows = None, [], 0
         try:
-            for file in files:
+            for index, file in enumerate(files):
                 table = pq.read_table(file)
-                table = table.replace_schema_metadata({k: v for k, v in (table.schema.metadata or {}).items()
-                                                       if k != FINGERPRINT_KEY})
-                writer = writer or pq.ParquetWriter(tmp, table.schema)
-                writer.write_table(table.cast(writer.schema))
+                batch.append(table.replace_schema_metadata({k: v for k, v in (table.schema.metadata or {}).items()
+                                                            if k != FINGERPRINT_KEY}))
+                rows += table.num_rows
+                if rows >= ROW_GROUP_EPISODES or index == len(files) - 1:  # one row group per batch of chunks
+                    writer = writer or pq.ParquetWriter(tmp, batch[0].schema)
+                    writer.write_table(pa.concat_tables([t.cast(writer.schema) for t in batch]),
+                                       row_group_size=max(rows, 1))
+                    batch, rows = [], 0
         finally:
             if writer is not None:
                 writer.close()

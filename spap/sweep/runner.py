@@ -105,14 +105,16 @@ def _dask_results(client: Any, jobs: list[ChunkJob], no_worker_timeout_s: float,
                                   f"{no_worker_timeout_s:g} s (backend.no_worker_timeout_s): start workers there")
 
 
-def _worker_death_errors() -> tuple[type[BaseException], ...]:
-    """What a backend raises when the processes running its tasks die: loky's, and dask's after it has
-    given up running a task again elsewhere."""
+def _worker_death_errors(backend: BackendKind) -> tuple[type[BaseException], ...]:
+    """What a backend raises when the processes running its tasks die: loky's, or dask's after it has
+    given up running a task again elsewhere (dask imported only for dask: it costs the driver memory)."""
     from joblib.externals.loky.process_executor import TerminatedWorkerError
 
+    if backend is not BackendKind.dask:
+        return (TerminatedWorkerError,)
     try:
         from distributed import KilledWorker
-    except ImportError:
+    except ImportError:  # executor() says so to the user
         return (TerminatedWorkerError,)
     return (TerminatedWorkerError, KilledWorker)
 
@@ -131,7 +133,7 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
     that failed twice are left out and appended to ``failures``. If a worker process dies, the
     chunks not yet finished are run again on fresh workers.
     """
-    worker_died = _worker_death_errors()
+    worker_died = _worker_death_errors(BackendKind(config.backend.name))
     finished = set(done or set())
     show = config.progress if progress is None else progress
     rows: list[dict] = []
