@@ -138,9 +138,10 @@ class ChunkStore:
         return frame.sort_values("episode", kind="stable").reset_index(drop=True)
 
     def write_merged(self, path: Path) -> None:
-        """Every chunk into one parquet file at ``path``, in episode order, atomically, holding one chunk in
-        memory at a time (the chunks hold consecutive, non-overlapping ranges unless a resume filled gaps
-        across chunk boundaries; then the rows are sorted in memory instead)."""
+        """Every chunk into one parquet file at ``path``, in episode order, atomically, holding at most
+        ``ROW_GROUP_EPISODES`` rows in memory (one row group). The chunks hold consecutive, non-overlapping
+        ranges unless a resume with another chunk size filled gaps across chunk boundaries; then the rows
+        are sorted in memory instead."""
         files = self.files()
         ranges = [tuple(int(part) for part in f.stem.split("_")[1:3]) for f in files]
         if not files or any(prev[1] >= nxt[0] for prev, nxt in zip(ranges, ranges[1:])):
