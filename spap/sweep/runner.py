@@ -94,13 +94,23 @@ def _dask_results(client: Any, jobs: list[ChunkJob], no_worker_timeout_s: float,
             done, pending = wait(pending, timeout=DASK_POLL_S, return_when="FIRST_COMPLETED")
         except TimeoutError:
             done = set()
+        gathered = False
         for future in done:
-            yield future.result()
-        if done or client.scheduler_info()["workers"]:
+            try:
+                rows = future.result(timeout=DASK_POLL_S)
+            except TimeoutError:  # its result was lost with its worker: dask runs it again once it can
+                pending.add(future)
+                continue
+            gathered = True
+            yield rows
+        if gathered or client.scheduler_info()["workers"]:
             alone_since = None
             continue
         alone_since = time.monotonic() if alone_since is None else alone_since
         if time.monotonic() - alone_since > no_worker_timeout_s:
+            # The gathers of results lost with the workers end when the client closes, and asyncio would log
+            # each as "Task exception was never retrieved" with dask's traceback: not the user's to read.
+            logging.getLogger("asyncio").setLevel(logging.CRITICAL)
             raise SimulationError(f"no dask worker has been connected to {where} for "
                                   f"{no_worker_timeout_s:g} s (backend.no_worker_timeout_s): start workers there")
 
