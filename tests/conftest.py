@@ -16,6 +16,7 @@ import io
 import os
 import subprocess
 import sys
+import time
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
@@ -85,6 +86,15 @@ def run_process(module: str, *args: str, cwd: Path = ROOT, timeout: float = 600,
     env = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
     return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True,
                           timeout=timeout, env=env)
+
+
+def wait_for_chunks(process: subprocess.Popen[bytes], run_dir: Path, count: int, timeout_s: float = 120) -> None:
+    """Until the sweep ``process`` has written ``count`` chunk files into ``run_dir`` (it must still be running)."""
+    deadline = time.monotonic() + timeout_s
+    while len(list((run_dir / "chunks").glob("episodes_*.parquet"))) < count:
+        assert process.poll() is None, "the sweep ended before it could be interrupted"
+        assert time.monotonic() < deadline, f"fewer than {count} chunks written within {timeout_s:g} s"
+        time.sleep(0.05)
 
 
 def assert_one_line_error(result: CliResult | subprocess.CompletedProcess[str], *fragments: str,

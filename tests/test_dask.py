@@ -19,7 +19,7 @@ import pytest
 from spap.episode.simulate import TIMING_COLUMNS
 from spap.sweep.runner import run_sweep
 from spap.cli import EXIT_RUN_FAILED
-from tests.conftest import ROOT, SMOKE, assert_one_line_error, run_cli, run_process, typed
+from tests.conftest import ROOT, SMOKE, assert_one_line_error, run_cli, run_process, typed, wait_for_chunks
 
 pytestmark = pytest.mark.sumo
 BASE = [SMOKE, "planner=spap", "episodes=16", "seed=2", "backend.chunk_episodes=3"]
@@ -103,18 +103,10 @@ def _start_sweep(run_dir: Path, *args: str) -> subprocess.Popen[bytes]:
                             stderr=subprocess.PIPE, start_new_session=True)
 
 
-def _wait_for_chunks(process: subprocess.Popen[bytes], run_dir: Path, count: int) -> None:
-    deadline = time.monotonic() + 120
-    while len(list((run_dir / "chunks").glob("episodes_*.parquet"))) < count:
-        assert process.poll() is None, "the sweep ended before its workers could be killed"
-        assert time.monotonic() < deadline
-        time.sleep(0.05)
-
-
 def test_a_worker_killed_mid_sweep_changes_no_result(cluster: Cluster, tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     process = _start_sweep(run_dir, *LOSS, "backend=dask", f"backend.address={cluster.address}")
-    _wait_for_chunks(process, run_dir, 2)
+    wait_for_chunks(process, run_dir, 2)
     cluster.kill_worker(0)
     _, stderr = process.communicate(timeout=300)
     assert process.returncode == 0, stderr.decode()[-3000:]
@@ -127,7 +119,7 @@ def test_with_every_worker_gone_the_sweep_stops_and_keeps_its_chunks(cluster: Cl
     run_dir = tmp_path / "run"
     process = _start_sweep(run_dir, *LOSS, "backend=dask", f"backend.address={cluster.address}",
                            "backend.no_worker_timeout_s=3")
-    _wait_for_chunks(process, run_dir, 1)
+    wait_for_chunks(process, run_dir, 1)
     cluster.kill_worker(0)
     cluster.kill_worker(1)
     _, stderr = process.communicate(timeout=120)

@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pandas as pd
@@ -19,7 +18,7 @@ from spap.cli import EXIT_INTERRUPTED, EXIT_USER_ERROR
 from spap.episode.simulate import TIMING_COLUMNS
 from spap.sweep.chunks import ChunkStore
 from spap.sweep.chunks import SET_ASIDE_DIR
-from tests.conftest import ROOT, SMOKE, assert_one_line_error, compose_config, run_cli
+from tests.conftest import ROOT, SMOKE, assert_one_line_error, compose_config, run_cli, wait_for_chunks
 
 pytestmark = pytest.mark.sumo
 ARGS = [SMOKE, "planner=spap", "episodes=40", "seed=4", "backend.chunk_episodes=4"]
@@ -40,18 +39,11 @@ def _as_from_a_terminal() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _wait_for_chunks(process: subprocess.Popen[bytes], run_dir: Path, count: int) -> None:
-    deadline = time.monotonic() + 120
-    while len(list((run_dir / "chunks").glob("episodes_*.parquet"))) < count:
-        assert process.poll() is None, "the sweep ended before it could be stopped"
-        assert time.monotonic() < deadline, f"fewer than {count} chunks written within 120 s"
-        time.sleep(0.05)
-
 
 def test_kill_9_mid_sweep_then_resume_equals_an_uninterrupted_run(tmp_path: Path) -> None:
     killed = tmp_path / "killed"
     process = _start(killed)
-    _wait_for_chunks(process, killed, 3)
+    wait_for_chunks(process, killed, 3)
     os.killpg(process.pid, signal.SIGKILL)  # the sweep and its loky workers, no clean-up
     process.wait()
     assert not (killed / "episodes.parquet").exists()
@@ -87,7 +79,7 @@ def test_resume_with_different_settings_is_refused(tmp_path: Path) -> None:
 def test_ctrl_c_stops_cleanly_and_says_how_to_resume(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     process = _start(run_dir, LONG, stderr=subprocess.PIPE)
-    _wait_for_chunks(process, run_dir, 1)
+    wait_for_chunks(process, run_dir, 1)
     os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C sends to the terminal's process group
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == EXIT_INTERRUPTED, stderr.decode()
@@ -103,7 +95,7 @@ def test_sigterm_stops_like_ctrl_c(tmp_path: Path, to_group: bool) -> None:
     """What a batch scheduler sends (to the job's processes) or ``kill PID`` (to one)."""
     run_dir = tmp_path / "run"
     process = _start(run_dir, LONG, stderr=subprocess.PIPE)
-    _wait_for_chunks(process, run_dir, 1)
+    wait_for_chunks(process, run_dir, 1)
     (os.killpg if to_group else os.kill)(process.pid, signal.SIGTERM)
     _, stderr = process.communicate(timeout=60)
     text = stderr.decode()
@@ -150,7 +142,7 @@ def test_damaged_and_foreign_chunks_are_set_aside_and_their_episodes_run_again(t
 def test_a_live_runs_directory_is_refused_and_a_killed_runs_lock_is_not(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     process = _start(run_dir)
-    _wait_for_chunks(process, run_dir, 1)
+    wait_for_chunks(process, run_dir, 1)
     os.killpg(process.pid, signal.SIGSTOP)  # alive (it holds the lock) but frozen, so it cannot finish meanwhile
     try:
         for module, args in [("pipelines.sweep", ARGS), ("pipelines.sweep", [*ARGS, "resume=true"]),

@@ -44,6 +44,17 @@ def results_defining(config: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def chunk_name(first: int, last: int) -> str:
+    """File name of the chunk holding episodes ``first`` .. ``last`` (zero-padded: names sort as episodes do)."""
+    return f"episodes_{first:07d}_{last:07d}.parquet"
+
+
+def episode_range(path: Path) -> tuple[int, int]:
+    """(first, last) episode that a chunk's file name says it holds."""
+    first, last = path.stem.split("_")[1:3]
+    return int(first), int(last)
+
+
 class ChunkStore:
     """The chunk files of one run directory."""
 
@@ -98,7 +109,7 @@ class ChunkStore:
         if "episode" not in table.column_names:
             return [], "it has no episode column"
         episodes = table.column("episode").to_pylist()
-        first, last = (int(part) for part in path.stem.split("_")[1:3])
+        first, last = episode_range(path)
         if not episodes or min(episodes) != first or max(episodes) != last or len(set(episodes)) != len(episodes):
             return [], f"its episodes are not those its name says ({first}..{last}, each once)"
         if last >= n_episodes:
@@ -120,7 +131,7 @@ class ChunkStore:
             episodes = sorted(row["episode"] for row in rows)
             table = pa.Table.from_pandas(pd.DataFrame(rows), preserve_index=False)
             table = table.replace_schema_metadata({**(table.schema.metadata or {}), FINGERPRINT_KEY: self.fingerprint})
-            path = self.directory / f"episodes_{episodes[0]:07d}_{episodes[-1]:07d}.parquet"
+            path = self.directory / chunk_name(episodes[0], episodes[-1])
             tmp = path.with_name(f".{path.name}.tmp")
             pq.write_table(table, tmp)
             os.replace(tmp, path)
@@ -143,7 +154,7 @@ class ChunkStore:
         ranges unless a resume with another chunk size filled gaps across chunk boundaries; then the rows
         are sorted in memory instead."""
         files = self.files()
-        ranges = [tuple(int(part) for part in f.stem.split("_")[1:3]) for f in files]
+        ranges = [episode_range(f) for f in files]
         if not files or any(prev[1] >= nxt[0] for prev, nxt in zip(ranges, ranges[1:])):
             atomic_write_parquet(path, self.read())
             return
