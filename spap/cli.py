@@ -72,6 +72,7 @@ def describe_error(exc: BaseException, overrides: list[str]) -> str:
             return f"{key}={value!r} is not allowed: unknown key{f' in {parent}' if parent else ''} (see docs/parameters.md)"
         reason = re.sub(r"^Value '.*?' of type '.*?' could not be converted to (\w+)", r"a value of type \1", first)
         reason = reason.replace("Invalid value assigned: ", "")
+        reason = re.sub(r"^Invalid value '.*?', expected ", "", reason)  # an enum: "one of [a, b]"
         return f"{key}={value!r} is not allowed: expected {reason}"
     parse = re.search(r"Error parsing override '([^']*)'", text)
     if parse:
@@ -200,7 +201,7 @@ def planner_key(arg: str) -> str:
 
 
 def experiment_command(name: str) -> None:
-    """``python -m pipelines.<name>`` for an experiment (table1, figure_p1, table2)."""
+    """``python -m pipelines.<name>`` for an experiment (table1, figure_p1, table2, mechanism)."""
     from spap.experiments.pipeline import run, validator
 
     hydra_command(f"experiment/{name}", validator(name), partial(run, name), rewrite=planner_key)

@@ -114,3 +114,134 @@ def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.nda
             total += p * float(np.mean(per_sample))
         reward.append((total / weight if weight > 0 else max(sums)) / reward_steps)
     return np.array(safe), np.array(min_gap), np.array(reward)
+
+
+def _first_step(s_d: list[float], entry_m: float, steps: int) -> int:
+    """First tau >= 1 with S commanded into the lane at ``entry_m`` by tau - 1 (steps + 1: beyond the horizon)."""
+    for tau in range(1, steps + 1):
+        if s_d[tau - 1] >= entry_m:
+            return tau
+    return steps + 1
+
+
+def _switched_path(state: State, a: float, f: float, g: float, rho: int, scenario, steps: int):  # type: ignore[no-untyped-def]
+    """Positions and speeds at tau = 1..steps: a at step 0, f at the decisions 1..rho - 1, g from decision rho on."""
+    d, v, out_d, out_v = state.ego_d, state.ego_v, [], []
+    for k in range(steps):
+        wanted = a if k == 0 else (f if k < rho else g)
+        accel = bounded_accel(v, wanted, scenario.step_s, scenario.speed_limit_mps)
+        d, v = ballistic_step(d, v, accel, scenario.step_s)
+        out_d.append(d)
+        out_v.append(v)
+    return out_d, out_v
+
+
+def reference_adaptive_reward(state: State, adapted: AdaptedPrediction, entries: np.ndarray, actions: np.ndarray,
+                              scenario, steps: int, threshold: float, diverge_m: float,
+                              reward_steps: int):  # type: ignore[no-untyped-def]
+    """(A,) mean-speed reward of ``reward_model=adaptive`` by brute force, from its rule in words: each
+    sample's plan keeps a union-safe follow-up f until the step at which the sample is revealed (S seen in
+    the lane at its entry step; for route 1, S seen outside the lane at the latest possible entry's step),
+    then may take any follow-up g that keeps it clear of S in the lane from the reveal on (for as long as
+    route 2 is feasible S may stay; otherwise until the ramp) within the reward horizon; no switch is
+    always allowed."""
+    s_d, s_v = s_path_by_steps(state, scenario, steps)
+    routes = [r for r in (1, 2) if adapted.feasible[r]]
+    exit_at = next((t for t in range(steps + 1) if _on_ramp(t, s_d, diverge_m)), steps + 1)
+
+    def union(t: int) -> bool:
+        if not routes:
+            return False
+        if t > steps:
+            return 1 in routes or not _on_ramp(steps, s_d, diverge_m)
+        entered = _in_lane(t, adapted.entry_low_m, s_d, adapted.in_ego_lane)
+        return entered and (1 in routes or not _on_ramp(t, s_d, diverge_m))
+
+    stop = steps + 1 if adapted.feasible[1] else exit_at
+    uncertain = adapted.consistent and not adapted.in_ego_lane and bool(adapted.feasible[1] or adapted.feasible[2])
+    out = []
+    for action_index, a in enumerate(actions):
+        samples = entries[action_index] if entries.ndim == 2 else entries
+        union_safe = [f for f in actions
+                      if _plan_ok(*ego_path_by_steps(state, a, f, scenario, steps), f, s_d, s_v, steps, threshold,
+                                  scenario, union)[0]]
+        prefixes = union_safe or list(actions)
+        keep = max(sum(ego_path_by_steps(state, a, f, scenario, steps)[1][:reward_steps]) for f in prefixes)
+
+        def value(rho: int, constrained_until: int, a=a, prefixes=prefixes, keep=keep) -> float:
+            best = keep
+            for f in prefixes:
+                for g in actions:
+                    d, v = _switched_path(state, a, f, g, rho, scenario, steps)
+                    if all(abs(s_d[t] - d[t - 1]) > threshold for t in range(rho, reward_steps + 1)
+                           if t < constrained_until):
+                        best = max(best, sum(v[:reward_steps]))
+            return best
+
+        if not uncertain:
+            out.append(keep / reward_steps)
+            continue
+        total, weight = 0.0, 0.0
+        for index in range(3):
+            p = adapted.probs[index]
+            if not adapted.feasible[index] or p == 0:
+                continue
+            weight += p
+            if index == 0:
+                total += p * value(min(_first_step(s_d, adapted.entry_high_m, steps), reward_steps + 1), 0)
+            else:
+                total += p * float(np.mean([value(min(_first_step(s_d, e, steps), reward_steps + 1), stop)
+                                            for e in samples]))
+        out.append((total / weight if weight > 0 else keep) / reward_steps)
+    return np.array(out)
+
+
+def reference_recourse_reward(state: State, adapted: AdaptedPrediction, entries: np.ndarray, actions: np.ndarray,
+                              scenario, steps: int, threshold: float, diverge_m: float,
+                              reward_steps: int):  # type: ignore[no-untyped-def]
+    """(A,) mean-speed reward of ``reward_model=recourse`` by brute force: one follow-up f for every sample
+    until the sample's reveal (the same reveals as ``reference_adaptive_reward``), then that sample's best g
+    keeping it clear of S in the lane from the reveal on; a sample no g keeps clear rules f out. f ranges
+    over every follow-up; Omega = max over f of the p'-weighted mean over samples; if every f is ruled
+    out, the best Q of any plan."""
+    s_d, _ = s_path_by_steps(state, scenario, steps)
+    exit_at = next((t for t in range(steps + 1) if _on_ramp(t, s_d, diverge_m)), steps + 1)
+    stop = steps + 1 if adapted.feasible[1] else exit_at
+    uncertain = adapted.consistent and not adapted.in_ego_lane and bool(adapted.feasible[1] or adapted.feasible[2])
+    out = []
+    for action_index, a in enumerate(actions):
+        samples = entries[action_index] if entries.ndim == 2 else entries
+
+        def value(f: float, rho: int, constrained_until: int, a=a) -> float:
+            if rho > reward_steps:
+                return sum(ego_path_by_steps(state, a, f, scenario, steps)[1][:reward_steps])
+            best = -math.inf
+            for g in actions:
+                d, v = _switched_path(state, a, f, g, rho, scenario, steps)
+                if all(abs(s_d[t] - d[t - 1]) > threshold for t in range(rho, reward_steps + 1)
+                       if t < constrained_until):
+                    best = max(best, sum(v[:reward_steps]))
+            return best
+
+        best_f = -math.inf
+        for f in actions:
+            if not uncertain:
+                expected = value(f, reward_steps + 1, 0)
+            else:
+                total, weight = 0.0, 0.0
+                for index in range(3):
+                    p = adapted.probs[index]
+                    if not adapted.feasible[index] or p == 0:
+                        continue
+                    weight += p
+                    if index == 0:
+                        total += p * value(f, min(_first_step(s_d, adapted.entry_high_m, steps), reward_steps + 1), 0)
+                    else:
+                        total += p * float(np.mean([value(f, min(_first_step(s_d, e, steps), reward_steps + 1), stop)
+                                                    for e in samples]))
+                expected = total / weight if weight > 0 else value(f, reward_steps + 1, 0)
+            best_f = max(best_f, expected)
+        if best_f == -math.inf:
+            best_f = max(sum(ego_path_by_steps(state, a, f, scenario, steps)[1][:reward_steps]) for f in actions)
+        out.append(best_f / reward_steps)
+    return np.array(out)

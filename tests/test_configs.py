@@ -30,7 +30,8 @@ def test_every_group_option_composes_with_its_own_values(group: str, option: str
 
 def test_planner_display_names_are_the_paper_names() -> None:
     names = {typed(overrides=[f"planner={o}"]).planner.display_name for o in group_options("planner")}
-    assert names == set(paper_table1()["planner"])
+    ours = {"Greedy", "Greedy+agg"}  # the worst-case greedy ablation (not in the paper)
+    assert names - ours == set(paper_table1()["planner"]) and ours <= names
 
 
 def test_idm_desired_speed_follows_the_scenario() -> None:

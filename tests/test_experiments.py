@@ -142,7 +142,9 @@ def test_runs_lists_finished_runs_and_compares_two(table1_run: Path, tmp_path: P
 def test_publish_regenerates_the_readme_section_from_the_run(table1_run: Path, tmp_path: Path) -> None:
     readme = tmp_path / "README.md"
     readme.write_text("intro\n<!-- published:table1:start -->\nold\n<!-- published:table1:end -->\nrest\n")
-    _ok("pipelines.publish", f"table1={table1_run}", f"readme={readme}", f"published={tmp_path / 'published'}")
+    report = tmp_path / "reproduction.md"
+    _ok("pipelines.publish", f"table1={table1_run}", f"readme={readme}", f"published={tmp_path / 'published'}",
+        f"report={report}")
     text = readme.read_text()
     assert "\nold\n" not in text and text.startswith("intro") and text.rstrip().endswith("rest")
     assert (table1_run / "table1.md").read_text().strip() in text
@@ -207,3 +209,66 @@ def test_a_manifest_records_the_code_a_run_started_with(tmp_path: Path, monkeypa
     start = manifest.run_start()
     manifest.git_state()  # the checkout moves on
     assert manifest.build_manifest("sweep", {}, [], start)["git"] == {"commit": "a" * 40, "dirty": False}
+
+
+MECHANISM = ["selected_variants=[spap,spap_uniform,greedy,mpc]", "reward_horizons_s=[1,3]"]
+
+
+def test_mechanism_pairs_each_variant_on_the_same_episodes_at_each_reward_horizon(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    _ok("pipelines.mechanism", SMOKE, "episodes=4", *MECHANISM, f"hydra.run.dir={out}")
+    results = pd.read_csv(out / "mechanism.csv")
+    assert sorted(zip(results["variant"], results["reward_horizon_s"])) == [
+        ("greedy", -1.0), ("mpc", -1.0), ("spap", 1.0), ("spap", 3.0), ("spap_uniform", 1.0), ("spap_uniform", 3.0)]
+    saved = json.loads((out / "rows" / "spap_uniform" / "reward_horizon_3s" / "manifest.json").read_text())["config"]
+    assert saved["prediction"]["name"] == "uniform" and saved["planner"]["reward_horizon_s"] == 3.0
+    paired = pd.read_csv(out / "mechanism_paired.csv")  # only the comparisons among the selected variants
+    assert {(a, b) for a, b in zip(paired["a"], paired["b"])} == {("spap", "spap_uniform"), ("spap", "greedy"),
+                                                                  ("spap", "mpc"), ("greedy", "mpc")}
+    row = paired[(paired["a"] == "spap") & (paired["b"] == "greedy") & (paired["reward_horizon_s"] == 3.0)].iloc[0]
+    spap = pd.read_parquet(out / "rows" / "spap" / "reward_horizon_3s" / "episodes.parquet").set_index("episode")
+    greedy = pd.read_parquet(out / "rows" / "greedy" / "episodes.parquet").set_index("episode")
+    assert list(spap.index) == list(greedy.index) == [0, 1, 2, 3]
+    diff = spap["average_speed"] - greedy["average_speed"]
+    assert row["average_speed_diff"] == pytest.approx(diff.mean())
+    assert row["identical_episodes"] == int((diff == 0).sum())
+    assert len(paired[(paired["a"] == "greedy") & (paired["b"] == "mpc")]) == 1  # neither has a reward horizon
+    assert "Greedy faster than MPC (paired" in (out / "claims.md").read_text()
+
+
+BAD_MECHANISM = [
+    (["selected_variants=[spap,nope]"], "selected_variants", "names from spap"),
+    (["variants.spap.nonsense=1"], "variants.spap.nonsense='1'", "unknown key in variants.spap"),
+    (["+variants.spap.nonsense=1"], "variants.spap.nonsense=1", "a key of planner spap: "),
+    (["variants.spap.planner=foo"], "variants.spap.planner='foo'", "one of greedy"),
+    (["comparisons=[[spap,nope]]"], "comparisons", "pairs of two different variants"),
+    (["reward_horizons_s=[0]"], "reward_horizons_s", "horizons > 0 s"),
+]
+
+
+@pytest.mark.parametrize("args, names, allowed", BAD_MECHANISM, ids=[" ".join(a) for a, _, _ in BAD_MECHANISM])
+def test_bad_mechanism_input_is_one_clear_line(args: list[str], names: str, allowed: str, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert_one_line_error(run_cli("pipelines.mechanism", *args, f"hydra.run.dir={out}"), names, allowed)
+    assert_no_results(out)
+
+
+def test_the_reproduction_report_holds_every_claim_the_pipelines_check(table1_run: Path, tmp_path: Path) -> None:
+    mechanism = tmp_path / "mechanism"
+    _ok("pipelines.mechanism", SMOKE, "episodes=3", "selected_variants=[spap,spap_uniform,greedy,mpc,mpc_no_comfort]",
+        "reward_horizons_s=[1]", f"hydra.run.dir={mechanism}")
+    readme = tmp_path / "README.md"
+    readme.write_text("<!-- published:table1:start -->\n<!-- published:table1:end -->\n"
+                      "<!-- published:mechanism:start -->\n<!-- published:mechanism:end -->\n")
+    report = tmp_path / "reproduction.md"
+    _ok("pipelines.publish", f"table1={table1_run}", f"mechanism={mechanism}", f"readme={readme}",
+        f"published={tmp_path / 'published'}", f"report={report}")
+    text = report.read_text()
+    for run in (table1_run, mechanism):
+        claims = [line for line in (run / "claims.md").read_text().splitlines() if line.startswith("- **")]
+        assert claims and all(line in text for line in claims)
+    assert "## Fig. 2" in text and "Not published yet" in text  # a run not published says so
+    paired = pd.read_csv(mechanism / "mechanism_paired.csv").set_index(["a", "b"])
+    row = paired.loc[("spap", "spap_uniform")]
+    assert f"{row.average_speed_diff:+.3f} [{row.average_speed_diff_ci_low:+.3f}" in text  # numbers from the run
+    assert "SPAP - MPC at the 1 s reward horizon" in text and "issue #21, still open" in text

@@ -10,13 +10,15 @@ from hypothesis import strategies as st
 from spap.episode.simulate import make_context, run_episode
 from spap.planners.base import build_planner
 from spap.planners.rollout import EgoRolloutModel, action_grid, s_trajectory
+from spap.planners.safety import ROUNDING_MARGIN_M
 from spap.planners.spap import SpapEvaluator
 from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.spec import sample_episode
 from spap.sim.kinematic import KinematicSimulator
 from spap.scenario.state import State
 from tests.conftest import typed
-from tests.reference_spap import ego_path_by_steps, s_path_by_steps, reference_evaluate
+from tests.reference_spap import (ego_path_by_steps, reference_adaptive_reward, reference_evaluate,
+                                  reference_recourse_reward, s_path_by_steps)
 
 SCENARIO = typed(overrides=["scenario.ego_accel_max_mps2=2.0"]).scenario
 ACTIONS = action_grid(-6.0, 2.0, 2.0)  # 5 actions keep the reference's loops short
@@ -190,3 +192,20 @@ def test_compiled_rollouts_follow_the_step_by_step_dynamics(s_d: float, s_v: flo
             np.testing.assert_allclose(rollouts.positions_m[:, i, j], d, atol=1e-9)
             np.testing.assert_allclose(rollouts.speeds_mps[:, i, j], v, atol=1e-12)
             assert rollouts.reward[i, j] == pytest.approx(sum(v), abs=1e-9)
+
+
+@settings(max_examples=80, deadline=None)
+@given(decision_inputs(), st.sampled_from([REWARD_STEPS, STEPS]), st.sampled_from(["adaptive", "recourse"]))
+def test_reward_models_that_reveal_samples_equal_their_loop_by_loop_references(inputs, reward_steps: int,  # type: ignore[no-untyped-def]
+                                                                              model: str) -> None:
+    """With the full horizon as reward horizon, most reveals fall inside it (so the switches are exercised)."""
+    state, adapted, entries = inputs
+    evaluator = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, reward_steps, reward_model=model)
+    got = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
+    reference = reference_adaptive_reward if model == "adaptive" else reference_recourse_reward
+    limit = SCENARIO.min_gap_m + ROUNDING_MARGIN_M  # the planner's "safe": a gap above the threshold by 1e-9 m
+    want = reference(state, adapted, entries, ACTIONS, SCENARIO, STEPS, limit, DIVERGE_M, reward_steps)
+    np.testing.assert_allclose(got.expected_reward, want, atol=1e-6)
+    sampled = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, reward_steps).evaluate(
+        state, adapted, entries, DIVERGE_M)
+    np.testing.assert_array_equal(got.safe, sampled.safe)  # the reward model never changes SafetyEval

@@ -1,4 +1,5 @@
-"""Theorem 3.1 in SUMO: with a conservative prediction and a safe start, SPAP never has an unsafe step."""
+"""Theorem 3.1 in SUMO: with a conservative prediction and a safe start, SPAP (and the worst-case greedy
+planner, which shares its SafetyEval) never has an unsafe step."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from spap.config.schema import PredictionConfig, ScenarioConfig
 from spap.episode.simulate import make_context, run_episode
 from spap.errors import ConfigError
 from spap.planners.base import build_planner
-from spap.config.planners import SpapPlannerConfig
+from spap.config.planners import GreedyPlannerConfig, SpapPlannerConfig
 from spap.scenario.spec import EpisodeSpec
 from spap.sweep.runner import run_sweep
 from spap.episode.worker import worker_simulator
@@ -59,17 +60,25 @@ def theorem_cases(draw):  # type: ignore[no-untyped-def]
     prediction = draw(st.sampled_from([PredictionConfig(), PredictionConfig(name="uniform"),
                                        PredictionConfig(name="noisy", prob_noise_sigma=0.5)]))
     agg = draw(st.booleans())
-    return scenario, spec, prediction, agg
+    kind = draw(st.sampled_from(["spap", "greedy"]))
+    spap_keys = {"reward_model": draw(st.sampled_from(["sampled", "adaptive", "recourse"])),
+                 "reward_horizon_s": draw(st.sampled_from([1.0, 3.0, 8.0]))} if kind == "spap" else {}
+    return scenario, spec, prediction, agg, kind, spap_keys
+
+
+PLANNER_CONFIGS = {"spap": (SpapPlannerConfig, "spap.planners.spap.SpapPlanner", "spap.planners.spap.SpapAggPlanner"),
+                   "greedy": (GreedyPlannerConfig, "spap.planners.greedy.GreedyPlanner",
+                              "spap.planners.greedy.GreedyAggPlanner")}
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])  # SUMO episodes are slow
 @given(theorem_cases())
 def test_spap_never_unsafe_with_a_conservative_prediction(case) -> None:  # type: ignore[no-untyped-def]
-    scenario, spec, prediction, agg = case
-    name = "spap_agg" if agg else "spap"
-    target = "spap.planners.spap.SpapAggPlanner" if agg else "spap.planners.spap.SpapPlanner"
-    planner = build_planner(SpapPlannerConfig(_target_=target, name=name, display_name=name,
-                                              safety_threshold_m=scenario.min_gap_m), scenario)
+    scenario, spec, prediction, agg, kind, spap_keys = case
+    config_class, plain, told = PLANNER_CONFIGS[kind]
+    name = f"{kind}_agg" if agg else kind
+    planner = build_planner(config_class(_target_=told if agg else plain, name=name, display_name=name,
+                                         safety_threshold_m=scenario.min_gap_m, **spap_keys), scenario)
     first_decision_safe: list[bool] = []
 
     def premise(state, accel, p):  # type: ignore[no-untyped-def]
@@ -100,6 +109,10 @@ SETTINGS = [
     ("spap", ["scenario.route_probs=[0.4,0.4,0.2]", "scenario.lc_noise_halfwidth_m=0"]),
     ("spap", ["scenario.ego_accel_min_mps2=-4", "scenario.s_gap0_m=[5,30]"]),
     ("spap_agg", ["scenario.s_speed0_mps=[20,30]", "scenario.ego_speed0_mps=[28,30]"]),
+    ("greedy", ["aggressiveness=aggressive"]),
+    ("spap", ["planner.reward_model=recourse", "planner.reward_horizon_s=8", "aggressiveness=aggressive"]),
+    ("spap_agg", ["planner.reward_model=adaptive", "planner.reward_horizon_s=3", "prediction=noisy"]),
+    ("greedy_agg", ["prediction=noisy", "scenario.route_probs=[0.4,0.4,0.2]"]),
 ]
 
 

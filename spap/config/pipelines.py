@@ -136,6 +136,48 @@ class Table2Config(ExperimentConfig):
         require(self.sampling_check_resamples >= 1, "sampling_check_resamples", self.sampling_check_resamples, ">= 1")
 
 
+VARIANT_KEYS = ("planner", "prediction")  # a variant's own keys; any other key is a planner key
+
+
+@dataclass
+class MechanismConfig(ExperimentConfig):
+    """``python -m pipelines.mechanism``: where SPAP's lead comes from (paired ablations, per reward horizon).
+
+    ``variants`` maps a row name to its planner config, optionally its prediction config, and any
+    planner keys; a variant whose planner has ``reward_horizon_s`` runs once per ``reward_horizons_s``.
+    ``comparisons`` lists [A, B] pairs of variants: A - B on the same episodes, at each horizon.
+    """
+
+    variants: Dict[str, Dict[str, Any]] = field(default_factory=dict)
+    reward_horizons_s: List[float] = field(default_factory=lambda: [1.0, 3.0, 8.0])
+    comparisons: List[List[str]] = field(default_factory=list)
+    selected_variants: List[str] = field(default_factory=list)  # run only these (empty: all); comparisons follow
+
+    def __post_init__(self) -> None:
+        planners, predictions = group_options("planner"), group_options("prediction")
+        for name in self.selected_variants:
+            require(name in self.variants, "selected_variants", list(self.selected_variants),
+                    f"names from {', '.join(self.variants)}")
+        if self.selected_variants:
+            self.variants = {k: v for k, v in self.variants.items() if k in self.selected_variants}
+            self.comparisons = [p for p in self.comparisons if all(v in self.variants for v in p)]
+        require(len(self.variants) > 0, "variants", dict(self.variants), "a non-empty mapping name -> {planner: ...}")
+        for name, spec in self.variants.items():
+            require(isinstance(spec, dict) and spec.get("planner") in planners, f"variants.{name}.planner",
+                    spec.get("planner") if isinstance(spec, dict) else spec, f"one of {', '.join(planners)}")
+            if "prediction" in spec:
+                require(spec["prediction"] in predictions, f"variants.{name}.prediction", spec["prediction"],
+                        f"one of {', '.join(predictions)}")
+        self.planners = list(dict.fromkeys(spec["planner"] for spec in self.variants.values()))
+        super().__post_init__()
+        require(len(self.reward_horizons_s) > 0 and all(h > 0 for h in self.reward_horizons_s), "reward_horizons_s",
+                list(self.reward_horizons_s), "a non-empty list of horizons > 0 s")
+        for pair in self.comparisons:
+            require(len(pair) == 2 and all(v in self.variants for v in pair) and pair[0] != pair[1], "comparisons",
+                    [list(p) for p in self.comparisons], f"[A, B] pairs of two different variants from "
+                    f"{', '.join(self.variants)}")
+
+
 @dataclass
 class BenchConfig(ExperimentConfig):
     """``python -m pipelines.bench``."""

@@ -1,7 +1,7 @@
 """Typed schemas of the planner config group (conf/planner/*.yaml).
 
 A planner config file names its schema in ``defaults`` (``idm_schema``, ``spap_schema``,
-``mpc_schema``) and its class in ``_target_``; the planner class names the same schema
+``greedy_schema``, ``mpc_schema``) and its class in ``_target_``; the planner class names the same schema
 as its ``config_class``. Units in the field comments; docs/parameters.md lists the reasons.
 """
 
@@ -13,6 +13,14 @@ from enum import Enum
 from spap.config.checks import require, require_all
 
 QP_SOLVERS = ("daqp", "osqp")
+
+
+class RewardModel(str, Enum):
+    """How SPAP's ExpectedReward values a sample (planner.reward_model; docs/reproduction.md)."""
+
+    sampled = "sampled"  # each sample's best follow-up knows the sample from now on (Eq. 4 as written)
+    adaptive = "adaptive"  # ours: the follow-up keeps to the union set until Adapt would reveal the sample
+    recourse = "recourse"  # ours: one follow-up for every sample until its reveal, then each sample's own
 
 
 class LeaderRule(str, Enum):
@@ -66,6 +74,7 @@ class SpapPlannerConfig(PlannerConfig):
     gap_cap_m: float = 30.0  # [m] MinGap counted in phi up to this
     reward_horizon_s: float = 1.0  # [s] horizon of Q in ExpectedReward (<= horizon_s), calibrated
     samples_per_action: bool = True  # paper Alg. 1 calls Alg. 3 per action, which draws its own N_s samples
+    reward_model: RewardModel = RewardModel.sampled  # sampled: Eq. 4 as written; adaptive, recourse: ours
 
     def __post_init__(self) -> None:
         checks: list[tuple[str, object, bool, str]] = [("planner.n_samples", self.n_samples, self.n_samples >= 1, ">= 1"),
@@ -77,6 +86,20 @@ class SpapPlannerConfig(PlannerConfig):
                   ("planner.reward_horizon_s", self.reward_horizon_s,
                    0 < self.reward_horizon_s <= self.horizon_s, "in (0, horizon_s]")]
         require_all(checks)
+
+
+@dataclass
+class GreedyPlannerConfig(PlannerConfig):
+    """Worst-case greedy: SPAP's SafetyEval, no ExpectedReward (all ours: the ablation isolating Alg. 3)."""
+
+    accel_step_mps2: float = 0.5  # [m/s^2] delta_a of the action grid, SPAP's
+    horizon_s: float = 8.0  # [s] SafetyEval's horizon, SPAP's
+    safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
+
+    def __post_init__(self) -> None:
+        require_all([("planner.accel_step_mps2", self.accel_step_mps2, self.accel_step_mps2 > 0, "> 0"),
+                     ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
+                     ("planner.safety_threshold_m", self.safety_threshold_m, self.safety_threshold_m >= 0, ">= 0")])
 
 
 @dataclass

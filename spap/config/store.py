@@ -4,22 +4,24 @@ from __future__ import annotations
 
 from hydra.core.config_store import ConfigStore
 
-from spap.config.pipelines import (BenchConfig, FigureP1Config, ReplayConfig, SweepConfig, Table1Config,
+from spap.config.pipelines import (BenchConfig, FigureP1Config, MechanismConfig, ReplayConfig, SweepConfig, Table1Config,
                                    Table2Config)
-from spap.config.planners import IdmPlannerConfig, MpcPlannerConfig, SpapPlannerConfig
+from spap.config.planners import GreedyPlannerConfig, IdmPlannerConfig, MpcPlannerConfig, SpapPlannerConfig
 from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionConfig, ScenarioConfig
 
 GROUP_SCHEMAS = {
     ("scenario", "scenario_schema"): ScenarioConfig,
     ("planner", "idm_schema"): IdmPlannerConfig,
     ("planner", "spap_schema"): SpapPlannerConfig,
+    ("planner", "greedy_schema"): GreedyPlannerConfig,
     ("planner", "mpc_schema"): MpcPlannerConfig,
     ("prediction", "prediction_schema"): PredictionConfig,
     ("aggressiveness", "aggressiveness_schema"): AggressivenessConfig,
     ("backend", "backend_schema"): BackendConfig,
 }
 PRIMARY_SCHEMAS = {"sweep_schema": SweepConfig, "replay_schema": ReplayConfig, "bench_schema": BenchConfig,
-                   "table1_schema": Table1Config, "figure_p1_schema": FigureP1Config, "table2_schema": Table2Config}
+                   "table1_schema": Table1Config, "figure_p1_schema": FigureP1Config, "table2_schema": Table2Config,
+                   "mechanism_schema": MechanismConfig}
 
 
 def register_configs() -> None:

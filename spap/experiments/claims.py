@@ -163,6 +163,19 @@ def figure_p1_claims(figure: pd.DataFrame, episodes: pd.DataFrame) -> list[Claim
     return claims
 
 
+CONTROL_STEP_S = 0.1  # [s] paper Sec. IV: the control step, the real-time budget of one step
+
+
+def real_time_claim(table: pd.DataFrame) -> Claim:
+    """Table II's real-time statement: the time cost per control step (planner and simulator) at N_s = 50
+    is below the 0.1 s control step (paper Sec. IV-C)."""
+    rows = table.set_index("n_samples")["time_cost_s"]
+    at_50 = rows.get(50)
+    return Claim(f"real time: the time cost per control step at N_s = 50 is below the {CONTROL_STEP_S:g} s control step",
+                 bool(at_50 is not None and at_50 < CONTROL_STEP_S),
+                 "time cost per step " + ", ".join(f"{1e3 * t:.2f} ms at N_s = {int(n)}" for n, t in rows.items()))
+
+
 def table2_claims(table: pd.DataFrame) -> list[Claim]:
     """Table II: time grows (roughly linearly) with N_s; speed rises to N_s = 50, then flattens; always safe."""
     rows = table.sort_values("n_samples")
@@ -182,6 +195,7 @@ def table2_claims(table: pd.DataFrame) -> list[Claim]:
         claims.append(Claim("average speed rises from N_s = 10 to 50, then flattens", bool(rise > 0 and flat),
                             f"N_s = 10 -> 50: {rise:+.3f} m/s; beyond 50: "
                             + (", ".join(f"{d:+.3f}" for d in later) if later else "no rows")))
+    claims.append(real_time_claim(rows))
     unsafe = rows[rows["safety_rate"] < 1.0]
     claims.append(Claim("100% safe at every N_s", unsafe.empty,
                         "all 100%" if unsafe.empty else "below 100% at N_s = " + ", ".join(

@@ -13,7 +13,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from spap.config.typed import to_schema
 from spap.errors import UserError
-from spap.experiments import figure_p1, table1, table2
+from spap.experiments import figure_p1, mechanism, table1, table2
 from spap.experiments.claims import report
 from spap.experiments.rows import ROWS_DIR, run_rows, validate_rows
 from spap.sweep.manifest import build_manifest, run_start
@@ -22,7 +22,7 @@ from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, write_js
 
 log = logging.getLogger(__name__)
 
-EXPERIMENTS: dict[str, ModuleType] = {"table1": table1, "figure_p1": figure_p1, "table2": table2}
+EXPERIMENTS: dict[str, ModuleType] = {"table1": table1, "figure_p1": figure_p1, "table2": table2, "mechanism": mechanism}
 
 
 def validator(name: str) -> Callable[[DictConfig], Any]:
@@ -78,6 +78,6 @@ def render(run_dir: Path) -> str:
                         f"{', '.join(EXPERIMENTS)} runs")
     module = EXPERIMENTS[name]
     text, claims = module.render(run_dir, pd.read_parquet(run_dir / "episodes.parquet"), manifest["config"])
-    claims_text = report(f"{module.TITLE}: the paper's claims on this run", claims)
+    claims_text = report(getattr(module, "CLAIMS_TITLE", f"{module.TITLE}: the paper's claims on this run"), claims)
     atomic_write_text(run_dir / "claims.md", claims_text)
     return f"{text}\n{claims_text}"

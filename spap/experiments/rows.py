@@ -43,20 +43,22 @@ class Row:
     labels: dict[str, Any] = field(default_factory=dict)  # columns added to the row's episodes, e.g. n_samples
     scenario: dict[str, Any] = field(default_factory=dict)  # scenario keys set for this row
     planner_keys: dict[str, Any] = field(default_factory=dict)  # planner keys set for this row
+    prediction: str | None = None  # this row's own prediction config (conf/prediction/NAME.yaml); None: the experiment's
 
 
-def sweep_of(planner: str) -> DictConfig:
-    """A fresh copy of the sweep config with ``planner=<planner>`` (composed once per planner and process:
-    an experiment asks for each of its rows' configs several times, and a composition costs ~0.2 s)."""
-    return copy.deepcopy(_composed_sweep(planner))
+def sweep_of(planner: str, prediction: str | None = None) -> DictConfig:
+    """A fresh copy of the sweep config with ``planner=<planner>`` (and ``prediction=<prediction>``), composed
+    once per process: an experiment asks for each of its rows' configs several times, and a composition
+    costs ~0.2 s."""
+    return copy.deepcopy(_composed_sweep(planner, prediction))
 
 
 @functools.lru_cache(maxsize=None)
-def _composed_sweep(planner: str) -> DictConfig:
+def _composed_sweep(planner: str, prediction: str | None) -> DictConfig:
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    overrides = [f"planner={planner}"]
+    overrides = [f"planner={planner}", *([f"prediction={prediction}"] if prediction else [])]
     if GlobalHydra.instance().is_initialized():
         return compose("sweep", overrides=overrides)
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
@@ -65,8 +67,10 @@ def _composed_sweep(planner: str) -> DictConfig:
 
 def row_config(experiment: DictConfig, row: Row) -> DictConfig:
     """The sweep config of ``row``: the experiment's groups and settings, the row's planner and keys."""
-    cfg = sweep_of(row.planner)
+    cfg = sweep_of(row.planner, row.prediction)
     for group in SHARED_GROUPS:
+        if group == "prediction" and row.prediction is not None:
+            continue
         for key, value in OmegaConf.to_container(experiment[group], resolve=True).items():
             cfg[group][key] = value
     for key in SHARED_KEYS:

@@ -36,12 +36,14 @@ COLUMNS = ["planner", "n_samples", "decisions", "draw_dependent_share", "choice_
 def resampled_choices(evaluation: Evaluation, config: SpapPlannerConfig, n_samples: int, resamples: int,
                       rng: np.random.Generator) -> np.ndarray:
     """(resamples,) the action index Alg. 1 picks from ``n_samples`` of the evaluation's kept samples."""
-    samples = evaluation.reward_samples  # (A, M)
+    samples = evaluation.reward_samples  # (A, M), or (A, F, M) for reward_model=recourse (max over F after the mean)
     assert samples is not None, "the evaluator must keep its samples (keep_samples=True)"
     rows = samples.shape[0] if config.samples_per_action else 1  # per action: every action its own subset
-    picks = rng.integers(0, samples.shape[1], size=(resamples, rows, n_samples))
-    omega = np.take_along_axis(samples[None], np.broadcast_to(picks, (resamples, samples.shape[0], n_samples)),
-                               axis=2).mean(axis=2)  # (resamples, A)
+    picks = rng.integers(0, samples.shape[-1], size=(resamples, rows, *([1] * (samples.ndim - 2)), n_samples))
+    shape = (resamples, *samples.shape[:-1], n_samples)
+    omega = np.take_along_axis(samples[None], np.broadcast_to(picks, shape), axis=-1).mean(axis=-1)
+    if samples.ndim == 3:
+        omega = omega.max(axis=2)  # (resamples, A): the best follow-up for this subset
     return last_argmax(safe_phi(omega, evaluation.min_gap_m, evaluation.safe, config))
 
 
@@ -51,6 +53,9 @@ def decision_effects(evaluation: Evaluation, reference_index: int, config: SpapP
     (share of changed choices, mean acceleration lost)."""
     samples = evaluation.reward_samples
     assert samples is not None
+    if samples.ndim == 3:  # recourse: each sample's value under the follow-up the full set chooses
+        best = np.argmax(samples.mean(axis=2), axis=1)
+        samples = samples[np.arange(samples.shape[0]), best]
     safe_samples = samples[evaluation.safe]  # (safe A, M)
     phi = np.sort(safe_phi(evaluation.expected_reward, evaluation.min_gap_m, evaluation.safe, config)[evaluation.safe])
     out: dict[Any, Any] = {"draw_dependent": bool(np.any(np.ptp(safe_samples, axis=1) > DRAW_TOLERANCE_MPS)),

@@ -117,3 +117,50 @@ def best_reward_by_start(plan_reward: np.ndarray, last_bad: np.ndarray, reward_s
             best = max(best, by_last_bad[s])
             table[i, s] = best if best > -np.inf else worst
     return table
+
+
+@njit(cache=True)
+def reward_after_reveal(speeds_mps: np.ndarray, positions_m: np.ndarray, followups: np.ndarray,
+                        s_ahead_m: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, reward_steps: int,
+                        reveal_steps: np.ndarray, conflict_stop: int) -> np.ndarray:
+    """(A, F, K) [a, f, k]: the best Q (sum of v_E over tau = 1..R) of the plan that applies a, then f up to
+    the reveal step rho = reveal_steps[k], then the best follow-up g (any of ``followups``) from the decision
+    at rho on; -inf if no g keeps it clear.
+
+    "Clear": |gap| > ``limit_m`` at every step rho <= tau <= R with tau < ``conflict_stop`` (S in the ego's
+    lane from its entry step rho on; 0: no constraint, e.g. route 1 once revealed). rho > R: no switch and
+    no constraint within the reward horizon. Q rises with g, so the largest g that keeps the plan clear is
+    the best one (searched from the top).
+    """
+    n_steps, n_a, n_f = speeds_mps.shape
+    n_k = reveal_steps.shape[0]
+    table = np.empty((n_a, n_f, n_k))
+    for i in range(n_a):
+        for j in range(n_f):
+            prefix = np.zeros(reward_steps + 1)  # prefix[t]: sum of the (a, f) plan's speeds over tau = 1..t
+            for k in range(reward_steps):
+                prefix[k + 1] = prefix[k] + speeds_mps[k, i, j]
+            for kk in range(n_k):
+                rho = reveal_steps[kk]
+                if rho > reward_steps:
+                    table[i, j, kk] = prefix[reward_steps]
+                    continue
+                v_start, d_start = speeds_mps[rho - 1, i, j], positions_m[rho - 1, i, j]
+                best = -np.inf
+                if not (rho < conflict_stop and abs(s_ahead_m[rho - 1] - d_start) <= limit_m):
+                    for g_index in range(n_f - 1, -1, -1):
+                        g_dt = followups[g_index] * step_s
+                        v_prev, d, post, ok = v_start, d_start, 0.0, True
+                        for tau in range(rho + 1, reward_steps + 1):
+                            v = min(max(v_start + g_dt * (tau - rho), 0.0), v_max_mps)
+                            d += 0.5 * (v_prev + v) * step_s
+                            v_prev = v
+                            post += v
+                            if tau < conflict_stop and abs(s_ahead_m[tau - 1] - d) <= limit_m:
+                                ok = False
+                                break
+                        if ok:
+                            best = prefix[rho] + post
+                            break
+                table[i, j, kk] = best
+    return table

@@ -80,6 +80,9 @@ class SafetyResult:
     ego: the rollouts of every (action, follow-up); s_d_m: (H+1,) S's positions [m].
     last_bad_stay, last_bad_exit: (A, F) the last step within the reward horizon with |gap| <= the
         threshold for a conflict that stays (route 2) or ends at the ramp (route 3); ExpectedReward's input.
+    pair_ok: (A, F) whether (action, follow-up) is safe against the whole union set (with the terminal check).
+    s_ahead_m: (H,) S's position at tau = 1..H relative to the ego's now [m]; exit_at: route 3's ramp step.
+    limit_m: the threshold the gaps are judged against (delta_d_s and a rounding margin).
     """
 
     actions: np.ndarray
@@ -90,6 +93,10 @@ class SafetyResult:
     s_d_m: np.ndarray
     last_bad_stay: np.ndarray
     last_bad_exit: np.ndarray
+    pair_ok: np.ndarray
+    s_ahead_m: np.ndarray
+    exit_at: int
+    limit_m: float
 
 
 class SafetyEvaluator:
@@ -112,8 +119,9 @@ class SafetyEvaluator:
         first, last = (1, 0) if window.empty else window.horizon_steps()
         limit_m = self.threshold_m + ROUNDING_MARGIN_M
         exit_at = exit_step(s_d, diverge_m)
+        s_ahead = s_d[1:] - state.ego_d
         window_min, gap_end, bad_stay, bad_exit = gap_profile(  # (A, F) each; "bad": last step with |gap| <= limit
-            ego.positions_m, s_d[1:] - state.ego_d, limit_m, first, last,
+            ego.positions_m, s_ahead, limit_m, first, last,
             self._reward_rows(self.steps + 1), self._reward_rows(exit_at))
 
         pair_gap = np.minimum(window_min, NO_CONFLICT_GAP_M)  # (A, F): MinGap of each (action, follow-up)
@@ -122,7 +130,8 @@ class SafetyEvaluator:
             pair_ok &= self._terminal_ok(gap_end, ego, s_v, limit_m)
         safe = pair_ok.any(axis=1)
         min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
-        return SafetyResult(self.actions, safe, min_gap, window, ego, s_d, bad_stay, bad_exit)
+        return SafetyResult(self.actions, safe, min_gap, window, ego, s_d, bad_stay, bad_exit, pair_ok, s_ahead,
+                            exit_at, limit_m)
 
     def _reward_rows(self, stop: int) -> int:
         """Steps 1..rows of the reward horizon in which a conflict ending at ``stop`` (exclusive) can occur."""

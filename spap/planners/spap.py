@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from spap.config.planners import SpapPlannerConfig
+from spap.config.planners import RewardModel, SpapPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.planners.base import EpisodeContext, Planner
-from spap.planners.kernels import best_reward_by_start
+from spap.planners.kernels import best_reward_by_start, reward_after_reveal
 from spap.planners.rollout import EgoRollouts, action_grid, entry_steps
 from spap.planners.safety import ConflictWindow, SafetyEvaluator, SafetyResult, safest_action
 from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
@@ -53,10 +53,13 @@ class SpapEvaluator:
     reference tests' entry point."""
 
     def __init__(self, scenario: ScenarioConfig, actions: np.ndarray, steps: int, threshold_m: float,
-                 reward_steps: int | None = None, keep_samples: bool = False) -> None:
+                 reward_steps: int | None = None, keep_samples: bool = False,
+                 reward_model: RewardModel = RewardModel.sampled) -> None:
         self.safety = SafetyEvaluator(scenario, actions, steps, threshold_m, reward_steps)
         self.actions, self.reward_steps = actions, self.safety.reward_steps
         self.keep_samples = keep_samples  # also return each sample's reward (the sampling-sensitivity check)
+        self.reward_model = RewardModel(reward_model)
+        self.scenario = scenario
 
     def evaluate(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray,
                  diverge_m: float) -> Evaluation:
@@ -87,6 +90,8 @@ class SpapEvaluator:
         else:  # S is in the lane, may be entering now, or cannot enter: only the samples' shape matters
             starts = np.ones(entry_points_m.shape, dtype=np.intp)
         starts = np.broadcast_to(starts, (len(self.actions), starts.shape[-1]))  # (A, N)
+        if self.reward_model is not RewardModel.sampled:
+            return self._adaptive_reward(adapted, safety, starts)
         total = np.zeros(len(self.actions))
         per_sample = np.zeros(starts.shape) if self.keep_samples else None
         for route in range(3):
@@ -110,6 +115,61 @@ class SpapEvaluator:
         return total / weight, None if per_sample is None else per_sample / weight
 
 
+    def _adaptive_reward(self, adapted: AdaptedPrediction, safety: SafetyResult,
+                         starts: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """(A,) and optionally the per-sample values: ExpectedReward when each sample is revealed only when
+        Adapt would reveal it (``reward_model`` adaptive or recourse; docs/reproduction.md).
+
+        Reveals: a route-2/3 sample when S is seen in the ego's lane (its entry step); after it, the plan
+        must stay clear of S in the lane (as if it stays while route 2 is feasible: route 3's later exit
+        is not a second reveal). A route-1 sample when S is seen outside the lane at the step it would be
+        inside had it taken the latest possible entry; after it, the plan is free. With the entry not
+        uncertain (S in the lane, or unable to enter), nothing is revealed within the reward horizon.
+
+        - adaptive: each sample's follow-up before its reveal is one that SafetyEval accepts (safe for the
+          whole union set); Omega is the p'-weighted mean over samples of each one's best such plan.
+        - recourse: one follow-up before the reveal for every sample (it cannot depend on the sample),
+          then each sample's best; a follow-up is ruled out if some sample cannot be kept clear after its
+          reveal (it need not be safe for the whole union with f held: SafetyEval still judges the action);
+          Omega is the best follow-up's p'-weighted mean (a two-stage plan with recourse).
+          ``reward_samples`` is then (A, F, N): the sampling check takes the mean before the max.
+        """
+        ego, reward_steps = safety.ego, self.reward_steps
+        horizon = len(safety.s_d_m) - 1
+        n_actions, n_samples = starts.shape
+
+        def table(reveal: np.ndarray, stop: int) -> np.ndarray:  # (A, F, K)
+            return reward_after_reveal(ego.speeds_mps, ego.positions_m, ego.followups, safety.s_ahead_m,
+                                       self.scenario.step_s, self.scenario.speed_limit_mps, safety.limit_m,
+                                       reward_steps, reveal.astype(np.int64), stop)
+
+        no_switch = ego.speeds_mps[:reward_steps].sum(axis=0)  # (A, F)
+        weight = adapted.probs[adapted.feasible].sum()
+        if adapted.entry_is_uncertain and weight > 0:
+            latest = np.minimum(entry_steps(safety.s_d_m, np.array([adapted.entry_high_m])), reward_steps + 1)
+            reveal, index = np.unique(starts, return_inverse=True)
+            conflict_stop = horizon + 1 if adapted.feasible[1] else safety.exit_at
+            entered = table(reveal, conflict_stop)[np.arange(n_actions)[:, None, None], np.arange(no_switch.shape[1])[None, :, None],
+                                                   index.reshape(starts.shape)[:, None, :]]  # (A, F, N)
+            route1 = table(latest, 0)[:, :, :1]  # (A, F, 1)
+            values = np.zeros(entered.shape)
+            for route in range(3):
+                p = adapted.probs[route]
+                if adapted.feasible[route] and p > 0:
+                    values = values + p * (route1 if route == 0 else entered)
+            values /= weight
+        else:  # nothing revealed within the reward horizon: each plan's own Q
+            values = np.repeat(no_switch[:, :, None], n_samples, axis=2)
+        allowed = safety.pair_ok | ~safety.pair_ok.any(axis=1, keepdims=True)  # an unsafe action: judged as if
+        if self.reward_model is RewardModel.adaptive:
+            kept = np.where(allowed[:, :, None], np.maximum(values, no_switch[:, :, None]), -np.inf)  # (A, F, N)
+            per_sample = kept.max(axis=1)  # (A, N)
+            return per_sample.mean(axis=1), per_sample if self.keep_samples else None
+        expected = values.mean(axis=2).max(axis=1)  # (A,): any f that keeps every sample clear after its reveal
+        expected = np.where(np.isfinite(expected), expected, no_switch.max(axis=1))  # no viable follow-up: as if
+        return expected, values if self.keep_samples else None
+
+
 class SpapPlanner(Planner):
     """SPAP: not told S's aggressiveness."""
 
@@ -122,7 +182,8 @@ class SpapPlanner(Planner):
         self.actions = action_grid(scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2, config.accel_step_mps2)
         steps = int(round(config.horizon_s / scenario.step_s))
         reward_steps = int(round(config.reward_horizon_s / scenario.step_s))
-        self.evaluator = SpapEvaluator(scenario, self.actions, steps, config.safety_threshold_m, reward_steps)
+        self.evaluator = SpapEvaluator(scenario, self.actions, steps, config.safety_threshold_m, reward_steps,
+                                       reward_model=config.reward_model)
         self._last: dict[str, Any] = {}
 
     def _reset(self, context: EpisodeContext) -> None:

@@ -139,13 +139,19 @@ class ChunkStore:
     def read(self, columns: list[str] | None = None, episodes: list[int] | None = None) -> pd.DataFrame:
         """The chunks' rows (only ``columns``, only ``episodes`` if given), sorted by episode."""
         wanted = None if episodes is None else pa.array(sorted(set(episodes)), type=pa.int64())
-        tables = []
+        combined, batch, rows = [], [], 0
         for path in self.files():
             table = pq.read_table(path, columns=columns)
-            tables.append(table if wanted is None else table.filter(pc.is_in(table.column("episode"), wanted)))
-        if not tables:
+            batch.append(table if wanted is None else table.filter(pc.is_in(table.column("episode"), wanted)))
+            rows += batch[-1].num_rows
+            if rows >= ROW_GROUP_EPISODES:  # one table per batch: a small table costs ~16 kB of schema and buffers
+                combined.append(pa.concat_tables(batch).combine_chunks())
+                batch, rows = [], 0
+        if batch:
+            combined.append(pa.concat_tables(batch).combine_chunks())
+        if not combined:
             return pd.DataFrame(columns=["episode"])
-        frame = pa.concat_tables(tables).to_pandas()
+        frame = pa.concat_tables(combined).to_pandas(split_blocks=True, self_destruct=True)  # no second copy
         return frame.sort_values("episode", kind="stable").reset_index(drop=True)
 
     def write_merged(self, path: Path) -> None:

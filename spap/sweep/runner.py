@@ -5,12 +5,13 @@ from __future__ import annotations
 import logging
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed
 from tqdm import tqdm
@@ -27,17 +28,18 @@ from spap.sweep.tasks import ChunkJob, run_chunk
 log = logging.getLogger(__name__)
 
 
-def chunk_jobs(config: SweepConfig, simulator: str = "sumo", ids: list[int] | None = None) -> list[ChunkJob]:
-    """Split episode ids (default 0..episodes-1) into consecutive chunks of ``backend.chunk_episodes``."""
+def chunk_jobs(config: SweepConfig, simulator: str = "sumo", ids: Sequence[int] | None = None) -> Iterator[ChunkJob]:
+    """Split episode ids (default 0..episodes-1) into consecutive chunks of ``backend.chunk_episodes``, one
+    job at a time (a 100,000-episode sweep's jobs are made as the workers take them, not held)."""
     size = config.backend.chunk_episodes
-    ids = list(range(config.episodes)) if ids is None else ids
-    return [ChunkJob(episodes=tuple(ids[i:i + size]), seed=config.seed, scenario=config.scenario,
-                     planner=config.planner, prediction=config.prediction,
-                     aggressiveness=config.aggressiveness, simulator=simulator)
-            for i in range(0, len(ids), size)]
+    ids = range(config.episodes) if ids is None else ids
+    for i in range(0, len(ids), size):
+        yield ChunkJob(episodes=tuple(int(k) for k in ids[i:i + size]), seed=config.seed, scenario=config.scenario,
+                       planner=config.planner, prediction=config.prediction,
+                       aggressiveness=config.aggressiveness, simulator=simulator)
 
 
-RunJobs = Callable[[list[ChunkJob]], Iterator[list[dict[str, Any]]]]
+RunJobs = Callable[[Iterator[ChunkJob]], Iterator[list[dict[str, Any]]]]
 
 
 @contextmanager
@@ -51,7 +53,7 @@ def executor(config: SweepConfig) -> Iterator[RunJobs]:
     if BackendKind(config.backend.name) is not BackendKind.dask:
         # The backend is always named: inside another pool's worker joblib would otherwise use threads.
         parallel = Parallel(n_jobs=config.n_jobs, backend="loky", return_as="generator_unordered")
-        yield lambda jobs: iter(parallel(delayed(run_chunk)(job) for job in jobs)) if jobs else iter(())
+        yield lambda jobs: iter(parallel(delayed(run_chunk)(job) for job in jobs))
         return
     try:
         from dask.distributed import Client, LocalCluster
@@ -81,13 +83,13 @@ def executor(config: SweepConfig) -> Iterator[RunJobs]:
 DASK_POLL_S = 1.0  # [s] how often a dask sweep looks for finished chunks and for live workers
 
 
-def _dask_results(client: Any, jobs: list[ChunkJob], no_worker_timeout_s: float,
+def _dask_results(client: Any, jobs: Iterator[ChunkJob], no_worker_timeout_s: float,
                   where: str) -> Iterator[list[dict[str, Any]]]:
     """Each job's rows as it finishes. A worker lost mid-task is dask's to handle (it runs the task again
     elsewhere); with no worker at all for ``no_worker_timeout_s`` the sweep stops (SimulationError)."""
     from dask.distributed import wait
 
-    pending = set(client.map(run_chunk, jobs, pure=False))
+    pending = set(client.map(run_chunk, list(jobs), pure=False))
     alone_since: float | None = None
     while pending:
         try:
@@ -144,18 +146,19 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
     chunks not yet finished are run again on fresh workers.
     """
     worker_died = _worker_death_errors(BackendKind(config.backend.name))
-    finished = set(done or set())
+    finished = np.zeros(config.episodes, dtype=bool)  # by episode id (a set of 100,000 ids costs ~7 MB)
+    finished[sorted(done or ())] = True
     show = config.progress if progress is None else progress
     rows: list[dict] = []
     failed: list[dict[str, Any]] = []
     bar = None
     try:
         for attempt in range(WORKER_DEATH_RETRIES + 1):
-            jobs = chunk_jobs(config, simulator, [k for k in range(config.episodes) if k not in finished])
+            jobs = chunk_jobs(config, simulator, np.flatnonzero(~finished))
             try:
                 with executor(config) as run_jobs:  # connect first: a bad backend fails before the bar shows
                     if bar is None:
-                        bar = tqdm(total=config.episodes, initial=len(finished), desc=config.planner.display_name,
+                        bar = tqdm(total=config.episodes, initial=int(finished.sum()), desc=config.planner.display_name,
                                    unit="ep", file=sys.stderr, disable=not show, dynamic_ncols=True)
                     for chunk_rows in run_jobs(jobs):
                         good = [row for row in chunk_rows if "failed" not in row]
@@ -169,7 +172,7 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
                         else:
                             rows.extend(good)
                         failed.extend(bad)
-                        finished.update(row["episode"] for row in chunk_rows)
+                        finished[[row["episode"] for row in chunk_rows]] = True
                         bar.update(len(chunk_rows))
                 break
             except worker_died as exc:
@@ -177,7 +180,7 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
                     first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
                     raise SimulationError(f"worker processes died {attempt + 1} times, the last: {first_line}") from None
                 log.warning("a worker process died; running the %d unfinished episodes again on fresh workers",
-                            config.episodes - len(finished))
+                            config.episodes - int(finished.sum()))
     finally:
         if bar is not None:
             bar.close()
@@ -202,7 +205,7 @@ def episodes_to_record(config: SweepConfig, episodes: pd.DataFrame) -> list[int]
 def record_episodes(config: SweepConfig, ids: list[int], directory: Path, expected: pd.DataFrame,
                     simulator: str = "sumo") -> list[Path]:
     """Re-simulate ``ids`` with recording; each must reproduce its row of ``expected`` (full rows) bit for bit."""
-    job = chunk_jobs(config, simulator)[0]
+    job = next(chunk_jobs(config, simulator))
     size = config.backend.chunk_episodes
     jobs = [replace(job, episodes=tuple(ids[i:i + size])) for i in range(0, len(ids), size)]
     parallel = Parallel(n_jobs=min(config.n_jobs, len(jobs)), backend="loky")

@@ -17,10 +17,12 @@ from spap.config.paths import CONF_DIR
 
 _LINE = re.compile(r"^(?P<key>[A-Za-z_]\w*):\s*(?P<value>[^#]*?)\s*#\s*\[(?P<unit>[^\]]*)\]\s*(?P<rest>.*)$")
 _SOURCE = re.compile(r"^(?P<source>paper|ours)\b:?\s*(?P<reason>.*)$")
-# One representative file per set of parameters (idm1/2/3 share theirs, spap/spap_agg and mpc/mpc_agg theirs).
-FILES = ["sweep.yaml", "scenario/default.yaml", "planner/idm1.yaml", "planner/spap.yaml", "planner/mpc.yaml",
-         "prediction/noisy.yaml", "prediction/overconfident.yaml", "aggressiveness/uniform.yaml",
-         "backend/loky.yaml", "experiment/figure_p1.yaml", "experiment/table2.yaml", "bench.yaml"]
+# One representative file per set of parameters (idm1/2/3 share theirs, spap/spap_agg, greedy/greedy_agg and
+# mpc/mpc_agg theirs).
+FILES = ["sweep.yaml", "scenario/default.yaml", "planner/idm1.yaml", "planner/spap.yaml", "planner/greedy.yaml",
+         "planner/mpc.yaml", "prediction/noisy.yaml", "prediction/overconfident.yaml", "aggressiveness/uniform.yaml",
+         "backend/loky.yaml", "experiment/figure_p1.yaml", "experiment/table2.yaml", "experiment/mechanism.yaml",
+         "bench.yaml"]
 TOP_LEVEL = ("sweep.yaml", "bench.yaml", "experiment/")  # files whose keys are top-level keys
 README_START, README_END = "<!-- parameters:start -->", "<!-- parameters:end -->"
 

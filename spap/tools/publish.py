@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from spap.tools.bench import format_bench
+from spap.tools.reproduction import render_report
 from spap.errors import UserError
 from spap.sweep.outputs import atomic_write_text
 
@@ -22,9 +23,12 @@ PUBLISHED_DIR = Path("outputs/published")
 FILES = {"table1": ["table1.csv", "table1.md", "paired_vs_spap.csv", "claims.md", "manifest.json"],
          "figure_p1": ["figure_p1.csv", "figure_p1.md", "figure_p1.png", "claims.md", "manifest.json"],
          "table2": ["table2.csv", "table2.md", "time_cost.csv", "sampling.csv", "claims.md", "manifest.json"],
+         "mechanism": ["mechanism.csv", "mechanism.md", "mechanism_paired.csv", "claims.md", "manifest.json"],
          "bench": ["bench.json", "manifest.json"]}
 COMMANDS = {"table1": "make reproduce  (python -m pipelines.table1)", "figure_p1": "python -m pipelines.figure_p1",
-            "table2": "python -m pipelines.table2", "bench": "python -m pipelines.bench"}
+            "table2": "python -m pipelines.table2", "mechanism": "python -m pipelines.mechanism",
+            "bench": "python -m pipelines.bench"}
+REPORT = Path("docs/reproduction.md")  # regenerated from the published runs by every publish
 
 
 def _provenance(manifest: dict[str, Any], name: str) -> str:
@@ -50,12 +54,15 @@ def _section(name: str, folder: Path, readme_dir: Path) -> str:
         lines += [f"![Fig. 2 reproduced]({(folder / 'figure_p1.png').resolve().relative_to(readme_dir)})", ""]
     lines += [(folder / f"{name}.md").read_text().strip(), ""]
     claims = (folder / "claims.md").read_text().strip().splitlines()[1:]  # drop the title
-    lines += ["The paper's claims on this run (written by the pipeline to `claims.md`):", *claims]
+    whose = "Our checks" if name == "mechanism" else "The paper's claims"
+    lines += [f"{whose} on this run (written by the pipeline to `claims.md`):", *claims]
     return "\n".join(lines)
 
 
-def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED_DIR) -> list[str]:
-    """Copy each run's files to ``published_dir/NAME/`` and rewrite its README section; names published."""
+def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED_DIR,
+            report: Path | None = REPORT) -> list[str]:
+    """Copy each run's files to ``published_dir/NAME/``, rewrite its README section and (unless ``report`` is
+    None) regenerate docs/reproduction.md from everything published; names published."""
     text = readme.read_text()
     for name, run_dir in runs.items():
         missing = [f for f in FILES[name] if not (run_dir / f).is_file()]
@@ -73,4 +80,6 @@ def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED
         body = _section(name, target, readme.resolve().parent)
         text = pattern.sub(lambda _: f"{start}\n{body}\n{end}", text)
     atomic_write_text(readme, text)
+    if report is not None:
+        atomic_write_text(report, render_report(published_dir))
     return list(runs)

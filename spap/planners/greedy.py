@@ -1,0 +1,68 @@
+"""Worst-case greedy: the largest action SafetyEval judges safe; no probabilities, no samples (ours).
+
+The ablation that isolates what ExpectedReward (paper Alg. 3) adds to SPAP: it adapts the
+prediction and runs SPAP's SafetyEval (Alg. 2) on SPAP's action grid, then takes the largest
+safe acceleration; if none is safe, the shared fallback (``safety.safest_action``). Theorem 3.1's
+argument applies to it as to SPAP: every chosen action has a follow-up safe for the whole union set.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from spap.config.planners import GreedyPlannerConfig
+from spap.config.schema import ScenarioConfig
+from spap.planners.base import EpisodeContext, Planner
+from spap.planners.rollout import action_grid
+from spap.planners.safety import SafetyEvaluator, safest_action
+from spap.planners.spap import Evaluation
+from spap.prediction.adapt import PredictionTracker
+from spap.scenario.state import State
+
+
+def greedy_action(safe: np.ndarray, min_gap_m: np.ndarray) -> tuple[int, bool]:
+    """(index of the largest safe action of an ascending grid, whether it was the no-safe-action fallback)."""
+    if not safe.any():
+        return safest_action(min_gap_m), True
+    return int(np.flatnonzero(safe)[-1]), False
+
+
+class GreedyPlanner(Planner):
+    """Worst-case greedy: not told S's aggressiveness."""
+
+    requires_prediction = True
+    config: GreedyPlannerConfig
+    config_class = GreedyPlannerConfig
+
+    def __init__(self, config: GreedyPlannerConfig, scenario: ScenarioConfig) -> None:
+        super().__init__(config, scenario)
+        self.actions = action_grid(scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2, config.accel_step_mps2)
+        steps = int(round(config.horizon_s / scenario.step_s))
+        self.safety = SafetyEvaluator(scenario, self.actions, steps, config.safety_threshold_m)
+        self._last: dict[str, Any] = {}
+
+    def _reset(self, context: EpisodeContext) -> None:
+        self.tracker = PredictionTracker(context.prediction)
+
+    def _plan(self, state: State) -> float:
+        adapted = self.tracker.update(state)
+        safety = self.safety.evaluate(state, adapted, self.tracker.prediction.diverge_m)
+        index, fallback = greedy_action(safety.safe, safety.min_gap_m)
+        self.fallback_steps += fallback
+        next_speed = np.clip(state.ego_v + self.actions * self.scenario.step_s, 0.0, self.scenario.speed_limit_mps)
+        # The recordings' candidates panel plots each action's value: here the next step's speed [m/s].
+        evaluation = Evaluation(self.actions, safety.safe, safety.min_gap_m, next_speed, safety.window)
+        self._last = {"adapted": adapted, "evaluation": evaluation, "index": index, "fallback": fallback}
+        return float(self.actions[index])
+
+    @property
+    def diagnostics(self) -> dict[str, Any]:
+        return self._last
+
+
+class GreedyAggPlanner(GreedyPlanner):
+    """Worst-case greedy told S's aggressiveness q_a (narrower lane-change gap support), as SPAP+agg is."""
+
+    requires_aggressiveness = True
