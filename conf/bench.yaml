@@ -19,6 +19,8 @@ speedup_episodes: 400   # [episodes] ours: long enough that worker start-up is a
 speedup_repeats: 3      # [-] ours: alternated timings of n_jobs = 1 and 2; the speed-up is the ratio of medians
 memory_planner: idm1    # planner of the memory-at-scale sweeps: a cheap one, memory is the point
 memory_episodes: [10000, 100000]   # [episodes] ours: sweep sizes whose peak memory is compared (DESIGN 7: flat)
+reward_models: [sampled, adaptive, recourse]   # [-] ours: SPAP's reward models timed beside the planners (planner.reward_model)
+reward_model_horizons_s: [1.0, 8.0]   # [s] ours: each timed at the calibrated 1 s and the safety horizon's 8 s
 episodes: 1             # unused by the bench (each measurement sets its own count)
 seed: 0                 # root seed of the timed episodes
 n_jobs: 2               # unused by the bench (the speed-up runs 1 and 2)

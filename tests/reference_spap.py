@@ -45,6 +45,20 @@ def _on_ramp(tau: int, s_d: list[float], diverge_m: float) -> bool:
     return s_d[tau] >= diverge_m
 
 
+def _union(adapted: AdaptedPrediction, s_d: list[float], steps: int, diverge_m: float):  # type: ignore[no-untyped-def]
+    """union(tau): whether S may be in the ego's lane at tau (tau > steps: past the horizon)."""
+    routes = [r for r in (1, 2) if adapted.feasible[r]]  # array index 1 = route 2, 2 = route 3
+
+    def union(t: int) -> bool:
+        if not routes:
+            return False
+        if t > steps:  # beyond the horizon: route 2 stays for ever, route 3 only until the ramp
+            return 1 in routes or not _on_ramp(steps, s_d, diverge_m)
+        entered = _in_lane(t, adapted.entry_low_m, s_d, adapted.in_ego_lane)
+        return entered and (1 in routes or not _on_ramp(t, s_d, diverge_m))
+    return union
+
+
 def _plan_ok(ego_d, ego_v, f, s_d, s_v, steps, threshold, scenario, conflict):  # type: ignore[no-untyped-def]
     """(ok, min_gap) for one ego plan against S occupying the ego's lane at steps ``conflict(tau)``."""
     gaps = [abs(s_d[t] - ego_d[t - 1]) for t in range(1, steps + 1) if conflict(t)]
@@ -69,15 +83,7 @@ def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.nda
     ``entries``: (N,) entry points shared by all actions, or (A, N), row a for action a.
     """
     s_d, s_v = s_path_by_steps(state, scenario, steps)
-    routes = [r for r in (1, 2) if adapted.feasible[r]]  # array index 1 = route 2, 2 = route 3
-
-    def union(t: int) -> bool:
-        if not routes:
-            return False
-        if t > steps:  # beyond the horizon: route 2 stays for ever, route 3 only until the ramp
-            return 1 in routes or not _on_ramp(steps, s_d, diverge_m)
-        entered = _in_lane(t, adapted.entry_low_m, s_d, adapted.in_ego_lane)
-        return entered and (1 in routes or not _on_ramp(t, s_d, diverge_m))
+    union = _union(adapted, s_d, steps, diverge_m)
 
     safe, min_gap, reward = [], [], []
     for action_index, a in enumerate(actions):
@@ -136,6 +142,33 @@ def _switched_path(state: State, a: float, f: float, g: float, rho: int, scenari
     return out_d, out_v
 
 
+def _after_entry(adapted: AdaptedPrediction, s_d: list[float], steps: int, diverge_m: float) -> tuple[int, bool]:
+    """(first tau at which S in the lane no longer constrains: never while route 2 is feasible, else the
+    ramp; whether S's entry is still uncertain)."""
+    exit_at = next((t for t in range(steps + 1) if _on_ramp(t, s_d, diverge_m)), steps + 1)
+    uncertain = adapted.consistent and not adapted.in_ego_lane and bool(adapted.feasible[1] or adapted.feasible[2])
+    return (steps + 1 if adapted.feasible[1] else exit_at), uncertain
+
+
+def _revealed_expectation(adapted: AdaptedPrediction, samples: np.ndarray, s_d: list[float], steps: int,
+                          reward_steps: int, stop: int, value):  # type: ignore[no-untyped-def]
+    """The p'-weighted mean of value(reveal step, constrained until) over the routes and samples: route 1 is
+    revealed at the latest entry's step and free afterwards; a route-2/3 sample at its entry step. None if no
+    route has weight."""
+    total, weight = 0.0, 0.0
+    for index in range(3):
+        p = adapted.probs[index]
+        if not adapted.feasible[index] or p == 0:
+            continue
+        weight += p
+        if index == 0:
+            total += p * value(min(_first_step(s_d, adapted.entry_high_m, steps), reward_steps + 1), 0)
+        else:
+            total += p * float(np.mean([value(min(_first_step(s_d, e, steps), reward_steps + 1), stop)
+                                        for e in samples]))
+    return total / weight if weight > 0 else None
+
+
 def reference_adaptive_reward(state: State, adapted: AdaptedPrediction, entries: np.ndarray, actions: np.ndarray,
                               scenario, steps: int, threshold: float, diverge_m: float,
                               reward_steps: int):  # type: ignore[no-untyped-def]
@@ -146,19 +179,8 @@ def reference_adaptive_reward(state: State, adapted: AdaptedPrediction, entries:
     route 2 is feasible S may stay; otherwise until the ramp) within the reward horizon; no switch is
     always allowed."""
     s_d, s_v = s_path_by_steps(state, scenario, steps)
-    routes = [r for r in (1, 2) if adapted.feasible[r]]
-    exit_at = next((t for t in range(steps + 1) if _on_ramp(t, s_d, diverge_m)), steps + 1)
-
-    def union(t: int) -> bool:
-        if not routes:
-            return False
-        if t > steps:
-            return 1 in routes or not _on_ramp(steps, s_d, diverge_m)
-        entered = _in_lane(t, adapted.entry_low_m, s_d, adapted.in_ego_lane)
-        return entered and (1 in routes or not _on_ramp(t, s_d, diverge_m))
-
-    stop = steps + 1 if adapted.feasible[1] else exit_at
-    uncertain = adapted.consistent and not adapted.in_ego_lane and bool(adapted.feasible[1] or adapted.feasible[2])
+    union = _union(adapted, s_d, steps, diverge_m)
+    stop, uncertain = _after_entry(adapted, s_d, steps, diverge_m)
     out = []
     for action_index, a in enumerate(actions):
         samples = entries[action_index] if entries.ndim == 2 else entries
@@ -178,21 +200,8 @@ def reference_adaptive_reward(state: State, adapted: AdaptedPrediction, entries:
                         best = max(best, sum(v[:reward_steps]))
             return best
 
-        if not uncertain:
-            out.append(keep / reward_steps)
-            continue
-        total, weight = 0.0, 0.0
-        for index in range(3):
-            p = adapted.probs[index]
-            if not adapted.feasible[index] or p == 0:
-                continue
-            weight += p
-            if index == 0:
-                total += p * value(min(_first_step(s_d, adapted.entry_high_m, steps), reward_steps + 1), 0)
-            else:
-                total += p * float(np.mean([value(min(_first_step(s_d, e, steps), reward_steps + 1), stop)
-                                            for e in samples]))
-        out.append((total / weight if weight > 0 else keep) / reward_steps)
+        expected = _revealed_expectation(adapted, samples, s_d, steps, reward_steps, stop, value) if uncertain else None
+        out.append((keep if expected is None else expected) / reward_steps)
     return np.array(out)
 
 
@@ -205,9 +214,7 @@ def reference_recourse_reward(state: State, adapted: AdaptedPrediction, entries:
     over every follow-up; Omega = max over f of the p'-weighted mean over samples; if every f is ruled
     out, the best Q of any plan."""
     s_d, _ = s_path_by_steps(state, scenario, steps)
-    exit_at = next((t for t in range(steps + 1) if _on_ramp(t, s_d, diverge_m)), steps + 1)
-    stop = steps + 1 if adapted.feasible[1] else exit_at
-    uncertain = adapted.consistent and not adapted.in_ego_lane and bool(adapted.feasible[1] or adapted.feasible[2])
+    stop, uncertain = _after_entry(adapted, s_d, steps, diverge_m)
     out = []
     for action_index, a in enumerate(actions):
         samples = entries[action_index] if entries.ndim == 2 else entries
@@ -225,22 +232,9 @@ def reference_recourse_reward(state: State, adapted: AdaptedPrediction, entries:
 
         best_f = -math.inf
         for f in actions:
-            if not uncertain:
-                expected = value(f, reward_steps + 1, 0)
-            else:
-                total, weight = 0.0, 0.0
-                for index in range(3):
-                    p = adapted.probs[index]
-                    if not adapted.feasible[index] or p == 0:
-                        continue
-                    weight += p
-                    if index == 0:
-                        total += p * value(f, min(_first_step(s_d, adapted.entry_high_m, steps), reward_steps + 1), 0)
-                    else:
-                        total += p * float(np.mean([value(f, min(_first_step(s_d, e, steps), reward_steps + 1), stop)
-                                                    for e in samples]))
-                expected = total / weight if weight > 0 else value(f, reward_steps + 1, 0)
-            best_f = max(best_f, expected)
+            expected = (_revealed_expectation(adapted, samples, s_d, steps, reward_steps, stop,
+                                              lambda rho, until, f=f: value(f, rho, until)) if uncertain else None)
+            best_f = max(best_f, value(f, reward_steps + 1, 0) if expected is None else expected)
         if best_f == -math.inf:
             best_f = max(sum(ego_path_by_steps(state, a, f, scenario, steps)[1][:reward_steps]) for f in actions)
         out.append(best_f / reward_steps)

@@ -166,6 +166,7 @@ BAD = [
     ("pipelines.runs", ["compare", "/nonexistent", "/nonexistent2"], "/nonexistent", "manifest.json"),
     ("pipelines.bench", ["decision_episodes=0"], "decision_episodes=0", ">= 1"),
     ("pipelines.bench", ["decision_episodes=3", "rounds=5"], "rounds=5", "[1, 3]"),
+    ("pipelines.bench", ["reward_models=[sampled,nope]"], "reward_models", "names from sampled, adaptive, recourse"),
 ]
 
 
@@ -180,10 +181,16 @@ def test_bad_input_is_one_clear_line(module: str, args: list[str], names: str, a
 def test_bench_writes_the_contract_keys(tmp_path: Path) -> None:
     out = tmp_path / "bench"
     _ok("pipelines.bench", SMOKE, "planners=[idm1,spap]", "decision_episodes=2", "rounds=2", "speedup_episodes=4",
-        "n_samples_values=[10,20]", "speedup_repeats=1", "memory_episodes=[20,60]", f"hydra.run.dir={out}")
+        "n_samples_values=[10,20]", "speedup_repeats=1", "memory_episodes=[20,60]", "reward_models=[recourse]",
+        "reward_model_horizons_s=[3]", f"hydra.run.dir={out}")
     bench = json.loads((out / "bench.json").read_text())
     assert bench["n_samples"] == 50 and bench["cpu"]
-    assert set(bench["planners"]) == {"IDM1", "SPAP"}
+    assert set(bench["planners"]) == {"IDM1", "SPAP"} and set(bench["reward_models"]) == {"SPAP recourse Q 3s"}
+    every = {**bench["planners"], **bench["reward_models"]}  # each planner's episode over IDM1's, in the same run
+    assert set(bench["episode_over_idm1"]) == set(every) and bench["episode_over_idm1"]["IDM1"] == 1.0
+    spap_ratio = every["SPAP"]["episode_s_median"] / every["IDM1"]["episode_s_median"]
+    assert bench["episode_over_idm1"]["SPAP"] == pytest.approx(spap_ratio)
+    assert "x IDM1 episode" in (out / "bench.log").read_text()
     for entry in bench["planners"].values():
         assert entry["decision_ms_median"] > 0 and entry["decision_ms_p95"] >= entry["decision_ms_median"]
         assert entry["episode_s_median"] > 0 and entry["decisions"] == 240

@@ -23,3 +23,16 @@ def test_safe_planners_have_no_unsafe_episode_in_2000_per_row(tmp_path: Path) ->
     assert (table["episodes"] == 2000).all()
     assert not list((out / "rows").glob("*/recordings/*.rrd"))  # record=unsafe found nothing to record
 
+
+
+def test_the_driver_memory_is_flat_from_10000_to_100000_episodes(tmp_path: Path) -> None:
+    """Issue #19's scale check: peak RSS of the driver and of the workers, each sweep in a fresh process."""
+    from spap.tools.bench import TARGETS
+    from spap.tools.memory import measure
+
+    small, large = (measure(n, tmp_path / str(n), ["planner=idm1"]) for n in (10_000, 100_000))
+    assert large["episodes"] == 100_000 and (tmp_path / "100000" / "episodes.parquet").is_file()
+    assert large["driver_peak_mib"] / small["driver_peak_mib"] <= TARGETS["memory_largest_over_smallest"]
+    assert large["worker_peak_mib"] / small["worker_peak_mib"] <= TARGETS["memory_largest_over_smallest"]
+    rows = pd.read_parquet(tmp_path / "100000" / "episodes.parquet", columns=["episode"])["episode"]
+    assert rows.tolist() == list(range(100_000))

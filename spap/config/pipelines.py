@@ -13,7 +13,7 @@ from omegaconf import MISSING
 
 from spap.config.checks import require
 from spap.config.paths import group_options
-from spap.config.planners import PlannerConfig
+from spap.config.planners import PlannerConfig, RewardModel
 from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionConfig, ScenarioConfig
 
 
@@ -191,9 +191,16 @@ class BenchConfig(ExperimentConfig):
     speedup_repeats: int = 3  # [-] alternated timings of each; the ratio of the medians
     memory_planner: str = "idm1"  # planner of the memory-at-scale sweeps (a cheap one: memory is the point)
     memory_episodes: List[int] = field(default_factory=lambda: [10000, 100000])  # [episodes] sweep sizes compared
+    reward_models: List[str] = field(default_factory=lambda: ["sampled", "adaptive", "recourse"])  # SPAP's, timed
+    reward_model_horizons_s: List[float] = field(default_factory=lambda: [1.0, 8.0])  # [s] each timed at these
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        models = [m.value for m in RewardModel]
+        require(all(m in models for m in self.reward_models), "reward_models", list(self.reward_models),
+                f"names from {', '.join(models)}")
+        require(all(h > 0 for h in self.reward_model_horizons_s), "reward_model_horizons_s",
+                list(self.reward_model_horizons_s), "horizons > 0 s")
         require(self.decision_episodes >= 1, "decision_episodes", self.decision_episodes, ">= 1")
         require(1 <= self.rounds <= self.decision_episodes, "rounds", self.rounds,
                  f"in [1, decision_episodes] = [1, {self.decision_episodes}]")

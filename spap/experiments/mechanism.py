@@ -104,7 +104,8 @@ def _horizon_text(horizon: float) -> str:
     return "-" if horizon == NO_HORIZON else f"{horizon:g} s"
 
 
-def _interval(mean: float, low: float, high: float, digits: int = 3) -> str:
+def interval_text(mean: float, low: float, high: float, digits: int = 3) -> str:
+    """'+0.012 [+0.010, +0.014]': a paired difference and its interval."""
     return f"{mean:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}]"
 
 
@@ -123,8 +124,8 @@ def _markdown(results: pd.DataFrame, differences: pd.DataFrame) -> str:
               "identical | unsafe A / B |", "|---|---|---|---|---|---|---|---|"]
     for r in differences.itertuples():
         lines.append(f"| {r.a_label} | {r.b_label} | {_horizon_text(r.reward_horizon_s)} | {r.episodes} | "
-                     f"{_interval(r.average_speed_diff, r.average_speed_diff_ci_low, r.average_speed_diff_ci_high)} | "
-                     f"{_interval(r.final_speed_diff, r.final_speed_diff_ci_low, r.final_speed_diff_ci_high)} | "
+                     f"{interval_text(r.average_speed_diff, r.average_speed_diff_ci_low, r.average_speed_diff_ci_high)} | "
+                     f"{interval_text(r.final_speed_diff, r.final_speed_diff_ci_low, r.final_speed_diff_ci_high)} | "
                      f"{r.identical_episodes} | {r.a_unsafe} / {r.b_unsafe} |")
     return "\n".join(lines) + "\n"
 
@@ -133,7 +134,7 @@ def claims_of(results: pd.DataFrame, differences: pd.DataFrame) -> list[Claim]:
     """For each comparison, "A is faster than B" (interval above 0) at every horizon measured; then safety."""
     claims = []
     for (a, b), group in differences.groupby(["a", "b"], sort=False):
-        parts = [f"{_horizon_text(r.reward_horizon_s)}: {_interval(r.average_speed_diff, r.average_speed_diff_ci_low, r.average_speed_diff_ci_high)}"
+        parts = [f"{_horizon_text(r.reward_horizon_s)}: {interval_text(r.average_speed_diff, r.average_speed_diff_ci_low, r.average_speed_diff_ci_high)}"
                  for r in group.itertuples()]
         significant = bool((group["average_speed_diff_ci_low"] > 0).all())
         where = " at every reward horizon" if (group[HORIZON_KEY] != NO_HORIZON).any() else ""

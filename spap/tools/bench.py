@@ -40,6 +40,13 @@ def rows(cfg: DictConfig) -> list[Row]:
     return [Row(key=name, planner=name, planner_keys=spap_keys) for name in planners]
 
 
+def reward_model_rows(cfg: DictConfig) -> dict[str, SweepConfig]:
+    """SPAP under each of ``reward_models`` at each of ``reward_model_horizons_s``, by name."""
+    return {f"SPAP {model} Q {h:g}s": row_sweep_config(cfg, Row(key=f"{model}_{h:g}", planner="spap", planner_keys={
+        "n_samples": cfg.n_samples, "reward_model": model, "reward_horizon_s": float(h)}))
+        for model in cfg.reward_models for h in cfg.reward_model_horizons_s}
+
+
 def validate(cfg: DictConfig) -> BenchConfig:
     """The typed bench config and every timed row's sweep config (bad input fails before any timing)."""
     typed = to_schema(cfg)
@@ -65,8 +72,13 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     start = run_start()
     timed = {config.planner.display_name: config
              for config in (row_sweep_config(cfg, row) for row in rows(cfg) if row.planner in cfg.planners)}
-    log.info("timing %s: %d episodes each in SUMO, %d rounds", ", ".join(timed), cfg.decision_episodes, cfg.rounds)
-    planners = time_interleaved(timed, cfg.decision_episodes, cfg.rounds)
+    models = reward_model_rows(cfg)
+    log.info("timing %s: %d episodes each in SUMO, %d rounds", ", ".join([*timed, *models]), cfg.decision_episodes,
+             cfg.rounds)
+    interleaved = time_interleaved({**timed, **models}, cfg.decision_episodes, cfg.rounds)  # one run: ratios hold
+    planners = {name: interleaved[name] for name in timed}
+    idm1 = interleaved.get("IDM1", {}).get("episode_s_median")
+    over_idm1 = {name: stats["episode_s_median"] / idm1 for name, stats in interleaved.items()} if idm1 else {}
     by_samples = {int(n): row_sweep_config(cfg, Row(key="spap", planner="spap", planner_keys={"n_samples": n}))
                   for n in cfg.n_samples_values}
     log.info("timing SPAP at N_s = %s", ", ".join(map(str, by_samples)))
@@ -90,6 +102,8 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     result = {
         "n_samples": int(cfg.n_samples), "cpu": cpu_model(), "cpu_count": os.cpu_count(),
         "planners": planners,
+        "reward_models": {name: interleaved[name] for name in models},
+        "episode_over_idm1": over_idm1,
         "n_samples_sweep": by_n,
         "n_samples_linear_fit": None if fit is None else {"ms_per_sample": fit.slope, "intercept_ms": fit.intercept,
                                                           "r2": fit.rvalue ** 2},
@@ -141,11 +155,14 @@ def _targets_met(planners: dict[str, Any], speedup: float, table1_minutes: float
 
 def format_bench(result: dict[str, Any]) -> str:
     """The console table of a bench.json."""
+    over = result.get("episode_over_idm1", {})  # absent from benches published before it was measured
     lines = [f"CPU: {result['cpu']} ({result['cpu_count']} cores); N_s = {result['n_samples']}", "",
-             f"{'planner':<9} {'decision median ms':>18} {'p95 ms':>8} {'mean ms':>8} {'episode median s':>16}"]
-    for name, p in result["planners"].items():
-        lines.append(f"{name:<9} {p['decision_ms_median']:>18.3f} {p['decision_ms_p95']:>8.3f} "
-                     f"{p['decision_ms_mean']:>8.3f} {p['episode_s_median']:>16.4f}")
+             f"{'planner':<22} {'decision median ms':>18} {'p95 ms':>8} {'mean ms':>8} {'episode median s':>16}"
+             + (f" {'x IDM1 episode':>14}" if over else "")]
+    for name, p in {**result["planners"], **result.get("reward_models", {})}.items():
+        lines.append(f"{name:<22} {p['decision_ms_median']:>18.3f} {p['decision_ms_p95']:>8.3f} "
+                     f"{p['decision_ms_mean']:>8.3f} {p['episode_s_median']:>16.4f}"
+                     + (f" {over[name]:>14.2f}" if name in over else ""))
     lines += ["", f"{'N_s':>5} {'SPAP decision median ms':>24} {'p95 ms':>8} {'episode median s':>16}"]
     for r in result["n_samples_sweep"]:
         lines.append(f"{r['n_samples']:>5} {r['decision_ms_median']:>24.3f} {r['decision_ms_p95']:>8.3f} "

@@ -14,6 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from spap.experiments.claims import Claim, real_time_claim
+from spap.experiments.mechanism import interval_text
 
 REPORTED = ("table1", "figure_p1", "table2", "mechanism")  # published runs the report reads, in its order
 TITLES = {"table1": "Table I", "figure_p1": "Fig. 2", "table2": "Table II", "mechanism": "Mechanism (ours)"}
@@ -58,7 +59,7 @@ def _difference(paired: pd.DataFrame, a: str, b: str, horizon: float | None = No
 def _text(row: pd.Series | None) -> str:
     if row is None:
         return "not measured"
-    return (f"{row.average_speed_diff:+.3f} [{row.average_speed_diff_ci_low:+.3f}, {row.average_speed_diff_ci_high:+.3f}]"
+    return (f"{interval_text(row.average_speed_diff, row.average_speed_diff_ci_low, row.average_speed_diff_ci_high)}"
             f" m/s ({row.identical_episodes} of {row.episodes} episodes identical)")
 
 
