@@ -250,6 +250,7 @@ BAD_MECHANISM = [
     (["variants.spap.planner=foo"], "variants.spap.planner='foo'", "one of greedy"),
     (["comparisons=[[spap,nope]]"], "comparisons", "pairs of two different variants"),
     (["reward_horizons_s=[0]"], "reward_horizons_s", "horizons > 0 s"),
+    (["+variants.spap.prediction_keys={nope:1}"], "variants.spap.prediction_keys.nope=1", "a prediction key: name"),
 ]
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -200,3 +202,48 @@ def test_supports_contain_the_true_entry_point_along_real_trajectories(told: boo
                 assert np.all((draws >= adapted.entry_low_m - 1e-9) & (draws <= adapted.entry_high_m + 1e-9))
             accel, lane = driver.act(state)
             state = sim.step(0.0, bounded_accel(state.s_v, accel, SCENARIO.step_s), lane)
+
+
+def test_forgetting_the_first_change_widens_the_entry_support_to_the_unadapted_one() -> None:
+    """prediction.adapt_first_change=false: Traj and Adapt use f_i for the first change, not where it was seen."""
+    history = [(150.0 + 2.5 * k, 0) for k in range(16)] + [(190.0 + 2.5 * k, 1) for k in range(4)]
+    remembering, adapted = _feed(history)
+    forgetting = PredictionTracker(dataclasses.replace(PRIOR, uses_first_change=False))
+    forgot = [forgetting.update(_state(k, d, lane)) for k, (d, lane) in enumerate(history)]
+    seen, unseen = adapted[-1], forgot[-1]
+    assert seen.first_change_m == (185.0, 187.5) and unseen.first_change_m is None
+    gap = PRIOR.gap
+    assert unseen.entry_high_m == pytest.approx(PRIOR.lc0_m + 2 * gap.high_m)  # the first change anywhere in f_1
+    assert seen.entry_high_m == pytest.approx(187.5 + gap.high_m) and seen.entry_high_m < unseen.entry_high_m
+    uniforms = np.random.default_rng(3).random((2000, 2))
+    narrow, wide = remembering.sample_entry_points(seen, uniforms), forgetting.sample_entry_points(unseen, uniforms)
+    assert narrow.min() >= seen.entry_low_m - 1e-9 and narrow.max() <= seen.entry_high_m + 1e-9
+    assert wide.max() > seen.entry_high_m and wide.max() <= unseen.entry_high_m + 1e-9
+    assert (wide > history[-1][0] - 2.5).all()  # still beyond d_S(k-1): no second change yet
+
+
+def test_only_remembering_the_first_change_keeps_the_entry_support_nested_step_to_step() -> None:
+    """Theorem 3.1's step-to-step argument needs each step's union inside the last one. Remembered, the first
+    change narrows the entry support; forgotten, its low end falls back below the last step's when S is seen
+    in lane 1 (why the default remembers, and why the literal reading can leave SPAP without a safe action)."""
+    history = [(150.0 + 2.5 * k, 0) for k in range(16)] + [(190.0 + 2.5 * k, 1) for k in range(4)]
+    _, adapted = _feed(history)
+    forgetting = PredictionTracker(dataclasses.replace(PRIOR, uses_first_change=False))
+    forgot = [forgetting.update(_state(k, d, lane)) for k, (d, lane) in enumerate(history)]
+    for steps in (adapted, forgot):
+        assert steps[15].entry_low_m == adapted[15].entry_low_m  # the same before the change
+    assert adapted[16].entry_low_m >= adapted[15].entry_low_m and adapted[16].entry_high_m <= adapted[15].entry_high_m
+    assert forgot[16].entry_low_m < forgot[15].entry_low_m
+
+
+@pytest.mark.sumo
+@pytest.mark.parametrize("planner", ["spap", "mpc"])
+def test_forgetting_the_first_change_changes_the_planners_decisions(planner: str) -> None:
+    from spap.sweep.runner import run_sweep
+    from tests.conftest import SMOKE, typed
+
+    runs = [run_sweep(typed(overrides=[SMOKE, f"planner={planner}", "episodes=16", "aggressiveness=aggressive",
+                                       f"prediction.adapt_first_change={flag}"])) for flag in ("true", "false")]
+    assert list(runs[0]["episode"]) == list(runs[1]["episode"]) == list(range(16))
+    assert (runs[0]["average_speed"] != runs[1]["average_speed"]).any()
+    assert (runs[0]["fallback_steps"] == 0).all()  # remembered: a safe action at every step (Theorem 3.1)

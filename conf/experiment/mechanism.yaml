@@ -12,7 +12,8 @@ defaults:
   - /debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
   - override /hydra/job_logging: spap
 
-# Rows: name -> {planner: NAME, prediction: NAME (default: the experiment's), label: table name, any planner key}.
+# Rows: name -> {planner: NAME, prediction: NAME (default: the experiment's), prediction_keys: {KEY: V},
+# label: table name, any planner key}.
 variants:
   spap: {planner: spap, label: SPAP}
   spap_uniform: {planner: spap, prediction: uniform, label: SPAP (uniform p)}
@@ -29,6 +30,8 @@ variants:
   spap_recourse: {planner: spap, reward_model: recourse, label: SPAP recourse Q}
   spap_recourse_uniform: {planner: spap, reward_model: recourse, prediction: uniform, label: SPAP recourse Q (uniform p)}
   spap_agg_recourse: {planner: spap_agg, reward_model: recourse, label: SPAP+agg recourse Q}
+  spap_forget: {planner: spap, reward_horizon_s: 1.0, prediction_keys: {adapt_first_change: false}, label: SPAP (Adapt forgets d_lc^1)}
+  mpc_forget: {planner: mpc, prediction_keys: {adapt_first_change: false}, label: MPC (Adapt forgets d_lc^1)}
 reward_horizons_s: [1.0, 3.0, 8.0]   # [s] ours: the calibrated 1 s, and two where the samples' entry points matter
 selected_variants: []   # [-] ours: run only these variants (empty: all); comparisons of the others are left out
 comparisons:   # [A, B]: A - B on the same episodes, at each reward horizon
@@ -53,7 +56,9 @@ comparisons:   # [A, B]: A - B on the same episodes, at each reward horizon
   - [spap_recourse, greedy]
   - [spap_recourse, mpc_agg]
   - [spap_agg_recourse, spap_recourse]
-episodes: 2000   # [episodes] ours: per row; the paired intervals of true - uniform are ~+-0.002 m/s here (35 rows: ~1 h on 2 cores)
+  - [spap, spap_forget]
+  - [mpc, mpc_forget]
+episodes: 1000   # [episodes] ours: per row; the paired intervals of true - uniform are ~+-0.002 m/s here (37 rows: ~1 h on 2 cores)
 seed: 0          # root seed: episode K of every row draws from SeedSequence([seed, K])
 n_jobs: 2        # [processes] ours: worker processes, each with its own SUMO
 progress: true   # progress bar on stderr, one per row

@@ -6,7 +6,7 @@ name these in their ``defaults``; the checks run in ``__post_init__`` (``spap.co
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any, Dict, List
 
 from omegaconf import MISSING
@@ -136,7 +136,7 @@ class Table2Config(ExperimentConfig):
         require(self.sampling_check_resamples >= 1, "sampling_check_resamples", self.sampling_check_resamples, ">= 1")
 
 
-VARIANT_KEYS = ("planner", "prediction")  # a variant's own keys; any other key is a planner key
+VARIANT_KEYS = ("planner", "prediction", "prediction_keys", "label")  # a variant's own keys; others are planner keys
 
 
 @dataclass
@@ -168,6 +168,10 @@ class MechanismConfig(ExperimentConfig):
             if "prediction" in spec:
                 require(spec["prediction"] in predictions, f"variants.{name}.prediction", spec["prediction"],
                         f"one of {', '.join(predictions)}")
+            for key in spec.get("prediction_keys", {}):
+                known = [f.name for f in fields(PredictionConfig)]
+                require(key in known, f"variants.{name}.prediction_keys.{key}", spec["prediction_keys"][key],
+                        f"a prediction key: {', '.join(known)}")
         self.planners = list(dict.fromkeys(spec["planner"] for spec in self.variants.values()))
         super().__post_init__()
         require(len(self.reward_horizons_s) > 0 and all(h > 0 for h in self.reward_horizons_s), "reward_horizons_s",

@@ -144,6 +144,7 @@ class PredictionConfig:
     name: PredictionKind = PredictionKind.oracle
     prob_noise_sigma: float = 0.0  # [-] log-normal perturbation of p_i (noisy only)
     support_scale: float = 1.0  # [-] lane-change gap support scaled about its centre (< 1: overconfident)
+    adapt_first_change: bool = True  # Adapt and Traj use where S's first lane change was seen (false: forget it)
 
     def __post_init__(self) -> None:
         require(self.prob_noise_sigma >= 0, "prediction.prob_noise_sigma", self.prob_noise_sigma, ">= 0")

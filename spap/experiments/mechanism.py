@@ -34,14 +34,15 @@ def rows(cfg: DictConfig) -> list[Row]:
     for name, spec in OmegaConf.to_container(cfg.variants, resolve=True).items():
         if chosen and name not in chosen:
             continue
-        planner_keys = {k: v for k, v in spec.items() if k not in VARIANT_KEYS and k != "label"}
+        planner_keys = {k: v for k, v in spec.items() if k not in VARIANT_KEYS}
         known = sweep_of(spec["planner"]).planner
         for key, value in planner_keys.items():
             if key not in known:
                 raise ConfigError(f"variants.{name}.{key}", value, f"a key of planner {spec['planner']}: "
                                   f"{', '.join(k for k in known if not k.startswith('_'))}")
         labels = {"variant": name, "variant_label": spec.get("label", name)}
-        common = dict(planner=spec["planner"], prediction=spec.get("prediction"))
+        common = dict(planner=spec["planner"], prediction=spec.get("prediction"),
+                      prediction_keys=dict(spec.get("prediction_keys", {})))
         if HORIZON_KEY in known and HORIZON_KEY not in planner_keys:
             out += [Row(key=f"{name}/reward_horizon_{h:g}s", labels={**labels, HORIZON_KEY: float(h)},
                         planner_keys={**planner_keys, HORIZON_KEY: float(h)}, **common) for h in cfg.reward_horizons_s]

@@ -44,6 +44,7 @@ class Row:
     scenario: dict[str, Any] = field(default_factory=dict)  # scenario keys set for this row
     planner_keys: dict[str, Any] = field(default_factory=dict)  # planner keys set for this row
     prediction: str | None = None  # this row's own prediction config (conf/prediction/NAME.yaml); None: the experiment's
+    prediction_keys: dict[str, Any] = field(default_factory=dict)  # prediction keys set for this row
 
 
 def sweep_of(planner: str, prediction: str | None = None) -> DictConfig:
@@ -77,6 +78,8 @@ def row_config(experiment: DictConfig, row: Row) -> DictConfig:
         cfg[key] = experiment[key]
     for key, value in row.scenario.items():
         cfg.scenario[key] = value
+    for key, value in row.prediction_keys.items():
+        cfg.prediction[key] = value
     for key, value in {**OmegaConf.to_container(experiment.planner), **row.planner_keys}.items():
         if key in cfg.planner:
             cfg.planner[key] = value

@@ -74,7 +74,8 @@ class PredictionTracker:
     def update(self, state: State) -> AdaptedPrediction:
         """Adapt to ``state`` (the next state of the same episode)."""
         x_prev, x_prev2 = self._previous_d
-        if self._previous_lane is not None and state.s_lane > self._previous_lane and self._previous_lane == S_START_LANE:
+        if (self.prediction.uses_first_change and self._previous_lane is not None
+                and state.s_lane > self._previous_lane and self._previous_lane == S_START_LANE):
             self._first_change = (x_prev2, x_prev)
         adapted = self._adapt(state, x_prev)
         self._previous_d = [state.s_d, x_prev]
@@ -129,14 +130,15 @@ class PredictionTracker:
         """(...) draws of d_lc^2 [m] from the adapted distribution; ``uniforms`` is (..., 2) in [0, 1).
 
         In lane 0 both gaps are pending (the first truncated by the history); in
-        lane 1 the first change point is uniform over its observed interval and
-        the second gap is truncated so that the entry lies beyond d_S(k-1).
+        lane 1 the first change point is uniform over its observed interval (its
+        support, with ``adapt_first_change: false``) and the second gap is
+        truncated so that the entry lies beyond d_S(k-1).
         """
         gap, lc0 = self.prediction.gap, self.prediction.lc0_m
         x_prev = adapted.previous_s_d_m
-        if adapted.first_change_m is None:
+        if self._previous_lane != MIDDLE_LANE:  # the first change is still to come
             first = lc0 + gap.sample_above(x_prev - lc0, uniforms[..., 0])
-        else:
+        else:  # it has happened: uniform over where it was seen (over its support, if Adapt forgets it)
             low, high = self._first_change_interval()
             first = low + uniforms[..., 0] * max(high - low, 0.0)
         return first + gap.sample_above(x_prev - first, uniforms[..., 1])

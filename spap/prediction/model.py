@@ -38,12 +38,15 @@ class Prediction:
     gap: distribution f of each lane-change gap [m] (shared by the routes).
     lc0_m: d_lc^0 [m], where S starts indicating (observed).
     diverge_m: [m] where route 3 leaves the ego's lane by the ramp (road geometry).
+    uses_first_change: whether Adapt narrows the first change's point to where it was seen (the default; false
+        reads Alg. 2 line 5 literally: Traj gets the unadapted f_i for it).
     """
 
     probs: np.ndarray
     gap: GapDistribution
     lc0_m: float
     diverge_m: float
+    uses_first_change: bool = True  # Adapt narrows the first change's point to where it was seen (config key)
 
     def validate(self) -> None:
         """Shapes and probabilities; raises ValueError."""
@@ -76,6 +79,6 @@ def build_prediction(spec: EpisodeSpec, scenario: ScenarioConfig, config: Predic
     gap = GapDistribution.from_eq8(scenario.lc_aggr_coeff_m, scenario.lc_const_m, scenario.lc_noise_halfwidth_m,
                                    q_lo, q_hi, support_scale=config.support_scale)
     prediction = Prediction(probs=route_probabilities(spec, config), gap=gap, lc0_m=spec.lc0_m,
-                            diverge_m=diverge_position_m())
+                            diverge_m=diverge_position_m(), uses_first_change=config.adapt_first_change)
     prediction.validate()
     return prediction

@@ -147,11 +147,18 @@ def _readings(published: Published) -> list[str]:
               f"- recourse - Greedy: {_by_horizon(paired, 'spap_recourse', 'greedy')}",
               f"- recourse - MPC+agg: {_by_horizon(paired, 'spap_recourse', 'mpc_agg')}",
               f"- SPAP+agg recourse - SPAP recourse: {_by_horizon(paired, 'spap_agg_recourse', 'spap_recourse')}", ""]
+    lines += ["### Adapt and where S's first lane change happened (`prediction.adapt_first_change`)", "",
+              "Our default lets Traj and Adapt use where S's first change was seen; Alg. 2 line 5 read literally "
+              "passes the unadapted f_i. Forgetting it also breaks the step-to-step nesting of the union set that "
+              "Theorem 3.1 relies on (a unit test shows the entry support's low end falling back). Measured "
+              "(default minus forgetting):", "",
+              f"- SPAP: {_by_horizon(paired, 'spap', 'spap_forget')}",
+              f"- MPC: {_by_horizon(paired, 'mpc', 'mpc_forget')}", ""]
     lines += ["### Not measured yet", "",
               f"- S's speed uncertain (trajectory-level uncertainty, `scenario=uncertain_speed`): issue "
               f"{ISSUE_UNCERTAIN_SPEED}, still open.",
-              "- A prediction that knows the two lane-change gaps share q_a (Eq. 8), and Adapt forgetting where S's "
-              "first change happened (Alg. 2 line 5 read literally): not measured at scale yet.", ""]
+              "- A prediction that knows the two lane-change gaps share q_a (Eq. 8), which could change the +agg "
+              "gains: not built yet.", ""]
     return lines
 
 
