@@ -247,3 +247,29 @@ def test_forgetting_the_first_change_changes_the_planners_decisions(planner: str
     assert list(runs[0]["episode"]) == list(runs[1]["episode"]) == list(range(16))
     assert (runs[0]["average_speed"] != runs[1]["average_speed"]).any()
     assert (runs[0]["fallback_steps"] == 0).all()  # remembered: a safe action at every step (Theorem 3.1)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1), st.floats(0, 5))
+def test_shared_q_narrows_the_second_gap_and_keeps_the_truth_inside(q_a: float, u1: float, u2: float,
+                                                                    seen_width_m: float) -> None:
+    """prediction=shared_q: once the first gap is seen (within an interval, as Adapt sees it), the second gap's
+    support is Eq. 8 over the q_a that gap allows: inside the independent support, and holding the truth."""
+    d_a, d_c, w = -15.0, 50.0, 10.0
+    first, second = d_a * q_a + d_c + w * u1, d_a * q_a + d_c + w * u2
+    shared = dataclasses.replace(PRIOR, shared_q_eq8=(d_a, d_c, w, -1.0, 1.0))
+    narrowed = shared.second_gap(first - seen_width_m, first)
+    assert narrowed.low_m - 1e-9 <= second <= narrowed.high_m + 1e-9
+    assert PRIOR.gap.low_m - 1e-9 <= narrowed.low_m and narrowed.high_m <= PRIOR.gap.high_m + 1e-9
+    assert narrowed.high_m - narrowed.low_m <= seen_width_m + 4 * w + 1e-9  # at most what the first gap leaves open
+    assert PRIOR.second_gap(first - seen_width_m, first) == PRIOR.gap  # independent gaps: nothing narrows
+
+
+def test_shared_q_prediction_tells_adapt_a_narrower_entry_once_the_first_change_is_seen() -> None:
+    history = [(150.0 + 2.5 * k, 0) for k in range(16)] + [(190.0 + 2.5 * k, 1) for k in range(4)]
+    _, independent = _feed(history)
+    gap = PRIOR.gap
+    tracker = PredictionTracker(dataclasses.replace(PRIOR, shared_q_eq8=(-15.0, 50.0, 10.0, -1.0, 1.0)))
+    shared = [tracker.update(_state(k, d, lane)) for k, (d, lane) in enumerate(history)]
+    assert shared[15].entry_high_m == independent[15].entry_high_m  # lane 0: the same
+    assert shared[-1].entry_high_m < independent[-1].entry_high_m == pytest.approx(187.5 + gap.high_m)

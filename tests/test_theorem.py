@@ -58,7 +58,8 @@ def theorem_cases(draw):  # type: ignore[no-untyped-def]
                        ego_d0_m=scenario.ego_start_m, ego_v0_mps=draw(st.floats(0.0, 30.0)), s_d0_m=s_d0,
                        s_v0_mps=draw(st.floats(0.0, 30.0)))
     prediction = draw(st.sampled_from([PredictionConfig(), PredictionConfig(name="uniform"),
-                                       PredictionConfig(name="noisy", prob_noise_sigma=0.5)]))
+                                       PredictionConfig(name="noisy", prob_noise_sigma=0.5),
+                                       PredictionConfig(name="shared_q")]))
     agg = draw(st.booleans())
     kind = draw(st.sampled_from(["spap", "greedy"]))
     spap_keys = {"reward_model": draw(st.sampled_from(["sampled", "adaptive", "recourse"])),
@@ -112,6 +113,7 @@ SETTINGS = [
     ("greedy", ["aggressiveness=aggressive"]),
     ("spap", ["planner.reward_model=recourse", "planner.reward_horizon_s=8", "aggressiveness=aggressive"]),
     ("spap_agg", ["planner.reward_model=adaptive", "planner.reward_horizon_s=3", "prediction=noisy"]),
+    ("spap", ["prediction=shared_q", "aggressiveness=aggressive"]),
     ("greedy_agg", ["prediction=noisy", "scenario.route_probs=[0.4,0.4,0.2]"]),
 ]
 

@@ -32,6 +32,8 @@ variants:
   spap_agg_recourse: {planner: spap_agg, reward_model: recourse, label: SPAP+agg recourse Q}
   spap_forget: {planner: spap, reward_horizon_s: 1.0, prediction_keys: {adapt_first_change: false}, label: SPAP (Adapt forgets d_lc^1)}
   mpc_forget: {planner: mpc, prediction_keys: {adapt_first_change: false}, label: MPC (Adapt forgets d_lc^1)}
+  spap_shared_q: {planner: spap, reward_horizon_s: 1.0, prediction: shared_q, label: SPAP (gaps share q_a)}
+  mpc_shared_q: {planner: mpc, prediction: shared_q, label: MPC (gaps share q_a)}
 reward_horizons_s: [1.0, 3.0, 8.0]   # [s] ours: the calibrated 1 s, and two where the samples' entry points matter
 selected_variants: []   # [-] ours: run only these variants (empty: all); comparisons of the others are left out
 comparisons:   # [A, B]: A - B on the same episodes, at each reward horizon
@@ -58,7 +60,11 @@ comparisons:   # [A, B]: A - B on the same episodes, at each reward horizon
   - [spap_agg_recourse, spap_recourse]
   - [spap, spap_forget]
   - [mpc, mpc_forget]
-episodes: 1000   # [episodes] ours: per row; the paired intervals of true - uniform are ~+-0.002 m/s here (37 rows: ~1 h on 2 cores)
+  - [spap_shared_q, spap]
+  - [mpc_shared_q, mpc]
+  - [spap_agg, spap_shared_q]
+  - [mpc_agg, mpc_shared_q]
+episodes: 1000   # [episodes] ours: per row; the paired intervals of true - uniform are ~+-0.002 m/s here (39 rows: ~1 h on 2 cores)
 seed: 0          # root seed: episode K of every row draws from SeedSequence([seed, K])
 n_jobs: 2        # [processes] ours: worker processes, each with its own SUMO
 progress: true   # progress bar on stderr, one per row

@@ -135,6 +135,7 @@ class PredictionKind(str, Enum):
     uniform = "uniform"
     noisy = "noisy"
     overconfident = "overconfident"
+    shared_q = "shared_q"  # the true p_i and support; the two gaps share q_a (Eq. 8), so Adapt narrows the second
 
 
 @dataclass

@@ -98,12 +98,13 @@ class PredictionTracker:
             low, high = self._first_change_interval()
             if low > high:
                 consistent[:] = False
+            second = p.second_gap(low - lc0, high - lc0)  # ``gap``, unless the gaps share q_a
             nodes = low + (np.arange(_LIKELIHOOD_NODES) + 0.5) / _LIKELIHOOD_NODES * (high - low)
-            no_second_yet = float(np.mean(gap.survival(x_prev - nodes)))
-            last_second = high + gap.high_m
+            no_second_yet = float(np.mean(second.survival(x_prev - nodes)))
+            last_second = high + second.high_m
             consistent[1:] = x_prev < last_second
             likelihood[1:] = no_second_yet
-            entry = (max(low + gap.low_m, x_prev), last_second)
+            entry = (max(low + second.low_m, x_prev), last_second)
         elif lane == EGO_LANE:
             consistent[0] = False
             consistent[2] = state.s_d < p.diverge_m
@@ -136,9 +137,11 @@ class PredictionTracker:
         """
         gap, lc0 = self.prediction.gap, self.prediction.lc0_m
         x_prev = adapted.previous_s_d_m
+        second = gap
         if self._previous_lane != MIDDLE_LANE:  # the first change is still to come
             first = lc0 + gap.sample_above(x_prev - lc0, uniforms[..., 0])
         else:  # it has happened: uniform over where it was seen (over its support, if Adapt forgets it)
             low, high = self._first_change_interval()
             first = low + uniforms[..., 0] * max(high - low, 0.0)
-        return first + gap.sample_above(x_prev - first, uniforms[..., 1])
+            second = self.prediction.second_gap(low - lc0, high - lc0)
+        return first + second.sample_above(x_prev - first, uniforms[..., 1])

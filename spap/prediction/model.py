@@ -9,7 +9,11 @@ Prediction models (config group ``prediction``) differ in what they tell:
 - ``uniform``: the true support, p_i = 1/3;
 - ``noisy``: the true support, p_i * exp(sigma * N(0, 1)) renormalised;
 - ``overconfident``: the true p_i and a support narrower than the truth
-  (not conservative: Theorem 3.1 does not apply).
+  (not conservative: Theorem 3.1 does not apply);
+- ``shared_q``: the true p_i and support, and the two gaps share S's q_a (as the
+  truth does, Eq. 8): once the first change is seen, q_a is known to lie where
+  that gap allows, which narrows the second gap (ours; a uniform q_a over that
+  range stands for its posterior, the support is exact).
 
 Planners not told S's aggressiveness assume q_a in [-1, 1] (the paper's range);
 "+agg" planners are told q_a, which narrows the gap's support to the noise alone.
@@ -47,6 +51,20 @@ class Prediction:
     lc0_m: float
     diverge_m: float
     uses_first_change: bool = True  # Adapt narrows the first change's point to where it was seen (config key)
+    shared_q_eq8: tuple[float, float, float, float, float] | None = None  # (d_a, d_c, w, q_lo, q_hi) for shared_q
+
+    def second_gap(self, first_gap_low_m: float, first_gap_high_m: float) -> GapDistribution:
+        """The second gap's distribution once the first gap is known to lie in [low, high]: ``gap`` itself,
+        unless the gaps share q_a (``shared_q``): then Eq. 8 over the q_a that first gap allows."""
+        if self.shared_q_eq8 is None:
+            return self.gap
+        d_a, d_c, w, q_lo, q_hi = self.shared_q_eq8
+        if d_a != 0:
+            ends = sorted(((first_gap_low_m - d_c - w) / d_a, (first_gap_high_m - d_c + w) / d_a))
+            q_lo, q_hi = max(q_lo, ends[0]), min(q_hi, ends[1])
+        if q_lo > q_hi:  # the first gap is outside this model: keep the unconditioned gap (conservative)
+            return self.gap
+        return GapDistribution.from_eq8(d_a, d_c, w, q_lo, q_hi)
 
     def validate(self) -> None:
         """Shapes and probabilities; raises ValueError."""
@@ -78,7 +96,10 @@ def build_prediction(spec: EpisodeSpec, scenario: ScenarioConfig, config: Predic
     q_lo, q_hi = (told_q_a, told_q_a) if told_q_a is not None else Q_RANGE
     gap = GapDistribution.from_eq8(scenario.lc_aggr_coeff_m, scenario.lc_const_m, scenario.lc_noise_halfwidth_m,
                                    q_lo, q_hi, support_scale=config.support_scale)
+    shared = PredictionKind(config.name) is PredictionKind.shared_q
     prediction = Prediction(probs=route_probabilities(spec, config), gap=gap, lc0_m=spec.lc0_m,
-                            diverge_m=diverge_position_m(), uses_first_change=config.adapt_first_change)
+                            diverge_m=diverge_position_m(), uses_first_change=config.adapt_first_change,
+                            shared_q_eq8=(scenario.lc_aggr_coeff_m, scenario.lc_const_m, scenario.lc_noise_halfwidth_m,
+                                          q_lo, q_hi) if shared else None)
     prediction.validate()
     return prediction

@@ -15,11 +15,13 @@ import pandas as pd
 
 from spap.experiments.claims import Claim, real_time_claim
 from spap.experiments.mechanism import interval_text
+from spap.experiments.paper import paper_table1
 
 REPORTED = ("table1", "figure_p1", "table2", "mechanism")  # published runs the report reads, in its order
 TITLES = {"table1": "Table I", "figure_p1": "Fig. 2", "table2": "Table II", "mechanism": "Mechanism (ours)"}
 DEFAULT_REWARD_HORIZON_S = 1.0  # [s] conf/planner/spap.yaml's reward_horizon_s: the setting of Table I
 ISSUE_UNCERTAIN_SPEED = "#21"  # the uncertain-S-speed reading, not landed yet
+RARE_SHARE = 0.05  # [-] ours: a share of choices below this "rarely" depends on the draw
 
 
 @dataclass(frozen=True)
@@ -82,9 +84,9 @@ def text_claims(published: Published) -> list[tuple[Claim, str]]:
     h = DEFAULT_REWARD_HORIZON_S
     if paired is not None:
         true_minus_uniform = _difference(paired, "spap", "spap_uniform", h)
-        out.append((Claim("SPAP's gain comes from its probabilistic prediction: with true route probabilities it is "
-                          "faster than with uniform ones (Sec. III-A: the ego 'may keep its speed or accelerate since "
-                          "route 1 has the highest probability')", _significant(true_minus_uniform),
+        out.append((Claim("SPAP's gain comes from its probabilistic prediction (Sec. III-A)", _significant(true_minus_uniform),
+                          "the paper: the ego 'may keep its speed or accelerate since route 1 has the highest "
+                          "probability'; if so, SPAP with the true route probabilities is faster than with uniform ones. "
                           f"SPAP (true p) - SPAP (uniform p) at the {h:g} s reward horizon of Table I: "
                           f"{_text(true_minus_uniform)}; at every horizon: {_by_horizon(paired, 'spap', 'spap_uniform')}"),
                     "mechanism"))
@@ -92,11 +94,13 @@ def text_claims(published: Published) -> list[tuple[Claim, str]]:
         out.append((Claim("ExpectedReward (Alg. 3) adds speed over taking the largest safe action", _significant(over_greedy),
                           f"SPAP - Greedy at {h:g} s: {_text(over_greedy)}; at every horizon: "
                           f"{_by_horizon(paired, 'spap', 'greedy')}"), "mechanism"))
+        paper = paper_table1().set_index("planner")["average_speed"]
         for agg, plain, name in (("spap_agg", "spap", "SPAP"), ("mpc_agg", "mpc", "MPC")):
             gain = _difference(paired, agg, plain, h)
             out.append((Claim(f"{name}+agg is faster than {name}: knowing S's aggressiveness reduces the prediction's "
-                              "uncertainty (Sec. IV)", _significant(gain), f"{name}+agg - {name}: {_text(gain)}"),
-                        "mechanism"))
+                              "uncertainty (Sec. IV)", _significant(gain),
+                              f"{name}+agg - {name}: {_text(gain)}; the paper's Table I: "
+                              f"{paper[name + '+agg'] - paper[name]:+.2f} m/s"), "mechanism"))
     table2 = published.folder / "table2" / "table2.csv"
     if table2.is_file():
         out.append((real_time_claim(pd.read_csv(table2)), "table2"))
@@ -120,9 +124,27 @@ def _lead_over_mpc(paired: pd.DataFrame) -> list[str]:
     return lines
 
 
+def _sampling_reading(published: Published) -> list[str]:
+    """Table II's own sampling check: how much SPAP's choice depends on its draw of N_s samples."""
+    path = published.folder / "table2" / "sampling.csv"
+    if not path.is_file():
+        return []
+    check = pd.read_csv(path)
+    parts = [f"N_s = {r.n_samples}: {100 * r.choice_changed_share:.2f}% of choices change, "
+             f"{r.accel_lost_mps2:.4f} m/s^2 lost" for r in check.itertuples()]
+    largest = float(check["choice_changed_share"].max())
+    verdict = (f"At most {100 * largest:.1f}% of choices depend on the draw at any N_s, so the speed has little room "
+               "to rise with N_s" if largest < RARE_SHARE else
+               f"Up to {100 * largest:.1f}% of choices depend on the draw")
+    return ["### How much SPAP's choice depends on its N_s samples (Table II's sampling check)", "",
+            "The check redraws N_s of 1,000 reference samples per decision: " + "; ".join(parts)
+            + f" ({int(check['decisions'].iloc[0])} decisions). {verdict}; the reward horizons and Q readings "
+            "below are what could make the samples matter.", ""]
+
+
 def _readings(published: Published) -> list[str]:
     paired = _paired(published)
-    lines = ["## Readings tried for what does not hold", ""]
+    lines = ["## Readings tried for what does not hold", "", *_sampling_reading(published)]
     if paired is None:
         return lines + ["The mechanism run is not published yet: `python -m pipelines.mechanism`, then "
                         "`python -m pipelines.publish mechanism=DIR`.", ""]
@@ -154,11 +176,25 @@ def _readings(published: Published) -> list[str]:
               "(default minus forgetting):", "",
               f"- SPAP: {_by_horizon(paired, 'spap', 'spap_forget')}",
               f"- MPC: {_by_horizon(paired, 'mpc', 'mpc_forget')}", ""]
+    paper = paper_table1().set_index("planner")["average_speed"]
+    lines += ["### The +agg gains and the two gaps' shared q_a (`prediction=shared_q`)", "",
+              "Our prediction treats the two lane-change gaps as independent draws of Eq. 8, while the truth shares "
+              "one q_a; `prediction=shared_q` lets Adapt narrow the second gap once the first is seen (q_a must "
+              "be one that first gap allows). If the +agg gains come from q_a's information, they shrink when the "
+              "plain planners already learn it this way. Measured:", "",
+              f"- SPAP (shared q_a) - SPAP: {_by_horizon(paired, 'spap_shared_q', 'spap')}",
+              f"- MPC (shared q_a) - MPC: {_by_horizon(paired, 'mpc_shared_q', 'mpc')}",
+              f"- SPAP+agg - SPAP: {_by_horizon(paired, 'spap_agg', 'spap')}; SPAP+agg - SPAP (shared q_a): "
+              f"{_by_horizon(paired, 'spap_agg', 'spap_shared_q')}; the paper: "
+              f"{paper['SPAP+agg'] - paper['SPAP']:+.2f} m/s",
+              f"- MPC+agg - MPC: {_by_horizon(paired, 'mpc_agg', 'mpc')}; MPC+agg - MPC (shared q_a): "
+              f"{_by_horizon(paired, 'mpc_agg', 'mpc_shared_q')}; the paper: {paper['MPC+agg'] - paper['MPC']:+.2f} m/s",
+              ""]
     lines += ["### Not measured yet", "",
               f"- S's speed uncertain (trajectory-level uncertainty, `scenario=uncertain_speed`): issue "
               f"{ISSUE_UNCERTAIN_SPEED}, still open.",
-              "- A prediction that knows the two lane-change gaps share q_a (Eq. 8), which could change the +agg "
-              "gains: not built yet.", ""]
+              "- Table II's N_s trend, Table I and Fig. 2 at full scale under the recourse reward model: not run "
+              "yet.", ""]
     return lines
 
 
@@ -186,7 +222,6 @@ def render_report(published_dir: Path) -> str:
     for claim, source in statements:
         body.append(f"- **{'holds' if claim.holds else 'does not hold'}**: {claim.text}. {claim.evidence} "
                     f"(run: {TITLES[source]})")
-        summary.append(f"| {claim.text.split(':')[0]} | {'holds' if claim.holds else 'does not hold'} | "
-                       f"{TITLES[source]} |")
+        summary.append(f"| {claim.text} | {'holds' if claim.holds else 'does not hold'} | {TITLES[source]} |")
     body.append("")
     return "\n".join(lines + summary + [""] + body + _readings(published)).rstrip() + "\n"
