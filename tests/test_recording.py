@@ -52,7 +52,7 @@ def _texts(path: Path, entity: str) -> list[str]:
 def sweeps(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """One small recorded sweep per planner family, in real SUMO."""
     runs = {}
-    for planner, record in [("spap", "[2,9]"), ("idm1", "unsafe"), ("mpc", "[4]")]:
+    for planner, record in [("spap", "[2,9]"), ("idm1", "unsafe"), ("mpc", "[4]"), ("greedy", "[3]")]:
         run_dir = tmp_path_factory.mktemp(planner)
         cfg = compose_config("sweep", [SMOKE, f"planner={planner}", "episodes=40", f"record={record}", "record_cap=2"])
         run_sweep_pipeline(cfg, run_dir)
@@ -113,7 +113,15 @@ def _assert_replayed(out: Path, row: pd.Series) -> None:
     assert set(replayed) == set(row.index) | {"episode"}
 
 
-@pytest.mark.parametrize("planner, episode", [("spap", 9), ("idm1", 5), ("mpc", 4)])
+def test_greedy_recording_shows_safety_eval_and_its_choice(sweeps: dict[str, Path]) -> None:
+    path = sweeps["greedy"] / "recordings" / "greedy_ep3.rrd"
+    series = _series(path)
+    assert COMMON_ENTITIES | PLANNER_ENTITIES <= set(series)
+    row = pd.read_parquet(sweeps["greedy"] / "episodes.parquet").set_index("episode").loc[3]
+    assert np.mean([series["/speed/ego"][k] for k in range(1, 121)]) == pytest.approx(row["average_speed"], abs=1e-12)
+
+
+@pytest.mark.parametrize("planner, episode", [("spap", 9), ("idm1", 5), ("mpc", 4), ("greedy", 3)])
 def test_replay_reproduces_the_runs_row_bit_for_bit(sweeps: dict[str, Path], planner: str, episode: int,
                                                    tmp_path: Path) -> None:
     out = tmp_path / "replay"
