@@ -218,7 +218,7 @@ def test_a_manifest_records_the_code_a_run_started_with(tmp_path: Path, monkeypa
     assert manifest.build_manifest("sweep", {}, [], start)["git"] == {"commit": "a" * 40, "dirty": False}
 
 
-MECHANISM = ["selected_variants=[spap,spap_uniform,greedy,mpc]", "reward_horizons_s=[1,3]"]
+MECHANISM = ["selected_variants=[spap,spap_uniform,greedy,mpc,spap_forget]", "reward_horizons_s=[1,3]"]
 
 
 def test_mechanism_pairs_each_variant_on_the_same_episodes_at_each_reward_horizon(tmp_path: Path) -> None:
@@ -226,12 +226,14 @@ def test_mechanism_pairs_each_variant_on_the_same_episodes_at_each_reward_horizo
     _ok("pipelines.mechanism", SMOKE, "episodes=4", *MECHANISM, f"hydra.run.dir={out}")
     results = pd.read_csv(out / "mechanism.csv")
     assert sorted(zip(results["variant"], results["reward_horizon_s"])) == [
-        ("greedy", -1.0), ("mpc", -1.0), ("spap", 1.0), ("spap", 3.0), ("spap_uniform", 1.0), ("spap_uniform", 3.0)]
+        ("greedy", -1.0), ("mpc", -1.0), ("spap", 1.0), ("spap", 3.0), ("spap_forget", 1.0), ("spap_uniform", 1.0),
+        ("spap_uniform", 3.0)]  # spap_forget fixes its reward horizon at 1 s
     saved = json.loads((out / "rows" / "spap_uniform" / "reward_horizon_3s" / "manifest.json").read_text())["config"]
     assert saved["prediction"]["name"] == "uniform" and saved["planner"]["reward_horizon_s"] == 3.0
     paired = pd.read_csv(out / "mechanism_paired.csv")  # only the comparisons among the selected variants
     assert {(a, b) for a, b in zip(paired["a"], paired["b"])} == {("spap", "spap_uniform"), ("spap", "greedy"),
-                                                                  ("spap", "mpc"), ("greedy", "mpc")}
+                                                                  ("spap", "mpc"), ("greedy", "mpc"), ("spap", "spap_forget")}
+    assert list(paired.loc[paired["b"] == "spap_forget", "reward_horizon_s"]) == [1.0]  # only where both ran
     row = paired[(paired["a"] == "spap") & (paired["b"] == "greedy") & (paired["reward_horizon_s"] == 3.0)].iloc[0]
     spap = pd.read_parquet(out / "rows" / "spap" / "reward_horizon_3s" / "episodes.parquet").set_index("episode")
     greedy = pd.read_parquet(out / "rows" / "greedy" / "episodes.parquet").set_index("episode")

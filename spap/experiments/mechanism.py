@@ -46,8 +46,9 @@ def rows(cfg: DictConfig) -> list[Row]:
         if HORIZON_KEY in known and HORIZON_KEY not in planner_keys:
             out += [Row(key=f"{name}/reward_horizon_{h:g}s", labels={**labels, HORIZON_KEY: float(h)},
                         planner_keys={**planner_keys, HORIZON_KEY: float(h)}, **common) for h in cfg.reward_horizons_s]
-        else:
-            out.append(Row(key=name, labels={**labels, HORIZON_KEY: NO_HORIZON}, planner_keys=planner_keys, **common))
+        else:  # no reward horizon, or one the variant fixes (compared at that horizon only)
+            horizon = float(planner_keys[HORIZON_KEY]) if HORIZON_KEY in planner_keys else NO_HORIZON
+            out.append(Row(key=name, labels={**labels, HORIZON_KEY: horizon}, planner_keys=planner_keys, **common))
     return out
 
 
