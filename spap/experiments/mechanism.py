@@ -139,7 +139,7 @@ def claims_of(results: pd.DataFrame, differences: pd.DataFrame) -> list[Claim]:
         parts = [f"{_horizon_text(r.reward_horizon_s)}: {interval_text(r.average_speed_diff, r.average_speed_diff_ci_low, r.average_speed_diff_ci_high)}"
                  for r in group.itertuples()]
         significant = bool((group["average_speed_diff_ci_low"] > 0).all())
-        where = " at every reward horizon" if (group[HORIZON_KEY] != NO_HORIZON).any() else ""
+        where = " at each reward horizon measured" if (group[HORIZON_KEY] != NO_HORIZON).any() else ""
         claims.append(Claim(f"{group['a_label'].iloc[0]} faster than {group['b_label'].iloc[0]}{where} "
                             "(paired 95% interval above 0)", significant,
                             "A - B (m/s) at reward horizon " + "; ".join(parts)))

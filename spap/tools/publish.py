@@ -37,6 +37,8 @@ def _provenance(manifest: dict[str, Any], name: str) -> str:
     minutes = manifest.get("wall_time_s", float("nan")) / 60
     rows_s = manifest.get("rows_wall_time_s")
     rows_note = f" (its rows' sweeps: {rows_s / 60:.1f} min in all, resumed parts included)" if rows_s else ""
+    if "resume=true" in manifest.get("overrides", []):
+        rows_note += "; the wall time is the last, resumed, part's"
     overrides = " ".join(manifest.get("overrides", [])) or "none"
     return (f"`{COMMANDS[name]}`, overrides: `{overrides}`; {manifest.get('cpu', '?')}, "
             f"{manifest.get('cpu_count', '?')} cores, Python {manifest.get('versions', {}).get('python', '?')}, "
