@@ -19,7 +19,7 @@ from spap.errors import ConfigError
 from spap.experiments.claims import Claim
 from spap.experiments.rows import Row, sweep_of
 from spap.sweep.outputs import atomic_write_text, summarise, write_table
-from spap.sweep.stats import paired_difference
+from spap.sweep.stats import paired_columns
 
 TITLE = "Mechanism"
 CLAIMS_TITLE = "Mechanism: what each ablation measured on this run (our checks: the paper has no such experiment)"
@@ -90,10 +90,7 @@ def paired(episodes: pd.DataFrame, comparisons: list[list[str]], horizons: list[
             common = first.index.intersection(second.index)
             row: dict[str, Any] = {"a": a, "b": b, "a_label": first["variant_label"].iloc[0],
                                    "b_label": second["variant_label"].iloc[0], HORIZON_KEY: float(horizon),
-                                   "episodes": len(common)}
-            for metric in ("average_speed", "final_speed"):
-                mean, low, high = paired_difference(first.loc[common, metric], second.loc[common, metric])
-                row.update({f"{metric}_diff": mean, f"{metric}_diff_ci_low": low, f"{metric}_diff_ci_high": high})
+                                   "episodes": len(common), **paired_columns(first.loc[common], second.loc[common])}
             row["identical_episodes"] = int((first.loc[common, "average_speed"].to_numpy()
                                              == second.loc[common, "average_speed"].to_numpy()).sum())
             row["a_unsafe"] = int((~first.loc[common, "safe"].astype(bool)).sum())

@@ -11,7 +11,7 @@ from omegaconf import DictConfig
 from spap.experiments.claims import Claim, table1_claims
 from spap.experiments.paper import paper_table1
 from spap.experiments.rows import Row
-from spap.sweep.stats import paired_difference
+from spap.sweep.stats import paired_columns
 from spap.sweep.outputs import atomic_write_text, summarise, write_table
 
 TITLE = "Table I"
@@ -47,10 +47,8 @@ def paired_against(episodes: pd.DataFrame, reference: str = REFERENCE) -> pd.Dat
             continue
         other = group.set_index("episode")
         common = other.index.intersection(ref.index)
-        row: dict = {"planner": name, "reference": reference, "episodes": len(common)}
-        for metric in ("average_speed", "final_speed"):
-            mean, low, high = paired_difference(other.loc[common, metric], ref.loc[common, metric])
-            row.update({f"{metric}_diff": mean, f"{metric}_diff_ci_low": low, f"{metric}_diff_ci_high": high})
+        row: dict = {"planner": name, "reference": reference, "episodes": len(common),
+                     **paired_columns(other.loc[common], ref.loc[common])}
         mine, theirs = other.loc[common, "safe"].astype(bool), ref.loc[common, "safe"].astype(bool)
         row.update({"safety_rate_diff": float(mine.mean() - theirs.mean()),
                     "only_reference_safe": int((theirs & ~mine).sum()), "only_planner_safe": int((mine & ~theirs).sum())})

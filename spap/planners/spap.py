@@ -59,7 +59,6 @@ class SpapEvaluator:
         self.actions, self.reward_steps = actions, self.safety.reward_steps
         self.keep_samples = keep_samples  # also return each sample's reward (the sampling-sensitivity check)
         self.reward_model = RewardModel(reward_model)
-        self.scenario = scenario
 
     def evaluate(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray,
                  diverge_m: float) -> Evaluation:
@@ -136,11 +135,11 @@ class SpapEvaluator:
         """
         ego, reward_steps = safety.ego, self.reward_steps
         horizon = len(safety.s_d_m) - 1
-        n_actions, n_samples = starts.shape
+        n_samples = starts.shape[1]
 
         def table(reveal: np.ndarray, stop: int) -> np.ndarray:  # (A, F, K)
             return reward_after_reveal(ego.speeds_mps, ego.positions_m, ego.followups, safety.s_ahead_m,
-                                       self.scenario.step_s, self.scenario.speed_limit_mps, safety.limit_m,
+                                       self.safety.scenario.step_s, self.safety.scenario.speed_limit_mps, safety.limit_m,
                                        reward_steps, reveal.astype(np.int64), stop)
 
         no_switch = ego.speeds_mps[:reward_steps].sum(axis=0)  # (A, F)
@@ -149,8 +148,8 @@ class SpapEvaluator:
             latest = np.minimum(entry_steps(safety.s_d_m, np.array([adapted.entry_high_m])), reward_steps + 1)
             reveal, index = np.unique(starts, return_inverse=True)
             conflict_stop = horizon + 1 if adapted.feasible[1] else safety.exit_at
-            entered = table(reveal, conflict_stop)[np.arange(n_actions)[:, None, None], np.arange(no_switch.shape[1])[None, :, None],
-                                                   index.reshape(starts.shape)[:, None, :]]  # (A, F, N)
+            entered = np.take_along_axis(table(reveal, conflict_stop), index.reshape(starts.shape)[:, None, :],
+                                         axis=2)  # (A, F, N): each sample's column of its reveal step
             route1 = table(latest, 0)[:, :, :1]  # (A, F, 1)
             values = np.zeros(entered.shape)
             for route in range(3):

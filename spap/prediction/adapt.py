@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from spap.scenario.lanes import EGO_LANE, MIDDLE_LANE, RAMP_LANE, S_START_LANE
+from spap.prediction.gaps import GapDistribution
 from spap.prediction.model import N_ROUTES, Prediction
 from spap.scenario.state import State
 
@@ -70,6 +71,7 @@ class PredictionTracker:
         self._previous_d = [-np.inf, -np.inf]  # d_S(k-1), d_S(k-2)
         self._previous_lane: int | None = None
         self._first_change: tuple[float, float] | None = None
+        self._second: tuple[tuple[float, float], GapDistribution] | None = None  # (first-change interval, 2nd gap)
 
     def update(self, state: State) -> AdaptedPrediction:
         """Adapt to ``state`` (the next state of the same episode)."""
@@ -98,7 +100,7 @@ class PredictionTracker:
             low, high = self._first_change_interval()
             if low > high:
                 consistent[:] = False
-            second = p.second_gap(low - lc0, high - lc0)  # ``gap``, unless the gaps share q_a
+            second = self._second_gap(low, high)
             nodes = low + (np.arange(_LIKELIHOOD_NODES) + 0.5) / _LIKELIHOOD_NODES * (high - low)
             no_second_yet = float(np.mean(second.survival(x_prev - nodes)))
             last_second = high + second.high_m
@@ -127,6 +129,14 @@ class PredictionTracker:
         low, high = self._first_change if self._first_change is not None else (-np.inf, np.inf)
         return max(low, lc0 + gap.low_m), min(high, lc0 + gap.high_m)
 
+    def _second_gap(self, low_m: float, high_m: float) -> GapDistribution:
+        """The second gap once the first change is known to lie in [low, high] (``gap``, unless the gaps share
+        q_a); built once per interval: Adapt and the sampling of a step ask for the same one."""
+        if self._second is None or self._second[0] != (low_m, high_m):
+            lc0 = self.prediction.lc0_m
+            self._second = ((low_m, high_m), self.prediction.second_gap(low_m - lc0, high_m - lc0))
+        return self._second[1]
+
     def sample_entry_points(self, adapted: AdaptedPrediction, uniforms: np.ndarray) -> np.ndarray:
         """(...) draws of d_lc^2 [m] from the adapted distribution; ``uniforms`` is (..., 2) in [0, 1).
 
@@ -143,5 +153,5 @@ class PredictionTracker:
         else:  # it has happened: uniform over where it was seen (over its support, if Adapt forgets it)
             low, high = self._first_change_interval()
             first = low + uniforms[..., 0] * max(high - low, 0.0)
-            second = self.prediction.second_gap(low - lc0, high - lc0)
+            second = self._second_gap(low, high)
         return first + second.sample_above(x_prev - first, uniforms[..., 1])

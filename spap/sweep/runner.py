@@ -7,7 +7,6 @@ import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -147,7 +146,7 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
     """
     worker_died = _worker_death_errors(BackendKind(config.backend.name))
     finished = np.zeros(config.episodes, dtype=bool)  # by episode id (a set of 100,000 ids costs ~7 MB)
-    finished[sorted(done or ())] = True
+    finished[list(done or ())] = True
     show = config.progress if progress is None else progress
     rows: list[dict] = []
     failed: list[dict[str, Any]] = []
@@ -205,9 +204,7 @@ def episodes_to_record(config: SweepConfig, episodes: pd.DataFrame) -> list[int]
 def record_episodes(config: SweepConfig, ids: list[int], directory: Path, expected: pd.DataFrame,
                     simulator: str = "sumo") -> list[Path]:
     """Re-simulate ``ids`` with recording; each must reproduce its row of ``expected`` (full rows) bit for bit."""
-    job = next(chunk_jobs(config, simulator))
-    size = config.backend.chunk_episodes
-    jobs = [replace(job, episodes=tuple(ids[i:i + size])) for i in range(0, len(ids), size)]
+    jobs = list(chunk_jobs(config, simulator, ids))
     parallel = Parallel(n_jobs=min(config.n_jobs, len(jobs)), backend="loky")
     replayed = {row["episode"]: row for chunk in parallel(delayed(run_chunk)(j, directory) for j in jobs) for row in chunk}
     for row in expected.set_index("episode", drop=False).loc[ids].to_dict("records"):

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import stats as _stats
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def wilson_interval(successes: int, trials: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -29,6 +33,17 @@ def mean_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[float, 
     mean = float(values.mean())
     half = float(_stats.t.ppf(0.5 + confidence / 2, n - 1) * values.std(ddof=1) / math.sqrt(n))
     return mean - half, mean + half
+
+
+def paired_columns(values: pd.DataFrame, reference: pd.DataFrame,
+                   metrics: tuple[str, ...] = ("average_speed", "final_speed")) -> dict[str, float]:
+    """``{metric}_diff`` and its ``_ci_low`` / ``_ci_high`` for each metric: ``values - reference`` over the
+    episodes both hold (frames indexed by episode, aligned by the caller)."""
+    out: dict[str, float] = {}
+    for metric in metrics:
+        mean, low, high = paired_difference(values[metric], reference[metric])
+        out.update({f"{metric}_diff": mean, f"{metric}_diff_ci_low": low, f"{metric}_diff_ci_high": high})
+    return out
 
 
 def paired_difference(values: np.ndarray, reference: np.ndarray, confidence: float = 0.95) -> tuple[float, float, float]:

@@ -13,13 +13,14 @@ from pathlib import Path
 
 import pandas as pd
 
+from spap.config.planners import SpapPlannerConfig
 from spap.experiments.claims import Claim, real_time_claim
 from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
 
 REPORTED = ("table1", "figure_p1", "table2", "mechanism")  # published runs the report reads, in its order
 TITLES = {"table1": "Table I", "figure_p1": "Fig. 2", "table2": "Table II", "mechanism": "Mechanism (ours)"}
-DEFAULT_REWARD_HORIZON_S = 1.0  # [s] conf/planner/spap.yaml's reward_horizon_s: the setting of Table I
+DEFAULT_REWARD_HORIZON_S = SpapPlannerConfig.reward_horizon_s  # [s] SPAP's default: the setting of Table I
 ISSUE_UNCERTAIN_SPEED = "#21"  # the uncertain-S-speed reading, not landed yet
 RARE_SHARE = 0.05  # [-] ours: a share of choices below this "rarely" depends on the draw
 
