@@ -1,7 +1,10 @@
 """Publish finished runs in the README (and outputs/published/), regenerated from their files.
 
     python -m pipelines.publish [table1=DIR] [figure_p1=DIR] [table2=DIR] [mechanism=DIR] [bench=DIR]
+                                [table1_recourse=DIR] [figure_p1_recourse=DIR] [table2_recourse=DIR]
                                 [readme=README.md] [published=outputs/published] [report=docs/reproduction.md]
+
+A ``*_recourse`` run is its experiment run with ``planner.reward_model=recourse``; it goes into the report only.
 
 Every publish also regenerates the reproduction report (``report``) from all published runs.
 """
@@ -12,15 +15,15 @@ import sys
 from pathlib import Path
 
 from spap.cli import fail, key_values, user_errors
-from spap.tools.publish import FILES, PUBLISHED_DIR, REPORT, publish
+from spap.tools.publish import PUBLISHABLE, PUBLISHED_DIR, REPORT, publish
 
 
 def main() -> None:
-    args = key_values(sys.argv[1:], {**{name: "" for name in FILES}, "readme": "README.md",
+    args = key_values(sys.argv[1:], {**{name: "" for name in PUBLISHABLE}, "readme": "README.md",
                                       "published": str(PUBLISHED_DIR), "report": str(REPORT)})
-    runs = {name: Path(args[name]) for name in FILES if args[name]}
+    runs = {name: Path(args[name]) for name in PUBLISHABLE if args[name]}
     if not runs:
-        fail(f"nothing to publish: give one or more of {' '.join(f'{n}=DIR' for n in FILES)}")
+        fail(f"nothing to publish: give one or more of {' '.join(f'{n}=DIR' for n in PUBLISHABLE)}")
     with user_errors():
         names = publish(runs, Path(args["readme"]), Path(args["published"]), Path(args["report"]))
     print(f"published {', '.join(names)} in {args['readme']} and {args['published']}/; report: {args['report']}")

@@ -282,3 +282,28 @@ def test_the_reproduction_report_holds_every_claim_the_pipelines_check(table1_ru
     row = paired.loc[("spap", "spap_uniform")]
     assert f"{row.average_speed_diff:+.3f} [{row.average_speed_diff_ci_low:+.3f}" in text  # numbers from the run
     assert "SPAP - MPC at the 1 s reward horizon" in text and "issue #21, still open" in text
+
+
+def test_a_recourse_run_is_published_in_the_report_beside_the_default(table1_run: Path, tmp_path: Path) -> None:
+    recourse = tmp_path / "recourse"
+    _ok("pipelines.table1", SMOKE, "episodes=3", "planners=[mpc_agg,spap,spap_agg]", "planner.reward_model=recourse",
+        f"hydra.run.dir={recourse}")
+    readme = tmp_path / "README.md"
+    readme.write_text("<!-- published:table1:start -->\n<!-- published:table1:end -->\n")
+    published, report = tmp_path / "published", tmp_path / "reproduction.md"
+    wrong = run_cli("pipelines.publish", f"table1={table1_run}", f"table1_recourse={table1_run}", f"readme={readme}",
+                    f"published={published}", f"report={report}")
+    assert_one_line_error(wrong, "table1_recourse=", "planner.reward_model=recourse")
+    assert not published.exists() and not report.exists()  # checked before anything is copied
+    _ok("pipelines.publish", f"table1={table1_run}", f"table1_recourse={recourse}", f"readme={readme}",
+        f"published={published}", f"report={report}")
+    text = report.read_text()
+    claims = [line for line in (recourse / "claims.md").read_text().splitlines() if line.startswith("- **")]
+    assert claims and all(line in text for line in claims)
+    assert "## Table I, recourse Q (ours)" in text and "| Table I | " in text
+    spap = pd.read_csv(recourse / "table1.csv").set_index("planner").loc["SPAP"]
+    assert f"SPAP {pd.read_csv(table1_run / 'table1.csv').set_index('planner').loc['SPAP', 'average_speed']:.2f}" in text
+    assert f"{spap.average_speed:.2f} / {spap.final_speed:.2f} (recourse)" in text
+    assert "Fig. 2, recourse Q (ours) at full scale: not published yet" not in text  # lists only what is missing
+    assert "Fig. 2, recourse Q (ours), Table II, recourse Q (ours) at full scale: not published yet" in text
+    assert readme.read_text().count("published:table1_recourse") == 0  # a variant has no README section

@@ -28,6 +28,10 @@ FILES = {"table1": ["table1.csv", "table1.md", "paired_vs_spap.csv", "claims.md"
 COMMANDS = {"table1": "make reproduce  (python -m pipelines.table1)", "figure_p1": "python -m pipelines.figure_p1",
             "table2": "python -m pipelines.table2", "mechanism": "python -m pipelines.mechanism",
             "bench": "python -m pipelines.bench"}
+# An experiment run under one of our readings, published beside the default (in the report, not the README):
+# name -> (the experiment, the override its manifest must hold).
+VARIANTS = {f"{name}_recourse": (name, "planner.reward_model=recourse") for name in ("table1", "figure_p1", "table2")}
+PUBLISHABLE = [*FILES, *VARIANTS]  # the names `pipelines.publish` takes, NAME=DIR
 REPORT = Path("docs/reproduction.md")  # regenerated from the published runs by every publish
 
 
@@ -44,6 +48,17 @@ def _provenance(manifest: dict[str, Any], name: str) -> str:
             f"{manifest.get('cpu_count', '?')} cores, Python {manifest.get('versions', {}).get('python', '?')}, "
             f"SUMO {manifest.get('versions', {}).get('libsumo', '?')}; wall time {minutes:.1f} min{rows_note}; "
             f"commit {commit}; finished {manifest.get('finished_utc', '?')}.")
+
+
+def _check_variant(name: str, run_dir: Path) -> None:
+    """A variant's run must be its experiment's, with the variant's override."""
+    experiment, override = VARIANTS[name]
+    manifest = json.loads((run_dir / "manifest.json").read_text())
+    overrides = manifest.get("overrides", [])
+    if manifest.get("pipeline") != experiment or override not in [o.lstrip("+") for o in overrides]:
+        raise UserError(f"{name}={str(run_dir)!r} is not allowed: expected a {experiment} run with the override "
+                        f"{override} (this is a {manifest.get('pipeline')} run with overrides: "
+                        f"{' '.join(overrides) or 'none'})")
 
 
 def _section(name: str, folder: Path, readme_dir: Path) -> str:
@@ -63,18 +78,25 @@ def _section(name: str, folder: Path, readme_dir: Path) -> str:
 
 def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED_DIR,
             report: Path | None = REPORT) -> list[str]:
-    """Copy each run's files to ``published_dir/NAME/``, rewrite its README section and (unless ``report`` is
-    None) regenerate docs/reproduction.md from everything published; names published."""
+    """Copy each run's files to ``published_dir/NAME/``, rewrite its README section (a variant has none) and
+    (unless ``report`` is None) regenerate docs/reproduction.md from everything published; names published."""
     text = readme.read_text()
-    for name, run_dir in runs.items():
-        missing = [f for f in FILES[name] if not (run_dir / f).is_file()]
+    for name, run_dir in runs.items():  # every run checked before anything is copied
+        experiment = VARIANTS[name][0] if name in VARIANTS else name
+        missing = [f for f in FILES[experiment] if not (run_dir / f).is_file()]
         if missing:
-            raise UserError(f"{name}={str(run_dir)!r} is not allowed: expected a finished {name} run "
+            raise UserError(f"{name}={str(run_dir)!r} is not allowed: expected a finished {experiment} run "
                             f"(missing {', '.join(missing)})")
+        if name in VARIANTS:
+            _check_variant(name, run_dir)
+    for name, run_dir in runs.items():
+        experiment = VARIANTS[name][0] if name in VARIANTS else name
         target = published_dir / name
         target.mkdir(parents=True, exist_ok=True)
-        for file in FILES[name]:
+        for file in FILES[experiment]:
             shutil.copyfile(run_dir / file, target / file)
+        if name in VARIANTS:
+            continue  # a variant is published in the report only
         start, end = f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
         pattern = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
         if not pattern.search(text):

@@ -18,8 +18,13 @@ from spap.experiments.claims import Claim, real_time_claim
 from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
 
-REPORTED = ("table1", "figure_p1", "table2", "mechanism")  # published runs the report reads, in its order
-TITLES = {"table1": "Table I", "figure_p1": "Fig. 2", "table2": "Table II", "mechanism": "Mechanism (ours)"}
+EXPERIMENTS = ("table1", "figure_p1", "table2")
+RECOURSE = {name: f"{name}_recourse" for name in EXPERIMENTS}  # each experiment under planner.reward_model=recourse
+REPORTED = (*EXPERIMENTS, "mechanism", *RECOURSE.values())  # published runs the report reads, in its order
+TITLES = {"table1": "Table I", "figure_p1": "Fig. 2", "table2": "Table II", "mechanism": "Mechanism (ours)",
+          **{RECOURSE[n]: f"{t}, recourse Q (ours)" for n, t in (("table1", "Table I"), ("figure_p1", "Fig. 2"),
+                                                                 ("table2", "Table II"))}}
+RECOURSE_OVERRIDE = "planner.reward_model=recourse"
 DEFAULT_REWARD_HORIZON_S = SpapPlannerConfig.reward_horizon_s  # [s] SPAP's default: the setting of Table I
 ISSUE_UNCERTAIN_SPEED = "#21"  # the uncertain-S-speed reading, not landed yet
 RARE_SHARE = 0.05  # [-] ours: a share of choices below this "rarely" depends on the draw
@@ -38,13 +43,28 @@ class Published:
         """The claim lines of a run's claims.md ("- **holds**: ...")."""
         return [line for line in (self.folder / name / "claims.md").read_text().splitlines() if line.startswith("- **")]
 
+    def holding(self, name: str) -> set[str]:
+        """The claims of a run that hold, by their statement (the text before the evidence)."""
+        return {line[len("- **holds**: "):].split(". ")[0] for line in self.claims(name)
+                if line.startswith("- **holds**")}
+
+    def table(self, name: str, file: str) -> pd.DataFrame:
+        return pd.read_csv(self.folder / name / file)
+
     def provenance(self, name: str) -> str:
         manifest = json.loads((self.folder / name / "manifest.json").read_text())
         commit = ((manifest.get("git") or {}).get("commit") or "unknown")[:10]
         overrides = " ".join(manifest.get("overrides", [])) or "none"
-        return (f"`python -m pipelines.{name}` (overrides: `{overrides}`), {manifest.get('episodes', '?')} episodes "
-                f"per row, commit {commit}, finished {manifest.get('finished_utc', '?')}; "
-                f"files in `{self.folder / name}/`")
+        return (f"`python -m pipelines.{manifest.get('pipeline', name)}` (overrides: `{overrides}`), "
+                f"{manifest.get('episodes', '?')} episodes per row, commit {commit}, finished "
+                f"{manifest.get('finished_utc', '?')}; files in `{self.folder / name}/`")
+
+
+def _command(name: str) -> str:
+    """How to make and publish the run ``name``."""
+    experiment = next((e for e, variant in RECOURSE.items() if variant == name), name)
+    override = f" {RECOURSE_OVERRIDE}" if experiment != name else ""
+    return f"`python -m pipelines.{experiment}{override}`, then `python -m pipelines.publish {name}=DIR`"
 
 
 def _paired(published: Published) -> pd.DataFrame | None:
@@ -125,9 +145,9 @@ def _lead_over_mpc(paired: pd.DataFrame) -> list[str]:
     return lines
 
 
-def _sampling_reading(published: Published) -> list[str]:
+def _sampling_reading(published: Published, name: str = "table2") -> list[str]:
     """Table II's own sampling check: how much SPAP's choice depends on its draw of N_s samples."""
-    path = published.folder / "table2" / "sampling.csv"
+    path = published.folder / name / "sampling.csv"
     if not path.is_file():
         return []
     check = pd.read_csv(path)
@@ -137,10 +157,12 @@ def _sampling_reading(published: Published) -> list[str]:
     verdict = (f"At most {100 * largest:.1f}% of choices depend on the draw at any N_s, so the speed has little room "
                "to rise with N_s" if largest < RARE_SHARE else
                f"Up to {100 * largest:.1f}% of choices depend on the draw")
-    return ["### How much SPAP's choice depends on its N_s samples (Table II's sampling check)", "",
+    title = "Table II's sampling check" + (", recourse Q" if name != "table2" else "")
+    return [f"### How much SPAP's choice depends on its N_s samples ({title})", "",
             "The check redraws N_s of 1,000 reference samples per decision: " + "; ".join(parts)
-            + f" ({int(check['decisions'].iloc[0])} decisions). {verdict}; the reward horizons and Q readings "
-            "below are what could make the samples matter.", ""]
+            + f" ({int(check['decisions'].iloc[0])} decisions). {verdict}"
+            + ("; the reward horizons and Q readings below are what could make the samples matter." if name == "table2"
+               else "."), ""]
 
 
 def _readings(published: Published) -> list[str]:
@@ -148,7 +170,8 @@ def _readings(published: Published) -> list[str]:
     lines = ["## Readings tried for what does not hold", "", *_sampling_reading(published)]
     if paired is None:
         return lines + ["The mechanism run is not published yet: `python -m pipelines.mechanism`, then "
-                        "`python -m pipelines.publish mechanism=DIR`.", ""]
+                        "`python -m pipelines.publish mechanism=DIR`.", "", *_recourse_at_full_scale(published),
+                        *_not_measured(published)]
     lines += ["### Where SPAP's lead over MPC comes from", "", *_lead_over_mpc(paired), ""]
     lines += ["### The reward horizon of Q (ours: 1 s, calibrated; docs/scenario.md)", "",
               "With the reward horizon longer, the samples' entry points fall inside it and the probabilities "
@@ -170,6 +193,7 @@ def _readings(published: Published) -> list[str]:
               f"- recourse - Greedy: {_by_horizon(paired, 'spap_recourse', 'greedy')}",
               f"- recourse - MPC+agg: {_by_horizon(paired, 'spap_recourse', 'mpc_agg')}",
               f"- SPAP+agg recourse - SPAP recourse: {_by_horizon(paired, 'spap_agg_recourse', 'spap_recourse')}", ""]
+    lines += _recourse_at_full_scale(published)
     lines += ["### Adapt and where S's first lane change happened (`prediction.adapt_first_change`)", "",
               "Our default lets Traj and Adapt use where S's first change was seen; Alg. 2 line 5 read literally "
               "passes the unadapted f_i. Forgetting it also breaks the step-to-step nesting of the union set that "
@@ -191,11 +215,64 @@ def _readings(published: Published) -> list[str]:
               f"- MPC+agg - MPC: {_by_horizon(paired, 'mpc_agg', 'mpc')}; MPC+agg - MPC (shared q_a): "
               f"{_by_horizon(paired, 'mpc_agg', 'mpc_shared_q')}; the paper: {paper['MPC+agg'] - paper['MPC']:+.2f} m/s",
               ""]
-    lines += ["### Not measured yet", "",
-              f"- S's speed uncertain (trajectory-level uncertainty, `scenario=uncertain_speed`): issue "
-              f"{ISSUE_UNCERTAIN_SPEED}, still open.",
-              "- Table II's N_s trend, Table I and Fig. 2 at full scale under the recourse reward model: not run "
-              "yet.", ""]
+    return lines + _not_measured(published)
+
+
+def _not_measured(published: Published) -> list[str]:
+    missing = [TITLES[name] for name in RECOURSE.values() if not published.has(name)]
+    lines = ["### Not measured yet", "",
+             f"- S's speed uncertain (trajectory-level uncertainty, `scenario=uncertain_speed`): issue "
+             f"{ISSUE_UNCERTAIN_SPEED}, still open."]
+    lines += [f"- {', '.join(missing)} at full scale: not published yet."] if missing else []
+    return lines + [""]
+
+
+def _speeds(table: pd.DataFrame, planner: str) -> str:
+    row = table.set_index("planner").loc[planner]
+    return f"{row.average_speed:.2f} / {row.final_speed:.2f}"
+
+
+def _recourse_at_full_scale(published: Published) -> list[str]:
+    """Table I, Fig. 2 and Table II with the recourse Q beside the default (sampled) Q: claims and speeds."""
+    pairs = [(name, RECOURSE[name]) for name in EXPERIMENTS if published.has(name) and published.has(RECOURSE[name])]
+    if not pairs:
+        return []
+    lines = ["### Table I, Fig. 2 and Table II with the recourse Q (`planner.reward_model=recourse`)", "",
+             "The same experiments, same seed and episodes, with SPAP's Q read as a plan with recourse; IDM and MPC "
+             "rows are the default's. Claims that hold:", "",
+             "| experiment | default Q (`sampled`) | recourse Q |", "|---|---|---|"]
+    default_total = recourse_total = 0
+    lost: list[str] = []
+    for name, variant in pairs:
+        default, recourse = published.holding(name), published.holding(variant)
+        default_total, recourse_total = default_total + len(default), recourse_total + len(recourse)
+        lost += [f"{TITLES[name]}: {claim}" for claim in sorted(default - recourse)]
+        lines.append(f"| {TITLES[name]} | {len(default)} of {len(published.claims(name))} | "
+                     f"{len(recourse)} of {len(published.claims(variant))} |")
+    lines.append("")
+    if published.has("table1") and published.has(RECOURSE["table1"]):
+        tables = {q: published.table(n, "table1.csv") for q, n in (("default", "table1"), ("recourse", RECOURSE["table1"]))}
+        gaps = {q: published.table(n, "paired_vs_spap.csv").set_index("planner").loc["MPC+agg"]
+                for q, n in (("default", "table1"), ("recourse", RECOURSE["table1"]))}
+        lines += ["Table I, average / final speed (m/s): "
+                  + "; ".join(f"{p} {_speeds(tables['default'], p)} (default), {_speeds(tables['recourse'], p)} "
+                              f"(recourse)" for p in ("SPAP", "SPAP+agg"))
+                  + "; SPAP - MPC+agg (paired): "
+                  + ", ".join(f"{interval_text(-g.average_speed_diff, -g.average_speed_diff_ci_high, -g.average_speed_diff_ci_low)}"
+                              f" m/s ({q})" for q, g in gaps.items()) + ".", ""]
+    if published.has("table2") and published.has(RECOURSE["table2"]):
+        trend = []
+        for q, n in (("default", "table2"), ("recourse", RECOURSE["table2"])):
+            t = published.table(n, "table2.csv").set_index("n_samples")["average_speed"]
+            trend.append(f"{q}: " + ", ".join(f"{v:.3f}" for v in t) + f" at N_s = {', '.join(str(k) for k in t.index)}")
+        lines += ["Table II, SPAP's average speed (m/s): " + "; ".join(trend) + ".", "",
+                  *_sampling_reading(published, RECOURSE["table2"])]
+    lost_text = f"; it loses {'; '.join(lost)}" if lost else "; it loses none that holds with the default"
+    better = recourse_total > default_total and not lost
+    verdict = ("the recourse Q reproduces more of the paper's claims" if better else
+               "the recourse Q does not reproduce more of the paper's claims without losing one")
+    lines += [f"In all: {default_total} claims hold with the default Q, {recourse_total} with the recourse Q"
+              f"{lost_text}. So {verdict}; the default is `{SpapPlannerConfig.reward_model.name}`.", ""]
     return lines
 
 
@@ -210,8 +287,7 @@ def render_report(published_dir: Path) -> str:
     body: list[str] = []
     for name in REPORTED:
         if not published.has(name):
-            body += [f"## {TITLES[name]}", "", f"Not published yet (`python -m pipelines.{name}`, then "
-                     f"`python -m pipelines.publish {name}=DIR`).", ""]
+            body += [f"## {TITLES[name]}", "", f"Not published yet ({_command(name)}).", ""]
             continue
         claims = published.claims(name)
         body += [f"## {TITLES[name]}", "", f"Run: {published.provenance(name)}.", "", *claims, ""]
