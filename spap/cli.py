@@ -19,7 +19,7 @@ from typing import Any, Callable, Iterator
 
 from omegaconf import DictConfig
 
-from spap.config.paths import CONF_DIR, group_options
+from spap.config.paths import CONF_DIR, SEARCHPATH_KEY, group_options, set_user_searchpath
 from spap.config.typed import to_schema
 from spap.errors import SimulationError, UserError
 from spap.sweep.lock import RunLock
@@ -129,18 +129,39 @@ def job_overrides(argv: list[str]) -> list[list[str]]:
     return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
 
 
+def searchpath_argument(argv: list[str]) -> list[str]:
+    """The entries of a ``hydra.searchpath=[...]`` argument (the user's config folders), or []."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    for arg in argv:
+        if arg.lstrip("+").split("=", 1)[0] == SEARCHPATH_KEY:
+            try:
+                value = OverridesParser.create().parse_override(arg.lstrip("+")).value()
+            except Exception:
+                fail(f"{arg!r} is not allowed: expected {SEARCHPATH_KEY}=[file:///path/to/conf,pkg://package.conf]")
+            entries = value if isinstance(value, list) else [value]
+            for entry in entries:
+                if not str(entry).startswith(("file://", "pkg://")):
+                    fail(f"{SEARCHPATH_KEY}={entries!r} is not allowed: expected entries file://DIR or pkg://MODULE")
+                folder = Path(str(entry)[len("file://"):])
+                if str(entry).startswith("file://") and not folder.is_dir():
+                    fail(f"{SEARCHPATH_KEY}={entries!r} is not allowed: {folder} is not a folder")
+            return [str(entry) for entry in entries]
+    return []
+
+
 def precheck(config_name: str, argv: list[str], validate: Callable[[DictConfig], Any] = to_schema) -> None:
-    """Compose ``config_name`` with the overrides of every job of ``argv`` and validate it, or ``fail``."""
+    """Compose ``config_name`` with the overrides of every job of ``argv`` (and the user's search path) and
+    validate it, or ``fail``."""
+    set_user_searchpath(searchpath_argument(argv))
     if any(arg.split("=", 1)[0] in _HYDRA_FLAGS_THAT_SKIP_CHECK for arg in argv):
         return
-    from hydra import compose, initialize_config_dir
+    from spap.config.compose import compose_config
 
     overrides: list[str] = [arg for arg in argv if arg not in MULTIRUN_FLAGS]
     try:
-        jobs = job_overrides(argv)
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            for overrides in jobs:
-                validate(compose(config_name, overrides=overrides))
+        for overrides in job_overrides(argv):
+            validate(compose_config(config_name, overrides))
     except Exception as exc:  # every failure here is the user's input
         fail(describe_error(exc, overrides))
 

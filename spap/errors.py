@@ -17,3 +17,11 @@ class ConfigError(UserError, ValueError):
 
 class SimulationError(RuntimeError):
     """A failure inside the simulator, re-raised as a plain picklable error."""
+
+
+class PlannerError(RuntimeError):
+    """A planner broke its contract: it returned something other than a finite acceleration."""
+
+
+class PredictionError(PlannerError):
+    """A prediction model broke its contract: it returned something other than a valid P."""

@@ -24,6 +24,7 @@ RANKS = {
     "spap.experiments": 7,  # tooling: the paper's artefacts, then benchmarks, replay, publishing
     "spap.tools": 8,
     "spap.cli": 9,  # the command line
+    "spap.api": 9,  # what a user's planner or prediction model imports (nothing in spap imports it)
     "pipelines": 10,
 }
 NEVER = {"spap.planners": ["spap.sim"], "spap.prediction": ["spap.sim"]}  # planners never touch the simulator

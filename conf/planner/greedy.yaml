@@ -1,7 +1,4 @@
 # Worst-case greedy (ours, an ablation): SPAP's SafetyEval, then the largest safe action; no probabilities or samples.
-defaults:
-  - greedy_schema
-
 _target_: spap.planners.greedy.GreedyPlanner
 name: greedy
 display_name: Greedy

@@ -1,7 +1,4 @@
 # Worst-case greedy told S's aggressiveness q_a (ours, an ablation beside SPAP+agg).
-defaults:
-  - greedy_schema
-
 _target_: spap.planners.greedy.GreedyAggPlanner
 name: greedy_agg
 display_name: Greedy+agg

@@ -1,7 +1,4 @@
 # IDM1: follows S only when S is in the ego's lane.
-defaults:
-  - idm_schema
-
 _target_: spap.planners.idm.IdmPlanner
 name: idm1
 display_name: IDM1

@@ -1,7 +1,4 @@
 # IDM2: also follows S in the adjacent lane 1 while it indicates right.
-defaults:
-  - idm_schema
-
 _target_: spap.planners.idm.IdmPlanner
 name: idm2
 display_name: IDM2

@@ -1,7 +1,4 @@
 # IDM3: follows S whenever it is ahead in any highway lane.
-defaults:
-  - idm_schema
-
 _target_: spap.planners.idm.IdmPlanner
 name: idm3
 display_name: IDM3

@@ -1,7 +1,4 @@
 # MPC: robust receding-horizon planning against the union of every feasible route's trajectories, no probabilities.
-defaults:
-  - mpc_schema
-
 _target_: spap.planners.mpc.MpcPlanner
 name: mpc
 display_name: MPC

@@ -1,7 +1,4 @@
 # MPC+agg: MPC told each S driver's aggressiveness q_a (narrower union sets).
-defaults:
-  - mpc_schema
-
 _target_: spap.planners.mpc.MpcAggPlanner
 name: mpc_agg
 display_name: MPC+agg

@@ -1,7 +1,4 @@
 # SPAP: speculative planning with adaptive prediction (paper Alg. 1-3); not told S's aggressiveness.
-defaults:
-  - spap_schema
-
 _target_: spap.planners.spap.SpapPlanner
 name: spap
 display_name: SPAP

@@ -1,7 +1,4 @@
 # SPAP+agg: SPAP told each S driver's aggressiveness q_a (narrower lane-change gap support).
-defaults:
-  - spap_schema
-
 _target_: spap.planners.spap.SpapAggPlanner
 name: spap_agg
 display_name: SPAP+agg

@@ -1,7 +1,5 @@
 # True support, route probabilities perturbed per episode: p_i * exp(sigma * N(0, 1)), renormalised.
-defaults:
-  - prediction_schema
-
+_target_: spap.prediction.model.PaperPrediction
 name: noisy
 prob_noise_sigma: 0.5     # [-] ours: a factor of ~1.6 either way at one sigma, clearly wrong but not absurd
 support_scale: 1.0        # [-] the true support

@@ -1,7 +1,5 @@
 # True route probabilities and the true support of the lane-change gaps (default).
-defaults:
-  - prediction_schema
-
+_target_: spap.prediction.model.PaperPrediction
 name: oracle
 prob_noise_sigma: 0.0     # [-] no perturbation
 support_scale: 1.0        # [-] the true support

@@ -1,7 +1,5 @@
 # True probabilities and support; the two lane-change gaps share S's q_a (Eq. 8), so Adapt narrows the second one.
-defaults:
-  - prediction_schema
-
+_target_: spap.prediction.model.PaperPrediction
 name: shared_q
 prob_noise_sigma: 0.0     # [-] the true probabilities
 support_scale: 1.0        # [-] the true support

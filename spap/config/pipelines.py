@@ -14,7 +14,8 @@ from omegaconf import MISSING
 from spap.config.checks import require
 from spap.config.paths import group_options
 from spap.config.planners import PlannerConfig, RewardModel
-from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionConfig, ScenarioConfig
+from spap.config.plugins import typed_node
+from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionBase, PredictionConfig, ScenarioConfig
 
 
 RECORD_MODES = ("unsafe", "none", "all")
@@ -41,8 +42,8 @@ class SweepConfig:
     """Top-level config of ``python -m pipelines.sweep``."""
 
     scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
-    planner: PlannerConfig = field(default_factory=PlannerConfig)
-    prediction: PredictionConfig = field(default_factory=PredictionConfig)
+    planner: Any = field(default_factory=dict)  # typed by its class's config_class (spap.config.plugins)
+    prediction: Any = field(default_factory=dict)  # the same
     aggressiveness: AggressivenessConfig = field(default_factory=AggressivenessConfig)
     backend: BackendConfig = field(default_factory=BackendConfig)
     episodes: int = 1000  # [episodes] ids 0 .. episodes-1
@@ -54,6 +55,8 @@ class SweepConfig:
     resume: bool = False  # finish an interrupted sweep in the same hydra.run.dir
 
     def __post_init__(self) -> None:
+        self.planner = typed_node("planner", self.planner, PlannerConfig)
+        self.prediction = typed_node("prediction", self.prediction, PredictionBase)
         check_run_settings(self)
 
 
@@ -67,7 +70,7 @@ class ExperimentConfig:
     """
 
     scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
-    prediction: PredictionConfig = field(default_factory=PredictionConfig)
+    prediction: Any = field(default_factory=dict)  # typed by its class's config_class (spap.config.plugins)
     aggressiveness: AggressivenessConfig = field(default_factory=AggressivenessConfig)
     backend: BackendConfig = field(default_factory=BackendConfig)
     planner: Dict[str, Any] = field(default_factory=dict)
@@ -81,6 +84,7 @@ class ExperimentConfig:
     resume: bool = False
 
     def __post_init__(self) -> None:
+        self.prediction = typed_node("prediction", self.prediction, PredictionBase)
         check_run_settings(self)
         known = group_options("planner")
         require(len(self.planners) > 0, "planners", list(self.planners), f"a non-empty list of {', '.join(known)}")
@@ -169,7 +173,7 @@ class MechanismConfig(ExperimentConfig):
                 require(spec["prediction"] in predictions, f"variants.{name}.prediction", spec["prediction"],
                         f"one of {', '.join(predictions)}")
             for key in spec.get("prediction_keys", {}):
-                known = [f.name for f in fields(PredictionConfig)]
+                known = [f.name for f in fields(PredictionConfig) if not f.name.startswith("_")]
                 require(key in known, f"variants.{name}.prediction_keys.{key}", spec["prediction_keys"][key],
                         f"a prediction key: {', '.join(known)}")
         self.planners = list(dict.fromkeys(spec["planner"] for spec in self.variants.values()))

@@ -1,8 +1,8 @@
 """Typed schemas of the planner config group (conf/planner/*.yaml).
 
-A planner config file names its schema in ``defaults`` (``idm_schema``, ``spap_schema``,
-``greedy_schema``, ``mpc_schema``) and its class in ``_target_``; the planner class names the same schema
-as its ``config_class``. Units in the field comments; docs/parameters.md lists the reasons.
+A planner config file names its class in ``_target_``; the class names its schema as its
+``config_class``, which types and checks the file's keys (``spap.config.plugins``: the same for a
+user's planner). Units in the field comments; docs/parameters.md lists the reasons.
 """
 
 from __future__ import annotations

@@ -139,10 +139,19 @@ class PredictionKind(str, Enum):
 
 
 @dataclass
-class PredictionConfig:
-    """How route probabilities and parameter supports given to planners relate to the truth."""
+class PredictionBase:
+    """Fields every prediction config has; a model class that declares no schema of its own gets this one."""
 
-    name: PredictionKind = PredictionKind.oracle
+    _target_: str = "???"  # the PredictionModel class
+    name: str = "???"  # config name, e.g. oracle
+
+
+@dataclass
+class PredictionConfig(PredictionBase):
+    """How route probabilities and parameter supports given to planners relate to the truth (the built-in models)."""
+
+    _target_: str = "spap.prediction.model.PaperPrediction"
+    name: PredictionKind = PredictionKind.oracle  # type: ignore[assignment]
     prob_noise_sigma: float = 0.0  # [-] log-normal perturbation of p_i (noisy only)
     support_scale: float = 1.0  # [-] lane-change gap support scaled about its centre (< 1: overconfident)
     adapt_first_change: bool = True  # Adapt and Traj use where S's first lane change was seen (false: forget it)

@@ -1,4 +1,6 @@
-"""Register the schemas with Hydra's ConfigStore (each YAML names its schema in ``defaults``)."""
+"""Register the schemas with Hydra's ConfigStore (each YAML names its schema in ``defaults``).
+
+Planner and prediction configs name no schema: their class's ``config_class`` types them (``spap.config.plugins``)."""
 
 from __future__ import annotations
 
@@ -6,16 +8,10 @@ from hydra.core.config_store import ConfigStore
 
 from spap.config.pipelines import (BenchConfig, FigureP1Config, MechanismConfig, ReplayConfig, SweepConfig, Table1Config,
                                    Table2Config)
-from spap.config.planners import GreedyPlannerConfig, IdmPlannerConfig, MpcPlannerConfig, SpapPlannerConfig
-from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionConfig, ScenarioConfig
+from spap.config.schema import AggressivenessConfig, BackendConfig, ScenarioConfig
 
 GROUP_SCHEMAS = {
     ("scenario", "scenario_schema"): ScenarioConfig,
-    ("planner", "idm_schema"): IdmPlannerConfig,
-    ("planner", "spap_schema"): SpapPlannerConfig,
-    ("planner", "greedy_schema"): GreedyPlannerConfig,
-    ("planner", "mpc_schema"): MpcPlannerConfig,
-    ("prediction", "prediction_schema"): PredictionConfig,
     ("aggressiveness", "aggressiveness_schema"): AggressivenessConfig,
     ("backend", "backend_schema"): BackendConfig,
 }

@@ -141,6 +141,10 @@ class EpisodeRecorder:
 
     def _log_planner(self, state: State, diagnostics: dict[str, Any]) -> None:
         rr, rec = self.rr, self.rec
+        for name, value in (diagnostics.get("scalars") or {}).items():  # any planner's own series (spap.api)
+            rec.log(f"planner/scalars/{name}", rr.Scalars(float(value)))
+        if diagnostics.get("notes"):
+            rec.log("events", rr.TextLog(str(diagnostics["notes"]), level="INFO"))
         adapted = diagnostics.get("adapted")
         if adapted is None:
             return

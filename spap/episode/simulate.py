@@ -33,6 +33,7 @@ StepHook = Callable[[State, float, Planner], None]  # (state, commanded ego acce
 
 TRACE_FIELDS = ("time_s", "ego_d", "ego_v", "ego_accel", "s_d", "s_v", "s_lane", "s_indicating", "unsafe", "collision")
 TIMING_COLUMNS = ("plan_time_mean_s", "plan_time_max_s", "step_time_mean_s")  # wall times: differ between runs
+ACCEL_TOLERANCE_MPS2 = 1e-6  # [m/s^2] ours: a planner's acceleration this far outside [a_min, a_max] is clipped
 
 
 class EpisodeSetting(Protocol):
@@ -89,8 +90,13 @@ def run_episode(spec: EpisodeSpec, planner: Planner, simulator: Simulator, scena
     n = scenario.n_steps
     trace = {name: np.zeros(n + 1) for name in TRACE_FIELDS}
     _store(trace, 0, state, 0.0, scenario)
+    clipped = 0
     for k in range(n):
         wanted = planner.plan(state)
+        if not (scenario.ego_accel_min_mps2 - ACCEL_TOLERANCE_MPS2 <= wanted
+                <= scenario.ego_accel_max_mps2 + ACCEL_TOLERANCE_MPS2):  # clipped and counted, never silently
+            wanted = min(max(wanted, scenario.ego_accel_min_mps2), scenario.ego_accel_max_mps2)
+            clipped += 1
         ego_accel = bounded_accel(state.ego_v, wanted, scenario.step_s, scenario.speed_limit_mps)
         if on_step is not None:
             on_step(state, ego_accel, planner)
@@ -102,6 +108,9 @@ def run_episode(spec: EpisodeSpec, planner: Planner, simulator: Simulator, scena
     if on_step is not None:
         on_step(state, float("nan"), planner)
     metrics = _metrics(spec, planner, trace)
+    metrics["accel_clipped_steps"] = clipped  # steps whose asked acceleration was outside [a_min, a_max]
+    # Theorem 3.1's assumption held for this episode: the truth inside the prediction's support (None: no prediction)
+    metrics["prediction_conservative"] = None if context.prediction is None else context.prediction.covers(spec)
     metrics["step_time_mean_s"] = (time.perf_counter() - clock) / n  # planner, driver and simulator
     return EpisodeResult(metrics=metrics, trace=trace if keep_trace else {})
 

@@ -19,7 +19,8 @@ from typing import Any, Iterator
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from spap.config.paths import CONF_DIR
+from spap.config.compose import compose_config
+from spap.config.paths import user_searchpath
 from spap.config.pipelines import SweepConfig
 from spap.config.typed import to_schema
 from spap.errors import ConfigError
@@ -51,19 +52,13 @@ def sweep_of(planner: str, prediction: str | None = None) -> DictConfig:
     """A fresh copy of the sweep config with ``planner=<planner>`` (and ``prediction=<prediction>``), composed
     once per process: an experiment asks for each of its rows' configs several times, and a composition
     costs ~0.2 s."""
-    return copy.deepcopy(_composed_sweep(planner, prediction))
+    return copy.deepcopy(_composed_sweep(planner, prediction, tuple(user_searchpath())))
 
 
 @functools.lru_cache(maxsize=None)
-def _composed_sweep(planner: str, prediction: str | None) -> DictConfig:
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
+def _composed_sweep(planner: str, prediction: str | None, searchpath: tuple[str, ...]) -> DictConfig:
     overrides = [f"planner={planner}", *([f"prediction={prediction}"] if prediction else [])]
-    if GlobalHydra.instance().is_initialized():
-        return compose("sweep", overrides=overrides)
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return compose("sweep", overrides=overrides)
+    return compose_config("sweep", overrides)
 
 
 def row_config(experiment: DictConfig, row: Row) -> DictConfig:
@@ -72,7 +67,11 @@ def row_config(experiment: DictConfig, row: Row) -> DictConfig:
     for group in SHARED_GROUPS:
         if group == "prediction" and row.prediction is not None:
             continue
-        for key, value in OmegaConf.to_container(experiment[group], resolve=True).items():
+        values = OmegaConf.to_container(experiment[group], resolve=True)
+        if group == "prediction":  # the experiment's model, whichever it is (a user's has keys of its own)
+            cfg.prediction = OmegaConf.create(values)
+            continue
+        for key, value in values.items():
             cfg[group][key] = value
     for key in SHARED_KEYS:
         cfg[key] = experiment[key]

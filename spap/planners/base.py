@@ -6,6 +6,8 @@ aggressiveness of S) and returns one acceleration. It never touches SUMO.
 
 from __future__ import annotations
 
+import math
+import numbers
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -15,6 +17,7 @@ import numpy as np
 
 from spap.config.planners import PlannerConfig
 from spap.config.schema import ScenarioConfig
+from spap.errors import ConfigError, PlannerError
 from spap.scenario.state import State
 
 
@@ -56,12 +59,17 @@ class Planner(ABC):
         """Per-episode set-up of a subclass (optional)."""
 
     def plan(self, state: State) -> float:
-        """[m/s^2] the acceleration to apply for this step."""
+        """[m/s^2] the acceleration to apply for this step; a PlannerError if ``_plan`` returns anything but a
+        finite number."""
         start = time.perf_counter()
         try:
-            return float(self._plan(state))
+            wanted = self._plan(state)
         finally:
             self._times.append(time.perf_counter() - start)
+        if not isinstance(wanted, numbers.Real) or isinstance(wanted, bool) or not math.isfinite(wanted):
+            raise PlannerError(f"planner {self.display_name} returned {wanted!r} ({type(wanted).__name__}) at "
+                               f"step {state.step}: expected a finite acceleration in m/s^2")
+        return float(wanted)
 
     @abstractmethod
     def _plan(self, state: State) -> float:
@@ -80,11 +88,12 @@ class Planner(ABC):
 
 def planner_class(target: str) -> type[Planner]:
     """The Planner subclass named by a config's ``_target_`` (a dotted class path)."""
-    from hydra.utils import get_class
+    from spap.config.plugins import import_class
 
-    cls = get_class(target)
-    if not (isinstance(cls, type) and issubclass(cls, Planner)):
-        raise ValueError(f"planner._target_={target!r} is not a spap Planner")
+    cls = import_class("planner._target_", target)
+    if not issubclass(cls, Planner):
+        raise ConfigError("planner._target_", target, "a subclass of spap.api.Planner (docs/extending.md); "
+                          f"{cls.__name__} is not one")
     return cls
 
 

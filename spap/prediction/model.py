@@ -17,15 +17,23 @@ Prediction models (config group ``prediction``) differ in what they tell:
 
 Planners not told S's aggressiveness assume q_a in [-1, 1] (the paper's range);
 "+agg" planners are told q_a, which narrows the gap's support to the noise alone.
+
+Every model, these and a user's (docs/extending.md), is a ``PredictionModel``: it turns what a
+prediction model may see of an episode (``PredictionInput``) into P. The config's ``_target_``
+names the class; its ``config_class`` types the config.
 """
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
-from spap.config.schema import PredictionConfig, PredictionKind, ScenarioConfig
+from spap.config.plugins import import_class
+from spap.config.schema import PredictionBase, PredictionConfig, PredictionKind, ScenarioConfig
+from spap.errors import ConfigError, PredictionError
 from spap.prediction.gaps import GapDistribution
 from spap.scenario.spec import PREDICTION_STREAM, EpisodeSpec, episode_rng
 from spap.network import diverge_position_m
@@ -68,38 +76,120 @@ class Prediction:
 
     def validate(self) -> None:
         """Shapes and probabilities; raises ValueError."""
-        if self.probs.shape != (N_ROUTES,):
-            raise ValueError(f"probs has shape {self.probs.shape}, expected ({N_ROUTES},)")
-        if np.any(self.probs < 0) or not np.isclose(self.probs.sum(), 1.0):
-            raise ValueError(f"probs {self.probs} must be non-negative and sum to 1")
-        if self.gap.low_m <= 0:
-            raise ValueError(f"lane-change gaps must be positive, support starts at {self.gap.low_m}")
+        if not isinstance(self.probs, np.ndarray) or self.probs.shape != (N_ROUTES,):
+            raise ValueError(f"probs is {self.probs!r}, expected a numpy array of shape ({N_ROUTES},)")
+        if not np.all(np.isfinite(self.probs)) or np.any(self.probs < 0) or not np.isclose(self.probs.sum(), 1.0):
+            raise ValueError(f"probs {self.probs} must be finite, non-negative and sum to 1")
+        if not isinstance(self.gap, GapDistribution):
+            raise ValueError(f"gap is {self.gap!r}, expected a GapDistribution")
+        if self.gap.low_m <= 0 or self.gap.width_a_m < 0 or self.gap.width_b_m < 0:
+            raise ValueError(f"lane-change gaps must be positive with non-negative widths, got {self.gap}")
+
+    def covers(self, spec: EpisodeSpec) -> bool:
+        """Whether this prediction is conservative for ``spec`` (Theorem 3.1's assumption): the true route has
+        p > 0 and its true lane-change gaps lie in the supports (the second given the first)."""
+        first, second = spec.lc_gaps_m
+        if self.probs[spec.route - 1] <= 0 or not self.gap.low_m <= first <= self.gap.high_m:
+            return False
+        if spec.route == 1:
+            return True
+        later = self.second_gap(first, first)
+        return bool(later.low_m <= second <= later.high_m)
 
 
-def route_probabilities(spec: EpisodeSpec, config: PredictionConfig) -> np.ndarray:
-    """(3,) the p_i the prediction model tells for episode ``spec``."""
-    true = np.asarray(spec.route_probs, dtype=float)
-    kind = PredictionKind(config.name)
-    if kind is PredictionKind.uniform:
-        return np.full(N_ROUTES, 1.0 / N_ROUTES)
-    if kind is PredictionKind.noisy:
-        rng = episode_rng(spec.seed, spec.episode, PREDICTION_STREAM)
-        noisy = true * np.exp(config.prob_noise_sigma * rng.standard_normal(N_ROUTES))
-        return noisy / noisy.sum()
-    return true
+@dataclass(frozen=True)
+class PredictionInput:
+    """What a prediction model may see of an episode before step 0.
+
+    Never here, so a model cannot use them: S's true route, its lane-change points, its q_a (except for
+    "+agg" planners, who are told it) and anything later than step 0.
+    """
+
+    seed: int  # root seed of the run
+    episode: int  # episode id K
+    route_probs: np.ndarray  # (3,) the route prior of this episode's S (what a perfect route classifier outputs)
+    lc0_m: float  # [m] d_lc^0, where S starts indicating right (observed)
+    ego_v0_mps: float  # [m/s] the ego's initial speed
+    s_gap0_m: float  # [m] S's initial position ahead of the ego
+    s_v0_mps: float  # [m/s] S's initial speed
+    told_q_a: float | None  # S's aggressiveness, for "+agg" planners only (None otherwise)
+    scenario: ScenarioConfig  # the road, the episode length and Eq. 8's constants (public)
+    rng: np.random.Generator  # the episode's own prediction stream (the same for every planner)
+
+    @classmethod
+    def of(cls, spec: EpisodeSpec, scenario: ScenarioConfig, told_q_a: float | None) -> "PredictionInput":
+        """What may be seen of ``spec``."""
+        return cls(seed=spec.seed, episode=spec.episode, route_probs=np.asarray(spec.route_probs, dtype=float),
+                   lc0_m=spec.lc0_m, ego_v0_mps=spec.ego_v0_mps, s_gap0_m=spec.s_d0_m - spec.ego_d0_m,
+                   s_v0_mps=spec.s_v0_mps, told_q_a=told_q_a, scenario=scenario,
+                   rng=episode_rng(spec.seed, spec.episode, PREDICTION_STREAM))
 
 
-def build_prediction(spec: EpisodeSpec, scenario: ScenarioConfig, config: PredictionConfig,
+class PredictionModel(ABC):
+    """Turns what may be seen of an episode into P; subclasses implement ``predict``."""
+
+    config_class: ClassVar[type] = PredictionBase  # the schema of this model's config files
+
+    def __init__(self, config: Any, scenario: ScenarioConfig) -> None:
+        self.config = config
+        self.scenario = scenario
+
+    @abstractmethod
+    def predict(self, seen: PredictionInput) -> Prediction:
+        """P for the episode ``seen`` describes."""
+
+    def eq8_gap(self, seen: PredictionInput, support_scale: float = 1.0) -> GapDistribution:
+        """Eq. 8's gap over the q_a this model may assume: the told one, else the paper's range."""
+        q_lo, q_hi = (seen.told_q_a, seen.told_q_a) if seen.told_q_a is not None else Q_RANGE
+        sc = seen.scenario
+        return GapDistribution.from_eq8(sc.lc_aggr_coeff_m, sc.lc_const_m, sc.lc_noise_halfwidth_m, q_lo, q_hi,
+                                        support_scale=support_scale)
+
+
+class PaperPrediction(PredictionModel):
+    """The built-in models (``oracle``, ``uniform``, ``noisy``, ``overconfident``, ``shared_q``)."""
+
+    config_class = PredictionConfig
+
+    def predict(self, seen: PredictionInput) -> Prediction:
+        config, sc = self.config, seen.scenario
+        q_lo, q_hi = (seen.told_q_a, seen.told_q_a) if seen.told_q_a is not None else Q_RANGE
+        shared = PredictionKind(config.name) is PredictionKind.shared_q
+        return Prediction(probs=self.route_probabilities(seen), gap=self.eq8_gap(seen, config.support_scale),
+                          lc0_m=seen.lc0_m, diverge_m=diverge_position_m(), uses_first_change=config.adapt_first_change,
+                          shared_q_eq8=(sc.lc_aggr_coeff_m, sc.lc_const_m, sc.lc_noise_halfwidth_m, q_lo, q_hi)
+                          if shared else None)
+
+    def route_probabilities(self, seen: PredictionInput) -> np.ndarray:
+        """(3,) the p_i this model tells."""
+        kind = PredictionKind(self.config.name)
+        if kind is PredictionKind.uniform:
+            return np.full(N_ROUTES, 1.0 / N_ROUTES)
+        if kind is PredictionKind.noisy:
+            noisy = seen.route_probs * np.exp(self.config.prob_noise_sigma * seen.rng.standard_normal(N_ROUTES))
+            return noisy / noisy.sum()
+        return seen.route_probs
+
+
+def prediction_class(target: str) -> type[PredictionModel]:
+    """The PredictionModel subclass named by a prediction config's ``_target_``."""
+    cls = import_class("prediction._target_", target)
+    if not issubclass(cls, PredictionModel):
+        raise ConfigError("prediction._target_", target, "a subclass of spap.api.PredictionModel "
+                          f"(docs/extending.md); {cls.__name__} is not one")
+    return cls
+
+
+def build_prediction(spec: EpisodeSpec, scenario: ScenarioConfig, config: Any,
                      told_q_a: float | None = None) -> Prediction:
-    """The prediction a planner gets for ``spec`` (``told_q_a`` for "+agg" planners); planners not told
-    S's aggressiveness assume Q_RANGE, whatever the population of drivers is."""
-    q_lo, q_hi = (told_q_a, told_q_a) if told_q_a is not None else Q_RANGE
-    gap = GapDistribution.from_eq8(scenario.lc_aggr_coeff_m, scenario.lc_const_m, scenario.lc_noise_halfwidth_m,
-                                   q_lo, q_hi, support_scale=config.support_scale)
-    shared = PredictionKind(config.name) is PredictionKind.shared_q
-    prediction = Prediction(probs=route_probabilities(spec, config), gap=gap, lc0_m=spec.lc0_m,
-                            diverge_m=diverge_position_m(), uses_first_change=config.adapt_first_change,
-                            shared_q_eq8=(scenario.lc_aggr_coeff_m, scenario.lc_const_m, scenario.lc_noise_halfwidth_m,
-                                          q_lo, q_hi) if shared else None)
-    prediction.validate()
+    """The prediction a planner gets for ``spec`` (``told_q_a`` for "+agg" planners) from the model
+    ``config._target_`` names; a PredictionError if the model's P is not one."""
+    model = prediction_class(config._target_)(config, scenario)
+    prediction = model.predict(PredictionInput.of(spec, scenario, told_q_a))
+    if not isinstance(prediction, Prediction):
+        raise PredictionError(f"prediction model {config.name} returned {prediction!r}: expected a spap.api.Prediction")
+    try:
+        prediction.validate()
+    except ValueError as exc:
+        raise PredictionError(f"prediction model {config.name} returned a P that is not one: {exc}") from None
     return prediction

@@ -13,7 +13,7 @@ from spap.sweep.stats import mean_interval, wilson_interval
 
 SUMMARY_COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed"]
 SUMMARY_INPUT_COLUMNS = ["episode", "planner", "safe", "average_speed", "final_speed", "plan_time_mean_s",
-                         "plan_time_max_s"]  # what ``summarise`` and the choice of episodes to record read
+                         "plan_time_max_s", "accel_clipped_steps", "prediction_conservative"]  # what ``summarise`` and the choice of episodes to record read
 
 
 def unwritable_reason(run_dir: Path) -> str | None:
@@ -66,8 +66,21 @@ def summarise(episodes: pd.DataFrame) -> pd.DataFrame:
             "final_speed_ci_low": fin_lo, "final_speed_ci_high": fin_hi,
             "plan_time_mean_s": float(group["plan_time_mean_s"].mean()),
             "plan_time_max_s": float(group["plan_time_max_s"].max()),
+            **_counted(group),
         })
     return pd.DataFrame(rows)
+
+
+def _counted(group: pd.DataFrame) -> dict[str, int]:
+    """Episodes where an assumption was bent: the planner's accelerations clipped to [a_min, a_max], the
+    prediction not conservative (the truth outside its support: Theorem 3.1 does not apply). Runs older than
+    these columns have none to count."""
+    counts = {}
+    if "accel_clipped_steps" in group:
+        counts["accel_clipped_episodes"] = int((group["accel_clipped_steps"] > 0).sum())
+    if "prediction_conservative" in group:
+        counts["unconservative_prediction_episodes"] = int((group["prediction_conservative"] == False).sum())  # noqa: E712
+    return counts
 
 
 def format_summary(summary: pd.DataFrame) -> str:

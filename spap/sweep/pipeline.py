@@ -12,19 +12,23 @@ from spap.config.pipelines import SweepConfig
 from spap.config.typed import to_schema
 from spap.errors import SimulationError
 from spap.planners.base import build_planner
+from spap.prediction.model import prediction_class
 from spap.sweep.chunks import ChunkStore
 from spap.sweep.lock import RunLock
 from spap.sweep.manifest import build_manifest, run_start
 from spap.sweep.outputs import atomic_write_text, format_summary, summarise, write_json
+from spap.sweep.preflight import preflight
 from spap.sweep.runner import episodes_to_record, record_episodes, run_sweep
 
 log = logging.getLogger(__name__)
 
 
 def validate(cfg: DictConfig) -> SweepConfig:
-    """The typed config, with the checks that span groups (a planner built against the scenario)."""
+    """The typed config, with the checks that span groups (a planner built against the scenario) and the classes
+    the configs name."""
     config: SweepConfig = to_schema(cfg)
     build_planner(config.planner, config.scenario)
+    prediction_class(config.prediction._target_)
     return config
 
 
@@ -36,6 +40,7 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
     (default: this sweep with resume=true); the KeyboardInterrupt or SimulationError is then raised again.
     """
     config = validate(cfg)
+    preflight(config, 0)
     with RunLock(Path(run_dir), "sweep"):
         return _run(cfg, config, Path(run_dir), overrides, simulator, resume_command)
 
@@ -80,6 +85,11 @@ def _run(cfg: DictConfig, config: SweepConfig, run_dir: Path, overrides: list[st
     log.info("%s", format_summary(summary))
     if failures:
         log.warning("%d episode(s) failed twice and are left out: see %s", len(failures), run_dir / "failures.csv")
+    clipped = int(summary.get("accel_clipped_episodes", pd.Series([0])).sum())
+    if clipped:
+        log.warning("%s asked for an acceleration outside [%g, %g] m/s^2 in %d episode(s): clipped to it, counted "
+                    "per episode in episodes.parquet's accel_clipped_steps", config.planner.display_name,
+                    config.scenario.ego_accel_min_mps2, config.scenario.ego_accel_max_mps2, clipped)
     if recorded:
         log.info("%d recording(s) in %s; open one with: rerun FILE.rrd", len(recorded), run_dir / "recordings")
     log.info("results in %s", run_dir)

@@ -11,10 +11,11 @@ from omegaconf import OmegaConf
 from spap.config.pipelines import SweepConfig
 from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionConfig, ScenarioConfig
 from spap.errors import UserError
-from spap.planners.base import planner_class
 
-GROUP_SCHEMAS = {"scenario": ScenarioConfig, "prediction": PredictionConfig, "aggressiveness": AggressivenessConfig,
-                 "backend": BackendConfig}
+LEGACY_PREDICTION = PredictionConfig._target_  # runs saved before prediction configs named a class used the paper's
+
+GROUP_SCHEMAS = {"scenario": ScenarioConfig, "aggressiveness": AggressivenessConfig, "backend": BackendConfig}
+CLASS_TYPED = ("planner", "prediction")  # groups typed by the class their _target_ names (SweepConfig does it)
 
 
 def saved_config(run_dir: Path) -> Any:
@@ -38,7 +39,8 @@ def _typed(schema: type, node: Any) -> Any:
 def sweep_config_from_saved(run_dir: Path) -> SweepConfig:
     """The run's SweepConfig, rebuilt group by group with each group's schema (the planner's from its class)."""
     saved = saved_config(run_dir)
-    top = {k: saved[k] for k in saved if k not in ("planner", *GROUP_SCHEMAS)}
+    top = {k: saved[k] for k in saved if k not in (*CLASS_TYPED, *GROUP_SCHEMAS)}
     groups = {name: _typed(schema, saved[name]) for name, schema in GROUP_SCHEMAS.items()}
-    return SweepConfig(planner=_typed(planner_class(saved.planner._target_).config_class, saved.planner), **groups,
+    prediction = saved.prediction if "_target_" in saved.prediction else {**saved.prediction, "_target_": LEGACY_PREDICTION}
+    return SweepConfig(planner=saved.planner, prediction=prediction, **groups,
                        **{k: OmegaConf.to_object(v) if OmegaConf.is_config(v) else v for k, v in top.items()})
