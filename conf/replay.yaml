@@ -1,4 +1,4 @@
-# python -m pipelines.replay run=DIR episode=K [planner=spap]: re-simulate one episode with a rerun recording.
+# python -m pipelines.replay run=DIR episode=K [planner=spap | planners=[spap,mpc_agg]]: re-simulate one episode with a rerun recording.
 defaults:
   - replay_schema
   - planner: null   # planner=NAME (e.g. spap) checks the run ran that planner; null: the run's planner
@@ -7,6 +7,7 @@ defaults:
 
 run: ???        # a finished run directory (has .hydra/config.yaml and episodes.parquet)
 episode: ???    # episode id K
+planners: []    # a paired replay: e.g. [spap,mpc_agg], each planner's run in run/rows/NAME, on one timeline
 
 hydra:
   run:

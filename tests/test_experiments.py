@@ -64,8 +64,8 @@ def test_render_rebuilds_the_tables_from_the_episodes_without_simulating(table1_
     for name in ("table1.csv", "table1.md", "claims.md", "paired_vs_spap.csv"):
         (copy / name).unlink()
     _ok("pipelines.render", f"run={copy}")
-    for name in ("table1.csv", "table1.md", "claims.md", "paired_vs_spap.csv"):
-        assert (copy / name).read_text() == (table1_run / name).read_text(), name
+    for name in ("table1.csv", "table1.md", "claims.md", "paired_vs_spap.csv"):  # the replay commands name the copy
+        assert (copy / name).read_text().replace(str(copy), str(table1_run)) == (table1_run / name).read_text(), name
 
 
 def test_resume_reuses_finished_rows(table1_run: Path, tmp_path: Path) -> None:

@@ -227,3 +227,9 @@ class ReplayConfig:
     run: str = MISSING  # a finished run directory (its .hydra/config.yaml and episodes.parquet)
     episode: int = MISSING  # episode id K
     planner: Any = None  # planner=NAME selects conf/planner/NAME.yaml; only its name is used
+    planners: List[str] = field(default_factory=list)  # a paired replay: these planners' runs in ``run``, one timeline
+
+    def __post_init__(self) -> None:
+        known = group_options("planner")
+        for name in self.planners:
+            require(name in known, "planners", list(self.planners), f"names from {', '.join(known)}")

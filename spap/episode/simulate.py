@@ -34,6 +34,7 @@ StepHook = Callable[[State, float, Planner], None]  # (state, commanded ego acce
 TRACE_FIELDS = ("time_s", "ego_d", "ego_v", "ego_accel", "s_d", "s_v", "s_lane", "s_indicating", "unsafe", "collision")
 TIMING_COLUMNS = ("plan_time_mean_s", "plan_time_max_s", "step_time_mean_s")  # wall times: differ between runs
 ACCEL_TOLERANCE_MPS2 = 1e-6  # [m/s^2] ours: a planner's acceleration this far outside [a_min, a_max] is clipped
+ACCEL_JUMP_MPS2 = 4.0  # [m/s^2] ours: a change of acceleration between consecutive steps counted as a jump (ride comfort)
 
 
 class EpisodeSetting(Protocol):
@@ -108,11 +109,22 @@ def run_episode(spec: EpisodeSpec, planner: Planner, simulator: Simulator, scena
     if on_step is not None:
         on_step(state, float("nan"), planner)
     metrics = _metrics(spec, planner, trace)
+    metrics.update(comfort(trace["ego_accel"][:n], scenario.step_s))
     metrics["accel_clipped_steps"] = clipped  # steps whose asked acceleration was outside [a_min, a_max]
     # Theorem 3.1's assumption held for this episode: the truth inside the prediction's support (None: no prediction)
     metrics["prediction_conservative"] = None if context.prediction is None else context.prediction.covers(spec)
     metrics["step_time_mean_s"] = (time.perf_counter() - clock) / n  # planner, driver and simulator
     return EpisodeResult(metrics=metrics, trace=trace if keep_trace else {})
+
+
+def comfort(accel_mps2: np.ndarray, step_s: float) -> dict[str, float | int]:
+    """Ride comfort of the applied accelerations of an episode's steps (ours, not in the paper): the largest
+    and the mean absolute jerk, and the number of jumps of ACCEL_JUMP_MPS2 or more between consecutive steps."""
+    change = np.abs(np.diff(accel_mps2))
+    jerk = change / step_s
+    return {"max_abs_jerk_mps3": float(jerk.max()) if jerk.size else 0.0,
+            "mean_abs_jerk_mps3": float(jerk.mean()) if jerk.size else 0.0,
+            "accel_jumps": int((change >= ACCEL_JUMP_MPS2).sum())}
 
 
 def differing_metrics(expected: dict[str, Any], got: dict[str, Any]) -> list[str]:

@@ -33,6 +33,7 @@ class Query:
     top: int = 5  # [episodes] per direction
     where: str = ""  # a pandas query over the episode columns
     unsafe: bool = False  # only episodes where one of the planners was unsafe
+    names: dict[str, str] | None = None  # {config name: table name}; None: read from the run's manifests
 
 
 def planner_names(run: Path) -> dict[str, str]:
@@ -60,7 +61,7 @@ def _load(query: Query) -> tuple[pd.DataFrame, dict[str, str]]:
         raise UserError(f"run={str(query.run)!r} is not allowed: expected a finished run directory with "
                         "episodes.parquet (none found)")
     episodes = pd.read_parquet(table)
-    names = planner_names(query.run)
+    names = query.names if query.names is not None else planner_names(query.run)
     config_of = {**{k: k for k in names}, **{v: k for k, v in names.items()}}  # either name -> config name
     for planner in query.planners:
         if planner not in config_of or names[config_of[planner]] not in set(episodes["planner"]):

@@ -13,6 +13,7 @@ from spap.experiments.paper import paper_table1
 from spap.experiments.rows import Row
 from spap.sweep.stats import paired_columns
 from spap.sweep.outputs import atomic_write_text, summarise, write_table
+from spap.experiments.episodes import Query, find
 
 TITLE = "Table I"
 COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed", "paper_safety_rate",
@@ -20,6 +21,9 @@ COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed",
            "average_speed_ci_low", "average_speed_ci_high", "final_speed_ci_low", "final_speed_ci_high",
            "average_speed_minus_paper", "final_speed_minus_paper", "plan_time_mean_s"]
 REFERENCE = "SPAP"
+COMFORT = ["max_abs_jerk_mps3_mean", "mean_abs_jerk_mps3_mean", "accel_jumps_mean"]  # ours, after the paper's columns
+COMPARED = "MPC+agg"  # the episodes worth replaying: where SPAP loses and gains most against this planner
+WORTH_REPLAYING = 3  # [episodes] ours: per direction
 
 
 def rows(cfg: DictConfig) -> list[Row]:
@@ -56,6 +60,32 @@ def paired_against(episodes: pd.DataFrame, reference: str = REFERENCE) -> pd.Dat
     return pd.DataFrame(out)
 
 
+def _comfort_markdown(table: pd.DataFrame) -> list[str]:
+    if not set(COMFORT) <= set(table.columns):
+        return []
+    lines = ["", "Ride comfort (ours, not in the paper; means over the episodes): the largest and the mean absolute jerk "
+             "of the applied acceleration, and the jumps of 4 m/s^2 or more between consecutive steps:", "",
+             "| planner | largest jerk (m/s^3) | mean jerk (m/s^3) | jumps >= 4 m/s^2 per episode |", "|---|---|---|---|"]
+    lines += [f"| {r.planner} | {r.max_abs_jerk_mps3_mean:.1f} | {r.mean_abs_jerk_mps3_mean:.2f} | {r.accel_jumps_mean:.2f} |"
+              for r in table.itertuples()]
+    return lines
+
+
+def _worth_replaying(run_dir: Path, episodes: pd.DataFrame, names: dict[str, str]) -> list[str]:
+    """Where SPAP loses and gains most against MPC+agg, with the command that replays both on one timeline."""
+    configs = {shown: name for name, shown in names.items()}
+    if not {REFERENCE, COMPARED} <= set(configs) or not {REFERENCE, COMPARED} <= set(episodes["planner"]):
+        return []
+    found = find(Query(run=run_dir, planners=[configs[REFERENCE], configs[COMPARED]], top=WORTH_REPLAYING,
+                       names=names))
+    lines = ["", f"Episodes worth replaying: where {REFERENCE} gains and loses most average speed against {COMPARED} "
+             f"(`python -m pipelines.episodes run=DIR compare=[{configs[REFERENCE]},{configs[COMPARED]}]` lists more):", "",
+             f"| episode | route | q_a | {REFERENCE} - {COMPARED} (m/s) | replay |", "|---|---|---|---|---|"]
+    lines += [f"| {int(r.episode)} | {int(r.route)} | {r.q_a:.2f} | {r.difference:+.2f} | `{r.replay}` |"
+              for r in found.itertuples()]
+    return lines
+
+
 def _markdown(table: pd.DataFrame, paired: pd.DataFrame) -> str:
     lines = ["| planner | episodes | safety rate [95% CI] | paper | average speed [95% CI] (m/s) | paper | "
              "final speed [95% CI] (m/s) | paper |", "|---|---|---|---|---|---|---|---|"]
@@ -87,9 +117,12 @@ def _num(value: float) -> str:
 
 def render(run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]) -> tuple[str, list[Claim]]:
     """Write table1.csv, table1.md and paired_vs_spap.csv; return the markdown and the claims."""
-    table = with_paper(summarise(episodes))[COLUMNS]
+    summary = with_paper(summarise(episodes))
+    table = summary[COLUMNS + [c for c in COMFORT if c in summary]]
     paired = paired_against(episodes)
-    text = _markdown(table, paired)
+    names = dict(zip(config["planners"], table["planner"]))  # the rows, in order: config name -> table name
+    text = _markdown(table, paired) + "\n".join([*_comfort_markdown(table), *_worth_replaying(run_dir, episodes, names),
+                                                  ""])
     write_table(run_dir, "table1", table, text)
     atomic_write_text(run_dir / "paired_vs_spap.csv", paired.to_csv(index=False))
     return text, table1_claims(table, episodes, config["scenario"]["desired_speed"])

@@ -1,6 +1,11 @@
 """Re-simulate one episode of a finished run, bit for bit, with a rerun recording.
 
     python -m pipelines.replay run=DIR episode=K [planner=spap] hydra.run.dir=OUT
+    python -m pipelines.replay run=DIR episode=K planners=[spap,mpc_agg] hydra.run.dir=OUT
+
+With ``planners``, DIR is an experiment run (each planner's row in ``DIR/rows/<planner>``, or a Fig. 2
+point ``DIR/rows/p1_0.400``) or a folder of sweeps (``DIR/<planner>``) that share a seed: every named
+planner is re-simulated on episode K into one recording, on one timeline (``PairedRecording``).
 """
 
 from __future__ import annotations
@@ -15,8 +20,9 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 from spap.config.pipelines import ReplayConfig
-from spap.episode.recording import recording_path
+from spap.episode.recording import PairedRecording, recording_path
 from spap.episode.simulate import check_reproduced, simulate_episode
+from spap.scenario.spec import sample_episode
 from spap.episode.worker import worker_simulator
 from spap.errors import UserError
 from spap.planners.base import build_planner
@@ -49,11 +55,64 @@ def _row(run_dir: Path, episode: int, display_name: str) -> dict[str, Any]:
     return rows.iloc[0].to_dict()
 
 
+def _row_dir(run_dir: Path, planner: str) -> Path:
+    """The run of ``planner`` (config name) inside ``run_dir``."""
+    for candidate in (run_dir / "rows" / planner, run_dir / planner):
+        if (candidate / "manifest.json").is_file():
+            return candidate
+    found = sorted(p.parent.name for p in [*run_dir.glob("rows/*/manifest.json"), *run_dir.glob("*/manifest.json")])
+    raise UserError(f"planners={planner!r} is not allowed: run {run_dir} has no run of planner {planner!r} "
+                    f"(in rows/NAME or NAME: {', '.join(found) or 'none'})")
+
+
+def run_paired(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
+    """Every planner of ``config.planners`` on episode K, in one recording ``paired_<a>_<b>_ep<K>.rrd``, and
+    ``episode.json`` with each planner's metrics (each identical to its row); returns them by table name."""
+    run_dir = Path(config.run)
+    if config.planner is not None:
+        raise UserError(f"planner={config.planner!r} is not allowed: with planners=[...] (a paired replay) give no "
+                        "planner")
+    if len(set(config.planners)) != len(config.planners) or len(config.planners) < 2:
+        raise UserError(f"planners={list(config.planners)} is not allowed: expected two or more different planners")
+    dirs = [_row_dir(run_dir, name) for name in config.planners]
+    sweeps = [sweep_config_from_saved(d) for d in dirs]
+    specs = [sample_episode(s.seed, config.episode, s.scenario, s.aggressiveness) for s in sweeps]
+    if any(spec != specs[0] for spec in specs[1:]):
+        raise UserError(f"planners={list(config.planners)} is not allowed: their runs in {run_dir} do not share "
+                        f"episode {config.episode} (another seed, scenario or population of S drivers)")
+    rows = [_row(d, config.episode, s.planner.display_name) for d, s in zip(dirs, sweeps)]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / f"paired_{'_'.join(config.planners)}_ep{config.episode}.rrd"
+    tracks = [(s.planner.name, s.planner.display_name) for s in sweeps]
+    results: dict[str, Any] = {}
+    with PairedRecording(path, specs[0], tracks, sweeps[0].scenario) as recording:
+        for index, (sweep, row) in enumerate(zip(sweeps, rows)):
+            planner = build_planner(sweep.planner, sweep.scenario)
+            recorder = recording.track(index)
+            metrics = simulate_episode(sweep, config.episode, planner,
+                                       worker_simulator("sumo", sweep.scenario, sweep.seed), on_step=recorder.on_step).metrics
+            check_reproduced(row, metrics)
+            results[sweep.planner.display_name] = metrics
+    portable = {name: {k: None if isinstance(v, float) and np.isnan(v) else v for k, v in m.items()}
+                for name, m in results.items()}
+    atomic_write_text(out_dir / "episode.json", json.dumps({"episode": config.episode, "planners": portable}, indent=2,
+                                                           default=_json_default, allow_nan=False) + "\n")
+    first = next(iter(results))
+    for name, m in results.items():
+        versus = "" if name == first else f" ({m['average_speed'] - results[first]['average_speed']:+.2f} vs {first})"
+        log.info("%s: safe=%s, average speed %.2f m/s%s, final %.2f m/s, identical to its row", name, m["safe"],
+                 m["average_speed"], versus, m["final_speed"])
+    log.info("open it with: rerun %s", path)
+    return results
+
+
 def run(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
     """Replay, write ``<planner>_ep<K>.rrd`` and ``episode.json`` to ``out_dir``; return the metrics."""
     run_dir = Path(config.run)
     if not run_dir.is_dir():
         raise UserError(f"run={config.run!r} is not allowed: expected an existing run directory")
+    if config.planners:
+        return run_paired(config, out_dir)
     sweep = sweep_config_from_saved(run_dir)
     if config.planner is not None and config.planner != sweep.planner.name:
         raise UserError(f"planner={config.planner!r} is not allowed: run {run_dir} ran {sweep.planner.name!r}")

@@ -1,22 +1,24 @@
 """Render a recording with rerun's own viewer, headless, to a PNG (for the README).
 
-    python -m spap.tools.screenshot FILE.rrd OUT.png [--tries 6]
+    python -m spap.tools.screenshot FILE.rrd OUT.png [--wait-s 15]
 
-The headless viewer sometimes saves its screenshot before every plot has drawn
-(software Vulkan is slow), so this renders a few times and keeps the frame with
-the most drawn content. Needs a Vulkan driver (Debian: mesa-vulkan-drivers).
+A headless viewer is spawned and driven through rerun's viewer-control API: it opens the recording,
+waits until the data has loaded and drawn and the start-up notifications have gone (``--wait-s``),
+then saves the screenshot (1920x1080). Needs a Vulkan driver (Debian: mesa-vulkan-drivers).
 """
 
 from __future__ import annotations
 
 import argparse
-import shutil
-import subprocess
+import os
 import sys
-import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
+
+WAIT_S = 15.0  # [s] ours: the software rasterizer draws every plot and the start-up toasts expire by then
+PORT = 9897  # the headless viewer's gRPC port (not rerun's default 9876, so a user's own viewer is left alone)
 
 
 def drawn_pixels(png: Path) -> int:
@@ -27,32 +29,31 @@ def drawn_pixels(png: Path) -> int:
     return int(((image.max(axis=2) - image.min(axis=2)) > 0.3).sum())
 
 
-def render(recording: Path, out: Path, tries: int = 6, size: str = "1600x1000") -> int:
-    """Best of ``tries`` headless renders of ``recording`` into ``out``; returns its drawn-pixel count."""
-    viewer = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
-    best, best_score = None, -1
-    with tempfile.TemporaryDirectory() as tmp:
-        for attempt in range(tries):
-            shot = Path(tmp) / f"shot{attempt}.png"
-            subprocess.run([viewer, str(recording), "--headless", "--window-size", size, "--screenshot-to", str(shot)],
-                           check=True, capture_output=True, timeout=180)
-            score = drawn_pixels(shot)
-            if score > best_score:
-                best, best_score = shot, score
-        assert best is not None
-        out.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(best, out)
-    return best_score
+def render(recording: Path, out: Path, wait_s: float = WAIT_S, port: int = PORT) -> int:
+    """Screenshot of ``recording`` in a headless viewer into ``out``; returns its drawn-pixel count."""
+    from rerun.experimental import ViewerClient
+
+    bin_dir = str(Path(sys.executable).parent)  # the venv's rerun executable
+    os.environ["PATH"] = bin_dir + os.pathsep + os.environ.get("PATH", "")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    viewer = ViewerClient.spawn(headless=True, port=port, hide_welcome_screen=True)
+    try:
+        viewer.open(str(Path(recording).resolve()))
+        time.sleep(wait_s)
+        viewer.save_screenshot(str(out.resolve()))
+    finally:
+        viewer.quit()
+    return drawn_pixels(out)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("recording", type=Path)
     parser.add_argument("out", type=Path)
-    parser.add_argument("--tries", type=int, default=6)
+    parser.add_argument("--wait-s", type=float, default=WAIT_S)
     args = parser.parse_args(argv)
-    score = render(args.recording, args.out, args.tries)
-    print(f"wrote {args.out} ({score} drawn pixels, best of {args.tries})")
+    score = render(args.recording, args.out, args.wait_s)
+    print(f"wrote {args.out} ({score} drawn pixels)")
     return 0
 
 
