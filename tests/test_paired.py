@@ -29,6 +29,9 @@ def test_comfort_counts_jerk_and_jumps_of_the_applied_acceleration() -> None:
     assert got == {"max_abs_jerk_mps3": pytest.approx(50.0), "mean_abs_jerk_mps3": pytest.approx(22.5),
                    "accel_jumps": 2}
     assert comfort(np.array([1.0]), 0.1)["accel_jumps"] == 0
+    steady = comfort(np.full(120, -1.5), 0.1)  # a constant acceleration: no jerk at all
+    assert steady == {"max_abs_jerk_mps3": 0.0, "mean_abs_jerk_mps3": 0.0, "accel_jumps": 0}
+    assert comfort(np.array([0.0, 3.99, 0.0]), 0.1)["accel_jumps"] == 0  # below 4 m/s^2 is no jump
 
 
 def test_every_planner_has_comfort_columns_and_table1_shows_them(table1_run: Path) -> None:
@@ -53,9 +56,11 @@ def test_the_finder_lists_the_largest_paired_differences_both_ways(table1_run: P
     assert found["difference"].to_numpy() == pytest.approx(difference.loc[found["episode"]].to_numpy())
     assert found["replay"].str.contains("planners=\\[spap,mpc_agg\\]").all()
     _ok("pipelines.episodes", f"run={table1_run}", "compare=[SPAP,MPC+agg]", "where=route == 2 and q_a > 0",
-        f"out={out}")
+        "top=1000", f"out={out}")
     filtered = pd.read_csv(out)
-    assert len(filtered) > 0 and (filtered["route"] == 2).all() and (filtered["q_a"] > 0).all()
+    spap = pd.read_parquet(table1_run / "episodes.parquet").query("planner == 'SPAP'")
+    matching = spap.loc[(spap["route"] == 2) & (spap["q_a"] > 0), "episode"]
+    assert len(matching) > 0 and sorted(filtered["episode"]) == sorted(matching)  # exactly the matching episodes
     _ok("pipelines.episodes", f"run={table1_run}", "compare=[idm1]", "unsafe=true", "top=100", f"out={out}")
     unsafe = pd.read_csv(out)
     idm1 = pd.read_parquet(table1_run / "episodes.parquet").query("planner == 'IDM1'")
@@ -89,6 +94,7 @@ def test_a_paired_replay_puts_both_planners_on_one_timeline_each_as_its_row(tabl
                    "/planner/mpc_agg/candidates", "/accel/spap"):
         assert entity in series, entity
     assert "/road/ego" not in series and "/speed/ego" not in series  # no single-planner entities
+    assert not [e for e in series if e.startswith(("/road/s/", "/speed/s/"))]  # S once, not per planner
     assert max(series["/speed/spap"]) == 120 and series["/speed/spap"][120] == pytest.approx(
         episodes.loc[("SPAP", episode), "final_speed"])
     events = _texts(path, "/events")

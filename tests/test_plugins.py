@@ -207,3 +207,16 @@ def test_an_acceleration_out_of_bounds_is_clipped_and_counted(plugins: Path, tmp
     built_in = _ok(plugins, "pipelines.sweep", "planner=mpc", "episodes=4", "record=none", f"hydra.run.dir={tmp_path / 'm'}")
     assert "clipped" not in built_in
     assert (pd.read_parquet(tmp_path / "m" / "episodes.parquet")["accel_clipped_steps"] == 0).all()
+
+
+def test_a_prediction_that_is_not_conservative_is_flagged_per_episode_and_counted(tmp_path: Path) -> None:
+    from tests.conftest import run_cli
+
+    out = tmp_path / "run"
+    result = run_cli("pipelines.sweep", SMOKE, "planner=mpc", "prediction=overconfident", "episodes=12",
+                     f"hydra.run.dir={out}")
+    assert result.returncode == 0, result.stderr
+    episodes = pd.read_parquet(out / "episodes.parquet")
+    flagged = int((~episodes["prediction_conservative"].astype(bool)).sum())
+    assert 0 < flagged < len(episodes)  # a support at 20% of the truth's misses some episodes' gaps, not all
+    assert pd.read_csv(out / "summary.csv")["unconservative_prediction_episodes"].iloc[0] == flagged

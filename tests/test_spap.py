@@ -209,3 +209,44 @@ def test_reward_models_that_reveal_samples_equal_their_loop_by_loop_references(i
     sampled = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, reward_steps).evaluate(
         state, adapted, entries, DIVERGE_M)
     np.testing.assert_array_equal(got.safe, sampled.safe)  # the reward model never changes SafetyEval
+
+
+# ------------------------------------------------------------------ the comfort term (ours, off by default)
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+from spap.config.planners import SpapPlannerConfig  # noqa: E402
+from spap.planners.safety import ConflictWindow  # noqa: E402
+from spap.planners.spap import Evaluation, choose_action  # noqa: E402
+
+COMFORT_ACTIONS = np.arange(-6.0, 2.51, 0.5)
+
+
+def _comfort_config(weight: float) -> SpapPlannerConfig:
+    return SpapPlannerConfig(_target_="spap.planners.spap.SpapPlanner", name="spap", display_name="SPAP",
+                             comfort_weight_s=weight)
+
+
+@settings(max_examples=200, deadline=None)
+@given(safe=st.lists(st.booleans(), min_size=len(COMFORT_ACTIONS), max_size=len(COMFORT_ACTIONS)),
+       reward=st.lists(st.floats(0, 30), min_size=len(COMFORT_ACTIONS), max_size=len(COMFORT_ACTIONS)),
+       weight=st.floats(0, 10), previous=st.sampled_from(list(COMFORT_ACTIONS)))
+def test_the_comfort_term_only_chooses_among_the_safe_actions(safe: list[bool], reward: list[float], weight: float,
+                                                               previous: float) -> None:
+    evaluation = Evaluation(COMFORT_ACTIONS, np.array(safe), np.full(len(safe), 30.0), np.array(reward),
+                            ConflictWindow.none(10))
+    index, fallback = choose_action(evaluation, _comfort_config(weight), previous)
+    assert fallback == (not any(safe))
+    if any(safe):
+        assert safe[index]  # Theorem 3.1's step: the chosen action has a union-safe follow-up, whatever the weight
+    if weight == 0:
+        assert index == choose_action(evaluation, _comfort_config(0.0), None)[0]  # off: Alg. 1 as written
+
+
+def test_the_comfort_term_trades_speed_for_a_smaller_change() -> None:
+    reward = 25.0 + 0.1 * COMFORT_ACTIONS  # the largest action is best by 0.1 (m/s) per (m/s^2)
+    evaluation = Evaluation(COMFORT_ACTIONS, np.ones(len(COMFORT_ACTIONS), bool), np.full(len(COMFORT_ACTIONS), 30.0),
+                            reward, ConflictWindow.none(10))
+    assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.0), -3.0)[0]] == 2.5
+    assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.05), -3.0)[0]] == 2.5  # change costs less
+    assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.2), -3.0)[0]] == -3.0  # change costs more
+    assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.2), None)[0]] == 2.5  # first step: nothing to keep

@@ -75,6 +75,7 @@ class SpapPlannerConfig(PlannerConfig):
     reward_horizon_s: float = 1.0  # [s] horizon of Q in ExpectedReward (<= horizon_s), calibrated
     samples_per_action: bool = True  # paper Alg. 1 calls Alg. 3 per action, which draws its own N_s samples
     reward_model: RewardModel = RewardModel.sampled  # sampled: Eq. 4 as written; adaptive, recourse: ours
+    comfort_weight_s: float = 0.0  # [s] ours, off: (m/s) of phi traded per (m/s^2) of change from the last action
 
     def __post_init__(self) -> None:
         checks: list[tuple[str, object, bool, str]] = [("planner.n_samples", self.n_samples, self.n_samples >= 1, ">= 1"),
@@ -84,7 +85,8 @@ class SpapPlannerConfig(PlannerConfig):
                   ("planner.gap_weight_per_s", self.gap_weight_per_s, self.gap_weight_per_s >= 0, ">= 0"),
                   ("planner.gap_cap_m", self.gap_cap_m, self.gap_cap_m >= 0, ">= 0"),
                   ("planner.reward_horizon_s", self.reward_horizon_s,
-                   0 < self.reward_horizon_s <= self.horizon_s, "in (0, horizon_s]")]
+                   0 < self.reward_horizon_s <= self.horizon_s, "in (0, horizon_s]"),
+                  ("planner.comfort_weight_s", self.comfort_weight_s, self.comfort_weight_s >= 0, ">= 0")]
         require_all(checks)
 
 

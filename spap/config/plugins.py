@@ -34,6 +34,15 @@ def import_class(key: str, target: Any) -> type:
     return cls
 
 
+def import_subclass(group: str, target: Any, base: type) -> type:
+    """The subclass of ``base`` (spap.api's Planner or PredictionModel) that ``<group>._target_`` names."""
+    cls = import_class(f"{group}._target_", target)
+    if not issubclass(cls, base):
+        raise ConfigError(f"{group}._target_", target, f"a subclass of spap.api.{base.__name__} "
+                          f"(docs/extending.md); {cls.__name__} is not one")
+    return cls
+
+
 def typed_node(group: str, node: Any, base: type) -> Any:
     """``node`` (a ``group`` config with ``_target_``) as its class's ``config_class``; ``base`` is the group's
     common schema, the one a class declares when it declares nothing of its own."""

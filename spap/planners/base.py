@@ -17,7 +17,7 @@ import numpy as np
 
 from spap.config.planners import PlannerConfig
 from spap.config.schema import ScenarioConfig
-from spap.errors import ConfigError, PlannerError
+from spap.errors import PlannerError
 from spap.scenario.state import State
 
 
@@ -88,13 +88,9 @@ class Planner(ABC):
 
 def planner_class(target: str) -> type[Planner]:
     """The Planner subclass named by a config's ``_target_`` (a dotted class path)."""
-    from spap.config.plugins import import_class
+    from spap.config.plugins import import_subclass
 
-    cls = import_class("planner._target_", target)
-    if not issubclass(cls, Planner):
-        raise ConfigError("planner._target_", target, "a subclass of spap.api.Planner (docs/extending.md); "
-                          f"{cls.__name__} is not one")
-    return cls
+    return import_subclass("planner", target, Planner)
 
 
 def build_planner(config: PlannerConfig, scenario: ScenarioConfig) -> Planner:

@@ -188,6 +188,7 @@ class SpapPlanner(Planner):
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
         self.rng = episode_rng(context.seed, context.episode, PLANNER_STREAM)
+        self.previous_accel: float | None = None  # the last chosen action [m/s^2] (the comfort term's reference)
 
     def _plan(self, state: State) -> float:
         adapted = self.tracker.update(state)
@@ -196,10 +197,11 @@ class SpapPlanner(Planner):
         entries = (self.tracker.sample_entry_points(adapted, uniforms) if adapted.entry_is_uncertain
                    else np.full(uniforms.shape[:-1], np.nan))  # unused (ExpectedReward needs their shape only)
         result = self.evaluator.evaluate(state, adapted, entries, self.tracker.prediction.diverge_m)
-        index, fallback = choose_action(result, self.config)
+        index, fallback = choose_action(result, self.config, self.previous_accel)
         self.fallback_steps += fallback
         self._last = {"adapted": adapted, "evaluation": result, "index": index, "fallback": fallback}
-        return float(result.actions[index])
+        self.previous_accel = float(result.actions[index])
+        return self.previous_accel
 
     @property
     def diagnostics(self) -> dict[str, Any]:
@@ -225,8 +227,12 @@ def last_argmax(values: np.ndarray) -> np.ndarray:
     return values.shape[-1] - 1 - flipped
 
 
-def choose_action(result: Evaluation, config: SpapPlannerConfig) -> tuple[int, bool]:
-    """Alg. 1: index of the chosen action and whether it was the no-safe-action fallback."""
+def choose_action(result: Evaluation, config: SpapPlannerConfig, previous_accel: float | None = None) -> tuple[int, bool]:
+    """Alg. 1: index of the chosen action and whether it was the no-safe-action fallback. With our comfort term
+    (``comfort_weight_s`` > 0, off by default), phi also pays for the change from ``previous_accel``."""
     if not result.safe.any():
         return safest_action(result.min_gap_m), True
-    return int(last_argmax(safe_phi(result.expected_reward, result.min_gap_m, result.safe, config))), False
+    phi = safe_phi(result.expected_reward, result.min_gap_m, result.safe, config)
+    if config.comfort_weight_s > 0 and previous_accel is not None:
+        phi = phi - config.comfort_weight_s * np.abs(result.actions - previous_accel)
+    return int(last_argmax(phi)), False

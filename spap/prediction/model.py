@@ -31,9 +31,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from spap.config.plugins import import_class
+from spap.config.plugins import import_subclass
 from spap.config.schema import PredictionBase, PredictionConfig, PredictionKind, ScenarioConfig
-from spap.errors import ConfigError, PredictionError
+from spap.errors import PredictionError
 from spap.prediction.gaps import GapDistribution
 from spap.scenario.spec import PREDICTION_STREAM, EpisodeSpec, episode_rng
 from spap.network import diverge_position_m
@@ -173,11 +173,7 @@ class PaperPrediction(PredictionModel):
 
 def prediction_class(target: str) -> type[PredictionModel]:
     """The PredictionModel subclass named by a prediction config's ``_target_``."""
-    cls = import_class("prediction._target_", target)
-    if not issubclass(cls, PredictionModel):
-        raise ConfigError("prediction._target_", target, "a subclass of spap.api.PredictionModel "
-                          f"(docs/extending.md); {cls.__name__} is not one")
-    return cls
+    return import_subclass("prediction", target, PredictionModel)
 
 
 def build_prediction(spec: EpisodeSpec, scenario: ScenarioConfig, config: Any,
