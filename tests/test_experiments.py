@@ -218,21 +218,29 @@ def test_a_manifest_records_the_code_a_run_started_with(tmp_path: Path, monkeypa
     assert manifest.build_manifest("sweep", {}, [], start)["git"] == {"commit": "a" * 40, "dirty": False}
 
 
-MECHANISM = ["selected_variants=[spap,spap_uniform,greedy,mpc,spap_forget]", "reward_horizons_s=[1,3]"]
+MECHANISM = ["selected_variants=[spap,spap_uniform,greedy,mpc,mpc_no_comfort,spap_forget]", "reward_horizons_s=[1,3]"]
 
 
-def test_mechanism_pairs_each_variant_on_the_same_episodes_at_each_reward_horizon(tmp_path: Path) -> None:
-    out = tmp_path / "run"
+@pytest.fixture(scope="module")
+def mechanism_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One smoke mechanism run, shared by its own test and the reproduction report's."""
+    out = tmp_path_factory.mktemp("mechanism") / "run"
     _ok("pipelines.mechanism", SMOKE, "episodes=4", *MECHANISM, f"hydra.run.dir={out}")
+    return out
+
+
+def test_mechanism_pairs_each_variant_on_the_same_episodes_at_each_reward_horizon(mechanism_run: Path) -> None:
+    out = mechanism_run
     results = pd.read_csv(out / "mechanism.csv")
     assert sorted(zip(results["variant"], results["reward_horizon_s"])) == [
-        ("greedy", -1.0), ("mpc", -1.0), ("spap", 1.0), ("spap", 3.0), ("spap_forget", 1.0), ("spap_uniform", 1.0),
-        ("spap_uniform", 3.0)]  # spap_forget fixes its reward horizon at 1 s
+        ("greedy", -1.0), ("mpc", -1.0), ("mpc_no_comfort", -1.0), ("spap", 1.0), ("spap", 3.0), ("spap_forget", 1.0),
+        ("spap_uniform", 1.0), ("spap_uniform", 3.0)]  # spap_forget fixes its reward horizon at 1 s
     saved = json.loads((out / "rows" / "spap_uniform" / "reward_horizon_3s" / "manifest.json").read_text())["config"]
     assert saved["prediction"]["name"] == "uniform" and saved["planner"]["reward_horizon_s"] == 3.0
     paired = pd.read_csv(out / "mechanism_paired.csv")  # only the comparisons among the selected variants
-    assert {(a, b) for a, b in zip(paired["a"], paired["b"])} == {("spap", "spap_uniform"), ("spap", "greedy"),
-                                                                  ("spap", "mpc"), ("greedy", "mpc"), ("spap", "spap_forget")}
+    assert {(a, b) for a, b in zip(paired["a"], paired["b"])} == {
+        ("spap", "spap_uniform"), ("spap", "greedy"), ("spap", "mpc"), ("greedy", "mpc"), ("spap", "spap_forget"),
+        ("spap", "mpc_no_comfort"), ("greedy", "mpc_no_comfort"), ("mpc_no_comfort", "mpc")}
     assert list(paired.loc[paired["b"] == "spap_forget", "reward_horizon_s"]) == [1.0]  # only where both ran
     row = paired[(paired["a"] == "spap") & (paired["b"] == "greedy") & (paired["reward_horizon_s"] == 3.0)].iloc[0]
     spap = pd.read_parquet(out / "rows" / "spap" / "reward_horizon_3s" / "episodes.parquet").set_index("episode")
@@ -263,10 +271,9 @@ def test_bad_mechanism_input_is_one_clear_line(args: list[str], names: str, allo
     assert_no_results(out)
 
 
-def test_the_reproduction_report_holds_every_claim_the_pipelines_check(table1_run: Path, tmp_path: Path) -> None:
-    mechanism = tmp_path / "mechanism"
-    _ok("pipelines.mechanism", SMOKE, "episodes=3", "selected_variants=[spap,spap_uniform,greedy,mpc,mpc_no_comfort]",
-        "reward_horizons_s=[1]", f"hydra.run.dir={mechanism}")
+def test_the_reproduction_report_holds_every_claim_the_pipelines_check(table1_run: Path, mechanism_run: Path,
+                                                                      tmp_path: Path) -> None:
+    mechanism = mechanism_run
     readme = tmp_path / "README.md"
     readme.write_text("<!-- published:table1:start -->\n<!-- published:table1:end -->\n"
                       "<!-- published:mechanism:start -->\n<!-- published:mechanism:end -->\n")
@@ -278,8 +285,8 @@ def test_the_reproduction_report_holds_every_claim_the_pipelines_check(table1_ru
         claims = [line for line in (run / "claims.md").read_text().splitlines() if line.startswith("- **")]
         assert claims and all(line in text for line in claims)
     assert "## Fig. 2" in text and "Not published yet" in text  # a run not published says so
-    paired = pd.read_csv(mechanism / "mechanism_paired.csv").set_index(["a", "b"])
-    row = paired.loc[("spap", "spap_uniform")]
+    paired = pd.read_csv(mechanism / "mechanism_paired.csv").set_index(["a", "b", "reward_horizon_s"])
+    row = paired.loc[("spap", "spap_uniform", 1.0)]
     assert f"{row.average_speed_diff:+.3f} [{row.average_speed_diff_ci_low:+.3f}" in text  # numbers from the run
     assert "SPAP - MPC at the 1 s reward horizon" in text and "issue #21, still open" in text
 
