@@ -249,7 +249,11 @@ def _recourse_at_full_scale(published: Published) -> list[str]:
         lost += [f"{TITLES[name]}: {claim}" for claim in sorted(default - recourse)]
         lines.append(f"| {TITLES[name]} | {len(default)} of {len(published.claims(name))} | "
                      f"{len(recourse)} of {len(published.claims(variant))} |")
+    uneven = [TITLES[n] for n, v in pairs if len(published.claims(n)) != len(published.claims(v))]
     lines.append("")
+    if uneven:
+        lines += [f"{', '.join(uneven)}: the two runs check different sets of claims (a run made before a claim "
+                  "was added does not check it; the text's statements below judge it on the default's files).", ""]
     if published.has("table1") and published.has(RECOURSE["table1"]):
         tables = {q: published.table(n, "table1.csv") for q, n in (("default", "table1"), ("recourse", RECOURSE["table1"]))}
         gaps = {q: published.table(n, "paired_vs_spap.csv").set_index("planner").loc["MPC+agg"]
