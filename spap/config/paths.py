@@ -52,5 +52,6 @@ def config_folders() -> list[Path]:
 def group_options(group: str) -> list[str]:
     """Config names of ``<group>/`` on the search path, the user's included (schemas, which live in code,
     are not configs to choose)."""
-    names = {p.stem for folder in config_folders() if (folder / group).is_dir() for p in (folder / group).glob("*.yaml")}
+    folders = [folder / group for folder in config_folders() if (folder / group).is_dir()]
+    names = {path.stem for folder in folders for path in folder.glob("*.yaml")}
     return sorted(names)

@@ -34,7 +34,7 @@ StepHook = Callable[[State, float, Planner], None]  # (state, commanded ego acce
 TRACE_FIELDS = ("time_s", "ego_d", "ego_v", "ego_accel", "s_d", "s_v", "s_lane", "s_indicating", "unsafe", "collision")
 TIMING_COLUMNS = ("plan_time_mean_s", "plan_time_max_s", "step_time_mean_s")  # wall times: differ between runs
 ACCEL_TOLERANCE_MPS2 = 1e-6  # [m/s^2] ours: a planner's acceleration this far outside [a_min, a_max] is clipped
-ACCEL_JUMP_MPS2 = 4.0  # [m/s^2] ours: a change of acceleration between consecutive steps counted as a jump (ride comfort)
+ACCEL_JUMP_MPS2 = 4.0  # [m/s^2] ours: a change of acceleration between two steps counted as a jump (ride comfort)
 
 
 class EpisodeSetting(Protocol):

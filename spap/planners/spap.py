@@ -227,7 +227,8 @@ def last_argmax(values: np.ndarray) -> np.ndarray:
     return values.shape[-1] - 1 - flipped
 
 
-def choose_action(result: Evaluation, config: SpapPlannerConfig, previous_accel: float | None = None) -> tuple[int, bool]:
+def choose_action(result: Evaluation, config: SpapPlannerConfig,
+                  previous_accel: float | None = None) -> tuple[int, bool]:
     """Alg. 1: index of the chosen action and whether it was the no-safe-action fallback. With our comfort term
     (``comfort_weight_s`` > 0, off by default), phi also pays for the change from ``previous_accel``."""
     if not result.safe.any():

@@ -13,8 +13,9 @@ from spap.sweep.stats import mean_interval, wilson_interval
 
 SUMMARY_COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed"]
 COMFORT_COLUMNS = ["max_abs_jerk_mps3", "mean_abs_jerk_mps3", "accel_jumps"]  # ride comfort per episode (ours)
+# what ``summarise`` and the choice of episodes to record read
 SUMMARY_INPUT_COLUMNS = ["episode", "planner", "safe", "average_speed", "final_speed", "plan_time_mean_s",
-                         "plan_time_max_s", "accel_clipped_steps", "prediction_conservative", *COMFORT_COLUMNS]  # what ``summarise`` and the choice of episodes to record read
+                         "plan_time_max_s", "accel_clipped_steps", "prediction_conservative", *COMFORT_COLUMNS]
 
 
 def unwritable_reason(run_dir: Path) -> str | None:
@@ -73,8 +74,8 @@ def summarise(episodes: pd.DataFrame) -> pd.DataFrame:
 
 
 def _counted(group: pd.DataFrame) -> dict[str, float]:
-    """Ride comfort (ours: the episodes' means of each comfort column) and episodes where an assumption was bent: the planner's accelerations clipped to [a_min, a_max], the
-    prediction not conservative (the truth outside its support: Theorem 3.1 does not apply). Runs older than
+    """Ride comfort (ours: the episodes' means of each comfort column) and the episodes where an assumption was
+    bent: the planner's accelerations clipped to [a_min, a_max], the prediction not conservative (the truth outside its support: Theorem 3.1 does not apply). Runs older than
     these columns have none to count."""
     counts: dict[str, float] = {f"{c}_mean": float(group[c].mean()) for c in COMFORT_COLUMNS if c in group}
     if "accel_clipped_steps" in group:

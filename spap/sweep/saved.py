@@ -41,6 +41,7 @@ def sweep_config_from_saved(run_dir: Path) -> SweepConfig:
     saved = saved_config(run_dir)
     top = {k: saved[k] for k in saved if k not in (*CLASS_TYPED, *GROUP_SCHEMAS)}
     groups = {name: _typed(schema, saved[name]) for name, schema in GROUP_SCHEMAS.items()}
-    prediction = saved.prediction if "_target_" in saved.prediction else {**saved.prediction, "_target_": LEGACY_PREDICTION}
+    prediction = saved.prediction if "_target_" in saved.prediction else {**saved.prediction,
+                                                                          "_target_": LEGACY_PREDICTION}
     return SweepConfig(planner=saved.planner, prediction=prediction, **groups,
                        **{k: OmegaConf.to_object(v) if OmegaConf.is_config(v) else v for k, v in top.items()})

@@ -89,8 +89,8 @@ def run_paired(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
         for index, (sweep, row) in enumerate(zip(sweeps, rows)):
             planner = build_planner(sweep.planner, sweep.scenario)
             recorder = recording.track(index)
-            metrics = simulate_episode(sweep, config.episode, planner,
-                                       worker_simulator("sumo", sweep.scenario, sweep.seed), on_step=recorder.on_step).metrics
+            simulator = worker_simulator("sumo", sweep.scenario, sweep.seed)
+            metrics = simulate_episode(sweep, config.episode, planner, simulator, on_step=recorder.on_step).metrics
             check_reproduced(row, metrics)
             results[sweep.planner.display_name] = metrics
     portable = {name: {k: None if isinstance(v, float) and np.isnan(v) else v for k, v in m.items()}
