@@ -139,14 +139,13 @@ def searchpath_argument(argv: list[str]) -> list[str]:
                 value = OverridesParser.create().parse_override(arg.lstrip("+")).value()
             except Exception:
                 fail(f"{arg!r} is not allowed: expected {SEARCHPATH_KEY}=[file:///path/to/conf,pkg://package.conf]")
-            entries = value if isinstance(value, list) else [value]
+            entries = [str(entry) for entry in (value if isinstance(value, list) else [value])]
             for entry in entries:
-                if not str(entry).startswith(("file://", "pkg://")):
+                if not entry.startswith(("file://", "pkg://")):
                     fail(f"{SEARCHPATH_KEY}={entries!r} is not allowed: expected entries file://DIR or pkg://MODULE")
-                folder = Path(str(entry)[len("file://"):])
-                if str(entry).startswith("file://") and not folder.is_dir():
-                    fail(f"{SEARCHPATH_KEY}={entries!r} is not allowed: {folder} is not a folder")
-            return [str(entry) for entry in entries]
+                if entry.startswith("file://") and not Path(entry[len("file://"):]).is_dir():
+                    fail(f"{SEARCHPATH_KEY}={entries!r} is not allowed: {entry[len('file://'):]} is not a folder")
+            return entries
     return []
 
 

@@ -55,9 +55,7 @@ def typed_node(group: str, node: Any, base: type) -> Any:
         return _untyped(group, values, base)
     try:
         return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), values))
-    except ConfigError:
-        raise
-    except OmegaConfBaseException as exc:
+    except OmegaConfBaseException as exc:  # the schema's own checks raise ConfigError, which passes through
         key = str(getattr(exc, "key", None) or getattr(exc, "full_key", "") or "")
         value = values.get(key)
         if isinstance(exc, ConfigKeyError):

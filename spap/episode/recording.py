@@ -116,7 +116,6 @@ def paired_blueprint(tracks: list[tuple[str, str]]) -> Any:
     ))
 
 
-
 def _open_stream(path: Path, recording_id: str, layout: Any) -> Any:
     import rerun as rr
 

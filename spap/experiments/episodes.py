@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from spap.errors import ConfigError, UserError
+from spap.errors import ConfigError
+from spap.sweep.saved import read_episodes
 
 PAIR_KEYS = ["episode", "p1", "p2", "p3"]  # the same episode: its id and the route prior it was drawn under
 SHOWN = ["route", "q_a", "lc1_m", "lc2_m", "s_gap0_m", "s_v0_mps", "ego_v0_mps"]  # what the episode is
@@ -56,11 +57,7 @@ def replay_run(run: Path, planner: str, episode_row: pd.Series) -> Path:
 
 def _load(query: Query) -> tuple[pd.DataFrame, dict[str, str]]:
     """The run's episodes and {config name: table name} of the planners asked for."""
-    table = query.run / "episodes.parquet"
-    if not table.is_file():
-        raise UserError(f"run={str(query.run)!r} is not allowed: expected a finished run directory with "
-                        "episodes.parquet (none found)")
-    episodes = pd.read_parquet(table)
+    episodes = read_episodes(query.run)
     names = query.names if query.names is not None else planner_names(query.run)
     config_of = {**{k: k for k in names}, **{v: k for k, v in names.items()}}  # either name -> config name
     for planner in query.planners:

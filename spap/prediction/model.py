@@ -138,9 +138,14 @@ class PredictionModel(ABC):
     def predict(self, seen: PredictionInput) -> Prediction:
         """P for the episode ``seen`` describes."""
 
+    @staticmethod
+    def q_range(seen: PredictionInput) -> tuple[float, float]:
+        """The q_a a model may assume: the told one, else the paper's range."""
+        return (seen.told_q_a, seen.told_q_a) if seen.told_q_a is not None else Q_RANGE
+
     def eq8_gap(self, seen: PredictionInput, support_scale: float = 1.0) -> GapDistribution:
-        """Eq. 8's gap over the q_a this model may assume: the told one, else the paper's range."""
-        q_lo, q_hi = (seen.told_q_a, seen.told_q_a) if seen.told_q_a is not None else Q_RANGE
+        """Eq. 8's gap over ``q_range``."""
+        q_lo, q_hi = self.q_range(seen)
         sc = seen.scenario
         return GapDistribution.from_eq8(sc.lc_aggr_coeff_m, sc.lc_const_m, sc.lc_noise_halfwidth_m, q_lo, q_hi,
                                         support_scale=support_scale)
@@ -153,7 +158,7 @@ class PaperPrediction(PredictionModel):
 
     def predict(self, seen: PredictionInput) -> Prediction:
         config, sc = self.config, seen.scenario
-        q_lo, q_hi = (seen.told_q_a, seen.told_q_a) if seen.told_q_a is not None else Q_RANGE
+        q_lo, q_hi = self.q_range(seen)
         shared = PredictionKind(config.name) is PredictionKind.shared_q
         return Prediction(probs=self.route_probabilities(seen), gap=self.eq8_gap(seen, config.support_scale),
                           lc0_m=seen.lc0_m, diverge_m=diverge_position_m(), uses_first_change=config.adapt_first_change,

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
 from omegaconf import OmegaConf
 
 from spap.config.pipelines import SweepConfig
@@ -30,6 +31,15 @@ def saved_config(run_dir: Path) -> Any:
         return saved
     raise UserError(f"run={str(run_dir)!r} is not allowed: expected a finished run directory with manifest.json "
                     f"(none found)")
+
+
+def read_episodes(run_dir: Path) -> pd.DataFrame:
+    """A finished run's ``episodes.parquet``; a UserError naming ``run`` when there is none."""
+    table = Path(run_dir) / "episodes.parquet"
+    if not table.is_file():
+        raise UserError(f"run={str(run_dir)!r} is not allowed: expected a finished run directory with "
+                        f"episodes.parquet (none found)")
+    return pd.read_parquet(table)
 
 
 def _typed(schema: type, node: Any) -> Any:

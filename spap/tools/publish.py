@@ -16,6 +16,7 @@ from typing import Any
 
 from spap.tools.bench import format_bench
 from spap.tools.reproduction import render_report
+from spap.tools.variants import VARIANTS, experiment_of
 from spap.errors import UserError
 from spap.sweep.outputs import atomic_write_text
 
@@ -28,9 +29,6 @@ FILES = {"table1": ["table1.csv", "table1.md", "paired_vs_spap.csv", "claims.md"
 COMMANDS = {"table1": "make reproduce  (python -m pipelines.table1)", "figure_p1": "python -m pipelines.figure_p1",
             "table2": "python -m pipelines.table2", "mechanism": "python -m pipelines.mechanism",
             "bench": "python -m pipelines.bench"}
-# An experiment run under one of our readings, published beside the default (in the report, not the README):
-# name -> (the experiment, the override its manifest must hold).
-VARIANTS = {f"{name}_recourse": (name, "planner.reward_model=recourse") for name in ("table1", "figure_p1", "table2")}
 PUBLISHABLE = [*FILES, *VARIANTS]  # the names `pipelines.publish` takes, NAME=DIR
 REPORT = Path("docs/reproduction.md")  # regenerated from the published runs by every publish
 
@@ -82,7 +80,7 @@ def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED
     (unless ``report`` is None) regenerate docs/reproduction.md from everything published; names published."""
     text = readme.read_text()
     for name, run_dir in runs.items():  # every run checked before anything is copied
-        experiment = VARIANTS[name][0] if name in VARIANTS else name
+        experiment = experiment_of(name)
         missing = [f for f in FILES[experiment] if not (run_dir / f).is_file()]
         if missing:
             raise UserError(f"{name}={str(run_dir)!r} is not allowed: expected a finished {experiment} run "
@@ -90,10 +88,9 @@ def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED
         if name in VARIANTS:
             _check_variant(name, run_dir)
     for name, run_dir in runs.items():
-        experiment = VARIANTS[name][0] if name in VARIANTS else name
         target = published_dir / name
         target.mkdir(parents=True, exist_ok=True)
-        for file in FILES[experiment]:
+        for file in FILES[experiment_of(name)]:
             shutil.copyfile(run_dir / file, target / file)
         if name in VARIANTS:
             continue  # a variant is published in the report only

@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 from spap.config.pipelines import ReplayConfig
@@ -27,7 +26,7 @@ from spap.episode.worker import worker_simulator
 from spap.errors import UserError
 from spap.planners.base import build_planner
 from spap.sweep.outputs import atomic_write_text
-from spap.sweep.saved import sweep_config_from_saved
+from spap.sweep.saved import read_episodes, sweep_config_from_saved
 
 log = logging.getLogger(__name__)
 
@@ -42,11 +41,7 @@ def replay_schema(cfg: DictConfig) -> ReplayConfig:
 
 
 def _row(run_dir: Path, episode: int, display_name: str) -> dict[str, Any]:
-    table = run_dir / "episodes.parquet"
-    if not table.is_file():
-        raise UserError(f"run={str(run_dir)!r} is not allowed: expected a finished run directory with "
-                        f"episodes.parquet (none found)")
-    episodes = pd.read_parquet(table)
+    episodes = read_episodes(run_dir)
     rows = episodes[(episodes["episode"] == episode) & (episodes["planner"] == display_name)]
     if rows.empty:
         ids = episodes.loc[episodes["planner"] == display_name, "episode"]
@@ -93,8 +88,7 @@ def run_paired(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
             metrics = simulate_episode(sweep, config.episode, planner, simulator, on_step=recorder.on_step).metrics
             check_reproduced(row, metrics)
             results[sweep.planner.display_name] = metrics
-    portable = {name: {k: None if isinstance(v, float) and np.isnan(v) else v for k, v in m.items()}
-                for name, m in results.items()}
+    portable = {name: _portable(m) for name, m in results.items()}
     atomic_write_text(out_dir / "episode.json", json.dumps({"episode": config.episode, "planners": portable}, indent=2,
                                                            default=_json_default, allow_nan=False) + "\n")
     first = next(iter(results))
@@ -122,7 +116,7 @@ def run(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
     planner = build_planner(sweep.planner, sweep.scenario)
     metrics = simulate_episode(sweep, config.episode, planner, worker_simulator("sumo", sweep.scenario, sweep.seed),
                                record_to=path).metrics
-    portable = {k: None if isinstance(v, float) and np.isnan(v) else v for k, v in metrics.items()}  # NaN -> null
+    portable = _portable(metrics)
     atomic_write_text(out_dir / "episode.json", json.dumps(portable, indent=2, default=_json_default,
                                                            allow_nan=False) + "\n")
     check_reproduced(row, metrics)
@@ -130,6 +124,11 @@ def run(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
              config.episode, run_dir, metrics["safe"], metrics["average_speed"])
     log.info("open it with: rerun %s", path)
     return metrics
+
+
+def _portable(metrics: dict[str, Any]) -> dict[str, Any]:
+    """An episode's metrics for JSON: NaN becomes null."""
+    return {k: None if isinstance(v, float) and np.isnan(v) else v for k, v in metrics.items()}
 
 
 def _json_default(value: Any) -> Any:

@@ -17,14 +17,12 @@ from spap.config.planners import SpapPlannerConfig
 from spap.experiments.claims import Claim, real_time_claim
 from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
+from spap.tools.variants import EXPERIMENTS, VARIANTS, experiment_of
 
-EXPERIMENTS = ("table1", "figure_p1", "table2")
-RECOURSE = {name: f"{name}_recourse" for name in EXPERIMENTS}  # each experiment under planner.reward_model=recourse
+RECOURSE = {experiment: name for name, (experiment, _) in VARIANTS.items()}  # each experiment's recourse run
 REPORTED = (*EXPERIMENTS, "mechanism", *RECOURSE.values())  # published runs the report reads, in its order
-TITLES = {"table1": "Table I", "figure_p1": "Fig. 2", "table2": "Table II", "mechanism": "Mechanism (ours)",
-          **{RECOURSE[n]: f"{t}, recourse Q (ours)" for n, t in (("table1", "Table I"), ("figure_p1", "Fig. 2"),
-                                                                 ("table2", "Table II"))}}
-RECOURSE_OVERRIDE = "planner.reward_model=recourse"
+TITLES = {"table1": "Table I", "figure_p1": "Fig. 2", "table2": "Table II", "mechanism": "Mechanism (ours)"}
+TITLES.update({RECOURSE[name]: f"{TITLES[name]}, recourse Q (ours)" for name in EXPERIMENTS})
 DEFAULT_REWARD_HORIZON_S = SpapPlannerConfig.reward_horizon_s  # [s] SPAP's default: the setting of Table I
 ISSUE_UNCERTAIN_SPEED = "#21"  # the uncertain-S-speed reading, not landed yet
 RARE_SHARE = 0.05  # [-] ours: a share of choices below this "rarely" depends on the draw
@@ -62,9 +60,8 @@ class Published:
 
 def _command(name: str) -> str:
     """How to make and publish the run ``name``."""
-    experiment = next((e for e, variant in RECOURSE.items() if variant == name), name)
-    override = f" {RECOURSE_OVERRIDE}" if experiment != name else ""
-    return f"`python -m pipelines.{experiment}{override}`, then `python -m pipelines.publish {name}=DIR`"
+    override = f" {VARIANTS[name][1]}" if name in VARIANTS else ""
+    return f"`python -m pipelines.{experiment_of(name)}{override}`, then `python -m pipelines.publish {name}=DIR`"
 
 
 def _paired(published: Published) -> pd.DataFrame | None:
@@ -254,19 +251,20 @@ def _recourse_at_full_scale(published: Published) -> list[str]:
     if uneven:
         lines += [f"{', '.join(uneven)}: the two runs check different sets of claims (a run made before a claim "
                   "was added does not check it; the text's statements below judge it on the default's files).", ""]
-    if published.has("table1") and published.has(RECOURSE["table1"]):
-        tables = {q: published.table(n, "table1.csv") for q, n in (("default", "table1"), ("recourse", RECOURSE["table1"]))}
-        gaps = {q: published.table(n, "paired_vs_spap.csv").set_index("planner").loc["MPC+agg"]
-                for q, n in (("default", "table1"), ("recourse", RECOURSE["table1"]))}
+    both = {name for name, _ in pairs}
+    runs = {name: (("default", name), ("recourse", RECOURSE[name])) for name in both}  # (which Q, published name)
+    if "table1" in both:
+        tables = {q: published.table(n, "table1.csv") for q, n in runs["table1"]}
+        gaps = {q: published.table(n, "paired_vs_spap.csv").set_index("planner").loc["MPC+agg"] for q, n in runs["table1"]}
         lines += ["Table I, average / final speed (m/s): "
                   + "; ".join(f"{p} {_speeds(tables['default'], p)} (default), {_speeds(tables['recourse'], p)} "
                               f"(recourse)" for p in ("SPAP", "SPAP+agg"))
                   + "; SPAP - MPC+agg (paired): "
                   + ", ".join(f"{interval_text(-g.average_speed_diff, -g.average_speed_diff_ci_high, -g.average_speed_diff_ci_low)}"
                               f" m/s ({q})" for q, g in gaps.items()) + ".", ""]
-    if published.has("table2") and published.has(RECOURSE["table2"]):
+    if "table2" in both:
         trend = []
-        for q, n in (("default", "table2"), ("recourse", RECOURSE["table2"])):
+        for q, n in runs["table2"]:
             t = published.table(n, "table2.csv").set_index("n_samples")["average_speed"]
             trend.append(f"{q}: " + ", ".join(f"{v:.3f}" for v in t) + f" at N_s = {', '.join(str(k) for k in t.index)}")
         lines += ["Table II, SPAP's average speed (m/s): " + "; ".join(trend) + ".", "",
