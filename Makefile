@@ -4,12 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install test test-slow reproduce reproduce-all network clean
+.PHONY: install test test-slow reproduce reproduce-all network ui clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test,dask]"
+	$(BIN)/python -m pip install --quiet -e ".[test,dask,tracking]"
 	@touch $(STAMP)
 
 install: $(STAMP)
@@ -40,6 +40,12 @@ reproduce-all: reproduce
 	$(BIN)/python -m pipelines.table2 $(RESUME_FLAG) hydra.run.dir=$(TABLE2_DIR)
 	$(BIN)/python -m pipelines.bench hydra.run.dir=$(BENCH_DIR)
 	$(BIN)/python -m pipelines.publish table1=$(TABLE1_DIR) figure_p1=$(FIGURE_DIR) table2=$(TABLE2_DIR) bench=$(BENCH_DIR)
+
+## MLflow's UI on the project's tracking store (every tracked run): http://127.0.0.1:$(UI_PORT)
+UI_PORT ?= 5000
+TRACKING_URI ?= sqlite:///outputs/mlflow.db
+ui: install
+	MLFLOW_SERVER_ENABLE_JOB_EXECUTION=false $(BIN)/mlflow ui --backend-store-uri $(TRACKING_URI) --host 127.0.0.1 --port $(UI_PORT) --workers 1
 
 ## Rebuild the committed SUMO network from its plain XML sources.
 network: install

@@ -5,6 +5,7 @@ defaults:
   - prediction: oracle
   - aggressiveness: uniform
   - backend: loky
+  - tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_
   - debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
   - override hydra/job_logging: spap
@@ -30,6 +31,9 @@ record_cap: 0           # [files] no recordings inside the timings
 resume: false           # unused by the bench
 
 hydra:
+  callbacks:
+    multirun:   # a multirun's summary table and MLflow parent run (spap.tracking.multirun)
+      _target_: spap.tracking.multirun.MultirunTracking
   run:
     dir: outputs/bench/${now:%Y-%m-%d_%H-%M-%S}
   job:

@@ -6,6 +6,7 @@ defaults:
   - prediction: oracle
   - aggressiveness: uniform
   - backend: loky
+  - tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_
   - debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
   - override hydra/job_logging: spap
@@ -19,6 +20,9 @@ record_cap: 20   # [files] ours: at most 20 recordings for record=unsafe, so a s
 resume: false    # true: finish an interrupted sweep in the same hydra.run.dir (same settings required)
 
 hydra:
+  callbacks:
+    multirun:   # a multirun's summary table and MLflow parent run (spap.tracking.multirun)
+      _target_: spap.tracking.multirun.MultirunTracking
   run:
     dir: outputs/sweep/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

@@ -1,7 +1,11 @@
-"""The finished runs under outputs/, and two runs side by side.
+"""The runs in the MLflow tracking store, and N runs compared on their shared episodes.
 
-    python -m pipelines.runs [root=outputs] [rows=false]   list: pipeline, date, commit, overrides, headline
-    python -m pipelines.runs compare A B                   main tables side by side, and the config keys that differ
+    python -m pipelines.runs [pipeline=table1] [filter="metrics.safety_rate < 1"] [children=false] [top=50]
+                             [tracking.uri=...]
+        newest first: run id, name, pipeline, status, start, commit, overrides, headline numbers, run directory
+    python -m pipelines.runs compare RUN RUN [RUN ...] [tracking.uri=...]
+        RUN: a run directory or a run id; the runs' tables side by side, each run's paired difference
+        against the first (same seed: the same episodes) with its 95 % interval, the config keys that differ
 """
 
 from __future__ import annotations
@@ -11,8 +15,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from spap.cli import fail, key_values, user_errors
-from spap.tools.runs import compare, list_runs
+from spap.cli import EXIT_RUN_FAILED, fail, key_values, user_errors
+from spap.tracking.query import TrackingError, compare, default_uri, list_runs, resolve_run
+from spap.tracking.store import mlflow_installed
 
 
 def _print(frame: pd.DataFrame, width: int = 60) -> None:
@@ -23,25 +28,45 @@ def _print(frame: pd.DataFrame, width: int = 60) -> None:
         print(cut.to_string(index=False))
 
 
+def _compare(argv: list[str]) -> None:
+    refs = [a for a in argv if not a.startswith("tracking.uri=")]
+    uri = next((a.split("=", 1)[1] for a in argv if a.startswith("tracking.uri=")), "") or default_uri()
+    if len(refs) < 2:
+        fail(f"compare {' '.join(refs)!r} is not allowed: expected compare RUN RUN [RUN ...] (run directories or "
+             "run ids)")
+    runs, results, differing = compare([resolve_run(ref, uri) for ref in refs])
+    _print(runs)
+    print()
+    _print(results.round(4))
+    print("\nconfig keys that differ:" if not differing.empty else "\nthe configs are the same")
+    if not differing.empty:
+        _print(differing)
+
+
 def main() -> None:
     argv = sys.argv[1:]
     with user_errors():
-        if argv[:1] == ["compare"]:
-            if len(argv) != 3:
-                fail(f"compare {' '.join(argv[1:])!r} is not allowed: expected compare RUN_A RUN_B")
-            table, differences = compare(Path(argv[1]), Path(argv[2]))
-            print(f"A = {argv[1]}\nB = {argv[2]}\n")
-            _print(table.round(4))
-            print("\nconfig keys that differ:" if not differences.empty else "\nthe configs are the same")
-            if not differences.empty:
-                _print(differences)
-            return
-        args = key_values(argv, {"root": "outputs", "rows": "false"})
-        if args["rows"] not in ("true", "false"):
-            fail(f"rows={args['rows']!r} is not allowed: expected true or false")
-        runs = list_runs(Path(args["root"]), include_rows=args["rows"] == "true")
+        try:
+            if argv[:1] == ["compare"]:
+                _compare(argv[1:])
+                return
+            args = key_values(argv, {"pipeline": "", "filter": "", "children": "false", "top": "50",
+                                     "tracking.uri": ""})
+            if args["children"] not in ("true", "false"):
+                fail(f"children={args['children']!r} is not allowed: expected true or false")
+            if not args["top"].isdigit() or int(args["top"]) < 1:
+                fail(f"top={args['top']!r} is not allowed: expected a positive integer")
+            if not mlflow_installed():
+                fail("listing runs needs mlflow: pip install 'spap[tracking]' (make install has it)")
+            uri = args["tracking.uri"] or default_uri()
+            runs = list_runs(uri, args["pipeline"] or None, args["filter"], args["children"] == "true",
+                             int(args["top"]))
+        except TrackingError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            sys.exit(EXIT_RUN_FAILED)
         if runs.empty:
-            print(f"no finished runs under {args['root']}")
+            print(f"no runs in {uri}{' matching the filter' if args['filter'] or args['pipeline'] else ''} "
+                  "(python -m pipelines.track run=DIR logs a finished run)")
             return
         _print(runs)
 

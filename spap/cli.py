@@ -185,14 +185,18 @@ def hydra_command(config_name: str, validate: Callable[[DictConfig], Any],
                   job: Callable[[DictConfig, Path, list[str]], Any], rewrite: Callable[[str], str] | None = None) -> None:
     """A pipeline's ``main``: ``rewrite`` each argument, ``precheck`` the command line (one-line errors before
     any work), then hand over to Hydra, which calls ``job(cfg, output_dir, overrides)`` with user errors
-    turned into one line. The log file is named after the config's ``hydra.job.name``."""
+    turned into one line, and the run tracked (``tracking=``, spap.tracking). The log file is named after the
+    config's ``hydra.job.name``."""
     from hydra import main as hydra_main
 
     from spap.config.store import register_configs
 
+    from spap.tracking.session import start_warm_agent
+
     register_configs()
     if rewrite is not None:
         sys.argv = [sys.argv[0], *map(rewrite, sys.argv[1:])]
+    start_warm_agent(sys.argv[1:])  # imports MLflow on the idle core while this process starts the run
     precheck(config_name, sys.argv[1:], validate=validate)
     run_dir = _override_value(sys.argv[1:], "hydra.run.dir")
     if run_dir and not any(arg in MULTIRUN_FLAGS for arg in sys.argv[1:]):  # before Hydra writes its files there
@@ -205,10 +209,14 @@ def hydra_command(config_name: str, validate: Callable[[DictConfig], Any],
             fail(str(exc))
     signal.signal(signal.SIGTERM, _terminate)
 
+    pipeline = config_name.rsplit("/", 1)[-1]
+
     @hydra_main(config_path=str(CONF_DIR), config_name=config_name, version_base="1.3")
     def _main(cfg: DictConfig) -> None:
+        from spap.tracking.session import tracked
+
         overrides = task_overrides()
-        with user_errors(overrides):
+        with user_errors(overrides), tracked(pipeline, cfg, hydra_output_dir(), overrides):
             job(cfg, hydra_output_dir(), overrides)
 
     _main()

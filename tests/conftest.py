@@ -16,6 +16,7 @@ import io
 import os
 import subprocess
 import sys
+import tempfile
 import time
 import traceback
 from dataclasses import dataclass
@@ -60,8 +61,24 @@ class CliResult:
     stderr: str
 
 
+HYDRA_PIPELINES = {f"pipelines.{name}" for name in ("sweep", "table1", "figure_p1", "table2", "mechanism", "bench",
+                                                     "replay")}
+TRACKING_STORE = Path(tempfile.mkdtemp(prefix="spap-tests-mlflow-"))  # no test run ever logs into outputs/
+os.environ["MLFLOW_TRACKING_URI"] = f"sqlite:///{TRACKING_STORE}/mlflow.db"
+
+
+def untracked(module: str, args: tuple[str, ...]) -> tuple[str, ...]:
+    """``args`` with tracking=none for a Hydra pipeline, unless the test sets tracking itself (the tracking tests
+    do; everywhere else MLflow's ~3 s start would only slow the suite down)."""
+    if module in HYDRA_PIPELINES and not any(a.lstrip("+").startswith("tracking") for a in args):
+        return (*args, "tracking=none")
+    return args
+
+
 def run_cli(module: str, *args: str) -> CliResult:
-    """``python -m module args`` run in this process: ``module.main()`` with ``sys.argv`` set."""
+    """``python -m module args`` run in this process: ``module.main()`` with ``sys.argv`` set (untracked unless
+    the args set tracking)."""
+    args = untracked(module, args)
     main = importlib.import_module(module).main
     out, err = io.StringIO(), io.StringIO()
     argv, code = sys.argv, 0
@@ -82,9 +99,9 @@ def run_cli(module: str, *args: str) -> CliResult:
 
 def run_process(module: str, *args: str, cwd: Path = ROOT, timeout: float = 600,
                 env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
-    """Run ``python -m module args`` in a new process, as a user would."""
+    """Run ``python -m module args`` in a new process, as a user would (untracked unless the args set tracking)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
-    return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", module, *untracked(module, args)], cwd=cwd, capture_output=True, text=True,
                           timeout=timeout, env=env)
 
 

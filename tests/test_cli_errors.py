@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from tests.conftest import assert_no_results, assert_one_line_error, run_cli, run_process
@@ -68,3 +69,5 @@ def test_a_good_multirun_runs_every_job(tmp_path: Path) -> None:
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["0", "1"]
     for job in ("0", "1"):
         assert (out / job / "episodes.parquet").is_file() and (out / job / "sweep.log").is_file()
+    summary = pd.read_csv(out / "multirun_summary.csv")  # a swept key the table has too is override.KEY
+    assert list(summary["override.planner"]) == ["idm1", "idm3"] and list(summary["planner"]) == ["IDM1", "IDM3"]

@@ -19,7 +19,7 @@ import pytest
 from spap.episode.simulate import TIMING_COLUMNS
 from spap.sweep.runner import run_sweep
 from spap.cli import EXIT_RUN_FAILED
-from tests.conftest import ROOT, SMOKE, assert_one_line_error, run_cli, run_process, typed, wait_for_chunks
+from tests.conftest import ROOT, SMOKE, assert_one_line_error, untracked, run_cli, run_process, typed, wait_for_chunks
 
 pytestmark = pytest.mark.sumo
 BASE = [SMOKE, "planner=spap", "episodes=16", "seed=2", "backend.chunk_episodes=3"]
@@ -98,7 +98,8 @@ LOSS = [SMOKE, "planner=spap", "episodes=30", "seed=2", "backend.chunk_episodes=
 
 
 def _start_sweep(run_dir: Path, *args: str) -> subprocess.Popen[bytes]:
-    return subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *args, f"hydra.run.dir={run_dir}"], cwd=ROOT,
+    return subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *untracked("pipelines.sweep", tuple(args)),
+                             f"hydra.run.dir={run_dir}"], cwd=ROOT,
                             env={**os.environ, "PYTHONPATH": str(ROOT)}, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, start_new_session=True)
 

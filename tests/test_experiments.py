@@ -43,6 +43,9 @@ def test_table1_writes_the_contract_files_with_the_papers_numbers_beside_ours(ta
     assert "| SPAP |" in (table1_run / "table1.md").read_text()
     claims = (table1_run / "claims.md").read_text()
     assert "exactly 100% safe" in claims and "claims hold" in claims
+    structured = json.loads((table1_run / "claims.json").read_text())  # the same claims, for the tracking store
+    assert len(structured) == claims.count("- **") and {"text", "holds", "evidence"} == set(structured[0])
+    assert f"{sum(c['holds'] for c in structured)} of {len(structured)} claims hold" in claims
     assert json.loads((table1_run / "manifest.json").read_text())["pipeline"] == "table1"
 
 
@@ -61,10 +64,10 @@ def test_table1_rows_face_the_same_episodes_and_are_paired_against_spap(table1_r
 def test_render_rebuilds_the_tables_from_the_episodes_without_simulating(table1_run: Path, tmp_path: Path) -> None:
     copy = tmp_path / "copy"
     shutil.copytree(table1_run, copy, ignore=shutil.ignore_patterns("rows"))  # no rows: nothing to re-simulate
-    for name in ("table1.csv", "table1.md", "claims.md", "paired_vs_spap.csv"):
+    for name in ("table1.csv", "table1.md", "claims.md", "claims.json", "paired_vs_spap.csv"):
         (copy / name).unlink()
     _ok("pipelines.render", f"run={copy}")
-    for name in ("table1.csv", "table1.md", "claims.md", "paired_vs_spap.csv"):  # the replay commands name the copy
+    for name in ("table1.csv", "table1.md", "claims.md", "claims.json", "paired_vs_spap.csv"):  # replay commands name the copy
         assert (copy / name).read_text().replace(str(copy), str(table1_run)) == (table1_run / name).read_text(), name
 
 
@@ -130,15 +133,6 @@ def test_table2_reports_time_per_step_next_to_the_papers_column(tmp_path: Path) 
     assert "How much the draw of samples matters" in (out / "table2.md").read_text()
 
 
-def test_runs_lists_finished_runs_and_compares_two(table1_run: Path, tmp_path: Path) -> None:
-    listing = _ok("pipelines.runs", f"root={table1_run.parent}")
-    assert "table1" in listing and "episodes=40" in listing and "rows/" not in listing
-    other = tmp_path / "other"
-    _ok("pipelines.table1", SMOKE, "episodes=3", "planners=[idm1,idm3,mpc,spap]", f"hydra.run.dir={other}")
-    comparison = _ok("pipelines.runs", "compare", str(table1_run), str(other))
-    assert "config keys that differ" in comparison and "episodes" in comparison and "SPAP" in comparison
-
-
 def test_publish_regenerates_the_readme_section_from_the_run(table1_run: Path, tmp_path: Path) -> None:
     readme = tmp_path / "README.md"
     readme.write_text("intro\n<!-- published:table1:start -->\nold\n<!-- published:table1:end -->\nrest\n")
@@ -163,7 +157,6 @@ BAD = [
     ("pipelines.table2", ["timing_episodes=2", "timing_rounds=3"], "timing_rounds=3", "[1, 2]"),
     ("pipelines.table2", ["sampling_check_reference=100"], "sampling_check_reference=100", ">= the largest N_s (200)"),
     ("pipelines.render", ["run=/nonexistent"], "run='/nonexistent'", "finished experiment"),
-    ("pipelines.runs", ["compare", "/nonexistent", "/nonexistent2"], "/nonexistent", "manifest.json"),
     ("pipelines.bench", ["decision_episodes=0"], "decision_episodes=0", ">= 1"),
     ("pipelines.bench", ["decision_episodes=3", "rounds=5"], "rounds=5", "[1, 3]"),
     ("pipelines.bench", ["reward_models=[sampled,nope]"], "reward_models", "names from sampled, adaptive, recourse"),
@@ -173,7 +166,7 @@ BAD = [
 @pytest.mark.parametrize("module, args, names, allowed", BAD, ids=[f"{m} {' '.join(a)}" for m, a, _, _ in BAD])
 def test_bad_input_is_one_clear_line(module: str, args: list[str], names: str, allowed: str, tmp_path: Path) -> None:
     out = tmp_path / "run"
-    plain = module in ("pipelines.render", "pipelines.runs")  # not Hydra commands: no hydra.run.dir
+    plain = module == "pipelines.render"  # not a Hydra command: no hydra.run.dir
     assert_one_line_error(run_cli(module, *args, *([] if plain else [f"hydra.run.dir={out}"])), names, allowed)
     assert_no_results(out)
 

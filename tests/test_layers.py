@@ -23,6 +23,7 @@ RANKS = {
     "spap.sweep": 6,
     "spap.experiments": 7,  # tooling: the paper's artefacts, then benchmarks, replay, publishing
     "spap.tools": 8,
+    "spap.tracking": 8,  # MLflow: runs logged and read back
     "spap.cli": 9,  # the command line
     "spap.api": 9,  # what a user's planner or prediction model imports (nothing in spap imports it)
     "pipelines": 10,

@@ -18,7 +18,7 @@ from spap.cli import EXIT_INTERRUPTED, EXIT_USER_ERROR
 from spap.episode.simulate import TIMING_COLUMNS
 from spap.sweep.chunks import ChunkStore
 from spap.sweep.chunks import SET_ASIDE_DIR
-from tests.conftest import ROOT, SMOKE, assert_one_line_error, compose_config, run_cli, wait_for_chunks
+from tests.conftest import ROOT, SMOKE, assert_one_line_error, untracked, compose_config, run_cli, wait_for_chunks
 
 pytestmark = pytest.mark.sumo
 ARGS = [SMOKE, "planner=spap", "episodes=40", "seed=4", "backend.chunk_episodes=4"]
@@ -28,7 +28,8 @@ LONG = [a if not a.startswith("episodes=") else "episodes=2000" for a in ARGS]  
 def _start(run_dir: Path, args: list[str] = ARGS, stderr: int = subprocess.DEVNULL) -> subprocess.Popen[bytes]:
     """The sweep in a process group of its own (so that a signal reaches it and its loky workers)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *args, f"hydra.run.dir={run_dir}"], cwd=ROOT,
+    return subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *untracked("pipelines.sweep", tuple(args)),
+                             f"hydra.run.dir={run_dir}"], cwd=ROOT,
                             env=env, stdout=subprocess.DEVNULL, stderr=stderr, start_new_session=True,
                             preexec_fn=_as_from_a_terminal)
 

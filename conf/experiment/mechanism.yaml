@@ -8,6 +8,7 @@ defaults:
   - /prediction: oracle
   - /aggressiveness: uniform
   - /backend: loky
+  - /tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_
   - /debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
   - override /hydra/job_logging: spap
@@ -73,6 +74,9 @@ record_cap: 20   # [files] at most this many recordings per row for record=unsaf
 resume: false    # true: finish an interrupted run in the same hydra.run.dir (finished rows are kept)
 
 hydra:
+  callbacks:
+    multirun:   # a multirun's summary table and MLflow parent run (spap.tracking.multirun)
+      _target_: spap.tracking.multirun.MultirunTracking
   run:
     dir: outputs/mechanism/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

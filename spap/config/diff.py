@@ -22,3 +22,11 @@ def differences(a: dict[str, Any], b: dict[str, Any]) -> list[tuple[str, Any, An
     fa, fb = flatten(a), flatten(b)
     return [(key, fa.get(key, ABSENT), fb.get(key, ABSENT)) for key in sorted(set(fa) | set(fb))
             if fa.get(key, ABSENT) != fb.get(key, ABSENT)]
+
+
+def spread(configs: list[dict[str, Any]]) -> list[tuple[str, list[Any]]]:
+    """(dotted key, its value in each config) for every key not the same in all of ``configs``, sorted by key."""
+    flat = [flatten(config) for config in configs]
+    keys = sorted(set().union(*flat)) if flat else []
+    rows = [(key, [f.get(key, ABSENT) for f in flat]) for key in keys]
+    return [(key, values) for key, values in rows if len({repr(v) for v in values}) > 1]

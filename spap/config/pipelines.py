@@ -15,7 +15,8 @@ from spap.config.checks import require
 from spap.config.paths import group_options
 from spap.config.planners import PlannerConfig, RewardModel
 from spap.config.plugins import typed_node
-from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionBase, PredictionConfig, ScenarioConfig
+from spap.config.schema import (AggressivenessConfig, BackendConfig, PredictionBase, PredictionConfig, ScenarioConfig,
+                                TrackingConfig)
 
 
 RECORD_MODES = ("unsafe", "none", "all")
@@ -46,6 +47,7 @@ class SweepConfig:
     prediction: Any = field(default_factory=dict)  # the same
     aggressiveness: AggressivenessConfig = field(default_factory=AggressivenessConfig)
     backend: BackendConfig = field(default_factory=BackendConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)  # where the run is logged (spap.tracking)
     episodes: int = 1000  # [episodes] ids 0 .. episodes-1
     seed: int = 0  # [-] root seed; episode K uses SeedSequence([seed, K])
     n_jobs: int = 2  # [processes]
@@ -73,6 +75,7 @@ class ExperimentConfig:
     prediction: Any = field(default_factory=dict)  # typed by its class's config_class (spap.config.plugins)
     aggressiveness: AggressivenessConfig = field(default_factory=AggressivenessConfig)
     backend: BackendConfig = field(default_factory=BackendConfig)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)  # where the run is logged (spap.tracking)
     planner: Dict[str, Any] = field(default_factory=dict)
     planners: List[str] = field(default_factory=list)  # planner config names (conf/planner/NAME.yaml)
     episodes: int = 10000  # [episodes] per row
@@ -228,6 +231,7 @@ class ReplayConfig:
     episode: int = MISSING  # episode id K
     planner: Any = None  # planner=NAME selects conf/planner/NAME.yaml; only its name is used
     planners: List[str] = field(default_factory=list)  # a paired replay: these planners' runs in ``run``, one timeline
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
 
     def __post_init__(self) -> None:
         known = group_options("planner")

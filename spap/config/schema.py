@@ -188,3 +188,34 @@ class BackendConfig:
                      "backend.address", self.address, "a scheduler address such as tcp://HOST:8786")
 
 
+# ---------------------------------------------------------------------------- tracking
+class TrackingKind(str, Enum):
+    mlflow = "mlflow"
+    none = "none"
+
+
+TRACKING_SCHEMES = ("sqlite", "http", "https", "postgresql", "mysql", "mssql", "databricks", "file")
+
+
+@dataclass
+class TrackingConfig:
+    """Where a run is logged (spap.tracking): an MLflow tracking store, or nowhere."""
+
+    name: TrackingKind = TrackingKind.mlflow
+    uri: str = "sqlite:///outputs/mlflow.db"  # MLflow tracking URI; a relative sqlite path is from the working folder
+    experiment: Optional[str] = None  # MLflow experiment; null: the pipeline's name (sweep, table1, ...)
+    recordings_copied_max: int = 20  # [files] more recordings than this are logged as a list of paths
+    file_copied_max_mb: float = 100.0  # [MB] a larger result file is logged as its path, not copied
+    finish_timeout_s: float = 300.0  # [s] how long a finished run waits for its logging before warning
+
+    def __post_init__(self) -> None:
+        scheme = str(self.uri).split(":", 1)[0] if ":" in str(self.uri) else ""
+        require(scheme in TRACKING_SCHEMES, "tracking.uri", self.uri,
+                f"an MLflow tracking URI with a scheme from {', '.join(TRACKING_SCHEMES)} "
+                "(e.g. sqlite:///outputs/mlflow.db or http://127.0.0.1:5000)")
+        if self.experiment is not None:
+            require(str(self.experiment).strip() != "", "tracking.experiment", self.experiment,
+                    "a non-empty MLflow experiment name, or null (the pipeline's name)")
+        require(self.recordings_copied_max >= 0, "tracking.recordings_copied_max", self.recordings_copied_max, ">= 0")
+        require(self.file_copied_max_mb > 0, "tracking.file_copied_max_mb", self.file_copied_max_mb, "> 0")
+        require(self.finish_timeout_s > 0, "tracking.finish_timeout_s", self.finish_timeout_s, "> 0")

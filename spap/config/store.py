@@ -8,12 +8,13 @@ from hydra.core.config_store import ConfigStore
 
 from spap.config.pipelines import (BenchConfig, FigureP1Config, MechanismConfig, ReplayConfig, SweepConfig, Table1Config,
                                    Table2Config)
-from spap.config.schema import AggressivenessConfig, BackendConfig, ScenarioConfig
+from spap.config.schema import AggressivenessConfig, BackendConfig, ScenarioConfig, TrackingConfig
 
 GROUP_SCHEMAS = {
     ("scenario", "scenario_schema"): ScenarioConfig,
     ("aggressiveness", "aggressiveness_schema"): AggressivenessConfig,
     ("backend", "backend_schema"): BackendConfig,
+    ("tracking", "tracking_schema"): TrackingConfig,
 }
 PRIMARY_SCHEMAS = {"sweep_schema": SweepConfig, "replay_schema": ReplayConfig, "bench_schema": BenchConfig,
                    "table1_schema": Table1Config, "figure_p1_schema": FigureP1Config, "table2_schema": Table2Config,

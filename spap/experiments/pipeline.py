@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+from dataclasses import asdict
 from pathlib import Path
 from types import ModuleType
 from typing import Any, Callable
@@ -64,7 +65,7 @@ def _run(name: str, cfg: DictConfig, run_dir: Path, overrides: list[str] | None,
 
 
 def render(run_dir: Path) -> str:
-    """Rebuild a finished experiment's tables, figure and claims.md from its episodes.parquet (no simulation);
+    """Rebuild a finished experiment's tables, figure and claims (claims.md, claims.json) from its episodes.parquet (no simulation);
     returns the tables and claims as Markdown."""
     run_dir = Path(run_dir)
     manifest_path = run_dir / "manifest.json"
@@ -80,4 +81,5 @@ def render(run_dir: Path) -> str:
     text, claims = module.render(run_dir, pd.read_parquet(run_dir / "episodes.parquet"), manifest["config"])
     claims_text = report(getattr(module, "CLAIMS_TITLE", f"{module.TITLE}: the paper's claims on this run"), claims)
     atomic_write_text(run_dir / "claims.md", claims_text)
+    atomic_write_text(run_dir / "claims.json", json.dumps([asdict(claim) for claim in claims], indent=2) + "\n")
     return f"{text}\n{claims_text}"

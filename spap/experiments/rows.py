@@ -31,7 +31,7 @@ from spap.sweep.pipeline import validate
 log = logging.getLogger(__name__)
 
 ROWS_DIR = "rows"
-SHARED_GROUPS = ("scenario", "prediction", "aggressiveness", "backend")
+SHARED_GROUPS = ("scenario", "prediction", "aggressiveness", "backend", "tracking")
 SHARED_KEYS = ("episodes", "seed", "n_jobs", "progress", "record", "record_cap")
 
 

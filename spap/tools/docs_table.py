@@ -21,7 +21,7 @@ _SOURCE = re.compile(r"^(?P<source>paper|ours)\b:?\s*(?P<reason>.*)$")
 # mpc/mpc_agg theirs).
 FILES = ["sweep.yaml", "scenario/default.yaml", "planner/idm1.yaml", "planner/spap.yaml", "planner/greedy.yaml",
          "planner/mpc.yaml", "prediction/noisy.yaml", "prediction/overconfident.yaml", "aggressiveness/uniform.yaml",
-         "backend/loky.yaml", "experiment/figure_p1.yaml", "experiment/table2.yaml", "experiment/mechanism.yaml",
+         "backend/loky.yaml", "tracking/mlflow.yaml", "experiment/figure_p1.yaml", "experiment/table2.yaml", "experiment/mechanism.yaml",
          "bench.yaml"]
 TOP_LEVEL = ("sweep.yaml", "bench.yaml", "experiment/")  # files whose keys are top-level keys
 README_START, README_END = "<!-- parameters:start -->", "<!-- parameters:end -->"
