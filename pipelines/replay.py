@@ -6,11 +6,11 @@
 from __future__ import annotations
 
 from spap.cli import hydra_command
-from spap.tools.replay import replay_schema, run
+from spap.tools.replay import job, replay_schema
 
 
 def main() -> None:
-    hydra_command("replay", replay_schema, lambda cfg, out_dir, _: run(replay_schema(cfg), out_dir))
+    hydra_command("replay", replay_schema, job)
 
 
 if __name__ == "__main__":

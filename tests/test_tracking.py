@@ -82,6 +82,24 @@ def test_a_sweep_is_one_run_with_its_config_results_provenance_and_files(tmp_pat
     assert json.loads((out / "tracking.json").read_text())["runs"][uri]["run_id"] == run.run_id
 
 
+def test_a_replay_and_a_bench_are_runs_with_their_numbers_and_files(tmp_path: Path) -> None:
+    uri, sweep, replay, bench = _store(tmp_path), tmp_path / "sweep", tmp_path / "replay", tmp_path / "bench"
+    _ok("pipelines.sweep", *SWEEP, "record=none", "tracking=none", f"hydra.run.dir={sweep}")
+    _ok("pipelines.replay", f"run={sweep}", "episode=4", f"tracking.uri={uri}", f"hydra.run.dir={replay}")
+    run = _by_dir(uri, replay)
+    episode = json.loads((replay / "episode.json").read_text())
+    assert run["metrics.average_speed"] == pytest.approx(episode["average_speed"]) and run["params.episode"] == "4"
+    assert {"idm1_ep4.rrd", "episode.json", "manifest.json"} <= _artifacts(uri, run.run_id)
+    _ok("pipelines.bench", SMOKE, "planners=[idm1,spap]", "decision_episodes=2", "rounds=2", "speedup_episodes=4",
+        "n_samples_values=[10,20]", "speedup_repeats=1", "memory_episodes=[20]", "reward_models=[sampled]",
+        "reward_model_horizons_s=[1]", f"tracking.uri={uri}", f"hydra.run.dir={bench}")
+    run = _by_dir(uri, bench)
+    measured = json.loads((bench / "bench.json").read_text())
+    spap = measured["planners"]["SPAP"]["decision_ms_median"]
+    assert run["metrics.planners/spap/decision_ms_median"] == pytest.approx(spap)
+    assert "bench.json" in _artifacts(uri, run.run_id) and run["tags.pipeline"] == "bench"
+
+
 def test_table1_is_a_parent_run_with_its_claims_and_a_child_run_per_row(tmp_path: Path) -> None:
     uri, out = _store(tmp_path), tmp_path / "table1"
     _ok("pipelines.table1", SMOKE, "episodes=6", "planners=[idm1,mpc,spap]", "record=none", f"tracking.uri={uri}",

@@ -10,12 +10,13 @@ import pandas as pd
 from omegaconf import OmegaConf
 
 from spap.config.pipelines import SweepConfig
-from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionConfig, ScenarioConfig
+from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionConfig, ScenarioConfig, TrackingConfig
 from spap.errors import UserError
 
 LEGACY_PREDICTION = PredictionConfig._target_  # runs saved before prediction configs named a class used the paper's
 
-GROUP_SCHEMAS = {"scenario": ScenarioConfig, "aggressiveness": AggressivenessConfig, "backend": BackendConfig}
+GROUP_SCHEMAS = {"scenario": ScenarioConfig, "aggressiveness": AggressivenessConfig, "backend": BackendConfig,
+                 "tracking": TrackingConfig}
 CLASS_TYPED = ("planner", "prediction")  # groups typed by the class their _target_ names (SweepConfig does it)
 
 
@@ -50,7 +51,8 @@ def sweep_config_from_saved(run_dir: Path) -> SweepConfig:
     """The run's SweepConfig, rebuilt group by group with each group's schema (the planner's from its class)."""
     saved = saved_config(run_dir)
     top = {k: saved[k] for k in saved if k not in (*CLASS_TYPED, *GROUP_SCHEMAS)}
-    groups = {name: _typed(schema, saved[name]) for name, schema in GROUP_SCHEMAS.items()}
+    # a group the run did not save (its tracking, in runs made before tracking existed) gets its defaults
+    groups = {name: _typed(schema, saved[name] if name in saved else {}) for name, schema in GROUP_SCHEMAS.items()}
     prediction = saved.prediction if "_target_" in saved.prediction else {**saved.prediction,
                                                                           "_target_": LEGACY_PREDICTION}
     return SweepConfig(planner=saved.planner, prediction=prediction, **groups,

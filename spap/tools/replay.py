@@ -25,7 +25,8 @@ from spap.scenario.spec import sample_episode
 from spap.episode.worker import worker_simulator
 from spap.errors import UserError
 from spap.planners.base import build_planner
-from spap.sweep.outputs import atomic_write_text
+from spap.sweep.manifest import build_manifest, run_start
+from spap.sweep.outputs import atomic_write_text, write_json
 from spap.sweep.saved import read_episodes, sweep_config_from_saved
 
 log = logging.getLogger(__name__)
@@ -124,6 +125,18 @@ def run(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
              config.episode, run_dir, metrics["safe"], metrics["average_speed"])
     log.info("open it with: rerun %s", path)
     return metrics
+
+
+def job(cfg: DictConfig, out_dir: Path, overrides: list[str]) -> dict[str, Any]:
+    """``python -m pipelines.replay``: the replay, then a manifest.json (what was replayed, from where, on which
+    code and machine) beside its recording."""
+    start = run_start()
+    config = replay_schema(cfg)
+    results = run(config, out_dir)
+    write_json(Path(out_dir) / "manifest.json", build_manifest("replay", OmegaConf.to_container(cfg, resolve=True),
+                                                                overrides, start, source_run=str(config.run),
+                                                                episode=config.episode))
+    return results
 
 
 def _portable(metrics: dict[str, Any]) -> dict[str, Any]:
