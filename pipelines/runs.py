@@ -17,7 +17,7 @@ import pandas as pd
 
 from spap.cli import EXIT_RUN_FAILED, fail, key_values, user_errors
 from spap.tracking.query import TrackingError, compare, default_uri, list_runs, resolve_run
-from spap.tracking.store import mlflow_installed
+from spap.tracking.warm import mlflow_installed
 
 
 def _print(frame: pd.DataFrame, width: int = 60) -> None:

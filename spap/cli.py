@@ -191,7 +191,7 @@ def hydra_command(config_name: str, validate: Callable[[DictConfig], Any],
 
     from spap.config.store import register_configs
 
-    from spap.tracking.session import start_warm_agent
+    from spap.tracking.warm import start_warm_agent
 
     register_configs()
     if rewrite is not None:

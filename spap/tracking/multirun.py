@@ -22,7 +22,8 @@ from omegaconf import DictConfig, OmegaConf
 from spap.sweep.manifest import RunStart, build_manifest, run_start
 from spap.sweep.outputs import atomic_write_text, write_json
 from spap.tracking.content import MAIN_TABLES, read_manifest
-from spap.tracking.session import PARENT_ENV, Session, start_warm_agent, stop_warm_agent, tracking_settings
+from spap.tracking.session import PARENT_ENV, Session, tracking_settings
+from spap.tracking.warm import start_warm_agent, stop_warm_agent
 
 log = logging.getLogger(__name__)
 

@@ -18,8 +18,8 @@ from spap.config.diff import spread
 from spap.errors import UserError
 from spap.sweep.stats import paired_columns
 from spap.tracking.content import MAIN_TABLES, ArtifactLimits, read_manifest, run_content
-from spap.tracking.session import DEFAULT_URI
-from spap.tracking.store import PARENT_TAG, Store, absolute_uri, sqlite_path
+from spap.tracking.store import PARENT_TAG, Store, sqlite_path
+from spap.tracking.warm import DEFAULT_URI, absolute_uri
 
 SHOWN_METRICS = ["safety_rate", "average_speed", "final_speed"]
 

@@ -13,29 +13,22 @@ import logging
 import os
 import select
 import subprocess
-import sys
-import tempfile
 from contextlib import contextmanager
-from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any, Iterator
+from typing import Any, Iterator
 
 from omegaconf import DictConfig, OmegaConf
 
 from spap.config.schema import TrackingKind
 from spap.errors import UserError
-from spap.tracking.store import absolute_uri, mlflow_installed
+from spap.tracking.warm import absolute_uri, mlflow_installed, start_warm_agent, take_agent
 
 log = logging.getLogger(__name__)
 
-DEFAULT_URI = "sqlite:///outputs/mlflow.db"  # conf/tracking/mlflow.yaml's default
 PARENT_ENV = "SPAP_TRACKING_PARENT"  # {"uri", "run_id"} of a multirun's parent run, for its jobs
 START_TIMEOUT_S = 120.0  # [s] how long a multirun waits for its parent run to exist
 INSTALL_HINT = ("tracking: mlflow is not installed, so this run is not tracked (pip install 'spap[tracking]', or "
                 "tracking=none to silence this)")
-HTTP_DEFAULTS = {  # ours: MLflow's own retry an unreachable server for minutes; a sweep's tracking gives up sooner
-    "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "3", "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR": "1",
-    "MLFLOW_HTTP_REQUEST_TIMEOUT": "30"}
 _hinted = False
 
 
@@ -60,55 +53,6 @@ def tracking_settings(cfg: DictConfig) -> dict[str, Any] | None:
     return settings
 
 
-@dataclass
-class Agent:
-    """A running spap.tracking.agent process and the file its problems go to."""
-
-    process: subprocess.Popen
-    errors: IO[str]
-
-
-_warm: Agent | None = None  # an agent started ahead of need, importing MLflow while the command starts
-
-
-def likely_uri(argv: list[str]) -> str:
-    """The store a command line will log to, before its config is composed: tracking.uri=, else the default."""
-    given = [a.split("=", 1)[1] for a in argv if a.lstrip("+").startswith("tracking.uri=")]
-    return absolute_uri(given[-1] if given else os.environ.get("MLFLOW_TRACKING_URI") or DEFAULT_URI)
-
-
-def spawn_agent(uri: str | None = None) -> Agent:
-    """A new agent process, warming up (with the store at ``uri`` opened) until it is given a run."""
-    errors = tempfile.TemporaryFile(mode="w+")
-    env = {**HTTP_DEFAULTS, **os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [
-        str(Path(__file__).resolve().parents[2]), os.environ.get("PYTHONPATH")]))}
-    process = subprocess.Popen([sys.executable, "-m", "spap.tracking.agent", *([uri] if uri else [])],
-                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=errors, text=True, env=env,
-                               start_new_session=True)
-    return Agent(process, errors)
-
-
-def start_warm_agent(argv: list[str] | None = None) -> None:
-    """Start an agent now, ahead of the run, unless the command line turns tracking off or MLflow is missing."""
-    global _warm
-    if _warm is None and "tracking=none" not in (argv or []) and mlflow_installed():
-        _warm = spawn_agent(likely_uri(argv or []))
-
-
-def stop_warm_agent() -> None:
-    """Let an agent that was started ahead but not needed end (a multirun's last job has run)."""
-    global _warm
-    if _warm is not None:
-        _warm.process.stdin.close()
-        _warm = None
-
-
-def _take_agent() -> Agent:
-    global _warm
-    agent, _warm = _warm, None
-    return agent if agent is not None and agent.process.poll() is None else spawn_agent()
-
-
 class Session:
     """One agent process logging one run."""
 
@@ -118,7 +62,7 @@ class Session:
         """``experiment``: the MLflow experiment when tracking.experiment is null (default: ``pipeline``)."""
         self.uri, self.run_dir = settings["uri"], Path(run_dir)
         self.timeout_s = float(settings.get("finish_timeout_s", 300.0))
-        agent = _take_agent()
+        agent = take_agent()
         self.process, self.errors = agent.process, agent.errors
         start = {"uri": self.uri, "experiment": settings.get("experiment") or experiment or pipeline,
                  "run_dir": str(self.run_dir),

@@ -22,21 +22,6 @@ PARAMS_PER_BATCH, METRICS_PER_BATCH = 100, 1000  # MLflow's limits per log_batch
 LISTED_FILE = "artifact_paths.txt"  # the files logged by path, one per line
 
 
-def mlflow_installed() -> bool:
-    """Whether the tracking extra (mlflow) is installed, without importing it."""
-    from importlib.util import find_spec
-
-    return find_spec("mlflow") is not None
-
-
-def absolute_uri(uri: str, cwd: Path | None = None) -> str:
-    """``uri`` with a relative SQLite path made absolute (from ``cwd``, default the working folder)."""
-    prefix = "sqlite:///"
-    if uri.startswith(prefix) and not uri.startswith(prefix + "/"):
-        return prefix + str(((cwd or Path.cwd()) / uri[len(prefix):]).resolve())
-    return uri
-
-
 def sqlite_path(uri: str) -> Path | None:
     """The database file of a ``sqlite:////abs/path`` URI, else None."""
     return Path(uri[len("sqlite:///"):]) if uri.startswith("sqlite:////") else None
