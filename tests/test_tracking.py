@@ -85,7 +85,7 @@ def test_a_sweep_is_one_run_with_its_config_results_provenance_and_files(tmp_pat
 def test_a_replay_and_a_bench_are_runs_with_their_numbers_and_files(tmp_path: Path) -> None:
     uri, sweep, replay, bench = _store(tmp_path), tmp_path / "sweep", tmp_path / "replay", tmp_path / "bench"
     _ok("pipelines.sweep", *SWEEP, "record=none", "tracking=none", f"hydra.run.dir={sweep}")
-    _ok("pipelines.replay", f"run={sweep}", "episode=4", f"tracking.uri={uri}", f"hydra.run.dir={replay}")
+    _ok("pipelines.replay", f"run={sweep}", "episode=4", "planner=idm1", f"tracking.uri={uri}", f"hydra.run.dir={replay}")
     run = _by_dir(uri, replay)
     episode = json.loads((replay / "episode.json").read_text())
     assert run["metrics.average_speed"] == pytest.approx(episode["average_speed"]) and run["params.episode"] == "4"
@@ -167,8 +167,9 @@ def test_bad_input_in_a_tracked_multirun_is_one_line_and_tracks_nothing(tmp_path
     assert not out.exists() and not (tmp_path / "store").exists()
 
 
-def _start_tracked(run_dir: Path, uri: str, *extra: str) -> subprocess.Popen[bytes]:
-    args = [SMOKE, "planner=spap", "episodes=400", "seed=5", "backend.chunk_episodes=4", f"tracking.uri={uri}", *extra]
+def _start_tracked(run_dir: Path, uri: str, episodes: int = 400) -> subprocess.Popen[bytes]:
+    """A tracked SPAP sweep in a process group of its own (so that Ctrl-C reaches it as from a terminal)."""
+    args = [SMOKE, "planner=spap", f"episodes={episodes}", "seed=5", "backend.chunk_episodes=4", f"tracking.uri={uri}"]
     return subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *args, f"hydra.run.dir={run_dir}"], cwd=ROOT,
                             env={**os.environ, "PYTHONPATH": str(ROOT)}, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, start_new_session=True,
@@ -219,6 +220,30 @@ def test_a_locked_store_never_loses_a_sweep_and_the_run_is_logged_afterwards(tmp
     assert run["metrics.safety_rate"] == pytest.approx(pd.read_csv(out / "summary.csv")["safety_rate"][0])
     again = run_cli("pipelines.track", f"run={out}", f"tracking.uri={uri}")  # logging twice: still one run
     assert again.returncode == 0 and len(_runs(uri)) == 1
+
+
+def test_a_store_locked_during_the_run_only_warns_and_the_same_run_is_completed_afterwards(tmp_path: Path) -> None:
+    uri, out = _store(tmp_path), tmp_path / "sweep"
+    process = _start_tracked(out, uri, episodes=200)
+    deadline = time.monotonic() + 120
+    while not (out / "tracking.json").exists():  # the run exists in the store: now another writer takes it
+        assert time.monotonic() < deadline and process.poll() is None
+        time.sleep(0.1)
+    run_id = json.loads((out / "tracking.json").read_text())["runs"][uri]["run_id"]
+    lock = sqlite3.connect(tmp_path / "store" / "mlflow.db", isolation_level=None, timeout=60)
+    lock.execute("BEGIN EXCLUSIVE")
+    try:
+        _, stderr = process.communicate(timeout=300)
+    finally:
+        lock.close()
+    stderr = stderr.decode()
+    assert process.returncode == 0, stderr[-2000:]
+    assert "tracking: this run was not (fully) logged" in stderr and "database is locked" in stderr
+    assert len(pd.read_parquet(out / "episodes.parquet")) == 200 and (out / "manifest.json").is_file()
+    assert _by_dir(uri, out)["status"] == "RUNNING"  # what the store last heard
+    _ok("pipelines.track", f"run={out}", f"tracking.uri={uri}")
+    run = _by_dir(uri, out)
+    assert run.run_id == run_id and run["status"] == "FINISHED" and run["metrics.episodes"] == 200
 
 
 def test_an_unreachable_or_unwritable_store_warns_and_keeps_the_results(tmp_path: Path) -> None:

@@ -52,6 +52,18 @@ def package_versions() -> dict[str, str]:
     return found
 
 
+def plain_config(cfg: Any) -> dict[str, Any]:
+    """A config as plain containers, interpolations resolved where they can be (a replay's planner node names
+    ``${scenario...}`` keys its config does not have: those stay as written)."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import InterpolationResolutionError
+
+    try:
+        return OmegaConf.to_container(cfg, resolve=True)
+    except InterpolationResolutionError:
+        return OmegaConf.to_container(cfg, resolve=False)
+
+
 def utc_now() -> str:
     """Current UTC time, ISO 8601."""
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")

@@ -25,7 +25,7 @@ from spap.scenario.spec import sample_episode
 from spap.episode.worker import worker_simulator
 from spap.errors import UserError
 from spap.planners.base import build_planner
-from spap.sweep.manifest import build_manifest, run_start
+from spap.sweep.manifest import build_manifest, plain_config, run_start
 from spap.sweep.outputs import atomic_write_text, write_json
 from spap.sweep.saved import read_episodes, sweep_config_from_saved
 
@@ -133,9 +133,8 @@ def job(cfg: DictConfig, out_dir: Path, overrides: list[str]) -> dict[str, Any]:
     start = run_start()
     config = replay_schema(cfg)
     results = run(config, out_dir)
-    write_json(Path(out_dir) / "manifest.json", build_manifest("replay", OmegaConf.to_container(cfg, resolve=True),
-                                                                overrides, start, source_run=str(config.run),
-                                                                episode=config.episode))
+    write_json(Path(out_dir) / "manifest.json", build_manifest("replay", plain_config(cfg), overrides, start,
+                                                                source_run=str(config.run), episode=config.episode))
     return results
 
 

@@ -21,6 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from spap.config.schema import TrackingKind
 from spap.errors import UserError
+from spap.sweep.manifest import plain_config
 from spap.tracking.warm import absolute_uri, mlflow_installed, start_warm_agent, take_agent
 
 log = logging.getLogger(__name__)
@@ -144,7 +145,7 @@ def tracked(pipeline: str, cfg: DictConfig, run_dir: Path, overrides: list[str])
     if settings is None:
         yield
         return
-    config = OmegaConf.to_container(cfg, resolve=True)
+    config = plain_config(cfg)
     parent_id = parent_run(settings["uri"])
     session = Session(settings, pipeline, config, run_dir, overrides, parent_id,
                       continue_run=bool(cfg.get("resume", False)))  # a resume continues the run; a rerun is new
