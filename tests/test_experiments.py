@@ -171,12 +171,18 @@ def test_bad_input_is_one_clear_line(module: str, args: list[str], names: str, a
     assert_no_results(out)
 
 
-def test_bench_writes_the_contract_keys(tmp_path: Path) -> None:
-    out = tmp_path / "bench"
+def test_bench_writes_the_contract_keys_and_is_tracked(tmp_path: Path) -> None:
+    out, store = tmp_path / "bench", f"sqlite:///{tmp_path / 'store' / 'mlflow.db'}"
     _ok("pipelines.bench", SMOKE, "planners=[idm1,spap]", "decision_episodes=2", "rounds=2", "speedup_episodes=4",
         "n_samples_values=[10,20]", "speedup_repeats=1", "memory_episodes=[20,60]", "reward_models=[recourse]",
-        "reward_model_horizons_s=[3]", f"hydra.run.dir={out}")
+        "reward_model_horizons_s=[3]", f"tracking.uri={store}", f"hydra.run.dir={out}")
     bench = json.loads((out / "bench.json").read_text())
+    from mlflow.tracking import MlflowClient  # the bench as an MLflow run: bench.json's numbers as metrics
+
+    run = MlflowClient(store).search_runs([MlflowClient(store).get_experiment_by_name("bench").experiment_id])[0]
+    assert run.data.metrics["planners/spap/decision_ms_median"] == pytest.approx(
+        bench["planners"]["SPAP"]["decision_ms_median"])
+    assert "bench.json" in {a.path for a in MlflowClient(store).list_artifacts(run.info.run_id)}
     assert bench["n_samples"] == 50 and bench["cpu"]
     assert set(bench["planners"]) == {"IDM1", "SPAP"} and set(bench["reward_models"]) == {"SPAP recourse Q 3s"}
     every = {**bench["planners"], **bench["reward_models"]}  # each planner's episode over IDM1's, in the same run

@@ -82,22 +82,14 @@ def test_a_sweep_is_one_run_with_its_config_results_provenance_and_files(tmp_pat
     assert json.loads((out / "tracking.json").read_text())["runs"][uri]["run_id"] == run.run_id
 
 
-def test_a_replay_and_a_bench_are_runs_with_their_numbers_and_files(tmp_path: Path) -> None:
-    uri, sweep, replay, bench = _store(tmp_path), tmp_path / "sweep", tmp_path / "replay", tmp_path / "bench"
+def test_a_replay_is_a_run_with_its_numbers_and_files(tmp_path: Path) -> None:  # a bench: test_experiments
+    uri, sweep, replay = _store(tmp_path), tmp_path / "sweep", tmp_path / "replay"
     _ok("pipelines.sweep", *SWEEP, "record=none", "tracking=none", f"hydra.run.dir={sweep}")
     _ok("pipelines.replay", f"run={sweep}", "episode=4", "planner=idm1", f"tracking.uri={uri}", f"hydra.run.dir={replay}")
     run = _by_dir(uri, replay)
     episode = json.loads((replay / "episode.json").read_text())
     assert run["metrics.average_speed"] == pytest.approx(episode["average_speed"]) and run["params.episode"] == "4"
     assert {"idm1_ep4.rrd", "episode.json", "manifest.json"} <= _artifacts(uri, run.run_id)
-    _ok("pipelines.bench", SMOKE, "planners=[idm1,spap]", "decision_episodes=2", "rounds=2", "speedup_episodes=4",
-        "n_samples_values=[10,20]", "speedup_repeats=1", "memory_episodes=[20]", "reward_models=[sampled]",
-        "reward_model_horizons_s=[1]", f"tracking.uri={uri}", f"hydra.run.dir={bench}")
-    run = _by_dir(uri, bench)
-    measured = json.loads((bench / "bench.json").read_text())
-    spap = measured["planners"]["SPAP"]["decision_ms_median"]
-    assert run["metrics.planners/spap/decision_ms_median"] == pytest.approx(spap)
-    assert "bench.json" in _artifacts(uri, run.run_id) and run["tags.pipeline"] == "bench"
 
 
 def test_table1_is_a_parent_run_with_its_claims_and_a_child_run_per_row(tmp_path: Path) -> None:
@@ -167,9 +159,10 @@ def test_bad_input_in_a_tracked_multirun_is_one_line_and_tracks_nothing(tmp_path
     assert not out.exists() and not (tmp_path / "store").exists()
 
 
-def _start_tracked(run_dir: Path, uri: str, episodes: int = 400) -> subprocess.Popen[bytes]:
-    """A tracked SPAP sweep in a process group of its own (so that Ctrl-C reaches it as from a terminal)."""
-    args = [SMOKE, "planner=spap", f"episodes={episodes}", "seed=5", "backend.chunk_episodes=4", f"tracking.uri={uri}"]
+def _start_tracked(run_dir: Path, uri: str, planner: str = "spap", episodes: int = 400) -> subprocess.Popen[bytes]:
+    """A tracked sweep in a process group of its own (so that Ctrl-C reaches it as from a terminal)."""
+    args = [SMOKE, f"planner={planner}", f"episodes={episodes}", "seed=5", "backend.chunk_episodes=4",
+            f"tracking.uri={uri}"]
     return subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *args, f"hydra.run.dir={run_dir}"], cwd=ROOT,
                             env={**os.environ, "PYTHONPATH": str(ROOT)}, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, start_new_session=True,
@@ -198,40 +191,16 @@ def test_an_interrupted_then_resumed_sweep_is_one_mlflow_run(tmp_path: Path) -> 
     assert runs.iloc[0]["metrics.episodes"] == 400 and runs.iloc[0]["params.resume"] == "False"
 
 
-def test_a_locked_store_never_loses_a_sweep_and_the_run_is_logged_afterwards(tmp_path: Path) -> None:
-    uri, out = _store(tmp_path), tmp_path / "sweep"
-    database = tmp_path / "store" / "mlflow.db"
-    database.parent.mkdir()
-    lock = sqlite3.connect(database, isolation_level=None)
-    lock.execute("BEGIN EXCLUSIVE")  # another writer holds the store
-    try:
-        result = run_process("pipelines.sweep", *SWEEP, f"tracking.uri={uri}", f"hydra.run.dir={out}")
-    finally:
-        lock.close()
-    assert result.returncode == 0, result.stderr[-2000:]
-    assert "tracking: this run was not (fully) logged" in result.stderr and "database is locked" in result.stderr
-    assert f"python -m pipelines.track run={out}" in result.stderr and "Traceback" not in result.stderr
-    assert len(pd.read_parquet(out / "episodes.parquet")) == 12 and (out / "summary.csv").is_file()
-    assert (out / "manifest.json").is_file()
-
-    logged = run_cli("pipelines.track", f"run={out}", f"tracking.uri={uri}")
-    assert logged.returncode == 0, logged.stderr
-    run = _by_dir(uri, out)
-    assert run["metrics.safety_rate"] == pytest.approx(pd.read_csv(out / "summary.csv")["safety_rate"][0])
-    again = run_cli("pipelines.track", f"run={out}", f"tracking.uri={uri}")  # logging twice: still one run
-    assert again.returncode == 0 and len(_runs(uri)) == 1
-
-
 def test_a_store_locked_during_the_run_only_warns_and_the_same_run_is_completed_afterwards(tmp_path: Path) -> None:
     uri, out = _store(tmp_path), tmp_path / "sweep"
-    process = _start_tracked(out, uri, episodes=200)
+    process = _start_tracked(out, uri, planner="idm1", episodes=1500)  # still running once its run exists
     deadline = time.monotonic() + 120
     while not (out / "tracking.json").exists():  # the run exists in the store: now another writer takes it
         assert time.monotonic() < deadline and process.poll() is None
         time.sleep(0.1)
     run_id = json.loads((out / "tracking.json").read_text())["runs"][uri]["run_id"]
     lock = sqlite3.connect(tmp_path / "store" / "mlflow.db", isolation_level=None, timeout=60)
-    lock.execute("BEGIN EXCLUSIVE")
+    lock.execute("BEGIN EXCLUSIVE")  # held past MLflow's 20 s busy timeout: the end of the logging fails
     try:
         _, stderr = process.communicate(timeout=300)
     finally:
@@ -239,24 +208,35 @@ def test_a_store_locked_during_the_run_only_warns_and_the_same_run_is_completed_
     stderr = stderr.decode()
     assert process.returncode == 0, stderr[-2000:]
     assert "tracking: this run was not (fully) logged" in stderr and "database is locked" in stderr
-    assert len(pd.read_parquet(out / "episodes.parquet")) == 200 and (out / "manifest.json").is_file()
+    assert len(pd.read_parquet(out / "episodes.parquet")) == 1500 and (out / "manifest.json").is_file()
     assert _by_dir(uri, out)["status"] == "RUNNING"  # what the store last heard
     _ok("pipelines.track", f"run={out}", f"tracking.uri={uri}")
     run = _by_dir(uri, out)
-    assert run.run_id == run_id and run["status"] == "FINISHED" and run["metrics.episodes"] == 200
+    assert run.run_id == run_id and run["status"] == "FINISHED" and run["metrics.episodes"] == 1500
 
 
-def test_an_unreachable_or_unwritable_store_warns_and_keeps_the_results(tmp_path: Path) -> None:
+def test_an_unwritable_or_unreachable_store_never_loses_a_sweep_and_the_run_is_logged_afterwards(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "0")  # the agent's; MLflow would otherwise retry
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
-    closed_port = _free_port()
-    for uri in (f"sqlite:///{blocker}/mlflow.db", f"http://127.0.0.1:{closed_port}"):
+    for uri in (f"sqlite:///{blocker}/mlflow.db", f"http://127.0.0.1:{_free_port()}"):  # unwritable, unreachable
         out = tmp_path / f"sweep_{uri.split(':')[0]}"
-        result = run_process("pipelines.sweep", *SWEEP, "record=none", f"tracking.uri={uri}", f"hydra.run.dir={out}",
-                             env={"MLFLOW_HTTP_REQUEST_MAX_RETRIES": "0"})
+        result = run_cli("pipelines.sweep", *SWEEP, f"tracking.uri={uri}", f"hydra.run.dir={out}")
         assert result.returncode == 0, result.stderr[-2000:]
         assert "tracking: this run was not (fully) logged" in result.stderr, result.stderr[-2000:]
-        assert len(pd.read_parquet(out / "episodes.parquet")) == 12
+        assert f"python -m pipelines.track run={out}" in result.stderr and "Traceback" not in result.stderr
+        assert len(pd.read_parquet(out / "episodes.parquet")) == 12 and (out / "summary.csv").is_file()
+        assert (out / "manifest.json").is_file()
+
+    uri = _store(tmp_path)  # a store that works: the run is logged afterwards, once however often it is asked
+    logged = run_cli("pipelines.track", f"run={out}", f"tracking.uri={uri}")
+    assert logged.returncode == 0, logged.stderr
+    run = _by_dir(uri, out)
+    assert run["metrics.safety_rate"] == pytest.approx(pd.read_csv(out / "summary.csv")["safety_rate"][0])
+    assert _artifacts(uri, run.run_id, "recordings") == {f"recordings/{p.name}" for p in (out / "recordings").iterdir()}
+    again = run_cli("pipelines.track", f"run={out}", f"tracking.uri={uri}")
+    assert again.returncode == 0 and len(_runs(uri)) == 1
 
 
 def test_without_mlflow_a_run_is_untracked_with_a_one_line_hint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

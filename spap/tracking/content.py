@@ -66,7 +66,7 @@ def slug(text: str) -> str:
     """``text`` as a metric or tag name part: lower case, ``+ < > %`` spelled out, other symbols ``_``."""
     text = str(text).lower().replace("+", "_").replace(">", " gt ").replace("<", " lt ").replace("%", " pct ")
     text = re.sub(r"[^a-z0-9_.\-]+", "_", text)
-    return re.sub(r"_+", "_", text).strip("_")
+    return re.sub(r"_+", "_", text).strip("_.")  # "." and ".." are not names MLflow takes
 
 
 def _key_part(column: str, value: Any) -> str:
