@@ -87,7 +87,8 @@ def _small_files_only() -> None:
 def test_a_write_that_fails_mid_run_stops_it_with_one_line_and_the_resume_command(tmp_path: Path) -> None:
     out = tmp_path / "run"
     result = subprocess.run([sys.executable, "-m", "pipelines.sweep", SMOKE, "planner=idm1", "episodes=12",
-                             "backend.chunk_episodes=4", f"hydra.run.dir={out}"], cwd=ROOT, capture_output=True,
+                             "backend.chunk_episodes=4", "tracking=none", f"hydra.run.dir={out}"], cwd=ROOT,
+                            capture_output=True,
                             text=True, timeout=300, env={**os.environ, "PYTHONPATH": str(ROOT)},
                             preexec_fn=_small_files_only)
     error = [line for line in result.stderr.splitlines() if line.startswith("error: ")]

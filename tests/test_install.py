@@ -56,7 +56,7 @@ def test_a_sweep_runs_from_another_folder_with_only_the_wheel_installed(wheel: P
     assert Path(where.stdout.strip()) == site / "spap" / "conf"
     out = elsewhere / "run"
     result = subprocess.run([sys.executable, "-S", "-m", "pipelines.sweep", "planner=spap", "debug=smoke",
-                             f"hydra.run.dir={out}"], cwd=elsewhere, env=env, capture_output=True, text=True,
+                             "tracking=none", f"hydra.run.dir={out}"], cwd=elsewhere, env=env, capture_output=True, text=True,
                             timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]
     assert len(pd.read_parquet(out / "episodes.parquet")) == 8 and (out / "sweep.log").is_file()

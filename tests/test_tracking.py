@@ -191,6 +191,7 @@ def test_an_interrupted_then_resumed_sweep_is_one_mlflow_run(tmp_path: Path) -> 
     assert runs.iloc[0]["metrics.episodes"] == 400 and runs.iloc[0]["params.resume"] == "False"
 
 
+@pytest.mark.slow  # MLflow's 20 s SQLite busy timeout runs out in it; the unwritable store's test is in the default run
 def test_a_store_locked_during_the_run_only_warns_and_the_same_run_is_completed_afterwards(tmp_path: Path) -> None:
     uri, out = _store(tmp_path), tmp_path / "sweep"
     process = _start_tracked(out, uri, planner="idm1", episodes=1500)  # still running once its run exists
