@@ -11,13 +11,12 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import pandas as pd
 
 from spap.cli import EXIT_RUN_FAILED, fail, key_values, user_errors
-from spap.tracking.query import TrackingError, compare, default_uri, list_runs, resolve_run
-from spap.tracking.warm import mlflow_installed
+from spap.tracking.query import TrackingError, compare, list_runs, resolve_run
+from spap.tracking.warm import default_uri, mlflow_installed
 
 
 def _print(frame: pd.DataFrame, width: int = 60) -> None:

@@ -11,8 +11,8 @@ import sys
 from pathlib import Path
 
 from spap.cli import EXIT_RUN_FAILED, fail, key_values, user_errors
-from spap.tracking.query import TrackingError, default_uri, log_run_dir
-from spap.tracking.warm import mlflow_installed
+from spap.tracking.query import TrackingError, log_run_dir
+from spap.tracking.warm import default_uri, mlflow_installed
 
 
 def main() -> None:

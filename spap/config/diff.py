@@ -19,9 +19,7 @@ def flatten(node: Any, prefix: str = "") -> dict[str, Any]:
 
 def differences(a: dict[str, Any], b: dict[str, Any]) -> list[tuple[str, Any, Any]]:
     """(dotted key, value in a, value in b) for every key whose values differ, sorted by key."""
-    fa, fb = flatten(a), flatten(b)
-    return [(key, fa.get(key, ABSENT), fb.get(key, ABSENT)) for key in sorted(set(fa) | set(fb))
-            if fa.get(key, ABSENT) != fb.get(key, ABSENT)]
+    return [(key, va, vb) for key, (va, vb) in spread([a, b])]
 
 
 def spread(configs: list[dict[str, Any]]) -> list[tuple[str, list[Any]]]:
@@ -29,4 +27,4 @@ def spread(configs: list[dict[str, Any]]) -> list[tuple[str, list[Any]]]:
     flat = [flatten(config) for config in configs]
     keys = sorted(set().union(*flat)) if flat else []
     rows = [(key, [f.get(key, ABSENT) for f in flat]) for key in keys]
-    return [(key, values) for key, values in rows if len({repr(v) for v in values}) > 1]
+    return [(key, values) for key, values in rows if any(v != values[0] for v in values[1:])]

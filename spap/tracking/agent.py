@@ -71,9 +71,8 @@ def serve(lines: Any, answer: Any, uri_guess: str | None = None) -> None:
             status = json.loads(line)["status"]
             break
     if status == "FINISHED":
-        finished = run_content(content.run_dir, ArtifactLimits(**start.get("limits", {})))
-        finished.name = content.name
-        store.complete(run_id, finished, start["experiment"])
+        store.complete(run_id, run_content(content.run_dir, ArtifactLimits(**start.get("limits", {}))),
+                       start["experiment"])
     elif status == "REFUSED":
         store.delete(run_id)
     else:

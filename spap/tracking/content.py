@@ -153,11 +153,25 @@ def provenance_tags(manifest: dict[str, Any], run_dir: Path) -> dict[str, str]:
             "finished_utc": str(manifest.get("finished_utc", "")), "run_dir": str(Path(run_dir).resolve()),
             "overrides": " ".join(overrides)[:MAX_PARAM_CHARS]}
     tags.update({f"version.{slug(name)}": str(v) for name, v in versions.items()})
+    tags.update({f"override.{key}": value[:MAX_PARAM_CHARS] for key, value in override_values(overrides).items()})
+    return {k: v for k, v in tags.items() if v != ""}
+
+
+def override_values(overrides: list[str]) -> dict[str, str]:
+    """``{"planner": "spap", ...}`` of a command line's ``key=value`` overrides (``+`` / ``~`` prefixes dropped)."""
+    values = {}
     for item in overrides:
         key, sep, value = item.lstrip("+~").partition("=")
         if sep:
-            tags[f"override.{key}"] = value[:MAX_PARAM_CHARS]
-    return {k: v for k, v in tags.items() if v != ""}
+            values[key] = value
+    return values
+
+
+def main_table(run_dir: Path, pipeline: str) -> pd.DataFrame | None:
+    """The main table of a run of ``pipeline`` (summary.csv, table1.csv, ...), or None when it has none."""
+    name = MAIN_TABLES.get(pipeline, (None,))[0]
+    path = Path(run_dir) / name if name else None
+    return pd.read_csv(path) if path is not None and path.is_file() else None
 
 
 def _files(run_dir: Path, limits: ArtifactLimits, with_episodes: bool) -> tuple[list[Path], list[Path]]:
@@ -194,10 +208,10 @@ def run_content(run_dir: Path, limits: ArtifactLimits = ArtifactLimits(), child:
     content.tags = provenance_tags(manifest, run_dir)
     content.metrics = {k: float(manifest[k]) for k in ("wall_time_s", "rows_wall_time_s", "episodes")
                        if _number(manifest.get(k)) is not None}
-    if pipeline in MAIN_TABLES and (run_dir / MAIN_TABLES[pipeline][0]).is_file():
-        name, keys = MAIN_TABLES[pipeline]
-        table = with_unsafe_episodes(pd.read_csv(run_dir / name))
-        content.metrics.update(table_metrics(table, keys, unprefixed=pipeline == "sweep"))
+    table = main_table(run_dir, pipeline)
+    if table is not None:
+        table = with_unsafe_episodes(table)
+        content.metrics.update(table_metrics(table, MAIN_TABLES[pipeline][1], unprefixed=pipeline == "sweep"))
         if pipeline == "sweep" and not table.empty:
             content.tags["planner"] = str(table["planner"].iloc[0])
     if pipeline in PAIRED_TABLES and (run_dir / PAIRED_TABLES[pipeline][0]).is_file():

@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from spap.sweep.manifest import RunStart, build_manifest, run_start
 from spap.sweep.outputs import atomic_write_text, write_json
-from spap.tracking.content import MAIN_TABLES, read_manifest
+from spap.tracking.content import main_table, override_values, read_manifest
 from spap.tracking.session import PARENT_ENV, Session, tracking_settings
 from spap.tracking.warm import start_warm_agent, stop_warm_agent
 
@@ -37,26 +37,17 @@ def job_dirs(sweep_dir: Path) -> list[Path]:
     return sorted(found, key=lambda p: int(p.name))
 
 
-def _override_values(overrides: list[str]) -> dict[str, str]:
-    values = {}
-    for item in overrides:
-        key, sep, value = item.lstrip("+~").partition("=")
-        if sep:
-            values[key] = value
-    return values
-
-
-def summary_table(sweep_dir: Path) -> pd.DataFrame:
+def summary_table(jobs: list[Path]) -> pd.DataFrame:
     """One row per job and row of its main table: job, the keys the jobs differ in, the table's columns."""
-    jobs = [(d, read_manifest(d)) for d in job_dirs(sweep_dir)]
-    values = [_override_values(list(m.get("overrides") or [])) for _, m in jobs]
+    manifests = [read_manifest(d) for d in jobs]
+    values = [override_values(list(m.get("overrides") or [])) for m in manifests]
     keys = sorted({k for v in values for k in v})
     swept = [k for k in keys if len({v.get(k) for v in values}) > 1]
     frames = []
-    for (job_dir, manifest), overrides in zip(jobs, values):
+    for job_dir, manifest, overrides in zip(jobs, manifests, values):
         pipeline = manifest.get("pipeline")
-        name = MAIN_TABLES.get(pipeline, (None,))[0]
-        table = pd.read_csv(job_dir / name) if name and (job_dir / name).is_file() else pd.DataFrame([{}])
+        table = main_table(job_dir, pipeline)
+        table = table if table is not None else pd.DataFrame([{}])
         table.insert(0, "pipeline", pipeline)
         for position, key in enumerate(swept):  # a swept key the table has too (planner) shows as override.KEY
             table.insert(position, key if key not in table.columns else f"override.{key}", overrides.get(key))
@@ -71,11 +62,10 @@ def write_summary(sweep_dir: Path, config: dict[str, Any] | None = None, overrid
     """Write ``multirun_summary.csv`` and a manifest.json (pipeline multirun, its jobs, ``start``: when the
     multirun began) in ``sweep_dir``."""
     sweep_dir = Path(sweep_dir)
-    table = summary_table(sweep_dir)
-    atomic_write_text(sweep_dir / SUMMARY_FILE, table.to_csv(index=False))
-    jobs = [d.name for d in job_dirs(sweep_dir)]
+    jobs = job_dirs(sweep_dir)
+    atomic_write_text(sweep_dir / SUMMARY_FILE, summary_table(jobs).to_csv(index=False))
     write_json(sweep_dir / "manifest.json", build_manifest(PIPELINE, config or {}, overrides or [],
-                                                            start or run_start(), jobs=jobs))
+                                                            start or run_start(), jobs=[d.name for d in jobs]))
     return sweep_dir / SUMMARY_FILE
 
 

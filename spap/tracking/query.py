@@ -7,7 +7,6 @@ holds; ``pipelines.track`` adds a directory made untracked or while the store wa
 from __future__ import annotations
 
 import datetime as _dt
-import os
 import re
 from pathlib import Path
 from typing import Any
@@ -17,20 +16,15 @@ import pandas as pd
 from spap.config.diff import spread
 from spap.errors import UserError
 from spap.sweep.stats import paired_columns
-from spap.tracking.content import MAIN_TABLES, ArtifactLimits, read_manifest, run_content
+from spap.tracking.content import MAIN_TABLES, ArtifactLimits, main_table, read_manifest, run_content
 from spap.tracking.store import PARENT_TAG, Store, sqlite_path
-from spap.tracking.warm import DEFAULT_URI, absolute_uri
+from spap.tracking.warm import absolute_uri
 
 SHOWN_METRICS = ["safety_rate", "average_speed", "final_speed"]
 
 
 class TrackingError(RuntimeError):
     """The tracking store could not be read or written."""
-
-
-def default_uri() -> str:
-    """The store a command uses when not told: MLFLOW_TRACKING_URI, else outputs/mlflow.db (absolute)."""
-    return absolute_uri(os.environ.get("MLFLOW_TRACKING_URI") or DEFAULT_URI)
 
 
 def open_store(uri: str, must_exist: bool = False) -> Store:
@@ -133,10 +127,10 @@ def resolve_run(ref: str, uri: str) -> Path:
 
 
 def _main_table(run_dir: Path, pipeline: str) -> pd.DataFrame:
-    name, _ = MAIN_TABLES[pipeline]
-    if not (run_dir / name).is_file():
-        raise UserError(f"run={str(run_dir)!r} is not allowed: it has no {name}")
-    return pd.read_csv(run_dir / name)
+    table = main_table(run_dir, pipeline)
+    if table is None:
+        raise UserError(f"run={str(run_dir)!r} is not allowed: it has no {MAIN_TABLES[pipeline][0]}")
+    return table
 
 
 def compare(run_dirs: list[Path]) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:

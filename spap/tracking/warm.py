@@ -37,10 +37,15 @@ def absolute_uri(uri: str, cwd: Path | None = None) -> str:
     return uri
 
 
+def default_uri() -> str:
+    """The store a command uses when not told: MLFLOW_TRACKING_URI, else outputs/mlflow.db (absolute)."""
+    return absolute_uri(os.environ.get("MLFLOW_TRACKING_URI") or DEFAULT_URI)
+
+
 def likely_uri(argv: list[str]) -> str:
     """The store a command line will log to, before its config is composed: tracking.uri=, else the default."""
     given = [a.split("=", 1)[1] for a in argv if a.lstrip("+").startswith("tracking.uri=")]
-    return absolute_uri(given[-1] if given else os.environ.get("MLFLOW_TRACKING_URI") or DEFAULT_URI)
+    return absolute_uri(given[-1]) if given else default_uri()
 
 
 @dataclass
