@@ -189,7 +189,13 @@ def test_bench_writes_the_contract_keys_and_is_tracked(tmp_path: Path) -> None:
     assert set(bench["episode_over_idm1"]) == set(every) and bench["episode_over_idm1"]["IDM1"] == 1.0
     spap_ratio = every["SPAP"]["episode_s_median"] / every["IDM1"]["episode_s_median"]
     assert bench["episode_over_idm1"]["SPAP"] == pytest.approx(spap_ratio)
-    assert "x IDM1 episode" in (out / "bench.log").read_text()
+    assert bench["targets"]["episode_over_idm1"]["SPAP"] == 5.0  # DESIGN 7, printed beside the ratio
+    assert bench["targets_met"]["episode_over_idm1.SPAP"] == (spap_ratio <= 5.0)
+    assert "episode_over_idm1.IDM1" not in bench["targets_met"]
+    log_text = (out / "bench.log").read_text()
+    spap_line = next(line for line in log_text.splitlines() if line.startswith("SPAP ") and "<= 5:" in line)
+    assert f"{spap_ratio:.2f}" in spap_line and ("NOT met" in spap_line) == (spap_ratio > 5.0)
+    assert "x IDM1 episode" in log_text and "x N_s = 50" in log_text
     for entry in bench["planners"].values():
         assert entry["decision_ms_median"] > 0 and entry["decision_ms_p95"] >= entry["decision_ms_median"]
         assert entry["episode_s_median"] > 0 and entry["decisions"] == 240

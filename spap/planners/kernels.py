@@ -164,3 +164,33 @@ def reward_after_reveal(speeds_mps: np.ndarray, positions_m: np.ndarray, followu
                             break
                 table[i, j, kk] = best
     return table
+
+
+@njit(cache=True)
+def searchsorted_left(values: np.ndarray, x: float) -> int:
+    """``np.searchsorted(values, x)`` for an ascending ``values`` without NaN: the first index with values[i] >= x
+    (a NaN ``x`` sorts last, as in numpy)."""
+    if x != x:
+        return values.shape[0]
+    low, high = 0, values.shape[0]
+    while low < high:
+        middle = (low + high) // 2
+        if values[middle] < x:
+            low = middle + 1
+        else:
+            high = middle
+    return low
+
+
+@njit(cache=True)
+def union_steps(s_positions_m: np.ndarray, entry_low_m: float, in_ego_lane: bool, stays: bool, exits: bool,
+                diverge_m: float) -> tuple[int, int, int]:
+    """(start, stop, exit_at) of ``safety.union_window`` and ``rollout.exit_step``: the union set's horizon steps
+    [start, stop) with S possibly in the ego's lane ((0, 0) if no feasible route can put it there), and route
+    3's ramp step (H+1 = beyond)."""
+    steps = s_positions_m.shape[0] - 1
+    exit_at = min(searchsorted_left(s_positions_m, diverge_m), steps + 1)
+    if not (stays or exits):
+        return 0, 0, exit_at
+    start = 1 if in_ego_lane else min(1 + searchsorted_left(s_positions_m, entry_low_m), steps + 1)
+    return start, steps + 1 if stays else exit_at, exit_at

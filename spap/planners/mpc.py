@@ -36,15 +36,32 @@ from scipy import sparse
 from spap.config.planners import MpcPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.planners.base import EpisodeContext, Planner
-from spap.planners.kernels import ego_rollouts
+from spap.planners.qp_rows import branch_bounds, linear_cost, verified_plan
 from spap.planners.rollout import action_grid, s_trajectory
 from spap.planners.safety import ConflictWindow, SafetyEvaluator, safest_action, union_window
 from spap.prediction.adapt import PredictionTracker
 from spap.scenario.state import State
 
 BRANCHES = ("behind", "ahead")
+WINDOW_CACHE_SIZE = 512  # [-] ours: the bounded-row matrices kept per planner (~20 kB each)
 OSQP_SETUP_SPEED_MPS = 25.0  # [m/s] speed of the set-up problem only: every solve replaces its vectors
 _SOLVED = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
+
+
+@dataclass(frozen=True)
+class WindowRows:
+    """The bounded rows of the decisions with one conflict window: the z bounds, the speeds, the window's positions.
+
+    verified: (H + W, nb) every speed row and the window's position rows (a plan is checked against all).
+    solved: the rows DAQP gets: the speeds only where their slope may change (the last step of each block and the
+        horizon's end: within a block the speed is linear in tau, so bounds there bound it everywhere; DAQP's
+        solution is the same, with 17 speed rows instead of 80), and the window's positions.
+    solved_index: (nb + 17 + W,) where the solved rows' bounds are in the bounded rows' (z first).
+    """
+
+    verified: np.ndarray
+    solved: np.ndarray
+    solved_index: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -88,6 +105,11 @@ class EgoQp:
         self._matrix = matrix
         self._dense_hessian = np.ascontiguousarray(hessian)  # DAQP: dense H and the rows below the z bounds
         self._dense_rows = np.ascontiguousarray(np.vstack([self.speed_rows, self.position_rows]))
+        self._matrices: dict[tuple[int, int], WindowRows] = {}  # window steps -> its bounded rows
+        block_of_step = self.blocks.argmax(axis=1)  # (H,) the block of each step
+        self._speed_kinks = np.flatnonzero(np.append(block_of_step[1:] != block_of_step[:-1], True))  # tau - 1
+        self._speed_row_sums = self.speed_rows.sum(axis=0)  # (nb,) the linear cost's speed part, per m/s of error
+        self._tau_dt = np.arange(1, steps + 1) * dt  # [s] tau dt, tau = 1..H
         self.solvers: dict[str, osqp.OSQP] = {}
         self.reset()
 
@@ -98,104 +120,92 @@ class EgoQp:
         if cfg.qp_solver != "osqp":
             return
         v = OSQP_SETUP_SPEED_MPS
-        lower, upper = self._bounds(v, np.zeros(h), ConflictWindow.none(h), "behind", (v, v))
+        lower, upper, _ = self._bounds(v, 0.0, np.full(h + 1, np.inf), ConflictWindow.none(h), (v, v))
         for branch in BRANCHES:
             solver = osqp.OSQP()
-            solver.setup(P=self._hessian, q=self._linear(v, 0.0), A=self._matrix, l=lower, u=upper,
-                         eps_abs=cfg.solver_eps, eps_rel=cfg.solver_eps, max_iter=cfg.solver_max_iter,
-                         polishing=False, warm_starting=True, verbose=False)
+            solver.setup(P=self._hessian, q=self._linear(v, 0.0), A=self._matrix, l=self._full(lower[0], (1, 0), -np.inf),
+                         u=self._full(upper[0], (1, 0), np.inf), eps_abs=cfg.solver_eps, eps_rel=cfg.solver_eps,
+                         max_iter=cfg.solver_max_iter, polishing=False, warm_starting=True, verbose=False)
             self.solvers[branch] = solver
 
     def _linear(self, v0: float, last_accel: float) -> np.ndarray:
         """(nb,) linear cost: speed error (v0 - v_max) and the jerk of the first step against ``last_accel``."""
-        speed_error = v0 - self.scenario.speed_limit_mps
-        return (2.0 / self.steps) * (self.speed_rows.sum(axis=0) * speed_error
-                                     - self.config.jerk_weight * self._jerk_first * last_accel)
+        return linear_cost(float(v0), self.scenario.speed_limit_mps, float(last_accel), self._speed_row_sums,
+                           self._jerk_first, self.config.jerk_weight, self.steps)
 
-    def _bounds(self, v0: float, s_rel_m: np.ndarray, window: ConflictWindow, branch: str,
-                s_speed_range: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
-        """Row bounds for one decision; ``s_rel_m`` (H,) is d_S(tau) - d_E(0) - tau dt v0."""
-        sc, cfg, h = self.scenario, self.config, self.steps
-        nb = self.blocks.shape[1]
-        lower = np.concatenate([np.full(nb, sc.ego_accel_min_mps2), np.full(h, -v0), np.full(h, -np.inf)])
-        upper = np.concatenate([np.full(nb, sc.ego_accel_max_mps2), np.full(h, sc.speed_limit_mps - v0),
-                                np.full(h, np.inf)])
-        speed, position = nb, nb + h  # first row of each block of rows
-        if window.empty:
-            return lower, upper
-        gap = cfg.safety_threshold_m + cfg.margin_m
-        first, last = window.horizon_steps()
-        steps = np.arange(first - 1, last)  # 0-based indices of the constrained steps
-        if branch == "behind":
-            upper[position + steps] = s_rel_m[steps] - gap
-        else:
-            lower[position + steps] = s_rel_m[steps] + gap
-        if window.beyond_horizon:  # hold the final speed afterwards: S must not close in
-            low_speed, high_speed = s_speed_range
-            last = speed + h - 1
-            if branch == "behind":
-                upper[last] = min(upper[last], low_speed - v0)
-            else:
-                lower[last] = max(lower[last], high_speed - v0)
-        return lower, upper
+    def _bounds(self, v0: float, ego_d: float, s_d: np.ndarray, window: ConflictWindow,
+                s_speed_range: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(2, rows) lower and upper bounds of the behind and ahead branches over the bounded rows (the z bounds,
+        the speeds, the positions on the window: ``qp_rows``), and (2,) whether each branch can pass verification."""
+        sc, cfg = self.scenario, self.config
+        first, last = (1, 0) if window.empty else window.horizon_steps()
+        return branch_bounds(float(v0), float(ego_d), s_d, self._tau_dt, first, last, window.beyond_horizon,
+                             float(s_speed_range[0]), float(s_speed_range[1]), cfg.safety_threshold_m + cfg.margin_m,
+                             self.blocks.shape[1], sc.ego_accel_min_mps2, sc.ego_accel_max_mps2, sc.speed_limit_mps,
+                             self.dt, 0.5 * cfg.margin_m)
+
+    def _window_rows(self, steps: tuple[int, int]) -> WindowRows:
+        """The bounded rows of a decision whose window has the 1-based ``steps`` (first, last), cached (a
+        decision's window is one of few)."""
+        rows = self._matrices.get(steps)
+        if rows is None:
+            if len(self._matrices) >= WINDOW_CACHE_SIZE:
+                self._matrices.clear()
+            first, last = steps
+            nb, h = self.blocks.shape[1], self.steps
+            on_window = self.position_rows[first - 1:last]
+            qp_index = np.concatenate([np.arange(nb), nb + self._speed_kinks, np.arange(nb + h, nb + h + len(on_window))])
+            rows = WindowRows(np.ascontiguousarray(np.vstack([self.speed_rows, on_window])),
+                              np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], on_window])), qp_index)
+            self._matrices[steps] = rows
+        return rows
+
+    def _full(self, bounded: np.ndarray, steps: tuple[int, int], infinite: float) -> np.ndarray:
+        """Bounds over every row (OSQP's fixed structure) from those over the bounded rows: ``infinite`` (-inf for
+        lower bounds, inf for upper) on the position rows off the window's 1-based ``steps``."""
+        nb, h = self.blocks.shape[1], self.steps
+        first, last = steps
+        full = np.full(nb + 2 * h, infinite)
+        full[:nb + h] = bounded[:nb + h]
+        full[nb + h + first - 1:nb + h + last] = bounded[nb + h:]
+        return full
 
     def solve(self, state: State, s_d: np.ndarray, s_v: np.ndarray, window: ConflictWindow,
               last_accel: float) -> list[Plan]:
         """Feasible, verified plans of both branches (one if there is no conflict), best cost first."""
-        h, dt, v0 = self.steps, self.dt, state.ego_v
-        free_run_m = np.arange(1, h + 1) * dt * v0  # d0 + tau dt v0 is left out of the position rows
-        s_rel = s_d[1:] - state.ego_d - free_run_m
-        extremes = self._position_extremes(v0, free_run_m)
         v_d = self.scenario.desired_speed
-        s_speed_range = (min(s_v[-1], v_d), max(s_v[-1], v_d))
-        linear = self._linear(v0, last_accel)
+        lower, upper, viable = self._bounds(state.ego_v, state.ego_d, s_d, window,
+                                            (min(s_v[-1], v_d), max(s_v[-1], v_d)))
+        linear = self._linear(state.ego_v, last_accel)
+        steps = (1, 0) if window.empty else window.horizon_steps()
+        rows = self._window_rows(steps)
         plans = []
-        for branch in BRANCHES[:1] if window.empty else BRANCHES:
-            lower, upper = self._bounds(v0, s_rel, window, branch, s_speed_range)
-            if np.any(lower > upper) or not self._reachable(extremes, lower, upper):  # no plan can pass verification
+        for b, branch in enumerate(BRANCHES[:1] if window.empty else BRANCHES):
+            if not viable[b]:  # no plan can pass verification
                 continue
-            solved = self._solve_branch(branch, linear, lower, upper)
+            solved = self._solve_branch(branch, linear, lower[b], upper[b], rows, steps)
             if solved is None:
                 continue
-            blocks = np.clip(solved[0], self.scenario.ego_accel_min_mps2, self.scenario.ego_accel_max_mps2)
-            if self._satisfies(blocks, lower, upper):
+            blocks, ok = verified_plan(solved[0], rows.verified, lower[b], upper[b], self.scenario.ego_accel_min_mps2,
+                                       self.scenario.ego_accel_max_mps2, 0.5 * self.config.margin_m)
+            if ok:
                 plans.append(Plan(self.blocks @ blocks, solved[1], branch))
         return sorted(plans, key=lambda plan: plan.cost)
 
-    def _solve_branch(self, branch: str, linear: np.ndarray, lower: np.ndarray,
-                      upper: np.ndarray) -> tuple[np.ndarray, float] | None:
-        """Block accelerations and cost (0.5 z'Hz + q'z) of one branch's QP, or None if not solved."""
+    def _solve_branch(self, branch: str, linear: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                      rows: WindowRows, steps: tuple[int, int]) -> tuple[np.ndarray, float] | None:
+        """Block accelerations and cost (0.5 z'Hz + q'z) of one branch's QP given the bounds of the bounded rows
+        (the window's 1-based ``steps``), or None if not solved."""
         if self.config.qp_solver == "daqp":  # the first nb bounds are DAQP's simple bounds on z
-            z, cost, flag, _ = daqp.solve(self._dense_hessian, linear, self._dense_rows, upper, lower)
+            z, cost, flag, _ = daqp.solve(self._dense_hessian, linear, rows.solved, upper[rows.solved_index],
+                                          lower[rows.solved_index])
             return (np.asarray(z), float(cost)) if flag >= 1 else None
-        solver = self.solvers[branch]
-        solver.update(q=linear, l=lower, u=upper)
+        solver = self.solvers[branch]  # OSQP keeps every row: its matrix is set up once
+        solver.update(q=linear, l=self._full(lower, steps, -np.inf), u=self._full(upper, steps, np.inf))
         result = solver.solve(raise_error=False)
         if int(result.info.status_val) not in _SOLVED:
             return None
         return result.x, float(result.info.obj_val)
-
-    def _position_extremes(self, v0: float, free_run_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(H,) position rows of full acceleration and of full braking from ``v0``: every plan lies between."""
-        sc = self.scenario
-        full = np.array([sc.ego_accel_max_mps2, sc.ego_accel_min_mps2])
-        positions = ego_rollouts(v0, full, full, self.dt, sc.speed_limit_mps, self.steps)[0]  # (H, 2, 2)
-        return positions[:, 0, 0] - free_run_m, positions[:, 1, 1] - free_run_m
-
-    def _reachable(self, extremes: tuple[np.ndarray, np.ndarray], lower: np.ndarray, upper: np.ndarray) -> bool:
-        """False when even full acceleration (or full braking) misses a position bound by more than the
-        verification's slack, so the QP need not be solved."""
-        farthest, nearest = extremes
-        h, nb = self.steps, self.blocks.shape[1]
-        slack = 0.5 * self.config.margin_m
-        rows = slice(nb + h, nb + 2 * h)
-        return bool(np.all(farthest >= lower[rows] - slack) and np.all(nearest <= upper[rows] + slack))
-
-    def _satisfies(self, blocks: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
-        """The plan meets every row within half the margin (the margin keeps it safe)."""
-        rows = np.concatenate([blocks, self.speed_rows @ blocks, self.position_rows @ blocks])
-        slack = 0.5 * self.config.margin_m
-        return bool(np.all(rows >= lower - slack) and np.all(rows <= upper + slack))
 
 
 class MpcPlanner(Planner):

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from spap.config.schema import ScenarioConfig
-from spap.planners.kernels import gap_profile
-from spap.planners.rollout import EgoRolloutModel, EgoRollouts, entry_steps, exit_step, s_trajectory
+from spap.planners.kernels import gap_profile, union_steps
+from spap.planners.rollout import EgoRolloutModel, EgoRollouts, s_trajectory
 from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.state import State
 
@@ -63,13 +63,39 @@ class ConflictWindow:
 
 def union_window(adapted: AdaptedPrediction, s_positions_m: np.ndarray, diverge_m: float) -> ConflictWindow:
     """The union over every feasible route and parameter of S's steps in the ego's lane (Traj, Alg. 2)."""
-    steps = len(s_positions_m) - 1
-    routes = adapted.conflict_routes
-    if not routes.any():
-        return ConflictWindow.none(steps)
-    start = 1 if adapted.in_ego_lane else int(min(entry_steps(s_positions_m, np.array([adapted.entry_low_m]))[0], steps + 1))
-    stop = steps + 1 if routes[1] else exit_step(s_positions_m, diverge_m)
-    return ConflictWindow(start, stop, steps)
+    return _window_and_exit(adapted, s_positions_m, diverge_m)[0]
+
+
+def _window_and_exit(adapted: AdaptedPrediction, s_positions_m: np.ndarray,
+                     diverge_m: float) -> tuple[ConflictWindow, int]:
+    """``union_window`` and route 3's ramp step (``exit_step``), in one compiled call."""
+    start, stop, exit_at = union_steps(s_positions_m, adapted.entry_low_m, adapted.in_ego_lane,
+                                       bool(adapted.feasible[1]), bool(adapted.feasible[2]), diverge_m)
+    return ConflictWindow(start, stop, len(s_positions_m) - 1), exit_at
+
+
+@dataclass(frozen=True)
+class Conflict:
+    """What one decision's union set fixes before any ego plan is looked at (H horizon steps).
+
+    s_d_m, s_v_mps: (H+1,) S's positions [m] and speeds [m/s]; window: the union set's steps, ``first..last``
+    the 1-based steps inside the horizon (1, 0: none); exit_at: route 3's ramp step; rows_stay / rows_exit:
+    the reward-horizon steps in which a conflict that stays (route 2) or ends at the ramp (route 3) can occur;
+    s_v_low_mps..s_v_high_mps: S's speeds after the horizon (it moves monotonically to v_d); limit_m: the
+    threshold the gaps are judged against (delta_d_s and a rounding margin).
+    """
+
+    s_d_m: np.ndarray
+    s_v_mps: np.ndarray
+    window: ConflictWindow
+    first: int
+    last: int
+    exit_at: int
+    rows_stay: int
+    rows_exit: int
+    s_v_low_mps: float
+    s_v_high_mps: float
+    limit_m: float
 
 
 @dataclass(frozen=True)
@@ -111,40 +137,44 @@ class SafetyEvaluator:
         self.reward_steps = steps if reward_steps is None else min(reward_steps, steps)
         self.rollouts = EgoRolloutModel(actions, actions, scenario, steps)  # follow-ups = the action grid
 
+    def conflict(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> Conflict:
+        """What the union set of ``adapted`` fixes for this decision, before any ego plan is looked at."""
+        s_d, s_v = s_trajectory(state.s_d, state.s_v, self.scenario, self.steps)
+        window, exit_at = _window_and_exit(adapted, s_d, diverge_m)
+        first, last = (1, 0) if window.empty else window.horizon_steps()
+        v_d = self.scenario.desired_speed  # S's speed moves monotonically to v_d after the horizon
+        return Conflict(s_d, s_v, window, first, last, exit_at, self._reward_rows(self.steps + 1),
+                        self._reward_rows(exit_at), min(s_v[-1], v_d), max(s_v[-1], v_d),
+                        self.threshold_m + ROUNDING_MARGIN_M)
+
     def evaluate(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> SafetyResult:
         """SafetyEval of every action against the union set of ``adapted``."""
-        s_d, s_v = s_trajectory(state.s_d, state.s_v, self.scenario, self.steps)
+        c = self.conflict(state, adapted, diverge_m)
         ego = self.rollouts(state.ego_v)
-        window = union_window(adapted, s_d, diverge_m)
-        first, last = (1, 0) if window.empty else window.horizon_steps()
-        limit_m = self.threshold_m + ROUNDING_MARGIN_M
-        exit_at = exit_step(s_d, diverge_m)
-        s_ahead = s_d[1:] - state.ego_d
+        s_ahead = c.s_d_m[1:] - state.ego_d
         window_min, gap_end, bad_stay, bad_exit = gap_profile(  # (A, F) each; "bad": last step with |gap| <= limit
-            ego.positions_m, s_ahead, limit_m, first, last,
-            self._reward_rows(self.steps + 1), self._reward_rows(exit_at))
+            ego.positions_m, s_ahead, c.limit_m, c.first, c.last, c.rows_stay, c.rows_exit)
 
         pair_gap = np.minimum(window_min, NO_CONFLICT_GAP_M)  # (A, F): MinGap of each (action, follow-up)
-        pair_ok = pair_gap > limit_m
-        if window.beyond_horizon:
-            pair_ok &= self._terminal_ok(gap_end, ego, s_v, limit_m)
+        pair_ok = pair_gap > c.limit_m
+        if c.window.beyond_horizon:
+            pair_ok &= self._terminal_ok(gap_end, ego, c.s_v_low_mps, c.s_v_high_mps, c.limit_m)
         safe = pair_ok.any(axis=1)
         min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
-        return SafetyResult(self.actions, safe, min_gap, window, ego, s_d, bad_stay, bad_exit, pair_ok, s_ahead,
-                            exit_at, limit_m)
+        return SafetyResult(self.actions, safe, min_gap, c.window, ego, c.s_d_m, bad_stay, bad_exit, pair_ok,
+                            s_ahead, c.exit_at, c.limit_m)
 
     def _reward_rows(self, stop: int) -> int:
         """Steps 1..rows of the reward horizon in which a conflict ending at ``stop`` (exclusive) can occur."""
         return min(stop, self.reward_steps + 1) - 1
 
-    def _terminal_ok(self, gap_end: np.ndarray, ego: EgoRollouts, s_v: np.ndarray, limit_m: float) -> np.ndarray:
+    def _terminal_ok(self, gap_end: np.ndarray, ego: EgoRollouts, s_v_low_mps: float, s_v_high_mps: float,
+                     limit_m: float) -> np.ndarray:
         """(A, F): after the horizon the gap can only grow, and starts above the threshold."""
-        v_d = self.scenario.desired_speed
-        s_v_low, s_v_high = min(s_v[-1], v_d), max(s_v[-1], v_d)  # S's speed moves monotonically to v_d
         f = ego.followups[None, :]
         v_end = ego.speeds_mps[-1]
-        behind = (gap_end > 0) & (f <= 0) & (v_end <= s_v_low)
-        ahead = (gap_end < 0) & (f >= 0) & (v_end >= s_v_high)
+        behind = (gap_end > 0) & (f <= 0) & (v_end <= s_v_low_mps)
+        ahead = (gap_end < 0) & (f >= 0) & (v_end >= s_v_high_mps)
         return (np.abs(gap_end) > limit_m) & (behind | ahead)
 
 

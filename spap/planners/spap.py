@@ -28,6 +28,7 @@ import numpy as np
 from spap.config.planners import RewardModel, SpapPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.planners.base import EpisodeContext, Planner
+from spap.planners.fused import best_safe_action, spap_decision
 from spap.planners.kernels import best_reward_by_start, reward_after_reveal
 from spap.planners.rollout import EgoRollouts, action_grid, entry_steps
 from spap.planners.safety import ConflictWindow, SafetyEvaluator, SafetyResult, safest_action
@@ -62,10 +63,27 @@ class SpapEvaluator:
 
     def evaluate(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray,
                  diverge_m: float) -> Evaluation:
-        """SafetyEval and ExpectedReward for every action.
+        """SafetyEval and ExpectedReward for every action: one compiled pass (``spap.planners.fused``) for the
+        sampled reward model, the plain numpy path (``evaluate_plain``, the fused pass's reference) otherwise.
 
         ``entry_points_m``: samples of d_lc^2, (N,) shared by all actions or (A, N), one set per action.
         """
+        if self.reward_model is not RewardModel.sampled or self.keep_samples:
+            return self.evaluate_plain(state, adapted, entry_points_m, diverge_m)
+        c = self.safety.conflict(state, adapted, diverge_m)
+        entries = entry_points_m if entry_points_m.ndim == 2 else entry_points_m[None, :]
+        safe, min_gap, reward = spap_decision(
+            float(state.ego_v), float(state.ego_d), c.s_d_m, self.actions, self.actions, self.safety.scenario.step_s,
+            self.safety.scenario.speed_limit_mps, c.limit_m, c.first, c.last, c.rows_stay, c.rows_exit,
+            c.window.beyond_horizon, float(c.s_v_low_mps), float(c.s_v_high_mps), self.reward_steps,
+            np.ascontiguousarray(entries, dtype=float), adapted.entry_is_uncertain, adapted.probs,
+            adapted.feasible)
+        return Evaluation(self.actions, safe, min_gap, reward / self.reward_steps, c.window)
+
+    def evaluate_plain(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray,
+                       diverge_m: float) -> Evaluation:
+        """``evaluate`` with numpy over the (H, A, F) rollouts: every reward model, and each sample's reward
+        with ``keep_samples``."""
         safety = self.safety.evaluate(state, adapted, diverge_m)
         reward, samples = self._expected_reward(adapted, safety, entry_points_m)
         return Evaluation(self.actions, safety.safe, safety.min_gap_m, reward / self.reward_steps, safety.window,
@@ -230,10 +248,10 @@ def last_argmax(values: np.ndarray) -> np.ndarray:
 def choose_action(result: Evaluation, config: SpapPlannerConfig,
                   previous_accel: float | None = None) -> tuple[int, bool]:
     """Alg. 1: index of the chosen action and whether it was the no-safe-action fallback. With our comfort term
-    (``comfort_weight_s`` > 0, off by default), phi also pays for the change from ``previous_accel``."""
+    (``comfort_weight_s`` > 0, off by default), phi also pays for the change from ``previous_accel``. Compiled
+    (``fused.best_safe_action``; ``safe_phi`` and ``last_argmax`` are its numpy reference)."""
     if not result.safe.any():
         return safest_action(result.min_gap_m), True
-    phi = safe_phi(result.expected_reward, result.min_gap_m, result.safe, config)
-    if config.comfort_weight_s > 0 and previous_accel is not None:
-        phi = phi - config.comfort_weight_s * np.abs(result.actions - previous_accel)
-    return int(last_argmax(phi)), False
+    previous = np.nan if previous_accel is None else float(previous_accel)
+    return int(best_safe_action(result.expected_reward, result.min_gap_m, result.safe, config.gap_weight_per_s,
+                                config.gap_cap_m, config.comfort_weight_s, result.actions, previous)), False

@@ -23,11 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from spap.scenario.lanes import EGO_LANE, MIDDLE_LANE, RAMP_LANE, S_START_LANE
-from spap.prediction.gaps import GapDistribution
+from spap.prediction.gaps import GapDistribution, draw_entry_points
 from spap.prediction.model import N_ROUTES, Prediction
 from spap.scenario.state import State
 
 _LIKELIHOOD_NODES = 5  # points averaging P(no change yet) over the first change's interval
+_CONFLICT_ROUTES = np.array([False, True, True])  # routes 2 and 3 can put S in the ego's lane
 
 
 @dataclass(frozen=True)
@@ -55,12 +56,12 @@ class AdaptedPrediction:
     @property
     def conflict_routes(self) -> np.ndarray:
         """(3,) bool: feasible routes that can put S in the ego's lane (2 and 3)."""
-        return self.feasible & np.array([False, True, True])
+        return self.feasible & _CONFLICT_ROUTES
 
     @property
     def entry_is_uncertain(self) -> bool:
         """Whether S's entry point is still open: S may enter the ego's lane and has not yet."""
-        return self.consistent and not self.in_ego_lane and bool(self.conflict_routes.any())
+        return self.consistent and not self.in_ego_lane and bool(self.feasible[1] or self.feasible[2])
 
 
 class PredictionTracker:
@@ -87,39 +88,40 @@ class PredictionTracker:
     def _adapt(self, state: State, x_prev: float) -> AdaptedPrediction:
         p = self.prediction
         gap, lc0 = p.gap, p.lc0_m
-        consistent = np.ones(N_ROUTES, dtype=bool)
-        likelihood = np.ones(N_ROUTES)
+        consistent = [True, True, True]  # per route; Python scalars: three of each, every step
+        likelihood = [1.0, 1.0, 1.0]
         entry = (np.nan, np.nan)
         lane = state.s_lane
         if lane == S_START_LANE:
             first_low = max(lc0 + gap.low_m, x_prev)
             if x_prev >= lc0 + gap.high_m:  # it should have changed by now
-                consistent[:] = False
+                consistent = [False, False, False]
             entry = (first_low + gap.low_m, lc0 + 2 * gap.high_m)
         elif lane == MIDDLE_LANE:
             low, high = self._first_change_interval()
             if low > high:
-                consistent[:] = False
+                consistent = [False, False, False]
             second = self._second_gap(low, high)
-            nodes = low + (np.arange(_LIKELIHOOD_NODES) + 0.5) / _LIKELIHOOD_NODES * (high - low)
-            no_second_yet = float(np.mean(second.survival(x_prev - nodes)))
+            no_second_yet = second.mean_survival(x_prev, low, high, _LIKELIHOOD_NODES)  # over the first change's interval
             last_second = high + second.high_m
-            consistent[1:] = x_prev < last_second
-            likelihood[1:] = no_second_yet
+            consistent[1] = consistent[2] = bool(x_prev < last_second)
+            likelihood[1] = likelihood[2] = no_second_yet
             entry = (max(low + second.low_m, x_prev), last_second)
         elif lane == EGO_LANE:
             consistent[0] = False
-            consistent[2] = state.s_d < p.diverge_m
+            consistent[2] = bool(state.s_d < p.diverge_m)
         elif lane == RAMP_LANE:
-            consistent[:2] = False
-        feasible = consistent & (p.probs > 0)
-        is_consistent = bool(feasible.any())
+            consistent[0] = consistent[1] = False
+        prior = p.prior_list
+        feasible = [consistent[r] and prior[r] > 0 for r in range(N_ROUTES)]
+        is_consistent = any(feasible)
         if not is_consistent:  # the prediction was not conservative: assume the worst, S may enter now
-            feasible = np.array([False, True, False])
+            feasible = [False, True, False]
             entry = (-np.inf, np.inf) if lane != EGO_LANE else entry
-        weights = p.probs * likelihood * feasible
-        probs = weights / weights.sum() if weights.sum() > 0 else feasible / feasible.sum()
-        return AdaptedPrediction(probs=probs, feasible=feasible, in_ego_lane=lane == EGO_LANE,
+        weights = [prior[r] * likelihood[r] * feasible[r] for r in range(N_ROUTES)]
+        total = sum(weights)  # in route order, as numpy sums three values
+        probs = [w / total for w in weights] if total > 0 else [f / sum(feasible) for f in feasible]
+        return AdaptedPrediction(probs=np.array(probs), feasible=np.array(feasible), in_ego_lane=lane == EGO_LANE,
                                  entry_low_m=entry[0], entry_high_m=entry[1], consistent=is_consistent,
                                  first_change_m=self._first_change, previous_s_d_m=x_prev)
 
@@ -147,11 +149,11 @@ class PredictionTracker:
         """
         gap, lc0 = self.prediction.gap, self.prediction.lc0_m
         x_prev = adapted.previous_s_d_m
-        second = gap
+        u = np.ascontiguousarray(uniforms, dtype=float).reshape(-1, 2)
         if self._previous_lane != MIDDLE_LANE:  # the first change is still to come
-            first = lc0 + gap.sample_above(x_prev - lc0, uniforms[..., 0])
+            entries = draw_entry_points(u, x_prev, lc0, True, 0.0, 0.0, gap, gap)
         else:  # it has happened: uniform over where it was seen (over its support, if Adapt forgets it)
             low, high = self._first_change_interval()
-            first = low + uniforms[..., 0] * max(high - low, 0.0)
-            second = self._second_gap(low, high)
-        return first + second.sample_above(x_prev - first, uniforms[..., 1])
+            entries = draw_entry_points(u, x_prev, lc0, False, low, max(high - low, 0.0), gap,
+                                        self._second_gap(low, high))
+        return entries.reshape(uniforms.shape[:-1])

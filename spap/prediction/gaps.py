@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numba import njit
@@ -38,10 +39,14 @@ class GapDistribution:
     def high_m(self) -> float:
         return self.low_m + self.width_a_m + self.width_b_m
 
-    def _widths(self) -> tuple[float, float]:
-        """(narrower, wider) width [m], each 0 when below a nanometre."""
+    @cached_property
+    def _sorted_widths(self) -> tuple[float, float]:
         a, b = sorted(w if w >= _POINT_WIDTH_M else 0.0 for w in (self.width_a_m, self.width_b_m))
         return a, b
+
+    def _widths(self) -> tuple[float, float]:
+        """(narrower, wider) width [m], each 0 when below a nanometre."""
+        return self._sorted_widths
 
     def cdf(self, x_m: np.ndarray | float) -> np.ndarray:
         """P(gap <= x)."""
@@ -56,13 +61,61 @@ class GapDistribution:
         return self.low_m + _trapezoid_ppf(u.ravel(), a, b).reshape(u.shape)
 
     def sample_above(self, lower_m: np.ndarray | float, u: np.ndarray) -> np.ndarray:
-        """Draws truncated to ``gap > lower_m`` (broadcast), from uniforms ``u`` in [0, 1)."""
-        start = self.cdf(lower_m)
-        return np.maximum(self.ppf(start + u * (1.0 - start)), lower_m)
+        """Draws truncated to ``gap > lower_m`` (broadcast), from uniforms ``u`` in [0, 1): ``ppf(F(lower) + u (1 -
+        F(lower)))``, at least ``lower_m``; one compiled pass (``_sample_above``, bit-identical to that formula
+        in numpy: tests/test_prediction.py)."""
+        a, b = self._widths()
+        lower, u = np.asarray(lower_m, dtype=float), np.asarray(u, dtype=float)
+        if lower.size != 1 and lower.shape != u.shape:
+            lower, u = np.broadcast_arrays(lower, u)
+        shape = u.shape
+        return _sample_above(np.ascontiguousarray(lower).reshape(-1), np.ascontiguousarray(u).reshape(-1),
+                             self.low_m, a, b).reshape(shape)
 
     def survival(self, x_m: np.ndarray | float) -> np.ndarray:
         """P(gap > x)."""
         return 1.0 - self.cdf(x_m)
+
+    def mean_survival(self, x_m: float, low_m: float, high_m: float, nodes: int) -> float:
+        """Mean of P(gap > x - y) over ``nodes`` midpoints y of [low, high]: ``np.mean(survival(x - (low + (k + 0.5)
+        / nodes (high - low))))``, in one compiled pass, operation for operation."""
+        a, b = self._widths()
+        return _mean_survival(float(x_m), self.low_m, a, b, float(low_m), float(high_m), nodes)
+
+
+@njit(cache=True)
+def _cdf_at(s: float, a: float, b: float) -> float:
+    """P(U[0, a] + U[0, b] <= s), a <= b (either may be 0)."""
+    if b == 0.0:
+        p = 1.0 if s >= 0 else 0.0
+    elif s <= 0:
+        p = 0.0
+    elif s >= a + b:
+        p = 1.0
+    elif a == 0.0:
+        p = s / b
+    elif s < a:
+        p = s * s / (2 * a * b)
+    elif s < b:
+        p = (s - 0.5 * a) / b
+    else:
+        p = 1.0 - (a + b - s) ** 2 / (2 * a * b)
+    return min(max(p, 0.0), 1.0)
+
+
+@njit(cache=True)
+def _ppf_at(u: float, a: float, b: float, knee: float) -> float:
+    """Inverse of ``_cdf_at`` for u in [0, 1] (clipped); ``knee`` = a / (2 b) (0 if b = 0)."""
+    u = min(max(u, 0.0), 1.0)
+    if b == 0.0:
+        return 0.0
+    if a == 0.0:
+        return u * b
+    if u < knee:
+        return math.sqrt(2 * a * b * u)
+    if u <= 1.0 - knee:
+        return u * b + 0.5 * a
+    return a + b - math.sqrt(max(2 * a * b * (1.0 - u), 0.0))
 
 
 @njit(cache=True)
@@ -70,22 +123,7 @@ def _trapezoid_cdf(s_m: np.ndarray, a: float, b: float) -> np.ndarray:
     """P(U[0, a] + U[0, b] <= s) elementwise, a <= b (either may be 0)."""
     out = np.empty(s_m.shape[0])
     for i in range(s_m.shape[0]):
-        s = s_m[i]
-        if b == 0.0:
-            p = 1.0 if s >= 0 else 0.0
-        elif s <= 0:
-            p = 0.0
-        elif s >= a + b:
-            p = 1.0
-        elif a == 0.0:
-            p = s / b
-        elif s < a:
-            p = s * s / (2 * a * b)
-        elif s < b:
-            p = (s - 0.5 * a) / b
-        else:
-            p = 1.0 - (a + b - s) ** 2 / (2 * a * b)
-        out[i] = min(max(p, 0.0), 1.0)
+        out[i] = _cdf_at(s_m[i], a, b)
     return out
 
 
@@ -95,16 +133,65 @@ def _trapezoid_ppf(u_in: np.ndarray, a: float, b: float) -> np.ndarray:
     out = np.empty(u_in.shape[0])
     knee = a / (2 * b) if b > 0 else 0.0
     for i in range(u_in.shape[0]):
-        u = min(max(u_in[i], 0.0), 1.0)
-        if b == 0.0:
-            x = 0.0
-        elif a == 0.0:
-            x = u * b
-        elif u < knee:
-            x = math.sqrt(2 * a * b * u)
-        elif u <= 1.0 - knee:
-            x = u * b + 0.5 * a
-        else:
-            x = a + b - math.sqrt(max(2 * a * b * (1.0 - u), 0.0))
-        out[i] = x
+        out[i] = _ppf_at(u_in[i], a, b, knee)
     return out
+
+
+@njit(cache=True)
+def _sample_above(lower_m: np.ndarray, u_in: np.ndarray, low_m: float, a: float, b: float) -> np.ndarray:
+    """Elementwise ``max(low + ppf(F(lower - low) + u (1 - F(lower - low))), lower)``, operation for operation;
+    ``lower_m`` is one value per draw or a single one for all."""
+    out = np.empty(u_in.shape[0])
+    knee = a / (2 * b) if b > 0 else 0.0
+    one_lower = lower_m.shape[0] == 1 and u_in.shape[0] != 1  # one bound for every draw
+    for i in range(u_in.shape[0]):
+        out[i] = _above(lower_m[0] if one_lower else lower_m[i], u_in[i], low_m, a, b, knee)
+    return out
+
+
+def draw_entry_points(uniforms: np.ndarray, x_prev_m: float, lc0_m: float, first_pending: bool,
+                      first_low_m: float, first_width_m: float, first_gap: GapDistribution,
+                      second_gap: GapDistribution) -> np.ndarray:
+    """(M,) entry points d_lc^2 [m] from ``uniforms`` (M, 2): the first change point lc0 + a first gap drawn above
+    ``x_prev - lc0`` (``first_pending``) or uniform over [first_low, first_low + first_width], then the second gap
+    drawn above ``x_prev - first``; both ``sample_above`` in one compiled pass, operation for operation."""
+    a1, b1 = first_gap._widths()
+    a2, b2 = second_gap._widths()
+    return _draw_entry_points(uniforms, float(x_prev_m), float(lc0_m), first_pending, float(first_low_m),
+                              float(first_width_m), first_gap.low_m, a1, b1, second_gap.low_m, a2, b2)
+
+
+@njit(cache=True)
+def _above(lower_m: float, u: float, low_m: float, a: float, b: float, knee: float) -> float:
+    """One draw of ``sample_above``: max(low + ppf(F(lower - low) + u (1 - F(lower - low))), lower)."""
+    start = _cdf_at(lower_m - low_m, a, b)
+    x = low_m + _ppf_at(start + u * (1.0 - start), a, b, knee)
+    return x if x >= lower_m or x != x else lower_m  # np.maximum: NaN wins
+
+
+@njit(cache=True)
+def _draw_entry_points(uniforms: np.ndarray, x_prev_m: float, lc0_m: float, first_pending: bool,
+                       first_low_m: float, first_width_m: float, low1_m: float, a1: float, b1: float, low2_m: float,
+                       a2: float, b2: float) -> np.ndarray:
+    """``draw_entry_points`` for each row of ``uniforms``."""
+    out = np.empty(uniforms.shape[0])
+    knee1 = a1 / (2 * b1) if b1 > 0 else 0.0
+    knee2 = a2 / (2 * b2) if b2 > 0 else 0.0
+    for i in range(uniforms.shape[0]):
+        if first_pending:
+            first = lc0_m + _above(x_prev_m - lc0_m, uniforms[i, 0], low1_m, a1, b1, knee1)
+        else:
+            first = first_low_m + uniforms[i, 0] * first_width_m
+        out[i] = first + _above(x_prev_m - first, uniforms[i, 1], low2_m, a2, b2, knee2)
+    return out
+
+
+@njit(cache=True)
+def _mean_survival(x_m: float, low_m: float, a: float, b: float, nodes_low_m: float, nodes_high_m: float,
+                   nodes: int) -> float:
+    """``GapDistribution.mean_survival``: the nodes, 1 - cdf at each, their sum in order, over the count."""
+    total = 0.0
+    for k in range(nodes):
+        node = nodes_low_m + (k + 0.5) / nodes * (nodes_high_m - nodes_low_m)
+        total += 1.0 - _cdf_at((x_m - node) - low_m, a, b)
+    return total / nodes

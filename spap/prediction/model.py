@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, ClassVar
 
 import numpy as np
@@ -60,6 +61,11 @@ class Prediction:
     diverge_m: float
     uses_first_change: bool = True  # Adapt narrows the first change's point to where it was seen (config key)
     shared_q_eq8: tuple[float, float, float, float, float] | None = None  # (d_a, d_c, w, q_lo, q_hi) for shared_q
+
+    @cached_property
+    def prior_list(self) -> list[float]:
+        """``probs`` as three Python floats (Adapt reads them every step)."""
+        return [float(p) for p in self.probs]
 
     def second_gap(self, first_gap_low_m: float, first_gap_high_m: float) -> GapDistribution:
         """The second gap's distribution once the first gap is known to lie in [low, high]: ``gap`` itself,

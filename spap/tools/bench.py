@@ -29,7 +29,9 @@ log = logging.getLogger(__name__)
 
 TARGETS = {"spap_decision_ms_median": 0.3, "mpc_decision_ms_median": 1.0, "table1_minutes": 15.0,
            "speedup_two_workers": 1.8, "worker_memory_mib": 1024.0,
-           "memory_largest_over_smallest": 1.1}  # DESIGN 7 (the last: "no larger", with 10 % for noise, ours)
+           "memory_largest_over_smallest": 1.1,  # DESIGN 7 (the last: "no larger", with 10 % for noise, ours)
+           "n_samples_200_over_50": 2.0}  # issue 20: SPAP's decision at N_s = 200 under twice its N_s = 50 time
+EPISODE_OVER_IDM1_TARGETS = {"SPAP": 5.0, "SPAP+agg": 5.0, "MPC": 4.0, "MPC+agg": 4.0}  # DESIGN 7: episode medians
 TABLE1_EPISODES = 10000  # per row of Table I
 
 
@@ -113,8 +115,9 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
         "table1_estimate_minutes": table1_s / 60 if planners else None,
         "worker_memory_mib": memory_mib,
         **scale,
-        "targets": TARGETS,
+        "targets": {**TARGETS, "episode_over_idm1": EPISODE_OVER_IDM1_TARGETS},
         "targets_met": {**_targets_met(planners, speedup, table1_s / 60, memory_mib),
+                        **_ratio_targets_met(over_idm1, by_n),
                         **({"memory_largest_over_smallest": max(scale["memory_largest_over_smallest"],
                                                                 scale["worker_memory_largest_over_smallest"])
                             <= TARGETS["memory_largest_over_smallest"]} if len(scale["memory_at_scale"]) > 1 else {})},
@@ -153,20 +156,39 @@ def _targets_met(planners: dict[str, Any], speedup: float, table1_minutes: float
     return met
 
 
+def _ratio_targets_met(over_idm1: dict[str, float], by_n: list[dict[str, Any]]) -> dict[str, bool]:
+    """Each timed planner's episode over an IDM1 episode against its DESIGN 7 target, and N_s = 200 over 50."""
+    met = {f"episode_over_idm1.{name}": over_idm1[name] <= target
+           for name, target in EPISODE_OVER_IDM1_TARGETS.items() if name in over_idm1}
+    decision = {r["n_samples"]: r["decision_ms_median"] for r in by_n}
+    if 50 in decision and 200 in decision:
+        met["n_samples_200_over_50"] = decision[200] / decision[50] <= TARGETS["n_samples_200_over_50"]
+    return met
+
+
 def format_bench(result: dict[str, Any]) -> str:
     """The console table of a bench.json."""
     over = result.get("episode_over_idm1", {})  # absent from benches published before it was measured
+    ratio_targets = result["targets"].get("episode_over_idm1", {})
+    met = result["targets_met"]
     lines = [f"CPU: {result['cpu']} ({result['cpu_count']} cores); N_s = {result['n_samples']}", "",
              f"{'planner':<22} {'decision median ms':>18} {'p95 ms':>8} {'mean ms':>8} {'episode median s':>16}"
-             + (f" {'x IDM1 episode':>14}" if over else "")]
+             + (f" {'x IDM1 episode':>14} {'target':>16}" if over else "")]
     for name, p in {**result["planners"], **result.get("reward_models", {})}.items():
+        target = (f"<= {ratio_targets[name]:g}: {'met' if met[f'episode_over_idm1.{name}'] else 'NOT met'}"
+                  if f"episode_over_idm1.{name}" in met else "")
         lines.append(f"{name:<22} {p['decision_ms_median']:>18.3f} {p['decision_ms_p95']:>8.3f} "
                      f"{p['decision_ms_mean']:>8.3f} {p['episode_s_median']:>16.4f}"
-                     + (f" {over[name]:>14.2f}" if name in over else ""))
-    lines += ["", f"{'N_s':>5} {'SPAP decision median ms':>24} {'p95 ms':>8} {'episode median s':>16}"]
+                     + (f" {over[name]:>14.2f} {target:>16}" if name in over else ""))
+    lines += ["", f"{'N_s':>5} {'SPAP decision median ms':>24} {'p95 ms':>8} {'episode median s':>16} {'x N_s = 50':>11}"]
+    at_50 = {r["n_samples"]: r["decision_ms_median"] for r in result["n_samples_sweep"]}.get(50)
     for r in result["n_samples_sweep"]:
         lines.append(f"{r['n_samples']:>5} {r['decision_ms_median']:>24.3f} {r['decision_ms_p95']:>8.3f} "
-                     f"{r['episode_s_median']:>16.4f}")
+                     f"{r['episode_s_median']:>16.4f}"
+                     + (f" {r['decision_ms_median'] / at_50:>11.2f}" if at_50 else ""))
+    if "n_samples_200_over_50" in met:
+        lines.append(f"N_s = 200 over N_s = 50: target <= {TARGETS['n_samples_200_over_50']:g}, "
+                     f"{'met' if met['n_samples_200_over_50'] else 'NOT met'}")
     fit = result["n_samples_linear_fit"]
     if fit:
         lines.append(f"linear fit: {fit['ms_per_sample'] * 1e3:.2f} us per sample + {fit['intercept_ms']:.3f} ms, "

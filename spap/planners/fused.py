@@ -1,0 +1,321 @@
+"""One compiled pass per decision: SafetyEval and ExpectedReward of SPAP (Alg. 2-3) without the (H, A, F) arrays.
+
+``spap_decision`` fuses what ``SafetyEvaluator.evaluate`` (rollouts, gap profile, terminal check, MinGap) and
+``SpapEvaluator._expected_reward`` (sampled model) compute with numpy, and performs the same floating-point
+operations in the same order (numba, no fast-math), so its results are bit-identical to that plain path:
+
+- the ego's positions and speeds are the closed form of ``kernels.ego_rollouts``, evaluated only at the steps
+  something looks at (the reward horizon, the conflict window, and the horizon's last step for the terminal check);
+- Q (sum of v_E over the reward horizon) is summed step by step, as numpy sums along the leading axis;
+- each route's mean over samples is numpy's pairwise sum (``pairwise_sum``) divided by N, as ``ndarray.mean``.
+
+Two exact shortcuts skip work whose outcome is known (never an approximation: the results stay bit-identical):
+
+- **The extreme follow-ups decide.** For one action, the ego's position at every step rises with the follow-up
+  f, so the gap falls with f. Over the window a plan is *behind* (gap > 0 throughout), *ahead* (< 0) or it
+  crosses; the safe behind plans are a down-set of f (gap, terminal speed and f <= 0 all favour smaller f) with
+  MinGap falling in f, the safe ahead plans an up-set with MinGap rising in f. So the action is safe iff a_min
+  or a_max as follow-up is, and its MinGap is the larger of theirs. This needs that no plan's gap can jump over
+  the unsafe band [-delta, delta] in one step (checked per decision: the gap changes by at most the ego's top
+  step v_max dt minus S's smallest step, or S's largest step) and an ascending follow-up grid; otherwise, and
+  for an unsafe action whose MinGap might be a crossing plan's (at most half that jump), every follow-up is
+  scanned.
+- **S out of reach.** If the window starts after the reward horizon and S is farther than the gap can shrink
+  within it (plus delta_d_s), the reward horizon needs the speeds only (no step there is unsafe).
+
+``tests/test_fused.py`` checks it against the plain path and the loop-by-loop reference on random decisions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from spap.planners.kernels import searchsorted_left
+
+NO_CONFLICT_GAP_M = 100.0  # [m] as spap.planners.safety: the initial "minimum gap" and MinGap's cap
+ROUNDING_SLACK_M = 1e-6  # [m] ours: rounding allowance of the per-step gap bound (gaps are computed to ~1e-11 m)
+_PAIRWISE_BLOCK = 128  # numpy's PW_BLOCKSIZE: blocks up to this size are summed with 8 accumulators
+
+
+@njit(cache=True)
+def _block_sum(values: np.ndarray, start: int, count: int) -> float:
+    """numpy's sum of a block of at most ``_PAIRWISE_BLOCK`` values: 8 accumulators, then the rest in order."""
+    if count < 8:
+        total = 0.0
+        for i in range(start, start + count):
+            total += values[i]
+        return total
+    r0, r1, r2, r3 = values[start], values[start + 1], values[start + 2], values[start + 3]
+    r4, r5, r6, r7 = values[start + 4], values[start + 5], values[start + 6], values[start + 7]
+    i = 8
+    unrolled = count - count % 8
+    while i < unrolled:
+        at = start + i
+        r0 += values[at]
+        r1 += values[at + 1]
+        r2 += values[at + 2]
+        r3 += values[at + 3]
+        r4 += values[at + 4]
+        r5 += values[at + 5]
+        r6 += values[at + 6]
+        r7 += values[at + 7]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < count:
+        total += values[start + i]
+        i += 1
+    return total
+
+
+@njit(cache=True)
+def pairwise_sum(values: np.ndarray) -> float:
+    """Sum of a contiguous float64 array in numpy's pairwise order (``np.add.reduce``): blocks of up to 128
+    values, a longer run split in two halves (the first a multiple of 8) whose sums are added. The recursion
+    is unrolled into a stack (numba's on-disk cache cannot hold a recursive function)."""
+    starts = np.empty(64, np.int64)
+    counts = np.empty(64, np.int64)
+    phases = np.zeros(64, np.int64)  # 0: left half next, 1: right half next, 2: both summed
+    partial = np.empty(64)
+    starts[0], counts[0], top, result = 0, values.shape[0], 1, 0.0
+    while top > 0:
+        frame = top - 1
+        count = counts[frame]
+        if count <= _PAIRWISE_BLOCK:
+            result = _block_sum(values, starts[frame], count)
+            top -= 1
+            continue
+        half = count // 2
+        half -= half % 8
+        if phases[frame] == 0:
+            phases[frame] = 1
+            starts[top], counts[top], phases[top] = starts[frame], half, 0
+            top += 1
+        elif phases[frame] == 1:
+            partial[frame], phases[frame] = result, 2
+            starts[top], counts[top], phases[top] = starts[frame] + half, count - half, 0
+            top += 1
+        else:
+            result = partial[frame] + result
+            top -= 1
+    return result
+
+
+@njit(cache=True)
+def _ego_at(tau: float, v0_mps: float, v1_mps: float, f_dt: float, half_f_dt: float, bound_mps: float,
+            ramp_cap: float, step_s: float, v_max_mps: float) -> tuple[float, float]:
+    """(position d_E(tau) - d_E(0) [m], speed [m/s]) of one (action, follow-up) plan: ``ego_rollouts``' closed
+    form at one step, operation for operation."""
+    speed = min(max(v1_mps + f_dt * (tau - 1.0), 0.0), v_max_mps)
+    on_ramp = min(tau, ramp_cap)
+    summed = on_ramp * (v1_mps + half_f_dt * (on_ramp - 1.0)) + (tau - on_ramp) * bound_mps
+    return step_s * (summed - 0.5 * speed + 0.5 * v0_mps), speed
+
+
+@njit(cache=True)
+def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.ndarray, followups: np.ndarray,
+                  step_s: float, v_max_mps: float, limit_m: float, first: int, last: int, rows_stay: int,
+                  rows_exit: int, terminal: bool, s_v_low_mps: float, s_v_high_mps: float, reward_steps: int,
+                  entries_m: np.ndarray, entry_uncertain: bool, probs: np.ndarray,
+                  feasible: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A,) safe, MinGap [m] and Omega (the p'-weighted expected Q, a sum of speeds [m/s]) of every action.
+
+    ``s_d_m`` (H+1,) S's positions; ``first..last`` the conflict window's 1-based steps (1, 0: none);
+    ``rows_stay`` / ``rows_exit`` the reward-horizon steps where a route-2 / route-3 conflict can be;
+    ``terminal``: the window goes past the horizon (the gap must only grow afterwards, S's final speed in
+    [s_v_low, s_v_high]); ``entries_m`` (A or 1, N) samples of d_lc^2; ``probs``/``feasible`` (3,): p' and the
+    feasible routes.
+    """
+    steps = s_d_m.shape[0] - 1
+    n_a, n_f = actions.shape[0], followups.shape[0]
+    horizon = float(steps)
+    f_dt, half_f_dt, bound = np.empty(n_f), np.empty(n_f), np.empty(n_f)
+    for j in range(n_f):
+        f_dt[j] = followups[j] * step_s
+        half_f_dt[j] = 0.5 * followups[j] * step_s
+        bound[j] = v_max_mps if followups[j] > 0 else 0.0
+    s_rel = np.empty(steps + 1)  # S ahead of the ego's position now [m]
+    for k in range(steps + 1):
+        s_rel[k] = s_d_m[k] - ego_d_m
+    window_stop = min(last, steps)  # the window's steps past the reward horizon: a plain minimum, no bookkeeping
+    s_step_min, s_step_max = np.inf, -np.inf  # [m] S's smallest and largest distance in one step
+    for k in range(steps):
+        s_step_min = min(s_step_min, s_d_m[k + 1] - s_d_m[k])
+        s_step_max = max(s_step_max, s_d_m[k + 1] - s_d_m[k])
+    gap_jump_max = max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M  # [m] |change of a gap| per step
+    crossing_gap_max = 0.5 * gap_jump_max  # [m] largest |gap| over the window of a plan whose gap changes sign in it
+    ascending = True
+    for j in range(n_f - 1):
+        ascending = ascending and followups[j] < followups[j + 1]
+    by_extremes = ascending and n_f >= 2 and gap_jump_max < 2 * limit_m  # no gap can jump over the unsafe band
+    first_jump = max(max(v0_mps, v_max_mps) * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M  # [m] from step 0 on
+    quiet = first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m  # S out of reach in the reward horizon
+    safe = np.zeros(n_a, np.bool_)
+    min_gap = np.empty(n_a)
+    plan_reward = np.zeros((n_a, n_f))
+    last_bad = np.zeros((2, n_a, n_f), np.int64)  # [0]: a conflict that stays (route 2), [1]: one that exits (3)
+    ramp_cap, window_min = np.empty(n_f), np.empty(n_f)
+    for i in range(n_a):
+        v1 = min(max(v0_mps + actions[i] * step_s, 0.0), v_max_mps)
+        for j in range(n_f):
+            ramp_steps = horizon if followups[j] == 0 else np.ceil((bound[j] - v1) / f_dt[j])
+            ramp_cap[j] = min(max(ramp_steps, 0.0), horizon)
+            window_min[j] = np.inf
+        for tau in range(1, reward_steps + 1):  # the reward horizon: Q, the last unsafe steps, the window
+            t = float(tau)
+            in_window = first <= tau <= last
+            if quiet:  # no gap can be unsafe here and the window starts later: Q only
+                for j in range(n_f):
+                    plan_reward[i, j] += min(max(v1 + f_dt[j] * (t - 1.0), 0.0), v_max_mps)  # _ego_at's speed
+                continue
+            for j in range(n_f):
+                position, speed = _ego_at(t, v0_mps, v1, f_dt[j], half_f_dt[j], bound[j], ramp_cap[j], step_s,
+                                          v_max_mps)
+                size = abs(s_rel[tau] - position)
+                if in_window:
+                    window_min[j] = min(window_min[j], size)
+                if size <= limit_m:
+                    if tau <= rows_stay:
+                        last_bad[0, i, j] = tau
+                    if tau <= rows_exit:
+                        last_bad[1, i, j] = tau
+                plan_reward[i, j] += speed
+        rest = max(first, reward_steps + 1)  # the window's steps past the reward horizon
+        for j in range(n_f):
+            if by_extremes and 0 < j < n_f - 1:
+                continue  # the middle follow-ups: only if the extremes cannot decide (below)
+            window_min[j] = _window_min(window_min[j], rest, window_stop, s_rel, v0_mps, v1, f_dt[j], half_f_dt[j],
+                                        bound[j], ramp_cap[j], step_s, v_max_mps)
+        if by_extremes:  # the extreme follow-ups decide (module docstring), unless both are close to S
+            ok_low, gap_low = _pair_ok(0, window_min, terminal, horizon, s_rel, v0_mps, v1, followups, f_dt, half_f_dt,
+                                       bound, ramp_cap, step_s, v_max_mps, limit_m, s_v_low_mps, s_v_high_mps)
+            ok_high, gap_high = _pair_ok(n_f - 1, window_min, terminal, horizon, s_rel, v0_mps, v1, followups, f_dt,
+                                         half_f_dt, bound, ramp_cap, step_s, v_max_mps, limit_m, s_v_low_mps,
+                                         s_v_high_mps)
+            if ok_low or ok_high or max(gap_low, gap_high) >= crossing_gap_max:
+                safe[i] = ok_low or ok_high
+                min_gap[i] = max(gap_low if ok_low else -np.inf, gap_high if ok_high else -np.inf) if safe[i] \
+                    else max(gap_low, gap_high)
+                continue
+            for j in range(1, n_f - 1):  # an unsafe action whose MinGap may be a middle follow-up's: every one
+                window_min[j] = _window_min(window_min[j], rest, window_stop, s_rel, v0_mps, v1, f_dt[j],
+                                            half_f_dt[j], bound[j], ramp_cap[j], step_s, v_max_mps)
+        best_ok, best_any = -np.inf, -np.inf
+        for j in range(n_f):
+            ok, pair_gap = _pair_ok(j, window_min, terminal, horizon, s_rel, v0_mps, v1, followups, f_dt, half_f_dt,
+                                    bound, ramp_cap, step_s, v_max_mps, limit_m, s_v_low_mps, s_v_high_mps)
+            if ok:
+                safe[i] = True
+                best_ok = max(best_ok, pair_gap)
+            best_any = max(best_any, pair_gap)
+        min_gap[i] = best_ok if safe[i] else best_any
+    weight = 0.0  # sum of p' over the feasible routes, in route order (numpy's sum of probs[feasible])
+    for route in range(3):
+        if feasible[route]:
+            weight += probs[route]
+    return safe, min_gap, _expected_reward(plan_reward, last_bad, s_d_m, reward_steps, entries_m, entry_uncertain,
+                                           probs, feasible, weight)
+
+
+@njit(cache=True)
+def _window_min(smallest: float, start: int, stop: int, s_rel: np.ndarray, v0_mps: float, v1_mps: float,
+                f_dt: float, half_f_dt: float, bound_mps: float, ramp_cap: float, step_s: float,
+                v_max_mps: float) -> float:
+    """min(``smallest``, |gap| over the 1-based steps start..stop) of one plan."""
+    for tau in range(start, stop + 1):
+        position, _ = _ego_at(float(tau), v0_mps, v1_mps, f_dt, half_f_dt, bound_mps, ramp_cap, step_s, v_max_mps)
+        smallest = min(smallest, abs(s_rel[tau] - position))
+    return smallest
+
+
+@njit(cache=True)
+def _pair_ok(j: int, window_min: np.ndarray, terminal: bool, horizon: float, s_rel: np.ndarray, v0_mps: float,
+             v1_mps: float, followups: np.ndarray, f_dt: np.ndarray, half_f_dt: np.ndarray, bound: np.ndarray,
+             ramp_cap: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, s_v_low_mps: float,
+             s_v_high_mps: float) -> tuple[bool, float]:
+    """(safe against the whole union set, MinGap capped at NO_CONFLICT_GAP_M [m]) of follow-up ``j``; with
+    ``terminal``, also the check that the gap can only grow after the horizon."""
+    pair_gap = min(window_min[j], NO_CONFLICT_GAP_M)
+    ok = pair_gap > limit_m
+    if terminal and ok:
+        position, v_end = _ego_at(horizon, v0_mps, v1_mps, f_dt[j], half_f_dt[j], bound[j], ramp_cap[j], step_s,
+                                  v_max_mps)
+        gap_end = s_rel[s_rel.shape[0] - 1] - position
+        f = followups[j]
+        behind = gap_end > 0 and f <= 0 and v_end <= s_v_low_mps
+        ahead = gap_end < 0 and f >= 0 and v_end >= s_v_high_mps
+        ok = abs(gap_end) > limit_m and (behind or ahead)
+    return ok, pair_gap
+
+
+@njit(cache=True)
+def _expected_reward(plan_reward: np.ndarray, last_bad: np.ndarray, s_d_m: np.ndarray, reward_steps: int,
+                     entries_m: np.ndarray, entry_uncertain: bool, probs: np.ndarray, feasible: np.ndarray,
+                     weight: float) -> np.ndarray:
+    """(A,) Alg. 3 (sampled model): p'_1 times the free best Q plus, for routes 2 and 3, p'_i times the mean over
+    samples of the best Q among follow-ups whose last unsafe step comes before the sample's entry step."""
+    n_a, n_f = plan_reward.shape
+    n_samples = entries_m.shape[1]
+    reward = np.empty(n_a)
+    values = np.empty(n_samples)
+    starts = np.ones(n_samples, np.int64)  # each sample's first step in the ego's lane, capped at T + 1
+    best_by_start = np.empty(reward_steps + 1)
+    for i in range(n_a):
+        free = -np.inf
+        for j in range(n_f):
+            free = max(free, plan_reward[i, j])
+        if weight <= 0:
+            reward[i] = free
+            continue
+        if entry_uncertain and (i == 0 or entries_m.shape[0] > 1):  # a sample set per action, or one shared
+            row = i if entries_m.shape[0] > 1 else 0
+            within = s_d_m[:reward_steps]
+            for n in range(n_samples):  # min(1 + np.searchsorted(s_d_m, entry), T + 1)
+                starts[n] = 1 + searchsorted_left(within, entries_m[row, n])
+        total = 0.0
+        for route in range(3):
+            p = probs[route]
+            if not feasible[route] or p == 0:
+                continue
+            if route == 0:
+                total += p * free
+                continue
+            _best_reward_by_start(plan_reward[i], last_bad[route - 1, i], reward_steps, best_by_start)
+            for n in range(n_samples):
+                values[n] = best_by_start[starts[n] - 1]
+            total += p * (pairwise_sum(values) / n_samples)
+        reward[i] = total / weight
+    return reward
+
+
+@njit(cache=True)
+def _best_reward_by_start(plan_reward: np.ndarray, last_bad: np.ndarray, reward_steps: int,
+                          out: np.ndarray) -> None:
+    """``kernels.best_reward_by_start`` for one action, into ``out`` (T + 1,)."""
+    worst = np.inf
+    out[:] = -np.inf
+    for j in range(plan_reward.shape[0]):
+        worst = min(worst, plan_reward[j])
+        t = last_bad[j]
+        if t <= reward_steps:
+            out[t] = max(out[t], plan_reward[j])
+    best = -np.inf
+    for s in range(reward_steps + 1):
+        best = max(best, out[s])
+        out[s] = best if best > -np.inf else worst
+
+
+@njit(cache=True)
+def best_safe_action(expected_reward: np.ndarray, min_gap_m: np.ndarray, safe: np.ndarray, gap_weight_per_s: float,
+                     gap_cap_m: float, comfort_weight_s: float, actions: np.ndarray, previous_accel: float) -> int:
+    """Alg. 1's choice among the safe actions (at least one): the last index of the largest phi = Omega / H +
+    w min(delta_d, cap), less ``comfort_weight_s`` |a - previous| when that weight is > 0 (NaN previous: none).
+    ``spap.planners.spap.safe_phi`` and ``last_argmax`` in one loop, operation for operation."""
+    best, index = -np.inf, -1
+    for j in range(actions.shape[0] - 1, -1, -1):  # from the top: ties keep the larger action (Alg. 1's ">=")
+        phi = expected_reward[j] + gap_weight_per_s * min(min_gap_m[j], gap_cap_m) if safe[j] else -np.inf
+        if comfort_weight_s > 0 and previous_accel == previous_accel:
+            phi = phi - comfort_weight_s * abs(actions[j] - previous_accel)
+        if phi > best or index < 0:
+            best, index = phi, j
+    return index

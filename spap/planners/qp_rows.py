@@ -1,0 +1,114 @@
+"""MPC's QP data for one decision in one compiled pass: both branches' row bounds, whether each can be feasible,
+and the linear cost (``spap.planners.mpc.EgoQp``).
+
+Rows are [z (nb); v(tau) - v0 (H); d(tau) - d0 - tau dt v0 on the conflict window (W)]: a position row off the
+window bounds nothing, so it is left out of the problem (DAQP returns the same solution, bit for bit, in about
+half the time; ``tests/test_fused.py``). The operations are numpy's of the plain construction, in the same order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+BEHIND, AHEAD = 0, 1  # branch rows of the bound arrays (``mpc.BRANCHES`` order)
+
+
+@njit(cache=True)
+def _extreme_position(tau: float, horizon: float, v0_mps: float, accel_mps2: float, step_s: float,
+                      v_max_mps: float) -> float:
+    """d_E(tau) - d_E(0) [m] of holding ``accel_mps2`` from the first step on: ``kernels.ego_rollouts``' closed
+    form with action = follow-up (``horizon`` = H), operation for operation."""
+    v1 = min(max(v0_mps + accel_mps2 * step_s, 0.0), v_max_mps)
+    f_dt = accel_mps2 * step_s
+    half_f_dt = 0.5 * accel_mps2 * step_s
+    bound = v_max_mps if accel_mps2 > 0 else 0.0
+    ramp_steps = horizon if accel_mps2 == 0 else np.ceil((bound - v1) / f_dt)
+    ramp_cap = min(max(ramp_steps, 0.0), horizon)
+    speed = min(max(v1 + f_dt * (tau - 1.0), 0.0), v_max_mps)
+    on_ramp = min(tau, ramp_cap)
+    summed = on_ramp * (v1 + half_f_dt * (on_ramp - 1.0)) + (tau - on_ramp) * bound
+    return step_s * (summed - 0.5 * speed + 0.5 * v0_mps)
+
+
+@njit(cache=True)
+def branch_bounds(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, tau_dt_s: np.ndarray, first: int, last: int,
+                  terminal: bool, s_v_low_mps: float, s_v_high_mps: float, gap_m: float, n_blocks: int,
+                  accel_min_mps2: float, accel_max_mps2: float, v_max_mps: float, step_s: float,
+                  slack_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(2, nb + H + W) lower and upper row bounds of the behind and ahead branches, and (2,) whether each may have
+    a plan that passes verification (its bounds are consistent and full acceleration / full braking reach every
+    position bound within ``slack_m``).
+
+    ``first..last``: the window's 1-based steps (W = last - first + 1; none: 1, 0); ``terminal``: the conflict
+    may last past the horizon, so the last speed must not let S close in (behind: at most S's lowest speed
+    afterwards, ahead: at least its highest); ``gap_m`` = delta_d_s + margin.
+    """
+    steps = s_d_m.shape[0] - 1
+    width = max(last - first + 1, 0)
+    n_rows = n_blocks + steps + width
+    lower, upper = np.empty((2, n_rows)), np.empty((2, n_rows))
+    viable = np.ones(2, np.bool_)
+    speed_last = n_blocks + steps - 1
+    for b in range(2):
+        lower[b, :n_blocks], upper[b, :n_blocks] = accel_min_mps2, accel_max_mps2
+        lower[b, n_blocks:n_blocks + steps], upper[b, n_blocks:n_blocks + steps] = -v0_mps, v_max_mps - v0_mps
+        for k in range(width):
+            tau = first + k
+            s_rel = (s_d_m[tau] - ego_d_m) - tau_dt_s[tau - 1] * v0_mps
+            row = n_blocks + steps + k
+            if b == BEHIND:
+                lower[b, row], upper[b, row] = -np.inf, s_rel - gap_m
+            else:
+                lower[b, row], upper[b, row] = s_rel + gap_m, np.inf
+        if terminal:
+            if b == BEHIND:
+                upper[b, speed_last] = min(upper[b, speed_last], s_v_low_mps - v0_mps)
+            else:
+                lower[b, speed_last] = max(lower[b, speed_last], s_v_high_mps - v0_mps)
+        for row in range(n_rows):
+            if lower[b, row] > upper[b, row]:
+                viable[b] = False
+        for k in range(width):  # every plan lies between full acceleration and full braking
+            tau = first + k
+            free_run = tau_dt_s[tau - 1] * v0_mps
+            farthest = _extreme_position(float(tau), float(steps), v0_mps, accel_max_mps2, step_s, v_max_mps) - free_run
+            nearest = _extreme_position(float(tau), float(steps), v0_mps, accel_min_mps2, step_s, v_max_mps) - free_run
+            row = n_blocks + steps + k
+            if not (farthest >= lower[b, row] - slack_m and nearest <= upper[b, row] + slack_m):
+                viable[b] = False
+    return lower, upper, viable
+
+
+@njit(cache=True)
+def linear_cost(v0_mps: float, v_max_mps: float, last_accel_mps2: float, speed_row_sums: np.ndarray,
+                jerk_first: np.ndarray, jerk_weight: float, steps: int) -> np.ndarray:
+    """(nb,) the QP's linear cost: (2 / H) (speed-row sums x (v0 - v_max) - w_j x jerk-first x last accel)."""
+    speed_error = v0_mps - v_max_mps
+    out = np.empty(speed_row_sums.shape[0])
+    for k in range(out.shape[0]):
+        out[k] = (2.0 / steps) * (speed_row_sums[k] * speed_error - jerk_weight * jerk_first[k] * last_accel_mps2)
+    return out
+
+
+@njit(cache=True)
+def verified_plan(z: np.ndarray, rows: np.ndarray, lower: np.ndarray, upper: np.ndarray, accel_min_mps2: float,
+                  accel_max_mps2: float, slack: float) -> tuple[np.ndarray, bool]:
+    """The solver's block accelerations clipped to [a_min, a_max] (as np.clip), and whether they meet every bounded
+    row within ``slack``: the blocks themselves (the first nb bounds) and ``rows`` @ blocks (the rest). The dot
+    products are summed in order, not as BLAS sums them, so a value within ~1e-15 of a bound +- the slack (half the
+    5 cm margin) could be judged otherwise than numpy would."""
+    n_blocks = z.shape[0]
+    blocks = np.empty(n_blocks)
+    for k in range(n_blocks):
+        blocks[k] = min(max(z[k], accel_min_mps2), accel_max_mps2)
+    for k in range(n_blocks):
+        if not (blocks[k] >= lower[k] - slack and blocks[k] <= upper[k] + slack):
+            return blocks, False
+    for r in range(rows.shape[0]):
+        value = 0.0
+        for k in range(n_blocks):
+            value += rows[r, k] * blocks[k]
+        if not (value >= lower[n_blocks + r] - slack and value <= upper[n_blocks + r] + slack):
+            return blocks, False
+    return blocks, True
