@@ -106,10 +106,12 @@ class EgoQp:
         self._dense_hessian = np.ascontiguousarray(hessian)  # DAQP: dense H and the rows below the z bounds
         self._dense_rows = np.ascontiguousarray(np.vstack([self.speed_rows, self.position_rows]))
         self._matrices: dict[tuple[int, int], WindowRows] = {}  # window steps -> its bounded rows
-        block_of_step = self.blocks.argmax(axis=1)  # (H,) the block of each step
-        self._speed_kinks = np.flatnonzero(np.append(block_of_step[1:] != block_of_step[:-1], True))  # tau - 1
+        self._block_of_step = self.blocks.argmax(axis=1)  # (H,) the block of each step
+        self._speed_kinks = np.flatnonzero(np.append(self._block_of_step[1:] != self._block_of_step[:-1], True))  # tau - 1
         self._speed_row_sums = self.speed_rows.sum(axis=0)  # (nb,) the linear cost's speed part, per m/s of error
         self._tau_dt = np.arange(1, steps + 1) * dt  # [s] tau dt, tau = 1..H
+        self._bound_constants = (config.safety_threshold_m + config.margin_m, nb, scenario.ego_accel_min_mps2,
+                                 scenario.ego_accel_max_mps2, scenario.speed_limit_mps, dt, 0.5 * config.margin_m)
         self.solvers: dict[str, osqp.OSQP] = {}
         self.reset()
 
@@ -137,12 +139,9 @@ class EgoQp:
                 s_speed_range: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(2, rows) lower and upper bounds of the behind and ahead branches over the bounded rows (the z bounds,
         the speeds, the positions on the window: ``qp_rows``), and (2,) whether each branch can pass verification."""
-        sc, cfg = self.scenario, self.config
         first, last = (1, 0) if window.empty else window.horizon_steps()
         return branch_bounds(float(v0), float(ego_d), s_d, self._tau_dt, first, last, window.beyond_horizon,
-                             float(s_speed_range[0]), float(s_speed_range[1]), cfg.safety_threshold_m + cfg.margin_m,
-                             self.blocks.shape[1], sc.ego_accel_min_mps2, sc.ego_accel_max_mps2, sc.speed_limit_mps,
-                             self.dt, 0.5 * cfg.margin_m)
+                             float(s_speed_range[0]), float(s_speed_range[1]), *self._bound_constants)
 
     def _window_rows(self, steps: tuple[int, int]) -> WindowRows:
         """The bounded rows of a decision whose window has the 1-based ``steps`` (first, last), cached (a
@@ -173,12 +172,12 @@ class EgoQp:
     def solve(self, state: State, s_d: np.ndarray, s_v: np.ndarray, window: ConflictWindow,
               last_accel: float) -> list[Plan]:
         """Feasible, verified plans of both branches (one if there is no conflict), best cost first."""
-        v_d = self.scenario.desired_speed
-        lower, upper, viable = self._bounds(state.ego_v, state.ego_d, s_d, window,
-                                            (min(s_v[-1], v_d), max(s_v[-1], v_d)))
+        v_d, s_v_end = self.scenario.desired_speed, float(s_v[-1])
+        lower, upper, viable = self._bounds(state.ego_v, state.ego_d, s_d, window, (min(s_v_end, v_d), max(s_v_end, v_d)))
         linear = self._linear(state.ego_v, last_accel)
         steps = (1, 0) if window.empty else window.horizon_steps()
         rows = self._window_rows(steps)
+        _, _, accel_min, accel_max, _, _, slack = self._bound_constants
         plans = []
         for b, branch in enumerate(BRANCHES[:1] if window.empty else BRANCHES):
             if not viable[b]:  # no plan can pass verification
@@ -186,11 +185,10 @@ class EgoQp:
             solved = self._solve_branch(branch, linear, lower[b], upper[b], rows, steps)
             if solved is None:
                 continue
-            blocks, ok = verified_plan(solved[0], rows.verified, lower[b], upper[b], self.scenario.ego_accel_min_mps2,
-                                       self.scenario.ego_accel_max_mps2, 0.5 * self.config.margin_m)
+            blocks, ok = verified_plan(solved[0], rows.verified, lower[b], upper[b], accel_min, accel_max, slack)
             if ok:
-                plans.append(Plan(self.blocks @ blocks, solved[1], branch))
-        return sorted(plans, key=lambda plan: plan.cost)
+                plans.append(Plan(blocks[self._block_of_step], solved[1], branch))  # = blocks matrix @ blocks
+        return sorted(plans, key=lambda plan: plan.cost) if len(plans) > 1 else plans
 
     def _solve_branch(self, branch: str, linear: np.ndarray, lower: np.ndarray, upper: np.ndarray,
                       rows: WindowRows, steps: tuple[int, int]) -> tuple[np.ndarray, float] | None:

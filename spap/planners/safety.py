@@ -17,12 +17,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from spap.config.schema import ScenarioConfig
-from spap.planners.kernels import gap_profile, union_steps
-from spap.planners.rollout import EgoRolloutModel, EgoRollouts, s_trajectory
+from spap.planners.kernels import gap_profile, s_path, union_steps
+from spap.planners.rollout import EgoRolloutModel, EgoRollouts
 from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.state import State
 
@@ -74,8 +75,7 @@ def _window_and_exit(adapted: AdaptedPrediction, s_positions_m: np.ndarray,
     return ConflictWindow(start, stop, len(s_positions_m) - 1), exit_at
 
 
-@dataclass(frozen=True)
-class Conflict:
+class Conflict(NamedTuple):
     """What one decision's union set fixes before any ego plan is looked at (H horizon steps).
 
     s_d_m, s_v_mps: (H+1,) S's positions [m] and speeds [m/s]; window: the union set's steps, ``first..last``
@@ -136,16 +136,17 @@ class SafetyEvaluator:
         self.scenario, self.actions, self.steps, self.threshold_m = scenario, actions, steps, threshold_m
         self.reward_steps = steps if reward_steps is None else min(reward_steps, steps)
         self.rollouts = EgoRolloutModel(actions, actions, scenario, steps)  # follow-ups = the action grid
+        self._s_params = (scenario.s_speed_gain_per_s, scenario.desired_speed, scenario.s_accel_min_mps2,
+                          scenario.s_accel_max_mps2, scenario.step_s, steps)  # s_trajectory's, for s_path
 
     def conflict(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> Conflict:
         """What the union set of ``adapted`` fixes for this decision, before any ego plan is looked at."""
-        s_d, s_v = s_trajectory(state.s_d, state.s_v, self.scenario, self.steps)
+        s_d, s_v = s_path(float(state.s_d), float(state.s_v), *self._s_params)
         window, exit_at = _window_and_exit(adapted, s_d, diverge_m)
         first, last = (1, 0) if window.empty else window.horizon_steps()
-        v_d = self.scenario.desired_speed  # S's speed moves monotonically to v_d after the horizon
-        return Conflict(s_d, s_v, window, first, last, exit_at, self._reward_rows(self.steps + 1),
-                        self._reward_rows(exit_at), min(s_v[-1], v_d), max(s_v[-1], v_d),
-                        self.threshold_m + ROUNDING_MARGIN_M)
+        v_d, s_v_end = self.scenario.desired_speed, float(s_v[-1])  # S's speed moves monotonically to v_d afterwards
+        return Conflict(s_d, s_v, window, first, last, exit_at, self.reward_steps, min(exit_at, self.reward_steps + 1) - 1,
+                        min(s_v_end, v_d), max(s_v_end, v_d), self.threshold_m + ROUNDING_MARGIN_M)
 
     def evaluate(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> SafetyResult:
         """SafetyEval of every action against the union set of ``adapted``."""
@@ -163,10 +164,6 @@ class SafetyEvaluator:
         min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
         return SafetyResult(self.actions, safe, min_gap, c.window, ego, c.s_d_m, bad_stay, bad_exit, pair_ok,
                             s_ahead, c.exit_at, c.limit_m)
-
-    def _reward_rows(self, stop: int) -> int:
-        """Steps 1..rows of the reward horizon in which a conflict ending at ``stop`` (exclusive) can occur."""
-        return min(stop, self.reward_steps + 1) - 1
 
     def _terminal_ok(self, gap_end: np.ndarray, ego: EgoRollouts, s_v_low_mps: float, s_v_high_mps: float,
                      limit_m: float) -> np.ndarray:

@@ -206,14 +206,16 @@ class SpapPlanner(Planner):
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
         self.rng = episode_rng(context.seed, context.episode, PLANNER_STREAM)
+        shape = (len(self.actions),) if self.config.samples_per_action else ()
+        self._uniforms = np.empty((*shape, self.config.n_samples, 2))  # each step's draws, in place
+        self._no_entries = np.full(shape + (self.config.n_samples,), np.nan)  # when S's entry is not uncertain
         self.previous_accel: float | None = None  # the last chosen action [m/s^2] (the comfort term's reference)
 
     def _plan(self, state: State) -> float:
         adapted = self.tracker.update(state)
-        shape = (len(self.actions),) if self.config.samples_per_action else ()
-        uniforms = self.rng.random((*shape, self.config.n_samples, 2))  # every step, so later draws never depend on use
+        uniforms = self.rng.random(out=self._uniforms)  # every step, so later draws never depend on use
         entries = (self.tracker.sample_entry_points(adapted, uniforms) if adapted.entry_is_uncertain
-                   else np.full(uniforms.shape[:-1], np.nan))  # unused (ExpectedReward needs their shape only)
+                   else self._no_entries)  # unused (ExpectedReward needs their shape only)
         result = self.evaluator.evaluate(state, adapted, entries, self.tracker.prediction.diverge_m)
         index, fallback = choose_action(result, self.config, self.previous_accel)
         self.fallback_steps += fallback

@@ -21,9 +21,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from spap.scenario.lanes import EGO_LANE, MIDDLE_LANE, RAMP_LANE, S_START_LANE
-from spap.prediction.gaps import GapDistribution, draw_entry_points
+from spap.prediction.gaps import GapDistribution, mean_survival_over, draw_entry_points
 from spap.prediction.model import N_ROUTES, Prediction
 from spap.scenario.state import State
 
@@ -86,44 +87,19 @@ class PredictionTracker:
         return adapted
 
     def _adapt(self, state: State, x_prev: float) -> AdaptedPrediction:
-        p = self.prediction
-        gap, lc0 = p.gap, p.lc0_m
-        consistent = [True, True, True]  # per route; Python scalars: three of each, every step
-        likelihood = [1.0, 1.0, 1.0]
-        entry = (np.nan, np.nan)
-        lane = state.s_lane
-        if lane == S_START_LANE:
-            first_low = max(lc0 + gap.low_m, x_prev)
-            if x_prev >= lc0 + gap.high_m:  # it should have changed by now
-                consistent = [False, False, False]
-            entry = (first_low + gap.low_m, lc0 + 2 * gap.high_m)
-        elif lane == MIDDLE_LANE:
+        p, lane = self.prediction, state.s_lane
+        second = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # unused outside the middle lane
+        if lane == MIDDLE_LANE:
             low, high = self._first_change_interval()
-            if low > high:
-                consistent = [False, False, False]
-            second = self._second_gap(low, high)
-            no_second_yet = second.mean_survival(x_prev, low, high, _LIKELIHOOD_NODES)  # over the first change's interval
-            last_second = high + second.high_m
-            consistent[1] = consistent[2] = bool(x_prev < last_second)
-            likelihood[1] = likelihood[2] = no_second_yet
-            entry = (max(low + second.low_m, x_prev), last_second)
-        elif lane == EGO_LANE:
-            consistent[0] = False
-            consistent[2] = bool(state.s_d < p.diverge_m)
-        elif lane == RAMP_LANE:
-            consistent[0] = consistent[1] = False
-        prior = p.prior_list
-        feasible = [consistent[r] and prior[r] > 0 for r in range(N_ROUTES)]
-        is_consistent = any(feasible)
-        if not is_consistent:  # the prediction was not conservative: assume the worst, S may enter now
-            feasible = [False, True, False]
-            entry = (-np.inf, np.inf) if lane != EGO_LANE else entry
-        weights = [prior[r] * likelihood[r] * feasible[r] for r in range(N_ROUTES)]
-        total = sum(weights)  # in route order, as numpy sums three values
-        probs = [w / total for w in weights] if total > 0 else [f / sum(feasible) for f in feasible]
-        return AdaptedPrediction(probs=np.array(probs), feasible=np.array(feasible), in_ego_lane=lane == EGO_LANE,
-                                 entry_low_m=entry[0], entry_high_m=entry[1], consistent=is_consistent,
-                                 first_change_m=self._first_change, previous_s_d_m=x_prev)
+            gap = self._second_gap(low, high)
+            a, b = gap._widths()
+            second = (low, high, gap.low_m, a, b, gap.high_m)
+        probs, feasible, entry_low, entry_high, consistent = adapt_numbers(
+            lane, float(x_prev), float(state.s_d), p.prior_array, p.gap.low_m, p.gap.high_m, p.lc0_m, p.diverge_m,
+            *second)
+        return AdaptedPrediction(probs=probs, feasible=feasible, in_ego_lane=lane == EGO_LANE, entry_low_m=entry_low,
+                                 entry_high_m=entry_high, consistent=consistent, first_change_m=self._first_change,
+                                 previous_s_d_m=x_prev)
 
     def _first_change_interval(self) -> tuple[float, float]:
         """(low, high] of d_lc^1, clipped to the prediction's support."""
@@ -157,3 +133,55 @@ class PredictionTracker:
             entries = draw_entry_points(u, x_prev, lc0, False, low, max(high - low, 0.0), gap,
                                         self._second_gap(low, high))
         return entries.reshape(uniforms.shape[:-1])
+
+
+@njit(cache=True)
+def adapt_numbers(lane: int, x_prev_m: float, s_d_m: float, prior: np.ndarray, gap_low_m: float, gap_high_m: float,
+                  lc0_m: float, diverge_m: float, first_low_m: float, first_high_m: float, second_low_m: float,
+                  second_a_m: float, second_b_m: float,
+                  second_high_m: float) -> tuple[np.ndarray, np.ndarray, float, float, bool]:
+    """Adapt's arithmetic for S in ``lane`` (module docstring): (3,) p', (3,) feasible, the entry support
+    [entry_low, entry_high] and whether any route explains the history. In the middle lane, ``first_*`` is the
+    first change's interval and ``second_*`` the second gap (low, its two widths, high)."""
+    consistent = np.ones(N_ROUTES, np.bool_)
+    likelihood = np.ones(N_ROUTES)
+    entry_low, entry_high = np.nan, np.nan
+    if lane == S_START_LANE:
+        first_low = max(lc0_m + gap_low_m, x_prev_m)
+        if x_prev_m >= lc0_m + gap_high_m:  # it should have changed by now
+            consistent[:] = False
+        entry_low, entry_high = first_low + gap_low_m, lc0_m + 2 * gap_high_m
+    elif lane == MIDDLE_LANE:
+        if first_low_m > first_high_m:
+            consistent[:] = False
+        no_second_yet = mean_survival_over(x_prev_m, second_low_m, second_a_m, second_b_m, first_low_m, first_high_m,
+                                       _LIKELIHOOD_NODES)
+        last_second = first_high_m + second_high_m
+        consistent[1] = consistent[2] = x_prev_m < last_second
+        likelihood[1] = likelihood[2] = no_second_yet
+        entry_low, entry_high = max(first_low_m + second_low_m, x_prev_m), last_second
+    elif lane == EGO_LANE:
+        consistent[0] = False
+        consistent[2] = s_d_m < diverge_m
+    elif lane == RAMP_LANE:
+        consistent[0] = consistent[1] = False
+    feasible = np.empty(N_ROUTES, np.bool_)
+    for r in range(N_ROUTES):
+        feasible[r] = consistent[r] and prior[r] > 0
+    is_consistent = feasible[0] or feasible[1] or feasible[2]
+    if not is_consistent:  # the prediction was not conservative: assume the worst, S may enter now
+        feasible[0], feasible[1], feasible[2] = False, True, False
+        if lane != EGO_LANE:
+            entry_low, entry_high = -np.inf, np.inf
+    weights = np.empty(N_ROUTES)
+    total = 0.0
+    for r in range(N_ROUTES):
+        weights[r] = prior[r] * likelihood[r] * (1.0 if feasible[r] else 0.0)
+        total += weights[r]
+    probs = np.empty(N_ROUTES)
+    count = 0
+    for r in range(N_ROUTES):
+        count += feasible[r]
+    for r in range(N_ROUTES):
+        probs[r] = weights[r] / total if total > 0 else (1.0 if feasible[r] else 0.0) / count
+    return probs, feasible, entry_low, entry_high, is_consistent

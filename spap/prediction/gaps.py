@@ -80,7 +80,7 @@ class GapDistribution:
         """Mean of P(gap > x - y) over ``nodes`` midpoints y of [low, high]: ``np.mean(survival(x - (low + (k + 0.5)
         / nodes (high - low))))``, in one compiled pass, operation for operation."""
         a, b = self._widths()
-        return _mean_survival(float(x_m), self.low_m, a, b, float(low_m), float(high_m), nodes)
+        return mean_survival_over(float(x_m), self.low_m, a, b, float(low_m), float(high_m), nodes)
 
 
 @njit(cache=True)
@@ -177,9 +177,12 @@ def _draw_entry_points(uniforms: np.ndarray, x_prev_m: float, lc0_m: float, firs
     out = np.empty(uniforms.shape[0])
     knee1 = a1 / (2 * b1) if b1 > 0 else 0.0
     knee2 = a2 / (2 * b2) if b2 > 0 else 0.0
+    lower1 = x_prev_m - lc0_m  # the first gap's bound, the same for every draw: F(lower) once
+    start1 = _cdf_at(lower1 - low1_m, a1, b1)
     for i in range(uniforms.shape[0]):
         if first_pending:
-            first = lc0_m + _above(x_prev_m - lc0_m, uniforms[i, 0], low1_m, a1, b1, knee1)
+            x = low1_m + _ppf_at(start1 + uniforms[i, 0] * (1.0 - start1), a1, b1, knee1)
+            first = lc0_m + (x if x >= lower1 or x != x else lower1)  # _above, F hoisted
         else:
             first = first_low_m + uniforms[i, 0] * first_width_m
         out[i] = first + _above(x_prev_m - first, uniforms[i, 1], low2_m, a2, b2, knee2)
@@ -187,7 +190,7 @@ def _draw_entry_points(uniforms: np.ndarray, x_prev_m: float, lc0_m: float, firs
 
 
 @njit(cache=True)
-def _mean_survival(x_m: float, low_m: float, a: float, b: float, nodes_low_m: float, nodes_high_m: float,
+def mean_survival_over(x_m: float, low_m: float, a: float, b: float, nodes_low_m: float, nodes_high_m: float,
                    nodes: int) -> float:
     """``GapDistribution.mean_survival``: the nodes, 1 - cdf at each, their sum in order, over the count."""
     total = 0.0

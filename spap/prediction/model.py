@@ -63,9 +63,9 @@ class Prediction:
     shared_q_eq8: tuple[float, float, float, float, float] | None = None  # (d_a, d_c, w, q_lo, q_hi) for shared_q
 
     @cached_property
-    def prior_list(self) -> list[float]:
-        """``probs`` as three Python floats (Adapt reads them every step)."""
-        return [float(p) for p in self.probs]
+    def prior_array(self) -> np.ndarray:
+        """``probs`` as a contiguous float64 array (Adapt's compiled arithmetic reads it every step)."""
+        return np.ascontiguousarray(self.probs, dtype=float)
 
     def second_gap(self, first_gap_low_m: float, first_gap_high_m: float) -> GapDistribution:
         """The second gap's distribution once the first gap is known to lie in [low, high]: ``gap`` itself,
