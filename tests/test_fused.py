@@ -25,6 +25,7 @@ from spap.prediction.adapt import AdaptedPrediction
 from spap.prediction.gaps import GapDistribution
 from spap.scenario.state import State
 from tests.conftest import typed
+from tests.strategies import adapted_prediction
 from tests.reference_spap import reference_evaluate
 
 CFG = typed(overrides=["planner=spap"])
@@ -42,21 +43,12 @@ def decisions(draw, actions: int = len(GRID)):  # type: ignore[no-untyped-def]
     lane = draw(st.sampled_from([0, 1, 2, 3]))
     state = State(step=5, ego_d=ego_d, ego_v=draw(st.floats(0, 30)), ego_lane=2, s_d=s_d, s_v=draw(st.floats(0, 32)),
                   s_lane=lane, s_indicating_right=True)
-    feasible = np.array(draw(st.lists(st.booleans(), min_size=3, max_size=3)))
-    if lane == 2:
-        feasible[0] = False
-    if not feasible.any():
-        feasible[1] = True
-    probs = np.array(draw(st.lists(st.floats(0.01, 1), min_size=3, max_size=3))) * feasible
     low = s_d + draw(st.floats(-5, 80))
     n_samples = draw(st.sampled_from([1, 7, 50, 130]))
     shape = (actions, n_samples) if draw(st.booleans()) else (n_samples,)
     seed = draw(st.integers(0, 2**32 - 1))
     entries = low + np.random.default_rng(seed).uniform(0, draw(st.floats(0, 60)), shape)
-    adapted = AdaptedPrediction(probs=probs / probs.sum(), feasible=feasible, in_ego_lane=lane == 2,
-                                entry_low_m=low, entry_high_m=float(entries.max()),
-                                consistent=draw(st.booleans()) or lane == 2, first_change_m=None,
-                                previous_s_d_m=s_d - 2.5)
+    adapted = adapted_prediction(draw, state, low, entries)
     return state, adapted, entries
 
 

@@ -17,6 +17,7 @@ from spap.scenario.spec import sample_episode
 from spap.sim.kinematic import KinematicSimulator
 from spap.scenario.state import State
 from tests.conftest import typed
+from tests.strategies import adapted_prediction
 from tests.reference_spap import (ego_path_by_steps, reference_adaptive_reward, reference_evaluate,
                                   reference_recourse_reward, s_path_by_steps)
 
@@ -34,20 +35,11 @@ def decision_inputs(draw):  # type: ignore[no-untyped-def]
     lane = draw(st.sampled_from([0, 1, 2, 3]))
     state = State(step=5, ego_d=ego_d, ego_v=draw(st.floats(0, 30)), ego_lane=2, s_d=s_d,
                   s_v=draw(st.floats(0, 30)), s_lane=lane, s_indicating_right=True)
-    feasible = np.array(draw(st.lists(st.booleans(), min_size=3, max_size=3)))
-    if lane == 2:
-        feasible[0] = False
-    if not feasible.any():
-        feasible[1] = True
-    probs = np.array(draw(st.lists(st.floats(0.01, 1), min_size=3, max_size=3))) * feasible
     low = s_d + draw(st.floats(-5, 60))
     shape = (len(ACTIONS), 3) if draw(st.booleans()) else (4,)  # per-action samples (Alg. 3 per a_t) or shared
     entries = low + np.array(draw(st.lists(st.floats(0, 40), min_size=int(np.prod(shape)),
                                            max_size=int(np.prod(shape))))).reshape(shape)
-    adapted = AdaptedPrediction(probs=probs / probs.sum(), feasible=feasible, in_ego_lane=lane == 2,
-                                entry_low_m=low, entry_high_m=float(entries.max()),
-                                consistent=draw(st.booleans()) or lane == 2, first_change_m=None,
-                                previous_s_d_m=s_d - 2.5)
+    adapted = adapted_prediction(draw, state, low, entries)
     return state, adapted, entries
 
 
