@@ -9,7 +9,8 @@ from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.state import State
 
 
-def adapted_prediction(draw, state: State, entry_low_m: float, entries_m: np.ndarray) -> AdaptedPrediction:  # type: ignore[no-untyped-def]
+def adapted_prediction(draw, state: State, entry_low_m: float,  # type: ignore[no-untyped-def]
+                       entries_m: np.ndarray) -> AdaptedPrediction:
     """Any routes feasible (route 1 not once S is in the ego's lane), any p' over them, consistent or not."""
     feasible = np.array(draw(st.lists(st.booleans(), min_size=3, max_size=3)))
     if state.s_lane == 2:

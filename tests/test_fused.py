@@ -8,6 +8,8 @@ numpy's pairwise sum, the fused truncated sampling against the cdf/ppf formula, 
 
 from __future__ import annotations
 
+import dataclasses
+
 import daqp
 import numpy as np
 import pytest
@@ -138,13 +140,15 @@ def test_compiled_choice_is_alg1_over_safe_phi(cases, comfort: float, previous: 
 MPC_CFG = typed(overrides=["planner=mpc"])
 
 
-def full_row_bounds(qp: EgoQp, state: State, s_d: np.ndarray, s_v: np.ndarray, window, branch: str):  # type: ignore[no-untyped-def]
+def full_row_bounds(qp: EgoQp, state: State, s_d: np.ndarray, s_v: np.ndarray, window,  # type: ignore[no-untyped-def]
+                    branch: str):
     """Every row's bounds, built with numpy as MPC did before its rows were reduced (the reference)."""
     sc, cfg, h, nb = SCENARIO, MPC_CFG.planner, STEPS, qp.blocks.shape[1]
     v0 = state.ego_v
     s_rel = s_d[1:] - state.ego_d - np.arange(1, h + 1) * sc.step_s * v0
     lower = np.concatenate([np.full(nb, sc.ego_accel_min_mps2), np.full(h, -v0), np.full(h, -np.inf)])
-    upper = np.concatenate([np.full(nb, sc.ego_accel_max_mps2), np.full(h, sc.speed_limit_mps - v0), np.full(h, np.inf)])
+    upper = np.concatenate([np.full(nb, sc.ego_accel_max_mps2), np.full(h, sc.speed_limit_mps - v0),
+                            np.full(h, np.inf)])
     if not window.empty:
         first, last = window.horizon_steps()
         steps = np.arange(first - 1, last)
@@ -173,11 +177,13 @@ def test_mpc_qp_over_the_bounded_rows_is_the_qp_over_every_row(decision, last_ac
     s_d, s_v = s_trajectory(state.s_d, state.s_v, SCENARIO, STEPS)
     window = union_window(adapted, s_d, DIVERGE_M)
     v_d = SCENARIO.desired_speed
-    lower, upper, viable = qp._bounds(state.ego_v, state.ego_d, s_d, window, (min(s_v[-1], v_d), max(s_v[-1], v_d)))
+    lower, upper, viable = qp._bounds(state.ego_v, state.ego_d, s_d, window,
+                                      (min(s_v[-1], v_d), max(s_v[-1], v_d)))
     steps = (1, 0) if window.empty else window.horizon_steps()
     linear = qp._linear(state.ego_v, last_accel)
     speed_error = state.ego_v - SCENARIO.speed_limit_mps
-    np.testing.assert_array_equal(linear, (2.0 / STEPS) * (qp.speed_rows.sum(axis=0) * speed_error - MPC_CFG.planner.jerk_weight * qp._jerk_first * last_accel))
+    jerk = MPC_CFG.planner.jerk_weight * qp._jerk_first * last_accel
+    np.testing.assert_array_equal(linear, (2.0 / STEPS) * (qp.speed_rows.sum(axis=0) * speed_error - jerk))
     for b, branch in enumerate(("behind", "ahead")):
         full_lower, full_upper = full_row_bounds(qp, state, s_d, s_v, window, branch)
         np.testing.assert_array_equal(qp._full(lower[b], steps, -np.inf), full_lower)
@@ -230,3 +236,57 @@ def test_compiled_entry_draws_compose_two_truncated_draws(low: float, width_a: f
     expected = first + second_gap.sample_above(x_prev - first, u[:, 1])
     got = draw_entry_points(u, x_prev, lc0, pending, first_low, first_width, first_gap, second_gap)
     np.testing.assert_array_equal(got, expected)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from(["oracle", "uniform", "shared_q", "overconfident"]), st.integers(0, 200),
+       st.sampled_from([0, 1, 2, 3]), st.floats(-50.0, 450.0), st.floats(0.0, 6.0), st.booleans(),
+       st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.booleans())
+def test_compiled_adapt_is_the_numpy_adapt(model: str, episode: int, lane: int, s_d: float, step_m: float,
+                                            seen_first: bool, first_at: float, width: float, zero_prior: bool) -> None:
+    """Adapt on any lane, history and prediction model (a prior with a zero, a first change seen or not) against
+    its numpy reference, field by field, bit for bit."""
+    from spap.prediction.adapt import PredictionTracker
+    from spap.prediction.model import build_prediction
+    from spap.scenario.spec import sample_episode
+    from tests.reference_adapt import reference_adapt
+
+    cfg = typed(overrides=[f"prediction={model}"])
+    spec = sample_episode(0, episode, cfg.scenario, cfg.aggressiveness)
+    prediction = build_prediction(spec, cfg.scenario, cfg.prediction)
+    if zero_prior:
+        prediction = dataclasses.replace(prediction, probs=np.array([0.0, 0.6, 0.4]))
+    tracker = PredictionTracker(prediction)
+    if seen_first:  # a first change seen somewhere in (or around) the support
+        support_m = prediction.gap.high_m - prediction.gap.low_m
+        low = prediction.lc0_m + prediction.gap.low_m - 5.0 + first_at * (support_m + 10.0)
+        tracker._first_change = (low, low + 2.5 * width)
+    state = State(step=7, ego_d=100.0, ego_v=25.0, ego_lane=2, s_d=s_d, s_v=20.0, s_lane=lane, s_indicating_right=True)
+    x_prev = s_d - step_m
+    got = tracker._adapt(state, x_prev)
+    probs, feasible, entry_low, entry_high, consistent = reference_adapt(tracker, state, x_prev)
+    np.testing.assert_array_equal(got.probs, probs)
+    np.testing.assert_array_equal(got.feasible, feasible)
+    np.testing.assert_array_equal([got.entry_low_m, got.entry_high_m], [entry_low, entry_high])  # NaN == NaN here
+    assert got.consistent == consistent and got.in_ego_lane == (lane == 2) and got.previous_s_d_m == x_prev
+
+
+@settings(max_examples=300, deadline=None)
+@given(hnp.arrays(np.float64, st.integers(1, 90), elements=st.floats(-100.0, 500.0)),
+       st.one_of(st.floats(-200.0, 700.0), st.sampled_from([np.nan, np.inf, -np.inf])), st.booleans(), st.booleans(),
+       st.booleans(), st.floats(-100.0, 600.0))
+def test_compiled_union_window_is_numpys_searchsorted(steps_m: np.ndarray, entry_low: float, in_lane: bool,
+                                                      stays: bool, exits: bool, diverge_m: float) -> None:
+    """The union window and the ramp step from S's ascending positions, as np.searchsorted gives them."""
+    from spap.planners.kernels import union_steps
+
+    s_d = np.sort(steps_m)
+    horizon = len(s_d) - 1
+    start, stop, exit_at = union_steps(s_d, entry_low, in_lane, stays, exits, diverge_m)
+    want_exit = int(min(np.searchsorted(s_d, diverge_m, side="left"), horizon + 1))
+    assert exit_at == want_exit
+    if not (stays or exits):
+        assert (start, stop) == (0, 0)
+        return
+    want_start = 1 if in_lane else int(min(1 + np.searchsorted(s_d, np.array([entry_low]))[0], horizon + 1))
+    assert (start, stop) == (want_start, horizon + 1 if stays else want_exit)

@@ -149,7 +149,8 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.
         ascending = ascending and followups[j] < followups[j + 1]
     by_extremes = ascending and n_f >= 2 and gap_jump_max < 2 * limit_m  # no gap can jump over the unsafe band
     first_jump = max(max(v0_mps, v_max_mps) * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M  # [m] from step 0 on
-    quiet = first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m  # S out of reach in the reward horizon
+    # S out of reach within the reward horizon, and the window starts after it:
+    quiet = first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m
     safe = np.zeros(n_a, np.bool_)
     min_gap = np.empty(n_a)
     plan_reward = np.zeros((n_a, n_f))

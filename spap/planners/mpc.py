@@ -107,7 +107,8 @@ class EgoQp:
         self._dense_rows = np.ascontiguousarray(np.vstack([self.speed_rows, self.position_rows]))
         self._matrices: dict[tuple[int, int], WindowRows] = {}  # window steps -> its bounded rows
         self._block_of_step = self.blocks.argmax(axis=1)  # (H,) the block of each step
-        self._speed_kinks = np.flatnonzero(np.append(self._block_of_step[1:] != self._block_of_step[:-1], True))  # tau - 1
+        new_block = np.append(self._block_of_step[1:] != self._block_of_step[:-1], True)
+        self._speed_kinks = np.flatnonzero(new_block)  # tau - 1 of the speeds after each block's last step
         self._speed_row_sums = self.speed_rows.sum(axis=0)  # (nb,) the linear cost's speed part, per m/s of error
         self._tau_dt = np.arange(1, steps + 1) * dt  # [s] tau dt, tau = 1..H
         self._bound_constants = (config.safety_threshold_m + config.margin_m, nb, scenario.ego_accel_min_mps2,
@@ -125,8 +126,9 @@ class EgoQp:
         lower, upper, _ = self._bounds(v, 0.0, np.full(h + 1, np.inf), ConflictWindow.none(h), (v, v))
         for branch in BRANCHES:
             solver = osqp.OSQP()
-            solver.setup(P=self._hessian, q=self._linear(v, 0.0), A=self._matrix, l=self._full(lower[0], (1, 0), -np.inf),
-                         u=self._full(upper[0], (1, 0), np.inf), eps_abs=cfg.solver_eps, eps_rel=cfg.solver_eps,
+            solver.setup(P=self._hessian, q=self._linear(v, 0.0), A=self._matrix,
+                         l=self._full(lower[0], (1, 0), -np.inf), u=self._full(upper[0], (1, 0), np.inf),
+                         eps_abs=cfg.solver_eps, eps_rel=cfg.solver_eps,
                          max_iter=cfg.solver_max_iter, polishing=False, warm_starting=True, verbose=False)
             self.solvers[branch] = solver
 
@@ -153,9 +155,11 @@ class EgoQp:
             first, last = steps
             nb, h = self.blocks.shape[1], self.steps
             on_window = self.position_rows[first - 1:last]
-            qp_index = np.concatenate([np.arange(nb), nb + self._speed_kinks, np.arange(nb + h, nb + h + len(on_window))])
+            qp_index = np.concatenate([np.arange(nb), nb + self._speed_kinks,
+                                       np.arange(nb + h, nb + h + len(on_window))])
             rows = WindowRows(np.ascontiguousarray(np.vstack([self.speed_rows, on_window])),
-                              np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], on_window])), qp_index)
+                              np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], on_window])),
+                              qp_index)
             self._matrices[steps] = rows
         return rows
 
@@ -173,7 +177,8 @@ class EgoQp:
               last_accel: float) -> list[Plan]:
         """Feasible, verified plans of both branches (one if there is no conflict), best cost first."""
         v_d, s_v_end = self.scenario.desired_speed, float(s_v[-1])
-        lower, upper, viable = self._bounds(state.ego_v, state.ego_d, s_d, window, (min(s_v_end, v_d), max(s_v_end, v_d)))
+        lower, upper, viable = self._bounds(state.ego_v, state.ego_d, s_d, window,
+                                            (min(s_v_end, v_d), max(s_v_end, v_d)))
         linear = self._linear(state.ego_v, last_accel)
         steps = (1, 0) if window.empty else window.horizon_steps()
         rows = self._window_rows(steps)

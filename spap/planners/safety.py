@@ -145,8 +145,9 @@ class SafetyEvaluator:
         window, exit_at = _window_and_exit(adapted, s_d, diverge_m)
         first, last = (1, 0) if window.empty else window.horizon_steps()
         v_d, s_v_end = self.scenario.desired_speed, float(s_v[-1])  # S's speed moves monotonically to v_d afterwards
-        return Conflict(s_d, s_v, window, first, last, exit_at, self.reward_steps, min(exit_at, self.reward_steps + 1) - 1,
-                        min(s_v_end, v_d), max(s_v_end, v_d), self.threshold_m + ROUNDING_MARGIN_M)
+        rows_exit = min(exit_at, self.reward_steps + 1) - 1  # reward-horizon steps before the ramp
+        return Conflict(s_d, s_v, window, first, last, exit_at, self.reward_steps, rows_exit, min(s_v_end, v_d),
+                        max(s_v_end, v_d), self.threshold_m + ROUNDING_MARGIN_M)
 
     def evaluate(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> SafetyResult:
         """SafetyEval of every action against the union set of ``adapted``."""

@@ -180,7 +180,8 @@ def format_bench(result: dict[str, Any]) -> str:
         lines.append(f"{name:<22} {p['decision_ms_median']:>18.3f} {p['decision_ms_p95']:>8.3f} "
                      f"{p['decision_ms_mean']:>8.3f} {p['episode_s_median']:>16.4f}"
                      + (f" {over[name]:>14.2f} {target:>16}" if name in over else ""))
-    lines += ["", f"{'N_s':>5} {'SPAP decision median ms':>24} {'p95 ms':>8} {'episode median s':>16} {'x N_s = 50':>11}"]
+    lines += ["", f"{'N_s':>5} {'SPAP decision median ms':>24} {'p95 ms':>8} {'episode median s':>16} "
+                  f"{'x N_s = 50':>11}"]
     at_50 = {r["n_samples"]: r["decision_ms_median"] for r in result["n_samples_sweep"]}.get(50)
     for r in result["n_samples_sweep"]:
         lines.append(f"{r['n_samples']:>5} {r['decision_ms_median']:>24.3f} {r['decision_ms_p95']:>8.3f} "
