@@ -144,7 +144,10 @@ class SpapEvaluator:
         uncertain (S in the lane, or unable to enter), nothing is revealed within the reward horizon.
 
         - adaptive: each sample's follow-up before its reveal is one that SafetyEval accepts (safe for the
-          whole union set); Omega is the p'-weighted mean over samples of each one's best such plan.
+          whole union set); Omega is the p'-weighted mean over samples of each one's best such plan. The
+          samples are Alg. 3's, per route: route 1 is one world, each route-2/3 sample another, and each world
+          has its own best plan (``tests/reference_spap.py``'s rule; before session 10 a route-1 world and the
+          route-2/3 sample of the same index had to share one follow-up).
         - recourse: one follow-up before the reveal for every sample (it cannot depend on the sample),
           then each sample's best; a follow-up is ruled out if some sample cannot be kept clear after its
           reveal (it need not be safe for the whole union with f held: SafetyEval still judges the action);
@@ -162,26 +165,27 @@ class SpapEvaluator:
 
         no_switch = ego.speeds_mps[:reward_steps].sum(axis=0)  # (A, F)
         weight = adapted.probs[adapted.feasible].sum()
+        allowed = safety.pair_ok | ~safety.pair_ok.any(axis=1, keepdims=True)  # an unsafe action: judged as if
+        worlds: list[tuple[float, np.ndarray]] = []  # (p', (A, F, 1 or N)): each route's revealed plans' Q
         if adapted.entry_is_uncertain and weight > 0:
             latest = np.minimum(entry_steps(safety.s_d_m, np.array([adapted.entry_high_m])), reward_steps + 1)
             reveal, index = np.unique(starts, return_inverse=True)
             conflict_stop = horizon + 1 if adapted.feasible[1] else safety.exit_at
             entered = np.take_along_axis(table(reveal, conflict_stop), index.reshape(starts.shape)[:, None, :],
                                          axis=2)  # (A, F, N): each sample's column of its reveal step
-            route1 = table(latest, 0)[:, :, :1]  # (A, F, 1)
-            values = np.zeros(entered.shape)
-            for route in range(3):
-                p = adapted.probs[route]
-                if adapted.feasible[route] and p > 0:
-                    values = values + p * (route1 if route == 0 else entered)
-            values /= weight
-        else:  # nothing revealed within the reward horizon: each plan's own Q
-            values = np.repeat(no_switch[:, :, None], n_samples, axis=2)
-        allowed = safety.pair_ok | ~safety.pair_ok.any(axis=1, keepdims=True)  # an unsafe action: judged as if
-        if self.reward_model is RewardModel.adaptive:
-            kept = np.where(allowed[:, :, None], np.maximum(values, no_switch[:, :, None]), -np.inf)  # (A, F, N)
-            per_sample = kept.max(axis=1)  # (A, N)
-            return per_sample.mean(axis=1), per_sample if self.keep_samples else None
+            route1 = table(latest, 0)[:, :, :1]  # (A, F, 1): route 1 is one world, revealed at the latest entry
+            worlds = [(adapted.probs[route], route1 if route == 0 else entered) for route in range(3)
+                      if adapted.feasible[route] and adapted.probs[route] > 0]
+        if not worlds:  # nothing revealed within the reward horizon: each plan's own Q
+            worlds, weight = [(1.0, np.repeat(no_switch[:, :, None], n_samples, axis=2))], 1.0
+        if self.reward_model is RewardModel.adaptive:  # each world (route 1, or one route-2/3 sample) its own plan
+            best = [np.where(allowed[:, :, None], np.maximum(v, no_switch[:, :, None]), -np.inf).max(axis=1)
+                    for _, v in worlds]  # (A, 1 or N): each world's best allowed plan, its own Q if no switch is better
+            per_sample = np.broadcast_to(sum(p * b for (p, _), b in zip(worlds, best)) / weight,
+                                         (len(self.actions), n_samples))  # (A, N)
+            return per_sample.mean(axis=1), np.array(per_sample) if self.keep_samples else None
+        values = np.broadcast_to(sum(p * v for p, v in worlds) / weight,  # one follow-up f for every world
+                                 (len(self.actions), len(ego.followups), n_samples))  # (A, F, N)
         expected = values.mean(axis=2).max(axis=1)  # (A,): any f that keeps every sample clear after its reveal
         expected = np.where(np.isfinite(expected), expected, no_switch.max(axis=1))  # no viable follow-up: as if
         return expected, values if self.keep_samples else None
