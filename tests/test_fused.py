@@ -1,9 +1,10 @@
 """The compiled decision kernels against their plain numpy references, bit for bit, on random decisions.
 
-Every fast path of the planners has a reference it must reproduce exactly (issue 20: results do not change):
+Every fast path of the planners has a reference it must reproduce (issue 20: results do not change):
 SPAP's fused SafetyEval + ExpectedReward (``spap.planners.fused``) against ``SpapEvaluator.evaluate_plain``,
-numpy's pairwise sum, the fused truncated sampling against the cdf/ppf formula, Alg. 1's choice against
-``safe_phi``/``last_argmax``, and MPC's QP over its bounded rows against the QP over every row.
+numpy's pairwise sum, Adapt and its draws of the entry point against their numpy forms, Alg. 1's choice against
+``safe_phi``/``last_argmax``, and MPC's QP over its bounded rows against the QP over every row (to solver
+precision).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from spap.planners.rollout import action_grid, s_trajectory
 from spap.planners.safety import union_window
 from spap.planners.spap import SpapEvaluator, last_argmax, safe_phi
 from spap.prediction.adapt import AdaptedPrediction
-from spap.prediction.gaps import GapDistribution
+from spap.prediction.gaps import GapDistribution, mean_survival_over
 from spap.scenario.state import State
 from tests.conftest import typed
 from tests.strategies import adapted_prediction
@@ -105,21 +106,6 @@ def test_pairwise_sum_is_numpys_sum(values: np.ndarray) -> None:
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.floats(1.0, 80.0), st.floats(0.0, 40.0), st.floats(0.0, 40.0),
-       hnp.arrays(np.float64, 9, elements=st.floats(-100.0, 200.0)), st.integers(0, 2**32 - 1))
-def test_fused_truncated_sampling_is_the_cdf_ppf_formula(low: float, width_a: float, width_b: float,
-                                                          lower: np.ndarray, seed: int) -> None:
-    gap = GapDistribution(low, width_a, width_b)
-    u = np.random.default_rng(seed).random((4, 9))
-    start = gap.cdf(lower)
-    expected = np.maximum(gap.ppf(start + u * (1.0 - start)), lower)
-    np.testing.assert_array_equal(gap.sample_above(lower, u), expected)
-    scalar = float(lower[0])
-    start = gap.cdf(scalar)
-    np.testing.assert_array_equal(gap.sample_above(scalar, u), np.maximum(gap.ppf(start + u * (1.0 - start)), scalar))
-
-
-@settings(max_examples=300, deadline=None)
 @given(st.lists(st.tuples(st.booleans(), st.sampled_from([20.0, 25.0, 25.5, 30.0]), st.floats(0, 120)),
                 min_size=len(GRID), max_size=len(GRID)),
        st.sampled_from([0.0, 0.5, 2.0]), st.sampled_from([None, -6.0, 0.0, 1.5]))
@@ -177,9 +163,9 @@ def test_mpc_qp_over_the_bounded_rows_is_the_qp_over_every_row(decision, last_ac
     s_d, s_v = s_trajectory(state.s_d, state.s_v, SCENARIO, STEPS)
     window = union_window(adapted, s_d, DIVERGE_M)
     v_d = SCENARIO.desired_speed
-    lower, upper, viable = qp._bounds(state.ego_v, state.ego_d, s_d, window,
-                                      (min(s_v[-1], v_d), max(s_v[-1], v_d)))
     steps = (1, 0) if window.empty else window.horizon_steps()
+    lower, upper, viable = qp._bounds(state.ego_v, state.ego_d, s_d, steps, window.beyond_horizon,
+                                      (min(s_v[-1], v_d), max(s_v[-1], v_d)))
     linear = qp._linear(state.ego_v, last_accel)
     speed_error = state.ego_v - SCENARIO.speed_limit_mps
     jerk = MPC_CFG.planner.jerk_weight * qp._jerk_first * last_accel
@@ -215,7 +201,8 @@ def test_compiled_mean_survival_is_numpys_mean_over_the_nodes(low: float, width_
     gap = GapDistribution(low, width_a, width_b)
     high = first_low + width
     nodes = first_low + (np.arange(5) + 0.5) / 5 * (high - first_low)  # as Adapt computed them with numpy
-    assert gap.mean_survival(x, first_low, high, 5) == float(np.mean(gap.survival(x - nodes)))
+    a, b = gap._widths
+    assert mean_survival_over(x, gap.low_m, a, b, first_low, high, 5) == float(np.mean(gap.survival(x - nodes)))
 
 
 @settings(max_examples=300, deadline=None)

@@ -4,8 +4,9 @@
 ``SpapEvaluator._expected_reward`` (sampled model) compute with numpy, and performs the same floating-point
 operations in the same order (numba, no fast-math), so its results are bit-identical to that plain path:
 
-- the ego's positions and speeds are the closed form of ``kernels.ego_rollouts``, evaluated only at the steps
-  something looks at (the reward horizon, the conflict window, and the horizon's last step for the terminal check);
+- the ego's positions and speeds are the closed form of ``kernels.ego_rollouts`` (``kernels.ego_at``), evaluated
+  only at the steps something looks at (the reward horizon, the conflict window, and the horizon's last step for
+  the terminal check);
 - Q (sum of v_E over the reward horizon) is summed step by step, as numpy sums along the leading axis;
 - each route's mean over samples is numpy's pairwise sum (``pairwise_sum``) divided by N, as ``ndarray.mean``.
 
@@ -31,9 +32,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spap.planners.kernels import searchsorted_left
+from spap.planners.kernels import best_reward_by_start_row, ego_at, ramp_cap, searchsorted_left
+from spap.planners.safety import NO_CONFLICT_GAP_M
 
-NO_CONFLICT_GAP_M = 100.0  # [m] as spap.planners.safety: the initial "minimum gap" and MinGap's cap
 ROUNDING_SLACK_M = 1e-6  # [m] ours: rounding allowance of the per-step gap bound (gaps are computed to ~1e-11 m)
 _PAIRWISE_BLOCK = 128  # numpy's PW_BLOCKSIZE: blocks up to this size are summed with 8 accumulators
 
@@ -102,17 +103,6 @@ def pairwise_sum(values: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def _ego_at(tau: float, v0_mps: float, v1_mps: float, f_dt: float, half_f_dt: float, bound_mps: float,
-            ramp_cap: float, step_s: float, v_max_mps: float) -> tuple[float, float]:
-    """(position d_E(tau) - d_E(0) [m], speed [m/s]) of one (action, follow-up) plan: ``ego_rollouts``' closed
-    form at one step, operation for operation."""
-    speed = min(max(v1_mps + f_dt * (tau - 1.0), 0.0), v_max_mps)
-    on_ramp = min(tau, ramp_cap)
-    summed = on_ramp * (v1_mps + half_f_dt * (on_ramp - 1.0)) + (tau - on_ramp) * bound_mps
-    return step_s * (summed - 0.5 * speed + 0.5 * v0_mps), speed
-
-
-@njit(cache=True)
 def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.ndarray, followups: np.ndarray,
                   step_s: float, v_max_mps: float, limit_m: float, first: int, last: int, rows_stay: int,
                   rows_exit: int, terminal: bool, s_v_low_mps: float, s_v_high_mps: float, reward_steps: int,
@@ -155,22 +145,21 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.
     min_gap = np.empty(n_a)
     plan_reward = np.zeros((n_a, n_f))
     last_bad = np.zeros((2, n_a, n_f), np.int64)  # [0]: a conflict that stays (route 2), [1]: one that exits (3)
-    ramp_cap, window_min = np.empty(n_f), np.empty(n_f)
+    ramps, window_min = np.empty(n_f), np.empty(n_f)  # each follow-up's ramp_cap, smallest |gap| on the window
     for i in range(n_a):
         v1 = min(max(v0_mps + actions[i] * step_s, 0.0), v_max_mps)
         for j in range(n_f):
-            ramp_steps = horizon if followups[j] == 0 else np.ceil((bound[j] - v1) / f_dt[j])
-            ramp_cap[j] = min(max(ramp_steps, 0.0), horizon)
+            ramps[j] = ramp_cap(v1, f_dt[j], bound[j], horizon)
             window_min[j] = np.inf
         for tau in range(1, reward_steps + 1):  # the reward horizon: Q, the last unsafe steps, the window
             t = float(tau)
             in_window = first <= tau <= last
             if quiet:  # no gap can be unsafe here and the window starts later: Q only
                 for j in range(n_f):
-                    plan_reward[i, j] += min(max(v1 + f_dt[j] * (t - 1.0), 0.0), v_max_mps)  # _ego_at's speed
+                    plan_reward[i, j] += min(max(v1 + f_dt[j] * (t - 1.0), 0.0), v_max_mps)  # ego_at's speed
                 continue
             for j in range(n_f):
-                position, speed = _ego_at(t, v0_mps, v1, f_dt[j], half_f_dt[j], bound[j], ramp_cap[j], step_s,
+                position, speed = ego_at(t, v0_mps, v1, f_dt[j], half_f_dt[j], bound[j], ramps[j], step_s,
                                           v_max_mps)
                 size = abs(s_rel[tau] - position)
                 if in_window:
@@ -186,12 +175,12 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.
             if by_extremes and 0 < j < n_f - 1:
                 continue  # the middle follow-ups: only if the extremes cannot decide (below)
             window_min[j] = _window_min(window_min[j], rest, window_stop, s_rel, v0_mps, v1, f_dt[j], half_f_dt[j],
-                                        bound[j], ramp_cap[j], step_s, v_max_mps)
+                                        bound[j], ramps[j], step_s, v_max_mps)
         if by_extremes:  # the extreme follow-ups decide (module docstring), unless both are close to S
             ok_low, gap_low = _pair_ok(0, window_min, terminal, horizon, s_rel, v0_mps, v1, followups, f_dt, half_f_dt,
-                                       bound, ramp_cap, step_s, v_max_mps, limit_m, s_v_low_mps, s_v_high_mps)
+                                       bound, ramps, step_s, v_max_mps, limit_m, s_v_low_mps, s_v_high_mps)
             ok_high, gap_high = _pair_ok(n_f - 1, window_min, terminal, horizon, s_rel, v0_mps, v1, followups, f_dt,
-                                         half_f_dt, bound, ramp_cap, step_s, v_max_mps, limit_m, s_v_low_mps,
+                                         half_f_dt, bound, ramps, step_s, v_max_mps, limit_m, s_v_low_mps,
                                          s_v_high_mps)
             if ok_low or ok_high or max(gap_low, gap_high) >= crossing_gap_max:
                 safe[i] = ok_low or ok_high
@@ -200,11 +189,11 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.
                 continue
             for j in range(1, n_f - 1):  # an unsafe action whose MinGap may be a middle follow-up's: every one
                 window_min[j] = _window_min(window_min[j], rest, window_stop, s_rel, v0_mps, v1, f_dt[j],
-                                            half_f_dt[j], bound[j], ramp_cap[j], step_s, v_max_mps)
+                                            half_f_dt[j], bound[j], ramps[j], step_s, v_max_mps)
         best_ok, best_any = -np.inf, -np.inf
         for j in range(n_f):
             ok, pair_gap = _pair_ok(j, window_min, terminal, horizon, s_rel, v0_mps, v1, followups, f_dt, half_f_dt,
-                                    bound, ramp_cap, step_s, v_max_mps, limit_m, s_v_low_mps, s_v_high_mps)
+                                    bound, ramps, step_s, v_max_mps, limit_m, s_v_low_mps, s_v_high_mps)
             if ok:
                 safe[i] = True
                 best_ok = max(best_ok, pair_gap)
@@ -220,11 +209,11 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.
 
 @njit(cache=True)
 def _window_min(smallest: float, start: int, stop: int, s_rel: np.ndarray, v0_mps: float, v1_mps: float,
-                f_dt: float, half_f_dt: float, bound_mps: float, ramp_cap: float, step_s: float,
+                f_dt: float, half_f_dt: float, bound_mps: float, ramp_steps: float, step_s: float,
                 v_max_mps: float) -> float:
     """min(``smallest``, |gap| over the 1-based steps start..stop) of one plan."""
     for tau in range(start, stop + 1):
-        position, _ = _ego_at(float(tau), v0_mps, v1_mps, f_dt, half_f_dt, bound_mps, ramp_cap, step_s, v_max_mps)
+        position, _ = ego_at(float(tau), v0_mps, v1_mps, f_dt, half_f_dt, bound_mps, ramp_steps, step_s, v_max_mps)
         smallest = min(smallest, abs(s_rel[tau] - position))
     return smallest
 
@@ -232,14 +221,14 @@ def _window_min(smallest: float, start: int, stop: int, s_rel: np.ndarray, v0_mp
 @njit(cache=True)
 def _pair_ok(j: int, window_min: np.ndarray, terminal: bool, horizon: float, s_rel: np.ndarray, v0_mps: float,
              v1_mps: float, followups: np.ndarray, f_dt: np.ndarray, half_f_dt: np.ndarray, bound: np.ndarray,
-             ramp_cap: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, s_v_low_mps: float,
+             ramps: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, s_v_low_mps: float,
              s_v_high_mps: float) -> tuple[bool, float]:
     """(safe against the whole union set, MinGap capped at NO_CONFLICT_GAP_M [m]) of follow-up ``j``; with
     ``terminal``, also the check that the gap can only grow after the horizon."""
     pair_gap = min(window_min[j], NO_CONFLICT_GAP_M)
     ok = pair_gap > limit_m
     if terminal and ok:
-        position, v_end = _ego_at(horizon, v0_mps, v1_mps, f_dt[j], half_f_dt[j], bound[j], ramp_cap[j], step_s,
+        position, v_end = ego_at(horizon, v0_mps, v1_mps, f_dt[j], half_f_dt[j], bound[j], ramps[j], step_s,
                                   v_max_mps)
         gap_end = s_rel[s_rel.shape[0] - 1] - position
         f = followups[j]
@@ -281,29 +270,12 @@ def _expected_reward(plan_reward: np.ndarray, last_bad: np.ndarray, s_d_m: np.nd
             if route == 0:
                 total += p * free
                 continue
-            _best_reward_by_start(plan_reward[i], last_bad[route - 1, i], reward_steps, best_by_start)
+            best_reward_by_start_row(plan_reward[i], last_bad[route - 1, i], reward_steps, best_by_start)
             for n in range(n_samples):
                 values[n] = best_by_start[starts[n] - 1]
             total += p * (pairwise_sum(values) / n_samples)
         reward[i] = total / weight
     return reward
-
-
-@njit(cache=True)
-def _best_reward_by_start(plan_reward: np.ndarray, last_bad: np.ndarray, reward_steps: int,
-                          out: np.ndarray) -> None:
-    """``kernels.best_reward_by_start`` for one action, into ``out`` (T + 1,)."""
-    worst = np.inf
-    out[:] = -np.inf
-    for j in range(plan_reward.shape[0]):
-        worst = min(worst, plan_reward[j])
-        t = last_bad[j]
-        if t <= reward_steps:
-            out[t] = max(out[t], plan_reward[j])
-    best = -np.inf
-    for s in range(reward_steps + 1):
-        best = max(best, out[s])
-        out[s] = best if best > -np.inf else worst
 
 
 @njit(cache=True)

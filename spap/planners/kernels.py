@@ -31,13 +31,32 @@ def s_path(d0_m: float, v0_mps: float, gain_per_s: float, desired_mps: float, ac
 
 
 @njit(cache=True)
+def ramp_cap(v1_mps: float, f_dt: float, bound_mps: float, horizon: float) -> float:
+    """Steps over which a plan's speed ramps from v_1 by f dt per step before it reaches ``bound_mps`` (v_max
+    for f > 0, else 0), capped to [0, H]; H for f = 0."""
+    ramp_steps = horizon if f_dt == 0 else np.ceil((bound_mps - v1_mps) / f_dt)
+    return min(max(ramp_steps, 0.0), horizon)
+
+
+@njit(cache=True)
+def ego_at(tau: float, v0_mps: float, v1_mps: float, f_dt: float, half_f_dt: float, bound_mps: float,
+           ramp_steps: float, step_s: float, v_max_mps: float) -> tuple[float, float]:
+    """(d_E(tau) - d_E(0) [m], v_E(tau) [m/s]) of the plan that applies a then f (v_1 = v_0 + a dt clipped,
+    f dt, f dt / 2, its bound, its ``ramp_cap``): the closed form of ``ego_rollouts`` at one step."""
+    speed = min(max(v1_mps + f_dt * (tau - 1.0), 0.0), v_max_mps)
+    on_ramp = min(tau, ramp_steps)
+    summed = on_ramp * (v1_mps + half_f_dt * (on_ramp - 1.0)) + (tau - on_ramp) * bound_mps
+    return step_s * (summed - 0.5 * speed + 0.5 * v0_mps), speed
+
+
+@njit(cache=True)
 def ego_rollouts(v0_mps: float, actions: np.ndarray, followups: np.ndarray, step_s: float, v_max_mps: float,
                  steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(H, A, F) positions d_E(tau) - d_E(0) [m], speeds [m/s], and (A, F) summed speeds, tau = 1..H.
 
     The closed form of ``EgoRolloutModel``: speeds ramp by f dt per step from v_1 = v_0 + a dt (both
     clipped to [0, v_max]); the running sum of speeds is the ramp's arithmetic series up to the step
-    where it reaches its bound, the bound afterwards.
+    where it reaches its bound, the bound afterwards (``ego_at``).
     """
     n_a, n_f = actions.shape[0], followups.shape[0]
     positions = np.empty((steps, n_a, n_f))
@@ -51,17 +70,12 @@ def ego_rollouts(v0_mps: float, actions: np.ndarray, followups: np.ndarray, step
             f_dt = f * step_s
             half_f_dt = 0.5 * f * step_s
             bound = v_max_mps if f > 0 else 0.0
-            ramp_steps = h if f == 0 else np.ceil((bound - v1) / f_dt)
-            ramp_cap = min(max(ramp_steps, 0.0), h)
-            summed = 0.0
+            cap = ramp_cap(v1, f_dt, bound, h)
             for k in range(steps):
-                tau = float(k + 1)
-                speed = min(max(v1 + f_dt * (tau - 1.0), 0.0), v_max_mps)
-                on_ramp = min(tau, ramp_cap)
-                summed = on_ramp * (v1 + half_f_dt * (on_ramp - 1.0)) + (tau - on_ramp) * bound
-                speeds[k, i, j] = speed
-                positions[k, i, j] = step_s * (summed - 0.5 * speed + 0.5 * v0_mps)
-            summed_end[i, j] = summed
+                positions[k, i, j], speeds[k, i, j] = ego_at(float(k + 1), v0_mps, v1, f_dt, half_f_dt, bound, cap,
+                                                             step_s, v_max_mps)
+            on_ramp = min(h, cap)  # the running sum at tau = H (the speeds' sum over the horizon)
+            summed_end[i, j] = on_ramp * (v1 + half_f_dt * (on_ramp - 1.0)) + (h - on_ramp) * bound
     return positions, speeds, summed_end
 
 
@@ -102,21 +116,27 @@ def gap_profile(positions_m: np.ndarray, s_ahead_m: np.ndarray, threshold_m: flo
 def best_reward_by_start(plan_reward: np.ndarray, last_bad: np.ndarray, reward_steps: int) -> np.ndarray:
     """(A, T + 1) [a, s - 1]: the largest plan_reward[a, f] among follow-ups with last_bad[a, f] < s, or the
     smallest plan_reward[a, :] when there is none (every follow-up conflicts with a sample entering at s)."""
-    n_a, n_f = plan_reward.shape
-    table = np.empty((n_a, reward_steps + 1))
-    for i in range(n_a):
-        worst = np.inf
-        by_last_bad = np.full(reward_steps + 1, -np.inf)
-        for j in range(n_f):
-            worst = min(worst, plan_reward[i, j])
-            t = last_bad[i, j]
-            if t <= reward_steps:
-                by_last_bad[t] = max(by_last_bad[t], plan_reward[i, j])
-        best = -np.inf
-        for s in range(reward_steps + 1):  # column s holds starts s + 1: last bad step <= s
-            best = max(best, by_last_bad[s])
-            table[i, s] = best if best > -np.inf else worst
+    table = np.empty((plan_reward.shape[0], reward_steps + 1))
+    for i in range(plan_reward.shape[0]):
+        best_reward_by_start_row(plan_reward[i], last_bad[i], reward_steps, table[i])
     return table
+
+
+@njit(cache=True)
+def best_reward_by_start_row(plan_reward: np.ndarray, last_bad: np.ndarray, reward_steps: int,
+                             out: np.ndarray) -> None:
+    """``best_reward_by_start`` of one action (its follow-ups' (F,) rewards and last unsafe steps), into ``out``."""
+    worst = np.inf
+    out[:] = -np.inf  # first by last unsafe step, then the running maximum over it
+    for j in range(plan_reward.shape[0]):
+        worst = min(worst, plan_reward[j])
+        t = last_bad[j]
+        if t <= reward_steps:
+            out[t] = max(out[t], plan_reward[j])
+    best = -np.inf
+    for s in range(reward_steps + 1):  # column s holds starts s + 1: last bad step <= s
+        best = max(best, out[s])
+        out[s] = best if best > -np.inf else worst
 
 
 @njit(cache=True)
@@ -185,9 +205,9 @@ def searchsorted_left(values: np.ndarray, x: float) -> int:
 @njit(cache=True)
 def union_steps(s_positions_m: np.ndarray, entry_low_m: float, in_ego_lane: bool, stays: bool, exits: bool,
                 diverge_m: float) -> tuple[int, int, int]:
-    """(start, stop, exit_at) of ``safety.union_window`` and ``rollout.exit_step``: the union set's horizon steps
-    [start, stop) with S possibly in the ego's lane ((0, 0) if no feasible route can put it there), and route
-    3's ramp step (H+1 = beyond)."""
+    """(start, stop, exit_at) of ``safety.union_window``: the union set's horizon steps [start, stop) with S
+    possibly in the ego's lane ((0, 0) if no feasible route can put it there), and route 3's ramp step, the first
+    tau with d_S(tau) >= diverge (H+1 = beyond)."""
     steps = s_positions_m.shape[0] - 1
     exit_at = min(searchsorted_left(s_positions_m, diverge_m), steps + 1)
     if not (stays or exits):

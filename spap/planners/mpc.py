@@ -105,14 +105,15 @@ class EgoQp:
         self._matrix = matrix
         self._dense_hessian = np.ascontiguousarray(hessian)  # DAQP: dense H and the rows below the z bounds
         self._dense_rows = np.ascontiguousarray(np.vstack([self.speed_rows, self.position_rows]))
-        self._matrices: dict[tuple[int, int], WindowRows] = {}  # window steps -> its bounded rows
+        self._window_rows_cache: dict[tuple[int, int], WindowRows] = {}  # window steps -> its bounded rows
         self._block_of_step = self.blocks.argmax(axis=1)  # (H,) the block of each step
         new_block = np.append(self._block_of_step[1:] != self._block_of_step[:-1], True)
         self._speed_kinks = np.flatnonzero(new_block)  # tau - 1 of the speeds after each block's last step
         self._speed_row_sums = self.speed_rows.sum(axis=0)  # (nb,) the linear cost's speed part, per m/s of error
         self._tau_dt = np.arange(1, steps + 1) * dt  # [s] tau dt, tau = 1..H
+        self._slack_m = 0.5 * config.margin_m  # [m] a verified plan meets every row within half the margin
         self._bound_constants = (config.safety_threshold_m + config.margin_m, nb, scenario.ego_accel_min_mps2,
-                                 scenario.ego_accel_max_mps2, scenario.speed_limit_mps, dt, 0.5 * config.margin_m)
+                                 scenario.ego_accel_max_mps2, scenario.speed_limit_mps, dt, self._slack_m)
         self.solvers: dict[str, osqp.OSQP] = {}
         self.reset()
 
@@ -123,7 +124,7 @@ class EgoQp:
         if cfg.qp_solver != "osqp":
             return
         v = OSQP_SETUP_SPEED_MPS
-        lower, upper, _ = self._bounds(v, 0.0, np.full(h + 1, np.inf), ConflictWindow.none(h), (v, v))
+        lower, upper, _ = self._bounds(v, 0.0, np.full(h + 1, np.inf), (1, 0), False, (v, v))
         for branch in BRANCHES:
             solver = osqp.OSQP()
             solver.setup(P=self._hessian, q=self._linear(v, 0.0), A=self._matrix,
@@ -137,21 +138,21 @@ class EgoQp:
         return linear_cost(float(v0), self.scenario.speed_limit_mps, float(last_accel), self._speed_row_sums,
                            self._jerk_first, self.config.jerk_weight, self.steps)
 
-    def _bounds(self, v0: float, ego_d: float, s_d: np.ndarray, window: ConflictWindow,
+    def _bounds(self, v0: float, ego_d: float, s_d: np.ndarray, steps: tuple[int, int], terminal: bool,
                 s_speed_range: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(2, rows) lower and upper bounds of the behind and ahead branches over the bounded rows (the z bounds,
-        the speeds, the positions on the window: ``qp_rows``), and (2,) whether each branch can pass verification."""
-        first, last = (1, 0) if window.empty else window.horizon_steps()
-        return branch_bounds(float(v0), float(ego_d), s_d, self._tau_dt, first, last, window.beyond_horizon,
+        the speeds, the positions on the window's 1-based ``steps``: ``qp_rows``), and (2,) whether each branch can
+        pass verification; ``terminal``: the conflict may last past the horizon."""
+        return branch_bounds(float(v0), float(ego_d), s_d, self._tau_dt, steps[0], steps[1], terminal,
                              float(s_speed_range[0]), float(s_speed_range[1]), *self._bound_constants)
 
     def _window_rows(self, steps: tuple[int, int]) -> WindowRows:
         """The bounded rows of a decision whose window has the 1-based ``steps`` (first, last), cached (a
         decision's window is one of few)."""
-        rows = self._matrices.get(steps)
+        rows = self._window_rows_cache.get(steps)
         if rows is None:
-            if len(self._matrices) >= WINDOW_CACHE_SIZE:
-                self._matrices.clear()
+            if len(self._window_rows_cache) >= WINDOW_CACHE_SIZE:
+                self._window_rows_cache.clear()
             first, last = steps
             nb, h = self.blocks.shape[1], self.steps
             on_window = self.position_rows[first - 1:last]
@@ -160,7 +161,7 @@ class EgoQp:
             rows = WindowRows(np.ascontiguousarray(np.vstack([self.speed_rows, on_window])),
                               np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], on_window])),
                               qp_index)
-            self._matrices[steps] = rows
+            self._window_rows_cache[steps] = rows
         return rows
 
     def _full(self, bounded: np.ndarray, steps: tuple[int, int], infinite: float) -> np.ndarray:
@@ -176,13 +177,12 @@ class EgoQp:
     def solve(self, state: State, s_d: np.ndarray, s_v: np.ndarray, window: ConflictWindow,
               last_accel: float) -> list[Plan]:
         """Feasible, verified plans of both branches (one if there is no conflict), best cost first."""
-        v_d, s_v_end = self.scenario.desired_speed, float(s_v[-1])
-        lower, upper, viable = self._bounds(state.ego_v, state.ego_d, s_d, window,
-                                            (min(s_v_end, v_d), max(s_v_end, v_d)))
-        linear = self._linear(state.ego_v, last_accel)
+        sc, s_v_end = self.scenario, float(s_v[-1])
         steps = (1, 0) if window.empty else window.horizon_steps()
+        lower, upper, viable = self._bounds(state.ego_v, state.ego_d, s_d, steps, window.beyond_horizon,
+                                            (min(s_v_end, sc.desired_speed), max(s_v_end, sc.desired_speed)))
+        linear = self._linear(state.ego_v, last_accel)
         rows = self._window_rows(steps)
-        _, _, accel_min, accel_max, _, _, slack = self._bound_constants
         plans = []
         for b, branch in enumerate(BRANCHES[:1] if window.empty else BRANCHES):
             if not viable[b]:  # no plan can pass verification
@@ -190,10 +190,11 @@ class EgoQp:
             solved = self._solve_branch(branch, linear, lower[b], upper[b], rows, steps)
             if solved is None:
                 continue
-            blocks, ok = verified_plan(solved[0], rows.verified, lower[b], upper[b], accel_min, accel_max, slack)
+            blocks, ok = verified_plan(solved[0], rows.verified, lower[b], upper[b], sc.ego_accel_min_mps2,
+                                       sc.ego_accel_max_mps2, self._slack_m)
             if ok:
                 plans.append(Plan(blocks[self._block_of_step], solved[1], branch))  # = blocks matrix @ blocks
-        return sorted(plans, key=lambda plan: plan.cost) if len(plans) > 1 else plans
+        return sorted(plans, key=lambda plan: plan.cost)
 
     def _solve_branch(self, branch: str, linear: np.ndarray, lower: np.ndarray, upper: np.ndarray,
                       rows: WindowRows, steps: tuple[int, int]) -> tuple[np.ndarray, float] | None:

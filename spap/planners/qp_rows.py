@@ -11,24 +11,21 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from spap.planners.kernels import ego_at, ramp_cap
+
 BEHIND, AHEAD = 0, 1  # branch rows of the bound arrays (``mpc.BRANCHES`` order)
 
 
 @njit(cache=True)
 def _extreme_position(tau: float, horizon: float, v0_mps: float, accel_mps2: float, step_s: float,
                       v_max_mps: float) -> float:
-    """d_E(tau) - d_E(0) [m] of holding ``accel_mps2`` from the first step on: ``kernels.ego_rollouts``' closed
-    form with action = follow-up (``horizon`` = H), operation for operation."""
+    """d_E(tau) - d_E(0) [m] of holding ``accel_mps2`` from the first step on (``kernels.ego_at`` with action =
+    follow-up; ``horizon`` = H)."""
     v1 = min(max(v0_mps + accel_mps2 * step_s, 0.0), v_max_mps)
     f_dt = accel_mps2 * step_s
-    half_f_dt = 0.5 * accel_mps2 * step_s
     bound = v_max_mps if accel_mps2 > 0 else 0.0
-    ramp_steps = horizon if accel_mps2 == 0 else np.ceil((bound - v1) / f_dt)
-    ramp_cap = min(max(ramp_steps, 0.0), horizon)
-    speed = min(max(v1 + f_dt * (tau - 1.0), 0.0), v_max_mps)
-    on_ramp = min(tau, ramp_cap)
-    summed = on_ramp * (v1 + half_f_dt * (on_ramp - 1.0)) + (tau - on_ramp) * bound
-    return step_s * (summed - 0.5 * speed + 0.5 * v0_mps)
+    return ego_at(tau, v0_mps, v1, f_dt, 0.5 * accel_mps2 * step_s, bound, ramp_cap(v1, f_dt, bound, horizon), step_s,
+                  v_max_mps)[0]
 
 
 @njit(cache=True)

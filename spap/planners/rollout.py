@@ -82,9 +82,3 @@ def plan_path(d0_m: float, v0_mps: float, accels_mps2: np.ndarray, step_s: float
 def entry_steps(s_positions_m: np.ndarray, entry_points_m: np.ndarray) -> np.ndarray:
     """First horizon step tau >= 1 with S in the ego's lane for each entry point d_lc^2 (H+1 = beyond)."""
     return 1 + np.searchsorted(s_positions_m, entry_points_m, side="left")
-
-
-def exit_step(s_positions_m: np.ndarray, diverge_m: float) -> int:
-    """First tau at which a route-3 S is on the ramp (H+1 = beyond the horizon)."""
-    steps = len(s_positions_m) - 1
-    return int(min(np.searchsorted(s_positions_m, diverge_m, side="left"), steps + 1))

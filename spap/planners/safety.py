@@ -69,7 +69,7 @@ def union_window(adapted: AdaptedPrediction, s_positions_m: np.ndarray, diverge_
 
 def _window_and_exit(adapted: AdaptedPrediction, s_positions_m: np.ndarray,
                      diverge_m: float) -> tuple[ConflictWindow, int]:
-    """``union_window`` and route 3's ramp step (``exit_step``), in one compiled call."""
+    """``union_window`` and route 3's ramp step (the first tau with d_S >= diverge), in one compiled call."""
     start, stop, exit_at = union_steps(s_positions_m, adapted.entry_low_m, adapted.in_ego_lane,
                                        bool(adapted.feasible[1]), bool(adapted.feasible[2]), diverge_m)
     return ConflictWindow(start, stop, len(s_positions_m) - 1), exit_at

@@ -205,14 +205,14 @@ class SpapPlanner(Planner):
         reward_steps = int(round(config.reward_horizon_s / scenario.step_s))
         self.evaluator = SpapEvaluator(scenario, self.actions, steps, config.safety_threshold_m, reward_steps,
                                        reward_model=config.reward_model)
+        shape = (len(self.actions),) if config.samples_per_action else ()
+        self._uniforms = np.empty((*shape, config.n_samples, 2))  # each step's draws, in place
+        self._no_entries = np.full(shape + (config.n_samples,), np.nan)  # when S's entry is not uncertain
         self._last: dict[str, Any] = {}
 
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
         self.rng = episode_rng(context.seed, context.episode, PLANNER_STREAM)
-        shape = (len(self.actions),) if self.config.samples_per_action else ()
-        self._uniforms = np.empty((*shape, self.config.n_samples, 2))  # each step's draws, in place
-        self._no_entries = np.full(shape + (self.config.n_samples,), np.nan)  # when S's entry is not uncertain
         self.previous_accel: float | None = None  # the last chosen action [m/s^2] (the comfort term's reference)
 
     def _plan(self, state: State) -> float:

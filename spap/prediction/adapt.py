@@ -92,7 +92,7 @@ class PredictionTracker:
         if lane == MIDDLE_LANE:
             low, high = self._first_change_interval()
             gap = self._second_gap(low, high)
-            a, b = gap._widths()
+            a, b = gap._widths
             second = (low, high, gap.low_m, a, b, gap.high_m)
         probs, feasible, entry_low, entry_high, consistent = adapt_numbers(
             lane, float(x_prev), float(state.s_d), p.prior_array, p.gap.low_m, p.gap.high_m, p.lc0_m, p.diverge_m,

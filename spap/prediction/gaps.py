@@ -40,47 +40,32 @@ class GapDistribution:
         return self.low_m + self.width_a_m + self.width_b_m
 
     @cached_property
-    def _sorted_widths(self) -> tuple[float, float]:
+    def _widths(self) -> tuple[float, float]:
+        """(narrower, wider) width [m], each 0 when below a nanometre (once: Adapt and the draws ask every step)."""
         a, b = sorted(w if w >= _POINT_WIDTH_M else 0.0 for w in (self.width_a_m, self.width_b_m))
         return a, b
 
-    def _widths(self) -> tuple[float, float]:
-        """(narrower, wider) width [m], each 0 when below a nanometre."""
-        return self._sorted_widths
-
     def cdf(self, x_m: np.ndarray | float) -> np.ndarray:
         """P(gap <= x)."""
-        a, b = self._widths()
+        a, b = self._widths
         s = np.asarray(x_m, dtype=float) - self.low_m
         return _trapezoid_cdf(s.ravel(), a, b).reshape(s.shape)
 
     def ppf(self, u: np.ndarray | float) -> np.ndarray:
         """Inverse CDF for u in [0, 1]."""
-        a, b = self._widths()
+        a, b = self._widths
         u = np.asarray(u, dtype=float)
         return self.low_m + _trapezoid_ppf(u.ravel(), a, b).reshape(u.shape)
 
     def sample_above(self, lower_m: np.ndarray | float, u: np.ndarray) -> np.ndarray:
-        """Draws truncated to ``gap > lower_m`` (broadcast), from uniforms ``u`` in [0, 1): ``ppf(F(lower) + u (1 -
-        F(lower)))``, at least ``lower_m``; one compiled pass (``_sample_above``, bit-identical to that formula
-        in numpy: tests/test_prediction.py)."""
-        a, b = self._widths()
-        lower, u = np.asarray(lower_m, dtype=float), np.asarray(u, dtype=float)
-        if lower.size != 1 and lower.shape != u.shape:
-            lower, u = np.broadcast_arrays(lower, u)
-        shape = u.shape
-        return _sample_above(np.ascontiguousarray(lower).reshape(-1), np.ascontiguousarray(u).reshape(-1),
-                             self.low_m, a, b).reshape(shape)
+        """Draws truncated to ``gap > lower_m`` (broadcast), from uniforms ``u`` in [0, 1) (the planners draw
+        d_lc^2 with the compiled ``draw_entry_points``, tested against this)."""
+        start = self.cdf(lower_m)
+        return np.maximum(self.ppf(start + u * (1.0 - start)), lower_m)
 
     def survival(self, x_m: np.ndarray | float) -> np.ndarray:
         """P(gap > x)."""
         return 1.0 - self.cdf(x_m)
-
-    def mean_survival(self, x_m: float, low_m: float, high_m: float, nodes: int) -> float:
-        """Mean of P(gap > x - y) over ``nodes`` midpoints y of [low, high]: ``np.mean(survival(x - (low + (k + 0.5)
-        / nodes (high - low))))``, in one compiled pass, operation for operation."""
-        a, b = self._widths()
-        return mean_survival_over(float(x_m), self.low_m, a, b, float(low_m), float(high_m), nodes)
 
 
 @njit(cache=True)
@@ -137,34 +122,21 @@ def _trapezoid_ppf(u_in: np.ndarray, a: float, b: float) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
-def _sample_above(lower_m: np.ndarray, u_in: np.ndarray, low_m: float, a: float, b: float) -> np.ndarray:
-    """Elementwise ``max(low + ppf(F(lower - low) + u (1 - F(lower - low))), lower)``, operation for operation;
-    ``lower_m`` is one value per draw or a single one for all."""
-    out = np.empty(u_in.shape[0])
-    knee = a / (2 * b) if b > 0 else 0.0
-    one_lower = lower_m.shape[0] == 1 and u_in.shape[0] != 1  # one bound for every draw
-    for i in range(u_in.shape[0]):
-        out[i] = _above(lower_m[0] if one_lower else lower_m[i], u_in[i], low_m, a, b, knee)
-    return out
-
-
 def draw_entry_points(uniforms: np.ndarray, x_prev_m: float, lc0_m: float, first_pending: bool,
                       first_low_m: float, first_width_m: float, first_gap: GapDistribution,
                       second_gap: GapDistribution) -> np.ndarray:
     """(M,) entry points d_lc^2 [m] from ``uniforms`` (M, 2): the first change point lc0 + a first gap drawn above
     ``x_prev - lc0`` (``first_pending``) or uniform over [first_low, first_low + first_width], then the second gap
     drawn above ``x_prev - first``; both ``sample_above`` in one compiled pass, operation for operation."""
-    a1, b1 = first_gap._widths()
-    a2, b2 = second_gap._widths()
+    a1, b1 = first_gap._widths
+    a2, b2 = second_gap._widths
     return _draw_entry_points(uniforms, float(x_prev_m), float(lc0_m), first_pending, float(first_low_m),
                               float(first_width_m), first_gap.low_m, a1, b1, second_gap.low_m, a2, b2)
 
 
 @njit(cache=True)
-def _above(lower_m: float, u: float, low_m: float, a: float, b: float, knee: float) -> float:
-    """One draw of ``sample_above``: max(low + ppf(F(lower - low) + u (1 - F(lower - low))), lower)."""
-    start = _cdf_at(lower_m - low_m, a, b)
+def _above(start: float, lower_m: float, u: float, low_m: float, a: float, b: float, knee: float) -> float:
+    """One draw of ``sample_above`` given ``start`` = F(lower): max(low + ppf(start + u (1 - start)), lower)."""
     x = low_m + _ppf_at(start + u * (1.0 - start), a, b, knee)
     return x if x >= lower_m or x != x else lower_m  # np.maximum: NaN wins
 
@@ -181,18 +153,20 @@ def _draw_entry_points(uniforms: np.ndarray, x_prev_m: float, lc0_m: float, firs
     start1 = _cdf_at(lower1 - low1_m, a1, b1)
     for i in range(uniforms.shape[0]):
         if first_pending:
-            x = low1_m + _ppf_at(start1 + uniforms[i, 0] * (1.0 - start1), a1, b1, knee1)
-            first = lc0_m + (x if x >= lower1 or x != x else lower1)  # _above, F hoisted
+            first = lc0_m + _above(start1, lower1, uniforms[i, 0], low1_m, a1, b1, knee1)
         else:
             first = first_low_m + uniforms[i, 0] * first_width_m
-        out[i] = first + _above(x_prev_m - first, uniforms[i, 1], low2_m, a2, b2, knee2)
+        lower2 = x_prev_m - first
+        out[i] = first + _above(_cdf_at(lower2 - low2_m, a2, b2), lower2, uniforms[i, 1], low2_m, a2, b2, knee2)
     return out
 
 
 @njit(cache=True)
 def mean_survival_over(x_m: float, low_m: float, a: float, b: float, nodes_low_m: float, nodes_high_m: float,
                    nodes: int) -> float:
-    """``GapDistribution.mean_survival``: the nodes, 1 - cdf at each, their sum in order, over the count."""
+    """Mean of P(gap > x - y) over ``nodes`` midpoints y of [nodes_low, nodes_high], the gap being ``low`` + widths
+    a <= b: ``np.mean(gap.survival(x - y))`` operation for operation (1 - cdf at each, summed in order, over the
+    count). Adapt's likelihood of "no second change yet"."""
     total = 0.0
     for k in range(nodes):
         node = nodes_low_m + (k + 0.5) / nodes * (nodes_high_m - nodes_low_m)
