@@ -8,7 +8,8 @@ in ``_reset(context)``, and may declare ``config_class`` (a dataclass subclassin
 to have its config keys typed and checked. A **prediction model** subclasses ``PredictionModel`` and
 implements ``predict(seen: PredictionInput) -> Prediction``. Everything else here is what SPAP, MPC
 and the greedy planner are built from: Adapt (``PredictionTracker``), the union sets and SafetyEval
-(``SafetyEvaluator``), SPAP's evaluation, the action grid and S's trajectory model.
+(``SafetyEvaluator``), SPAP's evaluation, the action grid and S's trajectory model (``s_trajectory``; with
+its parameters uncertain, ``s_envelope`` over the prediction's ``SpeedBox``).
 
 A planner's ``diagnostics`` (a dict, read after every decision) is what recordings show of its
 reasoning: ``adapted`` (an ``AdaptedPrediction``: the route probability panel and the union set),
@@ -23,20 +24,21 @@ from spap.config.schema import PredictionBase, PredictionConfig, ScenarioConfig
 from spap.errors import ConfigError
 from spap.planners.base import EpisodeContext, Planner
 from spap.planners.greedy import GreedyPlanner
-from spap.planners.rollout import action_grid, s_trajectory
+from spap.planners.rollout import SEnvelope, action_grid, s_envelope, s_trajectory
 from spap.planners.safety import SafetyEvaluator, SafetyResult, safest_action, union_window
 from spap.planners.spap import Evaluation, SpapEvaluator, SpapPlanner
 from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
 from spap.prediction.gaps import GapDistribution
 from spap.prediction.model import N_ROUTES, Q_RANGE, PaperPrediction, Prediction, PredictionInput, PredictionModel
 from spap.network import diverge_position_m
+from spap.scenario.speed_box import SpeedBox
 from spap.scenario.state import State
 
 __all__ = [
     "AdaptedPrediction", "ConfigError", "EpisodeContext", "Evaluation", "GapDistribution", "GreedyPlanner",
     "GreedyPlannerConfig", "MpcPlannerConfig", "N_ROUTES", "PaperPrediction", "Planner", "PlannerConfig",
     "Prediction", "PredictionBase", "PredictionConfig", "PredictionInput", "PredictionModel", "PredictionTracker",
-    "Q_RANGE", "SafetyEvaluator", "SafetyResult", "ScenarioConfig", "SpapEvaluator", "SpapPlanner",
-    "SpapPlannerConfig", "State", "action_grid", "diverge_position_m", "require", "s_trajectory", "safest_action",
-    "union_window",
+    "Q_RANGE", "SEnvelope", "SafetyEvaluator", "SafetyResult", "ScenarioConfig", "SpapEvaluator", "SpapPlanner",
+    "SpapPlannerConfig", "SpeedBox", "State", "action_grid", "diverge_position_m", "require", "s_envelope",
+    "s_trajectory", "safest_action", "union_window",
 ]

@@ -11,16 +11,21 @@ import math
 
 import numpy as np
 
+from spap.planners.safety import ROUNDING_MARGIN_M
 from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.surrounding import s_accel_mps2
 from spap.sim.dynamics import ballistic_step, bounded_accel
 from spap.scenario.state import State
 
 
-def s_path_by_steps(state: State, scenario, steps: int):  # type: ignore[no-untyped-def]
+def s_path_by_steps(state: State, scenario, steps: int, gain_per_s: float | None = None,  # type: ignore[no-untyped-def]
+                    accel_max_mps2: float | None = None):
+    """S's positions and speeds step by step, with the scenario's fixed parameters unless given."""
+    gain = scenario.s_speed_gain_per_s if gain_per_s is None else gain_per_s
+    accel_max = scenario.s_accel_max_mps2 if accel_max_mps2 is None else accel_max_mps2
     d, v = [state.s_d], [state.s_v]
     for _ in range(steps):
-        accel = bounded_accel(v[-1], s_accel_mps2(v[-1], scenario), scenario.step_s)
+        accel = bounded_accel(v[-1], s_accel_mps2(v[-1], scenario, gain, accel_max), scenario.step_s)
         nd, nv = ballistic_step(d[-1], v[-1], accel, scenario.step_s)
         d.append(nd)
         v.append(nv)
@@ -82,6 +87,7 @@ def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.nda
 
     ``entries``: (N,) entry points shared by all actions, or (A, N), row a for action a.
     """
+    threshold = threshold + ROUNDING_MARGIN_M  # the planners' rule: |gap| <= delta_d_s + 1e-9 m is unsafe
     s_d, s_v = s_path_by_steps(state, scenario, steps)
     union = _union(adapted, s_d, steps, diverge_m)
 
@@ -178,6 +184,7 @@ def reference_adaptive_reward(state: State, adapted: AdaptedPrediction, entries:
     then may take any follow-up g that keeps it clear of S in the lane from the reveal on (for as long as
     route 2 is feasible S may stay; otherwise until the ramp) within the reward horizon; no switch is
     always allowed."""
+    threshold = threshold + ROUNDING_MARGIN_M  # the planners' rule: |gap| <= delta_d_s + 1e-9 m is unsafe
     s_d, s_v = s_path_by_steps(state, scenario, steps)
     union = _union(adapted, s_d, steps, diverge_m)
     stop, uncertain = _after_entry(adapted, s_d, steps, diverge_m)
@@ -213,6 +220,7 @@ def reference_recourse_reward(state: State, adapted: AdaptedPrediction, entries:
     keeping it clear of S in the lane from the reveal on; a sample no g keeps clear rules f out. f ranges
     over every follow-up; Omega = max over f of the p'-weighted mean over samples; if every f is ruled
     out, the best Q of any plan."""
+    threshold = threshold + ROUNDING_MARGIN_M  # the planners' rule: |gap| <= delta_d_s + 1e-9 m is unsafe
     s_d, _ = s_path_by_steps(state, scenario, steps)
     stop, uncertain = _after_entry(adapted, s_d, steps, diverge_m)
     out = []

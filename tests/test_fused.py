@@ -21,7 +21,7 @@ from hypothesis.extra import numpy as hnp
 from spap.planners.fused import best_safe_action, pairwise_sum
 from spap.planners.mpc import EgoQp
 from spap.planners.qp_rows import verified_plan
-from spap.planners.rollout import action_grid, s_trajectory
+from spap.planners.rollout import SEnvelope, action_grid, s_trajectory
 from spap.planners.safety import union_window
 from spap.planners.spap import SpapEvaluator, last_argmax, safe_phi
 from spap.prediction.adapt import AdaptedPrediction
@@ -164,7 +164,8 @@ def test_mpc_qp_over_the_bounded_rows_is_the_qp_over_every_row(decision, last_ac
     window = union_window(adapted, s_d, DIVERGE_M)
     v_d = SCENARIO.desired_speed
     steps = (1, 0) if window.empty else window.horizon_steps()
-    lower, upper, viable = qp._bounds(state.ego_v, state.ego_d, s_d, steps, window.beyond_horizon,
+    lower, upper, viable = qp._bounds(state.ego_v, state.ego_d, SEnvelope(s_d, s_v, s_d, s_v), steps,
+                                      window.beyond_horizon,
                                       (min(s_v[-1], v_d), max(s_v[-1], v_d)))
     linear = qp._linear(state.ego_v, last_accel)
     speed_error = state.ego_v - SCENARIO.speed_limit_mps
@@ -269,7 +270,7 @@ def test_compiled_union_window_is_numpys_searchsorted(steps_m: np.ndarray, entry
 
     s_d = np.sort(steps_m)
     horizon = len(s_d) - 1
-    start, stop, exit_at = union_steps(s_d, entry_low, in_lane, stays, exits, diverge_m)
+    start, stop, exit_at = union_steps(s_d, s_d, entry_low, in_lane, stays, exits, diverge_m)
     want_exit = int(min(np.searchsorted(s_d, diverge_m, side="left"), horizon + 1))
     assert exit_at == want_exit
     if not (stays or exits):

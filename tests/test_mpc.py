@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from spap.planners.base import EpisodeContext, build_planner
 from spap.planners.mpc import BRANCHES, EgoQp, blocking_matrix
-from spap.planners.rollout import s_trajectory
+from spap.planners.rollout import SEnvelope, s_trajectory
 from spap.planners.safety import union_window
 from spap.prediction.adapt import AdaptedPrediction
 from spap.prediction.gaps import GapDistribution
@@ -64,7 +64,7 @@ def test_every_solved_plan_respects_every_constraint(name: str, solver: str) -> 
     qp = EgoQp(STEPS, SCENARIO, dataclasses.replace(CONFIG, qp_solver=solver))
     s_d, s_v = s_trajectory(state.s_d, state.s_v, SCENARIO, STEPS)
     window = union_window(_adapted(feasible, in_lane, entry), s_d, DIVERGE_M)
-    plans = qp.solve(state, s_d, s_v, window, last_accel=0.0)
+    plans = qp.solve(state, SEnvelope(s_d, s_v, s_d, s_v), window, last_accel=0.0)
     assert plans, "a feasible plan exists in every hand-built case"
     for plan in plans:
         ego_d, ego_v = _simulate(state, plan.accels_mps2)
@@ -96,7 +96,7 @@ def test_daqp_and_osqp_find_the_same_plans(gap_m: float, ego_v: float, s_v: floa
     s_d, s_v_path = s_trajectory(state.s_d, state.s_v, SCENARIO, STEPS)
     window = union_window(_adapted(feasible, in_lane, state.s_d + entry_ahead_m), s_d, DIVERGE_M)
     plans = {solver: EgoQp(STEPS, SCENARIO, dataclasses.replace(CONFIG, qp_solver=solver)).solve(
-        state, s_d, s_v_path, window, last_accel=0.0) for solver in ("daqp", "osqp")}
+        state, SEnvelope(s_d, s_v_path, s_d, s_v_path), window, last_accel=0.0) for solver in ("daqp", "osqp")}
     costs = {solver: {plan.branch: plan.cost for plan in found} for solver, found in plans.items()}
     both = set(costs["daqp"]) & set(costs["osqp"])
     assume(both)  # a case where neither finds a plan has nothing to compare (the health check counts these)

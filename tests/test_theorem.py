@@ -56,7 +56,8 @@ def theorem_cases(draw):  # type: ignore[no-untyped-def]
     spec = EpisodeSpec(seed=0, episode=draw(st.integers(0, 10_000)), route_probs=draw(probabilities(route)),
                        route=route, q_a=q_a, lc_gaps_m=(float(gaps[0]), float(gaps[1])), lc0_m=s_d0,
                        ego_d0_m=scenario.ego_start_m, ego_v0_mps=draw(st.floats(0.0, 30.0)), s_d0_m=s_d0,
-                       s_v0_mps=draw(st.floats(0.0, 30.0)))
+                       s_v0_mps=draw(st.floats(0.0, 30.0)), s_speed_gain_per_s=scenario.s_speed_gain_per_s,
+                       s_accel_max_mps2=scenario.s_accel_max_mps2)
     prediction = draw(st.sampled_from([PredictionConfig(), PredictionConfig(name="uniform"),
                                        PredictionConfig(name="noisy", prob_noise_sigma=0.5),
                                        PredictionConfig(name="shared_q")]))

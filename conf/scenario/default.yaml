@@ -19,6 +19,8 @@ s_speed0_mps: [15.0, 25.0] # [m/s] ours: S starts at or below v_d and speeds up 
 s_speed_gain_per_s: 0.5    # [1/s] ours: S's phi = k (v_d - v), a 2 s time constant
 s_accel_min_mps2: -3.0     # [m/s^2] ours: S's comfortable braking
 s_accel_max_mps2: 2.0      # [m/s^2] ours: S's comfortable acceleration
+s_speed_gain_box_per_s: null  # [1/s] ours: null, S's gain is s_speed_gain_per_s; [low, high]: drawn per episode, the planners know the box (scenario=uncertain_speed)
+s_accel_max_box_mps2: null    # [m/s^2] ours: null, S's a_max is s_accel_max_mps2; [low, high]: drawn per episode, the planners know the box (scenario=uncertain_speed)
 lc0_offset_m: 0.0          # [m] ours: S indicates right from its start (d_lc^0 = d_S(0))
 lc_aggr_coeff_m: -15.0     # [m] ours: d_a < 0, an aggressive driver changes 15 m sooner
 lc_const_m: 50.0           # [m] ours: d_c, two seconds of travel at v_d

@@ -46,6 +46,8 @@ class ScenarioConfig:
     s_speed_gain_per_s: float = 0.5  # [1/s] S's speed controller a = k (v_d - v)
     s_accel_min_mps2: float = -3.0  # [m/s^2] S's acceleration bounds
     s_accel_max_mps2: float = 2.0  # [m/s^2]
+    s_speed_gain_box_per_s: Optional[List[float]] = None  # [1/s] [low, high]: S's gain drawn per episode; null: fixed
+    s_accel_max_box_mps2: Optional[List[float]] = None  # [m/s^2] [low, high]: S's a_max drawn per episode; null: fixed
     lc0_offset_m: float = 0.0  # [m] d_lc^0 - d_S(0): S indicates from its start
     lc_aggr_coeff_m: float = -15.0  # [m] d_a (< 0, paper Eq. 8)
     lc_const_m: float = 50.0  # [m] d_c (paper Eq. 8)
@@ -86,6 +88,7 @@ class ScenarioConfig:
         require(self.s_speed_gain_per_s > 0, "scenario.s_speed_gain_per_s", self.s_speed_gain_per_s, "> 0")
         require(self.s_accel_min_mps2 < 0 < self.s_accel_max_mps2, "scenario.s_accel_min_mps2",
                  [self.s_accel_min_mps2, self.s_accel_max_mps2], "min < 0 < max")
+        self._check_speed_box()
         require(self.lc_aggr_coeff_m < 0, "scenario.lc_aggr_coeff_m", self.lc_aggr_coeff_m, "d_a < 0 (paper)")
         require(self.lc_noise_halfwidth_m >= 0, "scenario.lc_noise_halfwidth_m", self.lc_noise_halfwidth_m, ">= 0")
         require(self.lc0_offset_m >= 0, "scenario.lc0_offset_m", self.lc0_offset_m, ">= 0")
@@ -98,6 +101,44 @@ class ScenarioConfig:
         reach_m = max(self.ego_start_m, self.ego_start_m + self.s_gap0_m[1]) + self.speed_limit_mps * self.episode_s
         require(reach_m < road_length_m(), "scenario.episode_s", self.episode_s,
                  f"an episode short enough to stay on the {road_length_m():.0f} m road")
+
+    def _check_speed_box(self) -> None:
+        """S's uncertain longitudinal parameters: boxes in which its dynamics are monotone, so the box's corners
+        bound its positions and speeds (``spap.prediction.speed_box``)."""
+        gain_box, accel_box = self.s_speed_gain_box_per_s, self.s_accel_max_box_mps2
+        for key, pair in (("s_speed_gain_box_per_s", gain_box), ("s_accel_max_box_mps2", accel_box)):
+            if pair is None:
+                continue
+            require(len(pair) == 2, f"scenario.{key}", list(pair), "a [low, high] pair or null")
+            require_range(f"scenario.{key}", *pair)
+        if gain_box is not None:
+            require(gain_box[0] > 0, "scenario.s_speed_gain_box_per_s", list(gain_box), "gains > 0 1/s")
+        gains = gain_box if gain_box is not None else [self.s_speed_gain_per_s] * 2
+        require(gains[1] * self.step_s <= 1.0, "scenario.s_speed_gain_box_per_s" if gain_box is not None
+                else "scenario.s_speed_gain_per_s", list(gain_box) if gain_box is not None else self.s_speed_gain_per_s,
+                f"gains of at most 1 / step_s = {1.0 / self.step_s:g} 1/s (S's speed then never overshoots v_d, and "
+                "its motion is monotone in its parameters: the box's corners bound it)")
+        if accel_box is not None:
+            require(accel_box[0] > 0, "scenario.s_accel_max_box_mps2", list(accel_box),
+                    "maximum accelerations > 0 m/s^2 (S must be able to speed up to v_d)")
+
+    @property
+    def s_speed_gain_range_per_s(self) -> tuple[float, float]:
+        """[1/s] (low, high) of S's speed gain: its box, or the fixed gain twice."""
+        box = self.s_speed_gain_box_per_s
+        return (float(box[0]), float(box[1])) if box is not None else (self.s_speed_gain_per_s,) * 2
+
+    @property
+    def s_accel_max_range_mps2(self) -> tuple[float, float]:
+        """[m/s^2] (low, high) of S's maximum acceleration: its box, or the fixed value twice."""
+        box = self.s_accel_max_box_mps2
+        return (float(box[0]), float(box[1])) if box is not None else (self.s_accel_max_mps2,) * 2
+
+    @property
+    def s_speed_uncertain(self) -> bool:
+        """Whether S's speed gain or maximum acceleration is drawn per episode (``scenario=uncertain_speed``)."""
+        boxes = (self.s_speed_gain_box_per_s, self.s_accel_max_box_mps2)
+        return any(box is not None and box[0] < box[1] for box in boxes)
 
     @property
     def n_steps(self) -> int:
@@ -155,8 +196,12 @@ class PredictionConfig(PredictionBase):
     prob_noise_sigma: float = 0.0  # [-] log-normal perturbation of p_i (noisy only)
     support_scale: float = 1.0  # [-] lane-change gap support scaled about its centre (< 1: overconfident)
     adapt_first_change: bool = True  # Adapt and Traj use where S's first lane change was seen (false: forget it)
+    adapt_s_speed: bool = False  # Adapt narrows S's speed-parameter box from its observed acceleration
+    s_accel_tolerance_mps2: float = 0.01  # [m/s^2] how exactly S's acceleration is observed (adapt_s_speed)
 
     def __post_init__(self) -> None:
+        require(self.s_accel_tolerance_mps2 >= 0, "prediction.s_accel_tolerance_mps2", self.s_accel_tolerance_mps2,
+                ">= 0 m/s^2")
         require(self.prob_noise_sigma >= 0, "prediction.prob_noise_sigma", self.prob_noise_sigma, ">= 0")
         require(0 <= self.support_scale <= 1, "prediction.support_scale", self.support_scale, "in [0, 1]")
 

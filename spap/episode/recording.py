@@ -34,7 +34,7 @@ import numpy as np
 from spap.config.schema import ScenarioConfig
 from spap.scenario.lanes import EGO_LANE, RAMP_LANE
 from spap.planners.base import Planner
-from spap.planners.rollout import plan_path, s_trajectory
+from spap.planners.rollout import SEnvelope, plan_path, s_envelope
 from spap.planners.safety import NO_CONFLICT_GAP_M
 from spap.scenario.spec import EpisodeSpec
 from spap.network import diverge_position_m, road_length_m
@@ -236,10 +236,10 @@ class EpisodeRecorder:
         self._feasible = adapted.feasible
         evaluation = diagnostics.get("evaluation")
         window = diagnostics.get("window", getattr(evaluation, "window", None))
-        s_d = None
+        envelope = None
         if window is not None:
-            s_d, _ = s_trajectory(state.s_d, state.s_v, self.scenario, window.steps)
-            self._log_union(window, s_d)
+            envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, self.scenario, window.steps)
+            self._log_union(window, envelope)
         if evaluation is not None and "index" in diagnostics:
             chosen = diagnostics["index"]
             self._log("gap/worst_case", rr.Scalars(float(min(evaluation.min_gap_m[chosen], NO_CONFLICT_GAP_M))))
@@ -256,25 +256,28 @@ class EpisodeRecorder:
             gap = NO_CONFLICT_GAP_M  # the chosen plan's smallest gap over the conflict window (the cap if none)
             if not window.empty:
                 first, last = window.horizon_steps()
-                gap = min(float(np.abs(s_d[first:last + 1] - path[first - 1:last]).min()), gap)
+                on_window = path[first - 1:last]
+                clearance = np.maximum(envelope.d_low_m[first:last + 1] - on_window,
+                                       on_window - envelope.d_high_m[first:last + 1])  # |d_S - d_E| if S is known
+                gap = min(float(clearance.min()), gap)
             self._log("gap/worst_case", rr.Scalars(gap))
             plans = diagnostics["plans"]  # MPC's feasible branches, best (chosen) first
             self._log("planner/candidates", rr.Points2D(
                 [[p.accels_mps2[0], -p.cost] for p in plans], colors=[SAFE_COLOR] * len(plans),
                 radii=[0.12] + [0.05] * (len(plans) - 1), labels=[p.branch for p in plans]))
 
-    def _log_union(self, window: Any, s_d: np.ndarray) -> None:
-        """S's possible positions while it may be in the ego's lane (the union set), as one strip."""
+    def _log_union(self, window: Any, envelope: SEnvelope) -> None:
+        """S's possible positions while it may be in the ego's lane (the union set, over its envelope), as one
+        strip."""
         rr = self.rr
         if window.empty:
             self._log("road/union", rr.Clear(recursive=False))
             return
         first, last = window.horizon_steps()
-        span = s_d[first:last + 1]
         y = lane_y_m(EGO_LANE)
         label = "S may be here" + ("" if self.track is None else f" ({self.planner_name})")
-        self._log("road/union", rr.LineStrips2D([[[float(span[0]) - self.scenario.vehicle_length_m, y],
-                                                  [float(span[-1]), y]]], radii=0.45 * LANE_DRAW_M, colors=[UNION_COLOR],
+        self._log("road/union", rr.LineStrips2D([[[float(envelope.d_low_m[first]) - self.scenario.vehicle_length_m, y],
+                                                  [float(envelope.d_high_m[last]), y]]], radii=0.45 * LANE_DRAW_M, colors=[UNION_COLOR],
                                                 labels=[label]))
 
     def _log_events(self, state: State, planner: Planner) -> None:

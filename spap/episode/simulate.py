@@ -189,4 +189,7 @@ def _metrics(spec: EpisodeSpec, planner: Planner, trace: dict[str, np.ndarray]) 
         "ego_v0_mps": spec.ego_v0_mps,
         "s_gap0_m": spec.s_d0_m - spec.ego_d0_m,
         "s_v0_mps": spec.s_v0_mps,
+        "s_speed_gain_per_s": spec.s_speed_gain_per_s,
+        "s_accel_max_mps2": spec.s_accel_max_mps2,
+        "final_gap_m": float(trace["s_d"][-1] - trace["ego_d"][-1]),  # [m] d_S - d_E at the end: < 0, the ego ahead
     }

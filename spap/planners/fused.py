@@ -103,20 +103,23 @@ def pairwise_sum(values: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.ndarray, followups: np.ndarray,
+def spap_decision(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: np.ndarray, actions: np.ndarray,
+                  followups: np.ndarray,
                   step_s: float, v_max_mps: float, limit_m: float, first: int, last: int, rows_stay: int,
                   rows_exit: int, terminal: bool, s_v_low_mps: float, s_v_high_mps: float, reward_steps: int,
                   entries_m: np.ndarray, entry_uncertain: bool, probs: np.ndarray,
-                  feasible: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A,) safe, MinGap [m] and Omega (the p'-weighted expected Q, a sum of speeds [m/s]) of every action.
+                  feasible: np.ndarray, s_known: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(A,) safe, MinGap [m] and Omega (the p'-weighted expected Q, a sum of speeds [m/s]) of every action, and
+    (A, F) Q of every plan.
 
-    ``s_d_m`` (H+1,) S's positions; ``first..last`` the conflict window's 1-based steps (1, 0: none);
+    ``s_low_m``, ``s_high_m`` (H+1,) S's envelope, equal with ``s_known`` (S's motion known: Omega uses it; else
+    Omega is left to ``expected_reward_joint``, which samples S's parameters, and is returned as zeros); ``first..last`` the conflict window's 1-based steps (1, 0: none);
     ``rows_stay`` / ``rows_exit`` the reward-horizon steps where a route-2 / route-3 conflict can be;
     ``terminal``: the window goes past the horizon (the gap must only grow afterwards, S's final speed in
     [s_v_low, s_v_high]); ``entries_m`` (A or 1, N) samples of d_lc^2; ``probs``/``feasible`` (3,): p' and the
     feasible routes.
     """
-    steps = s_d_m.shape[0] - 1
+    steps = s_low_m.shape[0] - 1
     n_a, n_f = actions.shape[0], followups.shape[0]
     horizon = float(steps)
     f_dt, half_f_dt, bound = np.empty(n_f), np.empty(n_f), np.empty(n_f)
@@ -124,14 +127,17 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.
         f_dt[j] = followups[j] * step_s
         half_f_dt[j] = 0.5 * followups[j] * step_s
         bound[j] = v_max_mps if followups[j] > 0 else 0.0
-    s_rel = np.empty(steps + 1)  # S ahead of the ego's position now [m]
+    s_rel = np.empty(steps + 1)  # S (its envelope's low side) ahead of the ego's position now [m]
     for k in range(steps + 1):
-        s_rel[k] = s_d_m[k] - ego_d_m
+        s_rel[k] = s_low_m[k] - ego_d_m
+    s_high_rel = np.empty(steps + 1)  # and its high side (equal to s_rel, bit for bit, when S's motion is known)
+    for k in range(steps + 1):
+        s_high_rel[k] = s_high_m[k] - ego_d_m
     window_stop = min(last, steps)  # the window's steps past the reward horizon: a plain minimum, no bookkeeping
-    s_step_min, s_step_max = np.inf, -np.inf  # [m] S's smallest and largest distance in one step
+    s_step_min, s_step_max = np.inf, -np.inf  # [m] S's smallest (low side) and largest (high side) step
     for k in range(steps):
-        s_step_min = min(s_step_min, s_d_m[k + 1] - s_d_m[k])
-        s_step_max = max(s_step_max, s_d_m[k + 1] - s_d_m[k])
+        s_step_min = min(s_step_min, s_low_m[k + 1] - s_low_m[k])
+        s_step_max = max(s_step_max, s_high_m[k + 1] - s_high_m[k])
     gap_jump_max = max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M  # [m] |change of a gap| per step
     crossing_gap_max = 0.5 * gap_jump_max  # [m] largest |gap| over the window of a plan whose gap changes sign in it
     ascending = True
@@ -161,7 +167,7 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.
             for j in range(n_f):
                 position, speed = ego_at(t, v0_mps, v1, f_dt[j], half_f_dt[j], bound[j], ramps[j], step_s,
                                           v_max_mps)
-                size = abs(s_rel[tau] - position)
+                size = max(s_rel[tau] - position, position - s_high_rel[tau])
                 if in_window:
                     window_min[j] = min(window_min[j], size)
                 if size <= limit_m:
@@ -174,26 +180,27 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.
         for j in range(n_f):
             if by_extremes and 0 < j < n_f - 1:
                 continue  # the middle follow-ups: only if the extremes cannot decide (below)
-            window_min[j] = _window_min(window_min[j], rest, window_stop, s_rel, v0_mps, v1, f_dt[j], half_f_dt[j],
-                                        bound[j], ramps[j], step_s, v_max_mps)
+            window_min[j] = _window_min(window_min[j], rest, window_stop, s_rel, s_high_rel, v0_mps, v1, f_dt[j],
+                                        half_f_dt[j], bound[j], ramps[j], step_s, v_max_mps)
         if by_extremes:  # the extreme follow-ups decide (module docstring), unless both are close to S
-            ok_low, gap_low = _pair_ok(0, window_min, terminal, horizon, s_rel, v0_mps, v1, followups, f_dt, half_f_dt,
-                                       bound, ramps, step_s, v_max_mps, limit_m, s_v_low_mps, s_v_high_mps)
-            ok_high, gap_high = _pair_ok(n_f - 1, window_min, terminal, horizon, s_rel, v0_mps, v1, followups, f_dt,
-                                         half_f_dt, bound, ramps, step_s, v_max_mps, limit_m, s_v_low_mps,
-                                         s_v_high_mps)
+            ok_low, gap_low = _pair_ok(0, window_min, terminal, horizon, s_rel, s_high_rel, v0_mps, v1, followups,
+                                       f_dt, half_f_dt, bound, ramps, step_s, v_max_mps, limit_m, s_v_low_mps,
+                                       s_v_high_mps)
+            ok_high, gap_high = _pair_ok(n_f - 1, window_min, terminal, horizon, s_rel, s_high_rel, v0_mps, v1,
+                                         followups, f_dt, half_f_dt, bound, ramps, step_s, v_max_mps, limit_m,
+                                         s_v_low_mps, s_v_high_mps)
             if ok_low or ok_high or max(gap_low, gap_high) >= crossing_gap_max:
                 safe[i] = ok_low or ok_high
                 min_gap[i] = max(gap_low if ok_low else -np.inf, gap_high if ok_high else -np.inf) if safe[i] \
                     else max(gap_low, gap_high)
                 continue
             for j in range(1, n_f - 1):  # an unsafe action whose MinGap may be a middle follow-up's: every one
-                window_min[j] = _window_min(window_min[j], rest, window_stop, s_rel, v0_mps, v1, f_dt[j],
+                window_min[j] = _window_min(window_min[j], rest, window_stop, s_rel, s_high_rel, v0_mps, v1, f_dt[j],
                                             half_f_dt[j], bound[j], ramps[j], step_s, v_max_mps)
         best_ok, best_any = -np.inf, -np.inf
         for j in range(n_f):
-            ok, pair_gap = _pair_ok(j, window_min, terminal, horizon, s_rel, v0_mps, v1, followups, f_dt, half_f_dt,
-                                    bound, ramps, step_s, v_max_mps, limit_m, s_v_low_mps, s_v_high_mps)
+            ok, pair_gap = _pair_ok(j, window_min, terminal, horizon, s_rel, s_high_rel, v0_mps, v1, followups, f_dt,
+                                    half_f_dt, bound, ramps, step_s, v_max_mps, limit_m, s_v_low_mps, s_v_high_mps)
             if ok:
                 safe[i] = True
                 best_ok = max(best_ok, pair_gap)
@@ -203,23 +210,26 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, actions: np.
     for route in range(3):
         if feasible[route]:
             weight += probs[route]
-    return safe, min_gap, _expected_reward(plan_reward, last_bad, s_d_m, reward_steps, entries_m, entry_uncertain,
-                                           probs, feasible, weight)
+    if not s_known:
+        return safe, min_gap, np.zeros(n_a), plan_reward  # an envelope: Omega needs each sample's S
+    return safe, min_gap, _expected_reward(plan_reward, last_bad, s_low_m, reward_steps, entries_m, entry_uncertain,
+                                           probs, feasible, weight), plan_reward
 
 
 @njit(cache=True)
-def _window_min(smallest: float, start: int, stop: int, s_rel: np.ndarray, v0_mps: float, v1_mps: float,
-                f_dt: float, half_f_dt: float, bound_mps: float, ramp_steps: float, step_s: float,
+def _window_min(smallest: float, start: int, stop: int, s_rel: np.ndarray, s_high_rel: np.ndarray, v0_mps: float,
+                v1_mps: float, f_dt: float, half_f_dt: float, bound_mps: float, ramp_steps: float, step_s: float,
                 v_max_mps: float) -> float:
-    """min(``smallest``, |gap| over the 1-based steps start..stop) of one plan."""
+    """min(``smallest``, the clearance to S's envelope over the 1-based steps start..stop) of one plan."""
     for tau in range(start, stop + 1):
         position, _ = ego_at(float(tau), v0_mps, v1_mps, f_dt, half_f_dt, bound_mps, ramp_steps, step_s, v_max_mps)
-        smallest = min(smallest, abs(s_rel[tau] - position))
+        smallest = min(smallest, max(s_rel[tau] - position, position - s_high_rel[tau]))
     return smallest
 
 
 @njit(cache=True)
-def _pair_ok(j: int, window_min: np.ndarray, terminal: bool, horizon: float, s_rel: np.ndarray, v0_mps: float,
+def _pair_ok(j: int, window_min: np.ndarray, terminal: bool, horizon: float, s_rel: np.ndarray,
+             s_high_rel: np.ndarray, v0_mps: float,
              v1_mps: float, followups: np.ndarray, f_dt: np.ndarray, half_f_dt: np.ndarray, bound: np.ndarray,
              ramps: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, s_v_low_mps: float,
              s_v_high_mps: float) -> tuple[bool, float]:
@@ -230,11 +240,11 @@ def _pair_ok(j: int, window_min: np.ndarray, terminal: bool, horizon: float, s_r
     if terminal and ok:
         position, v_end = ego_at(horizon, v0_mps, v1_mps, f_dt[j], half_f_dt[j], bound[j], ramps[j], step_s,
                                   v_max_mps)
-        gap_end = s_rel[s_rel.shape[0] - 1] - position
+        end = s_rel.shape[0] - 1
         f = followups[j]
-        behind = gap_end > 0 and f <= 0 and v_end <= s_v_low_mps
-        ahead = gap_end < 0 and f >= 0 and v_end >= s_v_high_mps
-        ok = abs(gap_end) > limit_m and (behind or ahead)
+        behind = s_rel[end] - position > limit_m and f <= 0 and v_end <= s_v_low_mps
+        ahead = position - s_high_rel[end] > limit_m and f >= 0 and v_end >= s_v_high_mps
+        ok = behind or ahead
     return ok, pair_gap
 
 

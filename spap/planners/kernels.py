@@ -80,17 +80,21 @@ def ego_rollouts(v0_mps: float, actions: np.ndarray, followups: np.ndarray, step
 
 
 @njit(cache=True)
-def gap_profile(positions_m: np.ndarray, s_ahead_m: np.ndarray, threshold_m: float, first: int, last: int,
-                rows_a: int, rows_b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """What SafetyEval and ExpectedReward need of the gaps g = s_ahead_m[tau] - positions_m[tau] (H, A, F).
+def gap_profile(positions_m: np.ndarray, s_low_ahead_m: np.ndarray, s_high_ahead_m: np.ndarray, threshold_m: float,
+                first: int, last: int, rows_a: int,
+                rows_b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What SafetyEval and ExpectedReward need of the clearances between the ego (H, A, F) and S's envelope
+    [low, high] ahead of it (H,) each: ``clearance = max(low - d_E, d_E - high)``, the distance to the nearest
+    position S may be at (negative inside the envelope; |d_S - d_E| when low = high).
 
-    Returns (A, F) arrays: the smallest |g| over the 1-based steps first..last (inf if none), g at the
-    horizon's end, and for ``rows_a`` / ``rows_b`` the last step tau <= rows with |g| <= threshold (0 if
-    none).
+    Returns (A, F) arrays: the smallest clearance over the 1-based steps first..last (inf if none), the
+    clearances behind (low - d_E) and ahead (d_E - high) at the horizon's end, and for ``rows_a`` / ``rows_b``
+    the last step tau <= rows with clearance <= threshold (0 if none).
     """
     steps, n_a, n_f = positions_m.shape
     window_min = np.full((n_a, n_f), np.inf)
-    gap_end = np.empty((n_a, n_f))
+    behind_end = np.empty((n_a, n_f))
+    ahead_end = np.empty((n_a, n_f))
     last_bad_a = np.zeros((n_a, n_f), np.int64)
     last_bad_b = np.zeros((n_a, n_f), np.int64)
     for k in range(steps):
@@ -98,8 +102,9 @@ def gap_profile(positions_m: np.ndarray, s_ahead_m: np.ndarray, threshold_m: flo
         in_window = first <= tau <= last
         for i in range(n_a):
             for j in range(n_f):
-                gap = s_ahead_m[k] - positions_m[k, i, j]
-                size = abs(gap)
+                behind = s_low_ahead_m[k] - positions_m[k, i, j]
+                ahead = positions_m[k, i, j] - s_high_ahead_m[k]
+                size = max(behind, ahead)
                 if in_window and size < window_min[i, j]:
                     window_min[i, j] = size
                 if size <= threshold_m:
@@ -108,8 +113,9 @@ def gap_profile(positions_m: np.ndarray, s_ahead_m: np.ndarray, threshold_m: flo
                     if tau <= rows_b:
                         last_bad_b[i, j] = tau
                 if tau == steps:
-                    gap_end[i, j] = gap
-    return window_min, gap_end, last_bad_a, last_bad_b
+                    behind_end[i, j] = behind
+                    ahead_end[i, j] = ahead
+    return window_min, behind_end, ahead_end, last_bad_a, last_bad_b
 
 
 @njit(cache=True)
@@ -203,14 +209,15 @@ def searchsorted_left(values: np.ndarray, x: float) -> int:
 
 
 @njit(cache=True)
-def union_steps(s_positions_m: np.ndarray, entry_low_m: float, in_ego_lane: bool, stays: bool, exits: bool,
-                diverge_m: float) -> tuple[int, int, int]:
+def union_steps(s_high_m: np.ndarray, s_low_m: np.ndarray, entry_low_m: float, in_ego_lane: bool, stays: bool,
+                exits: bool, diverge_m: float) -> tuple[int, int, int]:
     """(start, stop, exit_at) of ``safety.union_window``: the union set's horizon steps [start, stop) with S
-    possibly in the ego's lane ((0, 0) if no feasible route can put it there), and route 3's ramp step, the first
-    tau with d_S(tau) >= diverge (H+1 = beyond)."""
-    steps = s_positions_m.shape[0] - 1
-    exit_at = min(searchsorted_left(s_positions_m, diverge_m), steps + 1)
+    possibly in the ego's lane ((0, 0) if no feasible route can put it there), and route 3's latest ramp step,
+    the first tau with d_S(tau) >= diverge on the envelope's low side (H+1 = beyond). S may enter from the first
+    step its envelope's high side passes the entry point's lower bound."""
+    steps = s_high_m.shape[0] - 1
+    exit_at = min(searchsorted_left(s_low_m, diverge_m), steps + 1)
     if not (stays or exits):
         return 0, 0, exit_at
-    start = 1 if in_ego_lane else min(1 + searchsorted_left(s_positions_m, entry_low_m), steps + 1)
+    start = 1 if in_ego_lane else min(1 + searchsorted_left(s_high_m, entry_low_m), steps + 1)
     return start, steps + 1 if stays else exit_at, exit_at

@@ -7,9 +7,10 @@ on its own, then held over blocks of ``block_s``: move blocking), the QP
     subject to a_min <= u_j <= a_max,  0 <= v_E(tau) <= v_max,
                ballistic dynamics (linear in u),
                the safety gap against the **union of all possible S trajectories of every
-               feasible route** (worst case, no probabilities), adapted like SPAP's:
-               behind:  d_E(tau) <= d_S(tau) - delta_d_s - margin  on the conflict window,
-               ahead:   d_E(tau) >= d_S(tau) + delta_d_s + margin,
+               feasible route** (worst case, no probabilities), adapted like SPAP's; with S's
+               parameters in a box, against its envelope [low, high] (``rollout.s_envelope``):
+               behind:  d_E(tau) <= d_S,low(tau) - delta_d_s - margin  on the conflict window,
+               ahead:   d_E(tau) >= d_S,high(tau) + delta_d_s + margin,
                and, if the conflict may last past the horizon, a terminal speed
                (behind: no faster than S will be; ahead: no slower), so holding the
                final speed keeps the gap growing.
@@ -37,7 +38,7 @@ from spap.config.planners import MpcPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.planners.base import EpisodeContext, Planner
 from spap.planners.qp_rows import branch_bounds, linear_cost, verified_plan
-from spap.planners.rollout import action_grid, s_trajectory
+from spap.planners.rollout import SEnvelope, action_grid, s_envelope
 from spap.planners.safety import ConflictWindow, SafetyEvaluator, safest_action, union_window
 from spap.prediction.adapt import PredictionTracker
 from spap.scenario.state import State
@@ -124,7 +125,8 @@ class EgoQp:
         if cfg.qp_solver != "osqp":
             return
         v = OSQP_SETUP_SPEED_MPS
-        lower, upper, _ = self._bounds(v, 0.0, np.full(h + 1, np.inf), (1, 0), False, (v, v))
+        far = np.full(h + 1, np.inf)
+        lower, upper, _ = self._bounds(v, 0.0, SEnvelope(far, far, far, far), (1, 0), False, (v, v))
         for branch in BRANCHES:
             solver = osqp.OSQP()
             solver.setup(P=self._hessian, q=self._linear(v, 0.0), A=self._matrix,
@@ -138,13 +140,14 @@ class EgoQp:
         return linear_cost(float(v0), self.scenario.speed_limit_mps, float(last_accel), self._speed_row_sums,
                            self._jerk_first, self.config.jerk_weight, self.steps)
 
-    def _bounds(self, v0: float, ego_d: float, s_d: np.ndarray, steps: tuple[int, int], terminal: bool,
+    def _bounds(self, v0: float, ego_d: float, envelope: SEnvelope, steps: tuple[int, int], terminal: bool,
                 s_speed_range: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(2, rows) lower and upper bounds of the behind and ahead branches over the bounded rows (the z bounds,
         the speeds, the positions on the window's 1-based ``steps``: ``qp_rows``), and (2,) whether each branch can
         pass verification; ``terminal``: the conflict may last past the horizon."""
-        return branch_bounds(float(v0), float(ego_d), s_d, self._tau_dt, steps[0], steps[1], terminal,
-                             float(s_speed_range[0]), float(s_speed_range[1]), *self._bound_constants)
+        return branch_bounds(float(v0), float(ego_d), envelope.d_low_m, envelope.d_high_m, self._tau_dt, steps[0],
+                             steps[1], terminal, float(s_speed_range[0]), float(s_speed_range[1]),
+                             *self._bound_constants)
 
     def _window_rows(self, steps: tuple[int, int]) -> WindowRows:
         """The bounded rows of a decision whose window has the 1-based ``steps`` (first, last), cached (a
@@ -174,13 +177,13 @@ class EgoQp:
         full[nb + h + first - 1:nb + h + last] = bounded[nb + h:]
         return full
 
-    def solve(self, state: State, s_d: np.ndarray, s_v: np.ndarray, window: ConflictWindow,
-              last_accel: float) -> list[Plan]:
+    def solve(self, state: State, envelope: SEnvelope, window: ConflictWindow, last_accel: float) -> list[Plan]:
         """Feasible, verified plans of both branches (one if there is no conflict), best cost first."""
-        sc, s_v_end = self.scenario, float(s_v[-1])
+        sc = self.scenario
+        v_low_end, v_high_end = float(envelope.v_low_mps[-1]), float(envelope.v_high_mps[-1])
         steps = (1, 0) if window.empty else window.horizon_steps()
-        lower, upper, viable = self._bounds(state.ego_v, state.ego_d, s_d, steps, window.beyond_horizon,
-                                            (min(s_v_end, sc.desired_speed), max(s_v_end, sc.desired_speed)))
+        lower, upper, viable = self._bounds(state.ego_v, state.ego_d, envelope, steps, window.beyond_horizon,
+                                            (min(v_low_end, sc.desired_speed), max(v_high_end, sc.desired_speed)))
         linear = self._linear(state.ego_v, last_accel)
         rows = self._window_rows(steps)
         plans = []
@@ -234,9 +237,9 @@ class MpcPlanner(Planner):
 
     def _plan(self, state: State) -> float:
         adapted = self.tracker.update(state)
-        s_d, s_v = s_trajectory(state.s_d, state.s_v, self.scenario, self.steps)
-        window = union_window(adapted, s_d, self.tracker.prediction.diverge_m)
-        plans = self.qp.solve(state, s_d, s_v, window, self._last_accel)
+        envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, self.scenario, self.steps)
+        window = union_window(adapted, envelope.d_high_m, self.tracker.prediction.diverge_m, envelope.d_low_m)
+        plans = self.qp.solve(state, envelope, window, self._last_accel)
         if plans:
             best = plans[0]
             self._last = {"adapted": adapted, "window": window, "plan": best, "plans": plans, "fallback": False}

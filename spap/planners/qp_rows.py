@@ -29,7 +29,8 @@ def _extreme_position(tau: float, horizon: float, v0_mps: float, accel_mps2: flo
 
 
 @njit(cache=True)
-def branch_bounds(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, tau_dt_s: np.ndarray, first: int, last: int,
+def branch_bounds(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: np.ndarray, tau_dt_s: np.ndarray,
+                  first: int, last: int,
                   terminal: bool, s_v_low_mps: float, s_v_high_mps: float, gap_m: float, n_blocks: int,
                   accel_min_mps2: float, accel_max_mps2: float, v_max_mps: float, step_s: float,
                   slack_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -37,11 +38,13 @@ def branch_bounds(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, tau_dt_s: np
     a plan that passes verification (its bounds are consistent and full acceleration / full braking reach every
     position bound within ``slack_m``).
 
+    ``s_low_m``, ``s_high_m`` (H+1,): S's envelope (the same positions if its motion is known): behind rows
+    keep clear of the low side, ahead rows of the high side.
     ``first..last``: the window's 1-based steps (W = last - first + 1; none: 1, 0); ``terminal``: the conflict
     may last past the horizon, so the last speed must not let S close in (behind: at most S's lowest speed
     afterwards, ahead: at least its highest); ``gap_m`` = delta_d_s + margin.
     """
-    steps = s_d_m.shape[0] - 1
+    steps = s_low_m.shape[0] - 1
     width = max(last - first + 1, 0)
     n_rows = n_blocks + steps + width
     lower, upper = np.empty((2, n_rows)), np.empty((2, n_rows))
@@ -52,11 +55,12 @@ def branch_bounds(v0_mps: float, ego_d_m: float, s_d_m: np.ndarray, tau_dt_s: np
         lower[b, n_blocks:n_blocks + steps], upper[b, n_blocks:n_blocks + steps] = -v0_mps, v_max_mps - v0_mps
         for k in range(width):
             tau = first + k
-            s_rel = (s_d_m[tau] - ego_d_m) - tau_dt_s[tau - 1] * v0_mps
             row = n_blocks + steps + k
             if b == BEHIND:
+                s_rel = (s_low_m[tau] - ego_d_m) - tau_dt_s[tau - 1] * v0_mps
                 lower[b, row], upper[b, row] = -np.inf, s_rel - gap_m
             else:
+                s_rel = (s_high_m[tau] - ego_d_m) - tau_dt_s[tau - 1] * v0_mps
                 lower[b, row], upper[b, row] = s_rel + gap_m, np.inf
         if terminal:
             if b == BEHIND:

@@ -2,7 +2,8 @@
 
 Horizon steps are tau = 0..H (tau = 0 is now). The ego applies action ``a`` at
 tau = 0 and then a constant follow-up acceleration ``f`` (speed kept in
-[0, v_max] as the simulator does); S follows its known speed keeping. S is in
+[0, v_max] as the simulator does); S follows its speed keeping, known or with its parameters in a
+box (``s_envelope``: the box's corner trajectories bound every other). S is in
 the ego's lane at tau iff it was commanded there at tau - 1, i.e. iff
 d_S(tau - 1) >= d_lc^2, and route 3 leaves at the first tau with
 d_S(tau) >= diverge.
@@ -11,12 +12,14 @@ d_S(tau) >= diverge.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from spap.config.schema import ScenarioConfig
 from spap.errors import ConfigError
 from spap.planners.kernels import ego_rollouts, s_path
+from spap.scenario.speed_box import SpeedBox
 
 
 def action_grid(a_min: float, a_max: float, step: float) -> np.ndarray:
@@ -30,12 +33,49 @@ def action_grid(a_min: float, a_max: float, step: float) -> np.ndarray:
 
 
 def s_trajectory(s_d_m: float, s_v_mps: float, scenario: ScenarioConfig, steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """(H+1,) positions [m] and speeds [m/s] of S under its speed keeping, tau = 0..H.
+    """(H+1,) positions [m] and speeds [m/s] of S under its speed keeping with the scenario's fixed
+    parameters, tau = 0..H (``s_envelope`` over a parameter box).
 
     Bit-identical to stepping ``s_accel_mps2`` / ``bounded_accel`` / ``ballistic_step`` (compiled loop).
     """
     return s_path(float(s_d_m), float(s_v_mps), scenario.s_speed_gain_per_s, scenario.desired_speed,
                   scenario.s_accel_min_mps2, scenario.s_accel_max_mps2, scenario.step_s, steps)
+
+
+class SEnvelope(NamedTuple):
+    """(H+1,) each, tau = 0..H: the lowest and highest positions [m] and the speeds [m/s] of those two
+    trajectories of S over its parameter box (the box's corners, ``SpeedBox.corners``). With a point box both
+    sides are the same arrays."""
+
+    d_low_m: np.ndarray
+    v_low_mps: np.ndarray
+    d_high_m: np.ndarray
+    v_high_mps: np.ndarray
+
+    @property
+    def is_path(self) -> bool:
+        """Whether S's motion is known (one trajectory)."""
+        return self.d_low_m is self.d_high_m
+
+
+def s_envelope(s_d_m: float, s_v_mps: float, box: SpeedBox | None, scenario: ScenarioConfig,
+               steps: int) -> SEnvelope:
+    """S's envelope over ``box`` (None: the scenario's fixed parameters) from its state, tau = 0..H; one
+    trajectory (``s_trajectory``'s, bit for bit) when the box is a point."""
+    if box is None or box.is_point:
+        gain, accel_max = ((scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2) if box is None
+                           else (box.gain_low_per_s, box.accel_max_low_mps2))
+        d, v = _s_path_with(s_d_m, s_v_mps, gain, accel_max, scenario, steps)
+        return SEnvelope(d, v, d, v)
+    low, high = box.corners(float(s_v_mps), scenario.desired_speed)
+    return SEnvelope(*_s_path_with(s_d_m, s_v_mps, *low, scenario, steps),
+                     *_s_path_with(s_d_m, s_v_mps, *high, scenario, steps))
+
+
+def _s_path_with(s_d_m: float, s_v_mps: float, gain_per_s: float, accel_max_mps2: float, scenario: ScenarioConfig,
+                 steps: int) -> tuple[np.ndarray, np.ndarray]:
+    return s_path(float(s_d_m), float(s_v_mps), float(gain_per_s), scenario.desired_speed, scenario.s_accel_min_mps2,
+                  float(accel_max_mps2), scenario.step_s, steps)
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,10 @@
 
 - **Traj / the union set** (Alg. 2): ``union_window`` is the union, over every feasible route and
   every parameter value still possible after Adapt, of the horizon steps in which S may be in the
-  ego's lane.
+  ego's lane. With S's longitudinal parameters in a box (``scenario=uncertain_speed``), S's position at
+  each step is anywhere in its envelope [low, high] (``rollout.s_envelope``): it may enter as early as
+  the high side allows and leave by the ramp as late as the low side allows, and the gap is the
+  clearance to the envelope (behind: low - d_E, ahead: d_E - high).
 - **SafetyEval / MinGap** (Alg. 2): for each action a, MinGap is the best, over follow-up
   accelerations f held constant afterwards, of the smallest |d_E - d_S| over the union set. The
   follow-ups are the action grid itself, which contains a_min (stay behind) and a_max (get ahead),
@@ -22,8 +25,8 @@ from typing import NamedTuple
 import numpy as np
 
 from spap.config.schema import ScenarioConfig
-from spap.planners.kernels import gap_profile, s_path, union_steps
-from spap.planners.rollout import EgoRolloutModel, EgoRollouts
+from spap.planners.kernels import gap_profile, union_steps
+from spap.planners.rollout import EgoRolloutModel, EgoRollouts, SEnvelope, s_envelope
 from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.state import State
 
@@ -62,31 +65,36 @@ class ConflictWindow:
         return min(self.start, self.steps), self.steps if self.beyond_horizon else self.stop - 1
 
 
-def union_window(adapted: AdaptedPrediction, s_positions_m: np.ndarray, diverge_m: float) -> ConflictWindow:
-    """The union over every feasible route and parameter of S's steps in the ego's lane (Traj, Alg. 2)."""
-    return _window_and_exit(adapted, s_positions_m, diverge_m)[0]
+def union_window(adapted: AdaptedPrediction, s_positions_m: np.ndarray, diverge_m: float,
+                 s_lower_m: np.ndarray | None = None) -> ConflictWindow:
+    """The union over every feasible route and parameter of S's steps in the ego's lane (Traj, Alg. 2).
+
+    ``s_positions_m`` (H+1,): S's positions, or the high side of its envelope with ``s_lower_m`` the low side.
+    """
+    return _window_and_exit(adapted, s_positions_m, s_positions_m if s_lower_m is None else s_lower_m, diverge_m)[0]
 
 
-def _window_and_exit(adapted: AdaptedPrediction, s_positions_m: np.ndarray,
+def _window_and_exit(adapted: AdaptedPrediction, s_high_m: np.ndarray, s_low_m: np.ndarray,
                      diverge_m: float) -> tuple[ConflictWindow, int]:
-    """``union_window`` and route 3's ramp step (the first tau with d_S >= diverge), in one compiled call."""
-    start, stop, exit_at = union_steps(s_positions_m, adapted.entry_low_m, adapted.in_ego_lane,
+    """``union_window`` and route 3's latest ramp step (the first tau with d_S >= diverge on the envelope's low
+    side), in one compiled call."""
+    start, stop, exit_at = union_steps(s_high_m, s_low_m, adapted.entry_low_m, adapted.in_ego_lane,
                                        bool(adapted.feasible[1]), bool(adapted.feasible[2]), diverge_m)
-    return ConflictWindow(start, stop, len(s_positions_m) - 1), exit_at
+    return ConflictWindow(start, stop, len(s_high_m) - 1), exit_at
 
 
 class Conflict(NamedTuple):
     """What one decision's union set fixes before any ego plan is looked at (H horizon steps).
 
-    s_d_m, s_v_mps: (H+1,) S's positions [m] and speeds [m/s]; window: the union set's steps, ``first..last``
-    the 1-based steps inside the horizon (1, 0: none); exit_at: route 3's ramp step; rows_stay / rows_exit:
-    the reward-horizon steps in which a conflict that stays (route 2) or ends at the ramp (route 3) can occur;
-    s_v_low_mps..s_v_high_mps: S's speeds after the horizon (it moves monotonically to v_d); limit_m: the
-    threshold the gaps are judged against (delta_d_s and a rounding margin).
+    envelope: S's envelope, (H+1,) positions [m] and speeds [m/s] of its low and high sides (one trajectory
+    when its parameters are known); window: the union set's steps, ``first..last`` the 1-based steps inside
+    the horizon (1, 0: none); exit_at: route 3's latest ramp step; rows_stay / rows_exit: the reward-horizon
+    steps in which a conflict that stays (route 2) or ends at the ramp (route 3) can occur;
+    s_v_low_mps..s_v_high_mps: S's speeds after the horizon (each of its trajectories moves monotonically to
+    v_d); limit_m: the threshold the gaps are judged against (delta_d_s and a rounding margin).
     """
 
-    s_d_m: np.ndarray
-    s_v_mps: np.ndarray
+    envelope: SEnvelope
     window: ConflictWindow
     first: int
     last: int
@@ -103,11 +111,12 @@ class SafetyResult:
     """SafetyEval of one decision (A actions, F follow-ups, H horizon steps).
 
     safe: (A,) Theta_t == 0. min_gap_m: (A,) delta_d_t, MinGap over the union set.
-    ego: the rollouts of every (action, follow-up); s_d_m: (H+1,) S's positions [m].
+    ego: the rollouts of every (action, follow-up); envelope: S's envelope (its positions [m] if known).
     last_bad_stay, last_bad_exit: (A, F) the last step within the reward horizon with |gap| <= the
         threshold for a conflict that stays (route 2) or ends at the ramp (route 3); ExpectedReward's input.
     pair_ok: (A, F) whether (action, follow-up) is safe against the whole union set (with the terminal check).
-    s_ahead_m: (H,) S's position at tau = 1..H relative to the ego's now [m]; exit_at: route 3's ramp step.
+    s_ahead_m: (H,) S's position at tau = 1..H relative to the ego's now [m] (its envelope's low side);
+    exit_at: route 3's latest ramp step.
     limit_m: the threshold the gaps are judged against (delta_d_s and a rounding margin).
     """
 
@@ -116,7 +125,7 @@ class SafetyResult:
     min_gap_m: np.ndarray
     window: ConflictWindow
     ego: EgoRollouts
-    s_d_m: np.ndarray
+    envelope: SEnvelope
     last_bad_stay: np.ndarray
     last_bad_exit: np.ndarray
     pair_ok: np.ndarray
@@ -136,44 +145,46 @@ class SafetyEvaluator:
         self.scenario, self.actions, self.steps, self.threshold_m = scenario, actions, steps, threshold_m
         self.reward_steps = steps if reward_steps is None else min(reward_steps, steps)
         self.rollouts = EgoRolloutModel(actions, actions, scenario, steps)  # follow-ups = the action grid
-        self._s_params = (scenario.s_speed_gain_per_s, scenario.desired_speed, scenario.s_accel_min_mps2,
-                          scenario.s_accel_max_mps2, scenario.step_s, steps)  # s_trajectory's, for s_path
 
     def conflict(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> Conflict:
         """What the union set of ``adapted`` fixes for this decision, before any ego plan is looked at."""
-        s_d, s_v = s_path(float(state.s_d), float(state.s_v), *self._s_params)
-        window, exit_at = _window_and_exit(adapted, s_d, diverge_m)
+        envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, self.scenario, self.steps)
+        window, exit_at = _window_and_exit(adapted, envelope.d_high_m, envelope.d_low_m, diverge_m)
         first, last = (1, 0) if window.empty else window.horizon_steps()
-        v_d, s_v_end = self.scenario.desired_speed, float(s_v[-1])  # S's speed moves monotonically to v_d afterwards
+        v_d = self.scenario.desired_speed  # each trajectory's speed moves monotonically to v_d after the horizon
+        v_low_end, v_high_end = float(envelope.v_low_mps[-1]), float(envelope.v_high_mps[-1])
         rows_exit = min(exit_at, self.reward_steps + 1) - 1  # reward-horizon steps before the ramp
-        return Conflict(s_d, s_v, window, first, last, exit_at, self.reward_steps, rows_exit, min(s_v_end, v_d),
-                        max(s_v_end, v_d), self.threshold_m + ROUNDING_MARGIN_M)
+        return Conflict(envelope, window, first, last, exit_at, self.reward_steps, rows_exit, min(v_low_end, v_d),
+                        max(v_high_end, v_d), self.threshold_m + ROUNDING_MARGIN_M)
 
     def evaluate(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> SafetyResult:
         """SafetyEval of every action against the union set of ``adapted``."""
         c = self.conflict(state, adapted, diverge_m)
         ego = self.rollouts(state.ego_v)
-        s_ahead = c.s_d_m[1:] - state.ego_d
-        window_min, gap_end, bad_stay, bad_exit = gap_profile(  # (A, F) each; "bad": last step with |gap| <= limit
-            ego.positions_m, s_ahead, c.limit_m, c.first, c.last, c.rows_stay, c.rows_exit)
+        s_low_ahead = c.envelope.d_low_m[1:] - state.ego_d
+        s_high_ahead = s_low_ahead if c.envelope.is_path else c.envelope.d_high_m[1:] - state.ego_d
+        window_min, behind_end, ahead_end, bad_stay, bad_exit = gap_profile(  # (A, F) each; "bad": clearance <= limit
+            ego.positions_m, s_low_ahead, s_high_ahead, c.limit_m, c.first, c.last, c.rows_stay, c.rows_exit)
 
         pair_gap = np.minimum(window_min, NO_CONFLICT_GAP_M)  # (A, F): MinGap of each (action, follow-up)
         pair_ok = pair_gap > c.limit_m
         if c.window.beyond_horizon:
-            pair_ok &= self._terminal_ok(gap_end, ego, c.s_v_low_mps, c.s_v_high_mps, c.limit_m)
+            pair_ok &= self._terminal_ok(behind_end, ahead_end, ego, c.s_v_low_mps, c.s_v_high_mps, c.limit_m)
         safe = pair_ok.any(axis=1)
         min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
-        return SafetyResult(self.actions, safe, min_gap, c.window, ego, c.s_d_m, bad_stay, bad_exit, pair_ok,
-                            s_ahead, c.exit_at, c.limit_m)
+        return SafetyResult(self.actions, safe, min_gap, c.window, ego, c.envelope, bad_stay, bad_exit, pair_ok,
+                            s_low_ahead, c.exit_at, c.limit_m)
 
-    def _terminal_ok(self, gap_end: np.ndarray, ego: EgoRollouts, s_v_low_mps: float, s_v_high_mps: float,
-                     limit_m: float) -> np.ndarray:
-        """(A, F): after the horizon the gap can only grow, and starts above the threshold."""
+    def _terminal_ok(self, behind_end: np.ndarray, ahead_end: np.ndarray, ego: EgoRollouts, s_v_low_mps: float,
+                     s_v_high_mps: float, limit_m: float) -> np.ndarray:
+        """(A, F): after the horizon the gap can only grow, and starts above the threshold: behind every
+        position S may be at with f <= 0 and no faster than its slowest speed, or ahead of all with f >= 0 and no
+        slower than its fastest."""
         f = ego.followups[None, :]
         v_end = ego.speeds_mps[-1]
-        behind = (gap_end > 0) & (f <= 0) & (v_end <= s_v_low_mps)
-        ahead = (gap_end < 0) & (f >= 0) & (v_end >= s_v_high_mps)
-        return (np.abs(gap_end) > limit_m) & (behind | ahead)
+        behind = (behind_end > limit_m) & (f <= 0) & (v_end <= s_v_low_mps)
+        ahead = (ahead_end > limit_m) & (f >= 0) & (v_end >= s_v_high_mps)
+        return behind | ahead
 
 
 def safest_action(min_gap_m: np.ndarray) -> int:

@@ -29,11 +29,14 @@ from spap.config.planners import RewardModel, SpapPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.planners.base import EpisodeContext, Planner
 from spap.planners.fused import best_safe_action, spap_decision
+from spap.planners.joint_reward import expected_reward_joint, sample_paths
 from spap.planners.kernels import best_reward_by_start, reward_after_reveal
 from spap.planners.rollout import EgoRollouts, action_grid, entry_steps
 from spap.planners.safety import ConflictWindow, SafetyEvaluator, SafetyResult, safest_action
 from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
-from spap.scenario.spec import PLANNER_STREAM, episode_rng
+from spap.errors import ConfigError
+from spap.scenario.spec import PLANNER_SPEED_STREAM, PLANNER_STREAM, episode_rng
+from spap.scenario.speed_box import SpeedBox
 from spap.scenario.state import State
 
 
@@ -61,30 +64,50 @@ class SpapEvaluator:
         self.keep_samples = keep_samples  # also return each sample's reward (the sampling-sensitivity check)
         self.reward_model = RewardModel(reward_model)
 
-    def evaluate(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray,
-                 diverge_m: float) -> Evaluation:
+    def evaluate(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray, diverge_m: float,
+                 s_params: tuple[np.ndarray, np.ndarray] | None = None) -> Evaluation:
         """SafetyEval and ExpectedReward for every action: one compiled pass (``spap.planners.fused``) for the
         sampled reward model, the plain numpy path (``evaluate_plain``, the fused pass's reference) otherwise.
 
         ``entry_points_m``: samples of d_lc^2, (N,) shared by all actions or (A, N), one set per action.
+        ``s_params``: when S's parameters are uncertain (``adapted.s_box`` not a point), the samples' speed
+        gains [1/s] and maximum accelerations [m/s^2], each shaped like ``entry_points_m`` (as (1, N) or (A, N)):
+        ExpectedReward then draws both jointly (``spap.planners.joint_reward``); the reward models other
+        than ``sampled`` are not defined there.
         """
-        if self.reward_model is not RewardModel.sampled or self.keep_samples:
-            return self.evaluate_plain(state, adapted, entry_points_m, diverge_m)
         c = self.safety.conflict(state, adapted, diverge_m)
-        entries = entry_points_m if entry_points_m.ndim == 2 else entry_points_m[None, :]
-        safe, min_gap, reward = spap_decision(
-            float(state.ego_v), float(state.ego_d), c.s_d_m, self.actions, self.actions, self.safety.scenario.step_s,
-            self.safety.scenario.speed_limit_mps, c.limit_m, c.first, c.last, c.rows_stay, c.rows_exit,
-            c.window.beyond_horizon, float(c.s_v_low_mps), float(c.s_v_high_mps), self.reward_steps,
-            np.ascontiguousarray(entries, dtype=float), adapted.entry_is_uncertain, adapted.probs,
-            adapted.feasible)
-        return Evaluation(self.actions, safe, min_gap, reward / self.reward_steps, c.window)
+        if c.envelope.is_path and (self.reward_model is not RewardModel.sampled or self.keep_samples):
+            return self.evaluate_plain(state, adapted, entry_points_m, diverge_m)
+        if not c.envelope.is_path and self.reward_model is not RewardModel.sampled:
+            raise ValueError(f"reward_model {self.reward_model.value} assumes S's motion is known (a point box)")
+        entries = np.ascontiguousarray(entry_points_m if entry_points_m.ndim == 2 else entry_points_m[None, :],
+                                       dtype=float)
+        sc = self.safety.scenario
+        safe, min_gap, reward, plan_reward = spap_decision(
+            float(state.ego_v), float(state.ego_d), c.envelope.d_low_m, c.envelope.d_high_m, self.actions,
+            self.actions, sc.step_s, sc.speed_limit_mps, c.limit_m, c.first, c.last, c.rows_stay, c.rows_exit,
+            c.window.beyond_horizon, float(c.s_v_low_mps), float(c.s_v_high_mps), self.reward_steps, entries,
+            adapted.entry_is_uncertain, adapted.probs, adapted.feasible, c.envelope.is_path)
+        samples = None
+        if not c.envelope.is_path:  # S's parameters sampled jointly with the entry points (joint_reward)
+            if s_params is None:
+                raise ValueError("S's speed is uncertain: evaluate needs samples of its parameters (s_params)")
+            paths = sample_paths(float(state.s_d), float(state.s_v), *s_params, sc.desired_speed, sc.s_accel_min_mps2,
+                                 sc.step_s, self.reward_steps)
+            reward, per_sample = expected_reward_joint(
+                float(state.ego_v), float(state.ego_d), plan_reward, self.actions, self.actions, sc.step_s,
+                sc.speed_limit_mps, c.limit_m, self.reward_steps, paths, entries, adapted.entry_is_uncertain,
+                adapted.probs, adapted.feasible, diverge_m)
+            samples = per_sample / self.reward_steps if self.keep_samples else None
+        return Evaluation(self.actions, safe, min_gap, reward / self.reward_steps, c.window, samples)
 
     def evaluate_plain(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray,
                        diverge_m: float) -> Evaluation:
         """``evaluate`` with numpy over the (H, A, F) rollouts: every reward model, and each sample's reward
         with ``keep_samples``."""
         safety = self.safety.evaluate(state, adapted, diverge_m)
+        if not safety.envelope.is_path:
+            raise ValueError("evaluate_plain needs S's motion known (a point box); use evaluate with s_params")
         reward, samples = self._expected_reward(adapted, safety, entry_points_m)
         return Evaluation(self.actions, safety.safe, safety.min_gap_m, reward / self.reward_steps, safety.window,
                           None if samples is None else samples / self.reward_steps)
@@ -103,7 +126,7 @@ class SpapEvaluator:
         plan_reward = ego.speeds_mps[:self.reward_steps].sum(axis=0)  # (A, F) Q: sum of v_E over the reward horizon
         free = plan_reward.max(axis=1)  # (A,) no conflict: the best follow-up is unconstrained
         if adapted.entry_is_uncertain:
-            starts = np.minimum(entry_steps(safety.s_d_m, entry_points_m), self.reward_steps + 1)
+            starts = np.minimum(entry_steps(safety.envelope.d_low_m, entry_points_m), self.reward_steps + 1)
         else:  # S is in the lane, may be entering now, or cannot enter: only the samples' shape matters
             starts = np.ones(entry_points_m.shape, dtype=np.intp)
         starts = np.broadcast_to(starts, (len(self.actions), starts.shape[-1]))  # (A, N)
@@ -155,7 +178,7 @@ class SpapEvaluator:
           ``reward_samples`` is then (A, F, N): the sampling check takes the mean before the max.
         """
         ego, reward_steps = safety.ego, self.reward_steps
-        horizon = len(safety.s_d_m) - 1
+        horizon = len(safety.envelope.d_low_m) - 1
         n_samples = starts.shape[1]
 
         def table(reveal: np.ndarray, stop: int) -> np.ndarray:  # (A, F, K)
@@ -168,7 +191,8 @@ class SpapEvaluator:
         allowed = safety.pair_ok | ~safety.pair_ok.any(axis=1, keepdims=True)  # an unsafe action: judged as if
         worlds: list[tuple[float, np.ndarray]] = []  # (p', (A, F, 1 or N)): each route's revealed plans' Q
         if adapted.entry_is_uncertain and weight > 0:
-            latest = np.minimum(entry_steps(safety.s_d_m, np.array([adapted.entry_high_m])), reward_steps + 1)
+            latest = np.minimum(entry_steps(safety.envelope.d_low_m, np.array([adapted.entry_high_m])),
+                                reward_steps + 1)
             reveal, index = np.unique(starts, return_inverse=True)
             conflict_stop = horizon + 1 if adapted.feasible[1] else safety.exit_at
             entered = np.take_along_axis(table(reveal, conflict_stop), index.reshape(starts.shape)[:, None, :],
@@ -208,11 +232,17 @@ class SpapPlanner(Planner):
         shape = (len(self.actions),) if config.samples_per_action else ()
         self._uniforms = np.empty((*shape, config.n_samples, 2))  # each step's draws, in place
         self._no_entries = np.full(shape + (config.n_samples,), np.nan)  # when S's entry is not uncertain
+        self._speed_uniforms = np.empty((*shape, config.n_samples, 2)) if scenario.s_speed_uncertain else None
+        if scenario.s_speed_uncertain and config.reward_model is not RewardModel.sampled:
+            raise ConfigError("planner.reward_model", RewardModel(config.reward_model).value,
+                              "sampled with an uncertain S speed (scenario=uncertain_speed): the adaptive and "
+                              "recourse models assume S's motion is known")
         self._last: dict[str, Any] = {}
 
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
         self.rng = episode_rng(context.seed, context.episode, PLANNER_STREAM)
+        self.speed_rng = episode_rng(context.seed, context.episode, PLANNER_SPEED_STREAM)  # S's sampled parameters
         self.previous_accel: float | None = None  # the last chosen action [m/s^2] (the comfort term's reference)
 
     def _plan(self, state: State) -> float:
@@ -220,12 +250,24 @@ class SpapPlanner(Planner):
         uniforms = self.rng.random(out=self._uniforms)  # every step, so later draws never depend on use
         entries = (self.tracker.sample_entry_points(adapted, uniforms) if adapted.entry_is_uncertain
                    else self._no_entries)  # unused (ExpectedReward needs their shape only)
-        result = self.evaluator.evaluate(state, adapted, entries, self.tracker.prediction.diverge_m)
+        result = self.evaluator.evaluate(state, adapted, entries, self.tracker.prediction.diverge_m,
+                                         self._speed_samples(adapted))
         index, fallback = choose_action(result, self.config, self.previous_accel)
         self.fallback_steps += fallback
         self._last = {"adapted": adapted, "evaluation": result, "index": index, "fallback": fallback}
         self.previous_accel = float(result.actions[index])
         return self.previous_accel
+
+    def _speed_samples(self, adapted: AdaptedPrediction) -> tuple[np.ndarray, np.ndarray] | None:
+        """(rows, N) speed gains [1/s] and maximum accelerations [m/s^2] of S for this step's samples, uniform over
+        the adapted box (drawn every step when S's speed is uncertain, so later draws never depend on use)."""
+        if self._speed_uniforms is None:
+            return None
+        u = self.speed_rng.random(out=self._speed_uniforms).reshape(-1, self.config.n_samples, 2)
+        box = adapted.s_box if adapted.s_box is not None else SpeedBox.of(self.scenario)
+        gains = box.gain_low_per_s + u[..., 0] * (box.gain_high_per_s - box.gain_low_per_s)
+        accel_maxs = box.accel_max_low_mps2 + u[..., 1] * (box.accel_max_high_mps2 - box.accel_max_low_mps2)
+        return gains, accel_maxs
 
     @property
     def diagnostics(self) -> dict[str, Any]:

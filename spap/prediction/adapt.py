@@ -13,7 +13,8 @@ change; route 3 once S is in lane 2 past the diverge point; routes 1 and 2 once
 S is on the ramp), and the probabilities are renormalised by Bayes' rule with
 the likelihood of "no second change yet". What a planner needs from the result
 is where S may enter the ego's lane 2 (the union set's bound and samples) and
-whether it leaves again by the ramp.
+whether it leaves again by the ramp. With ``prediction.adapt_s_speed``, Adapt also narrows the box of S's
+longitudinal parameters from its observed speed (``SpeedBox.narrowed``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from numba import njit
 from spap.scenario.lanes import EGO_LANE, MIDDLE_LANE, RAMP_LANE, S_START_LANE
 from spap.prediction.gaps import GapDistribution, mean_survival_over, draw_entry_points
 from spap.prediction.model import N_ROUTES, Prediction
+from spap.scenario.speed_box import SpeedBox
 from spap.scenario.state import State
 
 _LIKELIHOOD_NODES = 5  # points averaging P(no change yet) over the first change's interval
@@ -53,6 +55,7 @@ class AdaptedPrediction:
     consistent: bool
     first_change_m: tuple[float, float] | None  # (low, high] of d_lc^1 once seen
     previous_s_d_m: float  # d_S(k-1), -inf at step 0
+    s_box: SpeedBox | None = None  # S's (k, a_max) support after Adapt; None: the scenario's fixed parameters
 
     @property
     def conflict_routes(self) -> np.ndarray:
@@ -74,6 +77,8 @@ class PredictionTracker:
         self._previous_lane: int | None = None
         self._first_change: tuple[float, float] | None = None
         self._second: tuple[tuple[float, float], GapDistribution] | None = None  # (first-change interval, 2nd gap)
+        self._s_box = prediction.s_speed_box  # narrowed from S's speed when the prediction says so
+        self._previous_s_v: float | None = None
 
     def update(self, state: State) -> AdaptedPrediction:
         """Adapt to ``state`` (the next state of the same episode)."""
@@ -81,9 +86,13 @@ class PredictionTracker:
         if (self.prediction.uses_first_change and self._previous_lane is not None
                 and state.s_lane > self._previous_lane and self._previous_lane == S_START_LANE):
             self._first_change = (x_prev2, x_prev)
+        narrowing = self.prediction.s_speed_narrowing
+        if narrowing is not None and self._s_box is not None and self._previous_s_v is not None:
+            self._s_box = self._s_box.narrowed(self._previous_s_v, state.s_v, narrowing)
         adapted = self._adapt(state, x_prev)
         self._previous_d = [state.s_d, x_prev]
         self._previous_lane = state.s_lane
+        self._previous_s_v = state.s_v
         return adapted
 
     def _adapt(self, state: State, x_prev: float) -> AdaptedPrediction:
@@ -99,7 +108,7 @@ class PredictionTracker:
             *second)
         return AdaptedPrediction(probs=probs, feasible=feasible, in_ego_lane=lane == EGO_LANE, entry_low_m=entry_low,
                                  entry_high_m=entry_high, consistent=consistent, first_change_m=self._first_change,
-                                 previous_s_d_m=x_prev)
+                                 previous_s_d_m=x_prev, s_box=self._s_box)
 
     def _first_change_interval(self) -> tuple[float, float]:
         """(low, high] of d_lc^1, clipped to the prediction's support."""

@@ -37,6 +37,7 @@ from spap.config.schema import PredictionBase, PredictionConfig, PredictionKind,
 from spap.errors import PredictionError
 from spap.prediction.gaps import GapDistribution
 from spap.scenario.spec import PREDICTION_STREAM, EpisodeSpec, episode_rng
+from spap.scenario.speed_box import SpeedBox, SpeedNarrowing
 from spap.network import diverge_position_m
 
 N_ROUTES = 3
@@ -53,6 +54,10 @@ class Prediction:
     diverge_m: [m] where route 3 leaves the ego's lane by the ramp (road geometry).
     uses_first_change: whether Adapt narrows the first change's point to where it was seen (the default; false
         reads Alg. 2 line 5 literally: Traj gets the unadapted f_i for it).
+    s_speed_box: the support of S's longitudinal parameters (its speed gain and maximum acceleration, uniform
+        over the box); None: the scenario's (a point unless ``scenario=uncertain_speed``).
+    s_speed_narrowing: with a value, Adapt narrows that box from S's observed speed (``SpeedBox.narrowed``);
+        None: it does not (the default, as the paper's Adapt).
     """
 
     probs: np.ndarray
@@ -61,6 +66,8 @@ class Prediction:
     diverge_m: float
     uses_first_change: bool = True  # Adapt narrows the first change's point to where it was seen (config key)
     shared_q_eq8: tuple[float, float, float, float, float] | None = None  # (d_a, d_c, w, q_lo, q_hi) for shared_q
+    s_speed_box: SpeedBox | None = None  # S's (k, a_max) support; None: the scenario's
+    s_speed_narrowing: SpeedNarrowing | None = None  # how Adapt narrows s_speed_box; None: it does not
 
     @cached_property
     def prior_array(self) -> np.ndarray:
@@ -90,12 +97,19 @@ class Prediction:
             raise ValueError(f"gap is {self.gap!r}, expected a GapDistribution")
         if self.gap.low_m <= 0 or self.gap.width_a_m < 0 or self.gap.width_b_m < 0:
             raise ValueError(f"lane-change gaps must be positive with non-negative widths, got {self.gap}")
+        box = self.s_speed_box
+        if box is not None and not (isinstance(box, SpeedBox) and 0 < box.gain_low_per_s <= box.gain_high_per_s
+                                    and 0 < box.accel_max_low_mps2 <= box.accel_max_high_mps2):
+            raise ValueError(f"s_speed_box is {box!r}, expected a SpeedBox with 0 < low <= high for both parameters")
 
     def covers(self, spec: EpisodeSpec) -> bool:
         """Whether this prediction is conservative for ``spec`` (Theorem 3.1's assumption): the true route has
         p > 0 and its true lane-change gaps lie in the supports (the second given the first)."""
         first, second = spec.lc_gaps_m
         if self.probs[spec.route - 1] <= 0 or not self.gap.low_m <= first <= self.gap.high_m:
+            return False
+        if self.s_speed_box is not None and not self.s_speed_box.contains(spec.s_speed_gain_per_s,
+                                                                          spec.s_accel_max_mps2):
             return False
         if spec.route == 1:
             return True
@@ -169,7 +183,9 @@ class PaperPrediction(PredictionModel):
         return Prediction(probs=self.route_probabilities(seen), gap=self.eq8_gap(seen, config.support_scale),
                           lc0_m=seen.lc0_m, diverge_m=diverge_position_m(), uses_first_change=config.adapt_first_change,
                           shared_q_eq8=(sc.lc_aggr_coeff_m, sc.lc_const_m, sc.lc_noise_halfwidth_m, q_lo, q_hi)
-                          if shared else None)
+                          if shared else None, s_speed_box=SpeedBox.of(sc),
+                          s_speed_narrowing=SpeedNarrowing.of(sc, config.s_accel_tolerance_mps2)
+                          if config.adapt_s_speed else None)
 
     def route_probabilities(self, seen: PredictionInput) -> np.ndarray:
         """(3,) the p_i this model tells."""

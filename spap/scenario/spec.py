@@ -17,6 +17,8 @@ SPEC_STREAM = 0  # SeedSequence spawn key of the episode draws
 PREDICTION_STREAM = 1  # of the prediction model's own noise (e.g. 'noisy')
 PLANNER_STREAM = 2  # of a planner's sampling
 CHECK_STREAM = 3  # of Table II's sampling check (its resampling of SPAP's samples)
+S_SPEED_STREAM = 4  # of S's longitudinal parameters (scenario=uncertain_speed): every other draw is unchanged
+PLANNER_SPEED_STREAM = 5  # of a planner's samples of S's longitudinal parameters (ExpectedReward's joint draw)
 
 
 def episode_rng(seed: int, episode: int, stream: int) -> np.random.Generator:
@@ -39,6 +41,8 @@ class EpisodeSpec:
     ego_v0_mps: float  # [m/s]
     s_d0_m: float  # [m]
     s_v0_mps: float  # [m/s]
+    s_speed_gain_per_s: float  # [1/s] k of S's speed keeping a = clip(k (v_d - v), a_min, a_max)
+    s_accel_max_mps2: float  # [m/s^2] S's a_max
 
     @property
     def lane_change_points_m(self) -> tuple[float, float]:
@@ -65,6 +69,11 @@ def sample_episode(seed: int, episode: int, scenario: ScenarioConfig,
     route = min(route, 3)
     gaps = scenario.lc_aggr_coeff_m * q_a + scenario.lc_const_m + noise
     s_d0 = scenario.ego_start_m + s_gap0
+    gain, accel_max = scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2
+    if scenario.s_speed_gain_box_per_s is not None or scenario.s_accel_max_box_mps2 is not None:
+        speed_rng = episode_rng(seed, episode, S_SPEED_STREAM)  # its own stream: the draws above stay as they were
+        gain = float(speed_rng.uniform(*scenario.s_speed_gain_range_per_s))
+        accel_max = float(speed_rng.uniform(*scenario.s_accel_max_range_mps2))
     return EpisodeSpec(
         seed=seed, episode=episode,
         route_probs=(float(probs[0]), float(probs[1]), float(probs[2])),
@@ -72,5 +81,5 @@ def sample_episode(seed: int, episode: int, scenario: ScenarioConfig,
         lc_gaps_m=(float(gaps[0]), float(gaps[1])),
         lc0_m=s_d0 + scenario.lc0_offset_m,
         ego_d0_m=scenario.ego_start_m, ego_v0_mps=float(ego_v0),
-        s_d0_m=float(s_d0), s_v0_mps=float(s_v0),
+        s_d0_m=float(s_d0), s_v0_mps=float(s_v0), s_speed_gain_per_s=gain, s_accel_max_mps2=accel_max,
     )

@@ -1,7 +1,8 @@
 """The surrounding vehicle S: speed keeping towards v_d and its route's lane changes.
 
 Longitudinal (paper: "maintain v_d under an acceleration function phi(w)"):
-``a_S = clip(k (v_d - v_S), a_S_min, a_S_max)``, our choice of phi.
+``a_S = clip(k (v_d - v_S), a_S_min, a_S_max)``, our choice of phi, with the episode's k and a_S_max
+(fixed, or drawn from a box with ``scenario=uncertain_speed``).
 Lateral: S indicates right from d_lc^0; when its position has reached d_lc^1
 (and, on routes 2 and 3, d_lc^2) it is commanded one lane to the right; the
 change shows in the next state. Route 3 then leaves by the ramp edge, which
@@ -16,10 +17,11 @@ from spap.scenario.spec import EpisodeSpec
 from spap.scenario.state import State
 
 
-def s_accel_mps2(speed_mps: float, scenario: ScenarioConfig) -> float:
-    """[m/s^2] S's acceleration at ``speed_mps``; plain floats, so the planners' model is bit-identical."""
-    raw = scenario.s_speed_gain_per_s * (scenario.desired_speed - speed_mps)
-    return min(max(raw, scenario.s_accel_min_mps2), scenario.s_accel_max_mps2)
+def s_accel_mps2(speed_mps: float, scenario: ScenarioConfig, gain_per_s: float, accel_max_mps2: float) -> float:
+    """[m/s^2] S's acceleration at ``speed_mps`` with gain k and maximum ``accel_max_mps2``; plain floats, so the
+    planners' model is bit-identical."""
+    raw = gain_per_s * (scenario.desired_speed - speed_mps)
+    return min(max(raw, scenario.s_accel_min_mps2), accel_max_mps2)
 
 
 def lane_changes_of_route(route: int) -> int:
@@ -34,6 +36,7 @@ class SurroundingDriver:
 
     def __init__(self, spec: EpisodeSpec, scenario: ScenarioConfig) -> None:
         self._scenario = scenario
+        self._gain_per_s, self._accel_max_mps2 = spec.s_speed_gain_per_s, spec.s_accel_max_mps2
         points = spec.lane_change_points_m
         self._targets_m = points[: lane_changes_of_route(spec.route)]
 
@@ -44,7 +47,7 @@ class SurroundingDriver:
 
     def act(self, state: State) -> tuple[float, int | None]:
         """(acceleration [m/s^2], lane to change to or None) for this step."""
-        accel = s_accel_mps2(state.s_v, self._scenario)
+        accel = s_accel_mps2(state.s_v, self._scenario, self._gain_per_s, self._accel_max_mps2)
         wanted = self.target_lane(state.s_d)
         if state.s_lane < wanted < HIGHWAY_LANES:
             return accel, state.s_lane + 1
