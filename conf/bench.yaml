@@ -22,6 +22,7 @@ memory_planner: idm1    # planner of the memory-at-scale sweeps: a cheap one, me
 memory_episodes: [10000, 100000]   # [episodes] ours: sweep sizes whose peak memory is compared (DESIGN 7: flat)
 reward_models: [sampled, adaptive, recourse]   # [-] ours: SPAP's reward models timed beside the planners (planner.reward_model)
 reward_model_horizons_s: [1.0, 8.0]   # [s] ours: each timed at the calibrated 1 s and the safety horizon's 8 s
+uncertain_speed_planners: [spap, spap_agg, mpc, mpc_agg]   # [-] ours: timed again under scenario=uncertain_speed (S's parameters in a box), "NAME uncertain speed"
 episodes: 1             # unused by the bench (each measurement sets its own count)
 seed: 0                 # root seed of the timed episodes
 n_jobs: 2               # unused by the bench (the speed-up runs 1 and 2)

@@ -247,3 +247,43 @@ def reference_recourse_reward(state: State, adapted: AdaptedPrediction, entries:
             best_f = max(sum(ego_path_by_steps(state, a, f, scenario, steps)[1][:reward_steps]) for f in actions)
         out.append(best_f / reward_steps)
     return np.array(out)
+
+
+def reference_joint_reward(state: State, adapted: AdaptedPrediction, entries: np.ndarray, gains: np.ndarray,
+                           accel_maxs: np.ndarray, actions: np.ndarray, scenario, steps: int, threshold: float,
+                           diverge_m: float, reward_steps: int):  # type: ignore[no-untyped-def]
+    """(A,) mean-speed reward of ExpectedReward when each sample n is a joint draw of the entry point ``entries``
+    and S's parameters (``gains``, ``accel_maxs``), all (N,) or (A, N): sample n's own S trajectory decides its
+    entry step, its ramp step and its gaps; its value is the best Q of the plans clear of it within the reward
+    horizon (the smallest Q if none), route 1 being free; the p'-weighted mean over samples."""
+    threshold = threshold + ROUNDING_MARGIN_M  # the planners' rule: |gap| <= delta_d_s + 1e-9 m is unsafe
+    reward = []
+    for action_index, a in enumerate(actions):
+        def row(values: np.ndarray) -> np.ndarray:
+            return values[action_index] if values.ndim == 2 else values
+        plans = [(ego_path_by_steps(state, a, f, scenario, steps), f) for f in actions]
+        sums = [sum(v[:reward_steps]) for (_, v), _ in plans]
+        total, weight = 0.0, 0.0
+        for index in range(3):
+            p = adapted.probs[index]
+            if not adapted.feasible[index] or p == 0:
+                continue
+            weight += p
+            if index == 0:
+                total += p * max(sums)
+                continue
+            per_sample = []
+            for entry, gain, accel_max in zip(row(entries), row(gains), row(accel_maxs)):
+                s_d, s_v = s_path_by_steps(state, scenario, steps, gain, accel_max)
+
+                def conflict(t: int, entry=entry, index=index, s_d=s_d) -> bool:
+                    if t > reward_steps:
+                        return False
+                    inside = adapted.in_ego_lane or (adapted.consistent and s_d[t - 1] >= entry) or not adapted.consistent
+                    return inside and (index == 1 or not _on_ramp(t, s_d, diverge_m))
+                clear = [sums_v for ((d, v), f), sums_v in zip(plans, sums)
+                         if _plan_ok(d, v, f, s_d, s_v, steps, threshold, scenario, conflict)[0]]
+                per_sample.append(max(clear) if clear else min(sums))
+            total += p * float(np.mean(per_sample))
+        reward.append((total / weight if weight > 0 else max(sums)) / reward_steps)
+    return np.array(reward)

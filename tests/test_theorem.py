@@ -12,7 +12,7 @@ from spap.config.schema import PredictionConfig, ScenarioConfig
 from spap.episode.simulate import make_context, run_episode
 from spap.errors import ConfigError
 from spap.planners.base import build_planner
-from spap.config.planners import GreedyPlannerConfig, SpapPlannerConfig
+from spap.config.planners import GreedyPlannerConfig, MpcPlannerConfig, SpapPlannerConfig
 from spap.scenario.spec import EpisodeSpec
 from spap.sweep.runner import run_sweep
 from spap.episode.worker import worker_simulator
@@ -35,10 +35,21 @@ def probabilities(draw, route: int):  # type: ignore[no-untyped-def]
 
 
 @st.composite
-def theorem_cases(draw):  # type: ignore[no-untyped-def]
+def speed_boxes(draw):  # type: ignore[no-untyped-def]
+    """None (S's parameters fixed), or a box of gains and maximum accelerations the config accepts."""
+    if not draw(st.booleans()):
+        return {}
+    gains = sorted(draw(st.lists(st.floats(0.05, 10.0), min_size=2, max_size=2)))
+    accels = sorted(draw(st.lists(st.floats(0.2, 4.0), min_size=2, max_size=2)))
+    return {"s_speed_gain_box_per_s": gains, "s_accel_max_box_mps2": accels}
+
+
+@st.composite
+def theorem_cases(draw, with_speed_box: bool = False):  # type: ignore[no-untyped-def]
     gap0 = draw(st.floats(5.0, 50.0))
+    box = draw(speed_boxes()) if with_speed_box else {}
     try:
-        scenario = ScenarioConfig(
+        scenario = ScenarioConfig(**box,
             desired_speed=draw(st.floats(15.0, 30.0)), min_gap_m=draw(st.floats(6.0, 15.0)),
             ego_accel_min_mps2=draw(st.sampled_from([-4.0, -5.0, -6.0, -8.0])),
             ego_accel_max_mps2=draw(st.sampled_from([1.5, 2.0, 2.5, 3.0])),
@@ -56,14 +67,16 @@ def theorem_cases(draw):  # type: ignore[no-untyped-def]
     spec = EpisodeSpec(seed=0, episode=draw(st.integers(0, 10_000)), route_probs=draw(probabilities(route)),
                        route=route, q_a=q_a, lc_gaps_m=(float(gaps[0]), float(gaps[1])), lc0_m=s_d0,
                        ego_d0_m=scenario.ego_start_m, ego_v0_mps=draw(st.floats(0.0, 30.0)), s_d0_m=s_d0,
-                       s_v0_mps=draw(st.floats(0.0, 30.0)), s_speed_gain_per_s=scenario.s_speed_gain_per_s,
-                       s_accel_max_mps2=scenario.s_accel_max_mps2)
+                       s_v0_mps=draw(st.floats(0.0, 30.0)),
+                       s_speed_gain_per_s=draw(_edge_or_inside(*scenario.s_speed_gain_range_per_s)),
+                       s_accel_max_mps2=draw(_edge_or_inside(*scenario.s_accel_max_range_mps2)))
     prediction = draw(st.sampled_from([PredictionConfig(), PredictionConfig(name="uniform"),
                                        PredictionConfig(name="noisy", prob_noise_sigma=0.5),
                                        PredictionConfig(name="shared_q")]))
     agg = draw(st.booleans())
     kind = draw(st.sampled_from(["spap", "greedy"]))
-    spap_keys = {"reward_model": draw(st.sampled_from(["sampled", "adaptive", "recourse"])),
+    models = ["sampled"] if scenario.s_speed_uncertain else ["sampled", "adaptive", "recourse"]
+    spap_keys = {"reward_model": draw(st.sampled_from(models)),
                  "reward_horizon_s": draw(st.sampled_from([1.0, 3.0, 8.0]))} if kind == "spap" else {}
     return scenario, spec, prediction, agg, kind, spap_keys
 
@@ -76,6 +89,40 @@ PLANNER_CONFIGS = {"spap": (SpapPlannerConfig, "spap.planners.spap.SpapPlanner",
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])  # SUMO episodes are slow
 @given(theorem_cases())
 def test_spap_never_unsafe_with_a_conservative_prediction(case) -> None:  # type: ignore[no-untyped-def]
+    _check_theorem(case)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(theorem_cases(with_speed_box=True))
+def test_spap_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: ignore[no-untyped-def]
+    """Theorem 3.1 under ``scenario=uncertain_speed``'s model: S's gain and a_max anywhere in the predicted box,
+    its corners included (SafetyEval over the envelope of the box)."""
+    _check_theorem(case)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(theorem_cases(with_speed_box=True))
+def test_mpc_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: ignore[no-untyped-def]
+    """MPC and MPC+agg against the box's envelope: no theorem in the paper, but the same premise (a feasible
+    first QP) keeps them safe for any parameter of the box, its corners included."""
+    scenario, spec, prediction, agg, _, _ = case
+    name = "mpc_agg" if agg else "mpc"
+    planner = build_planner(MpcPlannerConfig(_target_=f"spap.planners.mpc.{'MpcAggPlanner' if agg else 'MpcPlanner'}",
+                                             name=name, display_name=name, safety_threshold_m=scenario.min_gap_m),
+                            scenario)
+    first_plan_found: list[bool] = []
+
+    def premise(state, accel, p):  # type: ignore[no-untyped-def]
+        if not first_plan_found:
+            first_plan_found.append(p.fallback_steps == 0)
+
+    context = make_context(spec, planner, scenario, prediction)
+    result = run_episode(spec, planner, worker_simulator("sumo", scenario, 0), scenario, context, on_step=premise)
+    assume(first_plan_found[0])
+    assert result.metrics["safe"], result.metrics
+
+
+def _check_theorem(case) -> None:  # type: ignore[no-untyped-def]
     scenario, spec, prediction, agg, kind, spap_keys = case
     config_class, plain, told = PLANNER_CONFIGS[kind]
     name = f"{kind}_agg" if agg else kind

@@ -143,15 +143,15 @@ class Table2Config(ExperimentConfig):
         require(self.sampling_check_resamples >= 1, "sampling_check_resamples", self.sampling_check_resamples, ">= 1")
 
 
-VARIANT_KEYS = ("planner", "prediction", "prediction_keys", "label")  # a variant's own keys; others are planner keys
+VARIANT_KEYS = ("planner", "prediction", "prediction_keys", "scenario_keys", "label")  # a variant's own keys; others are planner keys
 
 
 @dataclass
 class MechanismConfig(ExperimentConfig):
     """``python -m pipelines.mechanism``: where SPAP's lead comes from (paired ablations, per reward horizon).
 
-    ``variants`` maps a row name to its planner config, optionally its prediction config, and any
-    planner keys; a variant whose planner has ``reward_horizon_s`` runs once per ``reward_horizons_s``.
+    ``variants`` maps a row name to its planner config, optionally its prediction config, prediction keys,
+    scenario keys (``scenario_keys``: e.g. S's speed box), and any planner keys; a variant whose planner has ``reward_horizon_s`` runs once per ``reward_horizons_s``.
     ``comparisons`` lists [A, B] pairs of variants: A - B on the same episodes, at each horizon.
     """
 
@@ -175,6 +175,10 @@ class MechanismConfig(ExperimentConfig):
             if "prediction" in spec:
                 require(spec["prediction"] in predictions, f"variants.{name}.prediction", spec["prediction"],
                         f"one of {', '.join(predictions)}")
+            for key in spec.get("scenario_keys", {}):
+                known = [f.name for f in fields(ScenarioConfig)]
+                require(key in known, f"variants.{name}.scenario_keys.{key}", spec["scenario_keys"][key],
+                        f"a scenario key: {', '.join(known)}")
             for key in spec.get("prediction_keys", {}):
                 known = [f.name for f in fields(PredictionConfig) if not f.name.startswith("_")]
                 require(key in known, f"variants.{name}.prediction_keys.{key}", spec["prediction_keys"][key],
@@ -204,9 +208,13 @@ class BenchConfig(ExperimentConfig):
     memory_episodes: List[int] = field(default_factory=lambda: [10000, 100000])  # [episodes] sweep sizes compared
     reward_models: List[str] = field(default_factory=lambda: ["sampled", "adaptive", "recourse"])  # SPAP's, timed
     reward_model_horizons_s: List[float] = field(default_factory=lambda: [1.0, 8.0])  # [s] each timed at these
+    uncertain_speed_planners: List[str] = field(default_factory=list)  # timed again under scenario=uncertain_speed
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        known = group_options("planner")
+        require(all(name in known for name in self.uncertain_speed_planners), "uncertain_speed_planners",
+                list(self.uncertain_speed_planners), f"names from {', '.join(known)}")
         models = [m.value for m in RewardModel]
         require(all(m in models for m in self.reward_models), "reward_models", list(self.reward_models),
                 f"names from {', '.join(models)}")

@@ -18,7 +18,7 @@ GROUP_SCHEMAS = {
 }
 PRIMARY_SCHEMAS = {"sweep_schema": SweepConfig, "replay_schema": ReplayConfig, "bench_schema": BenchConfig,
                    "table1_schema": Table1Config, "figure_p1_schema": FigureP1Config, "table2_schema": Table2Config,
-                   "mechanism_schema": MechanismConfig}
+                   "mechanism_schema": MechanismConfig, "uncertain_speed_schema": MechanismConfig}
 
 
 def register_configs() -> None:

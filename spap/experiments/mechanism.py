@@ -42,7 +42,7 @@ def rows(cfg: DictConfig) -> list[Row]:
                                   f"{', '.join(k for k in known if not k.startswith('_'))}")
         labels = {"variant": name, "variant_label": spec.get("label", name)}
         common = dict(planner=spec["planner"], prediction=spec.get("prediction"),
-                      prediction_keys=dict(spec.get("prediction_keys", {})))
+                      prediction_keys=dict(spec.get("prediction_keys", {})), scenario=dict(spec.get("scenario_keys", {})))
         if HORIZON_KEY in known and HORIZON_KEY not in planner_keys:
             out += [Row(key=f"{name}/reward_horizon_{h:g}s", labels={**labels, HORIZON_KEY: float(h)},
                         planner_keys={**planner_keys, HORIZON_KEY: float(h)}, **common) for h in cfg.reward_horizons_s]
@@ -146,14 +146,16 @@ def claims_of(results: pd.DataFrame, differences: pd.DataFrame) -> list[Claim]:
     return claims
 
 
-def render(run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]) -> tuple[str, list[Claim]]:
-    """Write mechanism.csv, mechanism_paired.csv and mechanism.md; return the markdown and the claims."""
+def render(run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any],
+           name: str = "mechanism") -> tuple[str, list[Claim]]:
+    """Write NAME.csv, NAME_paired.csv and NAME.md (NAME: the experiment, mechanism or one built on it such as
+    uncertain_speed); return the markdown and the claims."""
     results = table(episodes)
     horizons = [float(h) for h in config["reward_horizons_s"]]
     present = set(episodes["variant"])
     comparisons = [list(pair) for pair in config["comparisons"] if set(pair) <= present]
     differences = paired(episodes, comparisons, horizons)
     text = _markdown(results, differences)
-    write_table(Path(run_dir), "mechanism", results, text)
-    atomic_write_text(Path(run_dir) / "mechanism_paired.csv", differences.to_csv(index=False))
+    write_table(Path(run_dir), name, results, text)
+    atomic_write_text(Path(run_dir) / f"{name}_paired.csv", differences.to_csv(index=False))
     return text, claims_of(results, differences)

@@ -14,7 +14,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from spap.config.typed import to_schema
 from spap.errors import UserError
-from spap.experiments import figure_p1, mechanism, table1, table2
+from spap.experiments import figure_p1, mechanism, table1, table2, uncertain_speed
 from spap.experiments.claims import report
 from spap.experiments.rows import ROWS_DIR, run_rows, validate_rows
 from spap.sweep.manifest import build_manifest, run_start
@@ -23,7 +23,8 @@ from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, write_js
 
 log = logging.getLogger(__name__)
 
-EXPERIMENTS: dict[str, ModuleType] = {"table1": table1, "figure_p1": figure_p1, "table2": table2, "mechanism": mechanism}
+EXPERIMENTS: dict[str, ModuleType] = {"table1": table1, "figure_p1": figure_p1, "table2": table2, "mechanism": mechanism,
+                                      "uncertain_speed": uncertain_speed}
 
 
 def validator(name: str) -> Callable[[DictConfig], Any]:

@@ -8,6 +8,7 @@ from typing import Any
 import pandas as pd
 from omegaconf import DictConfig
 
+from spap.experiments import by_route
 from spap.experiments.claims import Claim, table1_claims
 from spap.experiments.paper import paper_table1
 from spap.experiments.rows import Row
@@ -116,13 +117,15 @@ def _num(value: float) -> str:
 
 
 def render(run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]) -> tuple[str, list[Claim]]:
-    """Write table1.csv, table1.md and paired_vs_spap.csv; return the markdown and the claims."""
+    """Write table1.csv, table1.md, paired_vs_spap.csv and by_route.csv; return the markdown and the claims."""
     summary = with_paper(summarise(episodes))
     table = summary[COLUMNS + [c for c in COMFORT if c in summary]]
     paired = paired_against(episodes)
+    routes = by_route.by_route(episodes)
     names = dict(zip(config["planners"], table["planner"]))  # the rows, in order: config name -> table name
-    text = _markdown(table, paired) + "\n".join([*_comfort_markdown(table), *_worth_replaying(run_dir, episodes, names),
-                                                  ""])
+    text = _markdown(table, paired) + "\n".join([*_comfort_markdown(table), *by_route.markdown(routes),
+                                                  *_worth_replaying(run_dir, episodes, names), ""])
     write_table(run_dir, "table1", table, text)
     atomic_write_text(run_dir / "paired_vs_spap.csv", paired.to_csv(index=False))
+    atomic_write_text(run_dir / "by_route.csv", routes.to_csv(index=False))
     return text, table1_claims(table, episodes, config["scenario"]["desired_speed"])

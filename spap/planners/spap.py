@@ -233,7 +233,7 @@ class SpapPlanner(Planner):
         self._uniforms = np.empty((*shape, config.n_samples, 2))  # each step's draws, in place
         self._no_entries = np.full(shape + (config.n_samples,), np.nan)  # when S's entry is not uncertain
         self._speed_uniforms = np.empty((*shape, config.n_samples, 2)) if scenario.s_speed_uncertain else None
-        if scenario.s_speed_uncertain and config.reward_model is not RewardModel.sampled:
+        if scenario.s_speed_uncertain and RewardModel(config.reward_model) is not RewardModel.sampled:
             raise ConfigError("planner.reward_model", RewardModel(config.reward_model).value,
                               "sampled with an uncertain S speed (scenario=uncertain_speed): the adaptive and "
                               "recourse models assume S's motion is known")

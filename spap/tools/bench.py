@@ -16,6 +16,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from scipy import stats as _stats
 
+from spap.config.compose import compose_config
 from spap.config.pipelines import BenchConfig, SweepConfig
 from spap.config.typed import to_schema
 from spap.episode.timing import time_interleaved
@@ -33,6 +34,7 @@ TARGETS = {"spap_decision_ms_median": 0.3, "mpc_decision_ms_median": 1.0, "table
            "n_samples_200_over_50": 2.0}  # issue 20: SPAP's decision at N_s = 200 under twice its N_s = 50 time
 EPISODE_OVER_IDM1_TARGETS = {"SPAP": 5.0, "SPAP+agg": 5.0, "MPC": 4.0, "MPC+agg": 4.0}  # DESIGN 7: episode medians
 TABLE1_EPISODES = 10000  # per row of Table I
+UNCERTAIN_SPEED_KEYS = ("s_speed_gain_box_per_s", "s_accel_max_box_mps2")  # what scenario=uncertain_speed sets
 
 
 def rows(cfg: DictConfig) -> list[Row]:
@@ -47,6 +49,16 @@ def reward_model_rows(cfg: DictConfig) -> dict[str, SweepConfig]:
     return {f"SPAP {model} Q {h:g}s": row_sweep_config(cfg, Row(key=f"{model}_{h:g}", planner="spap", planner_keys={
         "n_samples": cfg.n_samples, "reward_model": model, "reward_horizon_s": float(h)}))
         for model in cfg.reward_models for h in cfg.reward_model_horizons_s}
+
+
+def uncertain_speed_rows(cfg: DictConfig) -> dict[str, SweepConfig]:
+    """Each of ``uncertain_speed_planners`` under scenario=uncertain_speed's box of S's parameters, by name."""
+    box = compose_config("sweep", ["scenario=uncertain_speed"]).scenario
+    keys = {key: list(box[key]) for key in UNCERTAIN_SPEED_KEYS}
+    configs = [row_sweep_config(cfg, Row(key=f"{name}_uncertain", planner=name, scenario=keys,
+                                         planner_keys={"n_samples": cfg.n_samples} if name.startswith("spap") else {}))
+               for name in cfg.uncertain_speed_planners]
+    return {f"{config.planner.display_name} uncertain speed": config for config in configs}
 
 
 def validate(cfg: DictConfig) -> BenchConfig:
@@ -75,9 +87,11 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     timed = {config.planner.display_name: config
              for config in (row_sweep_config(cfg, row) for row in rows(cfg) if row.planner in cfg.planners)}
     models = reward_model_rows(cfg)
-    log.info("timing %s: %d episodes each in SUMO, %d rounds", ", ".join([*timed, *models]), cfg.decision_episodes,
-             cfg.rounds)
-    interleaved = time_interleaved({**timed, **models}, cfg.decision_episodes, cfg.rounds)  # one run: ratios hold
+    uncertain = uncertain_speed_rows(cfg)
+    log.info("timing %s: %d episodes each in SUMO, %d rounds", ", ".join([*timed, *models, *uncertain]),
+             cfg.decision_episodes, cfg.rounds)
+    interleaved = time_interleaved({**timed, **models, **uncertain}, cfg.decision_episodes,
+                                   cfg.rounds)  # one run: ratios hold
     planners = {name: interleaved[name] for name in timed}
     idm1 = interleaved.get("IDM1", {}).get("episode_s_median")
     over_idm1 = {name: stats["episode_s_median"] / idm1 for name, stats in interleaved.items()} if idm1 else {}
@@ -105,6 +119,7 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
         "n_samples": int(cfg.n_samples), "cpu": cpu_model(), "cpu_count": os.cpu_count(),
         "planners": planners,
         "reward_models": {name: interleaved[name] for name in models},
+        "uncertain_speed": {name: interleaved[name] for name in uncertain},
         "episode_over_idm1": over_idm1,
         "n_samples_sweep": by_n,
         "n_samples_linear_fit": None if fit is None else {"ms_per_sample": fit.slope, "intercept_ms": fit.intercept,
@@ -172,12 +187,12 @@ def format_bench(result: dict[str, Any]) -> str:
     ratio_targets = result["targets"].get("episode_over_idm1", {})
     met = result["targets_met"]
     lines = [f"CPU: {result['cpu']} ({result['cpu_count']} cores); N_s = {result['n_samples']}", "",
-             f"{'planner':<22} {'decision median ms':>18} {'p95 ms':>8} {'mean ms':>8} {'episode median s':>16}"
+             f"{'planner':<26} {'decision median ms':>18} {'p95 ms':>8} {'mean ms':>8} {'episode median s':>16}"
              + (f" {'x IDM1 episode':>14} {'target':>16}" if over else "")]
-    for name, p in {**result["planners"], **result.get("reward_models", {})}.items():
+    for name, p in {**result["planners"], **result.get("reward_models", {}), **result.get("uncertain_speed", {})}.items():
         target = (f"<= {ratio_targets[name]:g}: {'met' if met[f'episode_over_idm1.{name}'] else 'NOT met'}"
                   if f"episode_over_idm1.{name}" in met else "")
-        lines.append(f"{name:<22} {p['decision_ms_median']:>18.3f} {p['decision_ms_p95']:>8.3f} "
+        lines.append(f"{name:<26} {p['decision_ms_median']:>18.3f} {p['decision_ms_p95']:>8.3f} "
                      f"{p['decision_ms_mean']:>8.3f} {p['episode_s_median']:>16.4f}"
                      + (f" {over[name]:>14.2f} {target:>16}" if name in over else ""))
     lines += ["", f"{'N_s':>5} {'SPAP decision median ms':>24} {'p95 ms':>8} {'episode median s':>16} "

@@ -21,13 +21,16 @@ from spap.errors import UserError
 from spap.sweep.outputs import atomic_write_text
 
 PUBLISHED_DIR = Path("outputs/published")
-FILES = {"table1": ["table1.csv", "table1.md", "paired_vs_spap.csv", "claims.md", "manifest.json"],
+FILES = {"table1": ["table1.csv", "table1.md", "paired_vs_spap.csv", "by_route.csv", "claims.md", "manifest.json"],
          "figure_p1": ["figure_p1.csv", "figure_p1.md", "figure_p1.png", "claims.md", "manifest.json"],
          "table2": ["table2.csv", "table2.md", "time_cost.csv", "sampling.csv", "claims.md", "manifest.json"],
          "mechanism": ["mechanism.csv", "mechanism.md", "mechanism_paired.csv", "claims.md", "manifest.json"],
+         "uncertain_speed": ["uncertain_speed.csv", "uncertain_speed.md", "uncertain_speed_paired.csv", "claims.md",
+                             "manifest.json"],
          "bench": ["bench.json", "manifest.json"]}
 COMMANDS = {"table1": "make reproduce  (python -m pipelines.table1)", "figure_p1": "python -m pipelines.figure_p1",
             "table2": "python -m pipelines.table2", "mechanism": "python -m pipelines.mechanism",
+            "uncertain_speed": "python -m pipelines.uncertain_speed",
             "bench": "python -m pipelines.bench"}
 PUBLISHABLE = [*FILES, *VARIANTS]  # the names `pipelines.publish` takes, NAME=DIR
 REPORT = Path("docs/reproduction.md")  # regenerated from the published runs by every publish
@@ -42,7 +45,7 @@ def _provenance(manifest: dict[str, Any], name: str) -> str:
     if "resume=true" in manifest.get("overrides", []):
         rows_note += "; the wall time is the last, resumed, part's"
     overrides = " ".join(manifest.get("overrides", [])) or "none"
-    return (f"`{COMMANDS[name]}`, overrides: `{overrides}`; {manifest.get('cpu', '?')}, "
+    return (f"`{COMMANDS[experiment_of(name)]}`, overrides: `{overrides}`; {manifest.get('cpu', '?')}, "
             f"{manifest.get('cpu_count', '?')} cores, Python {manifest.get('versions', {}).get('python', '?')}, "
             f"SUMO {manifest.get('versions', {}).get('libsumo', '?')}; wall time {minutes:.1f} min{rows_note}; "
             f"commit {commit}; finished {manifest.get('finished_utc', '?')}.")
@@ -50,12 +53,13 @@ def _provenance(manifest: dict[str, Any], name: str) -> str:
 
 def _check_variant(name: str, run_dir: Path) -> None:
     """A variant's run must be its experiment's, with the variant's override."""
-    experiment, override = VARIANTS[name]
+    experiment, wanted = VARIANTS[name]
     manifest = json.loads((run_dir / "manifest.json").read_text())
     overrides = manifest.get("overrides", [])
-    if manifest.get("pipeline") != experiment or override not in [o.lstrip("+") for o in overrides]:
-        raise UserError(f"{name}={str(run_dir)!r} is not allowed: expected a {experiment} run with the override "
-                        f"{override} (this is a {manifest.get('pipeline')} run with overrides: "
+    given = [o.lstrip("+") for o in overrides]
+    if manifest.get("pipeline") != experiment or not all(o in given for o in wanted.split()):
+        raise UserError(f"{name}={str(run_dir)!r} is not allowed: expected a {experiment} run with the override(s) "
+                        f"{wanted} (this is a {manifest.get('pipeline')} run with overrides: "
                         f"{' '.join(overrides) or 'none'})")
 
 
@@ -65,11 +69,11 @@ def _section(name: str, folder: Path, readme_dir: Path) -> str:
     if name == "bench":
         lines += ["```", format_bench(json.loads((folder / "bench.json").read_text())), "```"]
         return "\n".join(lines)
-    if name == "figure_p1":
+    if experiment_of(name) == "figure_p1":
         lines += [f"![Fig. 2 reproduced]({(folder / 'figure_p1.png').resolve().relative_to(readme_dir)})", ""]
-    lines += [(folder / f"{name}.md").read_text().strip(), ""]
+    lines += [(folder / f"{experiment_of(name)}.md").read_text().strip(), ""]
     claims = (folder / "claims.md").read_text().strip().splitlines()[1:]  # drop the title
-    whose = "Our checks" if name == "mechanism" else "The paper's claims"
+    whose = "Our checks" if experiment_of(name) in ("mechanism", "uncertain_speed") else "The paper's claims"
     lines += [f"{whose} on this run (written by the pipeline to `claims.md`):", *claims]
     return "\n".join(lines)
 
@@ -92,10 +96,10 @@ def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED
         target.mkdir(parents=True, exist_ok=True)
         for file in FILES[experiment_of(name)]:
             shutil.copyfile(run_dir / file, target / file)
-        if name in VARIANTS:
-            continue  # a variant is published in the report only
         start, end = f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
         pattern = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
+        if name in VARIANTS and not pattern.search(text):
+            continue  # a variant without a README section is published in the report only
         if not pattern.search(text):
             raise UserError(f"{name} cannot be published: {readme} has no '{start}' ... '{end}' section")
         body = _section(name, target, readme.resolve().parent)

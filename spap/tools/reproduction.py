@@ -19,7 +19,8 @@ from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
 from spap.tools.variants import EXPERIMENTS, VARIANTS, experiment_of
 
-RECOURSE = {experiment: name for name, (experiment, _) in VARIANTS.items()}  # each experiment's recourse run
+RECOURSE = {experiment: name for name, (experiment, _) in VARIANTS.items()
+            if name.endswith("_recourse")}  # each experiment's recourse run
 REPORTED = (*EXPERIMENTS, "mechanism", *RECOURSE.values())  # published runs the report reads, in its order
 TITLES = {"table1": "Table I", "figure_p1": "Fig. 2", "table2": "Table II", "mechanism": "Mechanism (ours)"}
 TITLES.update({RECOURSE[name]: f"{TITLES[name]}, recourse Q (ours)" for name in EXPERIMENTS})

@@ -26,6 +26,7 @@ MAIN_TABLES: dict[str, tuple[str, list[str]]] = {  # pipeline -> (its main table
     "figure_p1": ("figure_p1.csv", ["planner", "p1"]),
     "table2": ("table2.csv", ["planner", "n_samples"]),
     "mechanism": ("mechanism.csv", ["variant", "reward_horizon_s"]),
+    "uncertain_speed": ("uncertain_speed.csv", ["variant", "reward_horizon_s"]),
 }
 PAIRED_TABLES: dict[str, tuple[str, list[str], str]] = {  # pipeline -> (file, row columns, metric prefix)
     "table1": ("paired_vs_spap.csv", ["planner"], "vs_spap"),

@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import IO
 
 DEFAULT_URI = "sqlite:///outputs/mlflow.db"  # conf/tracking/mlflow.yaml's default
-TRACKED_COMMANDS = {f"pipelines.{name}" for name in ("sweep", "table1", "figure_p1", "table2", "mechanism", "bench",
-                                                     "replay")}
+TRACKED_COMMANDS = {f"pipelines.{name}" for name in ("sweep", "table1", "figure_p1", "table2", "mechanism",
+                                                     "uncertain_speed", "bench", "replay")}
 HTTP_DEFAULTS = {  # ours: MLflow's own retry an unreachable server for minutes; a run's tracking gives up sooner
     "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "3", "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR": "1",
     "MLFLOW_HTTP_REQUEST_TIMEOUT": "30"}
