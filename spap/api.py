@@ -31,7 +31,7 @@ from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
 from spap.prediction.gaps import GapDistribution
 from spap.prediction.model import N_ROUTES, Q_RANGE, PaperPrediction, Prediction, PredictionInput, PredictionModel
 from spap.network import diverge_position_m
-from spap.scenario.speed_box import SpeedBox
+from spap.scenario.speed_box import SpeedBox, SpeedNarrowing
 from spap.scenario.state import State
 
 __all__ = [
@@ -39,6 +39,6 @@ __all__ = [
     "GreedyPlannerConfig", "MpcPlannerConfig", "N_ROUTES", "PaperPrediction", "Planner", "PlannerConfig",
     "Prediction", "PredictionBase", "PredictionConfig", "PredictionInput", "PredictionModel", "PredictionTracker",
     "Q_RANGE", "SEnvelope", "SafetyEvaluator", "SafetyResult", "ScenarioConfig", "SpapEvaluator", "SpapPlanner",
-    "SpapPlannerConfig", "SpeedBox", "State", "action_grid", "diverge_position_m", "require", "s_envelope",
-    "s_trajectory", "safest_action", "union_window",
+    "SpapPlannerConfig", "SpeedBox", "SpeedNarrowing", "State", "action_grid", "diverge_position_m", "require",
+    "s_envelope", "s_trajectory", "safest_action", "union_window",
 ]

@@ -49,6 +49,19 @@ def test_table1_writes_the_contract_files_with_the_papers_numbers_beside_ours(ta
     assert json.loads((table1_run / "manifest.json").read_text())["pipeline"] == "table1"
 
 
+def test_table1_gives_final_speed_by_route_and_who_ends_ahead(table1_run: Path) -> None:
+    episodes = pd.read_parquet(table1_run / "episodes.parquet")
+    routes = pd.read_csv(table1_run / "by_route.csv").set_index(["planner", "route"])
+    for (planner, route), group in episodes.groupby(["planner", "route"]):
+        row = routes.loc[(planner, route)]
+        assert row["episodes"] == len(group)
+        assert row["final_speed"] == pytest.approx(group["final_speed"].mean())
+        assert row["ends_ahead_share"] == pytest.approx((group["final_gap_m"] < 0).mean())
+    ends = episodes.set_index(["planner", "episode"])
+    assert (ends["final_gap_m"] != 0).all() and ends["final_gap_m"].abs().max() < 500  # d_S - d_E at the end [m]
+    assert "ego ends ahead of S" in (table1_run / "table1.md").read_text()
+
+
 def test_table1_rows_face_the_same_episodes_and_are_paired_against_spap(table1_run: Path) -> None:
     episodes = pd.read_parquet(table1_run / "episodes.parquet")
     assert set(EPISODE_COLUMNS) <= set(episodes.columns)
@@ -175,7 +188,8 @@ def test_bench_writes_the_contract_keys_and_is_tracked(tmp_path: Path) -> None:
     out, store = tmp_path / "bench", f"sqlite:///{tmp_path / 'store' / 'mlflow.db'}"
     _ok("pipelines.bench", SMOKE, "planners=[idm1,spap]", "decision_episodes=2", "rounds=2", "speedup_episodes=4",
         "n_samples_values=[10,20]", "speedup_repeats=1", "memory_episodes=[20,60]", "reward_models=[recourse]",
-        "reward_model_horizons_s=[3]", f"tracking.uri={store}", f"hydra.run.dir={out}")
+        "reward_model_horizons_s=[3]", "uncertain_speed_planners=[spap,mpc]", f"tracking.uri={store}",
+        f"hydra.run.dir={out}")
     bench = json.loads((out / "bench.json").read_text())
     from mlflow.tracking import MlflowClient  # the bench as an MLflow run: bench.json's numbers as metrics
 
@@ -185,7 +199,8 @@ def test_bench_writes_the_contract_keys_and_is_tracked(tmp_path: Path) -> None:
     assert "bench.json" in {a.path for a in MlflowClient(store).list_artifacts(run.info.run_id)}
     assert bench["n_samples"] == 50 and bench["cpu"]
     assert set(bench["planners"]) == {"IDM1", "SPAP"} and set(bench["reward_models"]) == {"SPAP recourse Q 3s"}
-    every = {**bench["planners"], **bench["reward_models"]}  # each planner's episode over IDM1's, in the same run
+    assert set(bench["uncertain_speed"]) == {"SPAP uncertain speed", "MPC uncertain speed"}
+    every = {**bench["planners"], **bench["reward_models"], **bench["uncertain_speed"]}  # each over IDM1's, same run
     assert set(bench["episode_over_idm1"]) == set(every) and bench["episode_over_idm1"]["IDM1"] == 1.0
     spap_ratio = every["SPAP"]["episode_s_median"] / every["IDM1"]["episode_s_median"]
     assert bench["episode_over_idm1"]["SPAP"] == pytest.approx(spap_ratio)
@@ -196,6 +211,7 @@ def test_bench_writes_the_contract_keys_and_is_tracked(tmp_path: Path) -> None:
     spap_line = next(line for line in log_text.splitlines() if line.startswith("SPAP ") and "<= 5:" in line)
     assert f"{spap_ratio:.2f}" in spap_line and ("NOT met" in spap_line) == (spap_ratio > 5.0)
     assert "x IDM1 episode" in log_text and "x N_s = 50" in log_text
+    assert any(line.startswith("SPAP uncertain speed ") for line in log_text.splitlines())
     for entry in bench["planners"].values():
         assert entry["decision_ms_median"] > 0 and entry["decision_ms_p95"] >= entry["decision_ms_median"]
         assert entry["episode_s_median"] > 0 and entry["decisions"] == 240
@@ -258,6 +274,27 @@ def test_mechanism_pairs_each_variant_on_the_same_episodes_at_each_reward_horizo
     assert "Greedy faster than MPC (paired" in (out / "claims.md").read_text()
 
 
+def test_the_uncertain_speed_experiment_sets_each_variants_box(tmp_path: Path) -> None:
+    """Variants with their own scenario keys (S's box) on the same episodes; N_s compared within each box."""
+    out = tmp_path / "run"
+    _ok("pipelines.uncertain_speed", SMOKE, "episodes=3", "selected_variants=[n10_w0,n50_w0,n10_w50,n50_w50,mpc]",
+        "reward_horizons_s=[3]", "tracking=none", f"hydra.run.dir={out}")
+    rows = out / "rows"
+    narrow = json.loads((rows / "n50_w50" / "reward_horizon_3s" / "manifest.json").read_text())["config"]
+    point = json.loads((rows / "n10_w0" / "reward_horizon_3s" / "manifest.json").read_text())["config"]
+    assert narrow["scenario"]["s_speed_gain_box_per_s"] == [0.3, 1.25] and narrow["planner"]["n_samples"] == 50
+    assert point["scenario"]["s_speed_gain_box_per_s"] is None and point["planner"]["n_samples"] == 10
+    assert json.loads((rows / "mpc" / "manifest.json").read_text())["config"]["scenario"]["s_accel_max_box_mps2"] == \
+        [0.5, 3.0]  # the experiment's scenario: uncertain_speed's box
+    boxed = pd.read_parquet(rows / "n50_w50" / "reward_horizon_3s" / "episodes.parquet")
+    assert boxed["s_speed_gain_per_s"].between(0.3, 1.25).all() and boxed["s_speed_gain_per_s"].nunique() == 3
+    assert (pd.read_parquet(rows / "n10_w0" / "reward_horizon_3s" / "episodes.parquet")["s_speed_gain_per_s"] == 0.5).all()
+    paired = pd.read_csv(out / "uncertain_speed_paired.csv")
+    assert {(a, b) for a, b in zip(paired["a"], paired["b"])} == {("n50_w0", "n10_w0"), ("n50_w50", "n10_w50")}
+    assert "SPAP N_s=50 w=0.5 faster than SPAP N_s=10 w=0.5" in (out / "claims.md").read_text()
+    assert (out / "uncertain_speed.md").is_file() and (out / "uncertain_speed.csv").is_file()
+
+
 BAD_MECHANISM = [
     (["selected_variants=[spap,nope]"], "selected_variants", "names from spap"),
     (["variants.spap.nonsense=1"], "variants.spap.nonsense='1'", "unknown key in variants.spap"),
@@ -266,6 +303,7 @@ BAD_MECHANISM = [
     (["comparisons=[[spap,nope]]"], "comparisons", "pairs of two different variants"),
     (["reward_horizons_s=[0]"], "reward_horizons_s", "horizons > 0 s"),
     (["+variants.spap.prediction_keys={nope:1}"], "variants.spap.prediction_keys.nope=1", "a prediction key: name"),
+    (["+variants.spap.scenario_keys={nope:1}"], "variants.spap.scenario_keys.nope=1", "a scenario key: episode_s"),
 ]
 
 
@@ -293,7 +331,7 @@ def test_the_reproduction_report_holds_every_claim_the_pipelines_check(table1_ru
     paired = pd.read_csv(mechanism / "mechanism_paired.csv").set_index(["a", "b", "reward_horizon_s"])
     row = paired.loc[("spap", "spap_uniform", 1.0)]
     assert f"{row.average_speed_diff:+.3f} [{row.average_speed_diff_ci_low:+.3f}" in text  # numbers from the run
-    assert "SPAP - MPC at the 1 s reward horizon" in text and "issue #21, still open" in text
+    assert "SPAP - MPC at the 1 s reward horizon" in text and "not published yet (S's speed uncertain" in text
 
 
 def test_a_recourse_run_is_published_in_the_report_beside_the_default(table1_run: Path, tmp_path: Path) -> None:
@@ -317,5 +355,23 @@ def test_a_recourse_run_is_published_in_the_report_beside_the_default(table1_run
     assert f"SPAP {pd.read_csv(table1_run / 'table1.csv').set_index('planner').loc['SPAP', 'average_speed']:.2f}" in text
     assert f"{spap.average_speed:.2f} / {spap.final_speed:.2f} (recourse)" in text
     assert "Fig. 2, recourse Q (ours) at full scale: not published yet" not in text  # lists only what is missing
-    assert "Fig. 2, recourse Q (ours), Table II, recourse Q (ours) at full scale: not published yet" in text
+    assert "Fig. 2, recourse Q (ours), Table II, recourse Q (ours), Table I, S's speed uncertain (ours)" in text
     assert readme.read_text().count("published:table1_recourse") == 0  # a variant has no README section
+
+
+def test_an_uncertain_speed_table1_is_published_in_its_readme_section(table1_run: Path, tmp_path: Path) -> None:
+    run = tmp_path / "uncertain"
+    _ok("pipelines.table1", SMOKE, "episodes=3", "planners=[mpc,spap]", "scenario=uncertain_speed",
+        f"hydra.run.dir={run}")
+    readme = tmp_path / "README.md"
+    readme.write_text("<!-- published:table1_uncertain_speed:start -->\n<!-- published:table1_uncertain_speed:end -->\n")
+    published, report = tmp_path / "published", tmp_path / "reproduction.md"
+    wrong = run_cli("pipelines.publish", f"table1_uncertain_speed={table1_run}", f"readme={readme}",
+                    f"published={published}", f"report={report}")
+    assert_one_line_error(wrong, "table1_uncertain_speed=", "scenario=uncertain_speed")
+    _ok("pipelines.publish", f"table1_uncertain_speed={run}", f"readme={readme}", f"published={published}",
+        f"report={report}")
+    section = readme.read_text()
+    assert "overrides: `SMOKE".replace("SMOKE", SMOKE) in section and "scenario=uncertain_speed" in section
+    assert "ego ends ahead of S" in section and (published / "table1_uncertain_speed" / "by_route.csv").is_file()
+    assert "## Table I, S's speed uncertain (ours)" in report.read_text()

@@ -30,10 +30,11 @@ def test_results_identical_for_one_and_two_workers_and_any_chunking() -> None:
     assert list(one["episode"]) == list(range(60))
 
 
-@pytest.mark.parametrize("planner", ["spap", "mpc"])
-def test_planner_results_identical_for_any_worker_count_and_chunking(planner: str) -> None:
-    one = _sweep(f"planner={planner}", "episodes=24", "n_jobs=1", "backend.chunk_episodes=24")
-    two = _sweep(f"planner={planner}", "episodes=24", "n_jobs=2", "backend.chunk_episodes=5")
+@pytest.mark.parametrize("planner, scenario", [("spap", "default"), ("mpc", "default"), ("spap", "uncertain_speed"),
+                                               ("mpc", "uncertain_speed")])
+def test_planner_results_identical_for_any_worker_count_and_chunking(planner: str, scenario: str) -> None:
+    one = _sweep(f"planner={planner}", f"scenario={scenario}", "episodes=24", "n_jobs=1", "backend.chunk_episodes=24")
+    two = _sweep(f"planner={planner}", f"scenario={scenario}", "episodes=24", "n_jobs=2", "backend.chunk_episodes=5")
     pd.testing.assert_frame_equal(one.drop(columns=TIMING), two.drop(columns=TIMING), check_exact=True)
 
 

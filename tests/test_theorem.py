@@ -36,9 +36,7 @@ def probabilities(draw, route: int):  # type: ignore[no-untyped-def]
 
 @st.composite
 def speed_boxes(draw):  # type: ignore[no-untyped-def]
-    """None (S's parameters fixed), or a box of gains and maximum accelerations the config accepts."""
-    if not draw(st.booleans()):
-        return {}
+    """A box of S's gains and maximum accelerations the config accepts (its scenario keys)."""
     gains = sorted(draw(st.lists(st.floats(0.05, 10.0), min_size=2, max_size=2)))
     accels = sorted(draw(st.lists(st.floats(0.2, 4.0), min_size=2, max_size=2)))
     return {"s_speed_gain_box_per_s": gains, "s_accel_max_box_mps2": accels}
@@ -110,16 +108,8 @@ def test_mpc_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: igno
     planner = build_planner(MpcPlannerConfig(_target_=f"spap.planners.mpc.{'MpcAggPlanner' if agg else 'MpcPlanner'}",
                                              name=name, display_name=name, safety_threshold_m=scenario.min_gap_m),
                             scenario)
-    first_plan_found: list[bool] = []
-
-    def premise(state, accel, p):  # type: ignore[no-untyped-def]
-        if not first_plan_found:
-            first_plan_found.append(p.fallback_steps == 0)
-
-    context = make_context(spec, planner, scenario, prediction)
-    result = run_episode(spec, planner, worker_simulator("sumo", scenario, 0), scenario, context, on_step=premise)
-    assume(first_plan_found[0])
-    assert result.metrics["safe"], result.metrics
+    metrics = _episode_from_a_safe_start(spec, planner, scenario, prediction)  # a feasible first QP
+    assert metrics["safe"], metrics
 
 
 def _check_theorem(case) -> None:  # type: ignore[no-untyped-def]
@@ -128,6 +118,14 @@ def _check_theorem(case) -> None:  # type: ignore[no-untyped-def]
     name = f"{kind}_agg" if agg else kind
     planner = build_planner(config_class(_target_=told if agg else plain, name=name, display_name=name,
                                          safety_threshold_m=scenario.min_gap_m, **spap_keys), scenario)
+    metrics = _episode_from_a_safe_start(spec, planner, scenario, prediction)
+    assert metrics["safe"], metrics
+    assert metrics["fallback_steps"] == 0  # a safe action existed at every step
+
+
+def _episode_from_a_safe_start(spec, planner, scenario, prediction):  # type: ignore[no-untyped-def]
+    """The episode's metrics in SUMO, if its first decision needed no fallback (Theorem 3.1: "there exists a safe
+    planning decision at the initial state"); hypothesis discards the case otherwise."""
     first_decision_safe: list[bool] = []
 
     def premise(state, accel, p):  # type: ignore[no-untyped-def]
@@ -136,9 +134,8 @@ def _check_theorem(case) -> None:  # type: ignore[no-untyped-def]
 
     context = make_context(spec, planner, scenario, prediction)
     result = run_episode(spec, planner, worker_simulator("sumo", scenario, 0), scenario, context, on_step=premise)
-    assume(first_decision_safe[0])  # Theorem 3.1: "there exists a safe planning decision at the initial state"
-    assert result.metrics["safe"], result.metrics
-    assert result.metrics["fallback_steps"] == 0  # a safe action existed at every step
+    assume(first_decision_safe[0])
+    return result.metrics
 
 
 def test_overconfident_prediction_can_break_safety() -> None:

@@ -4,6 +4,7 @@ SafetyEval, MPC and ExpectedReward over the box, and the config's checks."""
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -14,8 +15,8 @@ from spap.config.schema import ScenarioConfig
 from spap.errors import ConfigError
 from spap.planners.joint_reward import expected_reward_joint, sample_paths
 from spap.planners.mpc import EgoQp
-from spap.planners.rollout import action_grid, s_envelope
-from spap.planners.safety import SafetyEvaluator
+from spap.planners.rollout import action_grid, plan_path, s_envelope
+from spap.planners.safety import SafetyEvaluator, union_window
 from spap.planners.spap import SpapEvaluator
 from spap.prediction.adapt import PredictionTracker
 from spap.prediction.model import build_prediction
@@ -24,6 +25,7 @@ from spap.scenario.speed_box import SpeedBox, SpeedNarrowing
 from spap.scenario.state import State
 from spap.scenario.surrounding import s_accel_mps2
 from spap.sim.dynamics import ballistic_step, bounded_accel
+from spap.sweep.runner import run_sweep
 from tests.conftest import SMOKE, assert_no_results, assert_one_line_error, run_cli, typed
 from tests.reference_spap import reference_joint_reward, s_path_by_steps
 from tests.strategies import adapted_prediction
@@ -250,8 +252,6 @@ def test_mpc_plans_over_the_envelope_are_clear_of_every_parameter(decision, data
     mpc = typed(overrides=["planner=mpc", "scenario=uncertain_speed"])
     qp = EgoQp(STEPS, SCENARIO, mpc.planner)
     envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, SCENARIO, STEPS)
-    from spap.planners.safety import union_window
-    from spap.planners.rollout import plan_path
     window = union_window(adapted, envelope.d_high_m, DIVERGE_M, envelope.d_low_m)
     plans = qp.solve(state, envelope, window, 0.0)
     assume(plans and not window.empty)
@@ -268,7 +268,6 @@ def test_mpc_plans_over_the_envelope_are_clear_of_every_parameter(decision, data
 @pytest.mark.sumo
 @pytest.mark.parametrize("planner", ["spap", "spap_agg", "mpc", "mpc_agg", "greedy"])
 def test_planners_are_safe_with_an_uncertain_s_speed_in_sumo(planner: str) -> None:
-    from spap.sweep.runner import run_sweep
     episodes = run_sweep(typed(overrides=[SMOKE, f"planner={planner}", "scenario=uncertain_speed", "episodes=30"]))
     assert episodes["safe"].all()
     assert (episodes["fallback_steps"] == 0).all()
@@ -277,7 +276,6 @@ def test_planners_are_safe_with_an_uncertain_s_speed_in_sumo(planner: str) -> No
 
 @pytest.mark.sumo
 def test_spap_with_a_narrowing_adapt_is_safe_and_differs() -> None:
-    from spap.sweep.runner import run_sweep
     base = [SMOKE, "planner=spap", "scenario=uncertain_speed", "episodes=20"]
     plain = run_sweep(typed(overrides=base))
     narrowed = run_sweep(typed(overrides=base + ["prediction.adapt_s_speed=true"]))
@@ -291,3 +289,18 @@ def test_scenario_config_keeps_the_default_s_parameters_fixed() -> None:
     assert SpeedBox.of(scenario).is_point
     with pytest.raises(ConfigError, match="s_speed_gain_per_s"):
         ScenarioConfig(s_speed_gain_per_s=11.0)
+
+
+@pytest.mark.sumo
+def test_an_uncertain_speed_episode_records_and_replays_identically(tmp_path) -> None:
+    """The recording draws the union set over S's envelope; the replay reproduces the row (S's own parameters)."""
+    run_dir, out = tmp_path / "run", tmp_path / "replay"
+    for args in (("pipelines.sweep", "planner=spap", "scenario=uncertain_speed", SMOKE, "episodes=3", "record=[1]",
+                  f"hydra.run.dir={run_dir}"),
+                 ("pipelines.replay", f"run={run_dir}", "episode=1", f"hydra.run.dir={out}")):
+        result = run_cli(*args)
+        assert result.returncode == 0, result.stderr[-2000:]
+    assert (run_dir / "recordings").is_dir() and any((run_dir / "recordings").iterdir())
+    assert "identical to the run's row" in result.stdout + result.stderr
+    replayed = json.loads((out / "episode.json").read_text())
+    assert BOX.contains(replayed["s_speed_gain_per_s"], replayed["s_accel_max_mps2"])

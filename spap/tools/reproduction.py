@@ -21,11 +21,15 @@ from spap.tools.variants import EXPERIMENTS, VARIANTS, experiment_of
 
 RECOURSE = {experiment: name for name, (experiment, _) in VARIANTS.items()
             if name.endswith("_recourse")}  # each experiment's recourse run
-REPORTED = (*EXPERIMENTS, "mechanism", *RECOURSE.values())  # published runs the report reads, in its order
+UNCERTAIN_SPEED = ("table1_uncertain_speed", "uncertain_speed", *(f"table2_uncertain_speed_{h}s" for h in (1, 3, 8)))
+REPORTED = (*EXPERIMENTS, "mechanism", *RECOURSE.values(), *UNCERTAIN_SPEED)  # published runs read, in its order
 TITLES = {"table1": "Table I", "figure_p1": "Fig. 2", "table2": "Table II", "mechanism": "Mechanism (ours)"}
 TITLES.update({RECOURSE[name]: f"{TITLES[name]}, recourse Q (ours)" for name in EXPERIMENTS})
+TITLES.update({"table1_uncertain_speed": "Table I, S's speed uncertain (ours)",
+               "uncertain_speed": "S's speed uncertain: N_s, box width, probabilities (ours)",
+               **{f"table2_uncertain_speed_{h}s": f"Table II, S's speed uncertain, reward horizon {h} s (ours)"
+                  for h in (1, 3, 8)}})
 DEFAULT_REWARD_HORIZON_S = SpapPlannerConfig.reward_horizon_s  # [s] SPAP's default: the setting of Table I
-ISSUE_UNCERTAIN_SPEED = "#21"  # the uncertain-S-speed reading, not landed yet
 RARE_SHARE = 0.05  # [-] ours: a share of choices below this "rarely" depends on the draw
 
 
@@ -217,11 +221,10 @@ def _readings(published: Published) -> list[str]:
 
 
 def _not_measured(published: Published) -> list[str]:
-    missing = [TITLES[name] for name in RECOURSE.values() if not published.has(name)]
-    lines = ["### Not measured yet", "",
-             f"- S's speed uncertain (trajectory-level uncertainty, `scenario=uncertain_speed`): issue "
-             f"{ISSUE_UNCERTAIN_SPEED}, still open."]
-    lines += [f"- {', '.join(missing)} at full scale: not published yet."] if missing else []
+    missing = [TITLES[name] for name in (*RECOURSE.values(), *UNCERTAIN_SPEED) if not published.has(name)]
+    lines = ["### Not measured yet", ""]
+    lines += [f"- {', '.join(missing)} at full scale: not published yet (S's speed uncertain: "
+              "`scenario=uncertain_speed`)."] if missing else ["- Nothing: every run the report reads is published."]
     return lines + [""]
 
 
