@@ -1,7 +1,8 @@
 """Issue 21's paired measurements under scenario=uncertain_speed (conf/experiment/uncertain_speed.yaml): the N_s
 effect against the width of S's parameter box, true against uniform route probabilities, SPAP against MPC.
 
-    python -m pipelines.uncertain_speed [episodes=N] [seed=0] [n_jobs=2] [any scenario/prediction/planner key] hydra.run.dir=DIR
+    python -m pipelines.uncertain_speed [episodes=N] [seed=0] [n_jobs=2] [any scenario/prediction/planner key] \
+        hydra.run.dir=DIR
 
 Re-render a finished run without simulating: python -m pipelines.render run=DIR
 """

@@ -96,5 +96,6 @@ def test_lane_changes_happen_at_their_points_and_route_3_exits(route: int, final
 def test_s_speed_keeping_converges_to_v_d(scenario) -> None:  # type: ignore[no-untyped-def]
     v = 15.0
     for _ in range(200):
-        v += bounded_accel(v, float(s_accel_mps2(v, scenario, scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2)), scenario.step_s) * scenario.step_s
+        accel = s_accel_mps2(v, scenario, scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2)
+        v += bounded_accel(v, float(accel), scenario.step_s) * scenario.step_s
     assert v == pytest.approx(scenario.desired_speed, abs=0.01)

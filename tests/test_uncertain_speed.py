@@ -304,3 +304,19 @@ def test_an_uncertain_speed_episode_records_and_replays_identically(tmp_path) ->
     assert "identical to the run's row" in result.stdout + result.stderr
     replayed = json.loads((out / "episode.json").read_text())
     assert BOX.contains(replayed["s_speed_gain_per_s"], replayed["s_accel_max_mps2"])
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 40), st.integers(1, 40))
+def test_the_bisection_over_follow_ups_finds_the_full_scans_plan(seed: int, first: int, length: int) -> None:
+    """With no gap able to jump over [-delta, delta] in one step, the largest clear plan found by bisection over
+    the plans behind S is the one trying every plan from the top finds."""
+    from spap.planners.joint_reward import _largest_clear
+    rng = np.random.default_rng(seed)
+    steps, n_f, limit = 40, 18, 10.0
+    s_path = rng.uniform(-15, 40) + np.concatenate([[0.0], np.cumsum(rng.uniform(1.5, 2.5, steps))])  # S ahead of 0
+    ego_steps = np.sort(rng.uniform(1.0, 3.0, (n_f, steps)), axis=0)  # per step at most v_max dt; ascending in f
+    positions = np.cumsum(ego_steps, axis=1)
+    last = min(first + length - 1, steps)
+    args = (s_path, positions, 0.0, first, last, limit)
+    assert _largest_clear(*args, True) == _largest_clear(*args, False)

@@ -143,7 +143,7 @@ class Table2Config(ExperimentConfig):
         require(self.sampling_check_resamples >= 1, "sampling_check_resamples", self.sampling_check_resamples, ">= 1")
 
 
-VARIANT_KEYS = ("planner", "prediction", "prediction_keys", "scenario_keys", "label")  # a variant's own keys; others are planner keys
+VARIANT_KEYS = ("planner", "prediction", "prediction_keys", "scenario_keys", "label")  # a variant's own; others: planner
 
 
 @dataclass
@@ -151,7 +151,8 @@ class MechanismConfig(ExperimentConfig):
     """``python -m pipelines.mechanism``: where SPAP's lead comes from (paired ablations, per reward horizon).
 
     ``variants`` maps a row name to its planner config, optionally its prediction config, prediction keys,
-    scenario keys (``scenario_keys``: e.g. S's speed box), and any planner keys; a variant whose planner has ``reward_horizon_s`` runs once per ``reward_horizons_s``.
+    scenario keys (``scenario_keys``: e.g. S's speed box), and any planner keys; a variant whose planner has
+    ``reward_horizon_s`` runs once per ``reward_horizons_s``.
     ``comparisons`` lists [A, B] pairs of variants: A - B on the same episodes, at each horizon.
     """
 

@@ -276,8 +276,9 @@ class EpisodeRecorder:
         first, last = window.horizon_steps()
         y = lane_y_m(EGO_LANE)
         label = "S may be here" + ("" if self.track is None else f" ({self.planner_name})")
-        self._log("road/union", rr.LineStrips2D([[[float(envelope.d_low_m[first]) - self.scenario.vehicle_length_m, y],
-                                                  [float(envelope.d_high_m[last]), y]]], radii=0.45 * LANE_DRAW_M, colors=[UNION_COLOR],
+        start_m = float(envelope.d_low_m[first]) - self.scenario.vehicle_length_m
+        self._log("road/union", rr.LineStrips2D([[[start_m, y], [float(envelope.d_high_m[last]), y]]],
+                                                radii=0.45 * LANE_DRAW_M, colors=[UNION_COLOR],
                                                 labels=[label]))
 
     def _log_events(self, state: State, planner: Planner) -> None:

@@ -42,7 +42,8 @@ def rows(cfg: DictConfig) -> list[Row]:
                                   f"{', '.join(k for k in known if not k.startswith('_'))}")
         labels = {"variant": name, "variant_label": spec.get("label", name)}
         common = dict(planner=spec["planner"], prediction=spec.get("prediction"),
-                      prediction_keys=dict(spec.get("prediction_keys", {})), scenario=dict(spec.get("scenario_keys", {})))
+                      prediction_keys=dict(spec.get("prediction_keys", {})),
+                      scenario=dict(spec.get("scenario_keys", {})))
         if HORIZON_KEY in known and HORIZON_KEY not in planner_keys:
             out += [Row(key=f"{name}/reward_horizon_{h:g}s", labels={**labels, HORIZON_KEY: float(h)},
                         planner_keys={**planner_keys, HORIZON_KEY: float(h)}, **common) for h in cfg.reward_horizons_s]

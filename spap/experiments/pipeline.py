@@ -23,8 +23,8 @@ from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, write_js
 
 log = logging.getLogger(__name__)
 
-EXPERIMENTS: dict[str, ModuleType] = {"table1": table1, "figure_p1": figure_p1, "table2": table2, "mechanism": mechanism,
-                                      "uncertain_speed": uncertain_speed}
+EXPERIMENTS: dict[str, ModuleType] = {"table1": table1, "figure_p1": figure_p1, "table2": table2,
+                                      "mechanism": mechanism, "uncertain_speed": uncertain_speed}
 
 
 def validator(name: str) -> Callable[[DictConfig], Any]:

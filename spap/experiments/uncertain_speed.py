@@ -18,7 +18,8 @@ from spap.experiments import mechanism
 from spap.experiments.claims import Claim
 
 TITLE = "Uncertain S speed"
-CLAIMS_TITLE = "Uncertain S speed: what each comparison measured on this run (our checks: the paper has no such experiment)"
+CLAIMS_TITLE = ("Uncertain S speed: what each comparison measured on this run (our checks: the paper has no such "
+                "experiment)")
 rows = mechanism.rows
 
 

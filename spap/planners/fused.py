@@ -10,6 +10,10 @@ operations in the same order (numba, no fast-math), so its results are bit-ident
 - Q (sum of v_E over the reward horizon) is summed step by step, as numpy sums along the leading axis;
 - each route's mean over samples is numpy's pairwise sum (``pairwise_sum``) divided by N, as ``ndarray.mean``.
 
+With S's parameters in a box (``scenario=uncertain_speed``) S is an envelope [low, high] and a plan's gap at a step
+is its clearance max(low - d_E, d_E - high) (|d_S - d_E| when low = high, bit for bit); what follows holds for
+it as for a gap, with "behind" meaning below the low side and "ahead" above the high side.
+
 Two exact shortcuts skip work whose outcome is known (never an approximation: the results stay bit-identical):
 
 - **The extreme follow-ups decide.** For one action, the ego's position at every step rises with the follow-up
@@ -18,7 +22,8 @@ Two exact shortcuts skip work whose outcome is known (never an approximation: th
   MinGap falling in f, the safe ahead plans an up-set with MinGap rising in f. So the action is safe iff a_min
   or a_max as follow-up is, and its MinGap is the larger of theirs. This needs that no plan's gap can jump over
   the unsafe band [-delta, delta] in one step (checked per decision: the gap changes by at most the ego's top
-  step v_max dt minus S's smallest step, or S's largest step) and an ascending follow-up grid; otherwise, and
+  step v_max dt minus S's smallest step, or S's largest step; with an envelope, the low side's smallest and
+  the high side's largest step, the band being wider by the envelope) and an ascending follow-up grid; otherwise, and
   for an unsafe action whose MinGap might be a crossing plan's (at most half that jump), every follow-up is
   scanned.
 - **S out of reach.** If the window starts after the reward horizon and S is farther than the gap can shrink
@@ -104,8 +109,8 @@ def pairwise_sum(values: np.ndarray) -> float:
 
 @njit(cache=True)
 def spap_decision(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: np.ndarray, actions: np.ndarray,
-                  followups: np.ndarray,
-                  step_s: float, v_max_mps: float, limit_m: float, first: int, last: int, rows_stay: int,
+                  followups: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, first: int, last: int,
+                  rows_stay: int,
                   rows_exit: int, terminal: bool, s_v_low_mps: float, s_v_high_mps: float, reward_steps: int,
                   entries_m: np.ndarray, entry_uncertain: bool, probs: np.ndarray,
                   feasible: np.ndarray, s_known: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -113,7 +118,8 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: 
     (A, F) Q of every plan.
 
     ``s_low_m``, ``s_high_m`` (H+1,) S's envelope, equal with ``s_known`` (S's motion known: Omega uses it; else
-    Omega is left to ``expected_reward_joint``, which samples S's parameters, and is returned as zeros); ``first..last`` the conflict window's 1-based steps (1, 0: none);
+    Omega is left to ``joint_reward.expected_reward_joint``, which samples S's parameters, and is returned as
+    zeros); ``first..last`` the conflict window's 1-based steps (1, 0: none);
     ``rows_stay`` / ``rows_exit`` the reward-horizon steps where a route-2 / route-3 conflict can be;
     ``terminal``: the window goes past the horizon (the gap must only grow afterwards, S's final speed in
     [s_v_low, s_v_high]); ``entries_m`` (A or 1, N) samples of d_lc^2; ``probs``/``feasible`` (3,): p' and the

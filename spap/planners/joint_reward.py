@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spap.planners.fused import pairwise_sum
+from spap.planners.fused import ROUNDING_SLACK_M, pairwise_sum
 from spap.planners.kernels import ego_at, ramp_cap, searchsorted_left
 
 
@@ -52,6 +52,44 @@ def _clear(path: np.ndarray, ego_positions: np.ndarray, ego_d_m: float, first: i
 
 
 @njit(cache=True)
+def _behind(path: np.ndarray, ego_positions: np.ndarray, ego_d_m: float, first: int, last: int,
+            limit_m: float) -> bool:
+    """Whether a plan stays more than ``limit_m`` behind one sample's S at every step first..last."""
+    for tau in range(first, last + 1):
+        if (path[tau] - ego_d_m) - ego_positions[tau - 1] <= limit_m:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _largest_clear(path: np.ndarray, positions: np.ndarray, ego_d_m: float, first: int, last: int, limit_m: float,
+                   by_sides: bool) -> int:
+    """The largest follow-up index whose plan keeps clear of one sample's S over first..last (-1: none), for an
+    ascending grid (positions rise with the index at every step).
+
+    ``by_sides``: no gap can jump over the unsafe band in one step (``expected_reward_joint``), so a clear plan
+    stays behind S throughout or ahead of it throughout. Plans ahead form an up-set and plans behind a down-set
+    of the index, so the top plan is the answer if it is clear, else the largest plan behind, found by bisection.
+    Otherwise every plan is tried from the top."""
+    n_f = positions.shape[0]
+    if _clear(path, positions[n_f - 1], ego_d_m, first, last, limit_m):
+        return n_f - 1
+    if not by_sides:
+        for j in range(n_f - 2, -1, -1):
+            if _clear(path, positions[j], ego_d_m, first, last, limit_m):
+                return j
+        return -1
+    low, high = 0, n_f - 1  # the answer is in [low - 1, high - 1]: plans below low are behind, high is not
+    while low < high:
+        middle = (low + high) // 2
+        if _behind(path, positions[middle], ego_d_m, first, last, limit_m):
+            low = middle + 1
+        else:
+            high = middle
+    return low - 1
+
+
+@njit(cache=True)
 def expected_reward_joint(v0_mps: float, ego_d_m: float, plan_reward: np.ndarray, actions: np.ndarray,
                           followups: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, reward_steps: int,
                           paths_m: np.ndarray, entries_m: np.ndarray, entry_uncertain: bool, probs: np.ndarray,
@@ -71,6 +109,16 @@ def expected_reward_joint(v0_mps: float, ego_d_m: float, plan_reward: np.ndarray
     ascending = True
     for j in range(n_f - 1):
         ascending = ascending and followups[j] < followups[j + 1]
+    rows = paths_m.shape[0]
+    by_sides = np.empty((rows, n_samples), np.bool_)  # per sample: no gap can jump over [-limit, limit] in a step
+    for r in range(rows):
+        for n in range(n_samples):
+            step_min, step_max = np.inf, -np.inf
+            for k in range(reward_steps):
+                step = paths_m[r, n, k + 1] - paths_m[r, n, k]
+                step_min, step_max = min(step_min, step), max(step_max, step)
+            jump = max(max(v0_mps, v_max_mps) * step_s - step_min, step_max) + ROUNDING_SLACK_M
+            by_sides[r, n] = jump < 2 * limit_m
     positions = np.empty((n_f, reward_steps))  # one action's plans, d_E(tau) - d_E(0)
     reward = np.empty(n_a)
     per_sample = np.empty((n_a, n_samples))
@@ -103,12 +151,13 @@ def expected_reward_joint(v0_mps: float, ego_d_m: float, plan_reward: np.ndarray
                     continue
                 last = reward_steps if route == 1 else exit_at - 1
                 best = -np.inf
-                for jj in range(n_f):
-                    j = n_f - 1 - jj  # from the top: on an ascending grid the first clear plan is the best
-                    if plan_reward[i, j] > best and _clear(path, positions[j], ego_d_m, start, last, limit_m):
-                        best = plan_reward[i, j]
-                        if ascending:
-                            break
+                if ascending:  # Q rises with the follow-up: the largest clear plan is the best
+                    j = _largest_clear(path, positions, ego_d_m, start, last, limit_m, by_sides[row, n])
+                    best = plan_reward[i, j] if j >= 0 else -np.inf
+                else:
+                    for j in range(n_f):
+                        if plan_reward[i, j] > best and _clear(path, positions[j], ego_d_m, start, last, limit_m):
+                            best = plan_reward[i, j]
                 values[route - 1, n] = best if best > -np.inf else worst
         total = 0.0
         per_sample[i, :] = 0.0

@@ -189,7 +189,8 @@ def format_bench(result: dict[str, Any]) -> str:
     lines = [f"CPU: {result['cpu']} ({result['cpu_count']} cores); N_s = {result['n_samples']}", "",
              f"{'planner':<26} {'decision median ms':>18} {'p95 ms':>8} {'mean ms':>8} {'episode median s':>16}"
              + (f" {'x IDM1 episode':>14} {'target':>16}" if over else "")]
-    for name, p in {**result["planners"], **result.get("reward_models", {}), **result.get("uncertain_speed", {})}.items():
+    timed = {**result["planners"], **result.get("reward_models", {}), **result.get("uncertain_speed", {})}
+    for name, p in timed.items():
         target = (f"<= {ratio_targets[name]:g}: {'met' if met[f'episode_over_idm1.{name}'] else 'NOT met'}"
                   if f"episode_over_idm1.{name}" in met else "")
         lines.append(f"{name:<26} {p['decision_ms_median']:>18.3f} {p['decision_ms_p95']:>8.3f} "

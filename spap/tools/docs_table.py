@@ -19,7 +19,8 @@ _LINE = re.compile(r"^(?P<key>[A-Za-z_]\w*):\s*(?P<value>[^#]*?)\s*#\s*\[(?P<uni
 _SOURCE = re.compile(r"^(?P<source>paper|ours)\b:?\s*(?P<reason>.*)$")
 # One representative file per set of parameters (idm1/2/3 share theirs, spap/spap_agg, greedy/greedy_agg and
 # mpc/mpc_agg theirs).
-FILES = ["sweep.yaml", "scenario/default.yaml", "scenario/uncertain_speed.yaml", "planner/idm1.yaml", "planner/spap.yaml", "planner/greedy.yaml",
+FILES = ["sweep.yaml", "scenario/default.yaml", "scenario/uncertain_speed.yaml", "planner/idm1.yaml", "planner/spap.yaml",
+         "planner/greedy.yaml",
          "planner/mpc.yaml", "prediction/noisy.yaml", "prediction/overconfident.yaml", "aggressiveness/uniform.yaml",
          "backend/loky.yaml", "tracking/mlflow.yaml", "experiment/figure_p1.yaml", "experiment/table2.yaml", "experiment/mechanism.yaml",
          "experiment/uncertain_speed.yaml",
