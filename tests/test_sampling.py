@@ -80,3 +80,15 @@ def test_check_is_deterministic_and_reports_every_n_samples() -> None:
     for column in ("draw_dependent_share", "choice_changed_share"):
         assert first[column].between(0, 1).all()
     assert (first["omega_noise_sd_mps"].iloc[0] >= first["omega_noise_sd_mps"].iloc[1])
+
+
+def test_the_check_keeps_the_joint_samples_when_s_speed_is_uncertain() -> None:
+    """Under scenario=uncertain_speed each kept sample is a joint draw (entry point and S's parameters; their mean
+    is Omega: tests/test_uncertain_speed.py), and S's parameters make the draw matter in more decisions than the
+    entry alone."""
+    default = typed(overrides=["planner=spap", "scenario.route_probs=[0.4,0.4,0.2]", "planner.reward_horizon_s=3"])
+    uncertain = typed(overrides=["planner=spap", "scenario.route_probs=[0.4,0.4,0.2]", "planner.reward_horizon_s=3",
+                                 "scenario=uncertain_speed"])
+    known, joint = (sampling.measure(cfg, 4, [10, 50], 200, 8, "kinematic") for cfg in (default, uncertain))
+    assert (joint["decisions"] == 4 * uncertain.scenario.n_steps).all()
+    assert joint["draw_dependent_share"].iloc[0] > known["draw_dependent_share"].iloc[0]

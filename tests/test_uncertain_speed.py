@@ -26,6 +26,9 @@ from spap.scenario.state import State
 from spap.scenario.surrounding import s_accel_mps2
 from spap.sim.dynamics import ballistic_step, bounded_accel
 from spap.sweep.runner import run_sweep
+from spap.episode.simulate import simulate_episode
+from spap.episode.worker import worker_simulator
+from spap.planners.base import build_planner
 from tests.conftest import SMOKE, assert_no_results, assert_one_line_error, run_cli, typed
 from tests.reference_spap import reference_joint_reward, s_path_by_steps
 from tests.strategies import adapted_prediction
@@ -218,6 +221,10 @@ def test_the_joint_expected_reward_agrees_with_the_loop_by_loop_reference(decisi
                                   accels if rows > 1 else accels[0], actions, SCENARIO, 30, SCENARIO.min_gap_m,
                                   DIVERGE_M, reward_steps)
     np.testing.assert_allclose(got.expected_reward, want, atol=1e-6)
+    kept = SpapEvaluator(SCENARIO, actions, 30, SCENARIO.min_gap_m, reward_steps, keep_samples=True).evaluate(
+        state, adapted, entries, DIVERGE_M, (gains, accels))  # the sampling check's per-sample values
+    np.testing.assert_array_equal(kept.expected_reward, got.expected_reward)
+    np.testing.assert_allclose(kept.reward_samples.mean(axis=1), got.expected_reward, atol=1e-9)
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -281,6 +288,22 @@ def test_spap_with_a_narrowing_adapt_is_safe_and_differs() -> None:
     narrowed = run_sweep(typed(overrides=base + ["prediction.adapt_s_speed=true"]))
     assert plain["safe"].all() and narrowed["safe"].all()
     assert (plain["average_speed"] != narrowed["average_speed"]).any()
+
+
+@pytest.mark.sumo
+def test_the_box_adapt_narrows_in_sumo_always_holds_s_true_parameters() -> None:
+    """SUMO applies S's acceleration exactly, so the observed step is S's: the narrowed box keeps the truth and
+    shrinks over the episode."""
+    config = typed(overrides=["planner=spap", "scenario=uncertain_speed", "prediction.adapt_s_speed=true"])
+    planner = build_planner(config.planner, config.scenario)
+    simulator = worker_simulator("sumo", config.scenario, config.seed)
+    for episode in range(6):
+        spec = sample_episode(config.seed, episode, config.scenario, config.aggressiveness)
+        seen: list[SpeedBox] = []
+        simulate_episode(config, episode, planner, simulator,
+                         on_step=lambda state, accel, p: seen.append(p.diagnostics["adapted"].s_box))
+        assert all(box.contains(spec.s_speed_gain_per_s, spec.s_accel_max_mps2) for box in seen)
+        assert seen[-1].gain_high_per_s - seen[-1].gain_low_per_s < BOX.gain_high_per_s - BOX.gain_low_per_s
 
 
 def test_scenario_config_keeps_the_default_s_parameters_fixed() -> None:
