@@ -12,11 +12,14 @@ from tests.conftest import run_process
 pytestmark = [pytest.mark.slow, pytest.mark.sumo]
 
 
-def test_safe_planners_have_no_unsafe_episode_in_2000_per_row(tmp_path: Path) -> None:
-    """Table I's exact-100% rows at 2,000 episodes each (SPAP's is Theorem 3.1; the others are ours to keep)."""
+@pytest.mark.parametrize("scenario", ["default", "uncertain_speed"])
+def test_safe_planners_have_no_unsafe_episode_in_2000_per_row(tmp_path: Path, scenario: str) -> None:
+    """Table I's exact-100% rows at 2,000 episodes each (SPAP's is Theorem 3.1; the others are ours to keep), in
+    the default scenario and with S's speed uncertain."""
     out = tmp_path / "run"
     result = run_process("pipelines.table1", "episodes=2000", "planners=[idm3,mpc,mpc_agg,spap,spap_agg]",
-                     "progress=false", "record=unsafe", f"hydra.run.dir={out}", timeout=3600)
+                         f"scenario={scenario}", "progress=false", "record=unsafe", f"hydra.run.dir={out}",
+                         timeout=3600)
     assert result.returncode == 0, result.stderr[-3000:]
     table = pd.read_csv(out / "table1.csv").set_index("planner")
     assert (table["safety_rate"] == 1.0).all(), table["safety_rate"]

@@ -42,7 +42,7 @@ comparisons:   # [A, B]: A - B on the same episodes, at each reward horizon
   - [spap, mpc]
   - [spap, mpc_agg]
   - [spap_narrowing, spap]
-episodes: 1000   # [episodes] ours: per row (32 rows: ~1 h... )
+episodes: 1000   # [episodes] ours: per row (32 rows); paired differences of N_s = 50 - 10 to about +-0.03 m/s
 seed: 0          # root seed: episode K of every row draws from SeedSequence([seed, K])
 n_jobs: 2        # [processes] ours: worker processes, each with its own SUMO
 progress: true   # progress bar on stderr, one per row
