@@ -91,41 +91,17 @@ def reference_evaluate(state: State, adapted: AdaptedPrediction, entries: np.nda
     s_d, s_v = s_path_by_steps(state, scenario, steps)
     union = _union(adapted, s_d, steps, diverge_m)
 
-    safe, min_gap, reward = [], [], []
-    for action_index, a in enumerate(actions):
-        samples = entries[action_index] if entries.ndim == 2 else entries
+    safe, min_gap = [], []
+    for a in actions:
         plans = [(ego_path_by_steps(state, a, f, scenario, steps), f) for f in actions]
         results = [_plan_ok(d, v, f, s_d, s_v, steps, threshold, scenario, union) for (d, v), f in plans]
         any_ok = any(ok for ok, _ in results)
         safe.append(any_ok)
         min_gap.append(max(g for ok, g in results if ok) if any_ok else max(g for _, g in results))
-        sums = [sum(v[:reward_steps]) for (_, v), _ in plans]
-        total, weight = 0.0, 0.0
-        for index in range(3):
-            p = adapted.probs[index]
-            if not adapted.feasible[index] or p == 0:
-                continue
-            weight += p
-            if index == 0:
-                total += p * max(sums)
-                continue
-            per_sample = []
-            for entry in samples:
-                def conflict(t: int, entry=entry, index=index) -> bool:
-                    if t > steps:
-                        return index == 1 or not _on_ramp(steps, s_d, diverge_m)
-                    inside = adapted.in_ego_lane or (adapted.consistent and s_d[t - 1] >= entry) or not adapted.consistent
-                    return inside and (index == 1 or not _on_ramp(t, s_d, diverge_m))
-                def within_horizon(t: int, conflict=conflict) -> bool:
-                    return t <= reward_steps and conflict(t)
-                best = -math.inf
-                for ((d, v), f), total_v in zip(plans, sums):
-                    if _plan_ok(d, v, f, s_d, s_v, steps, threshold, scenario, within_horizon)[0]:
-                        best = max(best, total_v)
-                per_sample.append(best if best > -math.inf else min(sums))
-            total += p * float(np.mean(per_sample))
-        reward.append((total / weight if weight > 0 else max(sums)) / reward_steps)
-    return np.array(safe), np.array(min_gap), np.array(reward)
+    fixed = (np.full(entries.shape, scenario.s_speed_gain_per_s), np.full(entries.shape, scenario.s_accel_max_mps2))
+    reward = reference_joint_reward(state, adapted, entries, *fixed, actions, scenario, steps,
+                                    threshold - ROUNDING_MARGIN_M, diverge_m, reward_steps)  # every sample: S known
+    return np.array(safe), np.array(min_gap), reward
 
 
 def _first_step(s_d: list[float], entry_m: float, steps: int) -> int:
