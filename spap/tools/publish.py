@@ -45,7 +45,8 @@ def _provenance(manifest: dict[str, Any], name: str) -> str:
     if "resume=true" in manifest.get("overrides", []):
         rows_note += "; the wall time is the last, resumed, part's"
     overrides = " ".join(manifest.get("overrides", [])) or "none"
-    return (f"`{COMMANDS[experiment_of(name)]}`, overrides: `{overrides}`; {manifest.get('cpu', '?')}, "
+    command = f"python -m pipelines.{experiment_of(name)}" if name in VARIANTS else COMMANDS[name]
+    return (f"`{command}`, overrides: `{overrides}`; {manifest.get('cpu', '?')}, "
             f"{manifest.get('cpu_count', '?')} cores, Python {manifest.get('versions', {}).get('python', '?')}, "
             f"SUMO {manifest.get('versions', {}).get('libsumo', '?')}; wall time {minutes:.1f} min{rows_note}; "
             f"commit {commit}; finished {manifest.get('finished_utc', '?')}.")
