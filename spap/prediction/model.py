@@ -17,6 +17,9 @@ Prediction models (config group ``prediction``) differ in what they tell:
 
 Planners not told S's aggressiveness assume q_a in [-1, 1] (the paper's range);
 "+agg" planners are told q_a, which narrows the gap's support to the noise alone.
+S's longitudinal parameters (its speed gain and maximum acceleration) are part of w too: every built-in
+model gives their true support, the scenario's box (a point unless ``scenario=uncertain_speed``), and with
+``adapt_s_speed`` lets Adapt narrow it from S's observed speed.
 
 Every model, these and a user's (docs/extending.md), is a ``PredictionModel``: it turns what a
 prediction model may see of an episode (``PredictionInput``) into P. The config's ``_target_``
