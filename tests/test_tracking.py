@@ -171,7 +171,7 @@ def _start_tracked(run_dir: Path, uri: str, planner: str = "spap", episodes: int
 
 def test_an_interrupted_then_resumed_sweep_is_one_mlflow_run(tmp_path: Path) -> None:
     uri, out = _store(tmp_path), tmp_path / "sweep"
-    process = _start_tracked(out, uri)
+    process = _start_tracked(out, uri, episodes=1200)  # long enough to be still running once its run is queried
     wait_for_chunks(process, out, 3, timeout_s=240)
     deadline = time.monotonic() + 60
     while not (out / "tracking.json").exists():  # the run exists in the store while it runs
@@ -184,11 +184,11 @@ def test_an_interrupted_then_resumed_sweep_is_one_mlflow_run(tmp_path: Path) -> 
     assert process.returncode == EXIT_INTERRUPTED, stderr.decode()[-2000:]
     assert _by_dir(uri, out)["status"] == "KILLED"
 
-    _ok("pipelines.sweep", SMOKE, "planner=spap", "episodes=400", "seed=5", "backend.chunk_episodes=4",
+    _ok("pipelines.sweep", SMOKE, "planner=spap", "episodes=1200", "seed=5", "backend.chunk_episodes=4",
         f"tracking.uri={uri}", "resume=true", f"hydra.run.dir={out}")
     runs = _runs(uri)
     assert len(runs) == 1 and runs.iloc[0]["run_id"] == running.run_id and runs.iloc[0]["status"] == "FINISHED"
-    assert runs.iloc[0]["metrics.episodes"] == 400 and runs.iloc[0]["params.resume"] == "False"
+    assert runs.iloc[0]["metrics.episodes"] == 1200 and runs.iloc[0]["params.resume"] == "False"
 
 
 @pytest.mark.slow  # MLflow's 20 s SQLite busy timeout runs out in it; the unwritable store's test is in the default run
