@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from spap.config.schema import ScenarioConfig
 from spap.errors import ConfigError
+from spap.planners.fused import gaps_cannot_jump
 from spap.planners.joint_reward import expected_reward_joint, sample_paths
 from spap.planners.mpc import EgoQp
 from spap.planners.rollout import action_grid, plan_path, s_envelope
@@ -247,7 +248,9 @@ def test_with_a_point_box_the_joint_reward_is_the_known_speed_reward(decision, r
     plan_reward = rollouts.speeds_mps[:reward_steps].sum(axis=0)
     reward, _ = expected_reward_joint(state.ego_v, state.ego_d, plan_reward, GRID, GRID, SCENARIO.step_s,
                                       SCENARIO.speed_limit_mps, c.limit_m, reward_steps, paths, entries,
-                                      point.entry_is_uncertain, point.probs, point.feasible, DIVERGE_M)
+                                      point.entry_is_uncertain, point.probs, point.feasible, DIVERGE_M,
+                                      gaps_cannot_jump(c.envelope.d_low_m, c.envelope.d_high_m,
+                                                       SCENARIO.speed_limit_mps, SCENARIO.step_s, c.limit_m))
     np.testing.assert_array_equal(reward / reward_steps, known.expected_reward)
 
 

@@ -113,9 +113,9 @@ class ScenarioConfig:
             require_range(f"scenario.{key}", *pair)
         if gain_box is not None:
             require(gain_box[0] > 0, "scenario.s_speed_gain_box_per_s", list(gain_box), "gains > 0 1/s")
-        gains = gain_box if gain_box is not None else [self.s_speed_gain_per_s] * 2
-        require(gains[1] * self.step_s <= 1.0, "scenario.s_speed_gain_box_per_s" if gain_box is not None
-                else "scenario.s_speed_gain_per_s", list(gain_box) if gain_box is not None else self.s_speed_gain_per_s,
+        key, value = (("s_speed_gain_box_per_s", list(gain_box)) if gain_box is not None
+                      else ("s_speed_gain_per_s", self.s_speed_gain_per_s))
+        require(self.s_speed_gain_range_per_s[1] * self.step_s <= 1.0, f"scenario.{key}", value,
                 f"gains of at most 1 / step_s = {1.0 / self.step_s:g} 1/s (S's speed then never overshoots v_d, and "
                 "its motion is monotone in its parameters: the box's corners bound it)")
         if accel_box is not None:

@@ -140,10 +140,7 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: 
     for k in range(steps + 1):
         s_high_rel[k] = s_high_m[k] - ego_d_m
     window_stop = min(last, steps)  # the window's steps past the reward horizon: a plain minimum, no bookkeeping
-    s_step_min, s_step_max = np.inf, -np.inf  # [m] S's smallest (low side) and largest (high side) step
-    for k in range(steps):
-        s_step_min = min(s_step_min, s_low_m[k + 1] - s_low_m[k])
-        s_step_max = max(s_step_max, s_high_m[k + 1] - s_high_m[k])
+    s_step_min, s_step_max = _s_step_range(s_low_m, s_high_m)
     gap_jump_max = max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M  # [m] |change of a gap| per step
     crossing_gap_max = 0.5 * gap_jump_max  # [m] largest |gap| over the window of a plan whose gap changes sign in it
     ascending = True
@@ -220,6 +217,26 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: 
         return safe, min_gap, np.zeros(n_a), plan_reward  # an envelope: Omega needs each sample's S
     return safe, min_gap, _expected_reward(plan_reward, last_bad, s_low_m, reward_steps, entries_m, entry_uncertain,
                                            probs, feasible, weight), plan_reward
+
+
+@njit(cache=True)
+def _s_step_range(s_low_m: np.ndarray, s_high_m: np.ndarray) -> tuple[float, float]:
+    """[m] S's smallest step (on its envelope's low side) and largest (on its high side) over the horizon."""
+    s_step_min, s_step_max = np.inf, -np.inf
+    for k in range(s_low_m.shape[0] - 1):
+        s_step_min = min(s_step_min, s_low_m[k + 1] - s_low_m[k])
+        s_step_max = max(s_step_max, s_high_m[k + 1] - s_high_m[k])
+    return s_step_min, s_step_max
+
+
+@njit(cache=True)
+def gaps_cannot_jump(s_low_m: np.ndarray, s_high_m: np.ndarray, v_max_mps: float, step_s: float,
+                     limit_m: float) -> bool:
+    """Whether no plan's gap to any trajectory inside S's envelope can jump over [-limit, limit] in one step: the
+    ego moves at most v_max dt and S (any trajectory of the box: its speeds lie between the two sides') between
+    the low side's smallest and the high side's largest step (``spap_decision``'s condition)."""
+    s_step_min, s_step_max = _s_step_range(s_low_m, s_high_m)
+    return max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M < 2 * limit_m
 
 
 @njit(cache=True)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spap.planners.fused import ROUNDING_SLACK_M, pairwise_sum
+from spap.planners.fused import pairwise_sum
 from spap.planners.kernels import ego_at, ramp_cap, searchsorted_left
 
 
@@ -67,7 +67,7 @@ def _largest_clear(path: np.ndarray, positions: np.ndarray, ego_d_m: float, firs
     """The largest follow-up index whose plan keeps clear of one sample's S over first..last (-1: none), for an
     ascending grid (positions rise with the index at every step).
 
-    ``by_sides``: no gap can jump over the unsafe band in one step (``expected_reward_joint``), so a clear plan
+    ``by_sides``: no gap can jump over the unsafe band in one step (``fused.gaps_cannot_jump``), so a clear plan
     stays behind S throughout or ahead of it throughout. Plans ahead form an up-set and plans behind a down-set
     of the index, so the top plan is the answer if it is clear, else the largest plan behind, found by bisection.
     Otherwise every plan is tried from the top."""
@@ -93,12 +93,13 @@ def _largest_clear(path: np.ndarray, positions: np.ndarray, ego_d_m: float, firs
 def expected_reward_joint(v0_mps: float, ego_d_m: float, plan_reward: np.ndarray, actions: np.ndarray,
                           followups: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, reward_steps: int,
                           paths_m: np.ndarray, entries_m: np.ndarray, entry_uncertain: bool, probs: np.ndarray,
-                          feasible: np.ndarray, diverge_m: float) -> tuple[np.ndarray, np.ndarray]:
+                          feasible: np.ndarray, diverge_m: float, by_sides: bool) -> tuple[np.ndarray, np.ndarray]:
     """(A,) Omega (a sum of speeds [m/s], as ``fused.spap_decision``'s) and (A, N) each sample's p'-weighted value.
 
     ``plan_reward`` (A, F) Q of each plan; ``paths_m`` (A or 1, N, R + 1) each sample's S positions over the reward
     horizon; ``entries_m`` (A or 1, N) its d_lc^2 (used when ``entry_uncertain``; else S is in the lane, may enter
-    now or cannot enter, and every sample starts at step 1).
+    now or cannot enter, and every sample starts at step 1); ``by_sides``: no gap can jump over the unsafe band in
+    one step (``fused.gaps_cannot_jump`` over S's envelope, which holds every sample's trajectory).
     """
     n_a, n_f = plan_reward.shape
     n_samples = paths_m.shape[1]
@@ -109,16 +110,6 @@ def expected_reward_joint(v0_mps: float, ego_d_m: float, plan_reward: np.ndarray
     ascending = True
     for j in range(n_f - 1):
         ascending = ascending and followups[j] < followups[j + 1]
-    rows = paths_m.shape[0]
-    by_sides = np.empty((rows, n_samples), np.bool_)  # per sample: no gap can jump over [-limit, limit] in a step
-    for r in range(rows):
-        for n in range(n_samples):
-            step_min, step_max = np.inf, -np.inf
-            for k in range(reward_steps):
-                step = paths_m[r, n, k + 1] - paths_m[r, n, k]
-                step_min, step_max = min(step_min, step), max(step_max, step)
-            jump = max(max(v0_mps, v_max_mps) * step_s - step_min, step_max) + ROUNDING_SLACK_M
-            by_sides[r, n] = jump < 2 * limit_m
     positions = np.empty((n_f, reward_steps))  # one action's plans, d_E(tau) - d_E(0)
     reward = np.empty(n_a)
     per_sample = np.empty((n_a, n_samples))
@@ -152,7 +143,7 @@ def expected_reward_joint(v0_mps: float, ego_d_m: float, plan_reward: np.ndarray
                 last = reward_steps if route == 1 else exit_at - 1
                 best = -np.inf
                 if ascending:  # Q rises with the follow-up: the largest clear plan is the best
-                    j = _largest_clear(path, positions, ego_d_m, start, last, limit_m, by_sides[row, n])
+                    j = _largest_clear(path, positions, ego_d_m, start, last, limit_m, by_sides)
                     best = plan_reward[i, j] if j >= 0 else -np.inf
                 else:
                     for j in range(n_f):

@@ -38,8 +38,7 @@ def s_trajectory(s_d_m: float, s_v_mps: float, scenario: ScenarioConfig, steps: 
 
     Bit-identical to stepping ``s_accel_mps2`` / ``bounded_accel`` / ``ballistic_step`` (compiled loop).
     """
-    return s_path(float(s_d_m), float(s_v_mps), scenario.s_speed_gain_per_s, scenario.desired_speed,
-                  scenario.s_accel_min_mps2, scenario.s_accel_max_mps2, scenario.step_s, steps)
+    return _s_path_with(s_d_m, s_v_mps, scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2, scenario, steps)
 
 
 class SEnvelope(NamedTuple):
@@ -63,9 +62,8 @@ def s_envelope(s_d_m: float, s_v_mps: float, box: SpeedBox | None, scenario: Sce
     """S's envelope over ``box`` (None: the scenario's fixed parameters) from its state, tau = 0..H; one
     trajectory (``s_trajectory``'s, bit for bit) when the box is a point."""
     if box is None or box.is_point:
-        gain, accel_max = ((scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2) if box is None
-                           else (box.gain_low_per_s, box.accel_max_low_mps2))
-        d, v = _s_path_with(s_d_m, s_v_mps, gain, accel_max, scenario, steps)
+        d, v = (s_trajectory(s_d_m, s_v_mps, scenario, steps) if box is None else
+                _s_path_with(s_d_m, s_v_mps, box.gain_low_per_s, box.accel_max_low_mps2, scenario, steps))
         return SEnvelope(d, v, d, v)
     low, high = box.corners(float(s_v_mps), scenario.desired_speed)
     return SEnvelope(*_s_path_with(s_d_m, s_v_mps, *low, scenario, steps),

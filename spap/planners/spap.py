@@ -28,7 +28,7 @@ import numpy as np
 from spap.config.planners import RewardModel, SpapPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.planners.base import EpisodeContext, Planner
-from spap.planners.fused import best_safe_action, spap_decision
+from spap.planners.fused import best_safe_action, gaps_cannot_jump, spap_decision
 from spap.planners.joint_reward import expected_reward_joint, sample_paths
 from spap.planners.kernels import best_reward_by_start, reward_after_reveal
 from spap.planners.rollout import EgoRollouts, action_grid, entry_steps
@@ -75,11 +75,12 @@ class SpapEvaluator:
         ExpectedReward then draws both jointly (``spap.planners.joint_reward``); the reward models other
         than ``sampled`` are not defined there.
         """
-        c = self.safety.conflict(state, adapted, diverge_m)
-        if c.envelope.is_path and (self.reward_model is not RewardModel.sampled or self.keep_samples):
+        s_known = adapted.s_box is None or adapted.s_box.is_point  # S's envelope is one trajectory
+        if s_known and (self.reward_model is not RewardModel.sampled or self.keep_samples):
             return self.evaluate_plain(state, adapted, entry_points_m, diverge_m)
-        if not c.envelope.is_path and self.reward_model is not RewardModel.sampled:
+        if not s_known and self.reward_model is not RewardModel.sampled:
             raise ValueError(f"reward_model {self.reward_model.value} assumes S's motion is known (a point box)")
+        c = self.safety.conflict(state, adapted, diverge_m)
         entries = np.ascontiguousarray(entry_points_m if entry_points_m.ndim == 2 else entry_points_m[None, :],
                                        dtype=float)
         sc = self.safety.scenario
@@ -87,9 +88,9 @@ class SpapEvaluator:
             float(state.ego_v), float(state.ego_d), c.envelope.d_low_m, c.envelope.d_high_m, self.actions,
             self.actions, sc.step_s, sc.speed_limit_mps, c.limit_m, c.first, c.last, c.rows_stay, c.rows_exit,
             c.window.beyond_horizon, float(c.s_v_low_mps), float(c.s_v_high_mps), self.reward_steps, entries,
-            adapted.entry_is_uncertain, adapted.probs, adapted.feasible, c.envelope.is_path)
+            adapted.entry_is_uncertain, adapted.probs, adapted.feasible, s_known)
         samples = None
-        if not c.envelope.is_path:  # S's parameters sampled jointly with the entry points (joint_reward)
+        if not s_known:  # S's parameters sampled jointly with the entry points (joint_reward)
             if s_params is None:
                 raise ValueError("S's speed is uncertain: evaluate needs samples of its parameters (s_params)")
             paths = sample_paths(float(state.s_d), float(state.s_v), *s_params, sc.desired_speed, sc.s_accel_min_mps2,
@@ -97,7 +98,8 @@ class SpapEvaluator:
             reward, per_sample = expected_reward_joint(
                 float(state.ego_v), float(state.ego_d), plan_reward, self.actions, self.actions, sc.step_s,
                 sc.speed_limit_mps, c.limit_m, self.reward_steps, paths, entries, adapted.entry_is_uncertain,
-                adapted.probs, adapted.feasible, diverge_m)
+                adapted.probs, adapted.feasible, diverge_m,
+                gaps_cannot_jump(c.envelope.d_low_m, c.envelope.d_high_m, sc.speed_limit_mps, sc.step_s, c.limit_m))
             samples = per_sample / self.reward_steps if self.keep_samples else None
         return Evaluation(self.actions, safe, min_gap, reward / self.reward_steps, c.window, samples)
 
@@ -233,6 +235,7 @@ class SpapPlanner(Planner):
         self._uniforms = np.empty((*shape, config.n_samples, 2))  # each step's draws, in place
         self._no_entries = np.full(shape + (config.n_samples,), np.nan)  # when S's entry is not uncertain
         self._speed_uniforms = np.empty((*shape, config.n_samples, 2)) if scenario.s_speed_uncertain else None
+        self._scenario_box = SpeedBox.of(scenario)  # S's parameters' support when the prediction gives none
         if scenario.s_speed_uncertain and RewardModel(config.reward_model) is not RewardModel.sampled:
             raise ConfigError("planner.reward_model", RewardModel(config.reward_model).value,
                               "sampled with an uncertain S speed (scenario=uncertain_speed): the adaptive and "
@@ -264,7 +267,7 @@ class SpapPlanner(Planner):
         if self._speed_uniforms is None:
             return None
         u = self.speed_rng.random(out=self._speed_uniforms).reshape(-1, self.config.n_samples, 2)
-        box = adapted.s_box if adapted.s_box is not None else SpeedBox.of(self.scenario)
+        box = adapted.s_box if adapted.s_box is not None else self._scenario_box
         gains = box.gain_low_per_s + u[..., 0] * (box.gain_high_per_s - box.gain_low_per_s)
         accel_maxs = box.accel_max_low_mps2 + u[..., 1] * (box.accel_max_high_mps2 - box.accel_max_low_mps2)
         return gains, accel_maxs

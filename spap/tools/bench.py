@@ -56,7 +56,7 @@ def uncertain_speed_rows(cfg: DictConfig) -> dict[str, SweepConfig]:
     box = compose_config("sweep", ["scenario=uncertain_speed"]).scenario
     keys = {key: list(box[key]) for key in UNCERTAIN_SPEED_KEYS}
     configs = [row_sweep_config(cfg, Row(key=f"{name}_uncertain", planner=name, scenario=keys,
-                                         planner_keys={"n_samples": cfg.n_samples} if name.startswith("spap") else {}))
+                                         planner_keys={"n_samples": cfg.n_samples}))  # only where the planner has it
                for name in cfg.uncertain_speed_planners]
     return {f"{config.planner.display_name} uncertain speed": config for config in configs}
 

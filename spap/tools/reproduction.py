@@ -17,18 +17,16 @@ from spap.config.planners import SpapPlannerConfig
 from spap.experiments.claims import Claim, real_time_claim
 from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
-from spap.tools.variants import EXPERIMENTS, VARIANTS, experiment_of
+from spap.tools.variants import EXPERIMENTS, RECOURSE, UNCERTAIN_SPEED_TABLE2, VARIANTS, experiment_of
 
-RECOURSE = {experiment: name for name, (experiment, _) in VARIANTS.items()
-            if name.endswith("_recourse")}  # each experiment's recourse run
-UNCERTAIN_SPEED = ("table1_uncertain_speed", "uncertain_speed", *(f"table2_uncertain_speed_{h}s" for h in (1, 3, 8)))
+UNCERTAIN_SPEED = ("table1_uncertain_speed", "uncertain_speed", *UNCERTAIN_SPEED_TABLE2.values())
 REPORTED = (*EXPERIMENTS, "mechanism", *RECOURSE.values(), *UNCERTAIN_SPEED)  # published runs read, in its order
 TITLES = {"table1": "Table I", "figure_p1": "Fig. 2", "table2": "Table II", "mechanism": "Mechanism (ours)"}
 TITLES.update({RECOURSE[name]: f"{TITLES[name]}, recourse Q (ours)" for name in EXPERIMENTS})
 TITLES.update({"table1_uncertain_speed": "Table I, S's speed uncertain (ours)",
                "uncertain_speed": "S's speed uncertain: N_s, box width, probabilities (ours)",
-               **{f"table2_uncertain_speed_{h}s": f"Table II, S's speed uncertain, reward horizon {h} s (ours)"
-                  for h in (1, 3, 8)}})
+               **{name: f"Table II, S's speed uncertain, reward horizon {h} s (ours)"
+                  for h, name in UNCERTAIN_SPEED_TABLE2.items()}})
 DEFAULT_REWARD_HORIZON_S = SpapPlannerConfig.reward_horizon_s  # [s] SPAP's default: the setting of Table I
 RARE_SHARE = 0.05  # [-] ours: a share of choices below this "rarely" depends on the draw
 
