@@ -19,7 +19,7 @@ speedup_planner: spap   # planner of the n_jobs = 1 vs 2 comparison
 speedup_episodes: 400   # [episodes] ours: long enough that worker start-up is a small part
 speedup_repeats: 3      # [-] ours: alternated timings of n_jobs = 1 and 2; the speed-up is the ratio of medians
 memory_planner: idm1    # planner of the memory-at-scale sweeps: a cheap one, memory is the point
-memory_episodes: [10000, 100000]   # [episodes] ours: sweep sizes whose peak memory is compared (DESIGN 7: flat)
+memory_episodes: [10000, 100000]   # [episodes] ours: sweep sizes whose peak memory is compared (docs/targets.md: flat)
 reward_models: [sampled, adaptive, recourse]   # [-] ours: SPAP's reward models timed beside the planners (planner.reward_model)
 reward_model_horizons_s: [1.0, 8.0]   # [s] ours: each timed at the calibrated 1 s and the safety horizon's 8 s
 uncertain_speed_planners: [spap, spap_agg, mpc, mpc_agg]   # [-] ours: timed again under scenario=uncertain_speed (S's parameters in a box), "NAME uncertain speed"

@@ -18,6 +18,7 @@ progress: true   # progress bar on stderr
 record: unsafe   # rerun recordings in recordings/: unsafe | none | all | [3, 17]
 record_cap: 20   # [files] ours: at most 20 recordings for record=unsafe, so a sweep never writes thousands
 resume: false    # true: finish an interrupted sweep in the same hydra.run.dir (same settings required)
+on_failure: stop   # a planner or kernel raising on an episode stops the run; carry_on: record it, go on
 
 hydra:
   callbacks:

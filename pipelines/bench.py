@@ -1,4 +1,4 @@
-"""Benchmarks (DESIGN 7): per-planner decision and episode times in SUMO, time against N_s, two workers vs one.
+"""Benchmarks (docs/targets.md): per-planner decision and episode times in SUMO, time against N_s, two workers vs one.
 
     python -m pipelines.bench [decision_episodes=40] [speedup_episodes=400] hydra.run.dir=DIR   -> DIR/bench.json
 """

@@ -12,6 +12,7 @@ from __future__ import annotations
 import re
 import signal
 import sys
+import traceback
 from contextlib import contextmanager
 from functools import partial
 from pathlib import Path
@@ -21,12 +22,13 @@ from omegaconf import DictConfig
 
 from spap.config.paths import CONF_DIR, SEARCHPATH_KEY, group_options, set_user_searchpath
 from spap.config.typed import to_schema
-from spap.errors import SimulationError, UserError
+from spap.errors import RunFailed, UserError, bug_in, exception_chain
 from spap.sweep.lock import RunLock
 from spap.sweep.outputs import unwritable_reason
 
 EXIT_USER_ERROR = 2
-EXIT_RUN_FAILED = 1  # the run could not finish for a reason not in the input (e.g. worker processes kept dying)
+EXIT_RUN_FAILED = 1  # the run could not finish for a reason not in the input (spap.errors.RunFailed)
+EXIT_BUG = 3  # checking the command line hit a bug in spap (or a plugin), not a mistake in the input
 EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, what a shell reports for Ctrl-C (128 + SIGTERM = 143 for SIGTERM)
 MULTIRUN_FLAGS = ("--multirun", "-m")
 _HYDRA_FLAGS_THAT_SKIP_CHECK = {"--help", "-h", "--hydra-help", "--info", "-i", "--cfg", "-c", "--version",
@@ -45,11 +47,7 @@ def _override_value(overrides: list[str], key: str) -> str | None:
 
 def describe_error(exc: BaseException, overrides: list[str]) -> str:
     """One line for a config composition or validation failure."""
-    chain = []
-    node: BaseException | None = exc
-    while node is not None and node not in chain:
-        chain.append(node)
-        node = node.__cause__ or node.__context__
+    chain = exception_chain(exc)
     for node in chain:
         if isinstance(node, UserError):
             return str(node)
@@ -88,15 +86,16 @@ def fail(message: str) -> None:
 
 @contextmanager
 def user_errors(overrides: list[str] | None = None) -> Iterator[None]:
-    """Turn UserError (and config validation errors) inside a run into ``fail``; a SimulationError into one
-    line and exit 1; Ctrl-C into exit 130 and SIGTERM into 143 (the run has said how to resume)."""
+    """Turn UserError (and config validation errors) inside a run into ``fail``; a RunFailed (SUMO, storage,
+    workers, an episode that raised) into one line and exit 1; Ctrl-C into exit 130 and SIGTERM into 143
+    (the run has said how to resume)."""
     from omegaconf.errors import OmegaConfBaseException
 
     try:
         yield
     except UserError as exc:
         fail(str(exc))
-    except SimulationError as exc:
+    except RunFailed as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(EXIT_RUN_FAILED)
     except KeyboardInterrupt as exc:
@@ -161,8 +160,15 @@ def precheck(config_name: str, argv: list[str], validate: Callable[[DictConfig],
     try:
         for overrides in job_overrides(argv):
             validate(compose_config(config_name, overrides))
-    except Exception as exc:  # every failure here is the user's input
-        fail(describe_error(exc, overrides))
+    except Exception as exc:
+        bug = bug_in(exc)
+        if bug is None:
+            fail(describe_error(exc, overrides))
+        first = str(bug).splitlines()[0] if str(bug) else ""
+        print(traceback.format_exc().rstrip(), file=sys.stderr)  # what a bug report needs
+        print(f"error: checking the command line hit a bug in spap or in a plugin, not a mistake in the input: "
+              f"{type(bug).__name__}: {first} (traceback above)", file=sys.stderr)
+        sys.exit(EXIT_BUG)
 
 
 def task_overrides() -> list[str]:

@@ -1,4 +1,4 @@
-"""The claims checks judge synthetic results the way DESIGN 6 reads."""
+"""The claims checks judge synthetic results the way docs/targets.md reads them."""
 
 from __future__ import annotations
 

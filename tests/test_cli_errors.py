@@ -7,6 +7,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from spap.cli import EXIT_BUG
 from tests.conftest import assert_no_results, assert_one_line_error, run_cli, run_process
 
 CASES = [
@@ -71,3 +72,15 @@ def test_a_good_multirun_runs_every_job(tmp_path: Path) -> None:
         assert (out / job / "episodes.parquet").is_file() and (out / job / "sweep.log").is_file()
     summary = pd.read_csv(out / "multirun_summary.csv")  # a swept key the table has too is override.KEY
     assert list(summary["override.planner"]) == ["idm1", "idm3"] and list(summary["planner"]) == ["IDM1", "IDM3"]
+
+
+def test_a_bug_met_while_checking_the_command_line_is_reported_as_a_bug_not_as_bad_input(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    result = run_cli("pipelines.sweep", "planner=idm1", "planner._target_=tests.faulty.BrokenCheckPlanner",
+                     f"hydra.run.dir={out}")
+    assert result.returncode == EXIT_BUG, result.stderr
+    last = result.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: ") and "a bug in spap or in a plugin" in last
+    assert "TypeError: injected bug in a config check" in last
+    assert "Traceback (most recent call last)" in result.stderr and "__post_init__" in result.stderr
+    assert not out.exists()

@@ -149,7 +149,8 @@ def test_a_task_that_keeps_killing_its_dask_worker_stops_the_sweep_with_one_line
     again like loky's, then stops with one line, its finished chunks kept."""
     out = tmp_path / "run"
     result = run_process("pipelines.sweep", SMOKE, "planner=idm1", "planner._target_=tests.faulty.FaultyPlanner",
-                         "episodes=12", "backend.chunk_episodes=2", "backend=dask", f"hydra.run.dir={out}",
+                         "episodes=12", "backend.chunk_episodes=2", "backend=dask", "on_failure=carry_on",
+                         f"hydra.run.dir={out}",
                          env={"SPAP_TEST_KILL_MARKER": str(tmp_path), "SPAP_TEST_KILL_ALWAYS": "1",
                               "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"})  # give up at the first death
     errors = [line for line in result.stderr.splitlines() if line.startswith("error: ")]

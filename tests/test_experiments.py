@@ -39,12 +39,12 @@ def test_table1_writes_the_contract_files_with_the_papers_numbers_beside_ours(ta
         assert row.paper_safety_rate == paper.loc[row.planner, "safety_rate"]
         assert row.safety_rate_ci_low <= row.safety_rate <= row.safety_rate_ci_high
         assert row.average_speed_ci_low < row.average_speed < row.average_speed_ci_high
-    assert (table["episodes"] == 40).all()
+    assert (table["episodes"] == 40).all() and (table["failed_episodes"] == 0).all()
     assert "| SPAP |" in (table1_run / "table1.md").read_text()
     claims = (table1_run / "claims.md").read_text()
     assert "exactly 100% safe" in claims and "claims hold" in claims
     structured = json.loads((table1_run / "claims.json").read_text())  # the same claims, for the tracking store
-    assert len(structured) == claims.count("- **") and {"text", "holds", "evidence"} == set(structured[0])
+    assert len(structured) == claims.count("- **") and {"text", "holds", "evidence", "checked"} == set(structured[0])
     assert f"{sum(c['holds'] for c in structured)} of {len(structured)} claims hold" in claims
     assert json.loads((table1_run / "manifest.json").read_text())["pipeline"] == "table1"
 
@@ -204,7 +204,7 @@ def test_bench_writes_the_contract_keys_and_is_tracked(tmp_path: Path) -> None:
     assert set(bench["episode_over_idm1"]) == set(every) and bench["episode_over_idm1"]["IDM1"] == 1.0
     spap_ratio = every["SPAP"]["episode_s_median"] / every["IDM1"]["episode_s_median"]
     assert bench["episode_over_idm1"]["SPAP"] == pytest.approx(spap_ratio)
-    assert bench["targets"]["episode_over_idm1"]["SPAP"] == 5.0  # DESIGN 7, printed beside the ratio
+    assert bench["targets"]["episode_over_idm1"]["SPAP"] == 5.0  # docs/targets.md, printed beside the ratio
     assert bench["targets_met"]["episode_over_idm1.SPAP"] == (spap_ratio <= 5.0)
     assert "episode_over_idm1.IDM1" not in bench["targets_met"]
     log_text = (out / "bench.log").read_text()

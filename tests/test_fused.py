@@ -1,6 +1,6 @@
 """The compiled decision kernels against their plain numpy references, bit for bit, on random decisions.
 
-Every fast path of the planners has a reference it must reproduce (issue 20: results do not change):
+Every fast path of the planners has a reference it must reproduce (a fast path never changes a result):
 SPAP's fused SafetyEval + ExpectedReward (``spap.planners.fused``) against ``SpapEvaluator.evaluate_plain``,
 numpy's pairwise sum, Adapt and its draws of the entry point against their numpy forms, Alg. 1's choice against
 ``safe_phi``/``last_argmax``, and MPC's QP over its bounded rows against the QP over every row (to solver

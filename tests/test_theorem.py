@@ -153,6 +153,9 @@ SETTINGS = [
     ("spap_agg", ["aggressiveness=aggressive", "scenario.min_gap_m=15"]),
     ("spap", ["scenario.route_probs=[0,1,0]", "scenario.desired_speed=20"]),
     ("spap", ["scenario.route_probs=[0.4,0.4,0.2]", "scenario.lc_noise_halfwidth_m=0"]),
+    # no route 2: only route 3's crossing of the ego's lane is in the union set (a missing route shows here)
+    ("spap", ["scenario.route_probs=[0.5,0,0.5]", "aggressiveness=aggressive"]),
+    ("spap_agg", ["scenario.route_probs=[0,0,1]", "scenario.s_gap0_m=[5,20]"]),
     ("spap", ["scenario.ego_accel_min_mps2=-4", "scenario.s_gap0_m=[5,30]"]),
     ("spap_agg", ["scenario.s_speed0_mps=[20,30]", "scenario.ego_speed0_mps=[28,30]"]),
     ("greedy", ["aggressiveness=aggressive"]),

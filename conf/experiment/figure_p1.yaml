@@ -21,6 +21,7 @@ progress: true   # progress bar on stderr, one per row
 record: none     # recordings off: 63 rows; replay any episode afterwards with pipelines.replay
 record_cap: 20   # [files] ours: at most 20 recordings per row for record=unsafe
 resume: false    # true: finish an interrupted run in the same hydra.run.dir (finished rows are kept)
+on_failure: stop   # a planner or kernel raising on an episode stops the run; carry_on: record it, go on
 
 hydra:
   callbacks:

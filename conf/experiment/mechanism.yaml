@@ -72,6 +72,7 @@ progress: true   # progress bar on stderr, one per row
 record: none     # rerun recordings: none (the rows are ablations; replay any episode of rows/...)
 record_cap: 20   # [files] at most this many recordings per row for record=unsafe
 resume: false    # true: finish an interrupted run in the same hydra.run.dir (finished rows are kept)
+on_failure: stop   # a planner or kernel raising on an episode stops the run; carry_on: record it, go on
 
 hydra:
   callbacks:

@@ -19,6 +19,7 @@ progress: true   # progress bar on stderr, one per row
 record: unsafe   # rerun recordings of each row's unsafe episodes (rows/<planner>/recordings)
 record_cap: 20   # [files] ours: at most 20 recordings per row for record=unsafe
 resume: false    # true: finish an interrupted run in the same hydra.run.dir (finished rows are kept)
+on_failure: stop   # a planner or kernel raising on an episode stops the run; carry_on: record it, go on
 
 hydra:
   callbacks:

@@ -1,5 +1,5 @@
 # @package _global_
-# python -m pipelines.uncertain_speed: issue 21's paired measurements with S's speed uncertain (ours; the paper
+# python -m pipelines.uncertain_speed: paired measurements with S's speed uncertain (ours; the paper
 # has no such experiment). Every variant runs on the same episodes (same seed) at each reward horizon.
 # Box width w scales the uncertain_speed box about the default scenario's fixed S (gain 0.5 1/s, a_max 2 m/s^2):
 # gain [0.5 - 0.4 w, 0.5 + 1.5 w], a_max [2 - 1.5 w, 2 + 1 w]; w = 0 is the default scenario, w = 1 the full box.
@@ -49,6 +49,7 @@ progress: true   # progress bar on stderr, one per row
 record: none     # rerun recordings: none (replay any episode of rows/...)
 record_cap: 20   # [files] at most this many recordings per row for record=unsafe
 resume: false    # true: finish an interrupted run in the same hydra.run.dir (finished rows are kept)
+on_failure: stop   # a planner or kernel raising on an episode stops the run; carry_on: record it, go on
 
 hydra:
   callbacks:

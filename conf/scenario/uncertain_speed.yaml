@@ -1,4 +1,4 @@
-# The highway scenario with S's longitudinal motion uncertain (issue 21): its speed gain k and maximum
+# The highway scenario with S's longitudinal motion uncertain: its speed gain k and maximum
 # acceleration a_max are drawn per episode from a box (their own random stream: every other draw of an
 # episode is the default scenario's). The prediction knows the box, not the values (its f_i(w)).
 # Why these two: S starts at or below v_d, so its motion is k and a_max (a_min never acts); v_d is a paper fact.

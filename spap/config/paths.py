@@ -55,3 +55,13 @@ def group_options(group: str) -> list[str]:
     folders = [folder / group for folder in config_folders() if (folder / group).is_dir()]
     names = {path.stem for folder in folders for path in folder.glob("*.yaml")}
     return sorted(names)
+
+
+def shown_path(path: Path) -> str:
+    """``path`` as a command printed for a user should name it: relative to the working folder when inside
+    it (the same on every machine), absolute otherwise."""
+    absolute = Path(path).absolute()
+    try:
+        return str(absolute.relative_to(Path.cwd()))
+    except ValueError:
+        return str(absolute)

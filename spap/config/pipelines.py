@@ -15,8 +15,8 @@ from spap.config.checks import require
 from spap.config.paths import group_options
 from spap.config.planners import PlannerConfig, RewardModel
 from spap.config.plugins import typed_node
-from spap.config.schema import (AggressivenessConfig, BackendConfig, PredictionBase, PredictionConfig, ScenarioConfig,
-                                TrackingConfig)
+from spap.config.schema import (AggressivenessConfig, BackendConfig, OnFailure, PredictionBase, PredictionConfig,
+                                ScenarioConfig, TrackingConfig)
 
 
 RECORD_MODES = ("unsafe", "none", "all")
@@ -55,6 +55,7 @@ class SweepConfig:
     record: Any = "unsafe"  # rerun recordings: unsafe | none | all | [ids]
     record_cap: int = 20  # [files] at most this many recordings for record=unsafe
     resume: bool = False  # finish an interrupted sweep in the same hydra.run.dir
+    on_failure: OnFailure = OnFailure.stop  # code raising on an episode: stop | carry_on (docs/failures.md)
 
     def __post_init__(self) -> None:
         self.planner = typed_node("planner", self.planner, PlannerConfig)
@@ -85,6 +86,7 @@ class ExperimentConfig:
     record: Any = "unsafe"
     record_cap: int = 20
     resume: bool = False
+    on_failure: OnFailure = OnFailure.stop
 
     def __post_init__(self) -> None:
         self.prediction = typed_node("prediction", self.prediction, PredictionBase)

@@ -24,7 +24,7 @@ class RewardModel(str, Enum):
 
 
 class LeaderRule(str, Enum):
-    """Which S the IDM baselines follow (DESIGN 2, our reading of the paper)."""
+    """Which S the IDM baselines follow (our reading of the paper, docs/scenario.md)."""
 
     same_lane = "same_lane"  # IDM1: S in the ego's lane
     adjacent_indicating = "adjacent_indicating"  # IDM2: also S in lane 1 indicating right

@@ -15,7 +15,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
 
-from spap.errors import ConfigError
+from spap.errors import ConfigError, bug_in
 
 
 def import_class(key: str, target: Any) -> type:
@@ -56,6 +56,8 @@ def typed_node(group: str, node: Any, base: type) -> Any:
     try:
         return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), values))
     except OmegaConfBaseException as exc:  # the schema's own checks raise ConfigError, which passes through
+        if bug_in(exc) is not None:  # the schema's code raised, not its checks: a bug, reported as one
+            raise
         key = str(getattr(exc, "key", None) or getattr(exc, "full_key", "") or "")
         value = values.get(key)
         if isinstance(exc, ConfigKeyError):

@@ -233,6 +233,13 @@ class BackendConfig:
                      "backend.address", self.address, "a scheduler address such as tcp://HOST:8786")
 
 
+class OnFailure(str, Enum):
+    """What a sweep does when code raises on an episode (``on_failure``)."""
+
+    stop = "stop"  # stop the run, naming the planner and the episode, with the traceback once
+    carry_on = "carry_on"  # record the episode in failures.csv and go on; no claim holds over the run
+
+
 # ---------------------------------------------------------------------------- tracking
 class TrackingKind(str, Enum):
     mlflow = "mlflow"

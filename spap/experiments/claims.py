@@ -1,4 +1,4 @@
-"""The paper's claims (DESIGN 6), checked on our own results: holds / does not hold, with the numbers.
+"""The paper's claims (docs/targets.md), checked on our own results: holds / does not hold, with the numbers.
 
 Speed orderings are judged on paired differences over the same episodes: "A > B"
 holds when the mean of A - B is positive, and the 95 % interval says whether that
@@ -24,24 +24,42 @@ ALWAYS_SAFE = tuple(_PAPER.loc[_PAPER["safety_rate"] == 1.0, "planner"])
 SOMETIMES_UNSAFE = tuple(_PAPER.loc[_PAPER["safety_rate"] < 1.0].sort_values("safety_rate", kind="stable")["planner"])
 PAPER_DESIRED_SPEED_MPS = ScenarioConfig.desired_speed  # [m/s] the paper's v_d: its IDM rows end below it
 NEAR_LIMIT_MPS = 28.0  # [m/s] ours: "near the 30 m/s limit" for the final speeds of MPC and SPAP rows
-SPEED_AIM_MPS = 1.0  # [m/s] DESIGN 6: every speed within 1 m/s of the paper's
-SAFETY_AIM = 0.015  # DESIGN 6: IDM1/IDM2 safety within 1.5 points of the paper's
+SPEED_AIM_MPS = 1.0  # [m/s] docs/targets.md: every speed within 1 m/s of the paper's
+SAFETY_AIM = 0.015  # docs/targets.md: IDM1/IDM2 safety within 1.5 points of the paper's
 
 
 @dataclass(frozen=True)
 class Claim:
-    """One checked statement."""
+    """One checked statement; ``checked`` is False when the run cannot decide it (episodes failed), and such
+    a claim never holds."""
 
     text: str
     holds: bool
     evidence: str
+    checked: bool = True
+
+
+def verdict(claim: Claim) -> str:
+    """How the report words a claim's outcome."""
+    if not claim.checked:
+        return "not checked"
+    return "holds" if claim.holds else "does not hold"
+
+
+def unchecked(claims: list[Claim], failures: pd.DataFrame) -> list[Claim]:
+    """``claims`` of a run in which the episodes of ``failures`` failed: none holds, each says why, and a first
+    claim states that not every episode ran."""
+    counts = ", ".join(f"{planner} {n}" for planner, n in failures.groupby("planner", sort=False).size().items())
+    note = f"{len(failures)} episode(s) failed and are missing from every statistic ({counts}; failures.csv)"
+    return [Claim("every episode of every row ran to its end", False, note),
+            *(Claim(c.text, False, f"not checked: {note}. {c.evidence}", checked=False) for c in claims)]
 
 
 def report(title: str, claims: list[Claim]) -> str:
     """Markdown: a line per claim, then how many hold."""
     lines = [f"# {title}", ""]
     for claim in claims:
-        lines.append(f"- **{'holds' if claim.holds else 'does not hold'}**: {claim.text}. {claim.evidence}")
+        lines.append(f"- **{verdict(claim)}**: {claim.text}. {claim.evidence}")
     held = sum(claim.holds for claim in claims)
     lines += ["", f"{held} of {len(claims)} claims hold."]
     return "\n".join(lines) + "\n"
@@ -86,10 +104,14 @@ def table1_claims(table: pd.DataFrame, episodes: pd.DataFrame, desired_speed_mps
                             ", ".join(f"{name} {100 * r:.2f}%" for name, r in zip(unsafe_rows, rates))))
     safe_rows = [name for name in ALWAYS_SAFE if name in present]
     if safe_rows:
-        unsafe = {name: int(round(rows.loc[name, "episodes"] * (1 - rows.loc[name, "safety_rate"]))) for name in safe_rows}
+        unsafe = {name: _unsafe_count(rows.loc[name]) for name in safe_rows}
+        failed = {name: int(rows.loc[name].get("failed_episodes", 0)) for name in safe_rows}
+        evidence = "unsafe episodes: " + ", ".join(f"{k} {v}" for k, v in unsafe.items())
+        if any(failed.values()):  # an episode that did not run is not a safe one
+            evidence += "; failed episodes (not counted as safe): " + ", ".join(
+                f"{k} {v}" for k, v in failed.items() if v)
         claims.append(Claim(f"exactly 100% safe (zero unsafe episodes): {', '.join(safe_rows)}",
-                            not any(unsafe.values()),
-                            "unsafe episodes: " + ", ".join(f"{k} {v}" for k, v in unsafe.items())))
+                            not any(unsafe.values()) and not any(failed.values()), evidence))
     order = [name for name in SPEED_ORDER if name in present]
     if len(order) >= 2:
         claims.append(_ordering(_by_planner(episodes), order))
@@ -109,8 +131,13 @@ def table1_claims(table: pd.DataFrame, episodes: pd.DataFrame, desired_speed_mps
     return claims
 
 
+def _unsafe_count(row: pd.Series) -> int:
+    """Unsafe episodes of a summary row (a row whose every episode failed has none that ran)."""
+    return 0 if row["episodes"] == 0 else int(round(row["episodes"] * (1 - row["safety_rate"])))
+
+
 def _paper_aims(rows: pd.DataFrame) -> list[Claim]:
-    """DESIGN 6's aims: speeds within 1 m/s of the paper's, IDM1/IDM2 safety within 1.5 points."""
+    """The aims of docs/targets.md: speeds within 1 m/s of the paper's, IDM1/IDM2 safety within 1.5 points."""
     if "paper_average_speed" not in rows:
         return []
     with_paper = rows.dropna(subset=["paper_average_speed"])
@@ -147,7 +174,7 @@ def figure_p1_claims(figure: pd.DataFrame, episodes: pd.DataFrame) -> list[Claim
                             f"{', '.join(f'{p:g}' for p in curve['p1'])}; Spearman rho {rho:.2f}"))
     safe = [name for name in ALWAYS_SAFE if name in set(figure["planner"])]
     if safe:
-        bad = figure[figure["planner"].isin(safe) & (figure["safety_rate"] < 1.0)]
+        bad = figure[figure["planner"].isin(safe) & (figure["safety_rate"].fillna(0.0) < 1.0)]  # NaN: none ran
         claims.append(Claim(f"{', '.join(safe)} 100% safe at every p1", bad.empty,
                             "all 100%" if bad.empty else "below 100%: " + ", ".join(
                                 f"{r.planner} at p1 = {r.p1:g} ({100 * r.safety_rate:.2f}%)" for r in bad.itertuples())))
@@ -196,7 +223,7 @@ def table2_claims(table: pd.DataFrame) -> list[Claim]:
                             f"N_s = 10 -> 50: {rise:+.3f} m/s; beyond 50: "
                             + (", ".join(f"{d:+.3f}" for d in later) if later else "no rows")))
     claims.append(real_time_claim(rows))
-    unsafe = rows[rows["safety_rate"] < 1.0]
+    unsafe = rows[rows["safety_rate"].fillna(0.0) < 1.0]  # NaN: no episode ran
     claims.append(Claim("100% safe at every N_s", unsafe.empty,
                         "all 100%" if unsafe.empty else "below 100% at N_s = " + ", ".join(
                             str(int(k)) for k in unsafe["n_samples"])))

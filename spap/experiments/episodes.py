@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from spap.config.paths import shown_path
 from spap.errors import ConfigError
 from spap.sweep.saved import read_episodes
 
@@ -116,7 +117,7 @@ def find(query: Query) -> pd.DataFrame:
 def replay_command(run: Path, episode: int, planners: list[str]) -> str:
     """The command that replays ``episode`` of ``run`` with ``planners`` on one timeline."""
     which = f"planners=[{','.join(planners)}]" if len(planners) > 1 else f"planner={planners[0]}"
-    return f"python -m pipelines.replay run={run} episode={episode} {which}"
+    return f"python -m pipelines.replay run={shown_path(run)} episode={episode} {which}"
 
 
 def format_found(found: pd.DataFrame, metric: str) -> str:

@@ -15,11 +15,11 @@ from omegaconf import DictConfig, OmegaConf
 from spap.config.typed import to_schema
 from spap.errors import UserError
 from spap.experiments import figure_p1, mechanism, table1, table2, uncertain_speed
-from spap.experiments.claims import report
+from spap.experiments.claims import report, unchecked
 from spap.experiments.rows import ROWS_DIR, run_rows, validate_rows
 from spap.sweep.manifest import build_manifest, run_start
 from spap.sweep.lock import RunLock
-from spap.sweep.outputs import atomic_write_parquet, atomic_write_text, write_json
+from spap.sweep.outputs import FAILURES_FILE, atomic_write_parquet, atomic_write_text, read_failures, write_json
 
 log = logging.getLogger(__name__)
 
@@ -52,17 +52,38 @@ def _run(name: str, cfg: DictConfig, run_dir: Path, overrides: list[str] | None,
     resume_command = f"python -m pipelines.{name} {shown} resume=true hydra.run.dir={run_dir}".replace("  ", " ")
     episodes = pd.concat(list(run_rows(cfg, rows, run_dir, resume_command, simulator)), ignore_index=True)
     atomic_write_parquet(run_dir / "episodes.parquet", episodes)
+    failed = _gather_failures(run_dir, rows)
     measure = getattr(module, "measure", None)  # an experiment's own measurements after its rows (Table II: timing, sampling check)
     if measure is not None:
         measure(cfg, rows, run_dir, simulator)
     row_dirs = [f"{ROWS_DIR}/{row.key}" for row in rows]
     rows_wall_s = sum(json.loads((run_dir / d / "manifest.json").read_text())["wall_time_s"] for d in row_dirs)
     manifest = build_manifest(name, OmegaConf.to_container(cfg, resolve=True), overrides or [], start, n_jobs=cfg.n_jobs, episodes=cfg.episodes,
-                              simulator=simulator, rows=row_dirs, rows_wall_time_s=round(rows_wall_s, 3))
+                              simulator=simulator, rows=row_dirs, rows_wall_time_s=round(rows_wall_s, 3),
+                              failed_episodes=failed)
     write_json(run_dir / "manifest.json", manifest)
     log.info("%s", render(run_dir))
     log.info("results in %s", run_dir)
     return run_dir
+
+
+def _gather_failures(run_dir: Path, rows: list[Any]) -> int:
+    """The rows' failed episodes (on_failure=carry_on), with their rows' labels, in ``run_dir/failures.csv``
+    (removed when none failed); their count."""
+    frames = []
+    for row in rows:
+        failed = read_failures(run_dir / ROWS_DIR / row.key)
+        for key, value in row.labels.items():
+            failed[key] = value
+        frames.append(failed)
+    failures = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    if failures.empty:
+        (run_dir / FAILURES_FILE).unlink(missing_ok=True)
+    else:
+        atomic_write_text(run_dir / FAILURES_FILE, failures.to_csv(index=False))
+        log.warning("%d episode(s) failed and are missing from every table: no claim holds over this run (%s)",
+                    len(failures), run_dir / FAILURES_FILE)
+    return len(failures)
 
 
 def render(run_dir: Path) -> str:
@@ -80,6 +101,11 @@ def render(run_dir: Path) -> str:
                         f"{', '.join(EXPERIMENTS)} runs")
     module = EXPERIMENTS[name]
     text, claims = module.render(run_dir, pd.read_parquet(run_dir / "episodes.parquet"), manifest["config"])
+    failures = read_failures(run_dir)
+    if not failures.empty:  # the tables above are over the episodes that ran; no claim can hold
+        claims = unchecked(claims, failures)
+        text = (f"**{len(failures)} episode(s) failed and are missing from every table below** "
+                f"({FAILURES_FILE}).\n\n{text}")
     claims_text = report(getattr(module, "CLAIMS_TITLE", f"{module.TITLE}: the paper's claims on this run"), claims)
     atomic_write_text(run_dir / "claims.md", claims_text)
     atomic_write_text(run_dir / "claims.json", json.dumps([asdict(claim) for claim in claims], indent=2) + "\n")

@@ -32,7 +32,7 @@ log = logging.getLogger(__name__)
 
 ROWS_DIR = "rows"
 SHARED_GROUPS = ("scenario", "prediction", "aggressiveness", "backend", "tracking")
-SHARED_KEYS = ("episodes", "seed", "n_jobs", "progress", "record", "record_cap")
+SHARED_KEYS = ("episodes", "seed", "n_jobs", "progress", "record", "record_cap", "on_failure")
 
 
 @dataclass(frozen=True)

@@ -13,14 +13,14 @@ from spap.experiments.claims import Claim, table1_claims
 from spap.experiments.paper import paper_table1
 from spap.experiments.rows import Row
 from spap.sweep.stats import paired_columns
-from spap.sweep.outputs import atomic_write_text, summarise, write_table
+from spap.sweep.outputs import atomic_write_text, read_failures, summarise, write_table
 from spap.experiments.episodes import Query, find
 
 TITLE = "Table I"
 COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed", "paper_safety_rate",
            "paper_average_speed", "paper_final_speed", "safety_rate_ci_low", "safety_rate_ci_high",
            "average_speed_ci_low", "average_speed_ci_high", "final_speed_ci_low", "final_speed_ci_high",
-           "average_speed_minus_paper", "final_speed_minus_paper", "plan_time_mean_s"]
+           "average_speed_minus_paper", "final_speed_minus_paper", "plan_time_mean_s", "failed_episodes"]
 REFERENCE = "SPAP"
 COMFORT = ["max_abs_jerk_mps3_mean", "mean_abs_jerk_mps3_mean", "accel_jumps_mean"]  # ours, after the paper's columns
 COMPARED = "MPC+agg"  # the episodes worth replaying: where SPAP loses and gains most against this planner
@@ -92,7 +92,7 @@ def _markdown(table: pd.DataFrame, paired: pd.DataFrame) -> str:
              "final speed [95% CI] (m/s) | paper |", "|---|---|---|---|---|---|---|---|"]
     for r in table.itertuples():
         lines.append(
-            f"| {r.planner} | {r.episodes} | {100 * r.safety_rate:.2f}% [{100 * r.safety_rate_ci_low:.2f}, "
+            f"| {r.planner} | {_episodes(r)} | {100 * r.safety_rate:.2f}% [{100 * r.safety_rate_ci_low:.2f}, "
             f"{100 * r.safety_rate_ci_high:.2f}] | {_pct(r.paper_safety_rate)} | {r.average_speed:.2f} "
             f"[{r.average_speed_ci_low:.2f}, {r.average_speed_ci_high:.2f}] | {_num(r.paper_average_speed)} | "
             f"{r.final_speed:.2f} [{r.final_speed_ci_low:.2f}, {r.final_speed_ci_high:.2f}] | {_num(r.paper_final_speed)} |")
@@ -108,6 +108,11 @@ def _markdown(table: pd.DataFrame, paired: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _episodes(row: Any) -> str:
+    """The episodes that ran, and those that failed (left out of every number of the row) if any."""
+    return f"{row.episodes} (+{row.failed_episodes} failed)" if row.failed_episodes else f"{row.episodes}"
+
+
 def _pct(value: float) -> str:
     return "-" if pd.isna(value) else f"{100 * value:.2f}%"
 
@@ -118,7 +123,7 @@ def _num(value: float) -> str:
 
 def render(run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]) -> tuple[str, list[Claim]]:
     """Write table1.csv, table1.md, paired_vs_spap.csv and by_route.csv; return the markdown and the claims."""
-    summary = with_paper(summarise(episodes))
+    summary = with_paper(summarise(episodes, read_failures(run_dir)))
     table = summary[COLUMNS + [c for c in COMFORT if c in summary]]
     paired = paired_against(episodes)
     routes = by_route.by_route(episodes)

@@ -2,7 +2,7 @@
 
 IDM1 follows S only in the ego's lane, IDM2 also when S is in the adjacent
 lane 1 indicating right, IDM3 whenever S is ahead on the highway (our reading
-of the paper, DESIGN 2). Without a leader the ego runs free towards v_0.
+of the paper, docs/scenario.md). Without a leader the ego runs free towards v_0.
 """
 
 from __future__ import annotations

@@ -171,8 +171,8 @@ class SpapEvaluator:
         - adaptive: each sample's follow-up before its reveal is one that SafetyEval accepts (safe for the
           whole union set); Omega is the p'-weighted mean over samples of each one's best such plan. The
           samples are Alg. 3's, per route: route 1 is one world, each route-2/3 sample another, and each world
-          has its own best plan (``tests/reference_spap.py``'s rule; before session 10 a route-1 world and the
-          route-2/3 sample of the same index had to share one follow-up).
+          has its own best plan (``tests/reference_spap.py``'s rule: a route-1 world and the route-2/3 sample
+          of the same index do not share a follow-up).
         - recourse: one follow-up before the reveal for every sample (it cannot depend on the sample),
           then each sample's best; a follow-up is ruled out if some sample cannot be kept clear after its
           reveal (it need not be safe for the whole union with f held: SafetyEval still judges the action);

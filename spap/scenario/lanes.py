@@ -9,7 +9,7 @@ from __future__ import annotations
 
 HIGHWAY_LANES = 3  # paper lanes 0, 1, 2
 RAMP_LANE = 3  # paper id of the off-ramp
-EGO_LANE = 2  # our reading: the ego drives in the rightmost highway lane (DESIGN 2)
+EGO_LANE = 2  # our reading: the ego drives in the rightmost highway lane (docs/scenario.md)
 S_START_LANE = 0  # our reading: S starts in the leftmost lane
 MIDDLE_LANE = 1  # between S's start and the ego's lane: where route 1 ends
 ONE_CHANGE_ROUTE = 1  # route 1: one lane change (paper Sec. II)

@@ -28,7 +28,7 @@ from spap.errors import UserError
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text
 
 # Keys that do not change any episode's result: they may differ on resume.
-RESUME_FREE_KEYS = ("n_jobs", "progress", "record", "record_cap", "resume", "tracking")
+RESUME_FREE_KEYS = ("n_jobs", "progress", "record", "record_cap", "resume", "tracking", "on_failure")
 BACKEND_RESUME_FREE_KEYS = ("chunk_episodes", "connect_timeout_s", "no_worker_timeout_s")
 FINGERPRINT_KEY = b"spap.results_defining_sha256"  # parquet metadata of each chunk
 SET_ASIDE_DIR = "set_aside"  # chunks that a resume found damaged or foreign, kept for inspection

@@ -18,6 +18,16 @@ SUMMARY_INPUT_COLUMNS = ["episode", "planner", "safe", "average_speed", "final_s
                          "plan_time_max_s", "accel_clipped_steps", "prediction_conservative", *COMFORT_COLUMNS]
 
 
+FAILURES_FILE = "failures.csv"  # a run's failed episodes (on_failure=carry_on), one row each
+FAILURE_COLUMNS = ["episode", "planner", "failed", "kind", "traceback"]
+
+
+def read_failures(run_dir: Path) -> pd.DataFrame:
+    """The failed episodes recorded in ``run_dir`` (none: an empty frame of ``FAILURE_COLUMNS``)."""
+    path = Path(run_dir) / FAILURES_FILE
+    return pd.read_csv(path) if path.is_file() else pd.DataFrame(columns=FAILURE_COLUMNS)
+
+
 def unwritable_reason(run_dir: Path) -> str | None:
     """Why results could not be written under ``run_dir`` (its nearest existing folder), or None."""
     existing = Path(run_dir).absolute()
@@ -50,8 +60,11 @@ def atomic_write_parquet(path: Path, frame: pd.DataFrame) -> None:
     os.replace(tmp, path)
 
 
-def summarise(episodes: pd.DataFrame) -> pd.DataFrame:
-    """One row per planner: rates and mean speeds with 95 % intervals (Wilson, Student t)."""
+def summarise(episodes: pd.DataFrame, failures: pd.DataFrame | None = None) -> pd.DataFrame:
+    """One row per planner: rates and mean speeds with 95 % intervals (Wilson, Student t) over the episodes
+    that ran, and ``failed_episodes``, those of ``failures`` (a planner whose every episode failed has a row
+    of NaN rates and ``episodes`` 0)."""
+    failed = {} if failures is None else failures.groupby("planner", sort=False).size().to_dict()
     rows = []
     for planner, group in episodes.groupby("planner", sort=False):
         n = len(group)
@@ -69,7 +82,11 @@ def summarise(episodes: pd.DataFrame) -> pd.DataFrame:
             "plan_time_mean_s": float(group["plan_time_mean_s"].mean()),
             "plan_time_max_s": float(group["plan_time_max_s"].max()),
             **_counted(group),
+            "failed_episodes": int(failed.get(planner, 0)),
         })
+    done = set(episodes["planner"]) if len(episodes) else set()
+    rows += [{"planner": planner, "episodes": 0, "failed_episodes": int(count)}
+             for planner, count in failed.items() if planner not in done]
     return pd.DataFrame(rows)
 
 

@@ -10,13 +10,14 @@ from omegaconf import DictConfig, OmegaConf
 
 from spap.config.pipelines import SweepConfig
 from spap.config.typed import to_schema
-from spap.errors import SimulationError
+from spap.errors import RunFailed, StorageError
 from spap.planners.base import build_planner
 from spap.prediction.model import prediction_class
 from spap.sweep.chunks import ChunkStore
 from spap.sweep.lock import RunLock
 from spap.sweep.manifest import build_manifest, run_start
-from spap.sweep.outputs import atomic_write_text, format_summary, summarise, write_json
+from spap.sweep.outputs import (FAILURE_COLUMNS, FAILURES_FILE, atomic_write_text, format_summary, summarise,
+                                write_json)
 from spap.sweep.preflight import preflight
 from spap.sweep.runner import episodes_to_record, record_episodes, run_sweep
 
@@ -37,7 +38,7 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None, simu
     """Simulate every episode of ``cfg``'s planner; write episodes.parquet, summary.csv, manifest.json.
 
     ``resume_command``: what to tell the user to run after Ctrl-C or when worker processes keep dying
-    (default: this sweep with resume=true); the KeyboardInterrupt or SimulationError is then raised again.
+    (default: this sweep with resume=true); the KeyboardInterrupt or RunFailed is then raised again.
     """
     config = validate(cfg)
     preflight(config, 0)
@@ -56,7 +57,7 @@ def _run(cfg: DictConfig, config: SweepConfig, run_dir: Path, overrides: list[st
     failures: list[dict] = []
     try:
         episodes = run_sweep(config, simulator=simulator, store=store, done=done, failures=failures)
-    except (KeyboardInterrupt, SimulationError) as exc:
+    except (KeyboardInterrupt, RunFailed) as exc:
         saved = sum(1 for _ in store.files())
         command = resume_command or (f"python -m pipelines.sweep {' '.join(overrides or [])} resume=true "
                                      f"hydra.run.dir={run_dir}")
@@ -66,15 +67,17 @@ def _run(cfg: DictConfig, config: SweepConfig, run_dir: Path, overrides: list[st
     recorded = episodes_to_record(config, episodes)  # ``episodes``: only the summary's columns
     if recorded:
         record_episodes(config, recorded, run_dir / "recordings", store.read(episodes=recorded), simulator)
-    summary = summarise(episodes)
-    summary["failed_episodes"] = len(failures)
+    failed = pd.DataFrame(failures, columns=FAILURE_COLUMNS)
+    summary = summarise(episodes, failed)
     try:
         store.write_merged(run_dir / "episodes.parquet")
         atomic_write_text(run_dir / "summary.csv", summary.to_csv(index=False))
         if failures:
-            atomic_write_text(run_dir / "failures.csv", pd.DataFrame(failures).to_csv(index=False))
+            atomic_write_text(run_dir / FAILURES_FILE, failed.to_csv(index=False))
+        else:  # a resumed run's failures of an earlier attempt were run again
+            (run_dir / FAILURES_FILE).unlink(missing_ok=True)
     except OSError as exc:  # every episode is still in the chunks, which a resume reads back
-        raise SimulationError(f"cannot write the results in {run_dir}: {exc.strerror or exc}; every episode is "
+        raise StorageError(f"cannot write the results in {run_dir}: {exc.strerror or exc}; every episode is "
                               f"kept in {store.directory}: free space there, then run the same command with "
                               "resume=true") from None
     store.remove()
@@ -84,7 +87,8 @@ def _run(cfg: DictConfig, config: SweepConfig, run_dir: Path, overrides: list[st
     write_json(run_dir / "manifest.json", manifest)
     log.info("%s", format_summary(summary))
     if failures:
-        log.warning("%d episode(s) failed twice and are left out: see %s", len(failures), run_dir / "failures.csv")
+        log.warning("%d episode(s) failed and are left out of every statistic (on_failure=carry_on); no claim holds "
+                    "over this run: see %s", len(failures), run_dir / FAILURES_FILE)
     clipped = int(summary.get("accel_clipped_episodes", pd.Series([0])).sum())
     if clipped:
         log.warning("%s asked for an acceleration outside [%g, %g] m/s^2 in %d episode(s): clipped to it, counted "

@@ -19,7 +19,8 @@ from spap.config.pipelines import SweepConfig
 from spap.config.schema import BackendKind
 from spap.episode.recording import recording_path
 from spap.episode.simulate import check_reproduced
-from spap.errors import SimulationError, UserError
+from spap.config.schema import OnFailure
+from spap.errors import BackendError, EpisodeFailed, SimulationError, StorageError, UserError
 from spap.sweep.chunks import ChunkStore
 from spap.sweep.outputs import SUMMARY_INPUT_COLUMNS
 from spap.sweep.tasks import ChunkJob, run_chunk
@@ -35,7 +36,7 @@ def chunk_jobs(config: SweepConfig, simulator: str = "sumo", ids: Sequence[int] 
     for i in range(0, len(ids), size):
         yield ChunkJob(episodes=tuple(int(k) for k in ids[i:i + size]), seed=config.seed, scenario=config.scenario,
                        planner=config.planner, prediction=config.prediction,
-                       aggressiveness=config.aggressiveness, simulator=simulator)
+                       aggressiveness=config.aggressiveness, simulator=simulator, on_failure=config.on_failure)
 
 
 RunJobs = Callable[[Iterator[ChunkJob]], Iterator[list[dict[str, Any]]]]
@@ -85,7 +86,7 @@ DASK_POLL_S = 1.0  # [s] how often a dask sweep looks for finished chunks and fo
 def _dask_results(client: Any, jobs: Iterator[ChunkJob], no_worker_timeout_s: float,
                   where: str) -> Iterator[list[dict[str, Any]]]:
     """Each job's rows as it finishes. A worker lost mid-task is dask's to handle (it runs the task again
-    elsewhere); with no worker at all for ``no_worker_timeout_s`` the sweep stops (SimulationError)."""
+    elsewhere); with no worker at all for ``no_worker_timeout_s`` the sweep stops (BackendError)."""
     from dask.distributed import wait
 
     pending = set(client.map(run_chunk, list(jobs), pure=False))
@@ -112,7 +113,7 @@ def _dask_results(client: Any, jobs: Iterator[ChunkJob], no_worker_timeout_s: fl
             # The gathers of results lost with the workers end when the client closes, and asyncio would log
             # each as "Task exception was never retrieved" with dask's traceback: not the user's to read.
             logging.getLogger("asyncio").setLevel(logging.CRITICAL)
-            raise SimulationError(f"no dask worker has been connected to {where} for "
+            raise BackendError(f"no dask worker has been connected to {where} for "
                                   f"{no_worker_timeout_s:g} s (backend.no_worker_timeout_s): start workers there")
 
 
@@ -140,8 +141,9 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
 
     With ``store``, each finished chunk is written there as it arrives and the episodes in ``done``
     (already in the store) are not run again; only the summary's columns are then read back from the store
-    (``SUMMARY_INPUT_COLUMNS``: the whole table never has to be in memory). Episodes
-    that failed twice are left out and appended to ``failures``. If a worker process dies, the
+    (``SUMMARY_INPUT_COLUMNS``: the whole table never has to be in memory). A failed episode (code that
+    raised, or SUMO failing twice) stops the sweep (``EpisodeFailed``, ``SimulationError``) or, with
+    ``on_failure=carry_on``, is left out and appended to ``failures``. If a worker process dies, the
     chunks not yet finished are run again on fresh workers.
     """
     worker_died = _worker_death_errors(BackendKind(config.backend.name))
@@ -166,18 +168,20 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
                             try:
                                 store.write(good)
                             except OSError as exc:  # no space, a quota, a folder gone read-only
-                                raise SimulationError(f"cannot write results in {store.directory}: "
+                                raise StorageError(f"cannot write results in {store.directory}: "
                                                       f"{exc.strerror or exc}") from None
                         else:
                             rows.extend(good)
                         failed.extend(bad)
+                        if bad and OnFailure(config.on_failure) is OnFailure.stop:
+                            raise _stopped_by(bad[0])
                         finished[[row["episode"] for row in chunk_rows]] = True
                         bar.update(len(chunk_rows))
                 break
             except worker_died as exc:
                 if attempt == WORKER_DEATH_RETRIES:
                     first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-                    raise SimulationError(f"worker processes died {attempt + 1} times, the last: {first_line}") from None
+                    raise BackendError(f"worker processes died {attempt + 1} times, the last: {first_line}") from None
                 log.warning("a worker process died; running the %d unfinished episodes again on fresh workers",
                             config.episodes - int(finished.sum()))
     finally:
@@ -188,6 +192,17 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
     if store is not None:
         return store.read(SUMMARY_INPUT_COLUMNS)
     return pd.DataFrame(rows).sort_values("episode", kind="stable").reset_index(drop=True)
+
+
+def _stopped_by(row: dict[str, Any]) -> Exception:
+    """The error that stops a sweep at failed ``row``; the traceback is logged here, once."""
+    where = f"{row['planner']} on episode {row['episode']}"
+    carry_on = "on_failure=carry_on records failed episodes and goes on (no claim then holds)"
+    if row["kind"] == "simulator":
+        return SimulationError(f"SUMO failed twice running {where}: {row['failed']}; {carry_on}")
+    log.error("%s raised; its traceback:\n%s", where, row["traceback"])
+    return EpisodeFailed(f"{where} raised {row['failed']} (a bug in the planner or a kernel: traceback above); "
+                         f"{carry_on}")
 
 
 def episodes_to_record(config: SweepConfig, episodes: pd.DataFrame) -> list[int]:

@@ -21,7 +21,8 @@ def wilson_interval(successes: int, trials: int, confidence: float = 0.95) -> tu
     denom = 1 + z * z / trials
     centre = (rate + z * z / (2 * trials)) / denom
     half = z * math.sqrt(rate * (1 - rate) / trials + z * z / (4 * trials * trials)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # the exact bounds hold the rate (0 at no success, 1 at all); rounding must not put it outside them
+    return min(max(0.0, centre - half), rate), max(min(1.0, centre + half), rate)
 
 
 def mean_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:

@@ -6,12 +6,13 @@ import logging
 import multiprocessing
 import signal
 import threading
+import traceback
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from spap.config.planners import PlannerConfig
-from spap.config.schema import AggressivenessConfig, PredictionConfig, ScenarioConfig
+from spap.config.schema import AggressivenessConfig, OnFailure, PredictionConfig, ScenarioConfig
 from spap.episode.recording import recording_path
 from spap.episode.simulate import simulate_episode
 from spap.episode.worker import restart_simulator, worker_simulator
@@ -32,32 +33,50 @@ class ChunkJob:
     prediction: PredictionConfig
     aggressiveness: AggressivenessConfig
     simulator: str = "sumo"
+    on_failure: OnFailure = OnFailure.stop
+
+
+TRANSIENT_ERRORS = (SimulationError,)  # what a second attempt on a fresh simulator may not meet again
+FAILURE_KINDS = {"simulator": "SUMO failed twice", "bug": "code raised"}  # a failed row's ``kind``
 
 
 def run_chunk(job: ChunkJob, record_dir: Path | None = None) -> list[dict[str, Any]]:
     """Metrics rows of every episode of ``job``, in episode order; with ``record_dir``, each is recorded.
 
-    An episode that raises is retried once (with a fresh simulator if the simulator failed); if it fails
-    again its row is a failure, ``{"episode", "planner", "failed": <message>}``, and the chunk goes on.
+    A simulator failure is retried once on a fresh simulator; anything else that raises is a bug and is
+    not retried. An episode that fails is a row ``{"episode", "planner", "failed", "kind", "traceback"}``;
+    with ``on_failure=stop`` the chunk ends there (the driver stops the run), with ``carry_on`` it goes on.
     """
     _leave_interrupts_to_the_main_process()
     planner = build_planner(job.planner, job.scenario)
     rows = []
     for episode in job.episodes:
-        for attempt in (1, 2):
-            try:
-                rows.append(_run_one(job, planner, episode, record_dir))
-                break
-            except Exception as exc:  # keep the message; libsumo's own exceptions do not pickle
-                message = f"{type(exc).__name__}: {exc}"
-                log.warning("episode %d of %s failed (attempt %d): %s", episode, job.planner.display_name, attempt,
-                            message)
-                if isinstance(exc, SimulationError):
-                    restart_simulator()
-                if attempt == 2:
-                    rows.append({"episode": episode, "planner": job.planner.display_name,
-                                 "failed": f"failed twice, last: {message}"})
+        row = _run_with_retry(job, planner, episode, record_dir)
+        rows.append(row)
+        if "failed" in row and OnFailure(job.on_failure) is OnFailure.stop:
+            break
     return rows
+
+
+def _run_with_retry(job: ChunkJob, planner: Planner, episode: int, record_dir: Path | None) -> dict[str, Any]:
+    """The episode's metrics, or its failure row (libsumo's own exceptions do not pickle: text only)."""
+    for attempt in (1, 2):
+        try:
+            return _run_one(job, planner, episode, record_dir)
+        except TRANSIENT_ERRORS as exc:
+            log.warning("episode %d of %s: the simulator failed (attempt %d): %s", episode,
+                        job.planner.display_name, attempt, exc)
+            restart_simulator()
+            if attempt == 2:
+                return _failure(job, episode, exc, "simulator")
+        except Exception as exc:
+            return _failure(job, episode, exc, "bug")
+    raise AssertionError("unreachable: the second attempt returns")
+
+
+def _failure(job: ChunkJob, episode: int, exc: BaseException, kind: str) -> dict[str, Any]:
+    return {"episode": episode, "planner": job.planner.display_name, "failed": f"{type(exc).__name__}: {exc}",
+            "kind": kind, "traceback": traceback.format_exc().rstrip()}
 
 
 def _run_one(job: ChunkJob, planner: Planner, episode: int, record_dir: Path | None) -> dict[str, Any]:

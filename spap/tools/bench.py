@@ -1,4 +1,4 @@
-"""Benchmarks (DESIGN 7): decision and episode times per planner in SUMO, time against N_s, two workers
+"""Benchmarks (docs/targets.md): decision and episode times per planner in SUMO, time against N_s, two workers
 against one, memory. Measured, never asserted: results go to bench.json and the console."""
 
 from __future__ import annotations
@@ -30,9 +30,9 @@ log = logging.getLogger(__name__)
 
 TARGETS = {"spap_decision_ms_median": 0.3, "mpc_decision_ms_median": 1.0, "table1_minutes": 15.0,
            "speedup_two_workers": 1.8, "worker_memory_mib": 1024.0,
-           "memory_largest_over_smallest": 1.1,  # DESIGN 7 (the last: "no larger", with 10 % for noise, ours)
-           "n_samples_200_over_50": 2.0}  # issue 20: SPAP's decision at N_s = 200 under twice its N_s = 50 time
-EPISODE_OVER_IDM1_TARGETS = {"SPAP": 5.0, "SPAP+agg": 5.0, "MPC": 4.0, "MPC+agg": 4.0}  # DESIGN 7: episode medians
+           "memory_largest_over_smallest": 1.1,  # docs/targets.md (the last: "no larger", with 10 % for noise, ours)
+           "n_samples_200_over_50": 2.0}  # linear in N_s: SPAP's decision at N_s = 200 under twice its N_s = 50 time
+EPISODE_OVER_IDM1_TARGETS = {"SPAP": 5.0, "SPAP+agg": 5.0, "MPC": 4.0, "MPC+agg": 4.0}  # docs/targets.md: episode medians
 TABLE1_EPISODES = 10000  # per row of Table I
 UNCERTAIN_SPEED_KEYS = ("s_speed_gain_box_per_s", "s_accel_max_box_mps2")  # what scenario=uncertain_speed sets
 
@@ -172,7 +172,7 @@ def _targets_met(planners: dict[str, Any], speedup: float, table1_minutes: float
 
 
 def _ratio_targets_met(over_idm1: dict[str, float], by_n: list[dict[str, Any]]) -> dict[str, bool]:
-    """Each timed planner's episode over an IDM1 episode against its DESIGN 7 target, and N_s = 200 over 50."""
+    """Each timed planner's episode over an IDM1 episode against its target (docs/targets.md), and N_s = 200 over 50."""
     met = {f"episode_over_idm1.{name}": over_idm1[name] <= target
            for name, target in EPISODE_OVER_IDM1_TARGETS.items() if name in over_idm1}
     decision = {r["n_samples"]: r["decision_ms_median"] for r in by_n}
@@ -226,6 +226,6 @@ def format_bench(result: dict[str, Any]) -> str:
                      f"{result['memory_largest_over_smallest']:.3f}, workers "
                      f"{result['worker_memory_largest_over_smallest']:.3f} (target <= "
                      f"{TARGETS['memory_largest_over_smallest']:g})")
-    lines += ["", "targets (DESIGN 7): " + ", ".join(f"{k} {'met' if v else 'NOT met'}"
+    lines += ["", "targets (docs/targets.md): " + ", ".join(f"{k} {'met' if v else 'NOT met'}"
                                                       for k, v in result["targets_met"].items())]
     return "\n".join(lines)

@@ -61,7 +61,7 @@ def render(conf_dir: Path = CONF_DIR) -> str:
            "## Fixed by the paper", ""]
     out += _table([r for r in rows if r["source"] == "paper"])
     out += ["", "## Our choices (the paper does not state them)", "",
-            "Calibrated so that the paper's *pattern* holds (DESIGN 6); none of these is the paper's.", ""]
+            "Calibrated so that the paper's *pattern* holds (docs/targets.md); none of these is the paper's.", ""]
     out += _table([r for r in rows if r["source"] == "ours"])
     return "\n".join(out) + "\n"
 

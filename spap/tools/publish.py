@@ -18,7 +18,7 @@ from spap.tools.bench import format_bench
 from spap.tools.reproduction import render_report
 from spap.tools.variants import VARIANTS, experiment_of
 from spap.errors import UserError
-from spap.sweep.outputs import atomic_write_text
+from spap.sweep.outputs import FAILURES_FILE, atomic_write_text, read_failures
 
 PUBLISHED_DIR = Path("outputs/published")
 FILES = {"table1": ["table1.csv", "table1.md", "paired_vs_spap.csv", "by_route.csv", "claims.md", "manifest.json"],
@@ -79,10 +79,23 @@ def _section(name: str, folder: Path, readme_dir: Path) -> str:
     return "\n".join(lines)
 
 
+def relative_paths(text: str, root: Path) -> str:
+    """``text`` with every absolute path inside the folder ``root`` written relative to it."""
+    return text.replace(f"{root}/", "")
+
+
+def failed_episodes(run_dir: Path) -> int:
+    """How many episodes failed in a finished run (its failures.csv; its manifest for a sweep's list)."""
+    failed = len(read_failures(run_dir))
+    recorded = json.loads((run_dir / "manifest.json").read_text()).get("failed_episodes", 0)
+    return max(failed, len(recorded) if isinstance(recorded, list) else int(recorded))
+
+
 def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED_DIR,
-            report: Path | None = REPORT) -> list[str]:
+            report: Path | None = REPORT, allow_failures: bool = False) -> list[str]:
     """Copy each run's files to ``published_dir/NAME/``, rewrite its README section (a variant has none) and
-    (unless ``report`` is None) regenerate docs/reproduction.md from everything published; names published."""
+    (unless ``report`` is None) regenerate docs/reproduction.md from everything published; names published.
+    A run with failed episodes is refused unless ``allow_failures`` (its claims then say "not checked")."""
     text = readme.read_text()
     for name, run_dir in runs.items():  # every run checked before anything is copied
         experiment = experiment_of(name)
@@ -92,11 +105,19 @@ def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED
                             f"(missing {', '.join(missing)})")
         if name in VARIANTS:
             _check_variant(name, run_dir)
+        failed = failed_episodes(run_dir)
+        if failed and not allow_failures:
+            raise UserError(f"{name}={str(run_dir)!r} is not allowed: {failed} of its episodes failed "
+                            f"({FAILURES_FILE}), so none of its claims holds; fix the cause and run it again, or "
+                            "publish it anyway with allow_failures=true")
     for name, run_dir in runs.items():
         target = published_dir / name
         target.mkdir(parents=True, exist_ok=True)
         for file in FILES[experiment_of(name)]:
-            shutil.copyfile(run_dir / file, target / file)
+            if file.endswith(".md"):  # the repository's own paths as relative ones: the same on every machine
+                (target / file).write_text(relative_paths((run_dir / file).read_text(), readme.resolve().parent))
+            else:
+                shutil.copyfile(run_dir / file, target / file)
         start, end = f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
         pattern = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
         if name in VARIANTS and not pattern.search(text):
