@@ -4,19 +4,34 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install test test-slow reproduce reproduce-all network ui clean
+.PHONY: install lint format test test-fast test-slow reproduce reproduce-all network ui clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test,dask,tracking]"
+	$(BIN)/python -m pip install --quiet -e ".[test,dask,tracking,lint]"
 	@touch $(STAMP)
 
 install: $(STAMP)
 
+## Lint and types: ruff (rules and format in pyproject.toml) and mypy over spap/ and pipelines/.
+lint: install
+	$(BIN)/ruff check spap pipelines tests examples
+	$(BIN)/ruff format --check spap pipelines tests examples
+	$(BIN)/mypy
+
+## Rewrite the code in the project's format and apply ruff's safe fixes.
+format: install
+	$(BIN)/ruff format spap pipelines tests examples
+	$(BIN)/ruff check --fix spap pipelines tests examples
+
 ## The test suite (slow full-scale checks excluded; `make test-slow` runs them).
 test: install
 	$(BIN)/python -m pytest
+
+## The unit tests only (no SUMO process, server or install), for the edit-test loop: about a minute.
+test-fast: install
+	$(BIN)/python -m pytest -m "not sumo and not slow"
 
 test-slow: install
 	$(BIN)/python -m pytest -m slow

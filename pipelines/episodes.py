@@ -1,7 +1,7 @@
 """Episodes of a run worth watching, each with its replay command (spap.experiments.episodes).
 
-    python -m pipelines.episodes run=DIR compare=[spap,mpc_agg] [metric=average_speed] [top=5]
-                                 [where="route == 2 and q_a > 0.5"] [unsafe=false] [out=FILE.csv]
+python -m pipelines.episodes run=DIR compare=[spap,mpc_agg] [metric=average_speed] [top=5]
+                             [where="route == 2 and q_a > 0.5"] [unsafe=false] [out=FILE.csv]
 """
 
 from __future__ import annotations
@@ -10,18 +10,30 @@ import sys
 from pathlib import Path
 
 from spap.cli import fail, key_values, user_errors
-from spap.sweep.outputs import atomic_write_text
 from spap.experiments.episodes import Query, find, format_found
+from spap.sweep.outputs import atomic_write_text
 
 BOOLEANS = {"true": True, "false": False}
 
 
 def main() -> None:
-    args = key_values(sys.argv[1:], {"run": None, "compare": None, "metric": "average_speed", "top": "5", "where": "",
-                                      "unsafe": "false", "out": ""})
+    args = key_values(
+        sys.argv[1:],
+        {
+            "run": None,
+            "compare": None,
+            "metric": "average_speed",
+            "top": "5",
+            "where": "",
+            "unsafe": "false",
+            "out": "",
+        },
+    )
     planners = [p.strip() for p in args["compare"].strip("[]").split(",") if p.strip()]
     if not 1 <= len(planners) <= 2:
-        fail(f"compare={args['compare']!r} is not allowed: expected one planner or two, e.g. compare=[spap,mpc_agg]")
+        fail(
+            f"compare={args['compare']!r} is not allowed: expected one planner or two, e.g. compare=[spap,mpc_agg]"
+        )
     if not args["top"].isdigit() or int(args["top"]) < 1:
         fail(f"top={args['top']!r} is not allowed: expected a positive number of episodes")
     if args["unsafe"] not in BOOLEANS:
@@ -29,8 +41,14 @@ def main() -> None:
     run = Path(args["run"])
     if not run.is_dir():
         fail(f"run={args['run']!r} is not allowed: expected an existing run directory")
-    query = Query(run=run, planners=planners, metric=args["metric"], top=int(args["top"]), where=args["where"],
-                  unsafe=BOOLEANS[args["unsafe"]])
+    query = Query(
+        run=run,
+        planners=planners,
+        metric=args["metric"],
+        top=int(args["top"]),
+        where=args["where"],
+        unsafe=BOOLEANS[args["unsafe"]],
+    )
     with user_errors():
         found = find(query)
     out = Path(args["out"]) if args["out"] else run / "episodes_found.csv"

@@ -21,18 +21,32 @@ from spap.tools.publish import PUBLISHABLE, PUBLISHED_DIR, REPORT, publish
 
 
 def main() -> None:
-    args = key_values(sys.argv[1:], {**{name: "" for name in PUBLISHABLE}, "readme": "README.md",
-                                      "published": str(PUBLISHED_DIR), "report": str(REPORT),
-                                      "allow_failures": "false"})
+    args = key_values(
+        sys.argv[1:],
+        {
+            **dict.fromkeys(PUBLISHABLE, ""),
+            "readme": "README.md",
+            "published": str(PUBLISHED_DIR),
+            "report": str(REPORT),
+            "allow_failures": "false",
+        },
+    )
     runs = {name: Path(args[name]) for name in PUBLISHABLE if args[name]}
     if not runs:
         fail(f"nothing to publish: give one or more of {' '.join(f'{n}=DIR' for n in PUBLISHABLE)}")
     if args["allow_failures"] not in ("true", "false"):
         fail(f"allow_failures={args['allow_failures']!r} is not allowed: expected true or false")
     with user_errors():
-        names = publish(runs, Path(args["readme"]), Path(args["published"]), Path(args["report"]),
-                        allow_failures=args["allow_failures"] == "true")
-    print(f"published {', '.join(names)} in {args['readme']} and {args['published']}/; report: {args['report']}")
+        names = publish(
+            runs,
+            Path(args["readme"]),
+            Path(args["published"]),
+            Path(args["report"]),
+            allow_failures=args["allow_failures"] == "true",
+        )
+    print(
+        f"published {', '.join(names)} in {args['readme']} and {args['published']}/; report: {args['report']}"
+    )
 
 
 if __name__ == "__main__":

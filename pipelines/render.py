@@ -1,6 +1,6 @@
 """Rebuild a finished experiment's tables, figure and claims from its episodes.parquet, without simulating.
 
-    python -m pipelines.render run=DIR      (DIR from pipelines.table1, figure_p1 or table2)
+python -m pipelines.render run=DIR      (DIR from pipelines.table1, figure_p1 or table2)
 """
 
 from __future__ import annotations

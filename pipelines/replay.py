@@ -1,6 +1,6 @@
 """Re-simulate episode K of a finished run, bit for bit, and record it for the rerun viewer.
 
-    python -m pipelines.replay run=DIR episode=K [planner=spap] hydra.run.dir=OUT
+python -m pipelines.replay run=DIR episode=K [planner=spap] hydra.run.dir=OUT
 """
 
 from __future__ import annotations

@@ -1,11 +1,11 @@
 """The runs in the MLflow tracking store, and N runs compared on their shared episodes.
 
-    python -m pipelines.runs [pipeline=table1] [filter="metrics.safety_rate < 1"] [children=false] [top=50]
-                             [tracking.uri=...]
-        newest first: run id, name, pipeline, status, start, commit, overrides, headline numbers, run directory
-    python -m pipelines.runs compare RUN RUN [RUN ...] [tracking.uri=...]
-        RUN: a run directory or a run id; the runs' tables side by side, each run's paired difference
-        against the first (same seed: the same episodes) with its 95 % interval, the config keys that differ
+python -m pipelines.runs [pipeline=table1] [filter="metrics.safety_rate < 1"] [children=false] [top=50]
+                         [tracking.uri=...]
+    newest first: run id, name, pipeline, status, start, commit, overrides, headline numbers, run directory
+python -m pipelines.runs compare RUN RUN [RUN ...] [tracking.uri=...]
+    RUN: a run directory or a run id; the runs' tables side by side, each run's paired difference
+    against the first (same seed: the same episodes) with its 95 % interval, the config keys that differ
 """
 
 from __future__ import annotations
@@ -21,18 +21,32 @@ from spap.tracking.warm import default_uri, mlflow_installed
 
 def _print(frame: pd.DataFrame, width: int = 60) -> None:
     """The whole frame, each text cell cut to ``width`` characters (a run's full record is its manifest.json)."""
-    cut = frame.apply(lambda col: col.map(lambda v: v if not isinstance(v, str) or len(v) <= width
-                                          else v[:width - 3] + "...")) if not frame.empty else frame
-    with pd.option_context("display.max_rows", None, "display.max_columns", None, "display.width", 250):
+    cut = (
+        frame.apply(
+            lambda col: col.map(
+                lambda v: v if not isinstance(v, str) or len(v) <= width else v[: width - 3] + "..."
+            )
+        )
+        if not frame.empty
+        else frame
+    )
+    with pd.option_context(
+        "display.max_rows", None, "display.max_columns", None, "display.width", 250
+    ):
         print(cut.to_string(index=False))
 
 
 def _compare(argv: list[str]) -> None:
     refs = [a for a in argv if not a.startswith("tracking.uri=")]
-    uri = next((a.split("=", 1)[1] for a in argv if a.startswith("tracking.uri=")), "") or default_uri()
+    uri = (
+        next((a.split("=", 1)[1] for a in argv if a.startswith("tracking.uri=")), "")
+        or default_uri()
+    )
     if len(refs) < 2:
-        fail(f"compare {' '.join(refs)!r} is not allowed: expected compare RUN RUN [RUN ...] (run directories or "
-             "run ids)")
+        fail(
+            f"compare {' '.join(refs)!r} is not allowed: expected compare RUN RUN [RUN ...] (run directories or "
+            "run ids)"
+        )
     runs, results, differing = compare([resolve_run(ref, uri) for ref in refs])
     _print(runs)
     print()
@@ -49,23 +63,40 @@ def main() -> None:
             if argv[:1] == ["compare"]:
                 _compare(argv[1:])
                 return
-            args = key_values(argv, {"pipeline": "", "filter": "", "children": "false", "top": "50",
-                                     "tracking.uri": ""})
+            args = key_values(
+                argv,
+                {
+                    "pipeline": "",
+                    "filter": "",
+                    "children": "false",
+                    "top": "50",
+                    "tracking.uri": "",
+                },
+            )
             if args["children"] not in ("true", "false"):
                 fail(f"children={args['children']!r} is not allowed: expected true or false")
             if not args["top"].isdigit() or int(args["top"]) < 1:
                 fail(f"top={args['top']!r} is not allowed: expected a positive integer")
             if not mlflow_installed():
-                fail("listing runs needs mlflow: pip install 'spap[tracking]' (make install has it)")
+                fail(
+                    "listing runs needs mlflow: pip install 'spap[tracking]' (make install has it)"
+                )
             uri = args["tracking.uri"] or default_uri()
-            runs = list_runs(uri, args["pipeline"] or None, args["filter"], args["children"] == "true",
-                             int(args["top"]))
+            runs = list_runs(
+                uri,
+                args["pipeline"] or None,
+                args["filter"],
+                args["children"] == "true",
+                int(args["top"]),
+            )
         except TrackingError as exc:
             print(f"error: {exc}", file=sys.stderr)
             sys.exit(EXIT_RUN_FAILED)
         if runs.empty:
-            print(f"no runs in {uri}{' matching the filter' if args['filter'] or args['pipeline'] else ''} "
-                  "(python -m pipelines.track run=DIR logs a finished run)")
+            print(
+                f"no runs in {uri}{' matching the filter' if args['filter'] or args['pipeline'] else ''} "
+                "(python -m pipelines.track run=DIR logs a finished run)"
+            )
             return
         _print(runs)
 

@@ -1,6 +1,6 @@
 """Run one planner over many episodes in SUMO.
 
-    python -m pipelines.sweep planner=spap episodes=1000 seed=0 n_jobs=2 hydra.run.dir=DIR
+python -m pipelines.sweep planner=spap episodes=1000 seed=0 n_jobs=2 hydra.run.dir=DIR
 """
 
 from __future__ import annotations

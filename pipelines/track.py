@@ -17,7 +17,9 @@ from spap.tracking.warm import default_uri, mlflow_installed
 
 def main() -> None:
     with user_errors():
-        args = key_values(sys.argv[1:], {"run": None, "tracking.uri": "", "tracking.experiment": ""})
+        args = key_values(
+            sys.argv[1:], {"run": None, "tracking.uri": "", "tracking.experiment": ""}
+        )
         if not mlflow_installed():
             fail("tracking needs mlflow: pip install 'spap[tracking]' (make install has it)")
         uri = args["tracking.uri"] or default_uri()

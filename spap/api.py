@@ -19,9 +19,15 @@ panel and the worst-case gap), ``fallback`` (bool: an event), and for any planne
 """
 
 from spap.config.checks import require
-from spap.config.planners import GreedyPlannerConfig, MpcPlannerConfig, PlannerConfig, SpapPlannerConfig
+from spap.config.planners import (
+    GreedyPlannerConfig,
+    MpcPlannerConfig,
+    PlannerConfig,
+    SpapPlannerConfig,
+)
 from spap.config.schema import PredictionBase, PredictionConfig, ScenarioConfig
 from spap.errors import ConfigError
+from spap.network import diverge_position_m
 from spap.planners.base import EpisodeContext, Planner
 from spap.planners.greedy import GreedyPlanner
 from spap.planners.rollout import SEnvelope, action_grid, s_envelope, s_trajectory
@@ -29,16 +35,52 @@ from spap.planners.safety import SafetyEvaluator, SafetyResult, safest_action, u
 from spap.planners.spap import Evaluation, SpapEvaluator, SpapPlanner
 from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
 from spap.prediction.gaps import GapDistribution
-from spap.prediction.model import N_ROUTES, Q_RANGE, PaperPrediction, Prediction, PredictionInput, PredictionModel
-from spap.network import diverge_position_m
+from spap.prediction.model import (
+    N_ROUTES,
+    Q_RANGE,
+    PaperPrediction,
+    Prediction,
+    PredictionInput,
+    PredictionModel,
+)
 from spap.scenario.speed_box import SpeedBox, SpeedNarrowing
 from spap.scenario.state import State
 
 __all__ = [
-    "AdaptedPrediction", "ConfigError", "EpisodeContext", "Evaluation", "GapDistribution", "GreedyPlanner",
-    "GreedyPlannerConfig", "MpcPlannerConfig", "N_ROUTES", "PaperPrediction", "Planner", "PlannerConfig",
-    "Prediction", "PredictionBase", "PredictionConfig", "PredictionInput", "PredictionModel", "PredictionTracker",
-    "Q_RANGE", "SEnvelope", "SafetyEvaluator", "SafetyResult", "ScenarioConfig", "SpapEvaluator", "SpapPlanner",
-    "SpapPlannerConfig", "SpeedBox", "SpeedNarrowing", "State", "action_grid", "diverge_position_m", "require",
-    "s_envelope", "s_trajectory", "safest_action", "union_window",
+    "N_ROUTES",
+    "Q_RANGE",
+    "AdaptedPrediction",
+    "ConfigError",
+    "EpisodeContext",
+    "Evaluation",
+    "GapDistribution",
+    "GreedyPlanner",
+    "GreedyPlannerConfig",
+    "MpcPlannerConfig",
+    "PaperPrediction",
+    "Planner",
+    "PlannerConfig",
+    "Prediction",
+    "PredictionBase",
+    "PredictionConfig",
+    "PredictionInput",
+    "PredictionModel",
+    "PredictionTracker",
+    "SEnvelope",
+    "SafetyEvaluator",
+    "SafetyResult",
+    "ScenarioConfig",
+    "SpapEvaluator",
+    "SpapPlanner",
+    "SpapPlannerConfig",
+    "SpeedBox",
+    "SpeedNarrowing",
+    "State",
+    "action_grid",
+    "diverge_position_m",
+    "require",
+    "s_envelope",
+    "s_trajectory",
+    "safest_action",
+    "union_window",
 ]

@@ -13,10 +13,11 @@ import re
 import signal
 import sys
 import traceback
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from functools import partial
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 from omegaconf import DictConfig
 
@@ -27,14 +28,35 @@ from spap.sweep.lock import RunLock
 from spap.sweep.outputs import unwritable_reason
 
 EXIT_USER_ERROR = 2
-EXIT_RUN_FAILED = 1  # the run could not finish for a reason not in the input (spap.errors.RunFailed)
-EXIT_BUG = 3  # checking the command line hit a bug in spap (or a plugin), not a mistake in the input
-EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, what a shell reports for Ctrl-C (128 + SIGTERM = 143 for SIGTERM)
+# the run could not finish for a reason not in the input (spap.errors.RunFailed)
+EXIT_RUN_FAILED = 1
+# checking the command line hit a bug in spap (or a plugin), not a mistake in the input
+EXIT_BUG = 3
+# 130, what a shell reports for Ctrl-C (128 + SIGTERM = 143 for SIGTERM)
+EXIT_INTERRUPTED = 128 + signal.SIGINT
 MULTIRUN_FLAGS = ("--multirun", "-m")
-_HYDRA_FLAGS_THAT_SKIP_CHECK = {"--help", "-h", "--hydra-help", "--info", "-i", "--cfg", "-c", "--version",
-                                "--shell-completion", "-sc", "--resolve", "-p", "--package",
-                                "--config-path", "-cp", "--config-name", "-cn", "--config-dir", "-cd",
-                                "--experimental-rerun"}
+_HYDRA_FLAGS_THAT_SKIP_CHECK = {
+    "--help",
+    "-h",
+    "--hydra-help",
+    "--info",
+    "-i",
+    "--cfg",
+    "-c",
+    "--version",
+    "--shell-completion",
+    "-sc",
+    "--resolve",
+    "-p",
+    "--package",
+    "--config-path",
+    "-cp",
+    "--config-name",
+    "-cn",
+    "--config-dir",
+    "-cd",
+    "--experimental-rerun",
+}
 
 
 def _override_value(overrides: list[str], key: str) -> str | None:
@@ -67,8 +89,13 @@ def describe_error(exc: BaseException, overrides: list[str]) -> str:
         first = str(node).splitlines()[0]
         if "not in" in first:
             parent = key.rsplit(".", 1)[0] if "." in key else ""
-            return f"{key}={value!r} is not allowed: unknown key{f' in {parent}' if parent else ''} (see docs/parameters.md)"
-        reason = re.sub(r"^Value '.*?' of type '.*?' could not be converted to (\w+)", r"a value of type \1", first)
+            where = f" in {parent}" if parent else ""
+            return f"{key}={value!r} is not allowed: unknown key{where} (see docs/parameters.md)"
+        reason = re.sub(
+            r"^Value '.*?' of type '.*?' could not be converted to (\w+)",
+            r"a value of type \1",
+            first,
+        )
         reason = reason.replace("Invalid value assigned: ", "")
         reason = re.sub(r"^Invalid value '.*?', expected ", "", reason)  # an enum: "one of [a, b]"
         return f"{key}={value!r} is not allowed: expected {reason}"
@@ -118,7 +145,11 @@ def _terminate(signum: int, _frame: object) -> None:
 
 def job_overrides(argv: list[str]) -> list[list[str]]:
     """The overrides of every job the command line asks for: one list, or one per multirun job (``-m``)."""
-    overrides = [arg for arg in argv if arg not in MULTIRUN_FLAGS and not arg.lstrip("+~").startswith("hydra.")]
+    overrides = [
+        arg
+        for arg in argv
+        if arg not in MULTIRUN_FLAGS and not arg.lstrip("+~").startswith("hydra.")
+    ]
     if not any(arg in MULTIRUN_FLAGS for arg in argv):
         return [overrides]
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
@@ -137,18 +168,26 @@ def searchpath_argument(argv: list[str]) -> list[str]:
             try:
                 value = OverridesParser.create().parse_override(arg.lstrip("+")).value()
             except Exception:
-                fail(f"{arg!r} is not allowed: expected {SEARCHPATH_KEY}=[file:///path/to/conf,pkg://package.conf]")
+                fail(
+                    f"{arg!r} is not allowed: expected {SEARCHPATH_KEY}=[file:///path/to/conf,pkg://package.conf]"
+                )
             entries = [str(entry) for entry in (value if isinstance(value, list) else [value])]
             for entry in entries:
                 if not entry.startswith(("file://", "pkg://")):
-                    fail(f"{SEARCHPATH_KEY}={entries!r} is not allowed: expected entries file://DIR or pkg://MODULE")
-                if entry.startswith("file://") and not Path(entry[len("file://"):]).is_dir():
-                    fail(f"{SEARCHPATH_KEY}={entries!r} is not allowed: {entry[len('file://'):]} is not a folder")
+                    fail(
+                        f"{SEARCHPATH_KEY}={entries!r} is not allowed: expected entries file://DIR or pkg://MODULE"
+                    )
+                if entry.startswith("file://") and not Path(entry[len("file://") :]).is_dir():
+                    fail(
+                        f"{SEARCHPATH_KEY}={entries!r} is not allowed: {entry[len('file://') :]} is not a folder"
+                    )
             return entries
     return []
 
 
-def precheck(config_name: str, argv: list[str], validate: Callable[[DictConfig], Any] = to_schema) -> None:
+def precheck(
+    config_name: str, argv: list[str], validate: Callable[[DictConfig], Any] = to_schema
+) -> None:
     """Compose ``config_name`` with the overrides of every job of ``argv`` (and the user's search path) and
     validate it, or ``fail``."""
     set_user_searchpath(searchpath_argument(argv))
@@ -166,8 +205,11 @@ def precheck(config_name: str, argv: list[str], validate: Callable[[DictConfig],
             fail(describe_error(exc, overrides))
         first = str(bug).splitlines()[0] if str(bug) else ""
         print(traceback.format_exc().rstrip(), file=sys.stderr)  # what a bug report needs
-        print(f"error: checking the command line hit a bug in spap or in a plugin, not a mistake in the input: "
-              f"{type(bug).__name__}: {first} (traceback above)", file=sys.stderr)
+        print(
+            f"error: checking the command line hit a bug in spap or in a plugin, not a mistake in the input: "
+            f"{type(bug).__name__}: {first} (traceback above)",
+            file=sys.stderr,
+        )
         sys.exit(EXIT_BUG)
 
 
@@ -187,8 +229,12 @@ def hydra_output_dir() -> Path:
     return Path(HydraConfig.get().runtime.output_dir)
 
 
-def hydra_command(config_name: str, validate: Callable[[DictConfig], Any],
-                  job: Callable[[DictConfig, Path, list[str]], Any], rewrite: Callable[[str], str] | None = None) -> None:
+def hydra_command(
+    config_name: str,
+    validate: Callable[[DictConfig], Any],
+    job: Callable[[DictConfig, Path, list[str]], Any],
+    rewrite: Callable[[str], str] | None = None,
+) -> None:
     """A pipeline's ``main``: ``rewrite`` each argument, ``precheck`` the command line (one-line errors before
     any work), then hand over to Hydra, which calls ``job(cfg, output_dir, overrides)`` with user errors
     turned into one line, and the run tracked (``tracking=``, spap.tracking). The log file is named after the
@@ -196,16 +242,17 @@ def hydra_command(config_name: str, validate: Callable[[DictConfig], Any],
     from hydra import main as hydra_main
 
     from spap.config.store import register_configs
-
     from spap.tracking.warm import start_warm_agent
 
     register_configs()
     if rewrite is not None:
         sys.argv = [sys.argv[0], *map(rewrite, sys.argv[1:])]
-    start_warm_agent(sys.argv[1:])  # imports MLflow on the idle core while this process starts the run
+    # imports MLflow on the idle core while this process starts the run
+    start_warm_agent(sys.argv[1:])
     precheck(config_name, sys.argv[1:], validate=validate)
     run_dir = _override_value(sys.argv[1:], "hydra.run.dir")
-    if run_dir and not any(arg in MULTIRUN_FLAGS for arg in sys.argv[1:]):  # before Hydra writes its files there
+    # before Hydra writes its files there
+    if run_dir and not any(arg in MULTIRUN_FLAGS for arg in sys.argv[1:]):
         problem = unwritable_reason(Path(run_dir))
         if problem:
             fail(f"hydra.run.dir={run_dir!r} is not allowed: {problem}")
@@ -254,5 +301,6 @@ def key_values(argv: list[str], allowed: dict[str, str | None]) -> dict[str, str
         if key not in values:
             if default is None:
                 fail(f"{key} is required: give {key}=VALUE on the command line")
-            values[key] = default
+            else:
+                values[key] = default
     return values

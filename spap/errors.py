@@ -64,11 +64,12 @@ def bug_in(exc: BaseException) -> BaseException | None:
     import hydra
     import omegaconf
 
-    libraries = tuple(str(Path(module.__file__).parent) for module in (hydra, omegaconf))
+    libraries = tuple(str(Path(module.__file__ or "").parent) for module in (hydra, omegaconf))
     chain = exception_chain(exc)
     if any(isinstance(n, UserError) for n in chain):
         return None
-    return next((n for n in reversed(chain) if not _raised_in(n).startswith(libraries)), None)  # innermost
+    # innermost
+    return next((n for n in reversed(chain) if not _raised_in(n).startswith(libraries)), None)
 
 
 def _raised_in(exc: BaseException) -> str:

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from spap.api import Planner, Prediction, PredictionInput, PredictionModel, State, diverge_position_m
+from spap.api import (
+    Planner,
+    Prediction,
+    PredictionInput,
+    PredictionModel,
+    State,
+    diverge_position_m,
+)
 
 
 class Raises(Planner):
@@ -42,5 +49,9 @@ class NotAPlanner:
 
 class BadProbabilities(PredictionModel):
     def predict(self, seen: PredictionInput) -> Prediction:
-        return Prediction(probs=np.array([0.5, 0.5, 0.5]), gap=self.eq8_gap(seen), lc0_m=seen.lc0_m,
-                          diverge_m=diverge_position_m())
+        return Prediction(
+            probs=np.array([0.5, 0.5, 0.5]),
+            gap=self.eq8_gap(seen),
+            lc0_m=seen.lc0_m,
+            diverge_m=diverge_position_m(),
+        )

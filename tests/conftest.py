@@ -40,7 +40,7 @@ def compose_config(name: str = "sweep", overrides: list[str] | None = None) -> D
     return copy.deepcopy(_composed(name, tuple(overrides or [])))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _composed(name: str, overrides: tuple[str, ...]) -> DictConfig:
     """Each composition once per session (one costs ~0.2 s; the suite asks for the same ones many times)."""
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
@@ -61,9 +61,12 @@ class CliResult:
     stderr: str
 
 
-HYDRA_PIPELINES = {f"pipelines.{name}" for name in ("sweep", "table1", "figure_p1", "table2", "mechanism", "bench",
-                                                     "replay")}
-TRACKING_STORE = Path(tempfile.mkdtemp(prefix="spap-tests-mlflow-"))  # no test run ever logs into outputs/
+HYDRA_PIPELINES = {
+    f"pipelines.{name}"
+    for name in ("sweep", "table1", "figure_p1", "table2", "mechanism", "bench", "replay")
+}
+# no test run ever logs into outputs/
+TRACKING_STORE = Path(tempfile.mkdtemp(prefix="spap-tests-mlflow-"))
 os.environ["MLFLOW_TRACKING_URI"] = f"sqlite:///{TRACKING_STORE}/mlflow.db"
 
 
@@ -97,25 +100,41 @@ def run_cli(module: str, *args: str) -> CliResult:
     return CliResult(code, out.getvalue(), err.getvalue())
 
 
-def run_process(module: str, *args: str, cwd: Path = ROOT, timeout: float = 600,
-                env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+def run_process(
+    module: str,
+    *args: str,
+    cwd: Path = ROOT,
+    timeout: float = 600,
+    env: dict[str, str] | None = None,
+) -> subprocess.CompletedProcess[str]:
     """Run ``python -m module args`` in a new process, as a user would (untracked unless the args set tracking)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
-    return subprocess.run([sys.executable, "-m", module, *untracked(module, args)], cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout, env=env)
+    return subprocess.run(
+        [sys.executable, "-m", module, *untracked(module, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+    )
 
 
-def wait_for_chunks(process: subprocess.Popen[bytes], run_dir: Path, count: int, timeout_s: float = 120) -> None:
+def wait_for_chunks(
+    process: subprocess.Popen[bytes], run_dir: Path, count: int, timeout_s: float = 120
+) -> None:
     """Until the sweep ``process`` has written ``count`` chunk files into ``run_dir`` (it must still be running)."""
     deadline = time.monotonic() + timeout_s
     while len(list((run_dir / "chunks").glob("episodes_*.parquet"))) < count:
         assert process.poll() is None, "the sweep ended before it could be interrupted"
-        assert time.monotonic() < deadline, f"fewer than {count} chunks written within {timeout_s:g} s"
+        assert time.monotonic() < deadline, (
+            f"fewer than {count} chunks written within {timeout_s:g} s"
+        )
         time.sleep(0.05)
 
 
-def assert_one_line_error(result: CliResult | subprocess.CompletedProcess[str], *fragments: str,
-                          code: int = 2) -> str:
+def assert_one_line_error(
+    result: CliResult | subprocess.CompletedProcess[str], *fragments: str, code: int = 2
+) -> str:
     """The command failed with ``code`` and printed one line, ``error: ...``, holding every fragment."""
     assert result.returncode == code, result.stderr
     lines = result.stderr.strip().splitlines()
@@ -129,8 +148,9 @@ def assert_one_line_error(result: CliResult | subprocess.CompletedProcess[str], 
 
 def assert_no_results(run_dir: Path) -> None:
     """A failed command left no result file that could pass for a finished run."""
-    assert not run_dir.exists() or not any(run_dir.glob("*.csv")) and not any(run_dir.glob("*.parquet")), \
-        sorted(run_dir.iterdir())
+    assert not run_dir.exists() or (
+        not any(run_dir.glob("*.csv")) and not any(run_dir.glob("*.parquet"))
+    ), sorted(run_dir.iterdir())
 
 
 @pytest.fixture
@@ -147,13 +167,18 @@ def aggressiveness():  # type: ignore[no-untyped-def]
 @pytest.fixture
 def sweep_cfg():  # type: ignore[no-untyped-def]
     """A composer of smoke-scale sweep configs: sweep_cfg('planner=idm3', ...)."""
+
     def _make(*overrides: str) -> DictConfig:
         return compose_config("sweep", [SMOKE, *overrides])
 
     return _make
 
 
-TABLE1_SMOKE = ["episodes=40", "record=unsafe", "record_cap=2"]  # after SMOKE: all seven planners, 40 episodes
+TABLE1_SMOKE = [
+    "episodes=40",
+    "record=unsafe",
+    "record_cap=2",
+]  # after SMOKE: all seven planners, 40 episodes
 
 
 @pytest.fixture(scope="session")

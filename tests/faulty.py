@@ -14,7 +14,8 @@ from spap.scenario.state import State
 
 ALWAYS_FAILS = 3  # raises on every attempt: a bug
 SIMULATOR_FAILS_ONCE = 5  # a simulator failure on its first attempt in a process, then works
-KILLS_WORKER_ONCE = 7  # the worker process dies (once per marker directory; always with SPAP_TEST_KILL_ALWAYS)
+# the worker process dies (once per marker directory; always with SPAP_TEST_KILL_ALWAYS)
+KILLS_WORKER_ONCE = 7
 _attempted: set[int] = set()
 
 

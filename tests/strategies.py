@@ -9,8 +9,12 @@ from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.state import State
 
 
-def adapted_prediction(draw, state: State, entry_low_m: float,  # type: ignore[no-untyped-def]
-                       entries_m: np.ndarray) -> AdaptedPrediction:
+def adapted_prediction(
+    draw,
+    state: State,
+    entry_low_m: float,  # type: ignore[no-untyped-def]
+    entries_m: np.ndarray,
+) -> AdaptedPrediction:
     """Any routes feasible (route 1 not once S is in the ego's lane), any p' over them, consistent or not."""
     feasible = np.array(draw(st.lists(st.booleans(), min_size=3, max_size=3)))
     if state.s_lane == 2:
@@ -18,7 +22,13 @@ def adapted_prediction(draw, state: State, entry_low_m: float,  # type: ignore[n
     if not feasible.any():
         feasible[1] = True
     probs = np.array(draw(st.lists(st.floats(0.01, 1), min_size=3, max_size=3))) * feasible
-    return AdaptedPrediction(probs=probs / probs.sum(), feasible=feasible, in_ego_lane=state.s_lane == 2,
-                             entry_low_m=entry_low_m, entry_high_m=float(entries_m.max()),
-                             consistent=draw(st.booleans()) or state.s_lane == 2, first_change_m=None,
-                             previous_s_d_m=state.s_d - 2.5)
+    return AdaptedPrediction(
+        probs=probs / probs.sum(),
+        feasible=feasible,
+        in_ego_lane=state.s_lane == 2,
+        entry_low_m=entry_low_m,
+        entry_high_m=float(entries_m.max()),
+        consistent=draw(st.booleans()) or state.s_lane == 2,
+        first_change_m=None,
+        previous_s_d_m=state.s_d - 2.5,
+    )

@@ -34,7 +34,9 @@ CASES = [
 
 
 @pytest.mark.parametrize("args, names, allowed", CASES, ids=[" ".join(c[0]) for c in CASES])
-def test_bad_input_is_one_clear_line(args: list[str], names: str, allowed: str, tmp_path: Path) -> None:
+def test_bad_input_is_one_clear_line(
+    args: list[str], names: str, allowed: str, tmp_path: Path
+) -> None:
     out = tmp_path / "run"
     assert_one_line_error(run_cli("pipelines.sweep", *args, f"hydra.run.dir={out}"), names, allowed)
     assert_no_results(out)
@@ -43,20 +45,31 @@ def test_bad_input_is_one_clear_line(args: list[str], names: str, allowed: str, 
 def test_bad_input_from_a_fresh_process_is_one_clear_line(tmp_path: Path) -> None:
     """The same, through a real ``python -m`` (the interpreter, imports and exit code of a user's shell)."""
     out = tmp_path / "run"
-    assert_one_line_error(run_process("pipelines.sweep", "planner=foo", f"hydra.run.dir={out}"), "planner='foo'", "idm1")
+    assert_one_line_error(
+        run_process("pipelines.sweep", "planner=foo", f"hydra.run.dir={out}"),
+        "planner='foo'",
+        "idm1",
+    )
     assert_no_results(out)
 
 
-@pytest.mark.parametrize("args, names, allowed", [
-    (["-m", "planner=idm1,foo", "episodes=2"], "planner='foo'", "idm1, idm2, idm3"),
-    (["--multirun", "episodes=5,0"], "episodes=0", "positive"),
-    (["-m", "planner=idm1", "episodes=2", "seed=1,-2"], "seed=-2", "non-negative"),
-], ids=["group option", "value", "second key"])
-def test_bad_input_in_a_multirun_is_one_clear_line_before_any_job(args: list[str], names: str, allowed: str,
-                                                                  tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    "args, names, allowed",
+    [
+        (["-m", "planner=idm1,foo", "episodes=2"], "planner='foo'", "idm1, idm2, idm3"),
+        (["--multirun", "episodes=5,0"], "episodes=0", "positive"),
+        (["-m", "planner=idm1", "episodes=2", "seed=1,-2"], "seed=-2", "non-negative"),
+    ],
+    ids=["group option", "value", "second key"],
+)
+def test_bad_input_in_a_multirun_is_one_clear_line_before_any_job(
+    args: list[str], names: str, allowed: str, tmp_path: Path
+) -> None:
     """Every job of ``-m`` is checked before the first runs: no job of a bad sweep leaves results."""
     out = tmp_path / "multi"
-    line = assert_one_line_error(run_cli("pipelines.sweep", *args, f"hydra.sweep.dir={out}"), names, allowed)
+    line = assert_one_line_error(
+        run_cli("pipelines.sweep", *args, f"hydra.sweep.dir={out}"), names, allowed
+    )
     assert "schema" not in line  # the choices are the config files, not Hydra's stored schemas
     assert not out.exists()
 
@@ -64,20 +77,36 @@ def test_bad_input_in_a_multirun_is_one_clear_line_before_any_job(args: list[str
 @pytest.mark.sumo
 def test_a_good_multirun_runs_every_job(tmp_path: Path) -> None:
     out = tmp_path / "multi"
-    result = run_cli("pipelines.sweep", "-m", "planner=idm1,idm3", "debug=smoke", "episodes=3",
-                     f"hydra.sweep.dir={out}")
+    result = run_cli(
+        "pipelines.sweep",
+        "-m",
+        "planner=idm1,idm3",
+        "debug=smoke",
+        "episodes=3",
+        f"hydra.sweep.dir={out}",
+    )
     assert result.returncode == 0, result.stderr
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["0", "1"]
     for job in ("0", "1"):
         assert (out / job / "episodes.parquet").is_file() and (out / job / "sweep.log").is_file()
-    summary = pd.read_csv(out / "multirun_summary.csv")  # a swept key the table has too is override.KEY
-    assert list(summary["override.planner"]) == ["idm1", "idm3"] and list(summary["planner"]) == ["IDM1", "IDM3"]
+    # a swept key the table has too is override.KEY
+    summary = pd.read_csv(out / "multirun_summary.csv")
+    assert list(summary["override.planner"]) == ["idm1", "idm3"] and list(summary["planner"]) == [
+        "IDM1",
+        "IDM3",
+    ]
 
 
-def test_a_bug_met_while_checking_the_command_line_is_reported_as_a_bug_not_as_bad_input(tmp_path: Path) -> None:
+def test_a_bug_met_while_checking_the_command_line_is_reported_as_a_bug_not_as_bad_input(
+    tmp_path: Path,
+) -> None:
     out = tmp_path / "run"
-    result = run_cli("pipelines.sweep", "planner=idm1", "planner._target_=tests.faulty.BrokenCheckPlanner",
-                     f"hydra.run.dir={out}")
+    result = run_cli(
+        "pipelines.sweep",
+        "planner=idm1",
+        "planner._target_=tests.faulty.BrokenCheckPlanner",
+        f"hydra.run.dir={out}",
+    )
     assert result.returncode == EXIT_BUG, result.stderr
     last = result.stderr.strip().splitlines()[-1]
     assert last.startswith("error: ") and "a bug in spap or in a plugin" in last

@@ -29,21 +29,30 @@ def test_every_group_option_composes_with_its_own_values(group: str, option: str
 
 
 def test_planner_display_names_are_the_paper_names() -> None:
-    names = {typed(overrides=[f"planner={o}"]).planner.display_name for o in group_options("planner")}
+    names = {
+        typed(overrides=[f"planner={o}"]).planner.display_name for o in group_options("planner")
+    }
     ours = {"Greedy", "Greedy+agg"}  # the worst-case greedy ablation (not in the paper)
     assert names - ours == set(paper_table1()["planner"]) and ours <= names
 
 
 def test_idm_desired_speed_follows_the_scenario() -> None:
-    assert typed(overrides=["planner=idm2", "scenario.desired_speed=22"]).planner.desired_speed_mps == 22.0
+    assert (
+        typed(overrides=["planner=idm2", "scenario.desired_speed=22"]).planner.desired_speed_mps
+        == 22.0
+    )
 
 
-@pytest.mark.parametrize("field, value, key", [
-    ("s_gap0_m", [40.0, 10.0], "scenario.s_gap0_m"),
-    ("lc_aggr_coeff_m", 5.0, "scenario.lc_aggr_coeff_m"),
-    ("min_gap_m", 3.0, "scenario.min_gap_m"),
-    ("s_gap0_m", [15.0, 400.0], "scenario.s_gap0_m"),  # route 3 could not reach lane 2 before the ramp
-])
+@pytest.mark.parametrize(
+    "field, value, key",
+    [
+        ("s_gap0_m", [40.0, 10.0], "scenario.s_gap0_m"),
+        ("lc_aggr_coeff_m", 5.0, "scenario.lc_aggr_coeff_m"),
+        ("min_gap_m", 3.0, "scenario.min_gap_m"),
+        # route 3 could not reach lane 2 before the ramp
+        ("s_gap0_m", [15.0, 400.0], "scenario.s_gap0_m"),
+    ],
+)
 def test_scenario_cross_checks_name_the_key(field: str, value: object, key: str) -> None:
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         ScenarioConfig(**{field: value})
@@ -54,4 +63,5 @@ def test_the_smoke_config_shrinks_a_sweep_and_an_experiment() -> None:
     table1 = OmegaConf.to_object(compose_config("experiment/table1", ["debug=smoke"]))
     for config in (sweep, table1):
         assert (config.episodes, config.progress, config.record) == (8, False, "none")
-    assert typed(overrides=["debug=smoke", "episodes=3"]).episodes == 3  # a later override still wins
+    # a later override still wins
+    assert typed(overrides=["debug=smoke", "episodes=3"]).episodes == 3

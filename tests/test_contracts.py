@@ -26,8 +26,16 @@ D_M = SCENARIO.min_gap_m  # [m] d_m
 
 
 def _state(gap_m: float, s_lane: int = 2) -> State:
-    return State(step=0, ego_d=0.0, ego_v=25.0, ego_lane=2, s_d=gap_m, s_v=25.0, s_lane=s_lane,
-                 s_indicating_right=True)
+    return State(
+        step=0,
+        ego_d=0.0,
+        ego_v=25.0,
+        ego_lane=2,
+        s_d=gap_m,
+        s_v=25.0,
+        s_lane=s_lane,
+        s_indicating_right=True,
+    )
 
 
 # ---------------------------------------------------------------------------------------------- Eq. 6
@@ -50,22 +58,40 @@ ACTIONS = action_grid(-6.0, 2.0, 2.0)
 STEPS = 30
 DIVERGE_M = 10_000.0  # [m] no ramp within reach: route 2's conflict decides
 # S in lane 1 just ahead, certain to move into the ego's lane at a known point and stay there (route 2)
-BOUNDARY_STATE = State(step=5, ego_d=100.0, ego_v=22.0, ego_lane=2, s_d=118.0, s_v=20.0, s_lane=1,
-                       s_indicating_right=True)
-ROUTE_2 = AdaptedPrediction(probs=np.array([0.0, 1.0, 0.0]), feasible=np.array([False, True, False]),
-                            in_ego_lane=False, entry_low_m=140.0, entry_high_m=140.0, consistent=True,
-                            first_change_m=118.0, previous_s_d_m=116.0)
+BOUNDARY_STATE = State(
+    step=5,
+    ego_d=100.0,
+    ego_v=22.0,
+    ego_lane=2,
+    s_d=118.0,
+    s_v=20.0,
+    s_lane=1,
+    s_indicating_right=True,
+)
+ROUTE_2 = AdaptedPrediction(
+    probs=np.array([0.0, 1.0, 0.0]),
+    feasible=np.array([False, True, False]),
+    in_ego_lane=False,
+    entry_low_m=140.0,
+    entry_high_m=140.0,
+    consistent=True,
+    first_change_m=118.0,
+    previous_s_d_m=116.0,
+)
 
 
 def _safety(threshold_m: float) -> tuple[np.ndarray, np.ndarray]:
-    result = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, threshold_m).evaluate(BOUNDARY_STATE, ROUTE_2, DIVERGE_M)
+    result = SafetyEvaluator(SCENARIO, ACTIONS, STEPS, threshold_m).evaluate(
+        BOUNDARY_STATE, ROUTE_2, DIVERGE_M
+    )
     return result.safe, result.min_gap_m
 
 
 def _spap_safety(threshold_m: float) -> tuple[np.ndarray, np.ndarray]:
     entries = np.full((len(ACTIONS), 4), 140.0)
-    result = SpapEvaluator(SCENARIO, ACTIONS, STEPS, threshold_m, 12).evaluate(BOUNDARY_STATE, ROUTE_2, entries,
-                                                                               DIVERGE_M)
+    result = SpapEvaluator(SCENARIO, ACTIONS, STEPS, threshold_m, 12).evaluate(
+        BOUNDARY_STATE, ROUTE_2, entries, DIVERGE_M
+    )
     return result.safe, result.min_gap_m
 
 
@@ -80,41 +106,93 @@ def _threshold_whose_limit_is(clearance_m: float) -> float:
     raise AssertionError(f"no threshold gives the limit {clearance_m!r}")
 
 
-@pytest.mark.parametrize("evaluate", [_safety, _spap_safety], ids=["SafetyEvaluator", "SPAP's fused pass"])
+@pytest.mark.parametrize(
+    "evaluate", [_safety, _spap_safety], ids=["SafetyEvaluator", "SPAP's fused pass"]
+)
 def test_a_clearance_exactly_at_the_threshold_is_unsafe(evaluate) -> None:  # type: ignore[no-untyped-def]
     """Alg. 2: unsafe iff MinGap <= delta_d_s (plus a rounding margin of 1e-9 m, never minus)."""
     safe, min_gap = evaluate(D_M)
     action = int(np.flatnonzero(safe & (min_gap < 100.0))[0])
     clearance = float(min_gap[action])  # the best follow-up's smallest gap over the union set
     assert not evaluate(clearance)[0][action]  # MinGap == delta_d_s: unsafe
-    assert not evaluate(_threshold_whose_limit_is(clearance))[0][action]  # == the limit itself: unsafe
-    assert evaluate(clearance - 2 * ROUNDING_MARGIN_M)[0][action]  # just below: safe, with the same MinGap
+    assert not evaluate(_threshold_whose_limit_is(clearance))[0][
+        action
+    ]  # == the limit itself: unsafe
+    assert evaluate(clearance - 2 * ROUNDING_MARGIN_M)[0][
+        action
+    ]  # just below: safe, with the same MinGap
     np.testing.assert_array_equal(evaluate(clearance - 2 * ROUNDING_MARGIN_M)[1][action], clearance)
 
 
 # ---------------------------------------------------------------------------------------- the episode draw
 # Episode K of seed S is a public contract: every published run used these draws (default scenario, q_a ~ U[-1, 1]).
 GOLDEN = [
-    EpisodeSpec(seed=0, episode=0, route_probs=(0.3954619895429785, 0.5930180594914136, 0.011519950965607978),
-                route=1, q_a=0.6265404784005448, lc_gaps_m=(48.85700436954626, 42.73460833933542),
-                lc0_m=147.18124957327115, ego_d0_m=100.0, ego_v0_mps=25.458993121967996, s_d0_m=147.18124957327115,
-                s_v0_mps=24.35072423787768, s_speed_gain_per_s=0.5, s_accel_max_mps2=2.0),
-    EpisodeSpec(seed=0, episode=1, route_probs=(0.6121063750860782, 0.2186148800950075, 0.1692787448189143),
-                route=3, q_a=-0.8827696797012912, lc_gaps_m=(57.96955910151098, 68.99778915296265),
-                lc0_m=156.28615366805752, ego_d0_m=100.0, ego_v0_mps=24.000616480714303, s_d0_m=156.28615366805752,
-                s_v0_mps=21.187666612577356, s_speed_gain_per_s=0.5, s_accel_max_mps2=2.0),
-    EpisodeSpec(seed=0, episode=9999, route_probs=(0.42455261032866787, 0.5745466944482561, 0.0009006952230760785),
-                route=1, q_a=0.9758747981807188, lc_gaps_m=(29.969828198924613, 40.403380572326114),
-                lc0_m=165.70292774103297, ego_d0_m=100.0, ego_v0_mps=25.212546364542128, s_d0_m=165.70292774103297,
-                s_v0_mps=22.349875313446, s_speed_gain_per_s=0.5, s_accel_max_mps2=2.0),
-    EpisodeSpec(seed=7, episode=123, route_probs=(0.2309113636201784, 0.6591059873545816, 0.1099826490252399),
-                route=2, q_a=-0.43295284444322046, lc_gaps_m=(48.239560829560006, 63.608464997638585),
-                lc0_m=154.85840562804165, ego_d0_m=100.0, ego_v0_mps=24.73922701416945, s_d0_m=154.85840562804165,
-                s_v0_mps=24.889560174823835, s_speed_gain_per_s=0.5, s_accel_max_mps2=2.0),
+    EpisodeSpec(
+        seed=0,
+        episode=0,
+        route_probs=(0.3954619895429785, 0.5930180594914136, 0.011519950965607978),
+        route=1,
+        q_a=0.6265404784005448,
+        lc_gaps_m=(48.85700436954626, 42.73460833933542),
+        lc0_m=147.18124957327115,
+        ego_d0_m=100.0,
+        ego_v0_mps=25.458993121967996,
+        s_d0_m=147.18124957327115,
+        s_v0_mps=24.35072423787768,
+        s_speed_gain_per_s=0.5,
+        s_accel_max_mps2=2.0,
+    ),
+    EpisodeSpec(
+        seed=0,
+        episode=1,
+        route_probs=(0.6121063750860782, 0.2186148800950075, 0.1692787448189143),
+        route=3,
+        q_a=-0.8827696797012912,
+        lc_gaps_m=(57.96955910151098, 68.99778915296265),
+        lc0_m=156.28615366805752,
+        ego_d0_m=100.0,
+        ego_v0_mps=24.000616480714303,
+        s_d0_m=156.28615366805752,
+        s_v0_mps=21.187666612577356,
+        s_speed_gain_per_s=0.5,
+        s_accel_max_mps2=2.0,
+    ),
+    EpisodeSpec(
+        seed=0,
+        episode=9999,
+        route_probs=(0.42455261032866787, 0.5745466944482561, 0.0009006952230760785),
+        route=1,
+        q_a=0.9758747981807188,
+        lc_gaps_m=(29.969828198924613, 40.403380572326114),
+        lc0_m=165.70292774103297,
+        ego_d0_m=100.0,
+        ego_v0_mps=25.212546364542128,
+        s_d0_m=165.70292774103297,
+        s_v0_mps=22.349875313446,
+        s_speed_gain_per_s=0.5,
+        s_accel_max_mps2=2.0,
+    ),
+    EpisodeSpec(
+        seed=7,
+        episode=123,
+        route_probs=(0.2309113636201784, 0.6591059873545816, 0.1099826490252399),
+        route=2,
+        q_a=-0.43295284444322046,
+        lc_gaps_m=(48.239560829560006, 63.608464997638585),
+        lc0_m=154.85840562804165,
+        ego_d0_m=100.0,
+        ego_v0_mps=24.73922701416945,
+        s_d0_m=154.85840562804165,
+        s_v0_mps=24.889560174823835,
+        s_speed_gain_per_s=0.5,
+        s_accel_max_mps2=2.0,
+    ),
 ]
 
 
-@pytest.mark.parametrize("golden", GOLDEN, ids=[f"seed {g.seed} episode {g.episode}" for g in GOLDEN])
+@pytest.mark.parametrize(
+    "golden", GOLDEN, ids=[f"seed {g.seed} episode {g.episode}" for g in GOLDEN]
+)
 def test_episode_k_of_seed_s_is_the_episode_every_published_run_used(golden: EpisodeSpec) -> None:
     assert sample_episode(golden.seed, golden.episode, SCENARIO, AggressivenessConfig()) == golden
 
@@ -138,12 +216,31 @@ def test_a_t_interval_holds_its_mean(values: list[float]) -> None:
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.tuples(st.booleans(), st.floats(0.0, 30.0), st.floats(0.0, 30.0)), min_size=2, max_size=40))
-def test_a_summary_holds_each_estimate_inside_its_interval(rows: list[tuple[bool, float, float]]) -> None:
-    episodes = pd.DataFrame({"episode": range(len(rows)), "planner": "SPAP", "safe": [r[0] for r in rows],
-                             "average_speed": [r[1] for r in rows], "final_speed": [r[2] for r in rows],
-                             "plan_time_mean_s": 0.001, "plan_time_max_s": 0.002})
+@given(
+    st.lists(
+        st.tuples(st.booleans(), st.floats(0.0, 30.0), st.floats(0.0, 30.0)),
+        min_size=2,
+        max_size=40,
+    )
+)
+def test_a_summary_holds_each_estimate_inside_its_interval(
+    rows: list[tuple[bool, float, float]],
+) -> None:
+    episodes = pd.DataFrame(
+        {
+            "episode": range(len(rows)),
+            "planner": "SPAP",
+            "safe": [r[0] for r in rows],
+            "average_speed": [r[1] for r in rows],
+            "final_speed": [r[2] for r in rows],
+            "plan_time_mean_s": 0.001,
+            "plan_time_max_s": 0.002,
+        }
+    )
     row = summarise(episodes).iloc[0]
     assert row["safety_rate"] == sum(r[0] for r in rows) / len(rows)
     for metric in ("safety_rate", "average_speed", "final_speed"):
-        assert row[f"{metric}_ci_low"] <= row[metric] + 1e-9 and row[metric] - 1e-9 <= row[f"{metric}_ci_high"]
+        assert (
+            row[f"{metric}_ci_low"] <= row[metric] + 1e-9
+            and row[metric] - 1e-9 <= row[f"{metric}_ci_high"]
+        )

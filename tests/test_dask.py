@@ -16,10 +16,19 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from spap.cli import EXIT_RUN_FAILED
 from spap.episode.simulate import TIMING_COLUMNS
 from spap.sweep.runner import run_sweep
-from spap.cli import EXIT_RUN_FAILED
-from tests.conftest import ROOT, SMOKE, assert_one_line_error, untracked, run_cli, run_process, typed, wait_for_chunks
+from tests.conftest import (
+    ROOT,
+    SMOKE,
+    assert_one_line_error,
+    run_cli,
+    run_process,
+    typed,
+    untracked,
+    wait_for_chunks,
+)
 
 pytestmark = pytest.mark.sumo
 BASE = [SMOKE, "planner=spap", "episodes=16", "seed=2", "backend.chunk_episodes=3"]
@@ -71,12 +80,31 @@ def cluster() -> Iterator[Cluster]:
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "start_new_session": True}
-    started = Cluster(address, subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                                                 "--no-dashboard"], **quiet), [])
+    started = Cluster(
+        address,
+        subprocess.Popen(
+            [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            **quiet,
+        ),
+        [],
+    )
     try:
         for _ in range(2):
-            started.workers.append(subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--no-dashboard",
-                                                     "--host", "127.0.0.1"], **quiet))
+            started.workers.append(
+                subprocess.Popen(
+                    [
+                        dask,
+                        "worker",
+                        address,
+                        "--nthreads",
+                        "1",
+                        "--no-dashboard",
+                        "--host",
+                        "127.0.0.1",
+                    ],
+                    **quiet,
+                )
+            )
         from dask.distributed import Client
 
         deadline = time.monotonic() + 60
@@ -89,19 +117,32 @@ def cluster() -> Iterator[Cluster]:
         started.stop()
 
 
-def test_dask_on_a_separately_started_cluster_equals_loky(loky_result: pd.DataFrame, cluster: Cluster) -> None:
-    pd.testing.assert_frame_equal(_frame("backend=dask", f"backend.address={cluster.address}"), loky_result,
-                                  check_exact=True)
+def test_dask_on_a_separately_started_cluster_equals_loky(
+    loky_result: pd.DataFrame, cluster: Cluster
+) -> None:
+    pd.testing.assert_frame_equal(
+        _frame("backend=dask", f"backend.address={cluster.address}"), loky_result, check_exact=True
+    )
 
 
 LOSS = [SMOKE, "planner=spap", "episodes=30", "seed=2", "backend.chunk_episodes=3"]
 
 
 def _start_sweep(run_dir: Path, *args: str) -> subprocess.Popen[bytes]:
-    return subprocess.Popen([sys.executable, "-m", "pipelines.sweep", *untracked("pipelines.sweep", tuple(args)),
-                             f"hydra.run.dir={run_dir}"], cwd=ROOT,
-                            env={**os.environ, "PYTHONPATH": str(ROOT)}, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, start_new_session=True)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "pipelines.sweep",
+            *untracked("pipelines.sweep", tuple(args)),
+            f"hydra.run.dir={run_dir}",
+        ],
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
 
 
 def test_a_worker_killed_mid_sweep_changes_no_result(cluster: Cluster, tmp_path: Path) -> None:
@@ -111,15 +152,23 @@ def test_a_worker_killed_mid_sweep_changes_no_result(cluster: Cluster, tmp_path:
     cluster.kill_worker(0)
     _, stderr = process.communicate(timeout=300)
     assert process.returncode == 0, stderr.decode()[-3000:]
-    expected = run_sweep(typed(overrides=LOSS)).drop(columns=list(TIMING_COLUMNS))  # loky, in this process
+    # loky, in this process
+    expected = run_sweep(typed(overrides=LOSS)).drop(columns=list(TIMING_COLUMNS))
     got = pd.read_parquet(run_dir / "episodes.parquet").drop(columns=list(TIMING_COLUMNS))
     pd.testing.assert_frame_equal(got, expected, check_exact=True)
 
 
-def test_with_every_worker_gone_the_sweep_stops_and_keeps_its_chunks(cluster: Cluster, tmp_path: Path) -> None:
+def test_with_every_worker_gone_the_sweep_stops_and_keeps_its_chunks(
+    cluster: Cluster, tmp_path: Path
+) -> None:
     run_dir = tmp_path / "run"
-    process = _start_sweep(run_dir, *LOSS, "backend=dask", f"backend.address={cluster.address}",
-                           "backend.no_worker_timeout_s=3")
+    process = _start_sweep(
+        run_dir,
+        *LOSS,
+        "backend=dask",
+        f"backend.address={cluster.address}",
+        "backend.no_worker_timeout_s=3",
+    )
     wait_for_chunks(process, run_dir, 1)
     cluster.kill_worker(0)
     cluster.kill_worker(1)
@@ -129,30 +178,56 @@ def test_with_every_worker_gone_the_sweep_stops_and_keeps_its_chunks(cluster: Cl
     assert process.returncode == EXIT_RUN_FAILED and len(errors) == 1, text[-3000:]
     assert "no dask worker" in errors[0] and "backend.no_worker_timeout_s" in errors[0]
     assert "resume=true" in text and "Traceback" not in text
-    assert list((run_dir / "chunks").glob("episodes_*.parquet")) and not (run_dir / "episodes.parquet").exists()
+    assert (
+        list((run_dir / "chunks").glob("episodes_*.parquet"))
+        and not (run_dir / "episodes.parquet").exists()
+    )
 
 
-@pytest.mark.parametrize("args, message", [
-    (["backend=dask", "backend.address=tcp://127.0.0.1:1", "backend.connect_timeout_s=1"], "no dask scheduler answers"),
-    (["backend=dask", "backend.address=localhost"], "tcp://HOST:8786"),
-    (["backend.address=tcp://127.0.0.1:8786"], "backend=dask"),
-])
-def test_bad_dask_settings_are_one_clear_line(args: list[str], message: str, tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            ["backend=dask", "backend.address=tcp://127.0.0.1:1", "backend.connect_timeout_s=1"],
+            "no dask scheduler answers",
+        ),
+        (["backend=dask", "backend.address=localhost"], "tcp://HOST:8786"),
+        (["backend.address=tcp://127.0.0.1:8786"], "backend=dask"),
+    ],
+)
+def test_bad_dask_settings_are_one_clear_line(
+    args: list[str], message: str, tmp_path: Path
+) -> None:
     out = tmp_path / "run"
-    assert_one_line_error(run_cli("pipelines.sweep", "planner=idm1", "episodes=5", *args, f"hydra.run.dir={out}"),
-                          message)
+    assert_one_line_error(
+        run_cli("pipelines.sweep", "planner=idm1", "episodes=5", *args, f"hydra.run.dir={out}"),
+        message,
+    )
     assert not (out / "episodes.parquet").exists()
 
 
-def test_a_task_that_keeps_killing_its_dask_worker_stops_the_sweep_with_one_line(tmp_path: Path) -> None:
+def test_a_task_that_keeps_killing_its_dask_worker_stops_the_sweep_with_one_line(
+    tmp_path: Path,
+) -> None:
     """dask gives up on a task whose workers all died (KilledWorker); the sweep runs its unfinished chunks
     again like loky's, then stops with one line, its finished chunks kept."""
     out = tmp_path / "run"
-    result = run_process("pipelines.sweep", SMOKE, "planner=idm1", "planner._target_=tests.faulty.FaultyPlanner",
-                         "episodes=12", "backend.chunk_episodes=2", "backend=dask", "on_failure=carry_on",
-                         f"hydra.run.dir={out}",
-                         env={"SPAP_TEST_KILL_MARKER": str(tmp_path), "SPAP_TEST_KILL_ALWAYS": "1",
-                              "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"})  # give up at the first death
+    result = run_process(
+        "pipelines.sweep",
+        SMOKE,
+        "planner=idm1",
+        "planner._target_=tests.faulty.FaultyPlanner",
+        "episodes=12",
+        "backend.chunk_episodes=2",
+        "backend=dask",
+        "on_failure=carry_on",
+        f"hydra.run.dir={out}",
+        env={
+            "SPAP_TEST_KILL_MARKER": str(tmp_path),
+            "SPAP_TEST_KILL_ALWAYS": "1",
+            "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0",
+        },
+    )  # give up at the first death
     errors = [line for line in result.stderr.splitlines() if line.startswith("error: ")]
     assert result.returncode == EXIT_RUN_FAILED and len(errors) == 1, result.stderr[-3000:]
     assert "died 3 times" in errors[0] and result.stderr.count("a worker process died") == 2

@@ -16,13 +16,23 @@ from tests.test_spap import ACTIONS, DIVERGE_M, REWARD_STEPS, SCENARIO, STEPS, d
 @given(decision_inputs())
 def test_greedy_takes_the_largest_action_the_reference_judges_safe(inputs) -> None:  # type: ignore[no-untyped-def]
     state, adapted, entries = inputs
-    safe, min_gap, _ = reference_evaluate(state, adapted, entries, ACTIONS, SCENARIO, STEPS, SCENARIO.min_gap_m,
-                                          DIVERGE_M, REWARD_STEPS)
+    safe, min_gap, _ = reference_evaluate(
+        state,
+        adapted,
+        entries,
+        ACTIONS,
+        SCENARIO,
+        STEPS,
+        SCENARIO.min_gap_m,
+        DIVERGE_M,
+        REWARD_STEPS,
+    )
     index, fallback = greedy_action(np.asarray(safe), np.asarray(min_gap))
     if any(safe):
-        assert not fallback and safe[index] and not any(safe[index + 1:])
+        assert not fallback and safe[index] and not any(safe[index + 1 :])
         spap = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS).evaluate(
-            state, adapted, entries, DIVERGE_M)
+            state, adapted, entries, DIVERGE_M
+        )
         spap_index, _ = choose_action(spap, typed(overrides=["planner=spap"]).planner)
         assert ACTIONS[index] >= ACTIONS[spap_index]  # SPAP picks among the same safe actions
     else:

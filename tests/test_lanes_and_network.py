@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from spap.scenario.lanes import RAMP_LANE, paper_lane, sumo_lane_index
 from spap.network import NET_FILE, diverge_position_m, road_length_m
 from spap.network.build import build, strip_header
+from spap.scenario.lanes import RAMP_LANE, paper_lane, sumo_lane_index
 
 
 @pytest.mark.parametrize("paper, sumo", [(0, 2), (1, 1), (2, 0)])

@@ -14,10 +14,12 @@ from tests.conftest import ROOT
 # package. Two packages of the same rank may not import each other.
 RANKS = {
     "spap": 0,  # the package itself (its version); only this exact module, see part_of
-    "spap.errors": 0, "spap.network": 0,  # foundation: user errors, the road network's files and geometry
+    "spap.errors": 0,
+    "spap.network": 0,  # foundation: user errors, the road network's files and geometry
     "spap.config": 1,  # every schema, the config directory, typed configs
     "spap.scenario": 2,  # domain: the episode's draw, lanes, the state, S's driver, Eq. 6
-    "spap.sim": 3, "spap.prediction": 3,
+    "spap.sim": 3,
+    "spap.prediction": 3,
     "spap.planners": 4,
     "spap.episode": 5,  # orchestration: one episode (simulate, record, time), then many
     "spap.sweep": 6,
@@ -28,7 +30,10 @@ RANKS = {
     "spap.api": 9,  # what a user's planner or prediction model imports (nothing in spap imports it)
     "pipelines": 10,
 }
-NEVER = {"spap.planners": ["spap.sim"], "spap.prediction": ["spap.sim"]}  # planners never touch the simulator
+NEVER = {
+    "spap.planners": ["spap.sim"],
+    "spap.prediction": ["spap.sim"],
+}  # planners never touch the simulator
 
 
 def part_of(module: str) -> str:
@@ -86,8 +91,12 @@ def test_imports_point_down_the_layers(module: str) -> None:
     here = part_of(module)
     for target in GRAPH[module]:
         there = part_of(target)
-        assert there == here or RANKS[there] < RANKS[here], f"{module} (layer {here}) imports {target} (layer {there})"
-        assert not any(there == banned for banned in NEVER.get(here, [])), f"{module} imports {target}"
+        assert there == here or RANKS[there] < RANKS[here], (
+            f"{module} (layer {here}) imports {target} (layer {there})"
+        )
+        assert not any(there == banned for banned in NEVER.get(here, [])), (
+            f"{module} imports {target}"
+        )
 
 
 def cycles(graph: dict[str, set[str]]) -> list[list[str]]:

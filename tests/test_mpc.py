@@ -18,8 +18,8 @@ from spap.planners.safety import union_window
 from spap.prediction.adapt import AdaptedPrediction
 from spap.prediction.gaps import GapDistribution
 from spap.prediction.model import Prediction
-from spap.sim.dynamics import ballistic_step, bounded_accel
 from spap.scenario.state import State
+from spap.sim.dynamics import ballistic_step, bounded_accel
 from tests.conftest import typed
 
 CFG = typed(overrides=["planner=mpc"])
@@ -30,9 +30,16 @@ DIVERGE_M = 350.0
 
 def _adapted(feasible: list[bool], in_lane: bool, entry_low: float) -> AdaptedPrediction:
     feasible_arr = np.array(feasible)
-    return AdaptedPrediction(probs=feasible_arr / feasible_arr.sum(), feasible=feasible_arr, in_ego_lane=in_lane,
-                             entry_low_m=entry_low, entry_high_m=entry_low + 40.0, consistent=True,
-                             first_change_m=None, previous_s_d_m=0.0)
+    return AdaptedPrediction(
+        probs=feasible_arr / feasible_arr.sum(),
+        feasible=feasible_arr,
+        in_ego_lane=in_lane,
+        entry_low_m=entry_low,
+        entry_high_m=entry_low + 40.0,
+        consistent=True,
+        first_change_m=None,
+        previous_s_d_m=0.0,
+    )
 
 
 def _simulate(state: State, accels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -49,11 +56,26 @@ def _simulate(state: State, accels: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 CASES = {
     # S in lane 1, 15 m ahead, may enter the ego's lane at any moment and stay (routes 2, 3).
-    "S merging just ahead": (State(0, 100.0, 26.0, 2, 115.0, 24.0, 1, True), [False, True, True], False, 115.0),
+    "S merging just ahead": (
+        State(0, 100.0, 26.0, 2, 115.0, 24.0, 1, True),
+        [False, True, True],
+        False,
+        115.0,
+    ),
     # S already in the ego's lane 20 m ahead, route 3 only: it leaves by the ramp at 350 m.
-    "S exiting": (State(0, 300.0, 25.0, 2, 320.0, 24.0, 2, True), [False, False, True], True, np.nan),
+    "S exiting": (
+        State(0, 300.0, 25.0, 2, 320.0, 24.0, 2, True),
+        [False, False, True],
+        True,
+        np.nan,
+    ),
     # S in lane 1 and only route 1 is left: no conflict at all.
-    "S staying in lane 1": (State(0, 100.0, 25.0, 2, 105.0, 25.0, 1, True), [True, False, False], False, np.nan),
+    "S staying in lane 1": (
+        State(0, 100.0, 25.0, 2, 105.0, 25.0, 1, True),
+        [True, False, False],
+        False,
+        np.nan,
+    ),
 }
 
 
@@ -71,22 +93,35 @@ def test_every_solved_plan_respects_every_constraint(name: str, solver: str) -> 
         assert np.all(ego_v >= -1e-6) and np.all(ego_v <= SCENARIO.speed_limit_mps + 1e-6)
         if window.empty:
             continue
-        steps = np.arange(min(window.start, STEPS), (STEPS if window.beyond_horizon else window.stop - 1) + 1)
+        steps = np.arange(
+            min(window.start, STEPS), (STEPS if window.beyond_horizon else window.stop - 1) + 1
+        )
         gaps = s_d[steps] - ego_d[steps - 1]
         sign = 1.0 if plan.branch == "behind" else -1.0
-        assert np.all(sign * gaps >= CONFIG.safety_threshold_m + 0.5 * CONFIG.margin_m), (plan.branch, gaps.min())
+        assert np.all(sign * gaps >= CONFIG.safety_threshold_m + 0.5 * CONFIG.margin_m), (
+            plan.branch,
+            gaps.min(),
+        )
     if name == "S exiting":  # free after the exit: the plan speeds up once S is on the ramp
-        assert window.stop <= STEPS and plans[0].accels_mps2[window.stop:].max() > 0
+        assert window.stop <= STEPS and plans[0].accels_mps2[window.stop :].max() > 0
     if name == "S staying in lane 1":  # unconstrained: head for the speed limit at once
         assert plans[0].accels_mps2[0] > 0
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.floats(-30, 80), st.floats(15, 30), st.floats(12, 28), st.sampled_from([1, 2]),
-       st.sampled_from([[False, True, True], [False, True, False], [False, False, True], [True, True, True]]),
-       st.floats(0, 60))
-def test_daqp_and_osqp_find_the_same_plans(gap_m: float, ego_v: float, s_v: float, s_lane: int,
-                                           feasible: list[bool], entry_ahead_m: float) -> None:
+@given(
+    st.floats(-30, 80),
+    st.floats(15, 30),
+    st.floats(12, 28),
+    st.sampled_from([1, 2]),
+    st.sampled_from(
+        [[False, True, True], [False, True, False], [False, False, True], [True, True, True]]
+    ),
+    st.floats(0, 60),
+)
+def test_daqp_and_osqp_find_the_same_plans(
+    gap_m: float, ego_v: float, s_v: float, s_lane: int, feasible: list[bool], entry_ahead_m: float
+) -> None:
     """Two different QP methods (dual active set, ADMM) on the same QP: the same cost within OSQP's
     tolerance, and where both find both branches and their costs are apart, the same best branch."""
     in_lane = s_lane == 2
@@ -95,27 +130,41 @@ def test_daqp_and_osqp_find_the_same_plans(gap_m: float, ego_v: float, s_v: floa
     state = State(0, 100.0, ego_v, 2, 100.0 + gap_m, s_v, s_lane, True)
     s_d, s_v_path = s_trajectory(state.s_d, state.s_v, SCENARIO, STEPS)
     window = union_window(_adapted(feasible, in_lane, state.s_d + entry_ahead_m), s_d, DIVERGE_M)
-    plans = {solver: EgoQp(STEPS, SCENARIO, dataclasses.replace(CONFIG, qp_solver=solver)).solve(
-        state, SEnvelope(s_d, s_v_path, s_d, s_v_path), window, last_accel=0.0) for solver in ("daqp", "osqp")}
+    plans = {
+        solver: EgoQp(STEPS, SCENARIO, dataclasses.replace(CONFIG, qp_solver=solver)).solve(
+            state, SEnvelope(s_d, s_v_path, s_d, s_v_path), window, last_accel=0.0
+        )
+        for solver in ("daqp", "osqp")
+    }
     costs = {solver: {plan.branch: plan.cost for plan in found} for solver, found in plans.items()}
     both = set(costs["daqp"]) & set(costs["osqp"])
-    assume(both)  # a case where neither finds a plan has nothing to compare (the health check counts these)
+    # a case where neither finds a plan has nothing to compare (the health check counts these)
+    assume(both)
     for branch in both:
-        assert costs["daqp"][branch] == pytest.approx(costs["osqp"][branch], rel=5e-3)  # OSQP: within its eps
-    if set(costs["daqp"]) == set(costs["osqp"]) == set(BRANCHES) and abs(np.diff(list(costs["daqp"].values()))[0]) > 0.1:
-        assert plans["daqp"][0].branch == plans["osqp"][0].branch  # (a branch only one finds is on feasibility's edge)
+        # OSQP: within its eps
+        assert costs["daqp"][branch] == pytest.approx(costs["osqp"][branch], rel=5e-3)
+    if (
+        set(costs["daqp"]) == set(costs["osqp"]) == set(BRANCHES)
+        and abs(np.diff(list(costs["daqp"].values()))[0]) > 0.1
+    ):
+        # (a branch only one finds is on feasibility's edge)
+        assert plans["daqp"][0].branch == plans["osqp"][0].branch
 
 
 def test_blocking_matrix_holds_accelerations_over_blocks() -> None:
     blocks = blocking_matrix(11, 5)
     assert blocks.shape == (11, 3)
-    np.testing.assert_array_equal(blocks @ np.array([1.0, 2.0, 3.0]), [1, 2, 2, 2, 2, 2, 3, 3, 3, 3, 3])
+    np.testing.assert_array_equal(
+        blocks @ np.array([1.0, 2.0, 3.0]), [1, 2, 2, 2, 2, 2, 3, 3, 3, 3, 3]
+    )
 
 
 def test_no_feasible_plan_falls_back_to_the_safest_action_and_records_it() -> None:
     """S already in the ego's lane 3 m ahead: every plan violates d_m, so the QP has no solution."""
     planner = build_planner(CONFIG, SCENARIO)
-    prediction = Prediction(np.array([0.0, 1.0, 0.0]), GapDistribution(40.0, 0.0, 10.0), 0.0, DIVERGE_M)
+    prediction = Prediction(
+        np.array([0.0, 1.0, 0.0]), GapDistribution(40.0, 0.0, 10.0), 0.0, DIVERGE_M
+    )
     planner.reset(EpisodeContext(seed=0, episode=0, prediction=prediction))
     accel = planner.plan(State(0, 100.0, 25.0, 2, 103.0, 20.0, 2, True))
     assert planner.fallback_steps == 1 and planner.diagnostics["fallback"]
@@ -126,11 +175,14 @@ def test_no_feasible_plan_falls_back_to_the_safest_action_and_records_it() -> No
 def test_mpc_rows_safe_and_between_idm3_and_spap_on_the_same_episodes(table1_run: Path) -> None:
     """On the shared Table I run's 40 episodes (the same for every planner)."""
     episodes = pd.read_parquet(table1_run / "episodes.parquet")
-    by = {name: group.set_index("episode").sort_index() for name, group in episodes.groupby("planner")}
+    by = {
+        name: group.set_index("episode").sort_index() for name, group in episodes.groupby("planner")
+    }
     mpc, mpc_agg, idm3, spap = by["MPC"], by["MPC+agg"], by["IDM3"], by["SPAP"]
     assert mpc["safe"].all() and mpc_agg["safe"].all()
     for other in (idm3, spap):
         assert (mpc.index == other.index).all() and (mpc["route"] == other["route"]).all()
     assert mpc["average_speed"].mean() > idm3["average_speed"].mean() + 1.0
     assert mpc_agg["average_speed"].mean() >= mpc["average_speed"].mean()
-    assert spap["average_speed"].mean() > mpc_agg["average_speed"].mean()  # the paper's Table I relation
+    # the paper's Table I relation
+    assert spap["average_speed"].mean() > mpc_agg["average_speed"].mean()

@@ -26,8 +26,11 @@ def _ok(module: str, *args: str) -> str:
 def test_comfort_counts_jerk_and_jumps_of_the_applied_acceleration() -> None:
     # changes of 0, 4, 0 and 5 m/s^2 over 0.1 s steps: jerks 0, 40, 0, 50 m/s^3; two jumps of >= 4 m/s^2
     got = comfort(np.array([0.0, 0.0, 4.0, 4.0, -1.0]), 0.1)
-    assert got == {"max_abs_jerk_mps3": pytest.approx(50.0), "mean_abs_jerk_mps3": pytest.approx(22.5),
-                   "accel_jumps": 2}
+    assert got == {
+        "max_abs_jerk_mps3": pytest.approx(50.0),
+        "mean_abs_jerk_mps3": pytest.approx(22.5),
+        "accel_jumps": 2,
+    }
     assert comfort(np.array([1.0]), 0.1)["accel_jumps"] == 0
     steady = comfort(np.full(120, -1.5), 0.1)  # a constant acceleration: no jerk at all
     assert steady == {"max_abs_jerk_mps3": 0.0, "mean_abs_jerk_mps3": 0.0, "accel_jumps": 0}
@@ -43,71 +46,140 @@ def test_every_planner_has_comfort_columns_and_table1_shows_them(table1_run: Pat
     assert table.loc["SPAP", "accel_jumps_mean"] == pytest.approx(by["SPAP"])
     text = (table1_run / "table1.md").read_text()
     assert "Ride comfort (ours, not in the paper" in text and "Episodes worth replaying" in text
-    assert f"python -m pipelines.replay run={table1_run} episode=" in text and "planners=[spap,mpc_agg]" in text
+    assert (
+        f"python -m pipelines.replay run={table1_run} episode=" in text
+        and "planners=[spap,mpc_agg]" in text
+    )
 
 
-def test_the_finder_lists_the_largest_paired_differences_both_ways(table1_run: Path, tmp_path: Path) -> None:
+def test_the_finder_lists_the_largest_paired_differences_both_ways(
+    table1_run: Path, tmp_path: Path
+) -> None:
     out = tmp_path / "found.csv"
     _ok("pipelines.episodes", f"run={table1_run}", "compare=[spap,mpc_agg]", "top=2", f"out={out}")
     found = pd.read_csv(out)
-    episodes = pd.read_parquet(table1_run / "episodes.parquet").set_index(["planner", "episode"])["average_speed"]
+    episodes = pd.read_parquet(table1_run / "episodes.parquet").set_index(["planner", "episode"])[
+        "average_speed"
+    ]
     difference = (episodes["SPAP"] - episodes["MPC+agg"]).sort_values()
     assert list(found["episode"]) == [*difference.index[::-1][:2], *difference.index[:2]]
-    assert found["difference"].to_numpy() == pytest.approx(difference.loc[found["episode"]].to_numpy())
+    assert found["difference"].to_numpy() == pytest.approx(
+        difference.loc[found["episode"]].to_numpy()
+    )
     assert found["replay"].str.contains("planners=\\[spap,mpc_agg\\]").all()
-    _ok("pipelines.episodes", f"run={table1_run}", "compare=[SPAP,MPC+agg]", "where=route == 2 and q_a > 0",
-        "top=1000", f"out={out}")
+    _ok(
+        "pipelines.episodes",
+        f"run={table1_run}",
+        "compare=[SPAP,MPC+agg]",
+        "where=route == 2 and q_a > 0",
+        "top=1000",
+        f"out={out}",
+    )
     filtered = pd.read_csv(out)
     spap = pd.read_parquet(table1_run / "episodes.parquet").query("planner == 'SPAP'")
     matching = spap.loc[(spap["route"] == 2) & (spap["q_a"] > 0), "episode"]
-    assert len(matching) > 0 and sorted(filtered["episode"]) == sorted(matching)  # exactly the matching episodes
-    _ok("pipelines.episodes", f"run={table1_run}", "compare=[idm1]", "unsafe=true", "top=100", f"out={out}")
+    # exactly the matching episodes
+    assert len(matching) > 0 and sorted(filtered["episode"]) == sorted(matching)
+    _ok(
+        "pipelines.episodes",
+        f"run={table1_run}",
+        "compare=[idm1]",
+        "unsafe=true",
+        "top=100",
+        f"out={out}",
+    )
     unsafe = pd.read_csv(out)
     idm1 = pd.read_parquet(table1_run / "episodes.parquet").query("planner == 'IDM1'")
     assert sorted(unsafe["episode"]) == sorted(idm1.loc[~idm1["safe"], "episode"])
 
 
-@pytest.mark.parametrize("args, names, allowed", [
-    (["compare=[spap,nope]"], "compare=['spap', 'nope']", "mpc_agg (MPC+agg)"),
-    (["compare=[spap]", "where=nope > 1"], "where='nope > 1'", "columns: episode"),
-    (["compare=[spap]", "metric=planner"], "metric='planner'", "a numeric episode column"),
-    (["compare=[spap]", "top=0"], "top='0'", "a positive number"),
-    (["compare=[spap,mpc,idm1]"], "compare=", "one planner or two"),
-])
-def test_bad_finder_input_is_one_clear_line(table1_run: Path, args: list[str], names: str, allowed: str) -> None:
+@pytest.mark.parametrize(
+    "args, names, allowed",
+    [
+        (["compare=[spap,nope]"], "compare=['spap', 'nope']", "mpc_agg (MPC+agg)"),
+        (["compare=[spap]", "where=nope > 1"], "where='nope > 1'", "columns: episode"),
+        (["compare=[spap]", "metric=planner"], "metric='planner'", "a numeric episode column"),
+        (["compare=[spap]", "top=0"], "top='0'", "a positive number"),
+        (["compare=[spap,mpc,idm1]"], "compare=", "one planner or two"),
+    ],
+)
+def test_bad_finder_input_is_one_clear_line(
+    table1_run: Path, args: list[str], names: str, allowed: str
+) -> None:
     assert_one_line_error(run_cli("pipelines.episodes", f"run={table1_run}", *args), names, allowed)
 
 
-def test_a_paired_replay_puts_both_planners_on_one_timeline_each_as_its_row(table1_run: Path, tmp_path: Path) -> None:
+def test_a_paired_replay_puts_both_planners_on_one_timeline_each_as_its_row(
+    table1_run: Path, tmp_path: Path
+) -> None:
     episodes = pd.read_parquet(table1_run / "episodes.parquet").set_index(["planner", "episode"])
-    episode = int((episodes.loc["SPAP", "average_speed"] - episodes.loc["MPC+agg", "average_speed"]).idxmin())
+    episode = int(
+        (episodes.loc["SPAP", "average_speed"] - episodes.loc["MPC+agg", "average_speed"]).idxmin()
+    )
     out = tmp_path / "replay"
-    _ok("pipelines.replay", f"run={table1_run}", f"episode={episode}", "planners=[spap,mpc_agg]", f"hydra.run.dir={out}")
+    _ok(
+        "pipelines.replay",
+        f"run={table1_run}",
+        f"episode={episode}",
+        "planners=[spap,mpc_agg]",
+        f"hydra.run.dir={out}",
+    )
     replayed = json.loads((out / "episode.json").read_text())["planners"]
     for name in ("SPAP", "MPC+agg"):
         row = episodes.loc[(name, episode)]
-        assert replayed[name]["average_speed"] == row["average_speed"] and replayed[name]["safe"] == row["safe"]
+        assert (
+            replayed[name]["average_speed"] == row["average_speed"]
+            and replayed[name]["safe"] == row["safe"]
+        )
     path = out / f"paired_spap_mpc_agg_ep{episode}.rrd"
     series = _series(path)
-    for entity in ("/road/ego/spap", "/road/ego/mpc_agg", "/road/s", "/speed/spap", "/speed/mpc_agg", "/speed/s",
-                   "/gap/worst_case/spap", "/gap/worst_case/mpc_agg", "/prediction/spap/p1",
-                   "/planner/mpc_agg/candidates", "/accel/spap"):
+    for entity in (
+        "/road/ego/spap",
+        "/road/ego/mpc_agg",
+        "/road/s",
+        "/speed/spap",
+        "/speed/mpc_agg",
+        "/speed/s",
+        "/gap/worst_case/spap",
+        "/gap/worst_case/mpc_agg",
+        "/prediction/spap/p1",
+        "/planner/mpc_agg/candidates",
+        "/accel/spap",
+    ):
         assert entity in series, entity
     assert "/road/ego" not in series and "/speed/ego" not in series  # no single-planner entities
-    assert not [e for e in series if e.startswith(("/road/s/", "/speed/s/"))]  # S once, not per planner
+    assert not [
+        e for e in series if e.startswith(("/road/s/", "/speed/s/"))
+    ]  # S once, not per planner
     assert max(series["/speed/spap"]) == 120 and series["/speed/spap"][120] == pytest.approx(
-        episodes.loc[("SPAP", episode), "final_speed"])
+        episodes.loc[("SPAP", episode), "final_speed"]
+    )
     events = _texts(path, "/events")
-    assert any(e.startswith("SPAP: ") for e in events) and any(e.startswith("MPC+agg: ") for e in events)
+    assert any(e.startswith("SPAP: ") for e in events) and any(
+        e.startswith("MPC+agg: ") for e in events
+    )
 
 
-@pytest.mark.parametrize("args, names, allowed", [
-    (["planners=[spap,nope]"], "planners=['spap', 'nope']", "names from"),
-    (["planners=[spap]"], "planners=['spap']", "two or more different planners"),
-    (["planners=[spap,greedy]"], "planners='greedy'", "has no run of planner 'greedy'"),
-    (["planners=[spap,mpc]", "planner=spap"], "planner='spap'", "give no planner"),
-])
-def test_bad_paired_replay_input_is_one_clear_line(table1_run: Path, tmp_path: Path, args: list[str], names: str,
-                                                   allowed: str) -> None:
-    assert_one_line_error(run_cli("pipelines.replay", f"run={table1_run}", "episode=3", *args,
-                                  f"hydra.run.dir={tmp_path / 'out'}"), names, allowed)
+@pytest.mark.parametrize(
+    "args, names, allowed",
+    [
+        (["planners=[spap,nope]"], "planners=['spap', 'nope']", "names from"),
+        (["planners=[spap]"], "planners=['spap']", "two or more different planners"),
+        (["planners=[spap,greedy]"], "planners='greedy'", "has no run of planner 'greedy'"),
+        (["planners=[spap,mpc]", "planner=spap"], "planner='spap'", "give no planner"),
+    ],
+)
+def test_bad_paired_replay_input_is_one_clear_line(
+    table1_run: Path, tmp_path: Path, args: list[str], names: str, allowed: str
+) -> None:
+    assert_one_line_error(
+        run_cli(
+            "pipelines.replay",
+            f"run={table1_run}",
+            "episode=3",
+            *args,
+            f"hydra.run.dir={tmp_path / 'out'}",
+        ),
+        names,
+        allowed,
+    )

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import dataclasses
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -17,10 +15,10 @@ from spap.prediction.adapt import PredictionTracker
 from spap.prediction.gaps import GapDistribution
 from spap.prediction.model import Prediction, build_prediction
 from spap.scenario.spec import sample_episode
+from spap.scenario.state import State
 from spap.scenario.surrounding import SurroundingDriver
 from spap.sim.dynamics import bounded_accel
 from spap.sim.kinematic import KinematicSimulator
-from spap.scenario.state import State
 from tests.conftest import typed
 
 SCENARIO = typed().scenario
@@ -35,7 +33,10 @@ def test_gap_cdf_matches_eq8_sampling() -> None:
     gaps = -15.0 * q + 50.0 + noise
     dist = GapDistribution.from_eq8(-15.0, 50.0, 10.0, -1.0, 1.0)
     assert stats.kstest(gaps, dist.cdf).pvalue > 1e-3
-    assert dist.low_m <= gaps.min() < dist.low_m + 0.3 and dist.high_m - 0.3 < gaps.max() <= dist.high_m
+    assert (
+        dist.low_m <= gaps.min() < dist.low_m + 0.3
+        and dist.high_m - 0.3 < gaps.max() <= dist.high_m
+    )
 
 
 @settings(max_examples=100, deadline=None)
@@ -72,7 +73,9 @@ def test_oracle_tells_the_true_probabilities_and_a_conservative_support() -> Non
     spec = _spec(route_probs=(0.1, 0.6, 0.3))
     p = build_prediction(spec, SCENARIO, PredictionConfig())
     assert p.probs == pytest.approx([0.1, 0.6, 0.3])
-    assert (p.gap.low_m, p.gap.high_m) == pytest.approx((SCENARIO.lc_gap_min_m, SCENARIO.lc_gap_max_m))
+    assert (p.gap.low_m, p.gap.high_m) == pytest.approx(
+        (SCENARIO.lc_gap_min_m, SCENARIO.lc_gap_max_m)
+    )
 
 
 def test_uniform_and_noisy_probabilities() -> None:
@@ -91,12 +94,22 @@ def test_told_aggressiveness_narrows_the_support_around_the_truth() -> None:
     told = build_prediction(spec, SCENARIO, PredictionConfig(), told_q_a=spec.q_a)
     generic = build_prediction(spec, SCENARIO, PredictionConfig())
     assert told.gap.high_m - told.gap.low_m == pytest.approx(2 * SCENARIO.lc_noise_halfwidth_m)
-    assert generic.gap.low_m <= told.gap.low_m <= min(spec.lc_gaps_m) <= max(spec.lc_gaps_m) <= told.gap.high_m
+    assert (
+        generic.gap.low_m
+        <= told.gap.low_m
+        <= min(spec.lc_gaps_m)
+        <= max(spec.lc_gaps_m)
+        <= told.gap.high_m
+    )
 
 
 def test_overconfident_support_is_narrower_than_the_truth() -> None:
-    p = build_prediction(_spec(), SCENARIO, PredictionConfig(name="overconfident", support_scale=0.2))
-    assert p.gap.high_m - p.gap.low_m == pytest.approx(0.2 * (SCENARIO.lc_gap_max_m - SCENARIO.lc_gap_min_m))
+    p = build_prediction(
+        _spec(), SCENARIO, PredictionConfig(name="overconfident", support_scale=0.2)
+    )
+    assert p.gap.high_m - p.gap.low_m == pytest.approx(
+        0.2 * (SCENARIO.lc_gap_max_m - SCENARIO.lc_gap_min_m)
+    )
 
 
 def test_validate_rejects_bad_probabilities() -> None:
@@ -108,11 +121,22 @@ def test_validate_rejects_bad_probabilities() -> None:
 
 
 # ------------------------------------------------------------------------------------- Adapt
-PRIOR = Prediction(np.array([0.5, 0.3, 0.2]), GapDistribution.from_eq8(-15.0, 50.0, 10.0, -1.0, 1.0), 150.0, 350.0)
+PRIOR = Prediction(
+    np.array([0.5, 0.3, 0.2]), GapDistribution.from_eq8(-15.0, 50.0, 10.0, -1.0, 1.0), 150.0, 350.0
+)
 
 
 def _state(k: int, s_d: float, lane: int) -> State:
-    return State(step=k, ego_d=100.0, ego_v=25.0, ego_lane=2, s_d=s_d, s_v=25.0, s_lane=lane, s_indicating_right=True)
+    return State(
+        step=k,
+        ego_d=100.0,
+        ego_v=25.0,
+        ego_lane=2,
+        s_d=s_d,
+        s_v=25.0,
+        s_lane=lane,
+        s_indicating_right=True,
+    )
 
 
 def _feed(history: list[tuple[float, int]]):  # type: ignore[no-untyped-def]
@@ -135,7 +159,9 @@ def test_fig3_story_route_1_drops_in_lane_2_and_route_3_alone_on_the_ramp() -> N
     in_lane_2, on_ramp = adapted[45], adapted[-1]
     assert list(in_lane_2.feasible) == [False, True, True] and in_lane_2.in_ego_lane
     assert in_lane_2.probs == pytest.approx([0.0, 0.3 / 0.5, 0.2 / 0.5])
-    assert list(on_ramp.feasible) == [False, False, True] and on_ramp.probs == pytest.approx([0, 0, 1])
+    assert list(on_ramp.feasible) == [False, False, True] and on_ramp.probs == pytest.approx(
+        [0, 0, 1]
+    )
 
 
 def test_route_3_drops_when_s_stays_in_lane_2_past_the_ramp() -> None:
@@ -150,7 +176,8 @@ def test_lingering_in_lane_1_raises_route_1_then_rules_out_routes_2_and_3() -> N
     history += [(190.0 + 2.5 * k, 1) for k in range(40)]
     _, adapted = _feed(history)
     p1 = [a.probs[0] for a in adapted[17:]]
-    assert all(b >= a - 1e-12 for a, b in zip(p1, p1[1:]))  # monotone: no second change is evidence for route 1
+    # monotone: no second change is evidence for route 1
+    assert all(b >= a - 1e-12 for a, b in zip(p1, p1[1:]))
     last_second = adapted[17].entry_high_m
     after = next(a for a, (d, _) in zip(adapted[17:], history[16:]) if d >= last_second)
     assert list(after.feasible) == [True, False, False] and after.probs[0] == 1.0
@@ -167,9 +194,9 @@ def test_adapted_probabilities_are_bayes_posteriors() -> None:
     keep = (first > a) & (first <= b) & ((routes == 0) | (first + gaps[:, 1] > x))
     empirical = np.bincount(routes[keep], minlength=3) / keep.sum()
     tracker = PredictionTracker(PRIOR)
-    tracker._first_change = (a, b)  # noqa: SLF001  (the interval the history would have recorded)
-    tracker._previous_d = [x, x - 2.5]  # noqa: SLF001
-    tracker._previous_lane = 1  # noqa: SLF001
+    tracker._first_change = (a, b)
+    tracker._previous_d = [x, x - 2.5]
+    tracker._previous_lane = 1
     adapted = tracker.update(_state(30, x + 2.5, 1))
     np.testing.assert_allclose(adapted.probs, empirical, atol=0.01)
 
@@ -189,7 +216,9 @@ def test_supports_contain_the_true_entry_point_along_real_trajectories(told: boo
     sim = KinematicSimulator(SCENARIO)
     for episode in range(150):
         spec = sample_episode(11, episode, SCENARIO, AGG)
-        prediction = build_prediction(spec, SCENARIO, PredictionConfig(), told_q_a=spec.q_a if told else None)
+        prediction = build_prediction(
+            spec, SCENARIO, PredictionConfig(), told_q_a=spec.q_a if told else None
+        )
         tracker, driver = PredictionTracker(prediction), SurroundingDriver(spec, SCENARIO)
         state = sim.reset(spec)
         true_entry = spec.lane_change_points_m[1]
@@ -198,8 +227,12 @@ def test_supports_contain_the_true_entry_point_along_real_trajectories(told: boo
             assert adapted.consistent and adapted.feasible[spec.route - 1]
             if spec.route > 1 and state.s_lane < 2:
                 assert adapted.entry_low_m <= true_entry <= adapted.entry_high_m
-                draws = tracker.sample_entry_points(adapted, np.random.default_rng(episode).random((20, 2)))
-                assert np.all((draws >= adapted.entry_low_m - 1e-9) & (draws <= adapted.entry_high_m + 1e-9))
+                draws = tracker.sample_entry_points(
+                    adapted, np.random.default_rng(episode).random((20, 2))
+                )
+                assert np.all(
+                    (draws >= adapted.entry_low_m - 1e-9) & (draws <= adapted.entry_high_m + 1e-9)
+                )
             accel, lane = driver.act(state)
             state = sim.step(0.0, bounded_accel(state.s_v, accel, SCENARIO.step_s), lane)
 
@@ -213,10 +246,17 @@ def test_forgetting_the_first_change_widens_the_entry_support_to_the_unadapted_o
     seen, unseen = adapted[-1], forgot[-1]
     assert seen.first_change_m == (185.0, 187.5) and unseen.first_change_m is None
     gap = PRIOR.gap
-    assert unseen.entry_high_m == pytest.approx(PRIOR.lc0_m + 2 * gap.high_m)  # the first change anywhere in f_1
-    assert seen.entry_high_m == pytest.approx(187.5 + gap.high_m) and seen.entry_high_m < unseen.entry_high_m
+    # the first change anywhere in f_1
+    assert unseen.entry_high_m == pytest.approx(PRIOR.lc0_m + 2 * gap.high_m)
+    assert (
+        seen.entry_high_m == pytest.approx(187.5 + gap.high_m)
+        and seen.entry_high_m < unseen.entry_high_m
+    )
     uniforms = np.random.default_rng(3).random((2000, 2))
-    narrow, wide = remembering.sample_entry_points(seen, uniforms), forgetting.sample_entry_points(unseen, uniforms)
+    narrow, wide = (
+        remembering.sample_entry_points(seen, uniforms),
+        forgetting.sample_entry_points(unseen, uniforms),
+    )
     assert narrow.min() >= seen.entry_low_m - 1e-9 and narrow.max() <= seen.entry_high_m + 1e-9
     assert wide.max() > seen.entry_high_m and wide.max() <= unseen.entry_high_m + 1e-9
     assert (wide > history[-1][0] - 2.5).all()  # still beyond d_S(k-1): no second change yet
@@ -232,7 +272,10 @@ def test_only_remembering_the_first_change_keeps_the_entry_support_nested_step_t
     forgot = [forgetting.update(_state(k, d, lane)) for k, (d, lane) in enumerate(history)]
     for steps in (adapted, forgot):
         assert steps[15].entry_low_m == adapted[15].entry_low_m  # the same before the change
-    assert adapted[16].entry_low_m >= adapted[15].entry_low_m and adapted[16].entry_high_m <= adapted[15].entry_high_m
+    assert (
+        adapted[16].entry_low_m >= adapted[15].entry_low_m
+        and adapted[16].entry_high_m <= adapted[15].entry_high_m
+    )
     assert forgot[16].entry_low_m < forgot[15].entry_low_m
 
 
@@ -242,17 +285,32 @@ def test_forgetting_the_first_change_changes_the_planners_decisions(planner: str
     from spap.sweep.runner import run_sweep
     from tests.conftest import SMOKE, typed
 
-    runs = [run_sweep(typed(overrides=[SMOKE, f"planner={planner}", "episodes=16", "aggressiveness=aggressive",
-                                       f"prediction.adapt_first_change={flag}"])) for flag in ("true", "false")]
+    runs = [
+        run_sweep(
+            typed(
+                overrides=[
+                    SMOKE,
+                    f"planner={planner}",
+                    "episodes=16",
+                    "aggressiveness=aggressive",
+                    f"prediction.adapt_first_change={flag}",
+                ]
+            )
+        )
+        for flag in ("true", "false")
+    ]
     assert list(runs[0]["episode"]) == list(runs[1]["episode"]) == list(range(16))
     assert (runs[0]["average_speed"] != runs[1]["average_speed"]).any()
-    assert (runs[0]["fallback_steps"] == 0).all()  # remembered: a safe action at every step (Theorem 3.1)
+    assert (
+        runs[0]["fallback_steps"] == 0
+    ).all()  # remembered: a safe action at every step (Theorem 3.1)
 
 
 @settings(max_examples=200, deadline=None)
 @given(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1), st.floats(0, 5))
-def test_shared_q_narrows_the_second_gap_and_keeps_the_truth_inside(q_a: float, u1: float, u2: float,
-                                                                    seen_width_m: float) -> None:
+def test_shared_q_narrows_the_second_gap_and_keeps_the_truth_inside(
+    q_a: float, u1: float, u2: float, seen_width_m: float
+) -> None:
     """prediction=shared_q: once the first gap is seen (within an interval, as Adapt sees it), the second gap's
     support is Eq. 8 over the q_a that gap allows: inside the independent support, and holding the truth."""
     d_a, d_c, w = -15.0, 50.0, 10.0
@@ -261,15 +319,21 @@ def test_shared_q_narrows_the_second_gap_and_keeps_the_truth_inside(q_a: float, 
     narrowed = shared.second_gap(first - seen_width_m, first)
     assert narrowed.low_m - 1e-9 <= second <= narrowed.high_m + 1e-9
     assert PRIOR.gap.low_m - 1e-9 <= narrowed.low_m and narrowed.high_m <= PRIOR.gap.high_m + 1e-9
-    assert narrowed.high_m - narrowed.low_m <= seen_width_m + 4 * w + 1e-9  # at most what the first gap leaves open
-    assert PRIOR.second_gap(first - seen_width_m, first) == PRIOR.gap  # independent gaps: nothing narrows
+    # at most what the first gap leaves open
+    assert narrowed.high_m - narrowed.low_m <= seen_width_m + 4 * w + 1e-9
+    # independent gaps: nothing narrows
+    assert PRIOR.second_gap(first - seen_width_m, first) == PRIOR.gap
 
 
 def test_shared_q_prediction_tells_adapt_a_narrower_entry_once_the_first_change_is_seen() -> None:
     history = [(150.0 + 2.5 * k, 0) for k in range(16)] + [(190.0 + 2.5 * k, 1) for k in range(4)]
     _, independent = _feed(history)
     gap = PRIOR.gap
-    tracker = PredictionTracker(dataclasses.replace(PRIOR, shared_q_eq8=(-15.0, 50.0, 10.0, -1.0, 1.0)))
+    tracker = PredictionTracker(
+        dataclasses.replace(PRIOR, shared_q_eq8=(-15.0, 50.0, 10.0, -1.0, 1.0))
+    )
     shared = [tracker.update(_state(k, d, lane)) for k, (d, lane) in enumerate(history)]
     assert shared[15].entry_high_m == independent[15].entry_high_m  # lane 0: the same
-    assert shared[-1].entry_high_m < independent[-1].entry_high_m == pytest.approx(187.5 + gap.high_m)
+    assert (
+        shared[-1].entry_high_m < independent[-1].entry_high_m == pytest.approx(187.5 + gap.high_m)
+    )

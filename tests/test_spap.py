@@ -14,12 +14,17 @@ from spap.planners.safety import ROUNDING_MARGIN_M
 from spap.planners.spap import SpapEvaluator
 from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.spec import sample_episode
-from spap.sim.kinematic import KinematicSimulator
 from spap.scenario.state import State
+from spap.sim.kinematic import KinematicSimulator
 from tests.conftest import typed
+from tests.reference_spap import (
+    ego_path_by_steps,
+    reference_adaptive_reward,
+    reference_evaluate,
+    reference_recourse_reward,
+    s_path_by_steps,
+)
 from tests.strategies import adapted_prediction
-from tests.reference_spap import (ego_path_by_steps, reference_adaptive_reward, reference_evaluate,
-                                  reference_recourse_reward, s_path_by_steps)
 
 SCENARIO = typed(overrides=["scenario.ego_accel_max_mps2=2.0"]).scenario
 ACTIONS = action_grid(-6.0, 2.0, 2.0)  # 5 actions keep the reference's loops short
@@ -33,12 +38,22 @@ def decision_inputs(draw):  # type: ignore[no-untyped-def]
     ego_d = 100.0
     s_d = ego_d + draw(st.floats(-40, 60))
     lane = draw(st.sampled_from([0, 1, 2, 3]))
-    state = State(step=5, ego_d=ego_d, ego_v=draw(st.floats(0, 30)), ego_lane=2, s_d=s_d,
-                  s_v=draw(st.floats(0, 30)), s_lane=lane, s_indicating_right=True)
+    state = State(
+        step=5,
+        ego_d=ego_d,
+        ego_v=draw(st.floats(0, 30)),
+        ego_lane=2,
+        s_d=s_d,
+        s_v=draw(st.floats(0, 30)),
+        s_lane=lane,
+        s_indicating_right=True,
+    )
     low = s_d + draw(st.floats(-5, 60))
-    shape = (len(ACTIONS), 3) if draw(st.booleans()) else (4,)  # per-action samples (Alg. 3 per a_t) or shared
-    entries = low + np.array(draw(st.lists(st.floats(0, 40), min_size=int(np.prod(shape)),
-                                           max_size=int(np.prod(shape))))).reshape(shape)
+    # per-action samples (Alg. 3 per a_t) or shared
+    shape = (len(ACTIONS), 3) if draw(st.booleans()) else (4,)
+    entries = low + np.array(
+        draw(st.lists(st.floats(0, 40), min_size=int(np.prod(shape)), max_size=int(np.prod(shape))))
+    ).reshape(shape)
     adapted = adapted_prediction(draw, state, low, entries)
     return state, adapted, entries
 
@@ -49,8 +64,17 @@ def test_vectorised_safety_eval_and_expected_reward_equal_the_reference(inputs) 
     state, adapted, entries = inputs
     evaluator = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
     got = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
-    safe, min_gap, reward = reference_evaluate(state, adapted, entries, ACTIONS, SCENARIO, STEPS,
-                                               SCENARIO.min_gap_m, DIVERGE_M, REWARD_STEPS)
+    safe, min_gap, reward = reference_evaluate(
+        state,
+        adapted,
+        entries,
+        ACTIONS,
+        SCENARIO,
+        STEPS,
+        SCENARIO.min_gap_m,
+        DIVERGE_M,
+        REWARD_STEPS,
+    )
     np.testing.assert_array_equal(got.safe, safe)
     np.testing.assert_allclose(got.min_gap_m, min_gap, atol=1e-6)
     np.testing.assert_allclose(got.expected_reward, reward, atol=1e-6)
@@ -83,8 +107,13 @@ def test_spap_draws_a_sample_set_per_action_unless_told_to_share(per_action: boo
 
     planner.evaluator.evaluate = spy  # type: ignore[method-assign]
     spec = _spec(2)
-    run_episode(spec, planner, KinematicSimulator(cfg.scenario), cfg.scenario,
-                make_context(spec, planner, cfg.scenario, cfg.prediction))
+    run_episode(
+        spec,
+        planner,
+        KinematicSimulator(cfg.scenario),
+        cfg.scenario,
+        make_context(spec, planner, cfg.scenario, cfg.prediction),
+    )
     n, actions = cfg.planner.n_samples, len(planner.actions)
     assert set(shapes) == {(actions, n) if per_action else (n,)}
 
@@ -93,7 +122,9 @@ def _run(planner_name: str, spec, *overrides: str):  # type: ignore[no-untyped-d
     cfg = typed(overrides=[f"planner={planner_name}", *overrides])
     planner = build_planner(cfg.planner, cfg.scenario)
     ctx = make_context(spec, planner, cfg.scenario, cfg.prediction)
-    return planner, run_episode(spec, planner, KinematicSimulator(cfg.scenario), cfg.scenario, ctx, keep_trace=True)
+    return planner, run_episode(
+        spec, planner, KinematicSimulator(cfg.scenario), cfg.scenario, ctx, keep_trace=True
+    )
 
 
 def _spec(route: int, episode: int = 0):  # type: ignore[no-untyped-def]
@@ -147,7 +178,9 @@ def test_knowing_route_2_for_sure_is_worth_at_least_as_much_as_guessing() -> Non
     """Route 2 certain (oracle) vs p = 1/3 each (uniform) on the same S: both safe; the oracle is no slower."""
     speeds = {}
     for name in ("oracle", "uniform"):
-        runs = [_run("spap", _spec(2, episode=k), f"prediction={name}")[1].metrics for k in range(6)]
+        runs = [
+            _run("spap", _spec(2, episode=k), f"prediction={name}")[1].metrics for k in range(6)
+        ]
         assert all(m["safe"] for m in runs)
         speeds[name] = np.mean([m["average_speed"] for m in runs])
     assert speeds["oracle"] >= speeds["uniform"] - 0.05
@@ -155,24 +188,61 @@ def test_knowing_route_2_for_sure_is_worth_at_least_as_much_as_guessing() -> Non
 
 def test_conflict_only_past_the_horizon_reports_a_capped_min_gap() -> None:
     """Found by the reference comparison: S stopped behind E, its entry point out of reach within the horizon."""
-    state = State(step=5, ego_d=100.0, ego_v=22.0, ego_lane=2, s_d=65.0, s_v=0.0, s_lane=0, s_indicating_right=True)
-    adapted = AdaptedPrediction(probs=np.array([0.0, 1.0, 0.0]), feasible=np.array([False, True, False]),
-                                in_ego_lane=False, entry_low_m=74.0, entry_high_m=74.0, consistent=False,
-                                first_change_m=None, previous_s_d_m=62.5)
+    state = State(
+        step=5,
+        ego_d=100.0,
+        ego_v=22.0,
+        ego_lane=2,
+        s_d=65.0,
+        s_v=0.0,
+        s_lane=0,
+        s_indicating_right=True,
+    )
+    adapted = AdaptedPrediction(
+        probs=np.array([0.0, 1.0, 0.0]),
+        feasible=np.array([False, True, False]),
+        in_ego_lane=False,
+        entry_low_m=74.0,
+        entry_high_m=74.0,
+        consistent=False,
+        first_change_m=None,
+        previous_s_d_m=62.5,
+    )
     entries = np.full(4, 74.0)
-    got = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS).evaluate(state, adapted, entries,
-                                                                                              DIVERGE_M)
-    _, min_gap, _ = reference_evaluate(state, adapted, entries, ACTIONS, SCENARIO, STEPS, SCENARIO.min_gap_m,
-                                       DIVERGE_M, REWARD_STEPS)
+    got = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS).evaluate(
+        state, adapted, entries, DIVERGE_M
+    )
+    _, min_gap, _ = reference_evaluate(
+        state,
+        adapted,
+        entries,
+        ACTIONS,
+        SCENARIO,
+        STEPS,
+        SCENARIO.min_gap_m,
+        DIVERGE_M,
+        REWARD_STEPS,
+    )
     assert got.min_gap_m.max() <= 100.0
     np.testing.assert_allclose(got.min_gap_m, min_gap, atol=1e-6)
 
 
 @settings(max_examples=60, deadline=None)
 @given(st.floats(-50, 500), st.floats(0, 35), st.floats(0, 30))
-def test_compiled_rollouts_follow_the_step_by_step_dynamics(s_d: float, s_v: float, ego_v: float) -> None:
+def test_compiled_rollouts_follow_the_step_by_step_dynamics(
+    s_d: float, s_v: float, ego_v: float
+) -> None:
     """S's path is bit-identical to stepping the simulator's dynamics; the ego's closed form matches them."""
-    state = State(step=0, ego_d=0.0, ego_v=ego_v, ego_lane=2, s_d=s_d, s_v=s_v, s_lane=1, s_indicating_right=False)
+    state = State(
+        step=0,
+        ego_d=0.0,
+        ego_v=ego_v,
+        ego_lane=2,
+        s_d=s_d,
+        s_v=s_v,
+        s_lane=1,
+        s_indicating_right=False,
+    )
     got_d, got_v = s_trajectory(s_d, s_v, SCENARIO, STEPS)
     want_d, want_v = s_path_by_steps(state, SCENARIO, STEPS)
     np.testing.assert_array_equal(got_d, want_d)
@@ -187,24 +257,39 @@ def test_compiled_rollouts_follow_the_step_by_step_dynamics(s_d: float, s_v: flo
 
 
 @settings(max_examples=80, deadline=None)
-@given(decision_inputs(), st.sampled_from([REWARD_STEPS, STEPS]), st.sampled_from(["adaptive", "recourse"]))
-def test_reward_models_that_reveal_samples_equal_their_loop_by_loop_references(inputs, reward_steps: int,  # type: ignore[no-untyped-def]
-                                                                              model: str) -> None:
+@given(
+    decision_inputs(),
+    st.sampled_from([REWARD_STEPS, STEPS]),
+    st.sampled_from(["adaptive", "recourse"]),
+)
+def test_reward_models_that_reveal_samples_equal_their_loop_by_loop_references(
+    inputs,
+    reward_steps: int,  # type: ignore[no-untyped-def]
+    model: str,
+) -> None:
     """With the full horizon as reward horizon, most reveals fall inside it (so the switches are exercised)."""
     state, adapted, entries = inputs
-    evaluator = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, reward_steps, reward_model=model)
+    evaluator = SpapEvaluator(
+        SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, reward_steps, reward_model=model
+    )
     got = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
     reference = reference_adaptive_reward if model == "adaptive" else reference_recourse_reward
-    limit = SCENARIO.min_gap_m + ROUNDING_MARGIN_M  # the planner's "safe": a gap above the threshold by 1e-9 m
-    want = reference(state, adapted, entries, ACTIONS, SCENARIO, STEPS, limit, DIVERGE_M, reward_steps)
+    # the planner's "safe": a gap above the threshold by 1e-9 m
+    limit = SCENARIO.min_gap_m + ROUNDING_MARGIN_M
+    want = reference(
+        state, adapted, entries, ACTIONS, SCENARIO, STEPS, limit, DIVERGE_M, reward_steps
+    )
     np.testing.assert_allclose(got.expected_reward, want, atol=1e-6)
     sampled = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, reward_steps).evaluate(
-        state, adapted, entries, DIVERGE_M)
-    np.testing.assert_array_equal(got.safe, sampled.safe)  # the reward model never changes SafetyEval
+        state, adapted, entries, DIVERGE_M
+    )
+    # the reward model never changes SafetyEval
+    np.testing.assert_array_equal(got.safe, sampled.safe)
 
 
 # ------------------------------------------------------------------ the comfort term (ours, off by default)
-from hypothesis import given, settings, strategies as st  # noqa: E402
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
 
 from spap.config.planners import SpapPlannerConfig  # noqa: E402
 from spap.planners.safety import ConflictWindow  # noqa: E402
@@ -214,31 +299,55 @@ COMFORT_ACTIONS = np.arange(-6.0, 2.51, 0.5)
 
 
 def _comfort_config(weight: float) -> SpapPlannerConfig:
-    return SpapPlannerConfig(_target_="spap.planners.spap.SpapPlanner", name="spap", display_name="SPAP",
-                             comfort_weight_s=weight)
+    return SpapPlannerConfig(
+        _target_="spap.planners.spap.SpapPlanner",
+        name="spap",
+        display_name="SPAP",
+        comfort_weight_s=weight,
+    )
 
 
 @settings(max_examples=200, deadline=None)
-@given(safe=st.lists(st.booleans(), min_size=len(COMFORT_ACTIONS), max_size=len(COMFORT_ACTIONS)),
-       reward=st.lists(st.floats(0, 30), min_size=len(COMFORT_ACTIONS), max_size=len(COMFORT_ACTIONS)),
-       weight=st.floats(0, 10), previous=st.sampled_from(list(COMFORT_ACTIONS)))
-def test_the_comfort_term_only_chooses_among_the_safe_actions(safe: list[bool], reward: list[float], weight: float,
-                                                               previous: float) -> None:
-    evaluation = Evaluation(COMFORT_ACTIONS, np.array(safe), np.full(len(safe), 30.0), np.array(reward),
-                            ConflictWindow.none(10))
+@given(
+    safe=st.lists(st.booleans(), min_size=len(COMFORT_ACTIONS), max_size=len(COMFORT_ACTIONS)),
+    reward=st.lists(st.floats(0, 30), min_size=len(COMFORT_ACTIONS), max_size=len(COMFORT_ACTIONS)),
+    weight=st.floats(0, 10),
+    previous=st.sampled_from(list(COMFORT_ACTIONS)),
+)
+def test_the_comfort_term_only_chooses_among_the_safe_actions(
+    safe: list[bool], reward: list[float], weight: float, previous: float
+) -> None:
+    evaluation = Evaluation(
+        COMFORT_ACTIONS,
+        np.array(safe),
+        np.full(len(safe), 30.0),
+        np.array(reward),
+        ConflictWindow.none(10),
+    )
     index, fallback = choose_action(evaluation, _comfort_config(weight), previous)
     assert fallback == (not any(safe))
     if any(safe):
-        assert safe[index]  # Theorem 3.1's step: the chosen action has a union-safe follow-up, whatever the weight
+        assert safe[
+            index
+        ]  # Theorem 3.1's step: the chosen action has a union-safe follow-up, whatever the weight
     if weight == 0:
-        assert index == choose_action(evaluation, _comfort_config(0.0), None)[0]  # off: Alg. 1 as written
+        # off: Alg. 1 as written
+        assert index == choose_action(evaluation, _comfort_config(0.0), None)[0]
 
 
 def test_the_comfort_term_trades_speed_for_a_smaller_change() -> None:
     reward = 25.0 + 0.1 * COMFORT_ACTIONS  # the largest action is best by 0.1 (m/s) per (m/s^2)
-    evaluation = Evaluation(COMFORT_ACTIONS, np.ones(len(COMFORT_ACTIONS), bool), np.full(len(COMFORT_ACTIONS), 30.0),
-                            reward, ConflictWindow.none(10))
+    evaluation = Evaluation(
+        COMFORT_ACTIONS,
+        np.ones(len(COMFORT_ACTIONS), bool),
+        np.full(len(COMFORT_ACTIONS), 30.0),
+        reward,
+        ConflictWindow.none(10),
+    )
     assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.0), -3.0)[0]] == 2.5
-    assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.05), -3.0)[0]] == 2.5  # change costs less
-    assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.2), -3.0)[0]] == -3.0  # change costs more
-    assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.2), None)[0]] == 2.5  # first step: nothing to keep
+    # change costs less
+    assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.05), -3.0)[0]] == 2.5
+    # change costs more
+    assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.2), -3.0)[0]] == -3.0
+    # first step: nothing to keep
+    assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.2), None)[0]] == 2.5

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from spap.episode.simulate import make_context, run_episode
+from spap.episode.worker import worker_simulator
+from spap.network import diverge_position_m
 from spap.planners.base import Planner, build_planner
 from spap.scenario.spec import sample_episode
 from spap.sim.kinematic import KinematicSimulator
-from spap.network import diverge_position_m
-from spap.episode.worker import worker_simulator
 from tests.conftest import typed
 
 pytestmark = pytest.mark.sumo
@@ -28,7 +28,9 @@ def test_sumo_trajectories_equal_the_kinematic_model(planner: str) -> None:
         a = run_episode(spec, plan, sumo, cfg.scenario, ctx, keep_trace=True).trace
         b = run_episode(spec, plan, kin, cfg.scenario, ctx, keep_trace=True).trace
         for key in ("ego_d", "ego_v", "ego_accel", "s_d", "s_v", "s_lane", "unsafe"):
-            np.testing.assert_allclose(a[key], b[key], atol=1e-9, err_msg=f"episode {episode} {key}")
+            np.testing.assert_allclose(
+                a[key], b[key], atol=1e-9, err_msg=f"episode {episode} {key}"
+            )
 
 
 def test_route_3_leaves_by_the_ramp_edge_in_sumo() -> None:
@@ -36,7 +38,14 @@ def test_route_3_leaves_by_the_ramp_edge_in_sumo() -> None:
     sumo = worker_simulator("sumo", cfg.scenario, 0)
     plan = build_planner(cfg.planner, cfg.scenario)
     spec = sample_episode(0, 0, cfg.scenario, cfg.aggressiveness)
-    trace = run_episode(spec, plan, sumo, cfg.scenario, make_context(spec, plan, cfg.scenario, cfg.prediction), keep_trace=True).trace
+    trace = run_episode(
+        spec,
+        plan,
+        sumo,
+        cfg.scenario,
+        make_context(spec, plan, cfg.scenario, cfg.prediction),
+        keep_trace=True,
+    ).trace
     lanes = trace["s_lane"]
     assert lanes[-1] == 3
     assert trace["s_d"][int(np.argmax(lanes == 3))] >= diverge_position_m()
@@ -75,7 +84,9 @@ def test_a_collision_sumo_lists_again_on_later_steps_counts_once() -> None:
     plan = build_planner(cfg.planner, cfg.scenario)
     spec = sample_episode(0, 2014, cfg.scenario, cfg.aggressiveness)
     ctx = make_context(spec, plan, cfg.scenario, cfg.prediction)
-    result = run_episode(spec, plan, worker_simulator("sumo", cfg.scenario, 0), cfg.scenario, ctx, keep_trace=True)
+    result = run_episode(
+        spec, plan, worker_simulator("sumo", cfg.scenario, 0), cfg.scenario, ctx, keep_trace=True
+    )
     collided = result.trace["collision"].astype(bool)
     assert result.metrics["collision_steps"] == 1 and not result.metrics["safe"]
     assert np.all(result.trace["unsafe"][collided] == 1)

@@ -9,8 +9,8 @@ from scipy import stats
 from spap.config.schema import AggressivenessConfig
 from spap.scenario.spec import sample_episode
 from spap.scenario.surrounding import SurroundingDriver, s_accel_mps2
-from spap.sim.kinematic import KinematicSimulator
 from spap.sim.dynamics import bounded_accel
+from spap.sim.kinematic import KinematicSimulator
 from tests.conftest import typed
 
 N = 3000
@@ -50,29 +50,52 @@ def test_lane_change_gaps_follow_eq8(scenario, aggressiveness) -> None:  # type:
 
 
 def test_aggressive_drivers_change_sooner(scenario) -> None:  # type: ignore[no-untyped-def]
-    aggressive = [sample_episode(0, k, scenario, AggressivenessConfig("aggressive", 1.0, 1.0)) for k in range(300)]
-    timid = [sample_episode(0, k, scenario, AggressivenessConfig("timid", -1.0, -1.0)) for k in range(300)]
+    aggressive = [
+        sample_episode(0, k, scenario, AggressivenessConfig("aggressive", 1.0, 1.0))
+        for k in range(300)
+    ]
+    timid = [
+        sample_episode(0, k, scenario, AggressivenessConfig("timid", -1.0, -1.0))
+        for k in range(300)
+    ]
     assert np.mean([s.lc_gaps_m for s in aggressive]) < np.mean([s.lc_gaps_m for s in timid]) - 20
 
 
 def test_episode_draws_depend_only_on_seed_and_episode(scenario, aggressiveness) -> None:  # type: ignore[no-untyped-def]
-    assert sample_episode(3, 17, scenario, aggressiveness) == sample_episode(3, 17, scenario, aggressiveness)
-    assert sample_episode(3, 17, scenario, aggressiveness) != sample_episode(3, 18, scenario, aggressiveness)
-    assert sample_episode(3, 17, scenario, aggressiveness) != sample_episode(4, 17, scenario, aggressiveness)
+    assert sample_episode(3, 17, scenario, aggressiveness) == sample_episode(
+        3, 17, scenario, aggressiveness
+    )
+    assert sample_episode(3, 17, scenario, aggressiveness) != sample_episode(
+        3, 18, scenario, aggressiveness
+    )
+    assert sample_episode(3, 17, scenario, aggressiveness) != sample_episode(
+        4, 17, scenario, aggressiveness
+    )
 
 
 def test_fixing_route_probs_keeps_the_rest_of_the_episode(scenario, aggressiveness) -> None:  # type: ignore[no-untyped-def]
     fixed = typed(overrides=["scenario.route_probs=[0.4,0.4,0.2]"]).scenario
-    a, b = sample_episode(0, 5, scenario, aggressiveness), sample_episode(0, 5, fixed, aggressiveness)
-    assert (a.q_a, a.lc_gaps_m, a.lc0_m, a.ego_v0_mps, a.s_d0_m, a.s_v0_mps) == \
-        (b.q_a, b.lc_gaps_m, b.lc0_m, b.ego_v0_mps, b.s_d0_m, b.s_v0_mps)
+    a, b = (
+        sample_episode(0, 5, scenario, aggressiveness),
+        sample_episode(0, 5, fixed, aggressiveness),
+    )
+    assert (a.q_a, a.lc_gaps_m, a.lc0_m, a.ego_v0_mps, a.s_d0_m, a.s_v0_mps) == (
+        b.q_a,
+        b.lc_gaps_m,
+        b.lc0_m,
+        b.ego_v0_mps,
+        b.s_d0_m,
+        b.s_v0_mps,
+    )
     assert a.route_probs != b.route_probs
     assert b.route_probs == pytest.approx((0.4, 0.4, 0.2))
 
 
 @pytest.mark.parametrize("route, final_lane", [(1, 1), (2, 2), (3, 3)])
 def test_lane_changes_happen_at_their_points_and_route_3_exits(route: int, final_lane: int) -> None:
-    scenario = typed(overrides=[f"scenario.route_probs=[{int(route == 1)},{int(route == 2)},{int(route == 3)}]"]).scenario
+    scenario = typed(
+        overrides=[f"scenario.route_probs=[{int(route == 1)},{int(route == 2)},{int(route == 3)}]"]
+    ).scenario
     spec = sample_episode(0, 7, scenario, AggressivenessConfig())
     driver, sim = SurroundingDriver(spec, scenario), KinematicSimulator(scenario)
     state = sim.reset(spec)
@@ -87,7 +110,8 @@ def test_lane_changes_happen_at_their_points_and_route_3_exits(route: int, final
     assert np.all(np.diff(lanes_arr) >= 0)  # S never moves back left
     lc1, lc2 = spec.lane_change_points_m
     first = int(np.argmax(lanes_arr >= 1))
-    assert pos[first - 1] >= lc1 > pos[first - 2]  # commanded once d_S reached d_lc^1, seen the next step
+    # commanded once d_S reached d_lc^1, seen the next step
+    assert pos[first - 1] >= lc1 > pos[first - 2]
     if route > 1:
         second = int(np.argmax(lanes_arr >= 2))
         assert pos[second - 1] >= lc2 > pos[second - 2]

@@ -8,14 +8,14 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from spap.config.planners import GreedyPlannerConfig, MpcPlannerConfig, SpapPlannerConfig
 from spap.config.schema import PredictionConfig, ScenarioConfig
 from spap.episode.simulate import make_context, run_episode
+from spap.episode.worker import worker_simulator
 from spap.errors import ConfigError
 from spap.planners.base import build_planner
-from spap.config.planners import GreedyPlannerConfig, MpcPlannerConfig, SpapPlannerConfig
 from spap.scenario.spec import EpisodeSpec
 from spap.sweep.runner import run_sweep
-from spap.episode.worker import worker_simulator
 from tests.conftest import SMOKE, typed
 
 pytestmark = pytest.mark.sumo
@@ -47,12 +47,17 @@ def theorem_cases(draw, with_speed_box: bool = False):  # type: ignore[no-untype
     gap0 = draw(st.floats(5.0, 50.0))
     box = draw(speed_boxes()) if with_speed_box else {}
     try:
-        scenario = ScenarioConfig(**box,
-            desired_speed=draw(st.floats(15.0, 30.0)), min_gap_m=draw(st.floats(6.0, 15.0)),
+        scenario = ScenarioConfig(
+            **box,
+            desired_speed=draw(st.floats(15.0, 30.0)),
+            min_gap_m=draw(st.floats(6.0, 15.0)),
             ego_accel_min_mps2=draw(st.sampled_from([-4.0, -5.0, -6.0, -8.0])),
             ego_accel_max_mps2=draw(st.sampled_from([1.5, 2.0, 2.5, 3.0])),
-            s_gap0_m=[gap0, gap0], lc_aggr_coeff_m=draw(st.floats(-20.0, -5.0)),
-            lc_const_m=draw(st.floats(40.0, 60.0)), lc_noise_halfwidth_m=draw(st.floats(0.0, 15.0)))
+            s_gap0_m=[gap0, gap0],
+            lc_aggr_coeff_m=draw(st.floats(-20.0, -5.0)),
+            lc_const_m=draw(st.floats(40.0, 60.0)),
+            lc_noise_halfwidth_m=draw(st.floats(0.0, 15.0)),
+        )
     except ConfigError:
         assume(False)
         raise
@@ -62,29 +67,61 @@ def theorem_cases(draw, with_speed_box: bool = False):  # type: ignore[no-untype
     noise = np.array([draw(_edge_or_inside(-w, w)), draw(_edge_or_inside(-w, w))])
     gaps = scenario.lc_aggr_coeff_m * q_a + scenario.lc_const_m + noise
     s_d0 = scenario.ego_start_m + gap0
-    spec = EpisodeSpec(seed=0, episode=draw(st.integers(0, 10_000)), route_probs=draw(probabilities(route)),
-                       route=route, q_a=q_a, lc_gaps_m=(float(gaps[0]), float(gaps[1])), lc0_m=s_d0,
-                       ego_d0_m=scenario.ego_start_m, ego_v0_mps=draw(st.floats(0.0, 30.0)), s_d0_m=s_d0,
-                       s_v0_mps=draw(st.floats(0.0, 30.0)),
-                       s_speed_gain_per_s=draw(_edge_or_inside(*scenario.s_speed_gain_range_per_s)),
-                       s_accel_max_mps2=draw(_edge_or_inside(*scenario.s_accel_max_range_mps2)))
-    prediction = draw(st.sampled_from([PredictionConfig(), PredictionConfig(name="uniform"),
-                                       PredictionConfig(name="noisy", prob_noise_sigma=0.5),
-                                       PredictionConfig(name="shared_q")]))
+    spec = EpisodeSpec(
+        seed=0,
+        episode=draw(st.integers(0, 10_000)),
+        route_probs=draw(probabilities(route)),
+        route=route,
+        q_a=q_a,
+        lc_gaps_m=(float(gaps[0]), float(gaps[1])),
+        lc0_m=s_d0,
+        ego_d0_m=scenario.ego_start_m,
+        ego_v0_mps=draw(st.floats(0.0, 30.0)),
+        s_d0_m=s_d0,
+        s_v0_mps=draw(st.floats(0.0, 30.0)),
+        s_speed_gain_per_s=draw(_edge_or_inside(*scenario.s_speed_gain_range_per_s)),
+        s_accel_max_mps2=draw(_edge_or_inside(*scenario.s_accel_max_range_mps2)),
+    )
+    prediction = draw(
+        st.sampled_from(
+            [
+                PredictionConfig(),
+                PredictionConfig(name="uniform"),
+                PredictionConfig(name="noisy", prob_noise_sigma=0.5),
+                PredictionConfig(name="shared_q"),
+            ]
+        )
+    )
     agg = draw(st.booleans())
     kind = draw(st.sampled_from(["spap", "greedy"]))
     models = ["sampled"] if scenario.s_speed_uncertain else ["sampled", "adaptive", "recourse"]
-    spap_keys = {"reward_model": draw(st.sampled_from(models)),
-                 "reward_horizon_s": draw(st.sampled_from([1.0, 3.0, 8.0]))} if kind == "spap" else {}
+    spap_keys = (
+        {
+            "reward_model": draw(st.sampled_from(models)),
+            "reward_horizon_s": draw(st.sampled_from([1.0, 3.0, 8.0])),
+        }
+        if kind == "spap"
+        else {}
+    )
     return scenario, spec, prediction, agg, kind, spap_keys
 
 
-PLANNER_CONFIGS = {"spap": (SpapPlannerConfig, "spap.planners.spap.SpapPlanner", "spap.planners.spap.SpapAggPlanner"),
-                   "greedy": (GreedyPlannerConfig, "spap.planners.greedy.GreedyPlanner",
-                              "spap.planners.greedy.GreedyAggPlanner")}
+PLANNER_CONFIGS = {
+    "spap": (
+        SpapPlannerConfig,
+        "spap.planners.spap.SpapPlanner",
+        "spap.planners.spap.SpapAggPlanner",
+    ),
+    "greedy": (
+        GreedyPlannerConfig,
+        "spap.planners.greedy.GreedyPlanner",
+        "spap.planners.greedy.GreedyAggPlanner",
+    ),
+}
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])  # SUMO episodes are slow
+# SUMO episodes are slow
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(theorem_cases())
 def test_spap_never_unsafe_with_a_conservative_prediction(case) -> None:  # type: ignore[no-untyped-def]
     _check_theorem(case)
@@ -105,9 +142,15 @@ def test_mpc_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: igno
     first QP) keeps them safe for any parameter of the box, its corners included."""
     scenario, spec, prediction, agg, _, _ = case
     name = "mpc_agg" if agg else "mpc"
-    planner = build_planner(MpcPlannerConfig(_target_=f"spap.planners.mpc.{'MpcAggPlanner' if agg else 'MpcPlanner'}",
-                                             name=name, display_name=name, safety_threshold_m=scenario.min_gap_m),
-                            scenario)
+    planner = build_planner(
+        MpcPlannerConfig(
+            _target_=f"spap.planners.mpc.{'MpcAggPlanner' if agg else 'MpcPlanner'}",
+            name=name,
+            display_name=name,
+            safety_threshold_m=scenario.min_gap_m,
+        ),
+        scenario,
+    )
     metrics = _episode_from_a_safe_start(spec, planner, scenario, prediction)  # a feasible first QP
     assert metrics["safe"], metrics
 
@@ -116,8 +159,16 @@ def _check_theorem(case) -> None:  # type: ignore[no-untyped-def]
     scenario, spec, prediction, agg, kind, spap_keys = case
     config_class, plain, told = PLANNER_CONFIGS[kind]
     name = f"{kind}_agg" if agg else kind
-    planner = build_planner(config_class(_target_=told if agg else plain, name=name, display_name=name,
-                                         safety_threshold_m=scenario.min_gap_m, **spap_keys), scenario)
+    planner = build_planner(
+        config_class(
+            _target_=told if agg else plain,
+            name=name,
+            display_name=name,
+            safety_threshold_m=scenario.min_gap_m,
+            **spap_keys,
+        ),
+        scenario,
+    )
     metrics = _episode_from_a_safe_start(spec, planner, scenario, prediction)
     assert metrics["safe"], metrics
     assert metrics["fallback_steps"] == 0  # a safe action existed at every step
@@ -133,15 +184,26 @@ def _episode_from_a_safe_start(spec, planner, scenario, prediction):  # type: ig
             first_decision_safe.append(p.fallback_steps == 0)
 
     context = make_context(spec, planner, scenario, prediction)
-    result = run_episode(spec, planner, worker_simulator("sumo", scenario, 0), scenario, context, on_step=premise)
+    result = run_episode(
+        spec, planner, worker_simulator("sumo", scenario, 0), scenario, context, on_step=premise
+    )
     assume(first_decision_safe[0])
     return result.metrics
 
 
 def test_overconfident_prediction_can_break_safety() -> None:
     """The assumption matters: a support narrower than the truth is not conservative."""
-    episodes = run_sweep(typed(overrides=["planner=spap", "prediction=overconfident", "aggressiveness=aggressive",
-                                          SMOKE, "episodes=40"]))  # 3 of them unsafe
+    episodes = run_sweep(
+        typed(
+            overrides=[
+                "planner=spap",
+                "prediction=overconfident",
+                "aggressiveness=aggressive",
+                SMOKE,
+                "episodes=40",
+            ]
+        )
+    )  # 3 of them unsafe
     assert not episodes["safe"].all()
     assert (episodes["fallback_steps"] > 0).any()
 
@@ -159,8 +221,18 @@ SETTINGS = [
     ("spap", ["scenario.ego_accel_min_mps2=-4", "scenario.s_gap0_m=[5,30]"]),
     ("spap_agg", ["scenario.s_speed0_mps=[20,30]", "scenario.ego_speed0_mps=[28,30]"]),
     ("greedy", ["aggressiveness=aggressive"]),
-    ("spap", ["planner.reward_model=recourse", "planner.reward_horizon_s=8", "aggressiveness=aggressive"]),
-    ("spap_agg", ["planner.reward_model=adaptive", "planner.reward_horizon_s=3", "prediction=noisy"]),
+    (
+        "spap",
+        [
+            "planner.reward_model=recourse",
+            "planner.reward_horizon_s=8",
+            "aggressiveness=aggressive",
+        ],
+    ),
+    (
+        "spap_agg",
+        ["planner.reward_model=adaptive", "planner.reward_horizon_s=3", "prediction=noisy"],
+    ),
     ("spap", ["prediction=shared_q", "aggressiveness=aggressive"]),
     ("greedy_agg", ["prediction=noisy", "scenario.route_probs=[0.4,0.4,0.2]"]),
 ]
@@ -168,7 +240,6 @@ SETTINGS = [
 
 @pytest.mark.parametrize("planner, overrides", SETTINGS, ids=[" ".join(o) for _, o in SETTINGS])
 def test_spap_is_safe_under_other_settings(planner: str, overrides: list[str]) -> None:
-    episodes = run_sweep(typed(overrides=[SMOKE, f"planner={planner}", "episodes=25",
-                                          *overrides]))
+    episodes = run_sweep(typed(overrides=[SMOKE, f"planner={planner}", "episodes=25", *overrides]))
     assert episodes["safe"].all()
     assert (episodes["fallback_steps"] == 0).all()

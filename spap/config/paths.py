@@ -15,7 +15,9 @@ from pathlib import Path
 
 CONF_DIR = (Path(__file__).resolve().parent.parent / "conf").resolve()
 SEARCHPATH_KEY = "hydra.searchpath"
-_user_searchpath: list[str] = []  # this process's hydra.searchpath entries (file://DIR or pkg://MODULE)
+_user_searchpath: list[
+    str
+] = []  # this process's hydra.searchpath entries (file://DIR or pkg://MODULE)
 
 
 def set_user_searchpath(entries: list[str]) -> None:
@@ -37,10 +39,14 @@ def searchpath_overrides() -> list[str]:
 def _folder(entry: str) -> Path | None:
     """The folder a search path entry names (None for a package that does not import)."""
     if entry.startswith("file://"):
-        return Path(entry[len("file://"):])
+        return Path(entry[len("file://") :])
     if entry.startswith("pkg://"):
-        spec = importlib.util.find_spec(entry[len("pkg://"):].replace("/", "."))
-        return Path(next(iter(spec.submodule_search_locations))) if spec and spec.submodule_search_locations else None
+        spec = importlib.util.find_spec(entry[len("pkg://") :].replace("/", "."))
+        return (
+            Path(next(iter(spec.submodule_search_locations)))
+            if spec and spec.submodule_search_locations
+            else None
+        )
     return Path(entry)
 
 

@@ -7,7 +7,7 @@ name these in their ``defaults``; the checks run in ``__post_init__`` (``spap.co
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
-from typing import Any, Dict, List
+from typing import Any
 
 from omegaconf import MISSING
 
@@ -15,14 +15,20 @@ from spap.config.checks import require
 from spap.config.paths import group_options
 from spap.config.planners import PlannerConfig, RewardModel
 from spap.config.plugins import typed_node
-from spap.config.schema import (AggressivenessConfig, BackendConfig, OnFailure, PredictionBase, PredictionConfig,
-                                ScenarioConfig, TrackingConfig)
-
+from spap.config.schema import (
+    AggressivenessConfig,
+    BackendConfig,
+    OnFailure,
+    PredictionBase,
+    PredictionConfig,
+    ScenarioConfig,
+    TrackingConfig,
+)
 
 RECORD_MODES = ("unsafe", "none", "all")
 
 
-def check_run_settings(config: "SweepConfig | ExperimentConfig") -> None:
+def check_run_settings(config: SweepConfig | ExperimentConfig) -> None:
     """The checks of the settings every sweep and experiment has (episodes, seed, n_jobs, record)."""
     require(config.episodes > 0, "episodes", config.episodes, "a positive number of episodes")
     require(config.seed >= 0, "seed", config.seed, "a non-negative integer")
@@ -30,12 +36,23 @@ def check_run_settings(config: "SweepConfig | ExperimentConfig") -> None:
     require(config.record_cap >= 0, "record_cap", config.record_cap, ">= 0")
     if isinstance(config.record, (list, tuple)):
         ids = list(config.record)
-        require(all(isinstance(i, int) and not isinstance(i, bool) and 0 <= i < config.episodes for i in ids),
-                "record", ids, f"episode ids in [0, {config.episodes - 1}]")
+        require(
+            all(
+                isinstance(i, int) and not isinstance(i, bool) and 0 <= i < config.episodes
+                for i in ids
+            ),
+            "record",
+            ids,
+            f"episode ids in [0, {config.episodes - 1}]",
+        )
         config.record = ids
     else:
-        require(config.record in RECORD_MODES, "record", config.record,
-                f"one of {', '.join(RECORD_MODES)} or a list of episode ids")
+        require(
+            config.record in RECORD_MODES,
+            "record",
+            config.record,
+            f"one of {', '.join(RECORD_MODES)} or a list of episode ids",
+        )
 
 
 @dataclass
@@ -43,11 +60,13 @@ class SweepConfig:
     """Top-level config of ``python -m pipelines.sweep``."""
 
     scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
-    planner: Any = field(default_factory=dict)  # typed by its class's config_class (spap.config.plugins)
+    # typed by its class's config_class (spap.config.plugins)
+    planner: Any = field(default_factory=dict)
     prediction: Any = field(default_factory=dict)  # the same
     aggressiveness: AggressivenessConfig = field(default_factory=AggressivenessConfig)
     backend: BackendConfig = field(default_factory=BackendConfig)
-    tracking: TrackingConfig = field(default_factory=TrackingConfig)  # where the run is logged (spap.tracking)
+    # where the run is logged (spap.tracking)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
     episodes: int = 1000  # [episodes] ids 0 .. episodes-1
     seed: int = 0  # [-] root seed; episode K uses SeedSequence([seed, K])
     n_jobs: int = 2  # [processes]
@@ -55,7 +74,8 @@ class SweepConfig:
     record: Any = "unsafe"  # rerun recordings: unsafe | none | all | [ids]
     record_cap: int = 20  # [files] at most this many recordings for record=unsafe
     resume: bool = False  # finish an interrupted sweep in the same hydra.run.dir
-    on_failure: OnFailure = OnFailure.stop  # code raising on an episode: stop | carry_on (docs/failures.md)
+    # code raising on an episode: stop | carry_on (docs/failures.md)
+    on_failure: OnFailure = OnFailure.stop
 
     def __post_init__(self) -> None:
         self.planner = typed_node("planner", self.planner, PlannerConfig)
@@ -73,12 +93,15 @@ class ExperimentConfig:
     """
 
     scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
-    prediction: Any = field(default_factory=dict)  # typed by its class's config_class (spap.config.plugins)
+    # typed by its class's config_class (spap.config.plugins)
+    prediction: Any = field(default_factory=dict)
     aggressiveness: AggressivenessConfig = field(default_factory=AggressivenessConfig)
     backend: BackendConfig = field(default_factory=BackendConfig)
-    tracking: TrackingConfig = field(default_factory=TrackingConfig)  # where the run is logged (spap.tracking)
-    planner: Dict[str, Any] = field(default_factory=dict)
-    planners: List[str] = field(default_factory=list)  # planner config names (conf/planner/NAME.yaml)
+    # where the run is logged (spap.tracking)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
+    planner: dict[str, Any] = field(default_factory=dict)
+    # planner config names (conf/planner/NAME.yaml)
+    planners: list[str] = field(default_factory=list)
     episodes: int = 10000  # [episodes] per row
     seed: int = 0
     n_jobs: int = 2
@@ -92,10 +115,22 @@ class ExperimentConfig:
         self.prediction = typed_node("prediction", self.prediction, PredictionBase)
         check_run_settings(self)
         known = group_options("planner")
-        require(len(self.planners) > 0, "planners", list(self.planners), f"a non-empty list of {', '.join(known)}")
+        require(
+            len(self.planners) > 0,
+            "planners",
+            list(self.planners),
+            f"a non-empty list of {', '.join(known)}",
+        )
         for name in self.planners:
-            require(name in known, "planners", list(self.planners), f"names from {', '.join(known)}")
-        require(len(set(self.planners)) == len(self.planners), "planners", list(self.planners), "no repeated names")
+            require(
+                name in known, "planners", list(self.planners), f"names from {', '.join(known)}"
+            )
+        require(
+            len(set(self.planners)) == len(self.planners),
+            "planners",
+            list(self.planners),
+            "no repeated names",
+        )
 
 
 @dataclass
@@ -107,7 +142,7 @@ class Table1Config(ExperimentConfig):
 class FigureP1Config(ExperimentConfig):
     """``python -m pipelines.figure_p1``: p = (p1, 1 - p3 - p1, p3) for each p1."""
 
-    p1_values: List[float] = field(default_factory=lambda: [round(0.1 * k, 10) for k in range(9)])
+    p1_values: list[float] = field(default_factory=lambda: [round(0.1 * k, 10) for k in range(9)])
     p3: float = 0.2  # [-] paper Fig. 2
 
     def __post_init__(self) -> None:
@@ -115,37 +150,64 @@ class FigureP1Config(ExperimentConfig):
         require(0.0 <= self.p3 <= 1.0, "p3", self.p3, "a probability in [0, 1]")
         require(len(self.p1_values) >= 1, "p1_values", list(self.p1_values), "a non-empty list")
         for p1 in self.p1_values:
-            require(0.0 <= p1 <= 1.0 - self.p3 + 1e-9, "p1_values", list(self.p1_values),
-                     f"values in [0, 1 - p3] = [0, {1.0 - self.p3:g}]")
+            require(
+                0.0 <= p1 <= 1.0 - self.p3 + 1e-9,
+                "p1_values",
+                list(self.p1_values),
+                f"values in [0, 1 - p3] = [0, {1.0 - self.p3:g}]",
+            )
 
 
 @dataclass
 class Table2Config(ExperimentConfig):
     """``python -m pipelines.table2``: SPAP for each N_s at fixed route probabilities."""
 
-    n_samples_values: List[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
+    n_samples_values: list[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
     timing_episodes: int = 40  # [episodes] per N_s, timed in one process after the sweeps
     timing_rounds: int = 4  # [-] interleaved slices of those episodes
-    sampling_check_episodes: int = 100  # [episodes] of the sampling check after the sweeps (0: none)
+    # [episodes] of the sampling check after the sweeps (0: none)
+    sampling_check_episodes: int = 100
     sampling_check_reference: int = 1000  # [-] samples per action of the check's reference SPAP
     sampling_check_resamples: int = 20  # [-] subsets of N_s samples per decision and N_s
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        require(len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
-                 "n_samples_values", list(self.n_samples_values), "a non-empty list of integers >= 1")
+        require(
+            len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
+            "n_samples_values",
+            list(self.n_samples_values),
+            "a non-empty list of integers >= 1",
+        )
         require(self.timing_episodes >= 1, "timing_episodes", self.timing_episodes, ">= 1")
-        require(1 <= self.timing_rounds <= self.timing_episodes, "timing_rounds", self.timing_rounds,
-                 f"in [1, timing_episodes] = [1, {self.timing_episodes}]")
-        require(self.sampling_check_episodes >= 0, "sampling_check_episodes", self.sampling_check_episodes,
-                 ">= 0 (0 skips the check)")
+        require(
+            1 <= self.timing_rounds <= self.timing_episodes,
+            "timing_rounds",
+            self.timing_rounds,
+            f"in [1, timing_episodes] = [1, {self.timing_episodes}]",
+        )
+        require(
+            self.sampling_check_episodes >= 0,
+            "sampling_check_episodes",
+            self.sampling_check_episodes,
+            ">= 0 (0 skips the check)",
+        )
         largest = max(self.n_samples_values)
-        require(self.sampling_check_reference >= largest, "sampling_check_reference", self.sampling_check_reference,
-                 f">= the largest N_s ({largest})")
-        require(self.sampling_check_resamples >= 1, "sampling_check_resamples", self.sampling_check_resamples, ">= 1")
+        require(
+            self.sampling_check_reference >= largest,
+            "sampling_check_reference",
+            self.sampling_check_reference,
+            f">= the largest N_s ({largest})",
+        )
+        require(
+            self.sampling_check_resamples >= 1,
+            "sampling_check_resamples",
+            self.sampling_check_resamples,
+            ">= 1",
+        )
 
 
-VARIANT_KEYS = ("planner", "prediction", "prediction_keys", "scenario_keys", "label")  # a variant's own; others: planner
+# a variant's own; others: planner
+VARIANT_KEYS = ("planner", "prediction", "prediction_keys", "scenario_keys", "label")
 
 
 @dataclass
@@ -158,42 +220,75 @@ class MechanismConfig(ExperimentConfig):
     ``comparisons`` lists [A, B] pairs of variants: A - B on the same episodes, at each horizon.
     """
 
-    variants: Dict[str, Dict[str, Any]] = field(default_factory=dict)
-    reward_horizons_s: List[float] = field(default_factory=lambda: [1.0, 3.0, 8.0])
-    comparisons: List[List[str]] = field(default_factory=list)
-    selected_variants: List[str] = field(default_factory=list)  # run only these (empty: all); comparisons follow
+    variants: dict[str, dict[str, Any]] = field(default_factory=dict)
+    reward_horizons_s: list[float] = field(default_factory=lambda: [1.0, 3.0, 8.0])
+    comparisons: list[list[str]] = field(default_factory=list)
+    # run only these (empty: all); comparisons follow
+    selected_variants: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         planners, predictions = group_options("planner"), group_options("prediction")
         for name in self.selected_variants:
-            require(name in self.variants, "selected_variants", list(self.selected_variants),
-                    f"names from {', '.join(self.variants)}")
+            require(
+                name in self.variants,
+                "selected_variants",
+                list(self.selected_variants),
+                f"names from {', '.join(self.variants)}",
+            )
         if self.selected_variants:
             self.variants = {k: v for k, v in self.variants.items() if k in self.selected_variants}
             self.comparisons = [p for p in self.comparisons if all(v in self.variants for v in p)]
-        require(len(self.variants) > 0, "variants", dict(self.variants), "a non-empty mapping name -> {planner: ...}")
+        require(
+            len(self.variants) > 0,
+            "variants",
+            dict(self.variants),
+            "a non-empty mapping name -> {planner: ...}",
+        )
         for name, spec in self.variants.items():
-            require(isinstance(spec, dict) and spec.get("planner") in planners, f"variants.{name}.planner",
-                    spec.get("planner") if isinstance(spec, dict) else spec, f"one of {', '.join(planners)}")
+            require(
+                isinstance(spec, dict) and spec.get("planner") in planners,
+                f"variants.{name}.planner",
+                spec.get("planner") if isinstance(spec, dict) else spec,
+                f"one of {', '.join(planners)}",
+            )
             if "prediction" in spec:
-                require(spec["prediction"] in predictions, f"variants.{name}.prediction", spec["prediction"],
-                        f"one of {', '.join(predictions)}")
+                require(
+                    spec["prediction"] in predictions,
+                    f"variants.{name}.prediction",
+                    spec["prediction"],
+                    f"one of {', '.join(predictions)}",
+                )
             for key in spec.get("scenario_keys", {}):
                 known = [f.name for f in fields(ScenarioConfig)]
-                require(key in known, f"variants.{name}.scenario_keys.{key}", spec["scenario_keys"][key],
-                        f"a scenario key: {', '.join(known)}")
+                require(
+                    key in known,
+                    f"variants.{name}.scenario_keys.{key}",
+                    spec["scenario_keys"][key],
+                    f"a scenario key: {', '.join(known)}",
+                )
             for key in spec.get("prediction_keys", {}):
                 known = [f.name for f in fields(PredictionConfig) if not f.name.startswith("_")]
-                require(key in known, f"variants.{name}.prediction_keys.{key}", spec["prediction_keys"][key],
-                        f"a prediction key: {', '.join(known)}")
+                require(
+                    key in known,
+                    f"variants.{name}.prediction_keys.{key}",
+                    spec["prediction_keys"][key],
+                    f"a prediction key: {', '.join(known)}",
+                )
         self.planners = list(dict.fromkeys(spec["planner"] for spec in self.variants.values()))
         super().__post_init__()
-        require(len(self.reward_horizons_s) > 0 and all(h > 0 for h in self.reward_horizons_s), "reward_horizons_s",
-                list(self.reward_horizons_s), "a non-empty list of horizons > 0 s")
+        require(
+            len(self.reward_horizons_s) > 0 and all(h > 0 for h in self.reward_horizons_s),
+            "reward_horizons_s",
+            list(self.reward_horizons_s),
+            "a non-empty list of horizons > 0 s",
+        )
         for pair in self.comparisons:
-            require(len(pair) == 2 and all(v in self.variants for v in pair) and pair[0] != pair[1], "comparisons",
-                    [list(p) for p in self.comparisons], f"[A, B] pairs of two different variants from "
-                    f"{', '.join(self.variants)}")
+            require(
+                len(pair) == 2 and all(v in self.variants for v in pair) and pair[0] != pair[1],
+                "comparisons",
+                [list(p) for p in self.comparisons],
+                f"[A, B] pairs of two different variants from {', '.join(self.variants)}",
+            )
 
 
 @dataclass
@@ -201,37 +296,67 @@ class BenchConfig(ExperimentConfig):
     """``python -m pipelines.bench``."""
 
     decision_episodes: int = 40  # [episodes] per planner, in SUMO in this process
-    rounds: int = 4  # [-] interleaved slices of those episodes (a slow spell hits every planner alike)
+    # [-] interleaved slices of those episodes (a slow spell hits every planner alike)
+    rounds: int = 4
     n_samples: int = 50  # [-] N_s of the SPAP rows (paper Table II's sweet spot)
-    n_samples_values: List[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
+    n_samples_values: list[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
     speedup_planner: str = "spap"
     speedup_episodes: int = 400  # [episodes] timed with n_jobs = 1 and with n_jobs = 2
     speedup_repeats: int = 3  # [-] alternated timings of each; the ratio of the medians
-    memory_planner: str = "idm1"  # planner of the memory-at-scale sweeps (a cheap one: memory is the point)
-    memory_episodes: List[int] = field(default_factory=lambda: [10000, 100000])  # [episodes] sweep sizes compared
-    reward_models: List[str] = field(default_factory=lambda: ["sampled", "adaptive", "recourse"])  # SPAP's, timed
-    reward_model_horizons_s: List[float] = field(default_factory=lambda: [1.0, 8.0])  # [s] each timed at these
-    uncertain_speed_planners: List[str] = field(default_factory=list)  # timed again under scenario=uncertain_speed
+    # planner of the memory-at-scale sweeps (a cheap one: memory is the point)
+    memory_planner: str = "idm1"
+    # [episodes] sweep sizes compared
+    memory_episodes: list[int] = field(default_factory=lambda: [10000, 100000])
+    # SPAP's, timed
+    reward_models: list[str] = field(default_factory=lambda: ["sampled", "adaptive", "recourse"])
+    # [s] each timed at these
+    reward_model_horizons_s: list[float] = field(default_factory=lambda: [1.0, 8.0])
+    # timed again under scenario=uncertain_speed
+    uncertain_speed_planners: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         super().__post_init__()
         known = group_options("planner")
-        require(all(name in known for name in self.uncertain_speed_planners), "uncertain_speed_planners",
-                list(self.uncertain_speed_planners), f"names from {', '.join(known)}")
+        require(
+            all(name in known for name in self.uncertain_speed_planners),
+            "uncertain_speed_planners",
+            list(self.uncertain_speed_planners),
+            f"names from {', '.join(known)}",
+        )
         models = [m.value for m in RewardModel]
-        require(all(m in models for m in self.reward_models), "reward_models", list(self.reward_models),
-                f"names from {', '.join(models)}")
-        require(all(h > 0 for h in self.reward_model_horizons_s), "reward_model_horizons_s",
-                list(self.reward_model_horizons_s), "horizons > 0 s")
+        require(
+            all(m in models for m in self.reward_models),
+            "reward_models",
+            list(self.reward_models),
+            f"names from {', '.join(models)}",
+        )
+        require(
+            all(h > 0 for h in self.reward_model_horizons_s),
+            "reward_model_horizons_s",
+            list(self.reward_model_horizons_s),
+            "horizons > 0 s",
+        )
         require(self.decision_episodes >= 1, "decision_episodes", self.decision_episodes, ">= 1")
-        require(1 <= self.rounds <= self.decision_episodes, "rounds", self.rounds,
-                 f"in [1, decision_episodes] = [1, {self.decision_episodes}]")
+        require(
+            1 <= self.rounds <= self.decision_episodes,
+            "rounds",
+            self.rounds,
+            f"in [1, decision_episodes] = [1, {self.decision_episodes}]",
+        )
         require(self.speedup_episodes >= 2, "speedup_episodes", self.speedup_episodes, ">= 2")
         require(self.speedup_repeats >= 1, "speedup_repeats", self.speedup_repeats, ">= 1")
-        require(len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
-                 "n_samples_values", list(self.n_samples_values), "a non-empty list of integers >= 1")
-        require(len(self.memory_episodes) >= 1 and all(n >= 1 for n in self.memory_episodes), "memory_episodes",
-                list(self.memory_episodes), "a non-empty list of integers >= 1")
+        require(
+            len(self.n_samples_values) >= 1 and all(n >= 1 for n in self.n_samples_values),
+            "n_samples_values",
+            list(self.n_samples_values),
+            "a non-empty list of integers >= 1",
+        )
+        require(
+            len(self.memory_episodes) >= 1 and all(n >= 1 for n in self.memory_episodes),
+            "memory_episodes",
+            list(self.memory_episodes),
+            "a non-empty list of integers >= 1",
+        )
 
 
 @dataclass
@@ -241,10 +366,13 @@ class ReplayConfig:
     run: str = MISSING  # a finished run directory (its .hydra/config.yaml and episodes.parquet)
     episode: int = MISSING  # episode id K
     planner: Any = None  # planner=NAME selects conf/planner/NAME.yaml; only its name is used
-    planners: List[str] = field(default_factory=list)  # a paired replay: these planners' runs in ``run``, one timeline
+    # a paired replay: these planners' runs in ``run``, one timeline
+    planners: list[str] = field(default_factory=list)
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
 
     def __post_init__(self) -> None:
         known = group_options("planner")
         for name in self.planners:
-            require(name in known, "planners", list(self.planners), f"names from {', '.join(known)}")
+            require(
+                name in known, "planners", list(self.planners), f"names from {', '.join(known)}"
+            )

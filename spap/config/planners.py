@@ -18,9 +18,12 @@ QP_SOLVERS = ("daqp", "osqp")
 class RewardModel(str, Enum):
     """How SPAP's ExpectedReward values a sample (planner.reward_model; docs/reproduction.md)."""
 
-    sampled = "sampled"  # each sample's best follow-up knows the sample from now on (Eq. 4 as written)
-    adaptive = "adaptive"  # ours: the follow-up keeps to the union set until Adapt would reveal the sample
-    recourse = "recourse"  # ours: one follow-up for every sample until its reveal, then each sample's own
+    # each sample's best follow-up knows the sample from now on (Eq. 4 as written)
+    sampled = "sampled"
+    # ours: the follow-up keeps to the union set until Adapt would reveal the sample
+    adaptive = "adaptive"
+    # ours: one follow-up for every sample until its reveal, then each sample's own
+    recourse = "recourse"
 
 
 class LeaderRule(str, Enum):
@@ -45,7 +48,8 @@ class IdmPlannerConfig(PlannerConfig):
     """Intelligent Driver Model baseline (Treiber et al.)."""
 
     leader_rule: LeaderRule = LeaderRule.same_lane
-    desired_speed_mps: float = 25.0  # [m/s] v_0, = scenario.desired_speed (paper: IDM rows stay below 25)
+    # [m/s] v_0, = scenario.desired_speed (paper: IDM rows stay below 25)
+    desired_speed_mps: float = 25.0
     time_headway_s: float = 1.2  # [s] T, ours
     standstill_gap_m: float = 4.0  # [m] s_0 bumper-to-bumper, ours
     max_accel_mps2: float = 1.5  # [m/s^2] a, ours
@@ -53,12 +57,20 @@ class IdmPlannerConfig(PlannerConfig):
     accel_exponent: float = 4.0  # [-] delta, the usual IDM value
 
     def __post_init__(self) -> None:
-        require(self.desired_speed_mps > 0, "planner.desired_speed_mps", self.desired_speed_mps, "> 0")
+        require(
+            self.desired_speed_mps > 0, "planner.desired_speed_mps", self.desired_speed_mps, "> 0"
+        )
         require(self.time_headway_s >= 0, "planner.time_headway_s", self.time_headway_s, ">= 0")
-        require(self.standstill_gap_m >= 0, "planner.standstill_gap_m", self.standstill_gap_m, ">= 0")
+        require(
+            self.standstill_gap_m >= 0, "planner.standstill_gap_m", self.standstill_gap_m, ">= 0"
+        )
         require(self.max_accel_mps2 > 0, "planner.max_accel_mps2", self.max_accel_mps2, "> 0")
-        require(self.comfortable_decel_mps2 > 0, "planner.comfortable_decel_mps2",
-                 self.comfortable_decel_mps2, "> 0")
+        require(
+            self.comfortable_decel_mps2 > 0,
+            "planner.comfortable_decel_mps2",
+            self.comfortable_decel_mps2,
+            "> 0",
+        )
         require(self.accel_exponent > 0, "planner.accel_exponent", self.accel_exponent, "> 0")
 
 
@@ -68,25 +80,40 @@ class SpapPlannerConfig(PlannerConfig):
 
     n_samples: int = 50  # [-] N_s, samples per feasible route (paper Table II: 50)
     accel_step_mps2: float = 0.5  # [m/s^2] delta_a of the action grid
-    horizon_s: float = 8.0  # [s] planning horizon: time to stop from 30 m/s at a_min, or reach it from 15
+    # [s] planning horizon: time to stop from 30 m/s at a_min, or reach it from 15
+    horizon_s: float = 8.0
     safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
     gap_weight_per_s: float = 0.01  # [1/s] w in phi: (m/s) of mean speed traded per m of MinGap
     gap_cap_m: float = 30.0  # [m] MinGap counted in phi up to this
     reward_horizon_s: float = 1.0  # [s] horizon of Q in ExpectedReward (<= horizon_s), calibrated
-    samples_per_action: bool = True  # paper Alg. 1 calls Alg. 3 per action, which draws its own N_s samples
-    reward_model: RewardModel = RewardModel.sampled  # sampled: Eq. 4 as written; adaptive, recourse: ours
-    comfort_weight_s: float = 0.0  # [s] ours, off: (m/s) of phi traded per (m/s^2) of change from the last action
+    # paper Alg. 1 calls Alg. 3 per action, which draws its own N_s samples
+    samples_per_action: bool = True
+    # sampled: Eq. 4 as written; adaptive, recourse: ours
+    reward_model: RewardModel = RewardModel.sampled
+    # [s] ours, off: (m/s) of phi traded per (m/s^2) of change from the last action
+    comfort_weight_s: float = 0.0
 
     def __post_init__(self) -> None:
-        checks: list[tuple[str, object, bool, str]] = [("planner.n_samples", self.n_samples, self.n_samples >= 1, ">= 1"),
-                  ("planner.accel_step_mps2", self.accel_step_mps2, self.accel_step_mps2 > 0, "> 0"),
-                  ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
-                  ("planner.safety_threshold_m", self.safety_threshold_m, self.safety_threshold_m >= 0, ">= 0"),
-                  ("planner.gap_weight_per_s", self.gap_weight_per_s, self.gap_weight_per_s >= 0, ">= 0"),
-                  ("planner.gap_cap_m", self.gap_cap_m, self.gap_cap_m >= 0, ">= 0"),
-                  ("planner.reward_horizon_s", self.reward_horizon_s,
-                   0 < self.reward_horizon_s <= self.horizon_s, "in (0, horizon_s]"),
-                  ("planner.comfort_weight_s", self.comfort_weight_s, self.comfort_weight_s >= 0, ">= 0")]
+        checks: list[tuple[str, object, bool, str]] = [
+            ("planner.n_samples", self.n_samples, self.n_samples >= 1, ">= 1"),
+            ("planner.accel_step_mps2", self.accel_step_mps2, self.accel_step_mps2 > 0, "> 0"),
+            ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
+            (
+                "planner.safety_threshold_m",
+                self.safety_threshold_m,
+                self.safety_threshold_m >= 0,
+                ">= 0",
+            ),
+            ("planner.gap_weight_per_s", self.gap_weight_per_s, self.gap_weight_per_s >= 0, ">= 0"),
+            ("planner.gap_cap_m", self.gap_cap_m, self.gap_cap_m >= 0, ">= 0"),
+            (
+                "planner.reward_horizon_s",
+                self.reward_horizon_s,
+                0 < self.reward_horizon_s <= self.horizon_s,
+                "in (0, horizon_s]",
+            ),
+            ("planner.comfort_weight_s", self.comfort_weight_s, self.comfort_weight_s >= 0, ">= 0"),
+        ]
         require_all(checks)
 
 
@@ -99,9 +126,18 @@ class GreedyPlannerConfig(PlannerConfig):
     safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
 
     def __post_init__(self) -> None:
-        require_all([("planner.accel_step_mps2", self.accel_step_mps2, self.accel_step_mps2 > 0, "> 0"),
-                     ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
-                     ("planner.safety_threshold_m", self.safety_threshold_m, self.safety_threshold_m >= 0, ">= 0")])
+        require_all(
+            [
+                ("planner.accel_step_mps2", self.accel_step_mps2, self.accel_step_mps2 > 0, "> 0"),
+                ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
+                (
+                    "planner.safety_threshold_m",
+                    self.safety_threshold_m,
+                    self.safety_threshold_m >= 0,
+                    ">= 0",
+                ),
+            ]
+        )
 
 
 @dataclass
@@ -120,15 +156,41 @@ class MpcPlannerConfig(PlannerConfig):
     fallback_accel_step_mps2: float = 0.5  # [m/s^2] grid of the safest-action fallback
 
     def __post_init__(self) -> None:
-        checks: list[tuple[str, object, bool, str]] = [("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
-                  ("planner.block_s", self.block_s, 0 < self.block_s <= self.horizon_s, "in (0, horizon_s]"),
-                  ("planner.accel_weight", self.accel_weight, self.accel_weight >= 0, ">= 0"),
-                  ("planner.jerk_weight", self.jerk_weight, self.jerk_weight >= 0, ">= 0"),
-                  ("planner.safety_threshold_m", self.safety_threshold_m, self.safety_threshold_m >= 0, ">= 0"),
-                  ("planner.margin_m", self.margin_m, self.margin_m > 0, "> 0"),
-                  ("planner.qp_solver", self.qp_solver, self.qp_solver in QP_SOLVERS, " or ".join(QP_SOLVERS)),
-                  ("planner.solver_eps", self.solver_eps, 0 < self.solver_eps < 1, "in (0, 1)"),
-                  ("planner.solver_max_iter", self.solver_max_iter, self.solver_max_iter >= 100, ">= 100"),
-                  ("planner.fallback_accel_step_mps2", self.fallback_accel_step_mps2,
-                   self.fallback_accel_step_mps2 > 0, "> 0")]
+        checks: list[tuple[str, object, bool, str]] = [
+            ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
+            (
+                "planner.block_s",
+                self.block_s,
+                0 < self.block_s <= self.horizon_s,
+                "in (0, horizon_s]",
+            ),
+            ("planner.accel_weight", self.accel_weight, self.accel_weight >= 0, ">= 0"),
+            ("planner.jerk_weight", self.jerk_weight, self.jerk_weight >= 0, ">= 0"),
+            (
+                "planner.safety_threshold_m",
+                self.safety_threshold_m,
+                self.safety_threshold_m >= 0,
+                ">= 0",
+            ),
+            ("planner.margin_m", self.margin_m, self.margin_m > 0, "> 0"),
+            (
+                "planner.qp_solver",
+                self.qp_solver,
+                self.qp_solver in QP_SOLVERS,
+                " or ".join(QP_SOLVERS),
+            ),
+            ("planner.solver_eps", self.solver_eps, 0 < self.solver_eps < 1, "in (0, 1)"),
+            (
+                "planner.solver_max_iter",
+                self.solver_max_iter,
+                self.solver_max_iter >= 100,
+                ">= 100",
+            ),
+            (
+                "planner.fallback_accel_step_mps2",
+                self.fallback_accel_step_mps2,
+                self.fallback_accel_step_mps2 > 0,
+                "> 0",
+            ),
+        ]
         require_all(checks)

@@ -15,6 +15,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
 
+from spap.config.typed import plain
 from spap.errors import ConfigError, bug_in
 
 
@@ -27,8 +28,11 @@ def import_class(key: str, target: Any) -> type:
         cls = getattr(importlib.import_module(module_name), name)
     except Exception as exc:  # ImportError, AttributeError, or whatever the module raises on import
         first = str(exc).splitlines()[0] if str(exc) else ""
-        raise ConfigError(key, target, f"an importable class ({type(exc).__name__}: {first}; is its package on "
-                                       "PYTHONPATH?)") from None
+        raise ConfigError(
+            key,
+            target,
+            f"an importable class ({type(exc).__name__}: {first}; is its package on PYTHONPATH?)",
+        ) from None
     if not isinstance(cls, type):
         raise ConfigError(key, target, "a class")
     return cls
@@ -38,8 +42,12 @@ def import_subclass(group: str, target: Any, base: type) -> type:
     """The subclass of ``base`` (spap.api's Planner or PredictionModel) that ``<group>._target_`` names."""
     cls = import_class(f"{group}._target_", target)
     if not issubclass(cls, base):
-        raise ConfigError(f"{group}._target_", target, f"a subclass of spap.api.{base.__name__} "
-                          f"(docs/extending.md); {cls.__name__} is not one")
+        raise ConfigError(
+            f"{group}._target_",
+            target,
+            f"a subclass of spap.api.{base.__name__} "
+            f"(docs/extending.md); {cls.__name__} is not one",
+        )
     return cls
 
 
@@ -48,21 +56,27 @@ def typed_node(group: str, node: Any, base: type) -> Any:
     common schema, the one a class declares when it declares nothing of its own."""
     if dataclasses.is_dataclass(node) and not isinstance(node, type):
         return node  # typed already (a config rebuilt in code)
-    values = OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else dict(node or {})
+    values = plain(node) if OmegaConf.is_config(node) else dict(node or {})
     cls = import_class(f"{group}._target_", values.get("_target_"))
     schema = getattr(cls, "config_class", base)
     if schema is base:
         return _untyped(group, values, base)
     try:
         return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), values))
-    except OmegaConfBaseException as exc:  # the schema's own checks raise ConfigError, which passes through
-        if bug_in(exc) is not None:  # the schema's code raised, not its checks: a bug, reported as one
+    # the schema's checks raise ConfigError, which passes through
+    except OmegaConfBaseException as exc:
+        # the schema's code raised, not its checks: a bug, reported as one
+        if bug_in(exc) is not None:
             raise
         key = str(getattr(exc, "key", None) or getattr(exc, "full_key", "") or "")
         value = values.get(key)
         if isinstance(exc, ConfigKeyError):
-            known = ", ".join(f.name for f in dataclasses.fields(schema) if not f.name.startswith("_"))
-            raise ConfigError(f"{group}.{key}", value, f"a key of {schema.__name__}: {known}") from None
+            known = ", ".join(
+                f.name for f in dataclasses.fields(schema) if not f.name.startswith("_")
+            )
+            raise ConfigError(
+                f"{group}.{key}", value, f"a key of {schema.__name__}: {known}"
+            ) from None
         reason = str(exc).splitlines()[0]
         reason = reason.replace("Invalid value assigned: ", "")
         raise ConfigError(f"{group}.{key}", value, f"a valid value ({reason})") from None
@@ -73,8 +87,12 @@ def _untyped(group: str, values: dict[str, Any], base: type) -> DictConfig:
     for field in dataclasses.fields(base):
         if field.default is dataclasses.MISSING or field.default == "???":
             if values.get(field.name) in (None, "", "???"):
-                raise ConfigError(f"{group}.{field.name}", values.get(field.name), "a value (every "
-                                  f"{group} config has {', '.join(f.name for f in dataclasses.fields(base))})")
+                raise ConfigError(
+                    f"{group}.{field.name}",
+                    values.get(field.name),
+                    "a value (every "
+                    f"{group} config has {', '.join(f.name for f in dataclasses.fields(base))})",
+                )
     node = OmegaConf.create(values)
     OmegaConf.set_readonly(node, True)
     return node

@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import List, Optional
 
 from spap.config.checks import require, require_range
 from spap.network import diverge_position_m, road_length_m
@@ -32,7 +31,7 @@ class ScenarioConfig:
     step_s: float = 0.1  # [s] simulation and control step (paper Sec. IV)
     speed_limit_mps: float = 30.0  # [m/s] highway speed limit (paper Sec. IV)
     desired_speed: float = 25.0  # [m/s] S's desired speed v_d, also IDM's (paper Sec. IV)
-    route_probs: Optional[List[float]] = None  # (p1, p2, p3); null = sampled per episode
+    route_probs: list[float] | None = None  # (p1, p2, p3); null = sampled per episode
     # Ours (see docs/parameters.md for the reason of each).
     route_prob_concentration: float = 1.0  # [-] Dirichlet alpha of the per-episode sampler
     min_gap_m: float = 10.0  # [m] d_m, front-to-front gap in the same lane
@@ -40,87 +39,192 @@ class ScenarioConfig:
     ego_accel_min_mps2: float = -6.0  # [m/s^2] a_min
     ego_accel_max_mps2: float = 2.5  # [m/s^2] a_max
     ego_start_m: float = 100.0  # [m] ego position at t=0 along the road
-    ego_speed0_mps: List[float] = field(default_factory=lambda: [24.0, 26.0])  # [m/s] U[lo, hi]
-    s_gap0_m: List[float] = field(default_factory=lambda: [20.0, 70.0])  # [m] S ahead of E, U[lo, hi]
-    s_speed0_mps: List[float] = field(default_factory=lambda: [15.0, 25.0])  # [m/s] U[lo, hi]
+    ego_speed0_mps: list[float] = field(default_factory=lambda: [24.0, 26.0])  # [m/s] U[lo, hi]
+    # [m] S ahead of E, U[lo, hi]
+    s_gap0_m: list[float] = field(default_factory=lambda: [20.0, 70.0])
+    s_speed0_mps: list[float] = field(default_factory=lambda: [15.0, 25.0])  # [m/s] U[lo, hi]
     s_speed_gain_per_s: float = 0.5  # [1/s] S's speed controller a = k (v_d - v)
     s_accel_min_mps2: float = -3.0  # [m/s^2] S's acceleration bounds
     s_accel_max_mps2: float = 2.0  # [m/s^2]
-    s_speed_gain_box_per_s: Optional[List[float]] = None  # [1/s] [low, high]: S's gain drawn per episode; null: fixed
-    s_accel_max_box_mps2: Optional[List[float]] = None  # [m/s^2] [low, high]: S's a_max drawn per episode; null: fixed
+    # [1/s] [low, high]: S's gain drawn per episode; null: fixed
+    s_speed_gain_box_per_s: list[float] | None = None
+    # [m/s^2] [low, high]: S's a_max drawn per episode; null: fixed
+    s_accel_max_box_mps2: list[float] | None = None
     lc0_offset_m: float = 0.0  # [m] d_lc^0 - d_S(0): S indicates from its start
     lc_aggr_coeff_m: float = -15.0  # [m] d_a (< 0, paper Eq. 8)
     lc_const_m: float = 50.0  # [m] d_c (paper Eq. 8)
     lc_noise_halfwidth_m: float = 10.0  # [m] d_n ~ U[-w, w]
 
     def __post_init__(self) -> None:
-        require(self.episode_s > 0, "scenario.episode_s", self.episode_s, "a positive duration in s")
+        require(
+            self.episode_s > 0, "scenario.episode_s", self.episode_s, "a positive duration in s"
+        )
         require(self.step_s > 0, "scenario.step_s", self.step_s, "a positive step in s")
         steps = self.episode_s / self.step_s
-        require(abs(steps - round(steps)) < 1e-9, "scenario.episode_s", self.episode_s,
-                 f"a whole number of steps of {self.step_s} s")
+        require(
+            abs(steps - round(steps)) < 1e-9,
+            "scenario.episode_s",
+            self.episode_s,
+            f"a whole number of steps of {self.step_s} s",
+        )
         require(self.speed_limit_mps > 0, "scenario.speed_limit_mps", self.speed_limit_mps, "> 0")
-        require(0 < self.desired_speed <= self.speed_limit_mps, "scenario.desired_speed",
-                 self.desired_speed, f"a speed in (0, speed_limit_mps={self.speed_limit_mps}] m/s")
+        require(
+            0 < self.desired_speed <= self.speed_limit_mps,
+            "scenario.desired_speed",
+            self.desired_speed,
+            f"a speed in (0, speed_limit_mps={self.speed_limit_mps}] m/s",
+        )
         if self.route_probs is not None:
             probs = list(self.route_probs)
-            require(len(probs) == 3, "scenario.route_probs", probs, "a list of 3 probabilities (p1, p2, p3) or null")
-            require(all(p >= 0 and math.isfinite(p) for p in probs), "scenario.route_probs", probs,
-                     "non-negative probabilities")
-            require(abs(sum(probs) - 1.0) < 1e-6, "scenario.route_probs", probs, "probabilities that sum to 1")
-        require(self.route_prob_concentration > 0, "scenario.route_prob_concentration",
-                 self.route_prob_concentration, "> 0")
-        require(self.min_gap_m > self.vehicle_length_m, "scenario.min_gap_m", self.min_gap_m,
-                 f"> vehicle_length_m={self.vehicle_length_m} (a SUMO collision must count as unsafe)")
-        require(self.vehicle_length_m > 0, "scenario.vehicle_length_m", self.vehicle_length_m, "> 0")
-        require(self.ego_accel_min_mps2 < 0 < self.ego_accel_max_mps2, "scenario.ego_accel_min_mps2",
-                 [self.ego_accel_min_mps2, self.ego_accel_max_mps2], "a_min < 0 < a_max")
+            require(
+                len(probs) == 3,
+                "scenario.route_probs",
+                probs,
+                "a list of 3 probabilities (p1, p2, p3) or null",
+            )
+            require(
+                all(p >= 0 and math.isfinite(p) for p in probs),
+                "scenario.route_probs",
+                probs,
+                "non-negative probabilities",
+            )
+            require(
+                abs(sum(probs) - 1.0) < 1e-6,
+                "scenario.route_probs",
+                probs,
+                "probabilities that sum to 1",
+            )
+        require(
+            self.route_prob_concentration > 0,
+            "scenario.route_prob_concentration",
+            self.route_prob_concentration,
+            "> 0",
+        )
+        require(
+            self.min_gap_m > self.vehicle_length_m,
+            "scenario.min_gap_m",
+            self.min_gap_m,
+            f"> vehicle_length_m={self.vehicle_length_m} (a SUMO collision must count as unsafe)",
+        )
+        require(
+            self.vehicle_length_m > 0, "scenario.vehicle_length_m", self.vehicle_length_m, "> 0"
+        )
+        require(
+            self.ego_accel_min_mps2 < 0 < self.ego_accel_max_mps2,
+            "scenario.ego_accel_min_mps2",
+            [self.ego_accel_min_mps2, self.ego_accel_max_mps2],
+            "a_min < 0 < a_max",
+        )
         for key in ("ego_speed0_mps", "s_gap0_m", "s_speed0_mps"):
             pair = getattr(self, key)
             require(len(pair) == 2, f"scenario.{key}", pair, "a [low, high] pair")
             require_range(f"scenario.{key}", *pair)
-        require(0 <= self.ego_speed0_mps[0] and self.ego_speed0_mps[1] <= self.speed_limit_mps,
-                 "scenario.ego_speed0_mps", self.ego_speed0_mps, f"speeds in [0, {self.speed_limit_mps}] m/s")
-        require(0 <= self.s_speed0_mps[0] and self.s_speed0_mps[1] <= self.speed_limit_mps,
-                 "scenario.s_speed0_mps", self.s_speed0_mps, f"speeds in [0, {self.speed_limit_mps}] m/s")
-        require(self.s_gap0_m[0] >= self.vehicle_length_m, "scenario.s_gap0_m", self.s_gap0_m,
-                 f"gaps >= vehicle_length_m={self.vehicle_length_m} (no overlap at insertion)")
-        require(self.s_speed_gain_per_s > 0, "scenario.s_speed_gain_per_s", self.s_speed_gain_per_s, "> 0")
-        require(self.s_accel_min_mps2 < 0 < self.s_accel_max_mps2, "scenario.s_accel_min_mps2",
-                 [self.s_accel_min_mps2, self.s_accel_max_mps2], "min < 0 < max")
+        require(
+            0 <= self.ego_speed0_mps[0] and self.ego_speed0_mps[1] <= self.speed_limit_mps,
+            "scenario.ego_speed0_mps",
+            self.ego_speed0_mps,
+            f"speeds in [0, {self.speed_limit_mps}] m/s",
+        )
+        require(
+            0 <= self.s_speed0_mps[0] and self.s_speed0_mps[1] <= self.speed_limit_mps,
+            "scenario.s_speed0_mps",
+            self.s_speed0_mps,
+            f"speeds in [0, {self.speed_limit_mps}] m/s",
+        )
+        require(
+            self.s_gap0_m[0] >= self.vehicle_length_m,
+            "scenario.s_gap0_m",
+            self.s_gap0_m,
+            f"gaps >= vehicle_length_m={self.vehicle_length_m} (no overlap at insertion)",
+        )
+        require(
+            self.s_speed_gain_per_s > 0,
+            "scenario.s_speed_gain_per_s",
+            self.s_speed_gain_per_s,
+            "> 0",
+        )
+        require(
+            self.s_accel_min_mps2 < 0 < self.s_accel_max_mps2,
+            "scenario.s_accel_min_mps2",
+            [self.s_accel_min_mps2, self.s_accel_max_mps2],
+            "min < 0 < max",
+        )
         self._check_speed_box()
-        require(self.lc_aggr_coeff_m < 0, "scenario.lc_aggr_coeff_m", self.lc_aggr_coeff_m, "d_a < 0 (paper)")
-        require(self.lc_noise_halfwidth_m >= 0, "scenario.lc_noise_halfwidth_m", self.lc_noise_halfwidth_m, ">= 0")
+        require(
+            self.lc_aggr_coeff_m < 0,
+            "scenario.lc_aggr_coeff_m",
+            self.lc_aggr_coeff_m,
+            "d_a < 0 (paper)",
+        )
+        require(
+            self.lc_noise_halfwidth_m >= 0,
+            "scenario.lc_noise_halfwidth_m",
+            self.lc_noise_halfwidth_m,
+            ">= 0",
+        )
         require(self.lc0_offset_m >= 0, "scenario.lc0_offset_m", self.lc0_offset_m, ">= 0")
-        require(self.lc_gap_min_m > self.speed_limit_mps * self.step_s, "scenario.lc_const_m", self.lc_const_m,
-                 "d_c + d_a - noise larger than one step of travel (one lane change per step)")
-        last_change_m = self.ego_start_m + self.s_gap0_m[1] + self.lc0_offset_m + 2 * self.lc_gap_max_m
-        require(last_change_m + self.speed_limit_mps * self.step_s < diverge_position_m(), "scenario.s_gap0_m",
-                 self.s_gap0_m, f"starts and lane-change gaps that put route-3 S in lane 2 before the ramp at "
-                 f"{diverge_position_m():.0f} m (latest change now at {last_change_m:.0f} m)")
-        reach_m = max(self.ego_start_m, self.ego_start_m + self.s_gap0_m[1]) + self.speed_limit_mps * self.episode_s
-        require(reach_m < road_length_m(), "scenario.episode_s", self.episode_s,
-                 f"an episode short enough to stay on the {road_length_m():.0f} m road")
+        require(
+            self.lc_gap_min_m > self.speed_limit_mps * self.step_s,
+            "scenario.lc_const_m",
+            self.lc_const_m,
+            "d_c + d_a - noise larger than one step of travel (one lane change per step)",
+        )
+        last_change_m = (
+            self.ego_start_m + self.s_gap0_m[1] + self.lc0_offset_m + 2 * self.lc_gap_max_m
+        )
+        require(
+            last_change_m + self.speed_limit_mps * self.step_s < diverge_position_m(),
+            "scenario.s_gap0_m",
+            self.s_gap0_m,
+            f"starts and lane-change gaps that put route-3 S in lane 2 before the ramp at "
+            f"{diverge_position_m():.0f} m (latest change now at {last_change_m:.0f} m)",
+        )
+        reach_m = (
+            max(self.ego_start_m, self.ego_start_m + self.s_gap0_m[1])
+            + self.speed_limit_mps * self.episode_s
+        )
+        require(
+            reach_m < road_length_m(),
+            "scenario.episode_s",
+            self.episode_s,
+            f"an episode short enough to stay on the {road_length_m():.0f} m road",
+        )
 
     def _check_speed_box(self) -> None:
         """S's uncertain longitudinal parameters: boxes in which its dynamics are monotone, so the box's corners
         bound its positions and speeds (``spap.prediction.speed_box``)."""
         gain_box, accel_box = self.s_speed_gain_box_per_s, self.s_accel_max_box_mps2
-        for key, pair in (("s_speed_gain_box_per_s", gain_box), ("s_accel_max_box_mps2", accel_box)):
+        for key, pair in (
+            ("s_speed_gain_box_per_s", gain_box),
+            ("s_accel_max_box_mps2", accel_box),
+        ):
             if pair is None:
                 continue
             require(len(pair) == 2, f"scenario.{key}", list(pair), "a [low, high] pair or null")
             require_range(f"scenario.{key}", *pair)
         if gain_box is not None:
-            require(gain_box[0] > 0, "scenario.s_speed_gain_box_per_s", list(gain_box), "gains > 0 1/s")
-        key, value = (("s_speed_gain_box_per_s", list(gain_box)) if gain_box is not None
-                      else ("s_speed_gain_per_s", self.s_speed_gain_per_s))
-        require(self.s_speed_gain_range_per_s[1] * self.step_s <= 1.0, f"scenario.{key}", value,
-                f"gains of at most 1 / step_s = {1.0 / self.step_s:g} 1/s (S's speed then never overshoots v_d, and "
-                "its motion is monotone in its parameters: the box's corners bound it)")
+            require(
+                gain_box[0] > 0, "scenario.s_speed_gain_box_per_s", list(gain_box), "gains > 0 1/s"
+            )
+        key, value = (
+            ("s_speed_gain_box_per_s", list(gain_box))
+            if gain_box is not None
+            else ("s_speed_gain_per_s", self.s_speed_gain_per_s)
+        )
+        require(
+            self.s_speed_gain_range_per_s[1] * self.step_s <= 1.0,
+            f"scenario.{key}",
+            value,
+            f"gains of at most 1 / step_s = {1.0 / self.step_s:g} 1/s (S's speed then never overshoots v_d, and "
+            "its motion is monotone in its parameters: the box's corners bound it)",
+        )
         if accel_box is not None:
-            require(accel_box[0] > 0, "scenario.s_accel_max_box_mps2", list(accel_box),
-                    "maximum accelerations > 0 m/s^2 (S must be able to speed up to v_d)")
+            require(
+                accel_box[0] > 0,
+                "scenario.s_accel_max_box_mps2",
+                list(accel_box),
+                "maximum accelerations > 0 m/s^2 (S must be able to speed up to v_d)",
+            )
 
     @property
     def s_speed_gain_range_per_s(self) -> tuple[float, float]:
@@ -166,8 +270,12 @@ class AggressivenessConfig:
     q_max: float = 1.0  # [-]
 
     def __post_init__(self) -> None:
-        require(-1.0 <= self.q_min <= self.q_max <= 1.0, "aggressiveness.q_min",
-                 [self.q_min, self.q_max], "-1 <= q_min <= q_max <= 1 (paper Eq. 8)")
+        require(
+            -1.0 <= self.q_min <= self.q_max <= 1.0,
+            "aggressiveness.q_min",
+            [self.q_min, self.q_max],
+            "-1 <= q_min <= q_max <= 1 (paper Eq. 8)",
+        )
 
 
 # ------------------------------------------------------------------------- prediction
@@ -192,18 +300,33 @@ class PredictionConfig(PredictionBase):
     """How route probabilities and parameter supports given to planners relate to the truth (the built-in models)."""
 
     _target_: str = "spap.prediction.model.PaperPrediction"
-    name: PredictionKind = PredictionKind.oracle  # type: ignore[assignment]
+    name: PredictionKind = PredictionKind.oracle
     prob_noise_sigma: float = 0.0  # [-] log-normal perturbation of p_i (noisy only)
-    support_scale: float = 1.0  # [-] lane-change gap support scaled about its centre (< 1: overconfident)
-    adapt_first_change: bool = True  # Adapt and Traj use where S's first lane change was seen (false: forget it)
-    adapt_s_speed: bool = False  # Adapt narrows S's speed-parameter box from its observed acceleration
-    s_accel_tolerance_mps2: float = 0.01  # [m/s^2] how exactly S's acceleration is observed (adapt_s_speed)
+    # [-] lane-change gap support scaled about its centre (< 1: overconfident)
+    support_scale: float = 1.0
+    # Adapt and Traj use where S's first lane change was seen (false: forget it)
+    adapt_first_change: bool = True
+    # Adapt narrows S's speed-parameter box from its observed acceleration
+    adapt_s_speed: bool = False
+    # [m/s^2] how exactly S's acceleration is observed (adapt_s_speed)
+    s_accel_tolerance_mps2: float = 0.01
 
     def __post_init__(self) -> None:
-        require(self.s_accel_tolerance_mps2 >= 0, "prediction.s_accel_tolerance_mps2", self.s_accel_tolerance_mps2,
-                ">= 0 m/s^2")
-        require(self.prob_noise_sigma >= 0, "prediction.prob_noise_sigma", self.prob_noise_sigma, ">= 0")
-        require(0 <= self.support_scale <= 1, "prediction.support_scale", self.support_scale, "in [0, 1]")
+        require(
+            self.s_accel_tolerance_mps2 >= 0,
+            "prediction.s_accel_tolerance_mps2",
+            self.s_accel_tolerance_mps2,
+            ">= 0 m/s^2",
+        )
+        require(
+            self.prob_noise_sigma >= 0, "prediction.prob_noise_sigma", self.prob_noise_sigma, ">= 0"
+        )
+        require(
+            0 <= self.support_scale <= 1,
+            "prediction.support_scale",
+            self.support_scale,
+            "in [0, 1]",
+        )
 
 
 # ---------------------------------------------------------------------------- backend
@@ -217,27 +340,47 @@ class BackendConfig:
     """Where episodes run: joblib's loky worker processes, or a dask.distributed cluster."""
 
     name: BackendKind = BackendKind.loky
-    chunk_episodes: int = 25  # [episodes] per task; ours: amortises task overhead, keeps the bar moving
-    address: Optional[str] = None  # dask only: tcp://HOST:PORT of a running scheduler; null = a LocalCluster
-    connect_timeout_s: float = 10.0  # [s] dask only: how long to wait for the scheduler at ``address``
-    no_worker_timeout_s: float = 60.0  # [s] dask only: how long a sweep waits with no worker at all before it stops
+    # [episodes] per task; ours: amortises task overhead, keeps the bar moving
+    chunk_episodes: int = 25
+    # dask only: tcp://HOST:PORT of a running scheduler; null = a LocalCluster
+    address: str | None = None
+    # [s] dask only: how long to wait for the scheduler at ``address``
+    connect_timeout_s: float = 10.0
+    # [s] dask only: how long a sweep waits with no worker at all before it stops
+    no_worker_timeout_s: float = 60.0
 
     def __post_init__(self) -> None:
         require(self.chunk_episodes >= 1, "backend.chunk_episodes", self.chunk_episodes, ">= 1")
-        require(self.connect_timeout_s > 0, "backend.connect_timeout_s", self.connect_timeout_s, "> 0")
-        require(self.no_worker_timeout_s > 0, "backend.no_worker_timeout_s", self.no_worker_timeout_s, "> 0")
+        require(
+            self.connect_timeout_s > 0, "backend.connect_timeout_s", self.connect_timeout_s, "> 0"
+        )
+        require(
+            self.no_worker_timeout_s > 0,
+            "backend.no_worker_timeout_s",
+            self.no_worker_timeout_s,
+            "> 0",
+        )
         if self.address is not None:
-            require(BackendKind(self.name) is BackendKind.dask, "backend.address", self.address,
-                     "no address with backend=loky (use backend=dask)")
-            require(str(self.address).startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")),
-                     "backend.address", self.address, "a scheduler address such as tcp://HOST:8786")
+            require(
+                BackendKind(self.name) is BackendKind.dask,
+                "backend.address",
+                self.address,
+                "no address with backend=loky (use backend=dask)",
+            )
+            require(
+                str(self.address).startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")),
+                "backend.address",
+                self.address,
+                "a scheduler address such as tcp://HOST:8786",
+            )
 
 
 class OnFailure(str, Enum):
     """What a sweep does when code raises on an episode (``on_failure``)."""
 
     stop = "stop"  # stop the run, naming the planner and the episode, with the traceback once
-    carry_on = "carry_on"  # record the episode in failures.csv and go on; no claim holds over the run
+    # record the episode in failures.csv and go on; no claim holds over the run
+    carry_on = "carry_on"
 
 
 # ---------------------------------------------------------------------------- tracking
@@ -255,19 +398,42 @@ class TrackingConfig:
 
     name: TrackingKind = TrackingKind.mlflow
     uri: str = "sqlite:///outputs/mlflow.db"  # MLflow tracking URI; a relative sqlite path is from the working folder
-    experiment: Optional[str] = None  # MLflow experiment; null: the pipeline's name (sweep, table1, ...)
-    recordings_copied_max: int = 20  # [files] more recordings than this are logged as a list of paths
+    # MLflow experiment; null: the pipeline's name (sweep, table1, ...)
+    experiment: str | None = None
+    # [files] more recordings than this are logged as a list of paths
+    recordings_copied_max: int = 20
     file_copied_max_mb: float = 100.0  # [MB] a larger result file is logged as its path, not copied
-    finish_timeout_s: float = 300.0  # [s] how long a finished run waits for its logging before warning
+    # [s] how long a finished run waits for its logging before warning
+    finish_timeout_s: float = 300.0
 
     def __post_init__(self) -> None:
         scheme = str(self.uri).split(":", 1)[0] if ":" in str(self.uri) else ""
-        require(scheme in TRACKING_SCHEMES, "tracking.uri", self.uri,
-                f"an MLflow tracking URI with a scheme from {', '.join(TRACKING_SCHEMES)} "
-                "(e.g. sqlite:///outputs/mlflow.db or http://127.0.0.1:5000)")
+        require(
+            scheme in TRACKING_SCHEMES,
+            "tracking.uri",
+            self.uri,
+            f"an MLflow tracking URI with a scheme from {', '.join(TRACKING_SCHEMES)} "
+            "(e.g. sqlite:///outputs/mlflow.db or http://127.0.0.1:5000)",
+        )
         if self.experiment is not None:
-            require(str(self.experiment).strip() != "", "tracking.experiment", self.experiment,
-                    "a non-empty MLflow experiment name, or null (the pipeline's name)")
-        require(self.recordings_copied_max >= 0, "tracking.recordings_copied_max", self.recordings_copied_max, ">= 0")
-        require(self.file_copied_max_mb > 0, "tracking.file_copied_max_mb", self.file_copied_max_mb, "> 0")
-        require(self.finish_timeout_s > 0, "tracking.finish_timeout_s", self.finish_timeout_s, "> 0")
+            require(
+                str(self.experiment).strip() != "",
+                "tracking.experiment",
+                self.experiment,
+                "a non-empty MLflow experiment name, or null (the pipeline's name)",
+            )
+        require(
+            self.recordings_copied_max >= 0,
+            "tracking.recordings_copied_max",
+            self.recordings_copied_max,
+            ">= 0",
+        )
+        require(
+            self.file_copied_max_mb > 0,
+            "tracking.file_copied_max_mb",
+            self.file_copied_max_mb,
+            "> 0",
+        )
+        require(
+            self.finish_timeout_s > 0, "tracking.finish_timeout_s", self.finish_timeout_s, "> 0"
+        )

@@ -6,8 +6,15 @@ from __future__ import annotations
 
 from hydra.core.config_store import ConfigStore
 
-from spap.config.pipelines import (BenchConfig, FigureP1Config, MechanismConfig, ReplayConfig, SweepConfig, Table1Config,
-                                   Table2Config)
+from spap.config.pipelines import (
+    BenchConfig,
+    FigureP1Config,
+    MechanismConfig,
+    ReplayConfig,
+    SweepConfig,
+    Table1Config,
+    Table2Config,
+)
 from spap.config.schema import AggressivenessConfig, BackendConfig, ScenarioConfig, TrackingConfig
 
 GROUP_SCHEMAS = {
@@ -16,9 +23,16 @@ GROUP_SCHEMAS = {
     ("backend", "backend_schema"): BackendConfig,
     ("tracking", "tracking_schema"): TrackingConfig,
 }
-PRIMARY_SCHEMAS = {"sweep_schema": SweepConfig, "replay_schema": ReplayConfig, "bench_schema": BenchConfig,
-                   "table1_schema": Table1Config, "figure_p1_schema": FigureP1Config, "table2_schema": Table2Config,
-                   "mechanism_schema": MechanismConfig, "uncertain_speed_schema": MechanismConfig}
+PRIMARY_SCHEMAS = {
+    "sweep_schema": SweepConfig,
+    "replay_schema": ReplayConfig,
+    "bench_schema": BenchConfig,
+    "table1_schema": Table1Config,
+    "figure_p1_schema": FigureP1Config,
+    "table2_schema": Table2Config,
+    "mechanism_schema": MechanismConfig,
+    "uncertain_speed_schema": MechanismConfig,
+}
 
 
 def register_configs() -> None:

@@ -32,20 +32,28 @@ from typing import Any
 import numpy as np
 
 from spap.config.schema import ScenarioConfig
-from spap.scenario.lanes import EGO_LANE, RAMP_LANE
+from spap.network import diverge_position_m, road_length_m
 from spap.planners.base import Planner
 from spap.planners.rollout import SEnvelope, plan_path, s_envelope
 from spap.planners.safety import NO_CONFLICT_GAP_M
+from spap.scenario.lanes import EGO_LANE, RAMP_LANE
 from spap.scenario.spec import EpisodeSpec
-from spap.network import diverge_position_m, road_length_m
 from spap.scenario.state import State
 
 LANE_DRAW_M = 12.0  # [m] lane width as drawn: the lateral axis is stretched ~4x so both cars show
 EGO_COLOR, S_COLOR = (40, 110, 230), (230, 120, 30)
 SAFE_COLOR, UNSAFE_COLOR, UNION_COLOR = (40, 170, 80), (210, 40, 40), (210, 40, 40, 90)
 ROUTES = ("p1", "p2", "p3")
-TRACK_COLORS = [(40, 110, 230), (40, 170, 80), (150, 60, 200), (20, 160, 170), (200, 60, 120), (120, 120, 40)]
-RAMP_DRAW_M = (300.0, 60.0)  # [m] the ramp as drawn: (along the road, sideways) from the diverge point
+TRACK_COLORS = [
+    (40, 110, 230),
+    (40, 170, 80),
+    (150, 60, 200),
+    (20, 160, 170),
+    (200, 60, 120),
+    (120, 120, 40),
+]
+# [m] the ramp as drawn: (along the road, sideways) from the diverge point
+RAMP_DRAW_M = (300.0, 60.0)
 
 
 def recording_path(directory: Path, planner_name: str, episode: int) -> Path:
@@ -61,35 +69,52 @@ def lane_y_m(lane: int) -> float:
 def _road_view() -> Any:
     import rerun.blueprint as rrb
 
-    return rrb.Spatial2DView(origin="road", name="road (x: position [m]; lanes drawn 4x wide)",
-                             visual_bounds=rrb.VisualBounds2D(x_range=[60.0, 560.0], y_range=[-10.0, 60.0]))
+    return rrb.Spatial2DView(
+        origin="road",
+        name="road (x: position [m]; lanes drawn 4x wide)",
+        visual_bounds=rrb.VisualBounds2D(x_range=[60.0, 560.0], y_range=[-10.0, 60.0]),
+    )
 
 
 def _panels(*contents: Any) -> Any:
     import rerun.blueprint as rrb
 
-    return rrb.Blueprint(contents[0], rrb.TimePanel(timeline="step", play_state="following", state="collapsed"),
-                         rrb.SelectionPanel(state="collapsed"), rrb.BlueprintPanel(state="collapsed"))
+    return rrb.Blueprint(
+        contents[0],
+        rrb.TimePanel(timeline="step", play_state="following", state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.BlueprintPanel(state="collapsed"),
+    )
 
 
 def blueprint() -> Any:
     """The default layout: road on top, time series below, candidates and events at the bottom."""
     import rerun.blueprint as rrb
 
-    return _panels(rrb.Vertical(
-        _road_view(),
-        rrb.Horizontal(
-            rrb.TimeSeriesView(origin="speed", name="speed [m/s]"),
-            rrb.TimeSeriesView(origin="gap", name="gap [m]", axis_y=rrb.ScalarAxis(range=(-40.0, 100.0))),
-            rrb.TimeSeriesView(origin="prediction", name="route probabilities", axis_y=rrb.ScalarAxis(range=(0.0, 1.05))),
-            rrb.TimeSeriesView(origin="accel", name="ego acceleration [m/s^2]"),
-        ),
-        rrb.Horizontal(
-            rrb.Spatial2DView(origin="planner", name="candidate actions (x: accel, y: expected speed)"),
-            rrb.TextLogView(origin="events", name="events"),
-        ),
-        row_shares=[2, 2, 1.5],
-    ))
+    return _panels(
+        rrb.Vertical(
+            _road_view(),
+            rrb.Horizontal(
+                rrb.TimeSeriesView(origin="speed", name="speed [m/s]"),
+                rrb.TimeSeriesView(
+                    origin="gap", name="gap [m]", axis_y=rrb.ScalarAxis(range=(-40.0, 100.0))
+                ),
+                rrb.TimeSeriesView(
+                    origin="prediction",
+                    name="route probabilities",
+                    axis_y=rrb.ScalarAxis(range=(0.0, 1.05)),
+                ),
+                rrb.TimeSeriesView(origin="accel", name="ego acceleration [m/s^2]"),
+            ),
+            rrb.Horizontal(
+                rrb.Spatial2DView(
+                    origin="planner", name="candidate actions (x: accel, y: expected speed)"
+                ),
+                rrb.TextLogView(origin="events", name="events"),
+            ),
+            row_shares=[2, 2, 1.5],
+        )
+    )
 
 
 def paired_blueprint(tracks: list[tuple[str, str]]) -> Any:
@@ -97,23 +122,38 @@ def paired_blueprint(tracks: list[tuple[str, str]]) -> Any:
     (``tracks``: (config name, display name))."""
     import rerun.blueprint as rrb
 
-    columns = [rrb.Vertical(
-        rrb.TimeSeriesView(origin=f"prediction/{name}", name=f"{shown}: route probabilities",
-                           axis_y=rrb.ScalarAxis(range=(0.0, 1.05))),
-        rrb.Spatial2DView(origin=f"planner/{name}", name=f"{shown}: candidate actions"),
-    ) for name, shown in tracks]
-    return _panels(rrb.Vertical(
-        _road_view(),
-        rrb.Horizontal(
-            rrb.TimeSeriesView(origin="speed", name="speed [m/s]"),
-            rrb.TimeSeriesView(origin="gap/actual", name="gap d_S - d_E [m]", axis_y=rrb.ScalarAxis(range=(-40.0, 100.0))),
-            rrb.TimeSeriesView(origin="gap/worst_case", name="worst-case gap of the chosen action [m]",
-                               axis_y=rrb.ScalarAxis(range=(0.0, 100.0))),
-            rrb.TimeSeriesView(origin="accel", name="ego acceleration [m/s^2]"),
-        ),
-        rrb.Horizontal(*columns, rrb.TextLogView(origin="events", name="events")),
-        row_shares=[2, 2, 2],
-    ))
+    columns = [
+        rrb.Vertical(
+            rrb.TimeSeriesView(
+                origin=f"prediction/{name}",
+                name=f"{shown}: route probabilities",
+                axis_y=rrb.ScalarAxis(range=(0.0, 1.05)),
+            ),
+            rrb.Spatial2DView(origin=f"planner/{name}", name=f"{shown}: candidate actions"),
+        )
+        for name, shown in tracks
+    ]
+    return _panels(
+        rrb.Vertical(
+            _road_view(),
+            rrb.Horizontal(
+                rrb.TimeSeriesView(origin="speed", name="speed [m/s]"),
+                rrb.TimeSeriesView(
+                    origin="gap/actual",
+                    name="gap d_S - d_E [m]",
+                    axis_y=rrb.ScalarAxis(range=(-40.0, 100.0)),
+                ),
+                rrb.TimeSeriesView(
+                    origin="gap/worst_case",
+                    name="worst-case gap of the chosen action [m]",
+                    axis_y=rrb.ScalarAxis(range=(0.0, 100.0)),
+                ),
+                rrb.TimeSeriesView(origin="accel", name="ego acceleration [m/s^2]"),
+            ),
+            rrb.Horizontal(*columns, rrb.TextLogView(origin="events", name="events")),
+            row_shares=[2, 2, 2],
+        )
+    )
 
 
 def _open_stream(path: Path, recording_id: str, layout: Any) -> Any:
@@ -135,13 +175,25 @@ def log_road(rec: Any, spec: EpisodeSpec, planners: str) -> None:
     along, side = RAMP_DRAW_M
     ramp = [[[diverge, k * w], [diverge + along, k * w + side]] for k in (3, 4)]
     rec.log("road/lanes", rr.LineStrips2D(edges + ramp, colors=[(160, 160, 160)]), static=True)
-    rec.log("road/lane_ids", rr.Points2D([[70.0, lane_y_m(lane)] for lane in range(3)], radii=0.1,
-                                         labels=[f"lane {lane}" for lane in range(3)]), static=True)
+    rec.log(
+        "road/lane_ids",
+        rr.Points2D(
+            [[70.0, lane_y_m(lane)] for lane in range(3)],
+            radii=0.1,
+            labels=[f"lane {lane}" for lane in range(3)],
+        ),
+        static=True,
+    )
     rec.log("speed/s", rr.SeriesLines(colors=[S_COLOR], names=["S"], widths=[2.0]), static=True)
-    rec.log("episode", rr.TextDocument(
-        f"planner {planners}, seed {spec.seed}, episode {spec.episode}: route {spec.route}, q_a {spec.q_a:.2f}, "
-        f"p = ({spec.route_probs[0]:.2f}, {spec.route_probs[1]:.2f}, {spec.route_probs[2]:.2f}), "
-        f"lane changes at {spec.lane_change_points_m[0]:.1f} m and {spec.lane_change_points_m[1]:.1f} m"), static=True)
+    rec.log(
+        "episode",
+        rr.TextDocument(
+            f"planner {planners}, seed {spec.seed}, episode {spec.episode}: route {spec.route}, q_a {spec.q_a:.2f}, "
+            f"p = ({spec.route_probs[0]:.2f}, {spec.route_probs[1]:.2f}, {spec.route_probs[2]:.2f}), "
+            f"lane changes at {spec.lane_change_points_m[0]:.1f} m and {spec.lane_change_points_m[1]:.1f} m"
+        ),
+        static=True,
+    )
 
 
 class EpisodeRecorder:
@@ -151,26 +203,46 @@ class EpisodeRecorder:
     config name) and in its own ``color``; only the recording's first track logs S.
     """
 
-    def __init__(self, path: Path, spec: EpisodeSpec, planner_name: str, scenario: ScenarioConfig,
-                 stream: Any = None, track: str | None = None, color: tuple[int, int, int] = EGO_COLOR,
-                 logs_s: bool = True) -> None:
+    def __init__(
+        self,
+        path: Path,
+        spec: EpisodeSpec,
+        planner_name: str,
+        scenario: ScenarioConfig,
+        stream: Any = None,
+        track: str | None = None,
+        color: tuple[int, int, int] = EGO_COLOR,
+        logs_s: bool = True,
+    ) -> None:
         import rerun as rr
 
         self.rr, self.spec, self.scenario = rr, spec, scenario
         self.path = Path(path)
         self.track, self.color, self.logs_s, self.planner_name = track, color, logs_s, planner_name
         self.owns_stream = stream is None
-        self.rec = stream if stream is not None else _open_stream(
-            self.path, f"{planner_name}_seed{spec.seed}_ep{spec.episode}", blueprint())
+        self.rec = (
+            stream
+            if stream is not None
+            else _open_stream(
+                self.path, f"{planner_name}_seed{spec.seed}_ep{spec.episode}", blueprint()
+            )
+        )
         self._previous: State | None = None
         self._feasible: np.ndarray | None = None
         self._decided: int | None = None  # the route once it is the only feasible one
         if self.owns_stream:
             log_road(self.rec, spec, planner_name)
         paired = track is not None
-        self._style({"speed/ego": (color, planner_name if paired else "ego"),
-                     "accel/ego": (color, planner_name if paired else "commanded"),
-                     "gap/actual": (color if paired else (230, 230, 230), planner_name if paired else "d_S - d_E")})
+        self._style(
+            {
+                "speed/ego": (color, planner_name if paired else "ego"),
+                "accel/ego": (color, planner_name if paired else "commanded"),
+                "gap/actual": (
+                    color if paired else (230, 230, 230),
+                    planner_name if paired else "d_S - d_E",
+                ),
+            }
+        )
 
     def _entity(self, path: str) -> str:
         """Where ``path`` (an entity of a single planner's recording) goes in this recorder's track."""
@@ -188,8 +260,11 @@ class EpisodeRecorder:
 
     def _style(self, series: dict[str, tuple[tuple[int, int, int], str]]) -> None:
         for path, (color, name) in series.items():
-            self.rec.log(self._entity(path), self.rr.SeriesLines(colors=[color], names=[name], widths=[2.0]),
-                         static=True)
+            self.rec.log(
+                self._entity(path),
+                self.rr.SeriesLines(colors=[color], names=[name], widths=[2.0]),
+                static=True,
+            )
 
     def on_step(self, state: State, ego_accel_mps2: float, planner: Planner) -> None:
         """Log one step (``ego_accel_mps2`` is NaN on the final state: no decision there)."""
@@ -199,14 +274,31 @@ class EpisodeRecorder:
         length = self.scenario.vehicle_length_m
         height = 0.6 * LANE_DRAW_M
         label = "E" if self.track is None else self.planner_name
-        self._log("road/ego", rr.Boxes2D(centers=[[state.ego_d - length / 2, lane_y_m(state.ego_lane)]],
-                                         sizes=[[length, height]], colors=[self.color], labels=[label]))
+        self._log(
+            "road/ego",
+            rr.Boxes2D(
+                centers=[[state.ego_d - length / 2, lane_y_m(state.ego_lane)]],
+                sizes=[[length, height]],
+                colors=[self.color],
+                labels=[label],
+            ),
+        )
         if self.logs_s:
             indicator = " >" if state.s_indicating_right else ""
-            on_ramp_m = max(state.s_d - diverge_position_m(), 0.0) if state.s_lane == RAMP_LANE else 0.0
-            s_y = lane_y_m(state.s_lane) + on_ramp_m * RAMP_DRAW_M[1] / RAMP_DRAW_M[0]  # along the drawn ramp
-            rec.log("road/s", rr.Boxes2D(centers=[[state.s_d - length / 2, s_y]], sizes=[[length, height]],
-                                         colors=[S_COLOR], labels=[f"S lane {state.s_lane}{indicator}"]))
+            on_ramp_m = (
+                max(state.s_d - diverge_position_m(), 0.0) if state.s_lane == RAMP_LANE else 0.0
+            )
+            # along the drawn ramp
+            s_y = lane_y_m(state.s_lane) + on_ramp_m * RAMP_DRAW_M[1] / RAMP_DRAW_M[0]
+            rec.log(
+                "road/s",
+                rr.Boxes2D(
+                    centers=[[state.s_d - length / 2, s_y]],
+                    sizes=[[length, height]],
+                    colors=[S_COLOR],
+                    labels=[f"S lane {state.s_lane}{indicator}"],
+                ),
+            )
             rec.log("speed/s", rr.Scalars(state.s_v))
         self._log("speed/ego", rr.Scalars(state.ego_v))
         self._log("gap/actual", rr.Scalars(state.gap_m))
@@ -218,7 +310,9 @@ class EpisodeRecorder:
 
     def _log_planner(self, state: State, diagnostics: dict[str, Any]) -> None:
         rr = self.rr
-        for name, value in (diagnostics.get("scalars") or {}).items():  # any planner's own series (spap.api)
+        for name, value in (
+            diagnostics.get("scalars") or {}
+        ).items():  # any planner's own series (spap.api)
             self._log(f"planner/scalars/{name}", rr.Scalars(float(value)))
         if diagnostics.get("notes"):
             self.rec.log("events", rr.TextLog(self._event(str(diagnostics["notes"])), level="INFO"))
@@ -227,10 +321,17 @@ class EpisodeRecorder:
             return
         if self._feasible is None:  # first decision of a planner with a prediction
             paired = self.track is not None
-            self._style({"gap/worst_case": (self.color if paired else UNSAFE_COLOR,
-                                            self.planner_name if paired else "MinGap of the chosen action"),
-                         "prediction/p1": ((120, 200, 255), "p1'"), "prediction/p2": ((255, 200, 60), "p2'"),
-                         "prediction/p3": ((180, 120, 255), "p3'")})
+            self._style(
+                {
+                    "gap/worst_case": (
+                        self.color if paired else UNSAFE_COLOR,
+                        self.planner_name if paired else "MinGap of the chosen action",
+                    ),
+                    "prediction/p1": ((120, 200, 255), "p1'"),
+                    "prediction/p2": ((255, 200, 60), "p2'"),
+                    "prediction/p3": ((180, 120, 255), "p3'"),
+                }
+            )
         for name, p in zip(ROUTES, adapted.probs):
             self._log(f"prediction/{name}", rr.Scalars(float(p)))
         self._feasible = adapted.feasible
@@ -242,29 +343,55 @@ class EpisodeRecorder:
             self._log_union(window, envelope)
         if evaluation is not None and "index" in diagnostics:
             chosen = diagnostics["index"]
-            self._log("gap/worst_case", rr.Scalars(float(min(evaluation.min_gap_m[chosen], NO_CONFLICT_GAP_M))))
+            self._log(
+                "gap/worst_case",
+                rr.Scalars(float(min(evaluation.min_gap_m[chosen], NO_CONFLICT_GAP_M))),
+            )
             colors = [SAFE_COLOR if ok else UNSAFE_COLOR for ok in evaluation.safe]
             radii = [0.12 if i == chosen else 0.05 for i in range(len(evaluation.actions))]
-            self._log("planner/candidates", rr.Points2D(np.column_stack([evaluation.actions, evaluation.expected_reward]),
-                                                        colors=colors, radii=radii))
+            self._log(
+                "planner/candidates",
+                rr.Points2D(
+                    np.column_stack([evaluation.actions, evaluation.expected_reward]),
+                    colors=colors,
+                    radii=radii,
+                ),
+            )
         plan = diagnostics.get("plan")
         if plan is not None:
             path = plan_path(state.ego_d, state.ego_v, plan.accels_mps2, self.scenario.step_s)
-            self._log("road/plan", rr.LineStrips2D(
-                [np.column_stack([path, np.full_like(path, lane_y_m(EGO_LANE) + 0.3 * LANE_DRAW_M)])],
-                colors=[self.color], radii=0.15))
+            self._log(
+                "road/plan",
+                rr.LineStrips2D(
+                    [
+                        np.column_stack(
+                            [path, np.full_like(path, lane_y_m(EGO_LANE) + 0.3 * LANE_DRAW_M)]
+                        )
+                    ],
+                    colors=[self.color],
+                    radii=0.15,
+                ),
+            )
             gap = NO_CONFLICT_GAP_M  # the chosen plan's smallest gap over the conflict window (the cap if none)
-            if not window.empty:
+            if window is not None and envelope is not None and not window.empty:
                 first, last = window.horizon_steps()
-                on_window = path[first - 1:last]
-                clearance = np.maximum(envelope.d_low_m[first:last + 1] - on_window,
-                                       on_window - envelope.d_high_m[first:last + 1])  # |d_S - d_E| if S is known
+                on_window = path[first - 1 : last]
+                clearance = np.maximum(
+                    envelope.d_low_m[first : last + 1] - on_window,
+                    on_window - envelope.d_high_m[first : last + 1],
+                )  # |d_S - d_E| if S is known
                 gap = min(float(clearance.min()), gap)
             self._log("gap/worst_case", rr.Scalars(gap))
             plans = diagnostics["plans"]  # MPC's feasible branches, best (chosen) first
-            self._log("planner/candidates", rr.Points2D(
-                [[p.accels_mps2[0], -p.cost] for p in plans], colors=[SAFE_COLOR] * len(plans),
-                radii=[0.12] + [0.05] * (len(plans) - 1), labels=[p.branch for p in plans]))
+            self._log(
+                "planner/candidates",
+                rr.Points2D(
+                    [[p.accels_mps2[0], -p.cost] for p in plans],
+                    colors=[SAFE_COLOR] * len(plans),
+                    radii=[0.12] + [0.05] * (len(plans) - 1),
+                    labels=[p.branch for p in plans],
+                ),
+            )
 
     def _log_union(self, window: Any, envelope: SEnvelope) -> None:
         """S's possible positions while it may be in the ego's lane (the union set, over its envelope), as one
@@ -277,16 +404,28 @@ class EpisodeRecorder:
         y = lane_y_m(EGO_LANE)
         label = "S may be here" + ("" if self.track is None else f" ({self.planner_name})")
         start_m = float(envelope.d_low_m[first]) - self.scenario.vehicle_length_m
-        self._log("road/union", rr.LineStrips2D([[[start_m, y], [float(envelope.d_high_m[last]), y]]],
-                                                radii=0.45 * LANE_DRAW_M, colors=[UNION_COLOR],
-                                                labels=[label]))
+        self._log(
+            "road/union",
+            rr.LineStrips2D(
+                [[[start_m, y], [float(envelope.d_high_m[last]), y]]],
+                radii=0.45 * LANE_DRAW_M,
+                colors=[UNION_COLOR],
+                labels=[label],
+            ),
+        )
 
     def _log_events(self, state: State, planner: Planner) -> None:
         rr, rec, before = self.rr, self.rec, self._previous
         events = []
         if before is not None and state.s_lane != before.s_lane and self.logs_s:
-            events.append(("INFO", "S leaves by the ramp" if state.s_lane == RAMP_LANE
-                           else f"S changes lane {before.s_lane} -> {state.s_lane} at {before.s_d:.1f} m"))
+            events.append(
+                (
+                    "INFO",
+                    "S leaves by the ramp"
+                    if state.s_lane == RAMP_LANE
+                    else f"S changes lane {before.s_lane} -> {state.s_lane} at {before.s_d:.1f} m",
+                )
+            )
         if state.is_unsafe(self.scenario.min_gap_m):
             events.append(("ERROR", f"unsafe: |d_E - d_S| = {abs(state.gap_m):.2f} m < d_m"))
         if self._feasible is not None and self._feasible.sum() == 1 and self._decided is None:
@@ -305,7 +444,7 @@ class EpisodeRecorder:
         if self.owns_stream:
             self.rec.disconnect()
 
-    def __enter__(self) -> "EpisodeRecorder":
+    def __enter__(self) -> EpisodeRecorder:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -318,22 +457,35 @@ class PairedRecording:
     ``track(i)`` is the recorder of the i-th planner: run its episode with it as the step hook, then the next.
     """
 
-    def __init__(self, path: Path, spec: EpisodeSpec, tracks: list[tuple[str, str]], scenario: ScenarioConfig) -> None:
+    def __init__(
+        self, path: Path, spec: EpisodeSpec, tracks: list[tuple[str, str]], scenario: ScenarioConfig
+    ) -> None:
         self.path, self.spec, self.tracks, self.scenario = Path(path), spec, tracks, scenario
         names = " vs ".join(shown for _, shown in tracks)
-        self.rec = _open_stream(self.path, f"paired_{'_'.join(n for n, _ in tracks)}_seed{spec.seed}_ep{spec.episode}",
-                                paired_blueprint(tracks))
+        self.rec = _open_stream(
+            self.path,
+            f"paired_{'_'.join(n for n, _ in tracks)}_seed{spec.seed}_ep{spec.episode}",
+            paired_blueprint(tracks),
+        )
         log_road(self.rec, spec, names)
 
     def track(self, index: int) -> EpisodeRecorder:
         name, shown = self.tracks[index]
-        return EpisodeRecorder(self.path, self.spec, shown, self.scenario, stream=self.rec, track=name,
-                               color=TRACK_COLORS[index % len(TRACK_COLORS)], logs_s=index == 0)
+        return EpisodeRecorder(
+            self.path,
+            self.spec,
+            shown,
+            self.scenario,
+            stream=self.rec,
+            track=name,
+            color=TRACK_COLORS[index % len(TRACK_COLORS)],
+            logs_s=index == 0,
+        )
 
     def close(self) -> None:
         self.rec.disconnect()
 
-    def __enter__(self) -> "PairedRecording":
+    def __enter__(self) -> PairedRecording:
         return self
 
     def __exit__(self, *exc: object) -> None:

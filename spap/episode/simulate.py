@@ -11,9 +11,10 @@ collision on a step we call safe is a bug and raises.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -29,21 +30,41 @@ from spap.scenario.surrounding import SurroundingDriver
 from spap.sim.base import Simulator
 from spap.sim.dynamics import bounded_accel
 
-StepHook = Callable[[State, float, Planner], None]  # (state, commanded ego acceleration or NaN after the last step, planner)
+StepHook = Callable[
+    [State, float, Planner], None
+]  # (state, commanded ego acceleration or NaN after the last step, planner)
 
-TRACE_FIELDS = ("time_s", "ego_d", "ego_v", "ego_accel", "s_d", "s_v", "s_lane", "s_indicating", "unsafe", "collision")
-TIMING_COLUMNS = ("plan_time_mean_s", "plan_time_max_s", "step_time_mean_s")  # wall times: differ between runs
-ACCEL_TOLERANCE_MPS2 = 1e-6  # [m/s^2] ours: a planner's acceleration this far outside [a_min, a_max] is clipped
-ACCEL_JUMP_MPS2 = 4.0  # [m/s^2] ours: a change of acceleration between two steps counted as a jump (ride comfort)
+TRACE_FIELDS = (
+    "time_s",
+    "ego_d",
+    "ego_v",
+    "ego_accel",
+    "s_d",
+    "s_v",
+    "s_lane",
+    "s_indicating",
+    "unsafe",
+    "collision",
+)
+# wall times: differ between runs
+TIMING_COLUMNS = ("plan_time_mean_s", "plan_time_max_s", "step_time_mean_s")
+# [m/s^2] ours: a planner's acceleration this far outside [a_min, a_max] is clipped
+ACCEL_TOLERANCE_MPS2 = 1e-6
+# [m/s^2] ours: a change of acceleration between two steps counted as a jump (ride comfort)
+ACCEL_JUMP_MPS2 = 4.0
 
 
 class EpisodeSetting(Protocol):
-    """What defines the episodes of a run (a SweepConfig or a sweep's ChunkJob)."""
+    """What defines the episodes of a run (a SweepConfig or a sweep's frozen ChunkJob: read-only)."""
 
-    seed: int
-    scenario: ScenarioConfig
-    prediction: PredictionConfig
-    aggressiveness: AggressivenessConfig
+    @property
+    def seed(self) -> int: ...
+    @property
+    def scenario(self) -> ScenarioConfig: ...
+    @property
+    def prediction(self) -> PredictionConfig: ...
+    @property
+    def aggressiveness(self) -> AggressivenessConfig: ...
 
 
 @dataclass(frozen=True)
@@ -54,17 +75,28 @@ class EpisodeResult:
     trace: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def make_context(spec: EpisodeSpec, planner: Planner, scenario: ScenarioConfig,
-                 prediction: PredictionConfig) -> EpisodeContext:
+def make_context(
+    spec: EpisodeSpec, planner: Planner, scenario: ScenarioConfig, prediction: PredictionConfig
+) -> EpisodeContext:
     """What ``planner`` is told about episode ``spec`` before step 0."""
     told = spec.q_a if planner.requires_aggressiveness else None
-    built = build_prediction(spec, scenario, prediction, told_q_a=told) if planner.requires_prediction else None
+    built = (
+        build_prediction(spec, scenario, prediction, told_q_a=told)
+        if planner.requires_prediction
+        else None
+    )
     return EpisodeContext(seed=spec.seed, episode=spec.episode, prediction=built, told_q_a=told)
 
 
-def simulate_episode(setting: EpisodeSetting, episode: int, planner: Planner, simulator: Simulator,
-                     record_to: Path | None = None, on_step: StepHook | None = None,
-                     keep_trace: bool = False) -> EpisodeResult:
+def simulate_episode(
+    setting: EpisodeSetting,
+    episode: int,
+    planner: Planner,
+    simulator: Simulator,
+    record_to: Path | None = None,
+    on_step: StepHook | None = None,
+    keep_trace: bool = False,
+) -> EpisodeResult:
     """Episode ``episode`` of ``setting`` with ``planner``; with ``record_to``, also a rerun recording there."""
     spec = sample_episode(setting.seed, episode, setting.scenario, setting.aggressiveness)
     context = make_context(spec, planner, setting.scenario, setting.prediction)
@@ -80,8 +112,15 @@ def simulate_episode(setting: EpisodeSetting, episode: int, planner: Planner, si
         return run_episode(spec, planner, simulator, setting.scenario, context, keep_trace, both)
 
 
-def run_episode(spec: EpisodeSpec, planner: Planner, simulator: Simulator, scenario: ScenarioConfig,
-                context: EpisodeContext, keep_trace: bool = False, on_step: StepHook | None = None) -> EpisodeResult:
+def run_episode(
+    spec: EpisodeSpec,
+    planner: Planner,
+    simulator: Simulator,
+    scenario: ScenarioConfig,
+    context: EpisodeContext,
+    keep_trace: bool = False,
+    on_step: StepHook | None = None,
+) -> EpisodeResult:
     """Simulate ``spec`` with ``planner`` for ``scenario.n_steps`` control steps (an episode drawn elsewhere:
     the theorem's property test builds its own)."""
     clock = time.perf_counter()
@@ -94,8 +133,11 @@ def run_episode(spec: EpisodeSpec, planner: Planner, simulator: Simulator, scena
     clipped = 0
     for k in range(n):
         wanted = planner.plan(state)
-        if not (scenario.ego_accel_min_mps2 - ACCEL_TOLERANCE_MPS2 <= wanted
-                <= scenario.ego_accel_max_mps2 + ACCEL_TOLERANCE_MPS2):  # clipped and counted, never silently
+        if not (
+            scenario.ego_accel_min_mps2 - ACCEL_TOLERANCE_MPS2
+            <= wanted
+            <= scenario.ego_accel_max_mps2 + ACCEL_TOLERANCE_MPS2
+        ):  # clipped and counted, never silently
             wanted = min(max(wanted, scenario.ego_accel_min_mps2), scenario.ego_accel_max_mps2)
             clipped += 1
         ego_accel = bounded_accel(state.ego_v, wanted, scenario.step_s, scenario.speed_limit_mps)
@@ -110,9 +152,12 @@ def run_episode(spec: EpisodeSpec, planner: Planner, simulator: Simulator, scena
         on_step(state, float("nan"), planner)
     metrics = _metrics(spec, planner, trace)
     metrics.update(comfort(trace["ego_accel"][:n], scenario.step_s))
-    metrics["accel_clipped_steps"] = clipped  # steps whose asked acceleration was outside [a_min, a_max]
+    # steps whose asked acceleration was outside [a_min, a_max]
+    metrics["accel_clipped_steps"] = clipped
     # Theorem 3.1's assumption held for this episode: the truth inside the prediction's support (None: no prediction)
-    metrics["prediction_conservative"] = None if context.prediction is None else context.prediction.covers(spec)
+    metrics["prediction_conservative"] = (
+        None if context.prediction is None else context.prediction.covers(spec)
+    )
     metrics["step_time_mean_s"] = (time.perf_counter() - clock) / n  # planner, driver and simulator
     return EpisodeResult(metrics=metrics, trace=trace if keep_trace else {})
 
@@ -122,9 +167,11 @@ def comfort(accel_mps2: np.ndarray, step_s: float) -> dict[str, float | int]:
     and the mean absolute jerk, and the number of jumps of ACCEL_JUMP_MPS2 or more between consecutive steps."""
     change = np.abs(np.diff(accel_mps2))
     jerk = change / step_s
-    return {"max_abs_jerk_mps3": float(jerk.max()) if jerk.size else 0.0,
-            "mean_abs_jerk_mps3": float(jerk.mean()) if jerk.size else 0.0,
-            "accel_jumps": int((change >= ACCEL_JUMP_MPS2).sum())}
+    return {
+        "max_abs_jerk_mps3": float(jerk.max()) if jerk.size else 0.0,
+        "mean_abs_jerk_mps3": float(jerk.mean()) if jerk.size else 0.0,
+        "accel_jumps": int((change >= ACCEL_JUMP_MPS2).sum()),
+    }
 
 
 def differing_metrics(expected: dict[str, Any], got: dict[str, Any]) -> list[str]:
@@ -136,8 +183,10 @@ def check_reproduced(expected: dict[str, Any], got: dict[str, Any]) -> None:
     """Raise if a re-simulated episode's metrics differ from its row in any non-timing column."""
     differing = differing_metrics(expected, got)
     if differing:
-        raise SimulationError(f"re-simulating episode {expected.get('episode')} of {expected.get('planner')} gave other "
-                           f"{', '.join(differing)} than its row: the simulation is not deterministic")
+        raise SimulationError(
+            f"re-simulating episode {expected.get('episode')} of {expected.get('planner')} gave other "
+            f"{', '.join(differing)} than its row: the simulation is not deterministic"
+        )
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -146,7 +195,9 @@ def _same(a: Any, b: Any) -> bool:
     return bool(a == b)
 
 
-def _store(trace: dict[str, np.ndarray], k: int, state: State, time_s: float, scenario: ScenarioConfig) -> None:
+def _store(
+    trace: dict[str, np.ndarray], k: int, state: State, time_s: float, scenario: ScenarioConfig
+) -> None:
     unsafe = state.is_unsafe(scenario.min_gap_m)
     if state.collision and not unsafe:
         raise RuntimeError(f"SUMO reports a collision at step {k} that Eq. 6 calls safe: {state}")
@@ -191,5 +242,6 @@ def _metrics(spec: EpisodeSpec, planner: Planner, trace: dict[str, np.ndarray]) 
         "s_v0_mps": spec.s_v0_mps,
         "s_speed_gain_per_s": spec.s_speed_gain_per_s,
         "s_accel_max_mps2": spec.s_accel_max_mps2,
-        "final_gap_m": float(trace["s_d"][-1] - trace["ego_d"][-1]),  # [m] d_S - d_E at the end: < 0, the ego ahead
+        # [m] d_S - d_E at the end: < 0, the ego ahead
+        "final_gap_m": float(trace["s_d"][-1] - trace["ego_d"][-1]),
     }

@@ -4,7 +4,8 @@ config, interleaved so that a slow spell of a shared machine hits every config a
 from __future__ import annotations
 
 import time
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -13,8 +14,12 @@ from spap.episode.simulate import simulate_episode
 from spap.episode.worker import worker_simulator
 from spap.planners.base import build_planner
 
+K = TypeVar("K")  # what the timed configs are keyed by (a planner name, an N_s)
 
-def time_planner(config: SweepConfig, episodes: range, simulator_name: str = "sumo") -> dict[str, np.ndarray]:
+
+def time_planner(
+    config: SweepConfig, episodes: range, simulator_name: str = "sumo"
+) -> dict[str, np.ndarray]:
     """Decision times [ms] over every step of ``episodes``, and each episode's wall time [s]."""
     planner = build_planner(config.planner, config.scenario)
     simulator = worker_simulator(simulator_name, config.scenario, config.seed)
@@ -27,21 +32,30 @@ def time_planner(config: SweepConfig, episodes: range, simulator_name: str = "su
     return {"decision_ms": np.concatenate(decisions), "episode_s": np.array(episode_s)}
 
 
-def time_interleaved(configs: dict[str, SweepConfig], episodes: int, rounds: int,
-                     simulator_name: str = "sumo") -> dict[str, dict[str, Any]]:
+def time_interleaved(
+    configs: Mapping[K, SweepConfig], episodes: int, rounds: int, simulator_name: str = "sumo"
+) -> dict[K, dict[str, Any]]:
     """Time every config on the same episodes, in ``rounds`` interleaved slices, so that a slow spell of a
     shared machine hits every config alike; the statistics pool all slices."""
     slices = np.array_split(np.arange(episodes), rounds)
-    pooled: dict[str, list[dict[str, np.ndarray]]] = {name: [] for name in configs}
+    pooled: dict[K, list[dict[str, np.ndarray]]] = {name: [] for name in configs}
     for ids in slices:
         for name, config in configs.items():
-            pooled[name].append(time_planner(config, range(int(ids[0]), int(ids[-1]) + 1), simulator_name))
-    out = {}
+            pooled[name].append(
+                time_planner(config, range(int(ids[0]), int(ids[-1]) + 1), simulator_name)
+            )
+    out: dict[K, dict[str, Any]] = {}
     for name, parts in pooled.items():
         ms = np.concatenate([p["decision_ms"] for p in parts])
         seconds = np.concatenate([p["episode_s"] for p in parts])
-        out[name] = {"decision_ms_median": float(np.median(ms)), "decision_ms_p95": float(np.percentile(ms, 95)),
-                     "decision_ms_mean": float(ms.mean()), "episode_s_median": float(np.median(seconds)),
-                     "step_ms_median": float(np.median(seconds)) * 1e3 / (ms.size / len(seconds)),
-                     "episode_s_mean": float(seconds.mean()), "decisions": int(ms.size), "episodes": episodes}
+        out[name] = {
+            "decision_ms_median": float(np.median(ms)),
+            "decision_ms_p95": float(np.percentile(ms, 95)),
+            "decision_ms_mean": float(ms.mean()),
+            "episode_s_median": float(np.median(seconds)),
+            "step_ms_median": float(np.median(seconds)) * 1e3 / (ms.size / len(seconds)),
+            "episode_s_mean": float(seconds.mean()),
+            "decisions": int(ms.size),
+            "episodes": episodes,
+        }
     return out

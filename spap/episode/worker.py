@@ -9,7 +9,8 @@ from spap.config.schema import ScenarioConfig
 from spap.sim.base import Simulator
 
 log = logging.getLogger(__name__)
-SIMULATORS = ("sumo", "kinematic")  # kinematic: the pure-Python model, for fast tests and cross-checks
+# kinematic: the pure-Python model, for fast tests and cross-checks
+SIMULATORS = ("sumo", "kinematic")
 
 _SIMULATOR: Simulator | None = None
 _SIMULATOR_KEY: tuple[Any, ...] | None = None

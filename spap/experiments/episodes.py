@@ -20,8 +20,21 @@ from spap.config.paths import shown_path
 from spap.errors import ConfigError
 from spap.sweep.saved import read_episodes
 
-PAIR_KEYS = ["episode", "p1", "p2", "p3"]  # the same episode: its id and the route prior it was drawn under
-SHOWN = ["route", "q_a", "lc1_m", "lc2_m", "s_gap0_m", "s_v0_mps", "ego_v0_mps"]  # what the episode is
+PAIR_KEYS = [
+    "episode",
+    "p1",
+    "p2",
+    "p3",
+]  # the same episode: its id and the route prior it was drawn under
+SHOWN = [
+    "route",
+    "q_a",
+    "lc1_m",
+    "lc2_m",
+    "s_gap0_m",
+    "s_v0_mps",
+    "ego_v0_mps",
+]  # what the episode is
 NUMERIC_KINDS = "ifub"  # numpy kinds a metric may be: integer, float, unsigned, bool
 
 
@@ -35,7 +48,8 @@ class Query:
     top: int = 5  # [episodes] per direction
     where: str = ""  # a pandas query over the episode columns
     unsafe: bool = False  # only episodes where one of the planners was unsafe
-    names: dict[str, str] | None = None  # {config name: table name}; None: read from the run's manifests
+    # {config name: table name}; None: read from the run's manifests
+    names: dict[str, str] | None = None
 
 
 def planner_names(run: Path) -> dict[str, str]:
@@ -60,11 +74,17 @@ def _load(query: Query) -> tuple[pd.DataFrame, dict[str, str]]:
     """The run's episodes and {config name: table name} of the planners asked for."""
     episodes = read_episodes(query.run)
     names = query.names if query.names is not None else planner_names(query.run)
-    config_of = {**{k: k for k in names}, **{v: k for k, v in names.items()}}  # either name -> config name
+    config_of = {
+        **{k: k for k in names},
+        **{v: k for k, v in names.items()},
+    }  # either name -> config name
     for planner in query.planners:
         if planner not in config_of or names[config_of[planner]] not in set(episodes["planner"]):
-            raise ConfigError("compare", query.planners, f"planners of run {query.run}: "
-                              f"{', '.join(f'{k} ({v})' for k, v in names.items())}")
+            raise ConfigError(
+                "compare",
+                query.planners,
+                f"planners of run {query.run}: {', '.join(f'{k} ({v})' for k, v in names.items())}",
+            )
     if query.metric not in episodes or episodes[query.metric].dtype.kind not in NUMERIC_KINDS:
         numeric = [c for c in episodes.columns if episodes[c].dtype.kind in NUMERIC_KINDS]
         raise ConfigError("metric", query.metric, f"a numeric episode column: {', '.join(numeric)}")
@@ -78,8 +98,12 @@ def _filtered(episodes: pd.DataFrame, where: str) -> pd.DataFrame:
         return episodes.query(where)
     except Exception as exc:  # an unknown column, a syntax error
         columns = ", ".join(c for c in episodes.columns if c not in ("planner",))
-        raise ConfigError("where", where, f"a filter on the episode columns ({type(exc).__name__}: "
-                          f"{str(exc).splitlines()[0]}); columns: {columns}") from None
+        raise ConfigError(
+            "where",
+            where,
+            f"a filter on the episode columns ({type(exc).__name__}: "
+            f"{str(exc).splitlines()[0]}); columns: {columns}",
+        ) from None
 
 
 def find(query: Query) -> pd.DataFrame:
@@ -92,8 +116,9 @@ def find(query: Query) -> pd.DataFrame:
     base = first[keys + [c for c in SHOWN if c in first]]
     merged = base.copy()
     for p in names:
-        part = tables[p][keys + [query.metric, "safe"]].rename(columns={query.metric: f"{query.metric}_{p}",
-                                                                        "safe": f"safe_{p}"})
+        part = tables[p][keys + [query.metric, "safe"]].rename(
+            columns={query.metric: f"{query.metric}_{p}", "safe": f"safe_{p}"}
+        )
         merged = merged.merge(part, on=keys, how="inner")
     merged = _filtered(merged, query.where)
     if query.unsafe:
@@ -102,15 +127,24 @@ def find(query: Query) -> pd.DataFrame:
         a, b = names
         merged["difference"] = merged[f"{query.metric}_{a}"] - merged[f"{query.metric}_{b}"]
         order = merged.sort_values("difference", kind="stable")
-        picked = pd.concat([order.tail(query.top).iloc[::-1].assign(why=f"{a} most above {b}"),
-                            order.head(query.top).assign(why=f"{a} most below {b}")])
+        picked = pd.concat(
+            [
+                order.tail(query.top).iloc[::-1].assign(why=f"{a} most above {b}"),
+                order.head(query.top).assign(why=f"{a} most below {b}"),
+            ]
+        )
         picked = picked.drop_duplicates(subset=keys)
     else:
-        picked = merged.sort_values(f"{query.metric}_{names[0]}", kind="stable").head(query.top).assign(
-            why=f"lowest {query.metric}")
+        picked = (
+            merged.sort_values(f"{query.metric}_{names[0]}", kind="stable")
+            .head(query.top)
+            .assign(why=f"lowest {query.metric}")
+        )
     picked = picked.reset_index(drop=True)
-    picked["replay"] = [replay_command(replay_run(query.run, names[0], row), int(row["episode"]), names)
-                        for _, row in picked.iterrows()]
+    picked["replay"] = [
+        replay_command(replay_run(query.run, names[0], row), int(row["episode"]), names)
+        for _, row in picked.iterrows()
+    ]
     return picked
 
 

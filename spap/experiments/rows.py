@@ -12,9 +12,10 @@ import copy
 import functools
 import json
 import logging
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf, open_dict
@@ -22,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from spap.config.compose import compose_config
 from spap.config.paths import user_searchpath
 from spap.config.pipelines import SweepConfig
-from spap.config.typed import to_schema
+from spap.config.typed import plain, to_schema
 from spap.errors import ConfigError
 from spap.sweep.chunks import results_defining
 from spap.sweep.pipeline import run as run_sweep
@@ -41,11 +42,14 @@ class Row:
 
     key: str  # directory name under rows/
     planner: str  # planner config name, e.g. spap
-    labels: dict[str, Any] = field(default_factory=dict)  # columns added to the row's episodes, e.g. n_samples
+    # columns added to the row's episodes, e.g. n_samples
+    labels: dict[str, Any] = field(default_factory=dict)
     scenario: dict[str, Any] = field(default_factory=dict)  # scenario keys set for this row
     planner_keys: dict[str, Any] = field(default_factory=dict)  # planner keys set for this row
-    prediction: str | None = None  # this row's own prediction config (conf/prediction/NAME.yaml); None: the experiment's
-    prediction_keys: dict[str, Any] = field(default_factory=dict)  # prediction keys set for this row
+    # this row's own prediction config (conf/prediction/NAME.yaml); None: the experiment's
+    prediction: str | None = None
+    # prediction keys set for this row
+    prediction_keys: dict[str, Any] = field(default_factory=dict)
 
 
 def sweep_of(planner: str, prediction: str | None = None) -> DictConfig:
@@ -55,8 +59,10 @@ def sweep_of(planner: str, prediction: str | None = None) -> DictConfig:
     return copy.deepcopy(_composed_sweep(planner, prediction, tuple(user_searchpath())))
 
 
-@functools.lru_cache(maxsize=None)
-def _composed_sweep(planner: str, prediction: str | None, searchpath: tuple[str, ...]) -> DictConfig:
+@functools.cache
+def _composed_sweep(
+    planner: str, prediction: str | None, searchpath: tuple[str, ...]
+) -> DictConfig:
     overrides = [f"planner={planner}", *([f"prediction={prediction}"] if prediction else [])]
     return compose_config("sweep", overrides)
 
@@ -67,8 +73,9 @@ def row_config(experiment: DictConfig, row: Row) -> DictConfig:
     for group in SHARED_GROUPS:
         if group == "prediction" and row.prediction is not None:
             continue
-        values = OmegaConf.to_container(experiment[group], resolve=True)
-        if group == "prediction":  # the experiment's model, whichever it is (a user's has keys of its own)
+        values = plain(experiment[group])
+        # the experiment's model, whichever it is (a user's has keys of its own)
+        if group == "prediction":
             cfg.prediction = OmegaConf.create(values)
             continue
         for key, value in values.items():
@@ -79,7 +86,7 @@ def row_config(experiment: DictConfig, row: Row) -> DictConfig:
         cfg.scenario[key] = value
     for key, value in row.prediction_keys.items():
         cfg.prediction[key] = value
-    for key, value in {**OmegaConf.to_container(experiment.planner), **row.planner_keys}.items():
+    for key, value in {**plain(experiment.planner, resolve=False), **row.planner_keys}.items():
         if key in cfg.planner:
             cfg.planner[key] = value
     return cfg
@@ -95,11 +102,15 @@ def check_planner_keys(experiment: DictConfig, rows: list[Row]) -> None:
     known: set[str] = set()
     for planner in sorted({row.planner for row in rows}):
         known.update(sweep_of(planner).planner.keys())
-    for key, value in OmegaConf.to_container(experiment.planner).items():
+    for key, value in plain(experiment.planner, resolve=False).items():
         if key not in known:
             names = ", ".join(sorted({row.planner for row in rows}))
-            raise ConfigError(f"planner.{key}", value, f"a key of the rows' planners ({names}): "
-                              f"{', '.join(sorted(k for k in known if not k.startswith('_')))}")
+            raise ConfigError(
+                f"planner.{key}",
+                value,
+                f"a key of the rows' planners ({names}): "
+                f"{', '.join(sorted(k for k in known if not k.startswith('_')))}",
+            )
 
 
 def validate_rows(experiment: DictConfig, rows: list[Row]) -> None:
@@ -115,12 +126,17 @@ def _finished(row_dir: Path, cfg: DictConfig) -> bool:
     if not (manifest.is_file() and (row_dir / "episodes.parquet").is_file()):
         return False
     saved = json.loads(manifest.read_text())["config"]
-    current = json.loads(json.dumps(OmegaConf.to_container(cfg, resolve=True), default=str))
+    current = json.loads(json.dumps(plain(cfg), default=str))
     return results_defining(saved) == results_defining(current)
 
 
-def run_rows(experiment: DictConfig, rows: list[Row], run_dir: Path, resume_command: str,
-             simulator: str = "sumo") -> Iterator[pd.DataFrame]:
+def run_rows(
+    experiment: DictConfig,
+    rows: list[Row],
+    run_dir: Path,
+    resume_command: str,
+    simulator: str = "sumo",
+) -> Iterator[pd.DataFrame]:
     """Run (or, with resume, reuse) each row; yields each row's episodes with its label columns."""
     resume = bool(experiment.resume)
     for index, row in enumerate(rows, start=1):
@@ -134,7 +150,13 @@ def run_rows(experiment: DictConfig, rows: list[Row], run_dir: Path, resume_comm
             log.info("%s: %d episodes -> %s", title, cfg.episodes, row_dir)
             with open_dict(cfg):
                 cfg.resume = resume and (row_dir / "chunks" / "config.json").is_file()
-            run_sweep(cfg, row_dir, [f"planner={row.planner}"], simulator=simulator, resume_command=resume_command)
+            run_sweep(
+                cfg,
+                row_dir,
+                [f"planner={row.planner}"],
+                simulator=simulator,
+                resume_command=resume_command,
+            )
         episodes = pd.read_parquet(row_dir / "episodes.parquet")
         for key, value in row.labels.items():
             episodes[key] = value

@@ -18,11 +18,15 @@ from spap.experiments import mechanism
 from spap.experiments.claims import Claim
 
 TITLE = "Uncertain S speed"
-CLAIMS_TITLE = ("Uncertain S speed: what each comparison measured on this run (our checks: the paper has no such "
-                "experiment)")
+CLAIMS_TITLE = (
+    "Uncertain S speed: what each comparison measured on this run (our checks: the paper has no such "
+    "experiment)"
+)
 rows = mechanism.rows
 
 
-def render(run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]) -> tuple[str, list[Claim]]:
+def render(
+    run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]
+) -> tuple[str, list[Claim]]:
     """Write uncertain_speed.csv, uncertain_speed_paired.csv and uncertain_speed.md; the markdown and claims."""
     return mechanism.render(run_dir, episodes, config, name="uncertain_speed")

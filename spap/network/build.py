@@ -1,6 +1,6 @@
 """Rebuild highway.net.xml from the plain node/edge/connection XML with netconvert.
 
-    python -m spap.network.build [--output PATH]
+python -m spap.network.build [--output PATH]
 """
 
 from __future__ import annotations

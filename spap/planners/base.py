@@ -48,9 +48,13 @@ class Planner(ABC):
     def reset(self, context: EpisodeContext) -> None:
         """Start an episode; checks that the context holds what this planner declared it needs."""
         if self.requires_prediction and context.prediction is None:
-            raise ValueError(f"planner {self.display_name} requires a prediction, and the episode context has none")
+            raise ValueError(
+                f"planner {self.display_name} requires a prediction, and the episode context has none"
+            )
         if self.requires_aggressiveness and context.told_q_a is None:
-            raise ValueError(f"planner {self.display_name} requires S's aggressiveness, and the context has none")
+            raise ValueError(
+                f"planner {self.display_name} requires S's aggressiveness, and the context has none"
+            )
         self._times = []
         self.fallback_steps = 0
         self._reset(context)
@@ -66,9 +70,15 @@ class Planner(ABC):
             wanted = self._plan(state)
         finally:
             self._times.append(time.perf_counter() - start)
-        if not isinstance(wanted, numbers.Real) or isinstance(wanted, bool) or not math.isfinite(wanted):
-            raise PlannerError(f"planner {self.display_name} returned {wanted!r} ({type(wanted).__name__}) at "
-                               f"step {state.step}: expected a finite acceleration in m/s^2")
+        if (
+            not isinstance(wanted, numbers.Real)
+            or isinstance(wanted, bool)
+            or not math.isfinite(wanted)
+        ):
+            raise PlannerError(
+                f"planner {self.display_name} returned {wanted!r} ({type(wanted).__name__}) at "
+                f"step {state.step}: expected a finite acceleration in m/s^2"
+            )
         return float(wanted)
 
     @abstractmethod

@@ -40,7 +40,8 @@ from numba import njit
 from spap.planners.kernels import best_reward_by_start_row, ego_at, ramp_cap, searchsorted_left
 from spap.planners.safety import NO_CONFLICT_GAP_M
 
-ROUNDING_SLACK_M = 1e-6  # [m] ours: rounding allowance of the per-step gap bound (gaps are computed to ~1e-11 m)
+# [m] ours: rounding allowance of the per-step gap bound (gaps are computed to ~1e-11 m)
+ROUNDING_SLACK_M = 1e-6
 _PAIRWISE_BLOCK = 128  # numpy's PW_BLOCKSIZE: blocks up to this size are summed with 8 accumulators
 
 
@@ -108,12 +109,30 @@ def pairwise_sum(values: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def spap_decision(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: np.ndarray, actions: np.ndarray,
-                  followups: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, first: int, last: int,
-                  rows_stay: int,
-                  rows_exit: int, terminal: bool, s_v_low_mps: float, s_v_high_mps: float, reward_steps: int,
-                  entries_m: np.ndarray, entry_uncertain: bool, probs: np.ndarray,
-                  feasible: np.ndarray, s_known: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def spap_decision(
+    v0_mps: float,
+    ego_d_m: float,
+    s_low_m: np.ndarray,
+    s_high_m: np.ndarray,
+    actions: np.ndarray,
+    followups: np.ndarray,
+    step_s: float,
+    v_max_mps: float,
+    limit_m: float,
+    first: int,
+    last: int,
+    rows_stay: int,
+    rows_exit: int,
+    terminal: bool,
+    s_v_low_mps: float,
+    s_v_high_mps: float,
+    reward_steps: int,
+    entries_m: np.ndarray,
+    entry_uncertain: bool,
+    probs: np.ndarray,
+    feasible: np.ndarray,
+    s_known: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(A,) safe, MinGap [m] and Omega (the p'-weighted expected Q, a sum of speeds [m/s]) of every action, and
     (A, F) Q of every plan.
 
@@ -136,40 +155,51 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: 
     s_rel = np.empty(steps + 1)  # S (its envelope's low side) ahead of the ego's position now [m]
     for k in range(steps + 1):
         s_rel[k] = s_low_m[k] - ego_d_m
-    s_high_rel = np.empty(steps + 1)  # and its high side (equal to s_rel, bit for bit, when S's motion is known)
+    # and its high side (equal to s_rel, bit for bit, when S's motion is known)
+    s_high_rel = np.empty(steps + 1)
     for k in range(steps + 1):
         s_high_rel[k] = s_high_m[k] - ego_d_m
-    window_stop = min(last, steps)  # the window's steps past the reward horizon: a plain minimum, no bookkeeping
+    # the window's steps past the reward horizon: a plain minimum, no bookkeeping
+    window_stop = min(last, steps)
     s_step_min, s_step_max = _s_step_range(s_low_m, s_high_m)
-    gap_jump_max = max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M  # [m] |change of a gap| per step
-    crossing_gap_max = 0.5 * gap_jump_max  # [m] largest |gap| over the window of a plan whose gap changes sign in it
+    # [m] |change of a gap| per step
+    gap_jump_max = max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M
+    # [m] largest |gap| over the window of a plan whose gap changes sign in it
+    crossing_gap_max = 0.5 * gap_jump_max
     ascending = True
     for j in range(n_f - 1):
         ascending = ascending and followups[j] < followups[j + 1]
-    by_extremes = ascending and n_f >= 2 and gap_jump_max < 2 * limit_m  # no gap can jump over the unsafe band
-    first_jump = max(max(v0_mps, v_max_mps) * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M  # [m] from step 0 on
+    # no gap can jump over the unsafe band
+    by_extremes = ascending and n_f >= 2 and gap_jump_max < 2 * limit_m
+    # [m] from step 0 on
+    first_jump = max(max(v0_mps, v_max_mps) * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M
     # S out of reach within the reward horizon, and the window starts after it:
     quiet = first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m
     safe = np.zeros(n_a, np.bool_)
     min_gap = np.empty(n_a)
     plan_reward = np.zeros((n_a, n_f))
-    last_bad = np.zeros((2, n_a, n_f), np.int64)  # [0]: a conflict that stays (route 2), [1]: one that exits (3)
-    ramps, window_min = np.empty(n_f), np.empty(n_f)  # each follow-up's ramp_cap, smallest |gap| on the window
+    # [0]: a conflict that stays (route 2), [1]: one that exits (3)
+    last_bad = np.zeros((2, n_a, n_f), np.int64)
+    # each follow-up's ramp_cap, smallest |gap| on the window
+    ramps, window_min = (np.empty(n_f), np.empty(n_f))
     for i in range(n_a):
         v1 = min(max(v0_mps + actions[i] * step_s, 0.0), v_max_mps)
         for j in range(n_f):
             ramps[j] = ramp_cap(v1, f_dt[j], bound[j], horizon)
             window_min[j] = np.inf
-        for tau in range(1, reward_steps + 1):  # the reward horizon: Q, the last unsafe steps, the window
+        # the reward horizon: Q, the last unsafe steps, the window
+        for tau in range(1, reward_steps + 1):
             t = float(tau)
             in_window = first <= tau <= last
             if quiet:  # no gap can be unsafe here and the window starts later: Q only
                 for j in range(n_f):
-                    plan_reward[i, j] += min(max(v1 + f_dt[j] * (t - 1.0), 0.0), v_max_mps)  # ego_at's speed
+                    # ego_at's speed
+                    plan_reward[i, j] += min(max(v1 + f_dt[j] * (t - 1.0), 0.0), v_max_mps)
                 continue
             for j in range(n_f):
-                position, speed = ego_at(t, v0_mps, v1, f_dt[j], half_f_dt[j], bound[j], ramps[j], step_s,
-                                          v_max_mps)
+                position, speed = ego_at(
+                    t, v0_mps, v1, f_dt[j], half_f_dt[j], bound[j], ramps[j], step_s, v_max_mps
+                )
                 size = max(s_rel[tau] - position, position - s_high_rel[tau])
                 if in_window:
                     window_min[j] = min(window_min[j], size)
@@ -183,40 +213,138 @@ def spap_decision(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: 
         for j in range(n_f):
             if by_extremes and 0 < j < n_f - 1:
                 continue  # the middle follow-ups: only if the extremes cannot decide (below)
-            window_min[j] = _window_min(window_min[j], rest, window_stop, s_rel, s_high_rel, v0_mps, v1, f_dt[j],
-                                        half_f_dt[j], bound[j], ramps[j], step_s, v_max_mps)
-        if by_extremes:  # the extreme follow-ups decide (module docstring), unless both are close to S
-            ok_low, gap_low = _pair_ok(0, window_min, terminal, horizon, s_rel, s_high_rel, v0_mps, v1, followups,
-                                       f_dt, half_f_dt, bound, ramps, step_s, v_max_mps, limit_m, s_v_low_mps,
-                                       s_v_high_mps)
-            ok_high, gap_high = _pair_ok(n_f - 1, window_min, terminal, horizon, s_rel, s_high_rel, v0_mps, v1,
-                                         followups, f_dt, half_f_dt, bound, ramps, step_s, v_max_mps, limit_m,
-                                         s_v_low_mps, s_v_high_mps)
+            window_min[j] = _window_min(
+                window_min[j],
+                rest,
+                window_stop,
+                s_rel,
+                s_high_rel,
+                v0_mps,
+                v1,
+                f_dt[j],
+                half_f_dt[j],
+                bound[j],
+                ramps[j],
+                step_s,
+                v_max_mps,
+            )
+        # the extreme follow-ups decide (module docstring), unless both are close to S
+        if by_extremes:
+            ok_low, gap_low = _pair_ok(
+                0,
+                window_min,
+                terminal,
+                horizon,
+                s_rel,
+                s_high_rel,
+                v0_mps,
+                v1,
+                followups,
+                f_dt,
+                half_f_dt,
+                bound,
+                ramps,
+                step_s,
+                v_max_mps,
+                limit_m,
+                s_v_low_mps,
+                s_v_high_mps,
+            )
+            ok_high, gap_high = _pair_ok(
+                n_f - 1,
+                window_min,
+                terminal,
+                horizon,
+                s_rel,
+                s_high_rel,
+                v0_mps,
+                v1,
+                followups,
+                f_dt,
+                half_f_dt,
+                bound,
+                ramps,
+                step_s,
+                v_max_mps,
+                limit_m,
+                s_v_low_mps,
+                s_v_high_mps,
+            )
             if ok_low or ok_high or max(gap_low, gap_high) >= crossing_gap_max:
                 safe[i] = ok_low or ok_high
-                min_gap[i] = max(gap_low if ok_low else -np.inf, gap_high if ok_high else -np.inf) if safe[i] \
+                min_gap[i] = (
+                    max(gap_low if ok_low else -np.inf, gap_high if ok_high else -np.inf)
+                    if safe[i]
                     else max(gap_low, gap_high)
+                )
                 continue
-            for j in range(1, n_f - 1):  # an unsafe action whose MinGap may be a middle follow-up's: every one
-                window_min[j] = _window_min(window_min[j], rest, window_stop, s_rel, s_high_rel, v0_mps, v1, f_dt[j],
-                                            half_f_dt[j], bound[j], ramps[j], step_s, v_max_mps)
+            # an unsafe action whose MinGap may be a middle follow-up's: every one
+            for j in range(1, n_f - 1):
+                window_min[j] = _window_min(
+                    window_min[j],
+                    rest,
+                    window_stop,
+                    s_rel,
+                    s_high_rel,
+                    v0_mps,
+                    v1,
+                    f_dt[j],
+                    half_f_dt[j],
+                    bound[j],
+                    ramps[j],
+                    step_s,
+                    v_max_mps,
+                )
         best_ok, best_any = -np.inf, -np.inf
         for j in range(n_f):
-            ok, pair_gap = _pair_ok(j, window_min, terminal, horizon, s_rel, s_high_rel, v0_mps, v1, followups, f_dt,
-                                    half_f_dt, bound, ramps, step_s, v_max_mps, limit_m, s_v_low_mps, s_v_high_mps)
+            ok, pair_gap = _pair_ok(
+                j,
+                window_min,
+                terminal,
+                horizon,
+                s_rel,
+                s_high_rel,
+                v0_mps,
+                v1,
+                followups,
+                f_dt,
+                half_f_dt,
+                bound,
+                ramps,
+                step_s,
+                v_max_mps,
+                limit_m,
+                s_v_low_mps,
+                s_v_high_mps,
+            )
             if ok:
                 safe[i] = True
                 best_ok = max(best_ok, pair_gap)
             best_any = max(best_any, pair_gap)
         min_gap[i] = best_ok if safe[i] else best_any
-    weight = 0.0  # sum of p' over the feasible routes, in route order (numpy's sum of probs[feasible])
+    # sum of p' over the feasible routes, in route order (numpy's sum of probs[feasible])
+    weight = 0.0
     for route in range(3):
         if feasible[route]:
             weight += probs[route]
     if not s_known:
         return safe, min_gap, np.zeros(n_a), plan_reward  # an envelope: Omega needs each sample's S
-    return safe, min_gap, _expected_reward(plan_reward, last_bad, s_low_m, reward_steps, entries_m, entry_uncertain,
-                                           probs, feasible, weight), plan_reward
+    return (
+        safe,
+        min_gap,
+        _expected_reward(
+            plan_reward,
+            last_bad,
+            s_low_m,
+            reward_steps,
+            entries_m,
+            entry_uncertain,
+            probs,
+            feasible,
+            weight,
+        ),
+        plan_reward,
+    )
 
 
 @njit(cache=True)
@@ -230,8 +358,9 @@ def _s_step_range(s_low_m: np.ndarray, s_high_m: np.ndarray) -> tuple[float, flo
 
 
 @njit(cache=True)
-def gaps_cannot_jump(s_low_m: np.ndarray, s_high_m: np.ndarray, v_max_mps: float, step_s: float,
-                     limit_m: float) -> bool:
+def gaps_cannot_jump(
+    s_low_m: np.ndarray, s_high_m: np.ndarray, v_max_mps: float, step_s: float, limit_m: float
+) -> bool:
     """Whether no plan's gap to any trajectory inside S's envelope can jump over [-limit, limit] in one step: the
     ego moves at most v_max dt and S (any trajectory of the box: its speeds lie between the two sides') between
     the low side's smallest and the high side's largest step (``spap_decision``'s condition)."""
@@ -240,29 +369,59 @@ def gaps_cannot_jump(s_low_m: np.ndarray, s_high_m: np.ndarray, v_max_mps: float
 
 
 @njit(cache=True)
-def _window_min(smallest: float, start: int, stop: int, s_rel: np.ndarray, s_high_rel: np.ndarray, v0_mps: float,
-                v1_mps: float, f_dt: float, half_f_dt: float, bound_mps: float, ramp_steps: float, step_s: float,
-                v_max_mps: float) -> float:
+def _window_min(
+    smallest: float,
+    start: int,
+    stop: int,
+    s_rel: np.ndarray,
+    s_high_rel: np.ndarray,
+    v0_mps: float,
+    v1_mps: float,
+    f_dt: float,
+    half_f_dt: float,
+    bound_mps: float,
+    ramp_steps: float,
+    step_s: float,
+    v_max_mps: float,
+) -> float:
     """min(``smallest``, the clearance to S's envelope over the 1-based steps start..stop) of one plan."""
     for tau in range(start, stop + 1):
-        position, _ = ego_at(float(tau), v0_mps, v1_mps, f_dt, half_f_dt, bound_mps, ramp_steps, step_s, v_max_mps)
+        position, _ = ego_at(
+            float(tau), v0_mps, v1_mps, f_dt, half_f_dt, bound_mps, ramp_steps, step_s, v_max_mps
+        )
         smallest = min(smallest, max(s_rel[tau] - position, position - s_high_rel[tau]))
     return smallest
 
 
 @njit(cache=True)
-def _pair_ok(j: int, window_min: np.ndarray, terminal: bool, horizon: float, s_rel: np.ndarray,
-             s_high_rel: np.ndarray, v0_mps: float,
-             v1_mps: float, followups: np.ndarray, f_dt: np.ndarray, half_f_dt: np.ndarray, bound: np.ndarray,
-             ramps: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, s_v_low_mps: float,
-             s_v_high_mps: float) -> tuple[bool, float]:
+def _pair_ok(
+    j: int,
+    window_min: np.ndarray,
+    terminal: bool,
+    horizon: float,
+    s_rel: np.ndarray,
+    s_high_rel: np.ndarray,
+    v0_mps: float,
+    v1_mps: float,
+    followups: np.ndarray,
+    f_dt: np.ndarray,
+    half_f_dt: np.ndarray,
+    bound: np.ndarray,
+    ramps: np.ndarray,
+    step_s: float,
+    v_max_mps: float,
+    limit_m: float,
+    s_v_low_mps: float,
+    s_v_high_mps: float,
+) -> tuple[bool, float]:
     """(safe against the whole union set, MinGap capped at NO_CONFLICT_GAP_M [m]) of follow-up ``j``; with
     ``terminal``, also the check that the gap can only grow after the horizon."""
     pair_gap = min(window_min[j], NO_CONFLICT_GAP_M)
     ok = pair_gap > limit_m
     if terminal and ok:
-        position, v_end = ego_at(horizon, v0_mps, v1_mps, f_dt[j], half_f_dt[j], bound[j], ramps[j], step_s,
-                                  v_max_mps)
+        position, v_end = ego_at(
+            horizon, v0_mps, v1_mps, f_dt[j], half_f_dt[j], bound[j], ramps[j], step_s, v_max_mps
+        )
         end = s_rel.shape[0] - 1
         f = followups[j]
         behind = s_rel[end] - position > limit_m and f <= 0 and v_end <= s_v_low_mps
@@ -272,16 +431,25 @@ def _pair_ok(j: int, window_min: np.ndarray, terminal: bool, horizon: float, s_r
 
 
 @njit(cache=True)
-def _expected_reward(plan_reward: np.ndarray, last_bad: np.ndarray, s_d_m: np.ndarray, reward_steps: int,
-                     entries_m: np.ndarray, entry_uncertain: bool, probs: np.ndarray, feasible: np.ndarray,
-                     weight: float) -> np.ndarray:
+def _expected_reward(
+    plan_reward: np.ndarray,
+    last_bad: np.ndarray,
+    s_d_m: np.ndarray,
+    reward_steps: int,
+    entries_m: np.ndarray,
+    entry_uncertain: bool,
+    probs: np.ndarray,
+    feasible: np.ndarray,
+    weight: float,
+) -> np.ndarray:
     """(A,) Alg. 3 (sampled model): p'_1 times the free best Q plus, for routes 2 and 3, p'_i times the mean over
     samples of the best Q among follow-ups whose last unsafe step comes before the sample's entry step."""
     n_a, n_f = plan_reward.shape
     n_samples = entries_m.shape[1]
     reward = np.empty(n_a)
     values = np.empty(n_samples)
-    starts = np.ones(n_samples, np.int64)  # each sample's first step in the ego's lane, capped at T + 1
+    # each sample's first step in the ego's lane, capped at T + 1
+    starts = np.ones(n_samples, np.int64)
     best_by_start = np.empty(reward_steps + 1)
     for i in range(n_a):
         free = -np.inf
@@ -290,7 +458,8 @@ def _expected_reward(plan_reward: np.ndarray, last_bad: np.ndarray, s_d_m: np.nd
         if weight <= 0:
             reward[i] = free
             continue
-        if entry_uncertain and (i == 0 or entries_m.shape[0] > 1):  # a sample set per action, or one shared
+        # a sample set per action, or one shared
+        if entry_uncertain and (i == 0 or entries_m.shape[0] > 1):
             row = i if entries_m.shape[0] > 1 else 0
             within = s_d_m[:reward_steps]
             for n in range(n_samples):  # min(1 + np.searchsorted(s_d_m, entry), T + 1)
@@ -303,7 +472,9 @@ def _expected_reward(plan_reward: np.ndarray, last_bad: np.ndarray, s_d_m: np.nd
             if route == 0:
                 total += p * free
                 continue
-            best_reward_by_start_row(plan_reward[i], last_bad[route - 1, i], reward_steps, best_by_start)
+            best_reward_by_start_row(
+                plan_reward[i], last_bad[route - 1, i], reward_steps, best_by_start
+            )
             for n in range(n_samples):
                 values[n] = best_by_start[starts[n] - 1]
             total += p * (pairwise_sum(values) / n_samples)
@@ -312,14 +483,27 @@ def _expected_reward(plan_reward: np.ndarray, last_bad: np.ndarray, s_d_m: np.nd
 
 
 @njit(cache=True)
-def best_safe_action(expected_reward: np.ndarray, min_gap_m: np.ndarray, safe: np.ndarray, gap_weight_per_s: float,
-                     gap_cap_m: float, comfort_weight_s: float, actions: np.ndarray, previous_accel: float) -> int:
+def best_safe_action(
+    expected_reward: np.ndarray,
+    min_gap_m: np.ndarray,
+    safe: np.ndarray,
+    gap_weight_per_s: float,
+    gap_cap_m: float,
+    comfort_weight_s: float,
+    actions: np.ndarray,
+    previous_accel: float,
+) -> int:
     """Alg. 1's choice among the safe actions (at least one): the last index of the largest phi = Omega / H +
     w min(delta_d, cap), less ``comfort_weight_s`` |a - previous| when that weight is > 0 (NaN previous: none).
     ``spap.planners.spap.safe_phi`` and ``last_argmax`` in one loop, operation for operation."""
     best, index = -np.inf, -1
-    for j in range(actions.shape[0] - 1, -1, -1):  # from the top: ties keep the larger action (Alg. 1's ">=")
-        phi = expected_reward[j] + gap_weight_per_s * min(min_gap_m[j], gap_cap_m) if safe[j] else -np.inf
+    # from the top: ties keep the larger action (Alg. 1's ">=")
+    for j in range(actions.shape[0] - 1, -1, -1):
+        phi = (
+            expected_reward[j] + gap_weight_per_s * min(min_gap_m[j], gap_cap_m)
+            if safe[j]
+            else -np.inf
+        )
         if comfort_weight_s > 0 and previous_accel == previous_accel:
             phi = phi - comfort_weight_s * abs(actions[j] - previous_accel)
         if phi > best or index < 0:

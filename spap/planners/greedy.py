@@ -38,7 +38,9 @@ class GreedyPlanner(Planner):
 
     def __init__(self, config: GreedyPlannerConfig, scenario: ScenarioConfig) -> None:
         super().__init__(config, scenario)
-        self.actions = action_grid(scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2, config.accel_step_mps2)
+        self.actions = action_grid(
+            scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2, config.accel_step_mps2
+        )
         steps = int(round(config.horizon_s / scenario.step_s))
         self.safety = SafetyEvaluator(scenario, self.actions, steps, config.safety_threshold_m)
         self._last: dict[str, Any] = {}
@@ -51,10 +53,19 @@ class GreedyPlanner(Planner):
         safety = self.safety.evaluate(state, adapted, self.tracker.prediction.diverge_m)
         index, fallback = greedy_action(safety.safe, safety.min_gap_m)
         self.fallback_steps += fallback
-        next_speed = np.clip(state.ego_v + self.actions * self.scenario.step_s, 0.0, self.scenario.speed_limit_mps)
+        next_speed = np.clip(
+            state.ego_v + self.actions * self.scenario.step_s, 0.0, self.scenario.speed_limit_mps
+        )
         # The recordings' candidates panel plots each action's value: here the next step's speed [m/s].
-        evaluation = Evaluation(self.actions, safety.safe, safety.min_gap_m, next_speed, safety.window)
-        self._last = {"adapted": adapted, "evaluation": evaluation, "index": index, "fallback": fallback}
+        evaluation = Evaluation(
+            self.actions, safety.safe, safety.min_gap_m, next_speed, safety.window
+        )
+        self._last = {
+            "adapted": adapted,
+            "evaluation": evaluation,
+            "index": index,
+            "fallback": fallback,
+        }
         return float(self.actions[index])
 
     @property

@@ -11,20 +11,24 @@ import math
 
 from spap.config.planners import IdmPlannerConfig, LeaderRule
 from spap.config.schema import ScenarioConfig
-from spap.scenario.lanes import EGO_LANE, HIGHWAY_LANES
 from spap.planners.base import Planner
+from spap.scenario.lanes import EGO_LANE, HIGHWAY_LANES
 from spap.scenario.state import State
 
 
-def idm_accel_mps2(v_mps: float, v0_mps: float, gap_m: float | None, leader_v_mps: float,
-                   config: IdmPlannerConfig) -> float:
+def idm_accel_mps2(
+    v_mps: float, v0_mps: float, gap_m: float | None, leader_v_mps: float, config: IdmPlannerConfig
+) -> float:
     """IDM acceleration; ``gap_m`` is the bumper-to-bumper gap, None without a leader."""
     free = 1.0 - (v_mps / v0_mps) ** config.accel_exponent
     if gap_m is None:
         return config.max_accel_mps2 * free
     dv = v_mps - leader_v_mps
     s_star = config.standstill_gap_m + max(
-        0.0, v_mps * config.time_headway_s + v_mps * dv / (2.0 * math.sqrt(config.max_accel_mps2 * config.comfortable_decel_mps2)))
+        0.0,
+        v_mps * config.time_headway_s
+        + v_mps * dv / (2.0 * math.sqrt(config.max_accel_mps2 * config.comfortable_decel_mps2)),
+    )
     gap = max(gap_m, 1e-3)
     return config.max_accel_mps2 * (free - (s_star / gap) ** 2)
 
@@ -52,5 +56,7 @@ class IdmPlanner(Planner):
 
     def _plan(self, state: State) -> float:
         gap = state.gap_m - self.scenario.vehicle_length_m if is_leader(self._rule, state) else None
-        accel = idm_accel_mps2(state.ego_v, self.config.desired_speed_mps, gap, state.s_v, self.config)
+        accel = idm_accel_mps2(
+            state.ego_v, self.config.desired_speed_mps, gap, state.s_v, self.config
+        )
         return min(max(accel, self.scenario.ego_accel_min_mps2), self.scenario.ego_accel_max_mps2)

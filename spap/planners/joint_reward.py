@@ -21,8 +21,16 @@ from spap.planners.kernels import ego_at, ramp_cap, searchsorted_left
 
 
 @njit(cache=True)
-def sample_paths(s_d0_m: float, s_v0_mps: float, gains_per_s: np.ndarray, accel_maxs_mps2: np.ndarray,
-                 desired_mps: float, accel_min_mps2: float, step_s: float, steps: int) -> np.ndarray:
+def sample_paths(
+    s_d0_m: float,
+    s_v0_mps: float,
+    gains_per_s: np.ndarray,
+    accel_maxs_mps2: np.ndarray,
+    desired_mps: float,
+    accel_min_mps2: float,
+    step_s: float,
+    steps: int,
+) -> np.ndarray:
     """(rows, N, steps + 1) positions [m] of S under each sampled (k, a_max) (``kernels.s_path`` step by step)."""
     rows, n_samples = gains_per_s.shape
     paths = np.empty((rows, n_samples, steps + 1))
@@ -41,8 +49,14 @@ def sample_paths(s_d0_m: float, s_v0_mps: float, gains_per_s: np.ndarray, accel_
 
 
 @njit(cache=True)
-def _clear(path: np.ndarray, ego_positions: np.ndarray, ego_d_m: float, first: int, last: int,
-           limit_m: float) -> bool:
+def _clear(
+    path: np.ndarray,
+    ego_positions: np.ndarray,
+    ego_d_m: float,
+    first: int,
+    last: int,
+    limit_m: float,
+) -> bool:
     """Whether a plan (positions d_E(tau) - d_E(0), tau = 1..R at index tau - 1) keeps |gap| > limit at every step
     first..last of one sample's S."""
     for tau in range(first, last + 1):
@@ -52,8 +66,14 @@ def _clear(path: np.ndarray, ego_positions: np.ndarray, ego_d_m: float, first: i
 
 
 @njit(cache=True)
-def _behind(path: np.ndarray, ego_positions: np.ndarray, ego_d_m: float, first: int, last: int,
-            limit_m: float) -> bool:
+def _behind(
+    path: np.ndarray,
+    ego_positions: np.ndarray,
+    ego_d_m: float,
+    first: int,
+    last: int,
+    limit_m: float,
+) -> bool:
     """Whether a plan stays more than ``limit_m`` behind one sample's S at every step first..last."""
     for tau in range(first, last + 1):
         if (path[tau] - ego_d_m) - ego_positions[tau - 1] <= limit_m:
@@ -62,8 +82,15 @@ def _behind(path: np.ndarray, ego_positions: np.ndarray, ego_d_m: float, first: 
 
 
 @njit(cache=True)
-def _largest_clear(path: np.ndarray, positions: np.ndarray, ego_d_m: float, first: int, last: int, limit_m: float,
-                   by_sides: bool) -> int:
+def _largest_clear(
+    path: np.ndarray,
+    positions: np.ndarray,
+    ego_d_m: float,
+    first: int,
+    last: int,
+    limit_m: float,
+    by_sides: bool,
+) -> int:
     """The largest follow-up index whose plan keeps clear of one sample's S over first..last (-1: none), for an
     ascending grid (positions rise with the index at every step).
 
@@ -79,7 +106,8 @@ def _largest_clear(path: np.ndarray, positions: np.ndarray, ego_d_m: float, firs
             if _clear(path, positions[j], ego_d_m, first, last, limit_m):
                 return j
         return -1
-    low, high = 0, n_f - 1  # the answer is in [low - 1, high - 1]: plans below low are behind, high is not
+    # the answer is in [low - 1, high - 1]: plans below low are behind, high is not
+    low, high = (0, n_f - 1)
     while low < high:
         middle = (low + high) // 2
         if _behind(path, positions[middle], ego_d_m, first, last, limit_m):
@@ -90,10 +118,24 @@ def _largest_clear(path: np.ndarray, positions: np.ndarray, ego_d_m: float, firs
 
 
 @njit(cache=True)
-def expected_reward_joint(v0_mps: float, ego_d_m: float, plan_reward: np.ndarray, actions: np.ndarray,
-                          followups: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, reward_steps: int,
-                          paths_m: np.ndarray, entries_m: np.ndarray, entry_uncertain: bool, probs: np.ndarray,
-                          feasible: np.ndarray, diverge_m: float, by_sides: bool) -> tuple[np.ndarray, np.ndarray]:
+def expected_reward_joint(
+    v0_mps: float,
+    ego_d_m: float,
+    plan_reward: np.ndarray,
+    actions: np.ndarray,
+    followups: np.ndarray,
+    step_s: float,
+    v_max_mps: float,
+    limit_m: float,
+    reward_steps: int,
+    paths_m: np.ndarray,
+    entries_m: np.ndarray,
+    entry_uncertain: bool,
+    probs: np.ndarray,
+    feasible: np.ndarray,
+    diverge_m: float,
+    by_sides: bool,
+) -> tuple[np.ndarray, np.ndarray]:
     """(A,) Omega (a sum of speeds [m/s], as ``fused.spap_decision``'s) and (A, N) each sample's p'-weighted value.
 
     ``plan_reward`` (A, F) Q of each plan; ``paths_m`` (A or 1, N, R + 1) each sample's S positions over the reward
@@ -130,13 +172,27 @@ def expected_reward_joint(v0_mps: float, ego_d_m: float, plan_reward: np.ndarray
             bound = v_max_mps if followups[j] > 0 else 0.0
             cap = ramp_cap(v1, f_dt, bound, horizon)
             for k in range(reward_steps):
-                positions[j, k] = ego_at(float(k + 1), v0_mps, v1, f_dt, 0.5 * followups[j] * step_s, bound, cap,
-                                         step_s, v_max_mps)[0]
+                positions[j, k] = ego_at(
+                    float(k + 1),
+                    v0_mps,
+                    v1,
+                    f_dt,
+                    0.5 * followups[j] * step_s,
+                    bound,
+                    cap,
+                    step_s,
+                    v_max_mps,
+                )[0]
         row = i if paths_m.shape[0] > 1 else 0
         for n in range(n_samples):
             path = paths_m[row, n]
-            start = 1 + searchsorted_left(path[:reward_steps], entries_m[row, n]) if entry_uncertain else 1
-            exit_at = min(searchsorted_left(path, diverge_m), reward_steps + 1)  # its ramp step (R + 1: beyond)
+            start = (
+                1 + searchsorted_left(path[:reward_steps], entries_m[row, n])
+                if entry_uncertain
+                else 1
+            )
+            # its ramp step (R + 1: beyond)
+            exit_at = min(searchsorted_left(path, diverge_m), reward_steps + 1)
             for route in range(1, 3):
                 if not feasible[route] or probs[route] == 0:
                     continue
@@ -147,7 +203,9 @@ def expected_reward_joint(v0_mps: float, ego_d_m: float, plan_reward: np.ndarray
                     best = plan_reward[i, j] if j >= 0 else -np.inf
                 else:
                     for j in range(n_f):
-                        if plan_reward[i, j] > best and _clear(path, positions[j], ego_d_m, start, last, limit_m):
+                        if plan_reward[i, j] > best and _clear(
+                            path, positions[j], ego_d_m, start, last, limit_m
+                        ):
                             best = plan_reward[i, j]
                 values[route - 1, n] = best if best > -np.inf else worst
         total = 0.0

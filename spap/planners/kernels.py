@@ -14,8 +14,16 @@ from numba import njit
 
 
 @njit(cache=True)
-def s_path(d0_m: float, v0_mps: float, gain_per_s: float, desired_mps: float, accel_min_mps2: float,
-           accel_max_mps2: float, step_s: float, steps: int) -> tuple[np.ndarray, np.ndarray]:
+def s_path(
+    d0_m: float,
+    v0_mps: float,
+    gain_per_s: float,
+    desired_mps: float,
+    accel_min_mps2: float,
+    accel_max_mps2: float,
+    step_s: float,
+    steps: int,
+) -> tuple[np.ndarray, np.ndarray]:
     """(H+1,) positions [m] and speeds [m/s] of S's speed keeping (``s_accel_mps2``, ``bounded_accel``,
     ``ballistic_step`` step by step)."""
     d = np.empty(steps + 1)
@@ -24,7 +32,8 @@ def s_path(d0_m: float, v0_mps: float, gain_per_s: float, desired_mps: float, ac
     for k in range(steps):
         raw = gain_per_s * (desired_mps - v[k])
         accel = min(max(raw, accel_min_mps2), accel_max_mps2)
-        accel = max(accel, -v[k] / step_s)  # no upper speed bound for S (bounded_accel's v_max = inf)
+        # no upper speed bound for S (bounded_accel's v_max = inf)
+        accel = max(accel, -v[k] / step_s)
         d[k + 1] = d[k] + v[k] * step_s + 0.5 * accel * step_s * step_s
         v[k + 1] = v[k] + accel * step_s
     return d, v
@@ -39,8 +48,17 @@ def ramp_cap(v1_mps: float, f_dt: float, bound_mps: float, horizon: float) -> fl
 
 
 @njit(cache=True)
-def ego_at(tau: float, v0_mps: float, v1_mps: float, f_dt: float, half_f_dt: float, bound_mps: float,
-           ramp_steps: float, step_s: float, v_max_mps: float) -> tuple[float, float]:
+def ego_at(
+    tau: float,
+    v0_mps: float,
+    v1_mps: float,
+    f_dt: float,
+    half_f_dt: float,
+    bound_mps: float,
+    ramp_steps: float,
+    step_s: float,
+    v_max_mps: float,
+) -> tuple[float, float]:
     """(d_E(tau) - d_E(0) [m], v_E(tau) [m/s]) of the plan that applies a then f (v_1 = v_0 + a dt clipped,
     f dt, f dt / 2, its bound, its ``ramp_cap``): the closed form of ``ego_rollouts`` at one step."""
     speed = min(max(v1_mps + f_dt * (tau - 1.0), 0.0), v_max_mps)
@@ -50,8 +68,14 @@ def ego_at(tau: float, v0_mps: float, v1_mps: float, f_dt: float, half_f_dt: flo
 
 
 @njit(cache=True)
-def ego_rollouts(v0_mps: float, actions: np.ndarray, followups: np.ndarray, step_s: float, v_max_mps: float,
-                 steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def ego_rollouts(
+    v0_mps: float,
+    actions: np.ndarray,
+    followups: np.ndarray,
+    step_s: float,
+    v_max_mps: float,
+    steps: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(H, A, F) positions d_E(tau) - d_E(0) [m], speeds [m/s], and (A, F) summed speeds, tau = 1..H.
 
     The closed form of ``EgoRolloutModel``: speeds ramp by f dt per step from v_1 = v_0 + a dt (both
@@ -72,17 +96,25 @@ def ego_rollouts(v0_mps: float, actions: np.ndarray, followups: np.ndarray, step
             bound = v_max_mps if f > 0 else 0.0
             cap = ramp_cap(v1, f_dt, bound, h)
             for k in range(steps):
-                positions[k, i, j], speeds[k, i, j] = ego_at(float(k + 1), v0_mps, v1, f_dt, half_f_dt, bound, cap,
-                                                             step_s, v_max_mps)
+                positions[k, i, j], speeds[k, i, j] = ego_at(
+                    float(k + 1), v0_mps, v1, f_dt, half_f_dt, bound, cap, step_s, v_max_mps
+                )
             on_ramp = min(h, cap)  # the running sum at tau = H (the speeds' sum over the horizon)
             summed_end[i, j] = on_ramp * (v1 + half_f_dt * (on_ramp - 1.0)) + (h - on_ramp) * bound
     return positions, speeds, summed_end
 
 
 @njit(cache=True)
-def gap_profile(positions_m: np.ndarray, s_low_ahead_m: np.ndarray, s_high_ahead_m: np.ndarray, threshold_m: float,
-                first: int, last: int, rows_a: int,
-                rows_b: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def gap_profile(
+    positions_m: np.ndarray,
+    s_low_ahead_m: np.ndarray,
+    s_high_ahead_m: np.ndarray,
+    threshold_m: float,
+    first: int,
+    last: int,
+    rows_a: int,
+    rows_b: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """What SafetyEval and ExpectedReward need of the clearances between the ego (H, A, F) and S's envelope
     [low, high] ahead of it (H,) each: ``clearance = max(low - d_E, d_E - high)``, the distance to the nearest
     position S may be at (negative inside the envelope; |d_S - d_E| when low = high).
@@ -119,7 +151,9 @@ def gap_profile(positions_m: np.ndarray, s_low_ahead_m: np.ndarray, s_high_ahead
 
 
 @njit(cache=True)
-def best_reward_by_start(plan_reward: np.ndarray, last_bad: np.ndarray, reward_steps: int) -> np.ndarray:
+def best_reward_by_start(
+    plan_reward: np.ndarray, last_bad: np.ndarray, reward_steps: int
+) -> np.ndarray:
     """(A, T + 1) [a, s - 1]: the largest plan_reward[a, f] among follow-ups with last_bad[a, f] < s, or the
     smallest plan_reward[a, :] when there is none (every follow-up conflicts with a sample entering at s)."""
     table = np.empty((plan_reward.shape[0], reward_steps + 1))
@@ -129,8 +163,9 @@ def best_reward_by_start(plan_reward: np.ndarray, last_bad: np.ndarray, reward_s
 
 
 @njit(cache=True)
-def best_reward_by_start_row(plan_reward: np.ndarray, last_bad: np.ndarray, reward_steps: int,
-                             out: np.ndarray) -> None:
+def best_reward_by_start_row(
+    plan_reward: np.ndarray, last_bad: np.ndarray, reward_steps: int, out: np.ndarray
+) -> None:
     """``best_reward_by_start`` of one action (its follow-ups' (F,) rewards and last unsafe steps), into ``out``."""
     worst = np.inf
     out[:] = -np.inf  # first by last unsafe step, then the running maximum over it
@@ -146,9 +181,18 @@ def best_reward_by_start_row(plan_reward: np.ndarray, last_bad: np.ndarray, rewa
 
 
 @njit(cache=True)
-def reward_after_reveal(speeds_mps: np.ndarray, positions_m: np.ndarray, followups: np.ndarray,
-                        s_ahead_m: np.ndarray, step_s: float, v_max_mps: float, limit_m: float, reward_steps: int,
-                        reveal_steps: np.ndarray, conflict_stop: int) -> np.ndarray:
+def reward_after_reveal(
+    speeds_mps: np.ndarray,
+    positions_m: np.ndarray,
+    followups: np.ndarray,
+    s_ahead_m: np.ndarray,
+    step_s: float,
+    v_max_mps: float,
+    limit_m: float,
+    reward_steps: int,
+    reveal_steps: np.ndarray,
+    conflict_stop: int,
+) -> np.ndarray:
     """(A, F, K) [a, f, k]: the best Q (sum of v_E over tau = 1..R) of the plan that applies a, then f up to
     the reveal step rho = reveal_steps[k], then the best follow-up g (any of ``followups``) from the decision
     at rho on; -inf if no g keeps it clear.
@@ -158,12 +202,13 @@ def reward_after_reveal(speeds_mps: np.ndarray, positions_m: np.ndarray, followu
     no constraint within the reward horizon. Q rises with g, so the largest g that keeps the plan clear is
     the best one (searched from the top).
     """
-    n_steps, n_a, n_f = speeds_mps.shape
+    _, n_a, n_f = speeds_mps.shape
     n_k = reveal_steps.shape[0]
     table = np.empty((n_a, n_f, n_k))
     for i in range(n_a):
         for j in range(n_f):
-            prefix = np.zeros(reward_steps + 1)  # prefix[t]: sum of the (a, f) plan's speeds over tau = 1..t
+            # prefix[t]: sum of the (a, f) plan's speeds over tau = 1..t
+            prefix = np.zeros(reward_steps + 1)
             for k in range(reward_steps):
                 prefix[k + 1] = prefix[k] + speeds_mps[k, i, j]
             for kk in range(n_k):
@@ -209,8 +254,15 @@ def searchsorted_left(values: np.ndarray, x: float) -> int:
 
 
 @njit(cache=True)
-def union_steps(s_high_m: np.ndarray, s_low_m: np.ndarray, entry_low_m: float, in_ego_lane: bool, stays: bool,
-                exits: bool, diverge_m: float) -> tuple[int, int, int]:
+def union_steps(
+    s_high_m: np.ndarray,
+    s_low_m: np.ndarray,
+    entry_low_m: float,
+    in_ego_lane: bool,
+    stays: bool,
+    exits: bool,
+    diverge_m: float,
+) -> tuple[int, int, int]:
     """(start, stop, exit_at) of ``safety.union_window``: the union set's horizon steps [start, stop) with S
     possibly in the ego's lane ((0, 0) if no feasible route can put it there), and route 3's latest ramp step,
     the first tau with d_S(tau) >= diverge on the envelope's low side (H+1 = beyond). S may enter from the first

@@ -45,7 +45,8 @@ from spap.scenario.state import State
 
 BRANCHES = ("behind", "ahead")
 WINDOW_CACHE_SIZE = 512  # [-] ours: the bounded-row matrices kept per planner (~20 kB each)
-OSQP_SETUP_SPEED_MPS = 25.0  # [m/s] speed of the set-up problem only: every solve replaces its vectors
+# [m/s] speed of the set-up problem only: every solve replaces its vectors
+OSQP_SETUP_SPEED_MPS = 25.0
 _SOLVED = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
 
 
@@ -94,27 +95,51 @@ class EgoQp:
         j = np.arange(steps)[None, :]
         self.blocks = blocking_matrix(steps, max(1, int(round(config.block_s / dt))))  # (H, nb)
         self.speed_rows = np.where(j < tau, dt, 0.0) @ self.blocks  # (H, nb)
-        self.position_rows = np.where(j < tau, dt * dt * (tau - j - 0.5), 0.0) @ self.blocks  # (H, nb)
+        # (H, nb)
+        self.position_rows = np.where(j < tau, dt * dt * (tau - j - 0.5), 0.0) @ self.blocks
         nb = self.blocks.shape[1]
-        matrix = sparse.vstack([sparse.identity(nb), sparse.csc_matrix(self.speed_rows),
-                                sparse.csc_matrix(self.position_rows)], format="csc")
-        jerk = np.diff(np.vstack([np.zeros((1, steps)), np.eye(steps)]), axis=0) @ self.blocks  # (H, nb): u_j - u_{j-1}
+        matrix = sparse.vstack(
+            [
+                sparse.identity(nb),
+                sparse.csc_matrix(self.speed_rows),
+                sparse.csc_matrix(self.position_rows),
+            ],
+            format="csc",
+        )
+        # (H, nb): u_j - u_{j-1}
+        jerk = np.diff(np.vstack([np.zeros((1, steps)), np.eye(steps)]), axis=0) @ self.blocks
         self._jerk_first = jerk[0]  # u_0 - u_{-1}: u_{-1} (the last applied) enters the linear term
-        hessian = (self.speed_rows.T @ self.speed_rows + config.accel_weight * self.blocks.T @ self.blocks
-                   + config.jerk_weight * jerk.T @ jerk) * (2.0 / steps)
+        hessian = (
+            self.speed_rows.T @ self.speed_rows
+            + config.accel_weight * self.blocks.T @ self.blocks
+            + config.jerk_weight * jerk.T @ jerk
+        ) * (2.0 / steps)
         self._hessian = sparse.csc_matrix(np.triu(hessian))
         self._matrix = matrix
-        self._dense_hessian = np.ascontiguousarray(hessian)  # DAQP: dense H and the rows below the z bounds
+        # DAQP: dense H and the rows below the z bounds
+        self._dense_hessian = np.ascontiguousarray(hessian)
         self._dense_rows = np.ascontiguousarray(np.vstack([self.speed_rows, self.position_rows]))
-        self._window_rows_cache: dict[tuple[int, int], WindowRows] = {}  # window steps -> its bounded rows
+        self._window_rows_cache: dict[
+            tuple[int, int], WindowRows
+        ] = {}  # window steps -> its bounded rows
         self._block_of_step = self.blocks.argmax(axis=1)  # (H,) the block of each step
         new_block = np.append(self._block_of_step[1:] != self._block_of_step[:-1], True)
-        self._speed_kinks = np.flatnonzero(new_block)  # tau - 1 of the speeds after each block's last step
-        self._speed_row_sums = self.speed_rows.sum(axis=0)  # (nb,) the linear cost's speed part, per m/s of error
+        # tau - 1 of the speeds after each block's last step
+        self._speed_kinks = np.flatnonzero(new_block)
+        # (nb,) the linear cost's speed part, per m/s of error
+        self._speed_row_sums = self.speed_rows.sum(axis=0)
         self._tau_dt = np.arange(1, steps + 1) * dt  # [s] tau dt, tau = 1..H
-        self._slack_m = 0.5 * config.margin_m  # [m] a verified plan meets every row within half the margin
-        self._bound_constants = (config.safety_threshold_m + config.margin_m, nb, scenario.ego_accel_min_mps2,
-                                 scenario.ego_accel_max_mps2, scenario.speed_limit_mps, dt, self._slack_m)
+        # [m] a verified plan meets every row within half the margin
+        self._slack_m = 0.5 * config.margin_m
+        self._bound_constants = (
+            config.safety_threshold_m + config.margin_m,
+            nb,
+            scenario.ego_accel_min_mps2,
+            scenario.ego_accel_max_mps2,
+            scenario.speed_limit_mps,
+            dt,
+            self._slack_m,
+        )
         self.solvers: dict[str, osqp.OSQP] = {}
         self.reset()
 
@@ -129,25 +154,58 @@ class EgoQp:
         lower, upper, _ = self._bounds(v, 0.0, SEnvelope(far, far, far, far), (1, 0), False, (v, v))
         for branch in BRANCHES:
             solver = osqp.OSQP()
-            solver.setup(P=self._hessian, q=self._linear(v, 0.0), A=self._matrix,
-                         l=self._full(lower[0], (1, 0), -np.inf), u=self._full(upper[0], (1, 0), np.inf),
-                         eps_abs=cfg.solver_eps, eps_rel=cfg.solver_eps,
-                         max_iter=cfg.solver_max_iter, polishing=False, warm_starting=True, verbose=False)
+            solver.setup(
+                P=self._hessian,
+                q=self._linear(v, 0.0),
+                A=self._matrix,
+                l=self._full(lower[0], (1, 0), -np.inf),
+                u=self._full(upper[0], (1, 0), np.inf),
+                eps_abs=cfg.solver_eps,
+                eps_rel=cfg.solver_eps,
+                max_iter=cfg.solver_max_iter,
+                polishing=False,
+                warm_starting=True,
+                verbose=False,
+            )
             self.solvers[branch] = solver
 
     def _linear(self, v0: float, last_accel: float) -> np.ndarray:
         """(nb,) linear cost: speed error (v0 - v_max) and the jerk of the first step against ``last_accel``."""
-        return linear_cost(float(v0), self.scenario.speed_limit_mps, float(last_accel), self._speed_row_sums,
-                           self._jerk_first, self.config.jerk_weight, self.steps)
+        return linear_cost(
+            float(v0),
+            self.scenario.speed_limit_mps,
+            float(last_accel),
+            self._speed_row_sums,
+            self._jerk_first,
+            self.config.jerk_weight,
+            self.steps,
+        )
 
-    def _bounds(self, v0: float, ego_d: float, envelope: SEnvelope, steps: tuple[int, int], terminal: bool,
-                s_speed_range: tuple[float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _bounds(
+        self,
+        v0: float,
+        ego_d: float,
+        envelope: SEnvelope,
+        steps: tuple[int, int],
+        terminal: bool,
+        s_speed_range: tuple[float, float],
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(2, rows) lower and upper bounds of the behind and ahead branches over the bounded rows (the z bounds,
         the speeds, the positions on the window's 1-based ``steps``: ``qp_rows``), and (2,) whether each branch can
         pass verification; ``terminal``: the conflict may last past the horizon."""
-        return branch_bounds(float(v0), float(ego_d), envelope.d_low_m, envelope.d_high_m, self._tau_dt, steps[0],
-                             steps[1], terminal, float(s_speed_range[0]), float(s_speed_range[1]),
-                             *self._bound_constants)
+        return branch_bounds(
+            float(v0),
+            float(ego_d),
+            envelope.d_low_m,
+            envelope.d_high_m,
+            self._tau_dt,
+            steps[0],
+            steps[1],
+            terminal,
+            float(s_speed_range[0]),
+            float(s_speed_range[1]),
+            *self._bound_constants,
+        )
 
     def _window_rows(self, steps: tuple[int, int]) -> WindowRows:
         """The bounded rows of a decision whose window has the 1-based ``steps`` (first, last), cached (a
@@ -158,12 +216,15 @@ class EgoQp:
                 self._window_rows_cache.clear()
             first, last = steps
             nb, h = self.blocks.shape[1], self.steps
-            on_window = self.position_rows[first - 1:last]
-            qp_index = np.concatenate([np.arange(nb), nb + self._speed_kinks,
-                                       np.arange(nb + h, nb + h + len(on_window))])
-            rows = WindowRows(np.ascontiguousarray(np.vstack([self.speed_rows, on_window])),
-                              np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], on_window])),
-                              qp_index)
+            on_window = self.position_rows[first - 1 : last]
+            qp_index = np.concatenate(
+                [np.arange(nb), nb + self._speed_kinks, np.arange(nb + h, nb + h + len(on_window))]
+            )
+            rows = WindowRows(
+                np.ascontiguousarray(np.vstack([self.speed_rows, on_window])),
+                np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], on_window])),
+                qp_index,
+            )
             self._window_rows_cache[steps] = rows
         return rows
 
@@ -173,17 +234,25 @@ class EgoQp:
         nb, h = self.blocks.shape[1], self.steps
         first, last = steps
         full = np.full(nb + 2 * h, infinite)
-        full[:nb + h] = bounded[:nb + h]
-        full[nb + h + first - 1:nb + h + last] = bounded[nb + h:]
+        full[: nb + h] = bounded[: nb + h]
+        full[nb + h + first - 1 : nb + h + last] = bounded[nb + h :]
         return full
 
-    def solve(self, state: State, envelope: SEnvelope, window: ConflictWindow, last_accel: float) -> list[Plan]:
+    def solve(
+        self, state: State, envelope: SEnvelope, window: ConflictWindow, last_accel: float
+    ) -> list[Plan]:
         """Feasible, verified plans of both branches (one if there is no conflict), best cost first."""
         sc = self.scenario
         v_low_end, v_high_end = float(envelope.v_low_mps[-1]), float(envelope.v_high_mps[-1])
         steps = (1, 0) if window.empty else window.horizon_steps()
-        lower, upper, viable = self._bounds(state.ego_v, state.ego_d, envelope, steps, window.beyond_horizon,
-                                            (min(v_low_end, sc.desired_speed), max(v_high_end, sc.desired_speed)))
+        lower, upper, viable = self._bounds(
+            state.ego_v,
+            state.ego_d,
+            envelope,
+            steps,
+            window.beyond_horizon,
+            (min(v_low_end, sc.desired_speed), max(v_high_end, sc.desired_speed)),
+        )
         linear = self._linear(state.ego_v, last_accel)
         rows = self._window_rows(steps)
         plans = []
@@ -193,22 +262,44 @@ class EgoQp:
             solved = self._solve_branch(branch, linear, lower[b], upper[b], rows, steps)
             if solved is None:
                 continue
-            blocks, ok = verified_plan(solved[0], rows.verified, lower[b], upper[b], sc.ego_accel_min_mps2,
-                                       sc.ego_accel_max_mps2, self._slack_m)
+            blocks, ok = verified_plan(
+                solved[0],
+                rows.verified,
+                lower[b],
+                upper[b],
+                sc.ego_accel_min_mps2,
+                sc.ego_accel_max_mps2,
+                self._slack_m,
+            )
             if ok:
-                plans.append(Plan(blocks[self._block_of_step], solved[1], branch))  # = blocks matrix @ blocks
+                # = blocks matrix @ blocks
+                plans.append(Plan(blocks[self._block_of_step], solved[1], branch))
         return sorted(plans, key=lambda plan: plan.cost)
 
-    def _solve_branch(self, branch: str, linear: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                      rows: WindowRows, steps: tuple[int, int]) -> tuple[np.ndarray, float] | None:
+    def _solve_branch(
+        self,
+        branch: str,
+        linear: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        rows: WindowRows,
+        steps: tuple[int, int],
+    ) -> tuple[np.ndarray, float] | None:
         """Block accelerations and cost (0.5 z'Hz + q'z) of one branch's QP given the bounds of the bounded rows
         (the window's 1-based ``steps``), or None if not solved."""
         if self.config.qp_solver == "daqp":  # the first nb bounds are DAQP's simple bounds on z
-            z, cost, flag, _ = daqp.solve(self._dense_hessian, linear, rows.solved, upper[rows.solved_index],
-                                          lower[rows.solved_index])
+            z, cost, flag, _ = daqp.solve(
+                self._dense_hessian,
+                linear,
+                rows.solved,
+                upper[rows.solved_index],
+                lower[rows.solved_index],
+            )
             return (np.asarray(z), float(cost)) if flag >= 1 else None
         solver = self.solvers[branch]  # OSQP keeps every row: its matrix is set up once
-        solver.update(q=linear, l=self._full(lower, steps, -np.inf), u=self._full(upper, steps, np.inf))
+        solver.update(
+            q=linear, l=self._full(lower, steps, -np.inf), u=self._full(upper, steps, np.inf)
+        )
         result = solver.solve(raise_error=False)
         if int(result.info.status_val) not in _SOLVED:
             return None
@@ -226,7 +317,11 @@ class MpcPlanner(Planner):
         super().__init__(config, scenario)
         self.steps = int(round(config.horizon_s / scenario.step_s))
         self.qp = EgoQp(self.steps, scenario, config)
-        grid = action_grid(scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2, config.fallback_accel_step_mps2)
+        grid = action_grid(
+            scenario.ego_accel_min_mps2,
+            scenario.ego_accel_max_mps2,
+            config.fallback_accel_step_mps2,
+        )
         self.fallback = SafetyEvaluator(scenario, grid, self.steps, config.safety_threshold_m)
         self._last: dict[str, Any] = {}
 
@@ -238,16 +333,30 @@ class MpcPlanner(Planner):
     def _plan(self, state: State) -> float:
         adapted = self.tracker.update(state)
         envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, self.scenario, self.steps)
-        window = union_window(adapted, envelope.d_high_m, self.tracker.prediction.diverge_m, envelope.d_low_m)
+        window = union_window(
+            adapted, envelope.d_high_m, self.tracker.prediction.diverge_m, envelope.d_low_m
+        )
         plans = self.qp.solve(state, envelope, window, self._last_accel)
         if plans:
             best = plans[0]
-            self._last = {"adapted": adapted, "window": window, "plan": best, "plans": plans, "fallback": False}
+            self._last = {
+                "adapted": adapted,
+                "window": window,
+                "plan": best,
+                "plans": plans,
+                "fallback": False,
+            }
             self._last_accel = float(best.accels_mps2[0])
             return self._last_accel
         self.fallback_steps += 1
         safety = self.fallback.evaluate(state, adapted, self.tracker.prediction.diverge_m)
-        self._last = {"adapted": adapted, "window": window, "plan": None, "fallback": True, "safety": safety}
+        self._last = {
+            "adapted": adapted,
+            "window": window,
+            "plan": None,
+            "fallback": True,
+            "safety": safety,
+        }
         self._last_accel = float(safety.actions[safest_action(safety.min_gap_m)])
         return self._last_accel
 

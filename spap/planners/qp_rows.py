@@ -17,23 +17,47 @@ BEHIND, AHEAD = 0, 1  # branch rows of the bound arrays (``mpc.BRANCHES`` order)
 
 
 @njit(cache=True)
-def _extreme_position(tau: float, horizon: float, v0_mps: float, accel_mps2: float, step_s: float,
-                      v_max_mps: float) -> float:
+def _extreme_position(
+    tau: float, horizon: float, v0_mps: float, accel_mps2: float, step_s: float, v_max_mps: float
+) -> float:
     """d_E(tau) - d_E(0) [m] of holding ``accel_mps2`` from the first step on (``kernels.ego_at`` with action =
     follow-up; ``horizon`` = H)."""
     v1 = min(max(v0_mps + accel_mps2 * step_s, 0.0), v_max_mps)
     f_dt = accel_mps2 * step_s
     bound = v_max_mps if accel_mps2 > 0 else 0.0
-    return ego_at(tau, v0_mps, v1, f_dt, 0.5 * accel_mps2 * step_s, bound, ramp_cap(v1, f_dt, bound, horizon), step_s,
-                  v_max_mps)[0]
+    return ego_at(
+        tau,
+        v0_mps,
+        v1,
+        f_dt,
+        0.5 * accel_mps2 * step_s,
+        bound,
+        ramp_cap(v1, f_dt, bound, horizon),
+        step_s,
+        v_max_mps,
+    )[0]
 
 
 @njit(cache=True)
-def branch_bounds(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: np.ndarray, tau_dt_s: np.ndarray,
-                  first: int, last: int,
-                  terminal: bool, s_v_low_mps: float, s_v_high_mps: float, gap_m: float, n_blocks: int,
-                  accel_min_mps2: float, accel_max_mps2: float, v_max_mps: float, step_s: float,
-                  slack_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def branch_bounds(
+    v0_mps: float,
+    ego_d_m: float,
+    s_low_m: np.ndarray,
+    s_high_m: np.ndarray,
+    tau_dt_s: np.ndarray,
+    first: int,
+    last: int,
+    terminal: bool,
+    s_v_low_mps: float,
+    s_v_high_mps: float,
+    gap_m: float,
+    n_blocks: int,
+    accel_min_mps2: float,
+    accel_max_mps2: float,
+    v_max_mps: float,
+    step_s: float,
+    slack_m: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(2, nb + H + W) lower and upper row bounds of the behind and ahead branches, and (2,) whether each may have
     a plan that passes verification (its bounds are consistent and full acceleration / full braking reach every
     position bound within ``slack_m``).
@@ -52,7 +76,10 @@ def branch_bounds(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: 
     speed_last = n_blocks + steps - 1
     for b in range(2):
         lower[b, :n_blocks], upper[b, :n_blocks] = accel_min_mps2, accel_max_mps2
-        lower[b, n_blocks:n_blocks + steps], upper[b, n_blocks:n_blocks + steps] = -v0_mps, v_max_mps - v0_mps
+        lower[b, n_blocks : n_blocks + steps], upper[b, n_blocks : n_blocks + steps] = (
+            -v0_mps,
+            v_max_mps - v0_mps,
+        )
         for k in range(width):
             tau = first + k
             row = n_blocks + steps + k
@@ -73,8 +100,18 @@ def branch_bounds(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: 
         for k in range(width):  # every plan lies between full acceleration and full braking
             tau = first + k
             free_run = tau_dt_s[tau - 1] * v0_mps
-            farthest = _extreme_position(float(tau), float(steps), v0_mps, accel_max_mps2, step_s, v_max_mps) - free_run
-            nearest = _extreme_position(float(tau), float(steps), v0_mps, accel_min_mps2, step_s, v_max_mps) - free_run
+            farthest = (
+                _extreme_position(
+                    float(tau), float(steps), v0_mps, accel_max_mps2, step_s, v_max_mps
+                )
+                - free_run
+            )
+            nearest = (
+                _extreme_position(
+                    float(tau), float(steps), v0_mps, accel_min_mps2, step_s, v_max_mps
+                )
+                - free_run
+            )
             row = n_blocks + steps + k
             if not (farthest >= lower[b, row] - slack_m and nearest <= upper[b, row] + slack_m):
                 viable[b] = False
@@ -82,19 +119,35 @@ def branch_bounds(v0_mps: float, ego_d_m: float, s_low_m: np.ndarray, s_high_m: 
 
 
 @njit(cache=True)
-def linear_cost(v0_mps: float, v_max_mps: float, last_accel_mps2: float, speed_row_sums: np.ndarray,
-                jerk_first: np.ndarray, jerk_weight: float, steps: int) -> np.ndarray:
+def linear_cost(
+    v0_mps: float,
+    v_max_mps: float,
+    last_accel_mps2: float,
+    speed_row_sums: np.ndarray,
+    jerk_first: np.ndarray,
+    jerk_weight: float,
+    steps: int,
+) -> np.ndarray:
     """(nb,) the QP's linear cost: (2 / H) (speed-row sums x (v0 - v_max) - w_j x jerk-first x last accel)."""
     speed_error = v0_mps - v_max_mps
     out = np.empty(speed_row_sums.shape[0])
     for k in range(out.shape[0]):
-        out[k] = (2.0 / steps) * (speed_row_sums[k] * speed_error - jerk_weight * jerk_first[k] * last_accel_mps2)
+        out[k] = (2.0 / steps) * (
+            speed_row_sums[k] * speed_error - jerk_weight * jerk_first[k] * last_accel_mps2
+        )
     return out
 
 
 @njit(cache=True)
-def verified_plan(z: np.ndarray, rows: np.ndarray, lower: np.ndarray, upper: np.ndarray, accel_min_mps2: float,
-                  accel_max_mps2: float, slack: float) -> tuple[np.ndarray, bool]:
+def verified_plan(
+    z: np.ndarray,
+    rows: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    accel_min_mps2: float,
+    accel_max_mps2: float,
+    slack: float,
+) -> tuple[np.ndarray, bool]:
     """The solver's block accelerations clipped to [a_min, a_max] (as np.clip), and whether they meet every bounded
     row within ``slack``: the blocks themselves (the first nb bounds) and ``rows`` @ blocks (the rest). The dot
     products are summed in order, not as BLAS sums them, so a value within ~1e-15 of a bound +- the slack (half the

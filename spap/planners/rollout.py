@@ -27,18 +27,26 @@ def action_grid(a_min: float, a_max: float, step: float) -> np.ndarray:
     count = int(round((a_max - a_min) / step)) + 1
     grid = a_min + step * np.arange(count)
     if not np.isclose(grid[-1], a_max):
-        raise ConfigError("planner.accel_step_mps2", step, f"a step that divides [a_min, a_max] = [{a_min}, {a_max}]")
+        raise ConfigError(
+            "planner.accel_step_mps2",
+            step,
+            f"a step that divides [a_min, a_max] = [{a_min}, {a_max}]",
+        )
     grid[-1] = a_max
     return grid
 
 
-def s_trajectory(s_d_m: float, s_v_mps: float, scenario: ScenarioConfig, steps: int) -> tuple[np.ndarray, np.ndarray]:
+def s_trajectory(
+    s_d_m: float, s_v_mps: float, scenario: ScenarioConfig, steps: int
+) -> tuple[np.ndarray, np.ndarray]:
     """(H+1,) positions [m] and speeds [m/s] of S under its speed keeping with the scenario's fixed
     parameters, tau = 0..H (``s_envelope`` over a parameter box).
 
     Bit-identical to stepping ``s_accel_mps2`` / ``bounded_accel`` / ``ballistic_step`` (compiled loop).
     """
-    return _s_path_with(s_d_m, s_v_mps, scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2, scenario, steps)
+    return _s_path_with(
+        s_d_m, s_v_mps, scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2, scenario, steps
+    )
 
 
 class SEnvelope(NamedTuple):
@@ -57,23 +65,45 @@ class SEnvelope(NamedTuple):
         return self.d_low_m is self.d_high_m
 
 
-def s_envelope(s_d_m: float, s_v_mps: float, box: SpeedBox | None, scenario: ScenarioConfig,
-               steps: int) -> SEnvelope:
+def s_envelope(
+    s_d_m: float, s_v_mps: float, box: SpeedBox | None, scenario: ScenarioConfig, steps: int
+) -> SEnvelope:
     """S's envelope over ``box`` (None: the scenario's fixed parameters) from its state, tau = 0..H; one
     trajectory (``s_trajectory``'s, bit for bit) when the box is a point."""
     if box is None or box.is_point:
-        d, v = (s_trajectory(s_d_m, s_v_mps, scenario, steps) if box is None else
-                _s_path_with(s_d_m, s_v_mps, box.gain_low_per_s, box.accel_max_low_mps2, scenario, steps))
+        d, v = (
+            s_trajectory(s_d_m, s_v_mps, scenario, steps)
+            if box is None
+            else _s_path_with(
+                s_d_m, s_v_mps, box.gain_low_per_s, box.accel_max_low_mps2, scenario, steps
+            )
+        )
         return SEnvelope(d, v, d, v)
     low, high = box.corners(float(s_v_mps), scenario.desired_speed)
-    return SEnvelope(*_s_path_with(s_d_m, s_v_mps, *low, scenario, steps),
-                     *_s_path_with(s_d_m, s_v_mps, *high, scenario, steps))
+    return SEnvelope(
+        *_s_path_with(s_d_m, s_v_mps, *low, scenario, steps),
+        *_s_path_with(s_d_m, s_v_mps, *high, scenario, steps),
+    )
 
 
-def _s_path_with(s_d_m: float, s_v_mps: float, gain_per_s: float, accel_max_mps2: float, scenario: ScenarioConfig,
-                 steps: int) -> tuple[np.ndarray, np.ndarray]:
-    return s_path(float(s_d_m), float(s_v_mps), float(gain_per_s), scenario.desired_speed, scenario.s_accel_min_mps2,
-                  float(accel_max_mps2), scenario.step_s, steps)
+def _s_path_with(
+    s_d_m: float,
+    s_v_mps: float,
+    gain_per_s: float,
+    accel_max_mps2: float,
+    scenario: ScenarioConfig,
+    steps: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    return s_path(
+        float(s_d_m),
+        float(s_v_mps),
+        float(gain_per_s),
+        scenario.desired_speed,
+        scenario.s_accel_min_mps2,
+        float(accel_max_mps2),
+        scenario.step_s,
+        steps,
+    )
 
 
 @dataclass(frozen=True)
@@ -99,14 +129,17 @@ class EgoRolloutModel:
     running sum of speeds, in closed form (``spap.planners.kernels.ego_rollouts``).
     """
 
-    def __init__(self, actions: np.ndarray, followups: np.ndarray, scenario: ScenarioConfig, steps: int) -> None:
+    def __init__(
+        self, actions: np.ndarray, followups: np.ndarray, scenario: ScenarioConfig, steps: int
+    ) -> None:
         self.actions = np.ascontiguousarray(actions, dtype=float)
         self.followups = np.ascontiguousarray(followups, dtype=float)
         self.steps, self.dt, self.v_max = steps, scenario.step_s, scenario.speed_limit_mps
 
     def __call__(self, v0_mps: float) -> EgoRollouts:
-        positions, speeds, summed = ego_rollouts(float(v0_mps), self.actions, self.followups, self.dt, self.v_max,
-                                                 self.steps)
+        positions, speeds, summed = ego_rollouts(
+            float(v0_mps), self.actions, self.followups, self.dt, self.v_max, self.steps
+        )
         return EgoRollouts(self.actions, self.followups, positions, speeds, summed)
 
 

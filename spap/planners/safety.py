@@ -47,7 +47,7 @@ class ConflictWindow:
     steps: int
 
     @classmethod
-    def none(cls, steps: int) -> "ConflictWindow":
+    def none(cls, steps: int) -> ConflictWindow:
         """No feasible route can put S in the ego's lane."""
         return cls(0, 0, steps)
 
@@ -65,21 +65,35 @@ class ConflictWindow:
         return min(self.start, self.steps), self.steps if self.beyond_horizon else self.stop - 1
 
 
-def union_window(adapted: AdaptedPrediction, s_positions_m: np.ndarray, diverge_m: float,
-                 s_lower_m: np.ndarray | None = None) -> ConflictWindow:
+def union_window(
+    adapted: AdaptedPrediction,
+    s_positions_m: np.ndarray,
+    diverge_m: float,
+    s_lower_m: np.ndarray | None = None,
+) -> ConflictWindow:
     """The union over every feasible route and parameter of S's steps in the ego's lane (Traj, Alg. 2).
 
     ``s_positions_m`` (H+1,): S's positions, or the high side of its envelope with ``s_lower_m`` the low side.
     """
-    return _window_and_exit(adapted, s_positions_m, s_positions_m if s_lower_m is None else s_lower_m, diverge_m)[0]
+    return _window_and_exit(
+        adapted, s_positions_m, s_positions_m if s_lower_m is None else s_lower_m, diverge_m
+    )[0]
 
 
-def _window_and_exit(adapted: AdaptedPrediction, s_high_m: np.ndarray, s_low_m: np.ndarray,
-                     diverge_m: float) -> tuple[ConflictWindow, int]:
+def _window_and_exit(
+    adapted: AdaptedPrediction, s_high_m: np.ndarray, s_low_m: np.ndarray, diverge_m: float
+) -> tuple[ConflictWindow, int]:
     """``union_window`` and route 3's latest ramp step (the first tau with d_S >= diverge on the envelope's low
     side), in one compiled call."""
-    start, stop, exit_at = union_steps(s_high_m, s_low_m, adapted.entry_low_m, adapted.in_ego_lane,
-                                       bool(adapted.feasible[1]), bool(adapted.feasible[2]), diverge_m)
+    start, stop, exit_at = union_steps(
+        s_high_m,
+        s_low_m,
+        adapted.entry_low_m,
+        adapted.in_ego_lane,
+        bool(adapted.feasible[1]),
+        bool(adapted.feasible[2]),
+        diverge_m,
+    )
     return ConflictWindow(start, stop, len(s_high_m) - 1), exit_at
 
 
@@ -140,22 +154,45 @@ class SafetyEvaluator:
     ``reward_steps`` (<= steps) bounds where ``SafetyResult.last_bad_*`` look (ExpectedReward's horizon).
     """
 
-    def __init__(self, scenario: ScenarioConfig, actions: np.ndarray, steps: int, threshold_m: float,
-                 reward_steps: int | None = None) -> None:
-        self.scenario, self.actions, self.steps, self.threshold_m = scenario, actions, steps, threshold_m
+    def __init__(
+        self,
+        scenario: ScenarioConfig,
+        actions: np.ndarray,
+        steps: int,
+        threshold_m: float,
+        reward_steps: int | None = None,
+    ) -> None:
+        self.scenario, self.actions, self.steps, self.threshold_m = (
+            scenario,
+            actions,
+            steps,
+            threshold_m,
+        )
         self.reward_steps = steps if reward_steps is None else min(reward_steps, steps)
-        self.rollouts = EgoRolloutModel(actions, actions, scenario, steps)  # follow-ups = the action grid
+        # follow-ups = the action grid
+        self.rollouts = EgoRolloutModel(actions, actions, scenario, steps)
 
     def conflict(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> Conflict:
         """What the union set of ``adapted`` fixes for this decision, before any ego plan is looked at."""
         envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, self.scenario, self.steps)
         window, exit_at = _window_and_exit(adapted, envelope.d_high_m, envelope.d_low_m, diverge_m)
         first, last = (1, 0) if window.empty else window.horizon_steps()
-        v_d = self.scenario.desired_speed  # each trajectory's speed moves monotonically to v_d after the horizon
+        # each trajectory's speed moves monotonically to v_d after the horizon
+        v_d = self.scenario.desired_speed
         v_low_end, v_high_end = float(envelope.v_low_mps[-1]), float(envelope.v_high_mps[-1])
         rows_exit = min(exit_at, self.reward_steps + 1) - 1  # reward-horizon steps before the ramp
-        return Conflict(envelope, window, first, last, exit_at, self.reward_steps, rows_exit, min(v_low_end, v_d),
-                        max(v_high_end, v_d), self.threshold_m + ROUNDING_MARGIN_M)
+        return Conflict(
+            envelope,
+            window,
+            first,
+            last,
+            exit_at,
+            self.reward_steps,
+            rows_exit,
+            min(v_low_end, v_d),
+            max(v_high_end, v_d),
+            self.threshold_m + ROUNDING_MARGIN_M,
+        )
 
     def evaluate(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> SafetyResult:
         """SafetyEval of every action against the union set of ``adapted``."""
@@ -163,20 +200,54 @@ class SafetyEvaluator:
         ego = self.rollouts(state.ego_v)
         s_low_ahead = c.envelope.d_low_m[1:] - state.ego_d
         s_high_ahead = s_low_ahead if c.envelope.is_path else c.envelope.d_high_m[1:] - state.ego_d
-        window_min, behind_end, ahead_end, bad_stay, bad_exit = gap_profile(  # (A, F) each; "bad": clearance <= limit
-            ego.positions_m, s_low_ahead, s_high_ahead, c.limit_m, c.first, c.last, c.rows_stay, c.rows_exit)
+        window_min, behind_end, ahead_end, bad_stay, bad_exit = (
+            gap_profile(  # (A, F) each; "bad": clearance <= limit
+                ego.positions_m,
+                s_low_ahead,
+                s_high_ahead,
+                c.limit_m,
+                c.first,
+                c.last,
+                c.rows_stay,
+                c.rows_exit,
+            )
+        )
 
-        pair_gap = np.minimum(window_min, NO_CONFLICT_GAP_M)  # (A, F): MinGap of each (action, follow-up)
+        # (A, F): MinGap of each (action, follow-up)
+        pair_gap = np.minimum(window_min, NO_CONFLICT_GAP_M)
         pair_ok = pair_gap > c.limit_m
         if c.window.beyond_horizon:
-            pair_ok &= self._terminal_ok(behind_end, ahead_end, ego, c.s_v_low_mps, c.s_v_high_mps, c.limit_m)
+            pair_ok &= self._terminal_ok(
+                behind_end, ahead_end, ego, c.s_v_low_mps, c.s_v_high_mps, c.limit_m
+            )
         safe = pair_ok.any(axis=1)
-        min_gap = np.where(safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1))
-        return SafetyResult(self.actions, safe, min_gap, c.window, ego, c.envelope, bad_stay, bad_exit, pair_ok,
-                            s_low_ahead, c.exit_at, c.limit_m)
+        min_gap = np.where(
+            safe, np.where(pair_ok, pair_gap, -np.inf).max(axis=1), pair_gap.max(axis=1)
+        )
+        return SafetyResult(
+            self.actions,
+            safe,
+            min_gap,
+            c.window,
+            ego,
+            c.envelope,
+            bad_stay,
+            bad_exit,
+            pair_ok,
+            s_low_ahead,
+            c.exit_at,
+            c.limit_m,
+        )
 
-    def _terminal_ok(self, behind_end: np.ndarray, ahead_end: np.ndarray, ego: EgoRollouts, s_v_low_mps: float,
-                     s_v_high_mps: float, limit_m: float) -> np.ndarray:
+    def _terminal_ok(
+        self,
+        behind_end: np.ndarray,
+        ahead_end: np.ndarray,
+        ego: EgoRollouts,
+        s_v_low_mps: float,
+        s_v_high_mps: float,
+        limit_m: float,
+    ) -> np.ndarray:
         """(A, F): after the horizon the gap can only grow, and starts above the threshold: behind every
         position S may be at with f <= 0 and no faster than its slowest speed, or ahead of all with f >= 0 and no
         slower than its fastest."""
@@ -184,7 +255,8 @@ class SafetyEvaluator:
         v_end = ego.speeds_mps[-1]
         behind = (behind_end > limit_m) & (f <= 0) & (v_end <= s_v_low_mps)
         ahead = (ahead_end > limit_m) & (f >= 0) & (v_end >= s_v_high_mps)
-        return behind | ahead
+        ok: np.ndarray = behind | ahead
+        return ok
 
 
 def safest_action(min_gap_m: np.ndarray) -> int:

@@ -27,6 +27,7 @@ import numpy as np
 
 from spap.config.planners import RewardModel, SpapPlannerConfig
 from spap.config.schema import ScenarioConfig
+from spap.errors import ConfigError
 from spap.planners.base import EpisodeContext, Planner
 from spap.planners.fused import best_safe_action, gaps_cannot_jump, spap_decision
 from spap.planners.joint_reward import expected_reward_joint, sample_paths
@@ -34,7 +35,6 @@ from spap.planners.kernels import best_reward_by_start, reward_after_reveal
 from spap.planners.rollout import EgoRollouts, action_grid, entry_steps
 from spap.planners.safety import ConflictWindow, SafetyEvaluator, SafetyResult, safest_action
 from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
-from spap.errors import ConfigError
 from spap.scenario.spec import PLANNER_SPEED_STREAM, PLANNER_STREAM, episode_rng
 from spap.scenario.speed_box import SpeedBox
 from spap.scenario.state import State
@@ -49,23 +49,38 @@ class Evaluation:
     min_gap_m: np.ndarray  # (A,) delta_d_t, MinGap over the union set
     expected_reward: np.ndarray  # (A,) Omega_t / H, mean ego speed over the horizon [m/s]
     window: ConflictWindow
-    reward_samples: np.ndarray | None = None  # (A, N) each sample's p'-weighted max Q / H [m/s]; mean = expected_reward
+    # (A, N) each sample's p'-weighted max Q / H [m/s]; mean = expected_reward
+    reward_samples: np.ndarray | None = None
 
 
 class SpapEvaluator:
     """SafetyEval (shared with MPC) and ExpectedReward (Alg. 3) for one decision; the planner's and the
     reference tests' entry point."""
 
-    def __init__(self, scenario: ScenarioConfig, actions: np.ndarray, steps: int, threshold_m: float,
-                 reward_steps: int | None = None, keep_samples: bool = False,
-                 reward_model: RewardModel = RewardModel.sampled) -> None:
+    def __init__(
+        self,
+        scenario: ScenarioConfig,
+        actions: np.ndarray,
+        steps: int,
+        threshold_m: float,
+        reward_steps: int | None = None,
+        keep_samples: bool = False,
+        reward_model: RewardModel = RewardModel.sampled,
+    ) -> None:
         self.safety = SafetyEvaluator(scenario, actions, steps, threshold_m, reward_steps)
         self.actions, self.reward_steps = actions, self.safety.reward_steps
-        self.keep_samples = keep_samples  # also return each sample's reward (the sampling-sensitivity check)
+        # also return each sample's reward (the sampling-sensitivity check)
+        self.keep_samples = keep_samples
         self.reward_model = RewardModel(reward_model)
 
-    def evaluate(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray, diverge_m: float,
-                 s_params: tuple[np.ndarray, np.ndarray] | None = None) -> Evaluation:
+    def evaluate(
+        self,
+        state: State,
+        adapted: AdaptedPrediction,
+        entry_points_m: np.ndarray,
+        diverge_m: float,
+        s_params: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> Evaluation:
         """SafetyEval and ExpectedReward for every action: one compiled pass (``spap.planners.fused``) for the
         sampled reward model, the plain numpy path (``evaluate_plain``, the fused pass's reference) otherwise.
 
@@ -79,43 +94,105 @@ class SpapEvaluator:
         if s_known and (self.reward_model is not RewardModel.sampled or self.keep_samples):
             return self.evaluate_plain(state, adapted, entry_points_m, diverge_m)
         if not s_known and self.reward_model is not RewardModel.sampled:
-            raise ValueError(f"reward_model {self.reward_model.value} assumes S's motion is known (a point box)")
+            raise ValueError(
+                f"reward_model {self.reward_model.value} assumes S's motion is known (a point box)"
+            )
         c = self.safety.conflict(state, adapted, diverge_m)
-        entries = np.ascontiguousarray(entry_points_m if entry_points_m.ndim == 2 else entry_points_m[None, :],
-                                       dtype=float)
+        entries = np.ascontiguousarray(
+            entry_points_m if entry_points_m.ndim == 2 else entry_points_m[None, :], dtype=float
+        )
         sc = self.safety.scenario
         safe, min_gap, reward, plan_reward = spap_decision(
-            float(state.ego_v), float(state.ego_d), c.envelope.d_low_m, c.envelope.d_high_m, self.actions,
-            self.actions, sc.step_s, sc.speed_limit_mps, c.limit_m, c.first, c.last, c.rows_stay, c.rows_exit,
-            c.window.beyond_horizon, float(c.s_v_low_mps), float(c.s_v_high_mps), self.reward_steps, entries,
-            adapted.entry_is_uncertain, adapted.probs, adapted.feasible, s_known)
+            float(state.ego_v),
+            float(state.ego_d),
+            c.envelope.d_low_m,
+            c.envelope.d_high_m,
+            self.actions,
+            self.actions,
+            sc.step_s,
+            sc.speed_limit_mps,
+            c.limit_m,
+            c.first,
+            c.last,
+            c.rows_stay,
+            c.rows_exit,
+            c.window.beyond_horizon,
+            float(c.s_v_low_mps),
+            float(c.s_v_high_mps),
+            self.reward_steps,
+            entries,
+            adapted.entry_is_uncertain,
+            adapted.probs,
+            adapted.feasible,
+            s_known,
+        )
         samples = None
         if not s_known:  # S's parameters sampled jointly with the entry points (joint_reward)
             if s_params is None:
-                raise ValueError("S's speed is uncertain: evaluate needs samples of its parameters (s_params)")
-            paths = sample_paths(float(state.s_d), float(state.s_v), *s_params, sc.desired_speed, sc.s_accel_min_mps2,
-                                 sc.step_s, self.reward_steps)
+                raise ValueError(
+                    "S's speed is uncertain: evaluate needs samples of its parameters (s_params)"
+                )
+            paths = sample_paths(
+                float(state.s_d),
+                float(state.s_v),
+                *s_params,
+                sc.desired_speed,
+                sc.s_accel_min_mps2,
+                sc.step_s,
+                self.reward_steps,
+            )
             reward, per_sample = expected_reward_joint(
-                float(state.ego_v), float(state.ego_d), plan_reward, self.actions, self.actions, sc.step_s,
-                sc.speed_limit_mps, c.limit_m, self.reward_steps, paths, entries, adapted.entry_is_uncertain,
-                adapted.probs, adapted.feasible, diverge_m,
-                gaps_cannot_jump(c.envelope.d_low_m, c.envelope.d_high_m, sc.speed_limit_mps, sc.step_s, c.limit_m))
+                float(state.ego_v),
+                float(state.ego_d),
+                plan_reward,
+                self.actions,
+                self.actions,
+                sc.step_s,
+                sc.speed_limit_mps,
+                c.limit_m,
+                self.reward_steps,
+                paths,
+                entries,
+                adapted.entry_is_uncertain,
+                adapted.probs,
+                adapted.feasible,
+                diverge_m,
+                gaps_cannot_jump(
+                    c.envelope.d_low_m,
+                    c.envelope.d_high_m,
+                    sc.speed_limit_mps,
+                    sc.step_s,
+                    c.limit_m,
+                ),
+            )
             samples = per_sample / self.reward_steps if self.keep_samples else None
-        return Evaluation(self.actions, safe, min_gap, reward / self.reward_steps, c.window, samples)
+        return Evaluation(
+            self.actions, safe, min_gap, reward / self.reward_steps, c.window, samples
+        )
 
-    def evaluate_plain(self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray,
-                       diverge_m: float) -> Evaluation:
+    def evaluate_plain(
+        self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray, diverge_m: float
+    ) -> Evaluation:
         """``evaluate`` with numpy over the (H, A, F) rollouts: every reward model, and each sample's reward
         with ``keep_samples``."""
         safety = self.safety.evaluate(state, adapted, diverge_m)
         if not safety.envelope.is_path:
-            raise ValueError("evaluate_plain needs S's motion known (a point box); use evaluate with s_params")
+            raise ValueError(
+                "evaluate_plain needs S's motion known (a point box); use evaluate with s_params"
+            )
         reward, samples = self._expected_reward(adapted, safety, entry_points_m)
-        return Evaluation(self.actions, safety.safe, safety.min_gap_m, reward / self.reward_steps, safety.window,
-                          None if samples is None else samples / self.reward_steps)
+        return Evaluation(
+            self.actions,
+            safety.safe,
+            safety.min_gap_m,
+            reward / self.reward_steps,
+            safety.window,
+            None if samples is None else samples / self.reward_steps,
+        )
 
-    def _expected_reward(self, adapted: AdaptedPrediction, safety: SafetyResult,
-                         entry_points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    def _expected_reward(
+        self, adapted: AdaptedPrediction, safety: SafetyResult, entry_points_m: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """(A,) Alg. 3: sum over feasible routes of p'_i times the mean over samples of max_f Q; with
         ``keep_samples`` also (A, N), each sample's sum over routes (its mean over samples is the same
         expectation, summed in another order, so it is kept apart from the planner's own sum).
@@ -125,10 +202,13 @@ class SpapEvaluator:
         """
         ego: EgoRollouts = safety.ego
         last_bad = (safety.last_bad_stay, safety.last_bad_exit)
-        plan_reward = ego.speeds_mps[:self.reward_steps].sum(axis=0)  # (A, F) Q: sum of v_E over the reward horizon
+        # (A, F) Q: sum of v_E over the reward horizon
+        plan_reward = ego.speeds_mps[: self.reward_steps].sum(axis=0)
         free = plan_reward.max(axis=1)  # (A,) no conflict: the best follow-up is unconstrained
         if adapted.entry_is_uncertain:
-            starts = np.minimum(entry_steps(safety.envelope.d_low_m, entry_points_m), self.reward_steps + 1)
+            starts = np.minimum(
+                entry_steps(safety.envelope.d_low_m, entry_points_m), self.reward_steps + 1
+            )
         else:  # S is in the lane, may be entering now, or cannot enter: only the samples' shape matters
             starts = np.ones(entry_points_m.shape, dtype=np.intp)
         starts = np.broadcast_to(starts, (len(self.actions), starts.shape[-1]))  # (A, N)
@@ -146,19 +226,22 @@ class SpapEvaluator:
             else:
                 # A sample (start s) is safe under (a, f) iff its last unsafe step comes before s; what may
                 # happen past the horizon is SafetyEval's concern (its terminal check), not the reward's.
-                table = best_reward_by_start(plan_reward, last_bad[route - 1], self.reward_steps)  # (A, T + 1)
+                # (A, T + 1)
+                table = best_reward_by_start(plan_reward, last_bad[route - 1], self.reward_steps)
                 values = np.take_along_axis(table, starts - 1, axis=1)  # (A, N)
                 total += p * values.mean(axis=1)  # (A,): the mean over samples
             if per_sample is not None:
                 per_sample += p * values
         weight = adapted.probs[adapted.feasible].sum()
         if weight <= 0:
-            return free, None if per_sample is None else np.broadcast_to(free[:, None], starts.shape).copy()
+            return free, None if per_sample is None else np.broadcast_to(
+                free[:, None], starts.shape
+            ).copy()
         return total / weight, None if per_sample is None else per_sample / weight
 
-
-    def _adaptive_reward(self, adapted: AdaptedPrediction, safety: SafetyResult,
-                         starts: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    def _adaptive_reward(
+        self, adapted: AdaptedPrediction, safety: SafetyResult, starts: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """(A,) and optionally the per-sample values: ExpectedReward when each sample is revealed only when
         Adapt would reveal it (``reward_model`` adaptive or recourse; docs/reproduction.md).
 
@@ -184,36 +267,67 @@ class SpapEvaluator:
         n_samples = starts.shape[1]
 
         def table(reveal: np.ndarray, stop: int) -> np.ndarray:  # (A, F, K)
-            return reward_after_reveal(ego.speeds_mps, ego.positions_m, ego.followups, safety.s_ahead_m,
-                                       self.safety.scenario.step_s, self.safety.scenario.speed_limit_mps, safety.limit_m,
-                                       reward_steps, reveal.astype(np.int64), stop)
+            return reward_after_reveal(
+                ego.speeds_mps,
+                ego.positions_m,
+                ego.followups,
+                safety.s_ahead_m,
+                self.safety.scenario.step_s,
+                self.safety.scenario.speed_limit_mps,
+                safety.limit_m,
+                reward_steps,
+                reveal.astype(np.int64),
+                stop,
+            )
 
         no_switch = ego.speeds_mps[:reward_steps].sum(axis=0)  # (A, F)
         weight = adapted.probs[adapted.feasible].sum()
-        allowed = safety.pair_ok | ~safety.pair_ok.any(axis=1, keepdims=True)  # an unsafe action: judged as if
-        worlds: list[tuple[float, np.ndarray]] = []  # (p', (A, F, 1 or N)): each route's revealed plans' Q
+        # an unsafe action: judged as if
+        allowed = safety.pair_ok | ~safety.pair_ok.any(axis=1, keepdims=True)
+        worlds: list[
+            tuple[float, np.ndarray]
+        ] = []  # (p', (A, F, 1 or N)): each route's revealed plans' Q
         if adapted.entry_is_uncertain and weight > 0:
-            latest = np.minimum(entry_steps(safety.envelope.d_low_m, np.array([adapted.entry_high_m])),
-                                reward_steps + 1)
+            latest = np.minimum(
+                entry_steps(safety.envelope.d_low_m, np.array([adapted.entry_high_m])),
+                reward_steps + 1,
+            )
             reveal, index = np.unique(starts, return_inverse=True)
             conflict_stop = horizon + 1 if adapted.feasible[1] else safety.exit_at
-            entered = np.take_along_axis(table(reveal, conflict_stop), index.reshape(starts.shape)[:, None, :],
-                                         axis=2)  # (A, F, N): each sample's column of its reveal step
-            route1 = table(latest, 0)[:, :, :1]  # (A, F, 1): route 1 is one world, revealed at the latest entry
-            worlds = [(adapted.probs[route], route1 if route == 0 else entered) for route in range(3)
-                      if adapted.feasible[route] and adapted.probs[route] > 0]
+            entered = np.take_along_axis(
+                table(reveal, conflict_stop), index.reshape(starts.shape)[:, None, :], axis=2
+            )  # (A, F, N): each sample's column of its reveal step
+            route1 = table(latest, 0)[
+                :, :, :1
+            ]  # (A, F, 1): route 1 is one world, revealed at the latest entry
+            worlds = [
+                (adapted.probs[route], route1 if route == 0 else entered)
+                for route in range(3)
+                if adapted.feasible[route] and adapted.probs[route] > 0
+            ]
         if not worlds:  # nothing revealed within the reward horizon: each plan's own Q
             worlds, weight = [(1.0, np.repeat(no_switch[:, :, None], n_samples, axis=2))], 1.0
-        if self.reward_model is RewardModel.adaptive:  # each world (route 1, or one route-2/3 sample) its own plan
-            best = [np.where(allowed[:, :, None], np.maximum(v, no_switch[:, :, None]), -np.inf).max(axis=1)
-                    for _, v in worlds]  # (A, 1 or N): each world's best allowed plan, its own Q if no switch is better
-            per_sample = np.broadcast_to(sum(p * b for (p, _), b in zip(worlds, best)) / weight,
-                                         (len(self.actions), n_samples))  # (A, N)
+        # each world (route 1, or one route-2/3 sample) its own plan
+        if self.reward_model is RewardModel.adaptive:
+            best = [
+                np.where(allowed[:, :, None], np.maximum(v, no_switch[:, :, None]), -np.inf).max(
+                    axis=1
+                )
+                for _, v in worlds
+            ]  # (A, 1 or N): each world's best allowed plan, its own Q if no switch is better
+            per_sample = np.broadcast_to(
+                sum(p * b for (p, _), b in zip(worlds, best)) / weight,
+                (len(self.actions), n_samples),
+            )  # (A, N)
             return per_sample.mean(axis=1), np.array(per_sample) if self.keep_samples else None
-        values = np.broadcast_to(sum(p * v for p, v in worlds) / weight,  # one follow-up f for every world
-                                 (len(self.actions), len(ego.followups), n_samples))  # (A, F, N)
-        expected = values.mean(axis=2).max(axis=1)  # (A,): any f that keeps every sample clear after its reveal
-        expected = np.where(np.isfinite(expected), expected, no_switch.max(axis=1))  # no viable follow-up: as if
+        values = np.broadcast_to(
+            sum(p * v for p, v in worlds) / weight,  # one follow-up f for every world
+            (len(self.actions), len(ego.followups), n_samples),
+        )  # (A, F, N)
+        # (A,): any f that keeps every sample clear after its reveal
+        expected = values.mean(axis=2).max(axis=1)
+        # no viable follow-up: as if
+        expected = np.where(np.isfinite(expected), expected, no_switch.max(axis=1))
         return expected, values if self.keep_samples else None
 
 
@@ -226,38 +340,68 @@ class SpapPlanner(Planner):
 
     def __init__(self, config: SpapPlannerConfig, scenario: ScenarioConfig) -> None:
         super().__init__(config, scenario)
-        self.actions = action_grid(scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2, config.accel_step_mps2)
+        self.actions = action_grid(
+            scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2, config.accel_step_mps2
+        )
         steps = int(round(config.horizon_s / scenario.step_s))
         reward_steps = int(round(config.reward_horizon_s / scenario.step_s))
-        self.evaluator = SpapEvaluator(scenario, self.actions, steps, config.safety_threshold_m, reward_steps,
-                                       reward_model=config.reward_model)
+        self.evaluator = SpapEvaluator(
+            scenario,
+            self.actions,
+            steps,
+            config.safety_threshold_m,
+            reward_steps,
+            reward_model=config.reward_model,
+        )
         shape = (len(self.actions),) if config.samples_per_action else ()
         self._uniforms = np.empty((*shape, config.n_samples, 2))  # each step's draws, in place
-        self._no_entries = np.full(shape + (config.n_samples,), np.nan)  # when S's entry is not uncertain
-        self._speed_uniforms = np.empty((*shape, config.n_samples, 2)) if scenario.s_speed_uncertain else None
-        self._scenario_box = SpeedBox.of(scenario)  # S's parameters' support when the prediction gives none
-        if scenario.s_speed_uncertain and RewardModel(config.reward_model) is not RewardModel.sampled:
-            raise ConfigError("planner.reward_model", RewardModel(config.reward_model).value,
-                              "sampled with an uncertain S speed (scenario=uncertain_speed): the adaptive and "
-                              "recourse models assume S's motion is known")
+        # when S's entry is not uncertain
+        self._no_entries = np.full(shape + (config.n_samples,), np.nan)
+        self._speed_uniforms = (
+            np.empty((*shape, config.n_samples, 2)) if scenario.s_speed_uncertain else None
+        )
+        # S's parameters' support when the prediction gives none
+        self._scenario_box = SpeedBox.of(scenario)
+        if (
+            scenario.s_speed_uncertain
+            and RewardModel(config.reward_model) is not RewardModel.sampled
+        ):
+            raise ConfigError(
+                "planner.reward_model",
+                RewardModel(config.reward_model).value,
+                "sampled with an uncertain S speed (scenario=uncertain_speed): the adaptive and "
+                "recourse models assume S's motion is known",
+            )
         self._last: dict[str, Any] = {}
 
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
         self.rng = episode_rng(context.seed, context.episode, PLANNER_STREAM)
-        self.speed_rng = episode_rng(context.seed, context.episode, PLANNER_SPEED_STREAM)  # S's sampled parameters
-        self.previous_accel: float | None = None  # the last chosen action [m/s^2] (the comfort term's reference)
+        # S's sampled parameters
+        self.speed_rng = episode_rng(context.seed, context.episode, PLANNER_SPEED_STREAM)
+        # the last chosen action [m/s^2] (the comfort term's reference)
+        self.previous_accel: float | None = None
 
     def _plan(self, state: State) -> float:
         adapted = self.tracker.update(state)
-        uniforms = self.rng.random(out=self._uniforms)  # every step, so later draws never depend on use
-        entries = (self.tracker.sample_entry_points(adapted, uniforms) if adapted.entry_is_uncertain
-                   else self._no_entries)  # unused (ExpectedReward needs their shape only)
-        result = self.evaluator.evaluate(state, adapted, entries, self.tracker.prediction.diverge_m,
-                                         self._speed_samples(adapted))
+        # every step, so later draws never depend on use
+        uniforms = self.rng.random(out=self._uniforms)
+        entries = (
+            self.tracker.sample_entry_points(adapted, uniforms)
+            if adapted.entry_is_uncertain
+            else self._no_entries
+        )  # unused (ExpectedReward needs their shape only)
+        result = self.evaluator.evaluate(
+            state, adapted, entries, self.tracker.prediction.diverge_m, self._speed_samples(adapted)
+        )
         index, fallback = choose_action(result, self.config, self.previous_accel)
         self.fallback_steps += fallback
-        self._last = {"adapted": adapted, "evaluation": result, "index": index, "fallback": fallback}
+        self._last = {
+            "adapted": adapted,
+            "evaluation": result,
+            "index": index,
+            "fallback": fallback,
+        }
         self.previous_accel = float(result.actions[index])
         return self.previous_accel
 
@@ -269,7 +413,9 @@ class SpapPlanner(Planner):
         u = self.speed_rng.random(out=self._speed_uniforms).reshape(-1, self.config.n_samples, 2)
         box = adapted.s_box if adapted.s_box is not None else self._scenario_box
         gains = box.gain_low_per_s + u[..., 0] * (box.gain_high_per_s - box.gain_low_per_s)
-        accel_maxs = box.accel_max_low_mps2 + u[..., 1] * (box.accel_max_high_mps2 - box.accel_max_low_mps2)
+        accel_maxs = box.accel_max_low_mps2 + u[..., 1] * (
+            box.accel_max_high_mps2 - box.accel_max_low_mps2
+        )
         return gains, accel_maxs
 
     @property
@@ -283,8 +429,9 @@ class SpapAggPlanner(SpapPlanner):
     requires_aggressiveness = True
 
 
-def safe_phi(expected_reward: np.ndarray, min_gap_m: np.ndarray, safe: np.ndarray,
-             config: SpapPlannerConfig) -> np.ndarray:
+def safe_phi(
+    expected_reward: np.ndarray, min_gap_m: np.ndarray, safe: np.ndarray, config: SpapPlannerConfig
+) -> np.ndarray:
     """(..., A) phi(Omega, delta_d) of Alg. 1 for the safe actions, -inf for the others."""
     phi = expected_reward + config.gap_weight_per_s * np.minimum(min_gap_m, config.gap_cap_m)
     return np.where(safe, phi, -np.inf)
@@ -293,16 +440,28 @@ def safe_phi(expected_reward: np.ndarray, min_gap_m: np.ndarray, safe: np.ndarra
 def last_argmax(values: np.ndarray) -> np.ndarray:
     """(...) index of the last maximum along the last axis: Alg. 1's ">=" keeps the larger action on ties."""
     flipped = np.argmax(values[..., ::-1], axis=-1)
-    return values.shape[-1] - 1 - flipped
+    index: np.ndarray = values.shape[-1] - 1 - flipped
+    return index
 
 
-def choose_action(result: Evaluation, config: SpapPlannerConfig,
-                  previous_accel: float | None = None) -> tuple[int, bool]:
+def choose_action(
+    result: Evaluation, config: SpapPlannerConfig, previous_accel: float | None = None
+) -> tuple[int, bool]:
     """Alg. 1: index of the chosen action and whether it was the no-safe-action fallback. With our comfort term
     (``comfort_weight_s`` > 0, off by default), phi also pays for the change from ``previous_accel``. Compiled
     (``fused.best_safe_action``; ``safe_phi`` and ``last_argmax`` are its numpy reference)."""
     if not result.safe.any():
         return safest_action(result.min_gap_m), True
     previous = np.nan if previous_accel is None else float(previous_accel)
-    return int(best_safe_action(result.expected_reward, result.min_gap_m, result.safe, config.gap_weight_per_s,
-                                config.gap_cap_m, config.comfort_weight_s, result.actions, previous)), False
+    return int(
+        best_safe_action(
+            result.expected_reward,
+            result.min_gap_m,
+            result.safe,
+            config.gap_weight_per_s,
+            config.gap_cap_m,
+            config.comfort_weight_s,
+            result.actions,
+            previous,
+        )
+    ), False

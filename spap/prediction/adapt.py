@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from spap.scenario.lanes import EGO_LANE, MIDDLE_LANE, RAMP_LANE, S_START_LANE
-from spap.prediction.gaps import GapDistribution, mean_survival_over, draw_entry_points
+from spap.prediction.gaps import GapDistribution, draw_entry_points, mean_survival_over
 from spap.prediction.model import N_ROUTES, Prediction
+from spap.scenario.lanes import EGO_LANE, MIDDLE_LANE, RAMP_LANE, S_START_LANE
 from spap.scenario.speed_box import SpeedBox
 from spap.scenario.state import State
 
@@ -55,17 +55,21 @@ class AdaptedPrediction:
     consistent: bool
     first_change_m: tuple[float, float] | None  # (low, high] of d_lc^1 once seen
     previous_s_d_m: float  # d_S(k-1), -inf at step 0
-    s_box: SpeedBox | None = None  # S's (k, a_max) support after Adapt; None: the scenario's fixed parameters
+    # S's (k, a_max) support after Adapt; None: the scenario's fixed parameters
+    s_box: SpeedBox | None = None
 
     @property
     def conflict_routes(self) -> np.ndarray:
         """(3,) bool: feasible routes that can put S in the ego's lane (2 and 3)."""
-        return self.feasible & _CONFLICT_ROUTES
+        routes: np.ndarray = self.feasible & _CONFLICT_ROUTES
+        return routes
 
     @property
     def entry_is_uncertain(self) -> bool:
         """Whether S's entry point is still open: S may enter the ego's lane and has not yet."""
-        return self.consistent and not self.in_ego_lane and bool(self.feasible[1] or self.feasible[2])
+        return (
+            self.consistent and not self.in_ego_lane and bool(self.feasible[1] or self.feasible[2])
+        )
 
 
 class PredictionTracker:
@@ -76,15 +80,20 @@ class PredictionTracker:
         self._previous_d = [-np.inf, -np.inf]  # d_S(k-1), d_S(k-2)
         self._previous_lane: int | None = None
         self._first_change: tuple[float, float] | None = None
-        self._second: tuple[tuple[float, float], GapDistribution] | None = None  # (first-change interval, 2nd gap)
+        # (first-change interval, 2nd gap)
+        self._second: tuple[tuple[float, float], GapDistribution] | None = None
         self._s_box = prediction.s_speed_box  # narrowed from S's speed when the prediction says so
         self._previous_s_v: float | None = None
 
     def update(self, state: State) -> AdaptedPrediction:
         """Adapt to ``state`` (the next state of the same episode)."""
         x_prev, x_prev2 = self._previous_d
-        if (self.prediction.uses_first_change and self._previous_lane is not None
-                and state.s_lane > self._previous_lane and self._previous_lane == S_START_LANE):
+        if (
+            self.prediction.uses_first_change
+            and self._previous_lane is not None
+            and state.s_lane > self._previous_lane
+            and self._previous_lane == S_START_LANE
+        ):
             self._first_change = (x_prev2, x_prev)
         narrowing = self.prediction.s_speed_narrowing
         if narrowing is not None and self._s_box is not None and self._previous_s_v is not None:
@@ -104,11 +113,27 @@ class PredictionTracker:
             a, b = gap._widths
             second = (low, high, gap.low_m, a, b, gap.high_m)
         probs, feasible, entry_low, entry_high, consistent = adapt_numbers(
-            lane, float(x_prev), float(state.s_d), p.prior_array, p.gap.low_m, p.gap.high_m, p.lc0_m, p.diverge_m,
-            *second)
-        return AdaptedPrediction(probs=probs, feasible=feasible, in_ego_lane=lane == EGO_LANE, entry_low_m=entry_low,
-                                 entry_high_m=entry_high, consistent=consistent, first_change_m=self._first_change,
-                                 previous_s_d_m=x_prev, s_box=self._s_box)
+            lane,
+            float(x_prev),
+            float(state.s_d),
+            p.prior_array,
+            p.gap.low_m,
+            p.gap.high_m,
+            p.lc0_m,
+            p.diverge_m,
+            *second,
+        )
+        return AdaptedPrediction(
+            probs=probs,
+            feasible=feasible,
+            in_ego_lane=lane == EGO_LANE,
+            entry_low_m=entry_low,
+            entry_high_m=entry_high,
+            consistent=consistent,
+            first_change_m=self._first_change,
+            previous_s_d_m=x_prev,
+            s_box=self._s_box,
+        )
 
     def _first_change_interval(self) -> tuple[float, float]:
         """(low, high] of d_lc^1, clipped to the prediction's support."""
@@ -139,16 +164,29 @@ class PredictionTracker:
             entries = draw_entry_points(u, x_prev, lc0, True, 0.0, 0.0, gap, gap)
         else:  # it has happened: uniform over where it was seen (over its support, if Adapt forgets it)
             low, high = self._first_change_interval()
-            entries = draw_entry_points(u, x_prev, lc0, False, low, max(high - low, 0.0), gap,
-                                        self._second_gap(low, high))
+            entries = draw_entry_points(
+                u, x_prev, lc0, False, low, max(high - low, 0.0), gap, self._second_gap(low, high)
+            )
         return entries.reshape(uniforms.shape[:-1])
 
 
 @njit(cache=True)
-def adapt_numbers(lane: int, x_prev_m: float, s_d_m: float, prior: np.ndarray, gap_low_m: float, gap_high_m: float,
-                  lc0_m: float, diverge_m: float, first_low_m: float, first_high_m: float, second_low_m: float,
-                  second_a_m: float, second_b_m: float,
-                  second_high_m: float) -> tuple[np.ndarray, np.ndarray, float, float, bool]:
+def adapt_numbers(
+    lane: int,
+    x_prev_m: float,
+    s_d_m: float,
+    prior: np.ndarray,
+    gap_low_m: float,
+    gap_high_m: float,
+    lc0_m: float,
+    diverge_m: float,
+    first_low_m: float,
+    first_high_m: float,
+    second_low_m: float,
+    second_a_m: float,
+    second_b_m: float,
+    second_high_m: float,
+) -> tuple[np.ndarray, np.ndarray, float, float, bool]:
     """Adapt's arithmetic for S in ``lane`` (module docstring): (3,) p', (3,) feasible, the entry support
     [entry_low, entry_high] and whether any route explains the history. In the middle lane, ``first_*`` is the
     first change's interval and ``second_*`` the second gap (low, its two widths, high)."""
@@ -163,8 +201,15 @@ def adapt_numbers(lane: int, x_prev_m: float, s_d_m: float, prior: np.ndarray, g
     elif lane == MIDDLE_LANE:
         if first_low_m > first_high_m:
             consistent[:] = False
-        no_second_yet = mean_survival_over(x_prev_m, second_low_m, second_a_m, second_b_m, first_low_m, first_high_m,
-                                       _LIKELIHOOD_NODES)
+        no_second_yet = mean_survival_over(
+            x_prev_m,
+            second_low_m,
+            second_a_m,
+            second_b_m,
+            first_low_m,
+            first_high_m,
+            _LIKELIHOOD_NODES,
+        )
         last_second = first_high_m + second_high_m
         consistent[1] = consistent[2] = x_prev_m < last_second
         likelihood[1] = likelihood[2] = no_second_yet

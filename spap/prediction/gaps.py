@@ -26,8 +26,15 @@ class GapDistribution:
     width_b_m: float
 
     @classmethod
-    def from_eq8(cls, d_a_m: float, d_c_m: float, noise_halfwidth_m: float, q_lo: float, q_hi: float,
-                 support_scale: float = 1.0) -> "GapDistribution":
+    def from_eq8(
+        cls,
+        d_a_m: float,
+        d_c_m: float,
+        noise_halfwidth_m: float,
+        q_lo: float,
+        q_hi: float,
+        support_scale: float = 1.0,
+    ) -> GapDistribution:
         """Eq. 8's gap for q_a in [q_lo, q_hi]; ``support_scale`` < 1 shrinks it about its centre."""
         width_q = abs(d_a_m) * (q_hi - q_lo)
         width_n = 2.0 * noise_halfwidth_m
@@ -61,7 +68,8 @@ class GapDistribution:
         """Draws truncated to ``gap > lower_m`` (broadcast), from uniforms ``u`` in [0, 1) (the planners draw
         d_lc^2 with the compiled ``draw_entry_points``, tested against this)."""
         start = self.cdf(lower_m)
-        return np.maximum(self.ppf(start + u * (1.0 - start)), lower_m)
+        drawn: np.ndarray = np.maximum(self.ppf(start + u * (1.0 - start)), lower_m)
+        return drawn
 
     def survival(self, x_m: np.ndarray | float) -> np.ndarray:
         """P(gap > x)."""
@@ -122,29 +130,61 @@ def _trapezoid_ppf(u_in: np.ndarray, a: float, b: float) -> np.ndarray:
     return out
 
 
-def draw_entry_points(uniforms: np.ndarray, x_prev_m: float, lc0_m: float, first_pending: bool,
-                      first_low_m: float, first_width_m: float, first_gap: GapDistribution,
-                      second_gap: GapDistribution) -> np.ndarray:
+def draw_entry_points(
+    uniforms: np.ndarray,
+    x_prev_m: float,
+    lc0_m: float,
+    first_pending: bool,
+    first_low_m: float,
+    first_width_m: float,
+    first_gap: GapDistribution,
+    second_gap: GapDistribution,
+) -> np.ndarray:
     """(M,) entry points d_lc^2 [m] from ``uniforms`` (M, 2): the first change point lc0 + a first gap drawn above
     ``x_prev - lc0`` (``first_pending``) or uniform over [first_low, first_low + first_width], then the second gap
     drawn above ``x_prev - first``; both ``sample_above`` in one compiled pass, operation for operation."""
     a1, b1 = first_gap._widths
     a2, b2 = second_gap._widths
-    return _draw_entry_points(uniforms, float(x_prev_m), float(lc0_m), first_pending, float(first_low_m),
-                              float(first_width_m), first_gap.low_m, a1, b1, second_gap.low_m, a2, b2)
+    return _draw_entry_points(
+        uniforms,
+        float(x_prev_m),
+        float(lc0_m),
+        first_pending,
+        float(first_low_m),
+        float(first_width_m),
+        first_gap.low_m,
+        a1,
+        b1,
+        second_gap.low_m,
+        a2,
+        b2,
+    )
 
 
 @njit(cache=True)
-def _above(start: float, lower_m: float, u: float, low_m: float, a: float, b: float, knee: float) -> float:
+def _above(
+    start: float, lower_m: float, u: float, low_m: float, a: float, b: float, knee: float
+) -> float:
     """One draw of ``sample_above`` given ``start`` = F(lower): max(low + ppf(start + u (1 - start)), lower)."""
     x = low_m + _ppf_at(start + u * (1.0 - start), a, b, knee)
     return x if x >= lower_m or x != x else lower_m  # np.maximum: NaN wins
 
 
 @njit(cache=True)
-def _draw_entry_points(uniforms: np.ndarray, x_prev_m: float, lc0_m: float, first_pending: bool,
-                       first_low_m: float, first_width_m: float, low1_m: float, a1: float, b1: float, low2_m: float,
-                       a2: float, b2: float) -> np.ndarray:
+def _draw_entry_points(
+    uniforms: np.ndarray,
+    x_prev_m: float,
+    lc0_m: float,
+    first_pending: bool,
+    first_low_m: float,
+    first_width_m: float,
+    low1_m: float,
+    a1: float,
+    b1: float,
+    low2_m: float,
+    a2: float,
+    b2: float,
+) -> np.ndarray:
     """``draw_entry_points`` for each row of ``uniforms``."""
     out = np.empty(uniforms.shape[0])
     knee1 = a1 / (2 * b1) if b1 > 0 else 0.0
@@ -157,13 +197,22 @@ def _draw_entry_points(uniforms: np.ndarray, x_prev_m: float, lc0_m: float, firs
         else:
             first = first_low_m + uniforms[i, 0] * first_width_m
         lower2 = x_prev_m - first
-        out[i] = first + _above(_cdf_at(lower2 - low2_m, a2, b2), lower2, uniforms[i, 1], low2_m, a2, b2, knee2)
+        out[i] = first + _above(
+            _cdf_at(lower2 - low2_m, a2, b2), lower2, uniforms[i, 1], low2_m, a2, b2, knee2
+        )
     return out
 
 
 @njit(cache=True)
-def mean_survival_over(x_m: float, low_m: float, a: float, b: float, nodes_low_m: float, nodes_high_m: float,
-                   nodes: int) -> float:
+def mean_survival_over(
+    x_m: float,
+    low_m: float,
+    a: float,
+    b: float,
+    nodes_low_m: float,
+    nodes_high_m: float,
+    nodes: int,
+) -> float:
     """Mean of P(gap > x - y) over ``nodes`` midpoints y of [nodes_low, nodes_high], the gap being ``low`` + widths
     a <= b: ``np.mean(gap.survival(x - y))`` operation for operation (1 - cdf at each, summed in order, over the
     count). Adapt's likelihood of "no second change yet"."""

@@ -38,10 +38,10 @@ import numpy as np
 from spap.config.plugins import import_subclass
 from spap.config.schema import PredictionBase, PredictionConfig, PredictionKind, ScenarioConfig
 from spap.errors import PredictionError
+from spap.network import diverge_position_m
 from spap.prediction.gaps import GapDistribution
 from spap.scenario.spec import PREDICTION_STREAM, EpisodeSpec, episode_rng
 from spap.scenario.speed_box import SpeedBox, SpeedNarrowing
-from spap.network import diverge_position_m
 
 N_ROUTES = 3
 Q_RANGE = (-1.0, 1.0)  # paper Eq. 8
@@ -67,10 +67,13 @@ class Prediction:
     gap: GapDistribution
     lc0_m: float
     diverge_m: float
-    uses_first_change: bool = True  # Adapt narrows the first change's point to where it was seen (config key)
-    shared_q_eq8: tuple[float, float, float, float, float] | None = None  # (d_a, d_c, w, q_lo, q_hi) for shared_q
+    # Adapt narrows the first change's point to where it was seen (config key)
+    uses_first_change: bool = True
+    # (d_a, d_c, w, q_lo, q_hi) for shared_q
+    shared_q_eq8: tuple[float, float, float, float, float] | None = None
     s_speed_box: SpeedBox | None = None  # S's (k, a_max) support; None: the scenario's
-    s_speed_narrowing: SpeedNarrowing | None = None  # how Adapt narrows s_speed_box; None: it does not
+    # how Adapt narrows s_speed_box; None: it does not
+    s_speed_narrowing: SpeedNarrowing | None = None
 
     @cached_property
     def prior_array(self) -> np.ndarray:
@@ -86,24 +89,38 @@ class Prediction:
         if d_a != 0:
             ends = sorted(((first_gap_low_m - d_c - w) / d_a, (first_gap_high_m - d_c + w) / d_a))
             q_lo, q_hi = max(q_lo, ends[0]), min(q_hi, ends[1])
-        if q_lo > q_hi:  # the first gap is outside this model: keep the unconditioned gap (conservative)
+        # the first gap is outside this model: keep the unconditioned gap (conservative)
+        if q_lo > q_hi:
             return self.gap
         return GapDistribution.from_eq8(d_a, d_c, w, q_lo, q_hi)
 
     def validate(self) -> None:
         """Shapes and probabilities; raises ValueError."""
         if not isinstance(self.probs, np.ndarray) or self.probs.shape != (N_ROUTES,):
-            raise ValueError(f"probs is {self.probs!r}, expected a numpy array of shape ({N_ROUTES},)")
-        if not np.all(np.isfinite(self.probs)) or np.any(self.probs < 0) or not np.isclose(self.probs.sum(), 1.0):
+            raise ValueError(
+                f"probs is {self.probs!r}, expected a numpy array of shape ({N_ROUTES},)"
+            )
+        if (
+            not np.all(np.isfinite(self.probs))
+            or np.any(self.probs < 0)
+            or not np.isclose(self.probs.sum(), 1.0)
+        ):
             raise ValueError(f"probs {self.probs} must be finite, non-negative and sum to 1")
         if not isinstance(self.gap, GapDistribution):
             raise ValueError(f"gap is {self.gap!r}, expected a GapDistribution")
         if self.gap.low_m <= 0 or self.gap.width_a_m < 0 or self.gap.width_b_m < 0:
-            raise ValueError(f"lane-change gaps must be positive with non-negative widths, got {self.gap}")
+            raise ValueError(
+                f"lane-change gaps must be positive with non-negative widths, got {self.gap}"
+            )
         box = self.s_speed_box
-        if box is not None and not (isinstance(box, SpeedBox) and 0 < box.gain_low_per_s <= box.gain_high_per_s
-                                    and 0 < box.accel_max_low_mps2 <= box.accel_max_high_mps2):
-            raise ValueError(f"s_speed_box is {box!r}, expected a SpeedBox with 0 < low <= high for both parameters")
+        if box is not None and not (
+            isinstance(box, SpeedBox)
+            and 0 < box.gain_low_per_s <= box.gain_high_per_s
+            and 0 < box.accel_max_low_mps2 <= box.accel_max_high_mps2
+        ):
+            raise ValueError(
+                f"s_speed_box is {box!r}, expected a SpeedBox with 0 < low <= high for both parameters"
+            )
 
     def covers(self, spec: EpisodeSpec) -> bool:
         """Whether this prediction is conservative for ``spec`` (Theorem 3.1's assumption): the true route has
@@ -111,8 +128,9 @@ class Prediction:
         first, second = spec.lc_gaps_m
         if self.probs[spec.route - 1] <= 0 or not self.gap.low_m <= first <= self.gap.high_m:
             return False
-        if self.s_speed_box is not None and not self.s_speed_box.contains(spec.s_speed_gain_per_s,
-                                                                          spec.s_accel_max_mps2):
+        if self.s_speed_box is not None and not self.s_speed_box.contains(
+            spec.s_speed_gain_per_s, spec.s_accel_max_mps2
+        ):
             return False
         if spec.route == 1:
             return True
@@ -130,7 +148,8 @@ class PredictionInput:
 
     seed: int  # root seed of the run
     episode: int  # episode id K
-    route_probs: np.ndarray  # (3,) the route prior of this episode's S (what a perfect route classifier outputs)
+    # (3,) the route prior of this episode's S (what a perfect route classifier outputs)
+    route_probs: np.ndarray
     lc0_m: float  # [m] d_lc^0, where S starts indicating right (observed)
     ego_v0_mps: float  # [m/s] the ego's initial speed
     s_gap0_m: float  # [m] S's initial position ahead of the ego
@@ -140,12 +159,22 @@ class PredictionInput:
     rng: np.random.Generator  # the episode's own prediction stream (the same for every planner)
 
     @classmethod
-    def of(cls, spec: EpisodeSpec, scenario: ScenarioConfig, told_q_a: float | None) -> "PredictionInput":
+    def of(
+        cls, spec: EpisodeSpec, scenario: ScenarioConfig, told_q_a: float | None
+    ) -> PredictionInput:
         """What may be seen of ``spec``."""
-        return cls(seed=spec.seed, episode=spec.episode, route_probs=np.asarray(spec.route_probs, dtype=float),
-                   lc0_m=spec.lc0_m, ego_v0_mps=spec.ego_v0_mps, s_gap0_m=spec.s_d0_m - spec.ego_d0_m,
-                   s_v0_mps=spec.s_v0_mps, told_q_a=told_q_a, scenario=scenario,
-                   rng=episode_rng(spec.seed, spec.episode, PREDICTION_STREAM))
+        return cls(
+            seed=spec.seed,
+            episode=spec.episode,
+            route_probs=np.asarray(spec.route_probs, dtype=float),
+            lc0_m=spec.lc0_m,
+            ego_v0_mps=spec.ego_v0_mps,
+            s_gap0_m=spec.s_d0_m - spec.ego_d0_m,
+            s_v0_mps=spec.s_v0_mps,
+            told_q_a=told_q_a,
+            scenario=scenario,
+            rng=episode_rng(spec.seed, spec.episode, PREDICTION_STREAM),
+        )
 
 
 class PredictionModel(ABC):
@@ -170,8 +199,14 @@ class PredictionModel(ABC):
         """Eq. 8's gap over ``q_range``."""
         q_lo, q_hi = self.q_range(seen)
         sc = seen.scenario
-        return GapDistribution.from_eq8(sc.lc_aggr_coeff_m, sc.lc_const_m, sc.lc_noise_halfwidth_m, q_lo, q_hi,
-                                        support_scale=support_scale)
+        return GapDistribution.from_eq8(
+            sc.lc_aggr_coeff_m,
+            sc.lc_const_m,
+            sc.lc_noise_halfwidth_m,
+            q_lo,
+            q_hi,
+            support_scale=support_scale,
+        )
 
 
 class PaperPrediction(PredictionModel):
@@ -183,12 +218,20 @@ class PaperPrediction(PredictionModel):
         config, sc = self.config, seen.scenario
         q_lo, q_hi = self.q_range(seen)
         shared = PredictionKind(config.name) is PredictionKind.shared_q
-        return Prediction(probs=self.route_probabilities(seen), gap=self.eq8_gap(seen, config.support_scale),
-                          lc0_m=seen.lc0_m, diverge_m=diverge_position_m(), uses_first_change=config.adapt_first_change,
-                          shared_q_eq8=(sc.lc_aggr_coeff_m, sc.lc_const_m, sc.lc_noise_halfwidth_m, q_lo, q_hi)
-                          if shared else None, s_speed_box=SpeedBox.of(sc),
-                          s_speed_narrowing=SpeedNarrowing.of(sc, config.s_accel_tolerance_mps2)
-                          if config.adapt_s_speed else None)
+        return Prediction(
+            probs=self.route_probabilities(seen),
+            gap=self.eq8_gap(seen, config.support_scale),
+            lc0_m=seen.lc0_m,
+            diverge_m=diverge_position_m(),
+            uses_first_change=config.adapt_first_change,
+            shared_q_eq8=(sc.lc_aggr_coeff_m, sc.lc_const_m, sc.lc_noise_halfwidth_m, q_lo, q_hi)
+            if shared
+            else None,
+            s_speed_box=SpeedBox.of(sc),
+            s_speed_narrowing=SpeedNarrowing.of(sc, config.s_accel_tolerance_mps2)
+            if config.adapt_s_speed
+            else None,
+        )
 
     def route_probabilities(self, seen: PredictionInput) -> np.ndarray:
         """(3,) the p_i this model tells."""
@@ -196,8 +239,11 @@ class PaperPrediction(PredictionModel):
         if kind is PredictionKind.uniform:
             return np.full(N_ROUTES, 1.0 / N_ROUTES)
         if kind is PredictionKind.noisy:
-            noisy = seen.route_probs * np.exp(self.config.prob_noise_sigma * seen.rng.standard_normal(N_ROUTES))
-            return noisy / noisy.sum()
+            noisy = seen.route_probs * np.exp(
+                self.config.prob_noise_sigma * seen.rng.standard_normal(N_ROUTES)
+            )
+            normalised: np.ndarray = noisy / noisy.sum()
+            return normalised
         return seen.route_probs
 
 
@@ -206,16 +252,21 @@ def prediction_class(target: str) -> type[PredictionModel]:
     return import_subclass("prediction", target, PredictionModel)
 
 
-def build_prediction(spec: EpisodeSpec, scenario: ScenarioConfig, config: Any,
-                     told_q_a: float | None = None) -> Prediction:
+def build_prediction(
+    spec: EpisodeSpec, scenario: ScenarioConfig, config: Any, told_q_a: float | None = None
+) -> Prediction:
     """The prediction a planner gets for ``spec`` (``told_q_a`` for "+agg" planners) from the model
     ``config._target_`` names; a PredictionError if the model's P is not one."""
     model = prediction_class(config._target_)(config, scenario)
     prediction = model.predict(PredictionInput.of(spec, scenario, told_q_a))
     if not isinstance(prediction, Prediction):
-        raise PredictionError(f"prediction model {config.name} returned {prediction!r}: expected a spap.api.Prediction")
+        raise PredictionError(
+            f"prediction model {config.name} returned {prediction!r}: expected a spap.api.Prediction"
+        )
     try:
         prediction.validate()
     except ValueError as exc:
-        raise PredictionError(f"prediction model {config.name} returned a P that is not one: {exc}") from None
+        raise PredictionError(
+            f"prediction model {config.name} returned a P that is not one: {exc}"
+        ) from None
     return prediction

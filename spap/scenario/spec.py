@@ -17,8 +17,10 @@ SPEC_STREAM = 0  # SeedSequence spawn key of the episode draws
 PREDICTION_STREAM = 1  # of the prediction model's own noise (e.g. 'noisy')
 PLANNER_STREAM = 2  # of a planner's sampling
 CHECK_STREAM = 3  # of Table II's sampling check (its resampling of SPAP's samples)
-S_SPEED_STREAM = 4  # of S's longitudinal parameters (scenario=uncertain_speed): every other draw is unchanged
-PLANNER_SPEED_STREAM = 5  # of a planner's samples of S's longitudinal parameters (ExpectedReward's joint draw)
+# of S's longitudinal parameters (scenario=uncertain_speed): every other draw is unchanged
+S_SPEED_STREAM = 4
+# of a planner's samples of S's longitudinal parameters (ExpectedReward's joint draw)
+PLANNER_SPEED_STREAM = 5
 
 
 def episode_rng(seed: int, episode: int, stream: int) -> np.random.Generator:
@@ -51,19 +53,22 @@ class EpisodeSpec:
         return first, first + self.lc_gaps_m[1]
 
 
-def sample_episode(seed: int, episode: int, scenario: ScenarioConfig,
-                   aggressiveness: AggressivenessConfig) -> EpisodeSpec:
+def sample_episode(
+    seed: int, episode: int, scenario: ScenarioConfig, aggressiveness: AggressivenessConfig
+) -> EpisodeSpec:
     """Draw episode ``episode`` of ``seed``. The draw order is fixed: never reorder it."""
     rng = episode_rng(seed, episode, SPEC_STREAM)
     sampled_probs = rng.dirichlet([scenario.route_prob_concentration] * 3)
     route_u = rng.random()
     q_a = rng.uniform(aggressiveness.q_min, aggressiveness.q_max)
     noise = rng.uniform(-1.0, 1.0, size=2) * scenario.lc_noise_halfwidth_m
-    ego_v0 = rng.uniform(*scenario.ego_speed0_mps)
-    s_gap0 = rng.uniform(*scenario.s_gap0_m)
-    s_v0 = rng.uniform(*scenario.s_speed0_mps)
+    ego_v0 = rng.uniform(scenario.ego_speed0_mps[0], scenario.ego_speed0_mps[1])
+    s_gap0 = rng.uniform(scenario.s_gap0_m[0], scenario.s_gap0_m[1])
+    s_v0 = rng.uniform(scenario.s_speed0_mps[0], scenario.s_speed0_mps[1])
 
-    probs = np.asarray(scenario.route_probs if scenario.route_probs is not None else sampled_probs, dtype=float)
+    probs = np.asarray(
+        scenario.route_probs if scenario.route_probs is not None else sampled_probs, dtype=float
+    )
     probs = probs / probs.sum()
     route = 1 + int(np.searchsorted(np.cumsum(probs), route_u, side="right"))
     route = min(route, 3)
@@ -71,15 +76,22 @@ def sample_episode(seed: int, episode: int, scenario: ScenarioConfig,
     s_d0 = scenario.ego_start_m + s_gap0
     gain, accel_max = scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2
     if scenario.s_speed_gain_box_per_s is not None or scenario.s_accel_max_box_mps2 is not None:
-        speed_rng = episode_rng(seed, episode, S_SPEED_STREAM)  # its own stream: the draws above stay as they were
+        # its own stream: the draws above stay as they were
+        speed_rng = episode_rng(seed, episode, S_SPEED_STREAM)
         gain = float(speed_rng.uniform(*scenario.s_speed_gain_range_per_s))
         accel_max = float(speed_rng.uniform(*scenario.s_accel_max_range_mps2))
     return EpisodeSpec(
-        seed=seed, episode=episode,
+        seed=seed,
+        episode=episode,
         route_probs=(float(probs[0]), float(probs[1]), float(probs[2])),
-        route=route, q_a=float(q_a),
+        route=route,
+        q_a=float(q_a),
         lc_gaps_m=(float(gaps[0]), float(gaps[1])),
         lc0_m=s_d0 + scenario.lc0_offset_m,
-        ego_d0_m=scenario.ego_start_m, ego_v0_mps=float(ego_v0),
-        s_d0_m=float(s_d0), s_v0_mps=float(s_v0), s_speed_gain_per_s=gain, s_accel_max_mps2=accel_max,
+        ego_d0_m=scenario.ego_start_m,
+        ego_v0_mps=float(ego_v0),
+        s_d0_m=float(s_d0),
+        s_v0_mps=float(s_v0),
+        s_speed_gain_per_s=gain,
+        s_accel_max_mps2=accel_max,
     )

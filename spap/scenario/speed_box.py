@@ -33,8 +33,10 @@ class SpeedNarrowing:
     tolerance_mps2: float
 
     @classmethod
-    def of(cls, scenario: ScenarioConfig, tolerance_mps2: float) -> "SpeedNarrowing":
-        return cls(scenario.desired_speed, scenario.s_accel_min_mps2, scenario.step_s, tolerance_mps2)
+    def of(cls, scenario: ScenarioConfig, tolerance_mps2: float) -> SpeedNarrowing:
+        return cls(
+            scenario.desired_speed, scenario.s_accel_min_mps2, scenario.step_s, tolerance_mps2
+        )
 
 
 @dataclass(frozen=True)
@@ -47,29 +49,41 @@ class SpeedBox:
     accel_max_high_mps2: float
 
     @classmethod
-    def of(cls, scenario: ScenarioConfig) -> "SpeedBox":
+    def of(cls, scenario: ScenarioConfig) -> SpeedBox:
         """The scenario's box (the truth's support): a point when S's parameters are fixed."""
         return cls(*scenario.s_speed_gain_range_per_s, *scenario.s_accel_max_range_mps2)
 
     @property
     def is_point(self) -> bool:
         """Whether the box holds one parameter value (S's motion from a state is then known)."""
-        return self.gain_low_per_s == self.gain_high_per_s and self.accel_max_low_mps2 == self.accel_max_high_mps2
+        return (
+            self.gain_low_per_s == self.gain_high_per_s
+            and self.accel_max_low_mps2 == self.accel_max_high_mps2
+        )
 
     def contains(self, gain_per_s: float, accel_max_mps2: float) -> bool:
-        return (self.gain_low_per_s <= gain_per_s <= self.gain_high_per_s
-                and self.accel_max_low_mps2 <= accel_max_mps2 <= self.accel_max_high_mps2)
+        return (
+            self.gain_low_per_s <= gain_per_s <= self.gain_high_per_s
+            and self.accel_max_low_mps2 <= accel_max_mps2 <= self.accel_max_high_mps2
+        )
 
-    def corners(self, s_v_mps: float, desired_mps: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    def corners(
+        self, s_v_mps: float, desired_mps: float
+    ) -> tuple[tuple[float, float], tuple[float, float]]:
         """((k, a_max) of the lowest trajectory, (k, a_max) of the highest) from speed ``s_v_mps`` (module
         docstring): below v_d the low corner is the slowest, above it the largest gain brakes hardest."""
         low = (self.gain_low_per_s, self.accel_max_low_mps2)
         high = (self.gain_high_per_s, self.accel_max_high_mps2)
         if s_v_mps <= desired_mps:
             return low, high
-        return (self.gain_high_per_s, self.accel_max_high_mps2), (self.gain_low_per_s, self.accel_max_low_mps2)
+        return (self.gain_high_per_s, self.accel_max_high_mps2), (
+            self.gain_low_per_s,
+            self.accel_max_low_mps2,
+        )
 
-    def narrowed(self, s_v_before_mps: float, s_v_after_mps: float, how: SpeedNarrowing) -> "SpeedBox":
+    def narrowed(
+        self, s_v_before_mps: float, s_v_after_mps: float, how: SpeedNarrowing
+    ) -> SpeedBox:
         """The box's part consistent with S's speed going from ``s_v_before_mps`` to ``s_v_after_mps`` in one step
         (its acceleration seen to within ``how.tolerance_mps2``), as a box (the bounding box of that part, so it
         never excludes a consistent value); the box itself if nothing in it is consistent (S does not follow
@@ -79,7 +93,8 @@ class SpeedBox:
         low, high = accel_seen - how.tolerance_mps2, accel_seen + how.tolerance_mps2
         k_lo, k_hi = self.gain_low_per_s, self.gain_high_per_s
         a_lo, a_hi = self.accel_max_low_mps2, self.accel_max_high_mps2
-        if error > 0:  # a = min(k e, a_max) (> 0 > a_min): min >= low, and k e <= high or a_max <= high
+        # a = min(k e, a_max) (> 0 > a_min): min >= low, and k e <= high or a_max <= high
+        if error > 0:
             k_lo, a_lo = max(k_lo, low / error), max(a_lo, low)
             if a_lo > high:
                 k_hi = min(k_hi, high / error)

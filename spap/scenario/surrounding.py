@@ -17,7 +17,9 @@ from spap.scenario.spec import EpisodeSpec
 from spap.scenario.state import State
 
 
-def s_accel_mps2(speed_mps: float, scenario: ScenarioConfig, gain_per_s: float, accel_max_mps2: float) -> float:
+def s_accel_mps2(
+    speed_mps: float, scenario: ScenarioConfig, gain_per_s: float, accel_max_mps2: float
+) -> float:
     """[m/s^2] S's acceleration at ``speed_mps`` with gain k and maximum ``accel_max_mps2``; plain floats, so the
     planners' model is bit-identical."""
     raw = gain_per_s * (scenario.desired_speed - speed_mps)

@@ -7,8 +7,8 @@ from abc import ABC, abstractmethod
 from spap.config.schema import ScenarioConfig
 from spap.scenario.lanes import EGO_LANE, S_START_LANE
 from spap.scenario.spec import EpisodeSpec
-from spap.scenario.surrounding import indicating_right
 from spap.scenario.state import State
+from spap.scenario.surrounding import indicating_right
 
 
 class Simulator(ABC):
@@ -47,8 +47,10 @@ class Simulator(ABC):
         self._place(spec)
         state = self._snapshot()
         if state.ego_lane != EGO_LANE or state.s_lane != S_START_LANE:
-            raise RuntimeError(f"vehicles inserted in lanes {state.ego_lane}, {state.s_lane}, "
-                               f"expected {EGO_LANE}, {S_START_LANE}")
+            raise RuntimeError(
+                f"vehicles inserted in lanes {state.ego_lane}, {state.s_lane}, "
+                f"expected {EGO_LANE}, {S_START_LANE}"
+            )
         return state
 
     def step(self, ego_accel_mps2: float, s_accel_mps2: float, s_lane_cmd: int | None) -> State:
@@ -60,11 +62,19 @@ class Simulator(ABC):
     def _snapshot(self) -> State:
         assert self._spec is not None, "reset() before step()"
         ego_d, ego_v, ego_lane, s_d, s_v, s_lane, collision = self._read()
-        return State(step=self._step, ego_d=ego_d, ego_v=ego_v, ego_lane=ego_lane, s_d=s_d, s_v=s_v,
-                     s_lane=s_lane, s_indicating_right=indicating_right(self._spec, s_d, s_lane),
-                     collision=collision)
+        return State(
+            step=self._step,
+            ego_d=ego_d,
+            ego_v=ego_v,
+            ego_lane=ego_lane,
+            s_d=s_d,
+            s_v=s_v,
+            s_lane=s_lane,
+            s_indicating_right=indicating_right(self._spec, s_d, s_lane),
+            collision=collision,
+        )
 
-    def __enter__(self) -> "Simulator":
+    def __enter__(self) -> Simulator:
         self.start()
         return self
 

@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 
 
-def bounded_accel(speed_mps: float, accel_mps2: float, step_s: float, v_max_mps: float = math.inf) -> float:
+def bounded_accel(
+    speed_mps: float, accel_mps2: float, step_s: float, v_max_mps: float = math.inf
+) -> float:
     """[m/s^2] ``accel_mps2`` limited so that the next speed stays in [0, v_max_mps]."""
     lo = -speed_mps / step_s
     hi = (v_max_mps - speed_mps) / step_s

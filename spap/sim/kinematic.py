@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
+from spap.network import diverge_position_m
 from spap.scenario.lanes import EGO_LANE, RAMP_LANE, RAMP_ROUTE, S_START_LANE
 from spap.scenario.spec import EpisodeSpec
 from spap.sim.base import Simulator
 from spap.sim.dynamics import ballistic_step
-from spap.network import diverge_position_m
 
 
 class KinematicSimulator(Simulator):
@@ -23,8 +23,8 @@ class KinematicSimulator(Simulator):
 
     def _advance(self, ego_accel_mps2: float, s_accel_mps2: float, s_lane_cmd: int | None) -> None:
         dt = self.scenario.step_s
-        self._ego = list(ballistic_step(*self._ego, ego_accel_mps2, dt))
-        self._s = list(ballistic_step(*self._s, s_accel_mps2, dt))
+        self._ego = list(ballistic_step(self._ego[0], self._ego[1], ego_accel_mps2, dt))
+        self._s = list(ballistic_step(self._s[0], self._s[1], s_accel_mps2, dt))
         if s_lane_cmd is not None:
             self._s_lane = s_lane_cmd
         if self._route == RAMP_ROUTE and self._s_lane == EGO_LANE and self._s[0] >= self._diverge_m:

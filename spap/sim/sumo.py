@@ -17,10 +17,10 @@ from typing import Any
 
 from spap.config.schema import ScenarioConfig
 from spap.errors import SimulationError
+from spap.network import NET_FILE, ROUTE_EDGES
 from spap.scenario.lanes import EGO_LANE, S_START_LANE, paper_lane, sumo_lane_index
 from spap.scenario.spec import EpisodeSpec
 from spap.sim.base import Simulator
-from spap.network import NET_FILE, ROUTE_EDGES
 
 VEHICLE_TYPE = "car"
 _MAX_SPEED_MPS = 60.0  # SUMO's own cap, above anything we command
@@ -34,7 +34,7 @@ def import_libsumo() -> Any:
     """
     with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
         warnings.simplefilter("ignore")
-        import libsumo  # noqa: PLC0415
+        import libsumo
 
     return libsumo
 
@@ -59,11 +59,29 @@ class SumoSimulator(Simulator):
             return
         sumo = import_libsumo()
         # stderr noise from SUMO is silenced; its errors still raise.
-        args = ["sumo", "-n", str(NET_FILE), "--step-length", str(self.scenario.step_s),
-                "--step-method.ballistic", "true", "--collision.action", "warn",
-                "--collision.mingap-factor", "0", "--insertion-checks", "none",
-                "--no-step-log", "true", "--no-warnings", "true", "--seed", str(self._seed),
-                "--default.action-step-length", str(self.scenario.step_s)]
+        args = [
+            "sumo",
+            "-n",
+            str(NET_FILE),
+            "--step-length",
+            str(self.scenario.step_s),
+            "--step-method.ballistic",
+            "true",
+            "--collision.action",
+            "warn",
+            "--collision.mingap-factor",
+            "0",
+            "--insertion-checks",
+            "none",
+            "--no-step-log",
+            "true",
+            "--no-warnings",
+            "true",
+            "--seed",
+            str(self._seed),
+            "--default.action-step-length",
+            str(self.scenario.step_s),
+        ]
         try:
             sumo.start(args)
         except Exception as exc:  # libsumo errors do not pickle
@@ -87,11 +105,24 @@ class SumoSimulator(Simulator):
             self._remove_vehicles()
             self._count += 1
             ego, surrounding = f"ego.{self._count}", f"s.{self._count}"
-            sumo.vehicle.add(ego, "route1", typeID=VEHICLE_TYPE, depart="now", departLane=str(sumo_lane_index(EGO_LANE)),
-                             departPos=sumo_number(spec.ego_d0_m), departSpeed=sumo_number(spec.ego_v0_mps))
-            sumo.vehicle.add(surrounding, f"route{spec.route}", typeID=VEHICLE_TYPE, depart="now",
-                             departLane=str(sumo_lane_index(S_START_LANE)), departPos=sumo_number(spec.s_d0_m),
-                             departSpeed=sumo_number(spec.s_v0_mps))
+            sumo.vehicle.add(
+                ego,
+                "route1",
+                typeID=VEHICLE_TYPE,
+                depart="now",
+                departLane=str(sumo_lane_index(EGO_LANE)),
+                departPos=sumo_number(spec.ego_d0_m),
+                departSpeed=sumo_number(spec.ego_v0_mps),
+            )
+            sumo.vehicle.add(
+                surrounding,
+                f"route{spec.route}",
+                typeID=VEHICLE_TYPE,
+                depart="now",
+                departLane=str(sumo_lane_index(S_START_LANE)),
+                departPos=sumo_number(spec.s_d0_m),
+                departSpeed=sumo_number(spec.s_v0_mps),
+            )
             for vehicle in (ego, surrounding):
                 sumo.vehicle.setSpeedMode(vehicle, 0)
                 sumo.vehicle.setLaneChangeMode(vehicle, 0)
@@ -105,7 +136,9 @@ class SumoSimulator(Simulator):
         except Exception as exc:
             raise SimulationError(f"SUMO failed to insert episode {spec.episode}: {exc}") from None
         if not {ego, surrounding} <= present:
-            raise SimulationError(f"SUMO did not insert both vehicles of episode {spec.episode} (got {sorted(present)})")
+            raise SimulationError(
+                f"SUMO did not insert both vehicles of episode {spec.episode} (got {sorted(present)})"
+            )
 
     def _advance(self, ego_accel_mps2: float, s_accel_mps2: float, s_lane_cmd: int | None) -> None:
         assert self._ids is not None
@@ -130,7 +163,15 @@ class SumoSimulator(Simulator):
             ego_lane = paper_lane(vehicle.getRoadID(ego), vehicle.getLaneIndex(ego))
             s_lane = paper_lane(vehicle.getRoadID(surrounding), vehicle.getLaneIndex(surrounding))
             collision = self._new_collision(ego, surrounding)
-            return ego_d, vehicle.getSpeed(ego), ego_lane, s_d, vehicle.getSpeed(surrounding), s_lane, collision
+            return (
+                ego_d,
+                vehicle.getSpeed(ego),
+                ego_lane,
+                s_d,
+                vehicle.getSpeed(surrounding),
+                s_lane,
+                collision,
+            )
         except Exception as exc:
             raise SimulationError(f"SUMO state read failed at step {self._step}: {exc}") from None
 

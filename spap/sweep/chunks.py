@@ -28,11 +28,20 @@ from spap.errors import UserError
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text
 
 # Keys that do not change any episode's result: they may differ on resume.
-RESUME_FREE_KEYS = ("n_jobs", "progress", "record", "record_cap", "resume", "tracking", "on_failure")
+RESUME_FREE_KEYS = (
+    "n_jobs",
+    "progress",
+    "record",
+    "record_cap",
+    "resume",
+    "tracking",
+    "on_failure",
+)
 BACKEND_RESUME_FREE_KEYS = ("chunk_episodes", "connect_timeout_s", "no_worker_timeout_s")
 FINGERPRINT_KEY = b"spap.results_defining_sha256"  # parquet metadata of each chunk
 SET_ASIDE_DIR = "set_aside"  # chunks that a resume found damaged or foreign, kept for inspection
-ROW_GROUP_EPISODES = 10_000  # [episodes] ours: rows per row group of episodes.parquet (bounds the merge's memory)
+# [episodes] ours: rows per row group of episodes.parquet (bounds the merge's memory)
+ROW_GROUP_EPISODES = 10_000
 
 log = logging.getLogger(__name__)
 
@@ -40,7 +49,9 @@ log = logging.getLogger(__name__)
 def results_defining(config: dict[str, Any]) -> dict[str, Any]:
     """The part of a resolved config that determines the episodes' results."""
     out = {k: v for k, v in config.items() if k not in RESUME_FREE_KEYS}
-    out["backend"] = {k: v for k, v in out.get("backend", {}).items() if k not in BACKEND_RESUME_FREE_KEYS}
+    out["backend"] = {
+        k: v for k, v in out.get("backend", {}).items() if k not in BACKEND_RESUME_FREE_KEYS
+    }
     return out
 
 
@@ -73,21 +84,27 @@ class ChunkStore:
         self.fingerprint = hashlib.sha256(canonical.encode()).hexdigest().encode()
         if not resume:
             if self.files():
-                raise UserError(f"hydra.run.dir={str(self.directory.parent)!r} is not allowed: it holds the partial "
-                                "results of an interrupted sweep; add resume=true to finish it, or choose another "
-                                "hydra.run.dir")
+                raise UserError(
+                    f"hydra.run.dir={str(self.directory.parent)!r} is not allowed: it holds the partial "
+                    "results of an interrupted sweep; add resume=true to finish it, or choose another "
+                    "hydra.run.dir"
+                )
             self.directory.mkdir(parents=True, exist_ok=True)
             atomic_write_text(saved, json.dumps(defining, indent=2, sort_keys=True, default=str))
             return set()
         if not saved.is_file():
-            raise UserError(f"resume=true is not allowed: {self.directory.parent} holds no interrupted sweep "
-                            "(no chunks/config.json)")
+            raise UserError(
+                f"resume=true is not allowed: {self.directory.parent} holds no interrupted sweep "
+                "(no chunks/config.json)"
+            )
         previous = json.loads(saved.read_text())
         current = json.loads(canonical)
         if previous != current:
             differing = [key for key, _, _ in differences(previous, current)]
-            raise UserError(f"resume=true is not allowed: the config differs from the interrupted run's in "
-                            f"{', '.join(differing)}; resume with the same settings")
+            raise UserError(
+                f"resume=true is not allowed: the config differs from the interrupted run's in "
+                f"{', '.join(differing)}; resume with the same settings"
+            )
         done: set[int] = set()
         for path in self.files():
             episodes, problem = self._check(path, int(config["episodes"]), done)
@@ -105,12 +122,22 @@ class ChunkStore:
             return [], f"it cannot be read ({str(exc).splitlines()[0]})"
         fingerprint = (table.schema.metadata or {}).get(FINGERPRINT_KEY)
         if fingerprint != self.fingerprint:
-            return [], "it was written by a run with another config" if fingerprint else "it carries no run fingerprint"
+            return (
+                [],
+                "it was written by a run with another config"
+                if fingerprint
+                else "it carries no run fingerprint",
+            )
         if "episode" not in table.column_names:
             return [], "it has no episode column"
         episodes = table.column("episode").to_pylist()
         first, last = episode_range(path)
-        if not episodes or min(episodes) != first or max(episodes) != last or len(set(episodes)) != len(episodes):
+        if (
+            not episodes
+            or min(episodes) != first
+            or max(episodes) != last
+            or len(set(episodes)) != len(episodes)
+        ):
             return [], f"its episodes are not those its name says ({first}..{last}, each once)"
         if last >= n_episodes:
             return [], f"it holds episodes beyond this run's {n_episodes}"
@@ -122,7 +149,12 @@ class ChunkStore:
         target = self.directory.parent / SET_ASIDE_DIR
         target.mkdir(exist_ok=True)
         os.replace(path, target / path.name)
-        log.warning("set aside chunk %s: %s; its episodes run again (the file is in %s)", path.name, problem, target)
+        log.warning(
+            "set aside chunk %s: %s; its episodes run again (the file is in %s)",
+            path.name,
+            problem,
+            target,
+        )
 
     def write(self, rows: list[dict[str, Any]]) -> None:
         """One finished chunk's rows, atomically, with the run's fingerprint (its failed episodes are not stored:
@@ -130,28 +162,36 @@ class ChunkStore:
         if rows:
             episodes = sorted(row["episode"] for row in rows)
             table = pa.Table.from_pandas(pd.DataFrame(rows), preserve_index=False)
-            table = table.replace_schema_metadata({**(table.schema.metadata or {}), FINGERPRINT_KEY: self.fingerprint})
+            table = table.replace_schema_metadata(
+                {**(table.schema.metadata or {}), FINGERPRINT_KEY: self.fingerprint}
+            )
             path = self.directory / chunk_name(episodes[0], episodes[-1])
             tmp = path.with_name(f".{path.name}.tmp")
             pq.write_table(table, tmp)
             os.replace(tmp, path)
 
-    def read(self, columns: list[str] | None = None, episodes: list[int] | None = None) -> pd.DataFrame:
+    def read(
+        self, columns: list[str] | None = None, episodes: list[int] | None = None
+    ) -> pd.DataFrame:
         """The chunks' rows (only ``columns``, only ``episodes`` if given), sorted by episode."""
         wanted = None if episodes is None else pa.array(sorted(set(episodes)), type=pa.int64())
         combined, batch, rows = [], [], 0
         for path in self.files():
             table = pq.read_table(path, columns=columns)
-            batch.append(table if wanted is None else table.filter(pc.is_in(table.column("episode"), wanted)))
+            batch.append(
+                table if wanted is None else table.filter(pc.is_in(table.column("episode"), wanted))
+            )
             rows += batch[-1].num_rows
-            if rows >= ROW_GROUP_EPISODES:  # one table per batch: a small table costs ~16 kB of schema and buffers
+            # one table per batch: a small table costs ~16 kB of schema and buffers
+            if rows >= ROW_GROUP_EPISODES:
                 combined.append(pa.concat_tables(batch).combine_chunks())
                 batch, rows = [], 0
         if batch:
             combined.append(pa.concat_tables(batch).combine_chunks())
         if not combined:
             return pd.DataFrame(columns=["episode"])
-        frame = pa.concat_tables(combined).to_pandas(split_blocks=True, self_destruct=True)  # no second copy
+        # no second copy
+        frame = pa.concat_tables(combined).to_pandas(split_blocks=True, self_destruct=True)
         return frame.sort_values("episode", kind="stable").reset_index(drop=True)
 
     def write_merged(self, path: Path) -> None:
@@ -169,13 +209,23 @@ class ChunkStore:
         try:
             for index, file in enumerate(files):
                 table = pq.read_table(file)
-                batch.append(table.replace_schema_metadata({k: v for k, v in (table.schema.metadata or {}).items()
-                                                            if k != FINGERPRINT_KEY}))
+                batch.append(
+                    table.replace_schema_metadata(
+                        {
+                            k: v
+                            for k, v in (table.schema.metadata or {}).items()
+                            if k != FINGERPRINT_KEY
+                        }
+                    )
+                )
                 rows += table.num_rows
-                if rows >= ROW_GROUP_EPISODES or index == len(files) - 1:  # one row group per batch of chunks
+                # one row group per batch of chunks
+                if rows >= ROW_GROUP_EPISODES or index == len(files) - 1:
                     writer = writer or pq.ParquetWriter(tmp, batch[0].schema)
-                    writer.write_table(pa.concat_tables([t.cast(writer.schema) for t in batch]),
-                                       row_group_size=max(rows, 1))
+                    writer.write_table(
+                        pa.concat_tables([t.cast(writer.schema) for t in batch]),
+                        row_group_size=max(rows, 1),
+                    )
                     batch, rows = [], 0
         finally:
             if writer is not None:

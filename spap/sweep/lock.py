@@ -25,7 +25,7 @@ class RunLock:
         self.what = what
         self._file: IO[str] | None = None
 
-    def __enter__(self) -> "RunLock":
+    def __enter__(self) -> RunLock:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         handle = open(self.path, "a+")
         try:
@@ -34,8 +34,10 @@ class RunLock:
             handle.seek(0)
             holder = handle.read().strip() or "another run"
             handle.close()
-            raise UserError(f"hydra.run.dir={str(self.path.parent)!r} is not allowed: {holder} is writing there now; "
-                            "wait for it to finish, or choose another hydra.run.dir") from None
+            raise UserError(
+                f"hydra.run.dir={str(self.path.parent)!r} is not allowed: {holder} is writing there now; "
+                "wait for it to finish, or choose another hydra.run.dir"
+            ) from None
         handle.seek(0)
         handle.truncate()
         handle.write(f"a {self.what} (pid {os.getpid()} on {socket.gethostname()})\n")

@@ -11,16 +11,34 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
-PACKAGES = ("spap", "numpy", "pandas", "pyarrow", "hydra-core", "omegaconf", "libsumo", "eclipse-sumo",
-            "joblib", "scipy", "osqp", "daqp", "rerun-sdk")
+from spap.config.typed import plain
+
+PACKAGES = (
+    "spap",
+    "numpy",
+    "pandas",
+    "pyarrow",
+    "hydra-core",
+    "omegaconf",
+    "libsumo",
+    "eclipse-sumo",
+    "joblib",
+    "scipy",
+    "osqp",
+    "daqp",
+    "rerun-sdk",
+)
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
 
 def git_state(root: Path = REPO_ROOT) -> dict[str, Any]:
     """{'commit': sha or None, 'dirty': bool or None} of the checkout holding the code."""
+
     def _git(*args: str) -> str | None:
         try:
-            out = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=10)
+            out = subprocess.run(
+                ["git", "-C", str(root), *args], capture_output=True, text=True, timeout=10
+            )
         except (OSError, subprocess.TimeoutExpired):
             return None
         return out.stdout.strip() if out.returncode == 0 else None
@@ -55,13 +73,12 @@ def package_versions() -> dict[str, str]:
 def plain_config(cfg: Any) -> dict[str, Any]:
     """A config as plain containers, interpolations resolved where they can be (a replay's planner node names
     ``${scenario...}`` keys its config does not have: those stay as written)."""
-    from omegaconf import OmegaConf
     from omegaconf.errors import InterpolationResolutionError
 
     try:
-        return OmegaConf.to_container(cfg, resolve=True)
+        return plain(cfg)
     except InterpolationResolutionError:
-        return OmegaConf.to_container(cfg, resolve=False)
+        return plain(cfg, resolve=False)
 
 
 def utc_now() -> str:
@@ -83,8 +100,9 @@ def run_start() -> RunStart:
     return RunStart(utc_now(), time.perf_counter(), git_state())
 
 
-def build_manifest(pipeline: str, config: dict[str, Any], overrides: list[str], start: RunStart,
-                   **extra: Any) -> dict[str, Any]:
+def build_manifest(
+    pipeline: str, config: dict[str, Any], overrides: list[str], start: RunStart, **extra: Any
+) -> dict[str, Any]:
     """The manifest.json content of a finished run."""
     import os
 

@@ -12,10 +12,24 @@ import pandas as pd
 from spap.sweep.stats import mean_interval, wilson_interval
 
 SUMMARY_COLUMNS = ["planner", "episodes", "safety_rate", "average_speed", "final_speed"]
-COMFORT_COLUMNS = ["max_abs_jerk_mps3", "mean_abs_jerk_mps3", "accel_jumps"]  # ride comfort per episode (ours)
+COMFORT_COLUMNS = [
+    "max_abs_jerk_mps3",
+    "mean_abs_jerk_mps3",
+    "accel_jumps",
+]  # ride comfort per episode (ours)
 # what ``summarise`` and the choice of episodes to record read
-SUMMARY_INPUT_COLUMNS = ["episode", "planner", "safe", "average_speed", "final_speed", "plan_time_mean_s",
-                         "plan_time_max_s", "accel_clipped_steps", "prediction_conservative", *COMFORT_COLUMNS]
+SUMMARY_INPUT_COLUMNS = [
+    "episode",
+    "planner",
+    "safe",
+    "average_speed",
+    "final_speed",
+    "plan_time_mean_s",
+    "plan_time_max_s",
+    "accel_clipped_steps",
+    "prediction_conservative",
+    *COMFORT_COLUMNS,
+]
 
 
 FAILURES_FILE = "failures.csv"  # a run's failed episodes (on_failure=carry_on), one row each
@@ -72,45 +86,63 @@ def summarise(episodes: pd.DataFrame, failures: pd.DataFrame | None = None) -> p
         lo, hi = wilson_interval(safe, n)
         avg_lo, avg_hi = mean_interval(group["average_speed"].to_numpy())
         fin_lo, fin_hi = mean_interval(group["final_speed"].to_numpy())
-        rows.append({
-            "planner": planner, "episodes": n, "safety_rate": safe / n,
-            "average_speed": float(group["average_speed"].mean()),
-            "final_speed": float(group["final_speed"].mean()),
-            "safety_rate_ci_low": lo, "safety_rate_ci_high": hi,
-            "average_speed_ci_low": avg_lo, "average_speed_ci_high": avg_hi,
-            "final_speed_ci_low": fin_lo, "final_speed_ci_high": fin_hi,
-            "plan_time_mean_s": float(group["plan_time_mean_s"].mean()),
-            "plan_time_max_s": float(group["plan_time_max_s"].max()),
-            **_counted(group),
-            "failed_episodes": int(failed.get(planner, 0)),
-        })
+        rows.append(
+            {
+                "planner": planner,
+                "episodes": n,
+                "safety_rate": safe / n,
+                "average_speed": float(group["average_speed"].mean()),
+                "final_speed": float(group["final_speed"].mean()),
+                "safety_rate_ci_low": lo,
+                "safety_rate_ci_high": hi,
+                "average_speed_ci_low": avg_lo,
+                "average_speed_ci_high": avg_hi,
+                "final_speed_ci_low": fin_lo,
+                "final_speed_ci_high": fin_hi,
+                "plan_time_mean_s": float(group["plan_time_mean_s"].mean()),
+                "plan_time_max_s": float(group["plan_time_max_s"].max()),
+                **_counted(group),
+                "failed_episodes": int(failed.get(planner, 0)),
+            }
+        )
     done = set(episodes["planner"]) if len(episodes) else set()
-    rows += [{"planner": planner, "episodes": 0, "failed_episodes": int(count)}
-             for planner, count in failed.items() if planner not in done]
+    rows += [
+        {"planner": planner, "episodes": 0, "failed_episodes": int(count)}
+        for planner, count in failed.items()
+        if planner not in done
+    ]
     return pd.DataFrame(rows)
 
 
 def _counted(group: pd.DataFrame) -> dict[str, float]:
-    """Ride comfort (ours: the episodes' means of each comfort column) and the episodes where an assumption was
-    bent: the planner's accelerations clipped to [a_min, a_max], the prediction not conservative (the truth outside its support: Theorem 3.1 does not apply). Runs older than
-    these columns have none to count."""
-    counts: dict[str, float] = {f"{c}_mean": float(group[c].mean()) for c in COMFORT_COLUMNS if c in group}
+    """Ride comfort (ours: the episodes' means of each comfort column) and the episodes where an assumption
+    was bent: the planner's accelerations clipped to [a_min, a_max], the prediction not conservative (the
+    truth outside its support: Theorem 3.1 does not apply). Runs older than these columns have none."""
+    counts: dict[str, float] = {
+        f"{c}_mean": float(group[c].mean()) for c in COMFORT_COLUMNS if c in group
+    }
     if "accel_clipped_steps" in group:
         counts["accel_clipped_episodes"] = int((group["accel_clipped_steps"] > 0).sum())
     if "prediction_conservative" in group:
-        counts["unconservative_prediction_episodes"] = int((group["prediction_conservative"] == False).sum())  # noqa: E712
+        counts["unconservative_prediction_episodes"] = int(
+            group["prediction_conservative"].eq(False).sum()
+        )
     return counts
 
 
 def format_summary(summary: pd.DataFrame) -> str:
     """A short human-readable table of a summary."""
-    lines = [f"{'planner':<9} {'episodes':>8} {'safety rate':>20} {'average speed':>22} {'final speed':>22}"]
+    lines = [
+        f"{'planner':<9} {'episodes':>8} {'safety rate':>20} {'average speed':>22} {'final speed':>22}"
+    ]
     for row in summary.itertuples():
         lines.append(
             f"{row.planner:<9} {row.episodes:>8} "
-            f"{100 * row.safety_rate:>7.2f}% [{100 * row.safety_rate_ci_low:5.2f},{100 * row.safety_rate_ci_high:6.2f}] "
+            f"{100 * row.safety_rate:>7.2f}% "
+            f"[{100 * row.safety_rate_ci_low:5.2f},{100 * row.safety_rate_ci_high:6.2f}] "
             f"{row.average_speed:>7.2f} [{row.average_speed_ci_low:5.2f},{row.average_speed_ci_high:6.2f}] m/s "
-            f"{row.final_speed:>6.2f} [{row.final_speed_ci_low:5.2f},{row.final_speed_ci_high:6.2f}] m/s")
+            f"{row.final_speed:>6.2f} [{row.final_speed_ci_low:5.2f},{row.final_speed_ci_high:6.2f}] m/s"
+        )
     return "\n".join(lines)
 
 

@@ -31,16 +31,29 @@ def preflight(config: SweepConfig, episode: int) -> None:
     simulator.start()
     try:
         simulate_episode(config, episode, planner, simulator)
-    except PlannerError as exc:  # a planner or prediction model returned what it must not: no traceback to show
-        culprit = (f"prediction={config.prediction.name!r}" if isinstance(exc, PredictionError)
-                   else f"planner={config.planner.name!r}")
-        raise PlannerFailed(f"{culprit} is not allowed: on episode {episode} (run in this process on the kinematic "
-                            f"simulator before any worker started), {exc}") from None
+    # a planner or prediction model returned what it must not: no traceback to show
+    except PlannerError as exc:
+        culprit = (
+            f"prediction={config.prediction.name!r}"
+            if isinstance(exc, PredictionError)
+            else f"planner={config.planner.name!r}"
+        )
+        raise PlannerFailed(
+            f"{culprit} is not allowed: on episode {episode} (run in this process on the kinematic "
+            f"simulator before any worker started), {exc}"
+        ) from None
     except Exception as exc:
-        log.error("planner %s (%s) raised on episode %d before the sweep started; its traceback:\n%s",
-                  config.planner.display_name, config.planner._target_, episode, traceback.format_exc().rstrip())
-        raise PlannerFailed(f"planner={config.planner.name!r} is not allowed: {config.planner._target_} raised on "
-                            f"episode {episode} (run in this process on the kinematic simulator before any worker "
-                            f"started): {type(exc).__name__}: {exc} (traceback above)") from None
+        log.error(
+            "planner %s (%s) raised on episode %d before the sweep started; its traceback:\n%s",
+            config.planner.display_name,
+            config.planner._target_,
+            episode,
+            traceback.format_exc().rstrip(),
+        )
+        raise PlannerFailed(
+            f"planner={config.planner.name!r} is not allowed: {config.planner._target_} raised on "
+            f"episode {episode} (run in this process on the kinematic simulator before any worker "
+            f"started): {type(exc).__name__}: {exc} (traceback above)"
+        ) from None
     finally:
         simulator.close()

@@ -16,10 +16,9 @@ from joblib import Parallel, delayed
 from tqdm import tqdm
 
 from spap.config.pipelines import SweepConfig
-from spap.config.schema import BackendKind
+from spap.config.schema import BackendKind, OnFailure
 from spap.episode.recording import recording_path
 from spap.episode.simulate import check_reproduced
-from spap.config.schema import OnFailure
 from spap.errors import BackendError, EpisodeFailed, SimulationError, StorageError, UserError
 from spap.sweep.chunks import ChunkStore
 from spap.sweep.outputs import SUMMARY_INPUT_COLUMNS
@@ -28,15 +27,24 @@ from spap.sweep.tasks import ChunkJob, run_chunk
 log = logging.getLogger(__name__)
 
 
-def chunk_jobs(config: SweepConfig, simulator: str = "sumo", ids: Sequence[int] | None = None) -> Iterator[ChunkJob]:
+def chunk_jobs(
+    config: SweepConfig, simulator: str = "sumo", ids: Sequence[int] | np.ndarray | None = None
+) -> Iterator[ChunkJob]:
     """Split episode ids (default 0..episodes-1) into consecutive chunks of ``backend.chunk_episodes``, one
     job at a time (a 100,000-episode sweep's jobs are made as the workers take them, not held)."""
     size = config.backend.chunk_episodes
     ids = range(config.episodes) if ids is None else ids
     for i in range(0, len(ids), size):
-        yield ChunkJob(episodes=tuple(int(k) for k in ids[i:i + size]), seed=config.seed, scenario=config.scenario,
-                       planner=config.planner, prediction=config.prediction,
-                       aggressiveness=config.aggressiveness, simulator=simulator, on_failure=config.on_failure)
+        yield ChunkJob(
+            episodes=tuple(int(k) for k in ids[i : i + size]),
+            seed=config.seed,
+            scenario=config.scenario,
+            planner=config.planner,
+            prediction=config.prediction,
+            aggressiveness=config.aggressiveness,
+            simulator=simulator,
+            on_failure=config.on_failure,
+        )
 
 
 RunJobs = Callable[[Iterator[ChunkJob]], Iterator[list[dict[str, Any]]]]
@@ -58,19 +66,28 @@ def executor(config: SweepConfig) -> Iterator[RunJobs]:
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
-        raise UserError("backend=dask is not allowed: dask.distributed is not installed "
-                        "(pip install -e '.[dask]')") from None
+        raise UserError(
+            "backend=dask is not allowed: dask.distributed is not installed "
+            "(pip install -e '.[dask]')"
+        ) from None
     cluster = None
     if config.backend.address is None:
-        cluster = LocalCluster(n_workers=config.n_jobs, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address=None)
+        cluster = LocalCluster(
+            n_workers=config.n_jobs,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        )
         client = Client(cluster)
     else:
         try:
             client = Client(config.backend.address, timeout=config.backend.connect_timeout_s)
         except OSError as exc:
-            raise UserError(f"backend.address={config.backend.address!r} is not allowed: no dask scheduler "
-                            f"answers there ({exc})") from None
+            raise UserError(
+                f"backend.address={config.backend.address!r} is not allowed: no dask scheduler "
+                f"answers there ({exc})"
+            ) from None
     try:
         where = config.backend.address or "the local cluster"
         yield lambda jobs: _dask_results(client, jobs, config.backend.no_worker_timeout_s, where)
@@ -83,8 +100,9 @@ def executor(config: SweepConfig) -> Iterator[RunJobs]:
 DASK_POLL_S = 1.0  # [s] how often a dask sweep looks for finished chunks and for live workers
 
 
-def _dask_results(client: Any, jobs: Iterator[ChunkJob], no_worker_timeout_s: float,
-                  where: str) -> Iterator[list[dict[str, Any]]]:
+def _dask_results(
+    client: Any, jobs: Iterator[ChunkJob], no_worker_timeout_s: float, where: str
+) -> Iterator[list[dict[str, Any]]]:
     """Each job's rows as it finishes. A worker lost mid-task is dask's to handle (it runs the task again
     elsewhere); with no worker at all for ``no_worker_timeout_s`` the sweep stops (BackendError)."""
     from dask.distributed import wait
@@ -100,7 +118,8 @@ def _dask_results(client: Any, jobs: Iterator[ChunkJob], no_worker_timeout_s: fl
         for future in done:
             try:
                 rows = future.result(timeout=DASK_POLL_S)
-            except TimeoutError:  # its result was lost with its worker: dask runs it again once it can
+            # its result was lost with its worker: dask runs it again once it can
+            except TimeoutError:
                 pending.add(future)
                 continue
             gathered = True
@@ -113,8 +132,10 @@ def _dask_results(client: Any, jobs: Iterator[ChunkJob], no_worker_timeout_s: fl
             # The gathers of results lost with the workers end when the client closes, and asyncio would log
             # each as "Task exception was never retrieved" with dask's traceback: not the user's to read.
             logging.getLogger("asyncio").setLevel(logging.CRITICAL)
-            raise BackendError(f"no dask worker has been connected to {where} for "
-                                  f"{no_worker_timeout_s:g} s (backend.no_worker_timeout_s): start workers there")
+            raise BackendError(
+                f"no dask worker has been connected to {where} for "
+                f"{no_worker_timeout_s:g} s (backend.no_worker_timeout_s): start workers there"
+            )
 
 
 def _worker_death_errors(backend: BackendKind) -> tuple[type[BaseException], ...]:
@@ -134,9 +155,14 @@ def _worker_death_errors(backend: BackendKind) -> tuple[type[BaseException], ...
 WORKER_DEATH_RETRIES = 2  # times the unfinished chunks are re-run after a worker process died
 
 
-def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | None = None,
-              store: ChunkStore | None = None, done: set[int] | None = None,
-              failures: list[dict[str, Any]] | None = None) -> pd.DataFrame:
+def run_sweep(
+    config: SweepConfig,
+    simulator: str = "sumo",
+    progress: bool | None = None,
+    store: ChunkStore | None = None,
+    done: set[int] | None = None,
+    failures: list[dict[str, Any]] | None = None,
+) -> pd.DataFrame:
     """All episodes of ``config`` on the configured backend; rows sorted by episode.
 
     With ``store``, each finished chunk is written there as it arrives and the episodes in ``done``
@@ -147,7 +173,8 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
     chunks not yet finished are run again on fresh workers.
     """
     worker_died = _worker_death_errors(BackendKind(config.backend.name))
-    finished = np.zeros(config.episodes, dtype=bool)  # by episode id (a set of 100,000 ids costs ~7 MB)
+    # by episode id (a set of 100,000 ids costs ~7 MB)
+    finished = np.zeros(config.episodes, dtype=bool)
     finished[list(done or ())] = True
     show = config.progress if progress is None else progress
     rows: list[dict] = []
@@ -157,10 +184,18 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
         for attempt in range(WORKER_DEATH_RETRIES + 1):
             jobs = chunk_jobs(config, simulator, np.flatnonzero(~finished))
             try:
-                with executor(config) as run_jobs:  # connect first: a bad backend fails before the bar shows
+                # connect first: a bad backend fails before the bar shows
+                with executor(config) as run_jobs:
                     if bar is None:
-                        bar = tqdm(total=config.episodes, initial=int(finished.sum()), desc=config.planner.display_name,
-                                   unit="ep", file=sys.stderr, disable=not show, dynamic_ncols=True)
+                        bar = tqdm(
+                            total=config.episodes,
+                            initial=int(finished.sum()),
+                            desc=config.planner.display_name,
+                            unit="ep",
+                            file=sys.stderr,
+                            disable=not show,
+                            dynamic_ncols=True,
+                        )
                     for chunk_rows in run_jobs(jobs):
                         good = [row for row in chunk_rows if "failed" not in row]
                         bad = [row for row in chunk_rows if "failed" in row]
@@ -168,8 +203,10 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
                             try:
                                 store.write(good)
                             except OSError as exc:  # no space, a quota, a folder gone read-only
-                                raise StorageError(f"cannot write results in {store.directory}: "
-                                                      f"{exc.strerror or exc}") from None
+                                raise StorageError(
+                                    f"cannot write results in {store.directory}: "
+                                    f"{exc.strerror or exc}"
+                                ) from None
                         else:
                             rows.extend(good)
                         failed.extend(bad)
@@ -180,10 +217,16 @@ def run_sweep(config: SweepConfig, simulator: str = "sumo", progress: bool | Non
                 break
             except worker_died as exc:
                 if attempt == WORKER_DEATH_RETRIES:
-                    first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-                    raise BackendError(f"worker processes died {attempt + 1} times, the last: {first_line}") from None
-                log.warning("a worker process died; running the %d unfinished episodes again on fresh workers",
-                            config.episodes - int(finished.sum()))
+                    first_line = (
+                        str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                    )
+                    raise BackendError(
+                        f"worker processes died {attempt + 1} times, the last: {first_line}"
+                    ) from None
+                log.warning(
+                    "a worker process died; running the %d unfinished episodes again on fresh workers",
+                    config.episodes - int(finished.sum()),
+                )
     finally:
         if bar is not None:
             bar.close()
@@ -201,8 +244,10 @@ def _stopped_by(row: dict[str, Any]) -> Exception:
     if row["kind"] == "simulator":
         return SimulationError(f"SUMO failed twice running {where}: {row['failed']}; {carry_on}")
     log.error("%s raised; its traceback:\n%s", where, row["traceback"])
-    return EpisodeFailed(f"{where} raised {row['failed']} (a bug in the planner or a kernel: traceback above); "
-                         f"{carry_on}")
+    return EpisodeFailed(
+        f"{where} raised {row['failed']} (a bug in the planner or a kernel: traceback above); "
+        f"{carry_on}"
+    )
 
 
 def episodes_to_record(config: SweepConfig, episodes: pd.DataFrame) -> list[int]:
@@ -216,12 +261,21 @@ def episodes_to_record(config: SweepConfig, episodes: pd.DataFrame) -> list[int]
     return []
 
 
-def record_episodes(config: SweepConfig, ids: list[int], directory: Path, expected: pd.DataFrame,
-                    simulator: str = "sumo") -> list[Path]:
+def record_episodes(
+    config: SweepConfig,
+    ids: list[int],
+    directory: Path,
+    expected: pd.DataFrame,
+    simulator: str = "sumo",
+) -> list[Path]:
     """Re-simulate ``ids`` with recording; each must reproduce its row of ``expected`` (full rows) bit for bit."""
     jobs = list(chunk_jobs(config, simulator, ids))
     parallel = Parallel(n_jobs=min(config.n_jobs, len(jobs)), backend="loky")
-    replayed = {row["episode"]: row for chunk in parallel(delayed(run_chunk)(j, directory) for j in jobs) for row in chunk}
+    replayed = {
+        row["episode"]: row
+        for chunk in parallel(delayed(run_chunk)(j, directory) for j in jobs)
+        for row in chunk
+    }
     for row in expected.set_index("episode", drop=False).loc[ids].to_dict("records"):
         check_reproduced(row, replayed[row["episode"]])
     return [recording_path(directory, config.planner.name, k) for k in ids]

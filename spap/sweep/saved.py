@@ -10,14 +10,26 @@ import pandas as pd
 from omegaconf import OmegaConf
 
 from spap.config.pipelines import SweepConfig
-from spap.config.schema import AggressivenessConfig, BackendConfig, PredictionConfig, ScenarioConfig, TrackingConfig
+from spap.config.schema import (
+    AggressivenessConfig,
+    BackendConfig,
+    PredictionConfig,
+    ScenarioConfig,
+    TrackingConfig,
+)
 from spap.errors import UserError
 
-LEGACY_PREDICTION = PredictionConfig._target_  # runs saved before prediction configs named a class used the paper's
+# runs saved before prediction configs named a class used the paper's
+LEGACY_PREDICTION = PredictionConfig._target_
 
-GROUP_SCHEMAS = {"scenario": ScenarioConfig, "aggressiveness": AggressivenessConfig, "backend": BackendConfig,
-                 "tracking": TrackingConfig}
-CLASS_TYPED = ("planner", "prediction")  # groups typed by the class their _target_ names (SweepConfig does it)
+GROUP_SCHEMAS = {
+    "scenario": ScenarioConfig,
+    "aggressiveness": AggressivenessConfig,
+    "backend": BackendConfig,
+    "tracking": TrackingConfig,
+}
+# groups typed by the class their _target_ names (SweepConfig does it)
+CLASS_TYPED = ("planner", "prediction")
 
 
 def saved_config(run_dir: Path) -> Any:
@@ -28,18 +40,23 @@ def saved_config(run_dir: Path) -> Any:
     hydra_saved = Path(run_dir) / ".hydra" / "config.yaml"
     if hydra_saved.is_file():
         saved = OmegaConf.load(hydra_saved)
-        OmegaConf.resolve(saved)  # interpolations such as ${scenario.desired_speed} need the whole tree
+        # interpolations such as ${scenario.desired_speed} need the whole tree
+        OmegaConf.resolve(saved)
         return saved
-    raise UserError(f"run={str(run_dir)!r} is not allowed: expected a finished run directory with manifest.json "
-                    f"(none found)")
+    raise UserError(
+        f"run={str(run_dir)!r} is not allowed: expected a finished run directory with manifest.json "
+        f"(none found)"
+    )
 
 
 def read_episodes(run_dir: Path) -> pd.DataFrame:
     """A finished run's ``episodes.parquet``; a UserError naming ``run`` when there is none."""
     table = Path(run_dir) / "episodes.parquet"
     if not table.is_file():
-        raise UserError(f"run={str(run_dir)!r} is not allowed: expected a finished run directory with "
-                        f"episodes.parquet (none found)")
+        raise UserError(
+            f"run={str(run_dir)!r} is not allowed: expected a finished run directory with "
+            f"episodes.parquet (none found)"
+        )
     return pd.read_parquet(table)
 
 
@@ -52,8 +69,17 @@ def sweep_config_from_saved(run_dir: Path) -> SweepConfig:
     saved = saved_config(run_dir)
     top = {k: saved[k] for k in saved if k not in (*CLASS_TYPED, *GROUP_SCHEMAS)}
     # a group the run did not save (its tracking, in runs made before tracking existed) gets its defaults
-    groups = {name: _typed(schema, saved[name] if name in saved else {}) for name, schema in GROUP_SCHEMAS.items()}
-    prediction = saved.prediction if "_target_" in saved.prediction else {**saved.prediction,
-                                                                          "_target_": LEGACY_PREDICTION}
-    return SweepConfig(planner=saved.planner, prediction=prediction, **groups,
-                       **{k: OmegaConf.to_object(v) if OmegaConf.is_config(v) else v for k, v in top.items()})
+    groups = {
+        name: _typed(schema, saved[name] if name in saved else {})
+        for name, schema in GROUP_SCHEMAS.items()
+    }
+    prediction = (
+        saved.prediction
+        if "_target_" in saved.prediction
+        else {**saved.prediction, "_target_": LEGACY_PREDICTION}
+    )
+    settings: dict[str, Any] = {
+        **groups,
+        **{k: OmegaConf.to_object(v) if OmegaConf.is_config(v) else v for k, v in top.items()},
+    }
+    return SweepConfig(planner=saved.planner, prediction=prediction, **settings)

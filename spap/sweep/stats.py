@@ -36,18 +36,25 @@ def mean_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[float, 
     return mean - half, mean + half
 
 
-def paired_columns(values: pd.DataFrame, reference: pd.DataFrame,
-                   metrics: tuple[str, ...] = ("average_speed", "final_speed")) -> dict[str, float]:
+def paired_columns(
+    values: pd.DataFrame,
+    reference: pd.DataFrame,
+    metrics: tuple[str, ...] = ("average_speed", "final_speed"),
+) -> dict[str, float]:
     """``{metric}_diff`` and its ``_ci_low`` / ``_ci_high`` for each metric: ``values - reference`` over the
     episodes both hold (frames indexed by episode, aligned by the caller)."""
     out: dict[str, float] = {}
     for metric in metrics:
         mean, low, high = paired_difference(values[metric], reference[metric])
-        out.update({f"{metric}_diff": mean, f"{metric}_diff_ci_low": low, f"{metric}_diff_ci_high": high})
+        out.update(
+            {f"{metric}_diff": mean, f"{metric}_diff_ci_low": low, f"{metric}_diff_ci_high": high}
+        )
     return out
 
 
-def paired_difference(values: np.ndarray, reference: np.ndarray, confidence: float = 0.95) -> tuple[float, float, float]:
+def paired_difference(
+    values: np.ndarray, reference: np.ndarray, confidence: float = 0.95
+) -> tuple[float, float, float]:
     """(mean, low, high) of ``values - reference`` over the same episodes (Student t on the differences)."""
     diff = np.asarray(values, dtype=float) - np.asarray(reference, dtype=float)
     low, high = mean_interval(diff, confidence)

@@ -36,7 +36,8 @@ class ChunkJob:
     on_failure: OnFailure = OnFailure.stop
 
 
-TRANSIENT_ERRORS = (SimulationError,)  # what a second attempt on a fresh simulator may not meet again
+# what a second attempt on a fresh simulator may not meet again
+TRANSIENT_ERRORS = (SimulationError,)
 FAILURE_KINDS = {"simulator": "SUMO failed twice", "bug": "code raised"}  # a failed row's ``kind``
 
 
@@ -58,14 +59,21 @@ def run_chunk(job: ChunkJob, record_dir: Path | None = None) -> list[dict[str, A
     return rows
 
 
-def _run_with_retry(job: ChunkJob, planner: Planner, episode: int, record_dir: Path | None) -> dict[str, Any]:
+def _run_with_retry(
+    job: ChunkJob, planner: Planner, episode: int, record_dir: Path | None
+) -> dict[str, Any]:
     """The episode's metrics, or its failure row (libsumo's own exceptions do not pickle: text only)."""
     for attempt in (1, 2):
         try:
             return _run_one(job, planner, episode, record_dir)
         except TRANSIENT_ERRORS as exc:
-            log.warning("episode %d of %s: the simulator failed (attempt %d): %s", episode,
-                        job.planner.display_name, attempt, exc)
+            log.warning(
+                "episode %d of %s: the simulator failed (attempt %d): %s",
+                episode,
+                job.planner.display_name,
+                attempt,
+                exc,
+            )
             restart_simulator()
             if attempt == 2:
                 return _failure(job, episode, exc, "simulator")
@@ -75,11 +83,18 @@ def _run_with_retry(job: ChunkJob, planner: Planner, episode: int, record_dir: P
 
 
 def _failure(job: ChunkJob, episode: int, exc: BaseException, kind: str) -> dict[str, Any]:
-    return {"episode": episode, "planner": job.planner.display_name, "failed": f"{type(exc).__name__}: {exc}",
-            "kind": kind, "traceback": traceback.format_exc().rstrip()}
+    return {
+        "episode": episode,
+        "planner": job.planner.display_name,
+        "failed": f"{type(exc).__name__}: {exc}",
+        "kind": kind,
+        "traceback": traceback.format_exc().rstrip(),
+    }
 
 
-def _run_one(job: ChunkJob, planner: Planner, episode: int, record_dir: Path | None) -> dict[str, Any]:
+def _run_one(
+    job: ChunkJob, planner: Planner, episode: int, record_dir: Path | None
+) -> dict[str, Any]:
     simulator = worker_simulator(job.simulator, job.scenario, job.seed)
     path = None if record_dir is None else recording_path(record_dir, job.planner.name, episode)
     return simulate_episode(job, episode, planner, simulator, record_to=path).metrics
@@ -89,5 +104,6 @@ def _leave_interrupts_to_the_main_process() -> None:
     """In a worker process, ignore Ctrl-C: the terminal sends it to every process of the group, and the
     main process stops the workers itself (otherwise each idle worker prints a traceback)."""
     in_worker = multiprocessing.parent_process() is not None
-    if in_worker and threading.current_thread() is threading.main_thread():  # dask runs tasks in threads
+    # dask runs tasks in threads
+    if in_worker and threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)

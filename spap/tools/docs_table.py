@@ -15,16 +15,31 @@ from pathlib import Path
 
 from spap.config.paths import CONF_DIR
 
-_LINE = re.compile(r"^(?P<key>[A-Za-z_]\w*):\s*(?P<value>[^#]*?)\s*#\s*\[(?P<unit>[^\]]*)\]\s*(?P<rest>.*)$")
+_LINE = re.compile(
+    r"^(?P<key>[A-Za-z_]\w*):\s*(?P<value>[^#]*?)\s*#\s*\[(?P<unit>[^\]]*)\]\s*(?P<rest>.*)$"
+)
 _SOURCE = re.compile(r"^(?P<source>paper|ours)\b:?\s*(?P<reason>.*)$")
 # One representative file per set of parameters (idm1/2/3 share theirs, spap/spap_agg, greedy/greedy_agg and
 # mpc/mpc_agg theirs).
-FILES = ["sweep.yaml", "scenario/default.yaml", "scenario/uncertain_speed.yaml", "planner/idm1.yaml", "planner/spap.yaml",
-         "planner/greedy.yaml",
-         "planner/mpc.yaml", "prediction/noisy.yaml", "prediction/overconfident.yaml", "aggressiveness/uniform.yaml",
-         "backend/loky.yaml", "tracking/mlflow.yaml", "experiment/figure_p1.yaml", "experiment/table2.yaml", "experiment/mechanism.yaml",
-         "experiment/uncertain_speed.yaml",
-         "bench.yaml"]
+FILES = [
+    "sweep.yaml",
+    "scenario/default.yaml",
+    "scenario/uncertain_speed.yaml",
+    "planner/idm1.yaml",
+    "planner/spap.yaml",
+    "planner/greedy.yaml",
+    "planner/mpc.yaml",
+    "prediction/noisy.yaml",
+    "prediction/overconfident.yaml",
+    "aggressiveness/uniform.yaml",
+    "backend/loky.yaml",
+    "tracking/mlflow.yaml",
+    "experiment/figure_p1.yaml",
+    "experiment/table2.yaml",
+    "experiment/mechanism.yaml",
+    "experiment/uncertain_speed.yaml",
+    "bench.yaml",
+]
 TOP_LEVEL = ("sweep.yaml", "bench.yaml", "experiment/")  # files whose keys are top-level keys
 README_START, README_END = "<!-- parameters:start -->", "<!-- parameters:end -->"
 
@@ -39,29 +54,49 @@ def parameter_rows(conf_dir: Path = CONF_DIR) -> list[dict[str, str]]:
             if not match:
                 continue
             source = _SOURCE.match(match["rest"])
-            rows.append({"key": prefix + match["key"], "value": match["value"].strip(), "unit": match["unit"],
-                         "source": source["source"] if source else "", "reason": source["reason"] if source else match["rest"],
-                         "file": f"conf/{name}"})
+            rows.append(
+                {
+                    "key": prefix + match["key"],
+                    "value": match["value"].strip(),
+                    "unit": match["unit"],
+                    "source": source["source"] if source else "",
+                    "reason": source["reason"] if source else match["rest"],
+                    "file": f"conf/{name}",
+                }
+            )
     return rows
 
 
 def _table(rows: list[dict[str, str]]) -> list[str]:
     lines = ["| key | value | unit | reason | file |", "|---|---|---|---|---|"]
-    lines += [f"| `{r['key']}` | `{r['value']}` | {r['unit']} | {r['reason']} | {r['file']} |" for r in rows]
+    lines += [
+        f"| `{r['key']}` | `{r['value']}` | {r['unit']} | {r['reason']} | {r['file']} |"
+        for r in rows
+    ]
     return lines
 
 
 def render(conf_dir: Path = CONF_DIR) -> str:
     """The Markdown page."""
     rows = parameter_rows(conf_dir)
-    out = ["# Parameters", "",
-           "Generated from the comments in `conf/` by `python -m spap.tools.docs_table`;",
-           "a test fails when this page and the configs disagree. Every value is a Hydra override,",
-           "e.g. `scenario.min_gap_m=12` or `planner.n_samples=100`.", "",
-           "## Fixed by the paper", ""]
+    out = [
+        "# Parameters",
+        "",
+        "Generated from the comments in `conf/` by `python -m spap.tools.docs_table`;",
+        "a test fails when this page and the configs disagree. Every value is a Hydra override,",
+        "e.g. `scenario.min_gap_m=12` or `planner.n_samples=100`.",
+        "",
+        "## Fixed by the paper",
+        "",
+    ]
     out += _table([r for r in rows if r["source"] == "paper"])
-    out += ["", "## Our choices (the paper does not state them)", "",
-            "Calibrated so that the paper's *pattern* holds (docs/targets.md); none of these is the paper's.", ""]
+    out += [
+        "",
+        "## Our choices (the paper does not state them)",
+        "",
+        "Calibrated so that the paper's *pattern* holds (docs/targets.md); none of these is the paper's.",
+        "",
+    ]
     out += _table([r for r in rows if r["source"] == "ours"])
     return "\n".join(out) + "\n"
 

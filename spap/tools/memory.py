@@ -42,26 +42,40 @@ def child_pids() -> list[int]:
 
 def measure(episodes: int, run_dir: Path, overrides: list[str]) -> dict[str, Any]:
     """A sweep of ``episodes`` in a fresh process; its driver's and workers' peak memory [MiB]."""
-    out = subprocess.run([sys.executable, "-m", "spap.tools.memory", str(episodes), str(run_dir), *overrides],
-                         capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "spap.tools.memory", str(episodes), str(run_dir), *overrides],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
+    from hydra import compose, initialize_config_dir
+
     from spap.config.paths import CONF_DIR
     from spap.config.store import register_configs
     from spap.sweep.pipeline import run
 
-    from hydra import compose, initialize_config_dir
-
     episodes, run_dir, overrides = int(sys.argv[1]), Path(sys.argv[2]), sys.argv[3:]
     register_configs()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("sweep", overrides=["progress=false", "record=none", *overrides, f"episodes={episodes}"])
+        cfg = compose(
+            "sweep", overrides=["progress=false", "record=none", *overrides, f"episodes={episodes}"]
+        )
     run(cfg, run_dir)
     workers = [peak_rss_mib(pid) for pid in child_pids()]
-    print(json.dumps({"episodes": episodes, "driver_peak_mib": peak_rss_mib(),
-                      "worker_peak_mib": max(workers) if workers else float("nan"), "workers": len(workers)}))
+    print(
+        json.dumps(
+            {
+                "episodes": episodes,
+                "driver_peak_mib": peak_rss_mib(),
+                "worker_peak_mib": max(workers) if workers else float("nan"),
+                "workers": len(workers),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -11,45 +11,85 @@ from __future__ import annotations
 import json
 import re
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from spap.errors import UserError
+from spap.sweep.outputs import FAILURES_FILE, atomic_write_text, read_failures
 from spap.tools.bench import format_bench
 from spap.tools.reproduction import render_report
 from spap.tools.variants import VARIANTS, experiment_of
-from spap.errors import UserError
-from spap.sweep.outputs import FAILURES_FILE, atomic_write_text, read_failures
 
 PUBLISHED_DIR = Path("outputs/published")
-FILES = {"table1": ["table1.csv", "table1.md", "paired_vs_spap.csv", "by_route.csv", "claims.md", "manifest.json"],
-         "figure_p1": ["figure_p1.csv", "figure_p1.md", "figure_p1.png", "claims.md", "manifest.json"],
-         "table2": ["table2.csv", "table2.md", "time_cost.csv", "sampling.csv", "claims.md", "manifest.json"],
-         "mechanism": ["mechanism.csv", "mechanism.md", "mechanism_paired.csv", "claims.md", "manifest.json"],
-         "uncertain_speed": ["uncertain_speed.csv", "uncertain_speed.md", "uncertain_speed_paired.csv", "claims.md",
-                             "manifest.json"],
-         "bench": ["bench.json", "manifest.json"]}
-COMMANDS = {"table1": "make reproduce  (python -m pipelines.table1)", "figure_p1": "python -m pipelines.figure_p1",
-            "table2": "python -m pipelines.table2", "mechanism": "python -m pipelines.mechanism",
-            "uncertain_speed": "python -m pipelines.uncertain_speed",
-            "bench": "python -m pipelines.bench"}
+FILES = {
+    "table1": [
+        "table1.csv",
+        "table1.md",
+        "paired_vs_spap.csv",
+        "by_route.csv",
+        "claims.md",
+        "manifest.json",
+    ],
+    "figure_p1": ["figure_p1.csv", "figure_p1.md", "figure_p1.png", "claims.md", "manifest.json"],
+    "table2": [
+        "table2.csv",
+        "table2.md",
+        "time_cost.csv",
+        "sampling.csv",
+        "claims.md",
+        "manifest.json",
+    ],
+    "mechanism": [
+        "mechanism.csv",
+        "mechanism.md",
+        "mechanism_paired.csv",
+        "claims.md",
+        "manifest.json",
+    ],
+    "uncertain_speed": [
+        "uncertain_speed.csv",
+        "uncertain_speed.md",
+        "uncertain_speed_paired.csv",
+        "claims.md",
+        "manifest.json",
+    ],
+    "bench": ["bench.json", "manifest.json"],
+}
+COMMANDS = {
+    "table1": "make reproduce  (python -m pipelines.table1)",
+    "figure_p1": "python -m pipelines.figure_p1",
+    "table2": "python -m pipelines.table2",
+    "mechanism": "python -m pipelines.mechanism",
+    "uncertain_speed": "python -m pipelines.uncertain_speed",
+    "bench": "python -m pipelines.bench",
+}
 PUBLISHABLE = [*FILES, *VARIANTS]  # the names `pipelines.publish` takes, NAME=DIR
 REPORT = Path("docs/reproduction.md")  # regenerated from the published runs by every publish
 
 
 def _provenance(manifest: dict[str, Any], name: str) -> str:
     git = manifest.get("git") or {}
-    commit = (git.get("commit") or "unknown")[:10] + (" (uncommitted changes)" if git.get("dirty") else "")
+    commit = (git.get("commit") or "unknown")[:10] + (
+        " (uncommitted changes)" if git.get("dirty") else ""
+    )
     minutes = manifest.get("wall_time_s", float("nan")) / 60
     rows_s = manifest.get("rows_wall_time_s")
-    rows_note = f" (its rows' sweeps: {rows_s / 60:.1f} min in all, resumed parts included)" if rows_s else ""
+    rows_note = (
+        f" (its rows' sweeps: {rows_s / 60:.1f} min in all, resumed parts included)"
+        if rows_s
+        else ""
+    )
     if "resume=true" in manifest.get("overrides", []):
         rows_note += "; the wall time is the last, resumed, part's"
     overrides = " ".join(manifest.get("overrides", [])) or "none"
     command = f"python -m pipelines.{experiment_of(name)}" if name in VARIANTS else COMMANDS[name]
-    return (f"`{command}`, overrides: `{overrides}`; {manifest.get('cpu', '?')}, "
-            f"{manifest.get('cpu_count', '?')} cores, Python {manifest.get('versions', {}).get('python', '?')}, "
-            f"SUMO {manifest.get('versions', {}).get('libsumo', '?')}; wall time {minutes:.1f} min{rows_note}; "
-            f"commit {commit}; finished {manifest.get('finished_utc', '?')}.")
+    return (
+        f"`{command}`, overrides: `{overrides}`; {manifest.get('cpu', '?')}, "
+        f"{manifest.get('cpu_count', '?')} cores, Python {manifest.get('versions', {}).get('python', '?')}, "
+        f"SUMO {manifest.get('versions', {}).get('libsumo', '?')}; wall time {minutes:.1f} min{rows_note}; "
+        f"commit {commit}; finished {manifest.get('finished_utc', '?')}."
+    )
 
 
 def _check_variant(name: str, run_dir: Path) -> None:
@@ -59,9 +99,11 @@ def _check_variant(name: str, run_dir: Path) -> None:
     overrides = manifest.get("overrides", [])
     given = [o.lstrip("+") for o in overrides]
     if manifest.get("pipeline") != experiment or not all(o in given for o in wanted.split()):
-        raise UserError(f"{name}={str(run_dir)!r} is not allowed: expected a {experiment} run with the override(s) "
-                        f"{wanted} (this is a {manifest.get('pipeline')} run with overrides: "
-                        f"{' '.join(overrides) or 'none'})")
+        raise UserError(
+            f"{name}={str(run_dir)!r} is not allowed: expected a {experiment} run with the override(s) "
+            f"{wanted} (this is a {manifest.get('pipeline')} run with overrides: "
+            f"{' '.join(overrides) or 'none'})"
+        )
 
 
 def _section(name: str, folder: Path, readme_dir: Path) -> str:
@@ -71,12 +113,24 @@ def _section(name: str, folder: Path, readme_dir: Path) -> str:
         lines += ["```", format_bench(json.loads((folder / "bench.json").read_text())), "```"]
         return "\n".join(lines)
     if experiment_of(name) == "figure_p1":
-        lines += [f"![Fig. 2 reproduced]({(folder / 'figure_p1.png').resolve().relative_to(readme_dir)})", ""]
+        lines += [
+            f"![Fig. 2 reproduced]({(folder / 'figure_p1.png').resolve().relative_to(readme_dir)})",
+            "",
+        ]
     lines += [(folder / f"{experiment_of(name)}.md").read_text().strip(), ""]
     claims = (folder / "claims.md").read_text().strip().splitlines()[1:]  # drop the title
-    whose = "Our checks" if experiment_of(name) in ("mechanism", "uncertain_speed") else "The paper's claims"
+    whose = (
+        "Our checks"
+        if experiment_of(name) in ("mechanism", "uncertain_speed")
+        else "The paper's claims"
+    )
     lines += [f"{whose} on this run (written by the pipeline to `claims.md`):", *claims]
     return "\n".join(lines)
+
+
+def _replacement(section: str) -> Callable[[re.Match[str]], str]:
+    """What re.sub puts in place of a match: ``section`` as it is (no backslash escapes read in it)."""
+    return lambda _match: section
 
 
 def relative_paths(text: str, root: Path) -> str:
@@ -91,8 +145,13 @@ def failed_episodes(run_dir: Path) -> int:
     return max(failed, len(recorded) if isinstance(recorded, list) else int(recorded))
 
 
-def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED_DIR,
-            report: Path | None = REPORT, allow_failures: bool = False) -> list[str]:
+def publish(
+    runs: dict[str, Path],
+    readme: Path,
+    published_dir: Path = PUBLISHED_DIR,
+    report: Path | None = REPORT,
+    allow_failures: bool = False,
+) -> list[str]:
     """Copy each run's files to ``published_dir/NAME/``, rewrite its README section (a variant has none) and
     (unless ``report`` is None) regenerate docs/reproduction.md from everything published; names published.
     A run with failed episodes is refused unless ``allow_failures`` (its claims then say "not checked")."""
@@ -101,21 +160,28 @@ def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED
         experiment = experiment_of(name)
         missing = [f for f in FILES[experiment] if not (run_dir / f).is_file()]
         if missing:
-            raise UserError(f"{name}={str(run_dir)!r} is not allowed: expected a finished {experiment} run "
-                            f"(missing {', '.join(missing)})")
+            raise UserError(
+                f"{name}={str(run_dir)!r} is not allowed: expected a finished {experiment} run "
+                f"(missing {', '.join(missing)})"
+            )
         if name in VARIANTS:
             _check_variant(name, run_dir)
         failed = failed_episodes(run_dir)
         if failed and not allow_failures:
-            raise UserError(f"{name}={str(run_dir)!r} is not allowed: {failed} of its episodes failed "
-                            f"({FAILURES_FILE}), so none of its claims holds; fix the cause and run it again, or "
-                            "publish it anyway with allow_failures=true")
+            raise UserError(
+                f"{name}={str(run_dir)!r} is not allowed: {failed} of its episodes failed "
+                f"({FAILURES_FILE}), so none of its claims holds; fix the cause and run it again, or "
+                "publish it anyway with allow_failures=true"
+            )
     for name, run_dir in runs.items():
         target = published_dir / name
         target.mkdir(parents=True, exist_ok=True)
         for file in FILES[experiment_of(name)]:
-            if file.endswith(".md"):  # the repository's own paths as relative ones: the same on every machine
-                (target / file).write_text(relative_paths((run_dir / file).read_text(), readme.resolve().parent))
+            # the repository's own paths as relative ones: the same on every machine
+            if file.endswith(".md"):
+                (target / file).write_text(
+                    relative_paths((run_dir / file).read_text(), readme.resolve().parent)
+                )
             else:
                 shutil.copyfile(run_dir / file, target / file)
         start, end = f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
@@ -123,9 +189,11 @@ def publish(runs: dict[str, Path], readme: Path, published_dir: Path = PUBLISHED
         if name in VARIANTS and not pattern.search(text):
             continue  # a variant without a README section is published in the report only
         if not pattern.search(text):
-            raise UserError(f"{name} cannot be published: {readme} has no '{start}' ... '{end}' section")
+            raise UserError(
+                f"{name} cannot be published: {readme} has no '{start}' ... '{end}' section"
+            )
         body = _section(name, target, readme.resolve().parent)
-        text = pattern.sub(lambda _: f"{start}\n{body}\n{end}", text)
+        text = pattern.sub(_replacement(f"{start}\n{body}\n{end}"), text)
     atomic_write_text(readme, text)
     if report is not None:
         atomic_write_text(report, render_report(published_dir))

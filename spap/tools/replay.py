@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import logging
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
@@ -21,10 +21,10 @@ from omegaconf import DictConfig, OmegaConf
 from spap.config.pipelines import ReplayConfig
 from spap.episode.recording import PairedRecording, recording_path
 from spap.episode.simulate import check_reproduced, simulate_episode
-from spap.scenario.spec import sample_episode
 from spap.episode.worker import worker_simulator
 from spap.errors import UserError
 from spap.planners.base import build_planner
+from spap.scenario.spec import sample_episode
 from spap.sweep.manifest import build_manifest, plain_config, run_start
 from spap.sweep.outputs import atomic_write_text, write_json
 from spap.sweep.saved import read_episodes, sweep_config_from_saved
@@ -38,7 +38,7 @@ def replay_schema(cfg: DictConfig) -> ReplayConfig:
     name = OmegaConf.select(node, "name") if OmegaConf.is_config(node) else node
     cfg = cfg.copy()
     cfg.planner = name
-    return OmegaConf.to_object(cfg)
+    return cast(ReplayConfig, OmegaConf.to_object(cfg))
 
 
 def _row(run_dir: Path, episode: int, display_name: str) -> dict[str, Any]:
@@ -46,8 +46,10 @@ def _row(run_dir: Path, episode: int, display_name: str) -> dict[str, Any]:
     rows = episodes[(episodes["episode"] == episode) & (episodes["planner"] == display_name)]
     if rows.empty:
         ids = episodes.loc[episodes["planner"] == display_name, "episode"]
-        raise UserError(f"episode={episode} is not allowed: expected an episode id of run {run_dir} "
-                        f"({ids.min()}..{ids.max()})")
+        raise UserError(
+            f"episode={episode} is not allowed: expected an episode id of run {run_dir} "
+            f"({ids.min()}..{ids.max()})"
+        )
     return rows.iloc[0].to_dict()
 
 
@@ -56,9 +58,14 @@ def _row_dir(run_dir: Path, planner: str) -> Path:
     for candidate in (run_dir / "rows" / planner, run_dir / planner):
         if (candidate / "manifest.json").is_file():
             return candidate
-    found = sorted(p.parent.name for p in [*run_dir.glob("rows/*/manifest.json"), *run_dir.glob("*/manifest.json")])
-    raise UserError(f"planners={planner!r} is not allowed: run {run_dir} has no run of planner {planner!r} "
-                    f"(in rows/NAME or NAME: {', '.join(found) or 'none'})")
+    found = sorted(
+        p.parent.name
+        for p in [*run_dir.glob("rows/*/manifest.json"), *run_dir.glob("*/manifest.json")]
+    )
+    raise UserError(
+        f"planners={planner!r} is not allowed: run {run_dir} has no run of planner {planner!r} "
+        f"(in rows/NAME or NAME: {', '.join(found) or 'none'})"
+    )
 
 
 def run_paired(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
@@ -66,16 +73,22 @@ def run_paired(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
     ``episode.json`` with each planner's metrics (each identical to its row); returns them by table name."""
     run_dir = Path(config.run)
     if config.planner is not None:
-        raise UserError(f"planner={config.planner!r} is not allowed: with planners=[...] (a paired replay) give no "
-                        "planner")
+        raise UserError(
+            f"planner={config.planner!r} is not allowed: with planners=[...] (a paired replay) give no "
+            "planner"
+        )
     if len(set(config.planners)) != len(config.planners) or len(config.planners) < 2:
-        raise UserError(f"planners={list(config.planners)} is not allowed: expected two or more different planners")
+        raise UserError(
+            f"planners={list(config.planners)} is not allowed: expected two or more different planners"
+        )
     dirs = [_row_dir(run_dir, name) for name in config.planners]
     sweeps = [sweep_config_from_saved(d) for d in dirs]
     specs = [sample_episode(s.seed, config.episode, s.scenario, s.aggressiveness) for s in sweeps]
     if any(spec != specs[0] for spec in specs[1:]):
-        raise UserError(f"planners={list(config.planners)} is not allowed: their runs in {run_dir} do not share "
-                        f"episode {config.episode} (another seed, scenario or population of S drivers)")
+        raise UserError(
+            f"planners={list(config.planners)} is not allowed: their runs in {run_dir} do not share "
+            f"episode {config.episode} (another seed, scenario or population of S drivers)"
+        )
     rows = [_row(d, config.episode, s.planner.display_name) for d, s in zip(dirs, sweeps)]
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f"paired_{'_'.join(config.planners)}_ep{config.episode}.rrd"
@@ -86,17 +99,37 @@ def run_paired(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
             planner = build_planner(sweep.planner, sweep.scenario)
             recorder = recording.track(index)
             simulator = worker_simulator("sumo", sweep.scenario, sweep.seed)
-            metrics = simulate_episode(sweep, config.episode, planner, simulator, on_step=recorder.on_step).metrics
+            metrics = simulate_episode(
+                sweep, config.episode, planner, simulator, on_step=recorder.on_step
+            ).metrics
             check_reproduced(row, metrics)
             results[sweep.planner.display_name] = metrics
     portable = {name: _portable(m) for name, m in results.items()}
-    atomic_write_text(out_dir / "episode.json", json.dumps({"episode": config.episode, "planners": portable}, indent=2,
-                                                           default=_json_default, allow_nan=False) + "\n")
+    atomic_write_text(
+        out_dir / "episode.json",
+        json.dumps(
+            {"episode": config.episode, "planners": portable},
+            indent=2,
+            default=_json_default,
+            allow_nan=False,
+        )
+        + "\n",
+    )
     first = next(iter(results))
     for name, m in results.items():
-        versus = "" if name == first else f" ({m['average_speed'] - results[first]['average_speed']:+.2f} vs {first})"
-        log.info("%s: safe=%s, average speed %.2f m/s%s, final %.2f m/s, identical to its row", name, m["safe"],
-                 m["average_speed"], versus, m["final_speed"])
+        versus = (
+            ""
+            if name == first
+            else f" ({m['average_speed'] - results[first]['average_speed']:+.2f} vs {first})"
+        )
+        log.info(
+            "%s: safe=%s, average speed %.2f m/s%s, final %.2f m/s, identical to its row",
+            name,
+            m["safe"],
+            m["average_speed"],
+            versus,
+            m["final_speed"],
+        )
     log.info("open it with: rerun %s", path)
     return results
 
@@ -110,19 +143,33 @@ def run(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
         return run_paired(config, out_dir)
     sweep = sweep_config_from_saved(run_dir)
     if config.planner is not None and config.planner != sweep.planner.name:
-        raise UserError(f"planner={config.planner!r} is not allowed: run {run_dir} ran {sweep.planner.name!r}")
+        raise UserError(
+            f"planner={config.planner!r} is not allowed: run {run_dir} ran {sweep.planner.name!r}"
+        )
     row = _row(run_dir, config.episode, sweep.planner.display_name)
     out_dir.mkdir(parents=True, exist_ok=True)
     path = recording_path(out_dir, sweep.planner.name, config.episode)
     planner = build_planner(sweep.planner, sweep.scenario)
-    metrics = simulate_episode(sweep, config.episode, planner, worker_simulator("sumo", sweep.scenario, sweep.seed),
-                               record_to=path).metrics
+    metrics = simulate_episode(
+        sweep,
+        config.episode,
+        planner,
+        worker_simulator("sumo", sweep.scenario, sweep.seed),
+        record_to=path,
+    ).metrics
     portable = _portable(metrics)
-    atomic_write_text(out_dir / "episode.json", json.dumps(portable, indent=2, default=_json_default,
-                                                           allow_nan=False) + "\n")
+    atomic_write_text(
+        out_dir / "episode.json",
+        json.dumps(portable, indent=2, default=_json_default, allow_nan=False) + "\n",
+    )
     check_reproduced(row, metrics)
-    log.info("episode %d of %s replayed: safe=%s, average speed %.2f m/s, identical to the run's row",
-             config.episode, run_dir, metrics["safe"], metrics["average_speed"])
+    log.info(
+        "episode %d of %s replayed: safe=%s, average speed %.2f m/s, identical to the run's row",
+        config.episode,
+        run_dir,
+        metrics["safe"],
+        metrics["average_speed"],
+    )
     log.info("open it with: rerun %s", path)
     return metrics
 
@@ -133,8 +180,17 @@ def job(cfg: DictConfig, out_dir: Path, overrides: list[str]) -> dict[str, Any]:
     start = run_start()
     config = replay_schema(cfg)
     results = run(config, out_dir)
-    write_json(Path(out_dir) / "manifest.json", build_manifest("replay", plain_config(cfg), overrides, start,
-                                                                source_run=str(config.run), episode=config.episode))
+    write_json(
+        Path(out_dir) / "manifest.json",
+        build_manifest(
+            "replay",
+            plain_config(cfg),
+            overrides,
+            start,
+            source_run=str(config.run),
+            episode=config.episode,
+        ),
+    )
     return results
 
 

@@ -17,17 +17,36 @@ from spap.config.planners import SpapPlannerConfig
 from spap.experiments.claims import Claim, real_time_claim
 from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
-from spap.tools.variants import EXPERIMENTS, RECOURSE, UNCERTAIN_SPEED_TABLE2, VARIANTS, experiment_of
+from spap.tools.variants import (
+    EXPERIMENTS,
+    RECOURSE,
+    UNCERTAIN_SPEED_TABLE2,
+    VARIANTS,
+    experiment_of,
+)
 
 UNCERTAIN_SPEED = ("table1_uncertain_speed", "uncertain_speed", *UNCERTAIN_SPEED_TABLE2.values())
-REPORTED = (*EXPERIMENTS, "mechanism", *RECOURSE.values(), *UNCERTAIN_SPEED)  # published runs read, in its order
-TITLES = {"table1": "Table I", "figure_p1": "Fig. 2", "table2": "Table II", "mechanism": "Mechanism (ours)"}
+# published runs read, in its order
+REPORTED = (*EXPERIMENTS, "mechanism", *RECOURSE.values(), *UNCERTAIN_SPEED)
+TITLES = {
+    "table1": "Table I",
+    "figure_p1": "Fig. 2",
+    "table2": "Table II",
+    "mechanism": "Mechanism (ours)",
+}
 TITLES.update({RECOURSE[name]: f"{TITLES[name]}, recourse Q (ours)" for name in EXPERIMENTS})
-TITLES.update({"table1_uncertain_speed": "Table I, S's speed uncertain (ours)",
-               "uncertain_speed": "S's speed uncertain: N_s, box width, probabilities (ours)",
-               **{name: f"Table II, S's speed uncertain, reward horizon {h} s (ours)"
-                  for h, name in UNCERTAIN_SPEED_TABLE2.items()}})
-DEFAULT_REWARD_HORIZON_S = SpapPlannerConfig.reward_horizon_s  # [s] SPAP's default: the setting of Table I
+TITLES.update(
+    {
+        "table1_uncertain_speed": "Table I, S's speed uncertain (ours)",
+        "uncertain_speed": "S's speed uncertain: N_s, box width, probabilities (ours)",
+        **{
+            name: f"Table II, S's speed uncertain, reward horizon {h} s (ours)"
+            for h, name in UNCERTAIN_SPEED_TABLE2.items()
+        },
+    }
+)
+# [s] SPAP's default: the setting of Table I
+DEFAULT_REWARD_HORIZON_S = SpapPlannerConfig.reward_horizon_s
 RARE_SHARE = 0.05  # [-] ours: a share of choices below this "rarely" depends on the draw
 
 
@@ -42,12 +61,19 @@ class Published:
 
     def claims(self, name: str) -> list[str]:
         """The claim lines of a run's claims.md ("- **holds**: ...")."""
-        return [line for line in (self.folder / name / "claims.md").read_text().splitlines() if line.startswith("- **")]
+        return [
+            line
+            for line in (self.folder / name / "claims.md").read_text().splitlines()
+            if line.startswith("- **")
+        ]
 
     def holding(self, name: str) -> set[str]:
         """The claims of a run that hold, by their statement (the text before the evidence)."""
-        return {line[len("- **holds**: "):].split(". ")[0] for line in self.claims(name)
-                if line.startswith("- **holds**")}
+        return {
+            line[len("- **holds**: ") :].split(". ")[0]
+            for line in self.claims(name)
+            if line.startswith("- **holds**")
+        }
 
     def table(self, name: str, file: str) -> pd.DataFrame:
         return pd.read_csv(self.folder / name / file)
@@ -56,9 +82,11 @@ class Published:
         manifest = json.loads((self.folder / name / "manifest.json").read_text())
         commit = ((manifest.get("git") or {}).get("commit") or "unknown")[:10]
         overrides = " ".join(manifest.get("overrides", [])) or "none"
-        return (f"`python -m pipelines.{manifest.get('pipeline', name)}` (overrides: `{overrides}`), "
-                f"{manifest.get('episodes', '?')} episodes per row, commit {commit}, finished "
-                f"{manifest.get('finished_utc', '?')}; files in `{self.folder / name}/`")
+        return (
+            f"`python -m pipelines.{manifest.get('pipeline', name)}` (overrides: `{overrides}`), "
+            f"{manifest.get('episodes', '?')} episodes per row, commit {commit}, finished "
+            f"{manifest.get('finished_utc', '?')}; files in `{self.folder / name}/`"
+        )
 
 
 def _command(name: str) -> str:
@@ -72,7 +100,9 @@ def _paired(published: Published) -> pd.DataFrame | None:
     return pd.read_csv(path) if path.is_file() else None
 
 
-def _difference(paired: pd.DataFrame, a: str, b: str, horizon: float | None = None) -> pd.Series | None:
+def _difference(
+    paired: pd.DataFrame, a: str, b: str, horizon: float | None = None
+) -> pd.Series | None:
     rows = paired[(paired["a"] == a) & (paired["b"] == b)]
     if horizon is not None and (rows["reward_horizon_s"] >= 0).any():
         rows = rows[rows["reward_horizon_s"] == horizon]
@@ -82,16 +112,20 @@ def _difference(paired: pd.DataFrame, a: str, b: str, horizon: float | None = No
 def _text(row: pd.Series | None) -> str:
     if row is None:
         return "not measured"
-    return (f"{interval_text(row.average_speed_diff, row.average_speed_diff_ci_low, row.average_speed_diff_ci_high)}"
-            f" m/s ({row.identical_episodes} of {row.episodes} episodes identical)")
+    return (
+        f"{interval_text(row.average_speed_diff, row.average_speed_diff_ci_low, row.average_speed_diff_ci_high)}"
+        f" m/s ({row.identical_episodes} of {row.episodes} episodes identical)"
+    )
 
 
 def _by_horizon(paired: pd.DataFrame, a: str, b: str) -> str:
     rows = paired[(paired["a"] == a) & (paired["b"] == b)]
     if rows.empty:
         return "not measured"
-    return "; ".join(("" if r.reward_horizon_s < 0 else f"{r.reward_horizon_s:g} s: ") + _text(r)
-                     for _, r in rows.iterrows())
+    return "; ".join(
+        ("" if r.reward_horizon_s < 0 else f"{r.reward_horizon_s:g} s: ") + _text(r)
+        for _, r in rows.iterrows()
+    )
 
 
 def _significant(row: pd.Series | None) -> bool:
@@ -105,23 +139,46 @@ def text_claims(published: Published) -> list[tuple[Claim, str]]:
     h = DEFAULT_REWARD_HORIZON_S
     if paired is not None:
         true_minus_uniform = _difference(paired, "spap", "spap_uniform", h)
-        out.append((Claim("SPAP's gain comes from its probabilistic prediction (Sec. III-A)", _significant(true_minus_uniform),
-                          "the paper: the ego 'may keep its speed or accelerate since route 1 has the highest "
-                          "probability'; if so, SPAP with the true route probabilities is faster than with uniform ones. "
-                          f"SPAP (true p) - SPAP (uniform p) at the {h:g} s reward horizon of Table I: "
-                          f"{_text(true_minus_uniform)}; at every horizon: {_by_horizon(paired, 'spap', 'spap_uniform')}"),
-                    "mechanism"))
+        out.append(
+            (
+                Claim(
+                    "SPAP's gain comes from its probabilistic prediction (Sec. III-A)",
+                    _significant(true_minus_uniform),
+                    "the paper: the ego 'may keep its speed or accelerate since route 1 has the highest "
+                    "probability'; if so, SPAP with the true route probabilities is faster than with uniform ones. "
+                    f"SPAP (true p) - SPAP (uniform p) at the {h:g} s reward horizon of Table I: "
+                    f"{_text(true_minus_uniform)}; at every horizon: {_by_horizon(paired, 'spap', 'spap_uniform')}",
+                ),
+                "mechanism",
+            )
+        )
         over_greedy = _difference(paired, "spap", "greedy", h)
-        out.append((Claim("ExpectedReward (Alg. 3) adds speed over taking the largest safe action", _significant(over_greedy),
-                          f"SPAP - Greedy at {h:g} s: {_text(over_greedy)}; at every horizon: "
-                          f"{_by_horizon(paired, 'spap', 'greedy')}"), "mechanism"))
+        out.append(
+            (
+                Claim(
+                    "ExpectedReward (Alg. 3) adds speed over taking the largest safe action",
+                    _significant(over_greedy),
+                    f"SPAP - Greedy at {h:g} s: {_text(over_greedy)}; at every horizon: "
+                    f"{_by_horizon(paired, 'spap', 'greedy')}",
+                ),
+                "mechanism",
+            )
+        )
         paper = paper_table1().set_index("planner")["average_speed"]
         for agg, plain, name in (("spap_agg", "spap", "SPAP"), ("mpc_agg", "mpc", "MPC")):
             gain = _difference(paired, agg, plain, h)
-            out.append((Claim(f"{name}+agg is faster than {name}: knowing S's aggressiveness reduces the prediction's "
-                              "uncertainty (Sec. IV)", _significant(gain),
-                              f"{name}+agg - {name}: {_text(gain)}; the paper's Table I: "
-                              f"{paper[name + '+agg'] - paper[name]:+.2f} m/s"), "mechanism"))
+            out.append(
+                (
+                    Claim(
+                        f"{name}+agg is faster than {name}: knowing S's aggressiveness reduces the prediction's "
+                        "uncertainty (Sec. IV)",
+                        _significant(gain),
+                        f"{name}+agg - {name}: {_text(gain)}; the paper's Table I: "
+                        f"{paper[name + '+agg'] - paper[name]:+.2f} m/s",
+                    ),
+                    "mechanism",
+                )
+            )
     table2 = published.folder / "table2" / "table2.csv"
     if table2.is_file():
         out.append((real_time_claim(pd.read_csv(table2)), "table2"))
@@ -131,9 +188,15 @@ def text_claims(published: Published) -> list[tuple[Claim, str]]:
 def _lead_over_mpc(paired: pd.DataFrame) -> list[str]:
     """Where SPAP's lead over MPC comes from, as a sum of paired steps at Table I's reward horizon."""
     h = DEFAULT_REWARD_HORIZON_S
-    steps = [("spap", "greedy", "ExpectedReward over the largest safe action (SPAP - Greedy)"),
-             ("greedy", "mpc_no_comfort", "the largest safe grid action over MPC without comfort weights"),
-             ("mpc_no_comfort", "mpc", "MPC without its comfort weights over MPC")]
+    steps = [
+        ("spap", "greedy", "ExpectedReward over the largest safe action (SPAP - Greedy)"),
+        (
+            "greedy",
+            "mpc_no_comfort",
+            "the largest safe grid action over MPC without comfort weights",
+        ),
+        ("mpc_no_comfort", "mpc", "MPC without its comfort weights over MPC"),
+    ]
     rows = [(label, _difference(paired, a, b, h)) for a, b, label in steps]
     total = _difference(paired, "spap", "mpc", h)
     lines = [f"SPAP - MPC at the {h:g} s reward horizon: {_text(total)}, which is the sum of:"]
@@ -141,7 +204,10 @@ def _lead_over_mpc(paired: pd.DataFrame) -> list[str]:
     known = [(label, row.average_speed_diff) for label, row in rows if row is not None]
     if known and total is not None:
         label, value = max(known, key=lambda item: abs(item[1]))
-        lines += ["", f"The largest part is {label} ({value:+.3f} m/s of {total.average_speed_diff:+.3f})."]
+        lines += [
+            "",
+            f"The largest part is {label} ({value:+.3f} m/s of {total.average_speed_diff:+.3f}).",
+        ]
     return lines
 
 
@@ -151,78 +217,123 @@ def _sampling_reading(published: Published, name: str = "table2") -> list[str]:
     if not path.is_file():
         return []
     check = pd.read_csv(path)
-    parts = [f"N_s = {r.n_samples}: {100 * r.choice_changed_share:.2f}% of choices change, "
-             f"{r.accel_lost_mps2:.4f} m/s^2 lost" for r in check.itertuples()]
+    parts = [
+        f"N_s = {r.n_samples}: {100 * r.choice_changed_share:.2f}% of choices change, "
+        f"{r.accel_lost_mps2:.4f} m/s^2 lost"
+        for r in check.itertuples()
+    ]
     largest = float(check["choice_changed_share"].max())
-    verdict = (f"At most {100 * largest:.1f}% of choices depend on the draw at any N_s, so the speed has little room "
-               "to rise with N_s" if largest < RARE_SHARE else
-               f"Up to {100 * largest:.1f}% of choices depend on the draw")
+    verdict = (
+        f"At most {100 * largest:.1f}% of choices depend on the draw at any N_s, so the speed has little room "
+        "to rise with N_s"
+        if largest < RARE_SHARE
+        else f"Up to {100 * largest:.1f}% of choices depend on the draw"
+    )
     title = "Table II's sampling check" + (", recourse Q" if name != "table2" else "")
-    return [f"### How much SPAP's choice depends on its N_s samples ({title})", "",
-            "The check redraws N_s of 1,000 reference samples per decision: " + "; ".join(parts)
-            + f" ({int(check['decisions'].iloc[0])} decisions). {verdict}"
-            + ("; the reward horizons and Q readings below are what could make the samples matter." if name == "table2"
-               else "."), ""]
+    return [
+        f"### How much SPAP's choice depends on its N_s samples ({title})",
+        "",
+        "The check redraws N_s of 1,000 reference samples per decision: "
+        + "; ".join(parts)
+        + f" ({int(check['decisions'].iloc[0])} decisions). {verdict}"
+        + (
+            "; the reward horizons and Q readings below are what could make the samples matter."
+            if name == "table2"
+            else "."
+        ),
+        "",
+    ]
 
 
 def _readings(published: Published) -> list[str]:
     paired = _paired(published)
     lines = ["## Readings tried for what does not hold", "", *_sampling_reading(published)]
     if paired is None:
-        return lines + ["The mechanism run is not published yet: `python -m pipelines.mechanism`, then "
-                        "`python -m pipelines.publish mechanism=DIR`.", "", *_recourse_at_full_scale(published),
-                        *_not_measured(published)]
+        return lines + [
+            "The mechanism run is not published yet: `python -m pipelines.mechanism`, then "
+            "`python -m pipelines.publish mechanism=DIR`.",
+            "",
+            *_recourse_at_full_scale(published),
+            *_not_measured(published),
+        ]
     lines += ["### Where SPAP's lead over MPC comes from", "", *_lead_over_mpc(paired), ""]
-    lines += ["### The reward horizon of Q (ours: 1 s, calibrated; docs/scenario.md)", "",
-              "With the reward horizon longer, the samples' entry points fall inside it and the probabilities "
-              "can matter; what each horizon measured:", "",
-              f"- SPAP - SPAP (uniform p): {_by_horizon(paired, 'spap', 'spap_uniform')}",
-              f"- SPAP - Greedy: {_by_horizon(paired, 'spap', 'greedy')}",
-              f"- SPAP - MPC+agg: {_by_horizon(paired, 'spap', 'mpc_agg')}", ""]
-    lines += ["### Q readings: a Q that knows predictions adapt (`planner.reward_model`)", "",
-              "Eq. 4 as written (`sampled`, the default) values each sample with a follow-up that knows the sample "
-              "from now on, while SafetyEval brakes for the union of all entries until the sample shows itself. "
-              "Two readings of ours reveal a sample only when Adapt would (S seen in the lane; for route 1, S seen "
-              "outside it past the latest entry): `adaptive` keeps a union-safe follow-up until then; `recourse` "
-              "keeps one follow-up common to every sample until its reveal, then each sample's best (a two-stage "
-              "plan with recourse). Measured:", "",
-              f"- adaptive - sampled: {_by_horizon(paired, 'spap_adaptive', 'spap')}",
-              f"- adaptive - Greedy: {_by_horizon(paired, 'spap_adaptive', 'greedy')}",
-              f"- recourse - sampled: {_by_horizon(paired, 'spap_recourse', 'spap')}",
-              f"- recourse, true - uniform p: {_by_horizon(paired, 'spap_recourse', 'spap_recourse_uniform')}",
-              f"- recourse - Greedy: {_by_horizon(paired, 'spap_recourse', 'greedy')}",
-              f"- recourse - MPC+agg: {_by_horizon(paired, 'spap_recourse', 'mpc_agg')}",
-              f"- SPAP+agg recourse - SPAP recourse: {_by_horizon(paired, 'spap_agg_recourse', 'spap_recourse')}", ""]
+    lines += [
+        "### The reward horizon of Q (ours: 1 s, calibrated; docs/scenario.md)",
+        "",
+        "With the reward horizon longer, the samples' entry points fall inside it and the probabilities "
+        "can matter; what each horizon measured:",
+        "",
+        f"- SPAP - SPAP (uniform p): {_by_horizon(paired, 'spap', 'spap_uniform')}",
+        f"- SPAP - Greedy: {_by_horizon(paired, 'spap', 'greedy')}",
+        f"- SPAP - MPC+agg: {_by_horizon(paired, 'spap', 'mpc_agg')}",
+        "",
+    ]
+    lines += [
+        "### Q readings: a Q that knows predictions adapt (`planner.reward_model`)",
+        "",
+        "Eq. 4 as written (`sampled`, the default) values each sample with a follow-up that knows the sample "
+        "from now on, while SafetyEval brakes for the union of all entries until the sample shows itself. "
+        "Two readings of ours reveal a sample only when Adapt would (S seen in the lane; for route 1, S seen "
+        "outside it past the latest entry): `adaptive` keeps a union-safe follow-up until then; `recourse` "
+        "keeps one follow-up common to every sample until its reveal, then each sample's best (a two-stage "
+        "plan with recourse). Measured:",
+        "",
+        f"- adaptive - sampled: {_by_horizon(paired, 'spap_adaptive', 'spap')}",
+        f"- adaptive - Greedy: {_by_horizon(paired, 'spap_adaptive', 'greedy')}",
+        f"- recourse - sampled: {_by_horizon(paired, 'spap_recourse', 'spap')}",
+        f"- recourse, true - uniform p: {_by_horizon(paired, 'spap_recourse', 'spap_recourse_uniform')}",
+        f"- recourse - Greedy: {_by_horizon(paired, 'spap_recourse', 'greedy')}",
+        f"- recourse - MPC+agg: {_by_horizon(paired, 'spap_recourse', 'mpc_agg')}",
+        f"- SPAP+agg recourse - SPAP recourse: {_by_horizon(paired, 'spap_agg_recourse', 'spap_recourse')}",
+        "",
+    ]
     lines += _recourse_at_full_scale(published)
-    lines += ["### Adapt and where S's first lane change happened (`prediction.adapt_first_change`)", "",
-              "Our default lets Traj and Adapt use where S's first change was seen; Alg. 2 line 5 read literally "
-              "passes the unadapted f_i. Forgetting it also breaks the step-to-step nesting of the union set that "
-              "Theorem 3.1 relies on (a unit test shows the entry support's low end falling back). Measured "
-              "(default minus forgetting):", "",
-              f"- SPAP: {_by_horizon(paired, 'spap', 'spap_forget')}",
-              f"- MPC: {_by_horizon(paired, 'mpc', 'mpc_forget')}", ""]
+    lines += [
+        "### Adapt and where S's first lane change happened (`prediction.adapt_first_change`)",
+        "",
+        "Our default lets Traj and Adapt use where S's first change was seen; Alg. 2 line 5 read literally "
+        "passes the unadapted f_i. Forgetting it also breaks the step-to-step nesting of the union set that "
+        "Theorem 3.1 relies on (a unit test shows the entry support's low end falling back). Measured "
+        "(default minus forgetting):",
+        "",
+        f"- SPAP: {_by_horizon(paired, 'spap', 'spap_forget')}",
+        f"- MPC: {_by_horizon(paired, 'mpc', 'mpc_forget')}",
+        "",
+    ]
     paper = paper_table1().set_index("planner")["average_speed"]
-    lines += ["### The +agg gains and the two gaps' shared q_a (`prediction=shared_q`)", "",
-              "Our prediction treats the two lane-change gaps as independent draws of Eq. 8, while the truth shares "
-              "one q_a; `prediction=shared_q` lets Adapt narrow the second gap once the first is seen (q_a must "
-              "be one that first gap allows). If the +agg gains come from q_a's information, they shrink when the "
-              "plain planners already learn it this way. Measured:", "",
-              f"- SPAP (shared q_a) - SPAP: {_by_horizon(paired, 'spap_shared_q', 'spap')}",
-              f"- MPC (shared q_a) - MPC: {_by_horizon(paired, 'mpc_shared_q', 'mpc')}",
-              f"- SPAP+agg - SPAP: {_by_horizon(paired, 'spap_agg', 'spap')}; SPAP+agg - SPAP (shared q_a): "
-              f"{_by_horizon(paired, 'spap_agg', 'spap_shared_q')}; the paper: "
-              f"{paper['SPAP+agg'] - paper['SPAP']:+.2f} m/s",
-              f"- MPC+agg - MPC: {_by_horizon(paired, 'mpc_agg', 'mpc')}; MPC+agg - MPC (shared q_a): "
-              f"{_by_horizon(paired, 'mpc_agg', 'mpc_shared_q')}; the paper: {paper['MPC+agg'] - paper['MPC']:+.2f} m/s",
-              ""]
+    lines += [
+        "### The +agg gains and the two gaps' shared q_a (`prediction=shared_q`)",
+        "",
+        "Our prediction treats the two lane-change gaps as independent draws of Eq. 8, while the truth shares "
+        "one q_a; `prediction=shared_q` lets Adapt narrow the second gap once the first is seen (q_a must "
+        "be one that first gap allows). If the +agg gains come from q_a's information, they shrink when the "
+        "plain planners already learn it this way. Measured:",
+        "",
+        f"- SPAP (shared q_a) - SPAP: {_by_horizon(paired, 'spap_shared_q', 'spap')}",
+        f"- MPC (shared q_a) - MPC: {_by_horizon(paired, 'mpc_shared_q', 'mpc')}",
+        f"- SPAP+agg - SPAP: {_by_horizon(paired, 'spap_agg', 'spap')}; SPAP+agg - SPAP (shared q_a): "
+        f"{_by_horizon(paired, 'spap_agg', 'spap_shared_q')}; the paper: "
+        f"{paper['SPAP+agg'] - paper['SPAP']:+.2f} m/s",
+        f"- MPC+agg - MPC: {_by_horizon(paired, 'mpc_agg', 'mpc')}; MPC+agg - MPC (shared q_a): "
+        f"{_by_horizon(paired, 'mpc_agg', 'mpc_shared_q')}; the paper: {paper['MPC+agg'] - paper['MPC']:+.2f} m/s",
+        "",
+    ]
     return lines + _not_measured(published)
 
 
 def _not_measured(published: Published) -> list[str]:
-    missing = [TITLES[name] for name in (*RECOURSE.values(), *UNCERTAIN_SPEED) if not published.has(name)]
+    missing = [
+        TITLES[name] for name in (*RECOURSE.values(), *UNCERTAIN_SPEED) if not published.has(name)
+    ]
     lines = ["### Not measured yet", ""]
-    lines += [f"- {', '.join(missing)} at full scale: not published yet (S's speed uncertain: "
-              "`scenario=uncertain_speed`)."] if missing else ["- Nothing: every run the report reads is published."]
+    lines += (
+        [
+            f"- {', '.join(missing)} at full scale: not published yet (S's speed uncertain: "
+            "`scenario=uncertain_speed`)."
+        ]
+        if missing
+        else ["- Nothing: every run the report reads is published."]
+    )
     return lines + [""]
 
 
@@ -233,60 +344,108 @@ def _speeds(table: pd.DataFrame, planner: str) -> str:
 
 def _recourse_at_full_scale(published: Published) -> list[str]:
     """Table I, Fig. 2 and Table II with the recourse Q beside the default (sampled) Q: claims and speeds."""
-    pairs = [(name, RECOURSE[name]) for name in EXPERIMENTS if published.has(name) and published.has(RECOURSE[name])]
+    pairs = [
+        (name, RECOURSE[name])
+        for name in EXPERIMENTS
+        if published.has(name) and published.has(RECOURSE[name])
+    ]
     if not pairs:
         return []
-    lines = ["### Table I, Fig. 2 and Table II with the recourse Q (`planner.reward_model=recourse`)", "",
-             "The same experiments, same seed and episodes, with SPAP's Q read as a plan with recourse; IDM and MPC "
-             "rows are the default's. Claims that hold:", "",
-             "| experiment | default Q (`sampled`) | recourse Q |", "|---|---|---|"]
+    lines = [
+        "### Table I, Fig. 2 and Table II with the recourse Q (`planner.reward_model=recourse`)",
+        "",
+        "The same experiments, same seed and episodes, with SPAP's Q read as a plan with recourse; IDM and MPC "
+        "rows are the default's. Claims that hold:",
+        "",
+        "| experiment | default Q (`sampled`) | recourse Q |",
+        "|---|---|---|",
+    ]
     default_total = recourse_total = 0
     lost: list[str] = []
     for name, variant in pairs:
         default, recourse = published.holding(name), published.holding(variant)
         default_total, recourse_total = default_total + len(default), recourse_total + len(recourse)
         lost += [f"{TITLES[name]}: {claim}" for claim in sorted(default - recourse)]
-        lines.append(f"| {TITLES[name]} | {len(default)} of {len(published.claims(name))} | "
-                     f"{len(recourse)} of {len(published.claims(variant))} |")
+        lines.append(
+            f"| {TITLES[name]} | {len(default)} of {len(published.claims(name))} | "
+            f"{len(recourse)} of {len(published.claims(variant))} |"
+        )
     uneven = [TITLES[n] for n, v in pairs if len(published.claims(n)) != len(published.claims(v))]
     lines.append("")
     if uneven:
-        lines += [f"{', '.join(uneven)}: the two runs check different sets of claims (a run made before a claim "
-                  "was added does not check it; the text's statements below judge it on the default's files).", ""]
+        lines += [
+            f"{', '.join(uneven)}: the two runs check different sets of claims (a run made before a claim "
+            "was added does not check it; the text's statements below judge it on the default's files).",
+            "",
+        ]
     both = {name for name, _ in pairs}
-    runs = {name: (("default", name), ("recourse", RECOURSE[name])) for name in both}  # (which Q, published name)
+    runs = {
+        name: (("default", name), ("recourse", RECOURSE[name])) for name in both
+    }  # (which Q, published name)
     if "table1" in both:
         tables = {q: published.table(n, "table1.csv") for q, n in runs["table1"]}
-        gaps = {q: published.table(n, "paired_vs_spap.csv").set_index("planner").loc["MPC+agg"] for q, n in runs["table1"]}
-        lines += ["Table I, average / final speed (m/s): "
-                  + "; ".join(f"{p} {_speeds(tables['default'], p)} (default), {_speeds(tables['recourse'], p)} "
-                              f"(recourse)" for p in ("SPAP", "SPAP+agg"))
-                  + "; SPAP - MPC+agg (paired): "
-                  + ", ".join(f"{interval_text(-g.average_speed_diff, -g.average_speed_diff_ci_high, -g.average_speed_diff_ci_low)}"
-                              f" m/s ({q})" for q, g in gaps.items()) + ".", ""]
+        gaps = {
+            q: published.table(n, "paired_vs_spap.csv").set_index("planner").loc["MPC+agg"]
+            for q, n in runs["table1"]
+        }
+        lines += [
+            "Table I, average / final speed (m/s): "
+            + "; ".join(
+                f"{p} {_speeds(tables['default'], p)} (default), {_speeds(tables['recourse'], p)} "
+                f"(recourse)"
+                for p in ("SPAP", "SPAP+agg")
+            )
+            + "; SPAP - MPC+agg (paired): "
+            + ", ".join(
+                f"{interval_text(-g.average_speed_diff, -g.average_speed_diff_ci_high, -g.average_speed_diff_ci_low)}"
+                f" m/s ({q})"
+                for q, g in gaps.items()
+            )
+            + ".",
+            "",
+        ]
     if "table2" in both:
         trend = []
         for q, n in runs["table2"]:
             t = published.table(n, "table2.csv").set_index("n_samples")["average_speed"]
-            trend.append(f"{q}: " + ", ".join(f"{v:.3f}" for v in t) + f" at N_s = {', '.join(str(k) for k in t.index)}")
-        lines += ["Table II, SPAP's average speed (m/s): " + "; ".join(trend) + ".", "",
-                  *_sampling_reading(published, RECOURSE["table2"])]
-    lost_text = f"; it loses {'; '.join(lost)}" if lost else "; it loses none that holds with the default"
+            trend.append(
+                f"{q}: "
+                + ", ".join(f"{v:.3f}" for v in t)
+                + f" at N_s = {', '.join(str(k) for k in t.index)}"
+            )
+        lines += [
+            "Table II, SPAP's average speed (m/s): " + "; ".join(trend) + ".",
+            "",
+            *_sampling_reading(published, RECOURSE["table2"]),
+        ]
+    lost_text = (
+        f"; it loses {'; '.join(lost)}" if lost else "; it loses none that holds with the default"
+    )
     better = recourse_total > default_total and not lost
-    verdict = ("the recourse Q reproduces more of the paper's claims" if better else
-               "the recourse Q does not reproduce more of the paper's claims without losing one")
-    lines += [f"In all: {default_total} claims hold with the default Q, {recourse_total} with the recourse Q"
-              f"{lost_text}. So {verdict}; the default is `{SpapPlannerConfig.reward_model.name}`.", ""]
+    verdict = (
+        "the recourse Q reproduces more of the paper's claims"
+        if better
+        else "the recourse Q does not reproduce more of the paper's claims without losing one"
+    )
+    lines += [
+        f"In all: {default_total} claims hold with the default Q, {recourse_total} with the recourse Q"
+        f"{lost_text}. So {verdict}; the default is `{SpapPlannerConfig.reward_model.name}`.",
+        "",
+    ]
     return lines
 
 
 def render_report(published_dir: Path) -> str:
     """The whole of docs/reproduction.md from the runs in ``published_dir``."""
     published = Published(Path(published_dir))
-    lines = ["# What reproduces, and why", "",
-             "Generated by `python -m pipelines.publish` from the published runs in `outputs/published/` (do not "
-             "edit by hand). A claim holds or not on our full-scale runs; speed orderings are judged on paired "
-             "differences over the same episodes with 95 % intervals.", ""]
+    lines = [
+        "# What reproduces, and why",
+        "",
+        "Generated by `python -m pipelines.publish` from the published runs in `outputs/published/` (do not "
+        "edit by hand). A claim holds or not on our full-scale runs; speed orderings are judged on paired "
+        "differences over the same episodes with 95 % intervals.",
+        "",
+    ]
     summary = ["## Verdicts at a glance", "", "| claim | verdict | run |", "|---|---|---|"]
     body: list[str] = []
     for name in REPORTED:
@@ -301,8 +460,12 @@ def render_report(published_dir: Path) -> str:
     statements = text_claims(published)
     body += ["## The paper's statements in its text", ""]
     for claim, source in statements:
-        body.append(f"- **{'holds' if claim.holds else 'does not hold'}**: {claim.text}. {claim.evidence} "
-                    f"(run: {TITLES[source]})")
-        summary.append(f"| {claim.text} | {'holds' if claim.holds else 'does not hold'} | {TITLES[source]} |")
+        body.append(
+            f"- **{'holds' if claim.holds else 'does not hold'}**: {claim.text}. {claim.evidence} "
+            f"(run: {TITLES[source]})"
+        )
+        summary.append(
+            f"| {claim.text} | {'holds' if claim.holds else 'does not hold'} | {TITLES[source]} |"
+        )
     body.append("")
     return "\n".join(lines + summary + [""] + body + _readings(published)).rstrip() + "\n"

@@ -24,12 +24,22 @@ import urllib.request
 from pathlib import Path
 
 CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--hide-scrollbars"]
-WAIT_S = 15.0  # [s] ours: MLflow's single-page app has fetched the runs and drawn its charts by then
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--hide-scrollbars",
+]
+# [s] ours: MLflow's single-page app has fetched the runs and drawn its charts by then
+WAIT_S = 15.0
 WIDTH_PX = 1600  # [px] ours: wide enough for the run page's tags and the comparison's columns
-RUN_HEIGHT_PX, COMPARE_HEIGHT_PX = 1500, 1900  # [px] ours: tall enough for the params / metrics tables
+# [px] ours: tall enough for the params / metrics tables
+RUN_HEIGHT_PX, COMPARE_HEIGHT_PX = (1500, 1900)
 
 
 def free_port() -> int:
@@ -41,18 +51,33 @@ def free_port() -> int:
 def start_ui(uri: str, port: int) -> subprocess.Popen:
     """``mlflow ui`` on 127.0.0.1:port over the store at ``uri``, once it answers /health."""
     mlflow = str(Path(sys.executable).parent / "mlflow")
-    server = subprocess.Popen([mlflow, "ui", "--backend-store-uri", uri, "--host", "127.0.0.1", "--port", str(port),
-                               "--workers", "1"], env={**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"},
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    server = subprocess.Popen(
+        [
+            mlflow,
+            "ui",
+            "--backend-store-uri",
+            uri,
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--workers",
+            "1",
+        ],
+        env={**os.environ, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     deadline = time.monotonic() + 120
     while True:
         try:
             urllib.request.urlopen(f"http://127.0.0.1:{port}/health", timeout=2)
             return server
-        except OSError:
+        except OSError as exc:
             if server.poll() is not None or time.monotonic() > deadline:
                 stop_ui(server)
-                raise RuntimeError("mlflow ui did not start")
+                raise RuntimeError("mlflow ui did not start") from exc
             time.sleep(0.3)
 
 
@@ -66,9 +91,11 @@ def stop_ui(server: subprocess.Popen) -> None:
 
 # Run in the page once it has loaded: close MLflow's assistant panel (it opens itself on a first visit) and
 # turn on the comparison's "Show diff only" switches (only what differs between the runs).
-PAGE_SETUP_JS = """(() => { const b = document.querySelector('[data-component-id="mlflow.assistant.chat_panel.close"]');
+PAGE_SETUP_JS = """(() => {
+  const b = document.querySelector('[data-component-id="mlflow.assistant.chat_panel.close"]');
   if (b) { b.click(); }
-  document.querySelectorAll('[role="switch"]').forEach(s => { if (s.getAttribute('aria-checked') !== 'true') s.click(); });
+  document.querySelectorAll('[role="switch"]').forEach(s => {
+    if (s.getAttribute('aria-checked') !== 'true') s.click(); });
   return true; })()"""
 
 
@@ -81,9 +108,19 @@ def shoot(url: str, out: Path, height_px: int, wait_s: float = WAIT_S) -> None:
     profile = out.parent / f".chromium-{os.getpid()}"
     port = free_port()
     width, height = WIDTH_PX, height_px
-    browser = subprocess.Popen([CHROMIUM, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--window-size={width},{height}",
-                                f"--remote-debugging-port={port}", "about:blank"],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    browser = subprocess.Popen(
+        [
+            CHROMIUM,
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={profile}",
+            f"--window-size={width},{height}",
+            f"--remote-debugging-port={port}",
+            "about:blank",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     try:
         png = asyncio.run(_cdp_screenshot(port, url, width, height, wait_s))
         out.write_bytes(png)
@@ -124,8 +161,13 @@ async def _cdp_screenshot(port: int, url: str, width: int, height: int, wait_s: 
                     if message.get("id") == counter:
                         return message.get("result", {})
 
-            await send("Emulation.setDeviceMetricsOverride", width=width, height=height, deviceScaleFactor=1,
-                       mobile=False)
+            await send(
+                "Emulation.setDeviceMetricsOverride",
+                width=width,
+                height=height,
+                deviceScaleFactor=1,
+                mobile=False,
+            )
             await send("Page.navigate", url=url)
             await asyncio.sleep(wait_s)
             await send("Runtime.evaluate", expression=PAGE_SETUP_JS)
@@ -135,7 +177,9 @@ async def _cdp_screenshot(port: int, url: str, width: int, height: int, wait_s: 
 
 
 def experiment_of(base: str, run_id: str) -> str:
-    with urllib.request.urlopen(f"{base}/api/2.0/mlflow/runs/get?run_id={run_id}", timeout=30) as response:
+    with urllib.request.urlopen(
+        f"{base}/api/2.0/mlflow/runs/get?run_id={run_id}", timeout=30
+    ) as response:
         return json.loads(response.read())["run"]["info"]["experiment_id"]
 
 
@@ -144,7 +188,9 @@ def main() -> None:
     parser.add_argument("--uri", required=True)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--run", required=True, help="the run whose page is shot")
-    parser.add_argument("--compare", required=True, help="comma-separated run ids compared in one view")
+    parser.add_argument(
+        "--compare", required=True, help="comma-separated run ids compared in one view"
+    )
     parser.add_argument("--wait-s", type=float, default=WAIT_S)
     args = parser.parse_args()
     port = free_port()
@@ -152,13 +198,27 @@ def main() -> None:
     server = start_ui(args.uri, port)
     try:
         run_experiment = experiment_of(base, args.run)
-        shoot(f"{base}/#/experiments/{run_experiment}/runs/{args.run}?workflowType=machine_learning",
-              args.out / "mlflow_run.png", RUN_HEIGHT_PX, args.wait_s)
+        shoot(
+            f"{base}/#/experiments/{run_experiment}/runs/{args.run}?workflowType=machine_learning",
+            args.out / "mlflow_run.png",
+            RUN_HEIGHT_PX,
+            args.wait_s,
+        )
         ids = args.compare.split(",")
         experiments = sorted({experiment_of(base, i) for i in ids})
-        query = urllib.parse.urlencode({"runs": json.dumps(ids), "experiments": json.dumps(experiments),
-                                        "workflowType": "machine_learning"})
-        shoot(f"{base}/#/compare-runs?{query}", args.out / "mlflow_compare.png", COMPARE_HEIGHT_PX, args.wait_s)
+        query = urllib.parse.urlencode(
+            {
+                "runs": json.dumps(ids),
+                "experiments": json.dumps(experiments),
+                "workflowType": "machine_learning",
+            }
+        )
+        shoot(
+            f"{base}/#/compare-runs?{query}",
+            args.out / "mlflow_compare.png",
+            COMPARE_HEIGHT_PX,
+            args.wait_s,
+        )
     finally:
         stop_ui(server)
     print(f"wrote {args.out / 'mlflow_run.png'} and {args.out / 'mlflow_compare.png'}")

@@ -20,7 +20,9 @@ import pandas as pd
 
 from spap.config.diff import flatten
 
-MAIN_TABLES: dict[str, tuple[str, list[str]]] = {  # pipeline -> (its main table, the columns naming a row)
+MAIN_TABLES: dict[
+    str, tuple[str, list[str]]
+] = {  # pipeline -> (its main table, the columns naming a row)
     "sweep": ("summary.csv", ["planner"]),
     "table1": ("table1.csv", ["planner"]),
     "figure_p1": ("figure_p1.csv", ["planner", "p1"]),
@@ -28,10 +30,15 @@ MAIN_TABLES: dict[str, tuple[str, list[str]]] = {  # pipeline -> (its main table
     "mechanism": ("mechanism.csv", ["variant", "reward_horizon_s"]),
     "uncertain_speed": ("uncertain_speed.csv", ["variant", "reward_horizon_s"]),
 }
-PAIRED_TABLES: dict[str, tuple[str, list[str], str]] = {  # pipeline -> (file, row columns, metric prefix)
+PAIRED_TABLES: dict[
+    str, tuple[str, list[str], str]
+] = {  # pipeline -> (file, row columns, metric prefix)
     "table1": ("paired_vs_spap.csv", ["planner"], "vs_spap"),
 }
-NUMERIC_JSON = {"bench": "bench.json", "replay": "episode.json"}  # pipelines whose metrics are a JSON's numbers
+NUMERIC_JSON = {
+    "bench": "bench.json",
+    "replay": "episode.json",
+}  # pipelines whose metrics are a JSON's numbers
 ARTIFACT_SUFFIXES = (".csv", ".md", ".png", ".json", ".parquet", ".rrd", ".log", ".yaml")
 NOT_ARTIFACTS = ("tracking.json",)  # the tracking's own bookkeeping
 TRACKING_FILE = "tracking.json"
@@ -50,9 +57,11 @@ class RunContent:
     params: dict[str, str] = field(default_factory=dict)
     metrics: dict[str, float] = field(default_factory=dict)
     tags: dict[str, str] = field(default_factory=dict)
-    files: list[Path] = field(default_factory=list)  # copied as artifacts (paths relative to run_dir kept)
-    listed: list[Path] = field(default_factory=list)  # too many or too large: logged as a list of paths
-    children: list["RunContent"] = field(default_factory=list)  # an experiment's rows
+    # copied as artifacts (paths relative to run_dir kept)
+    files: list[Path] = field(default_factory=list)
+    # too many or too large: logged as a list of paths
+    listed: list[Path] = field(default_factory=list)
+    children: list[RunContent] = field(default_factory=list)  # an experiment's rows
 
 
 @dataclass(frozen=True)
@@ -65,7 +74,14 @@ class ArtifactLimits:
 
 def slug(text: str) -> str:
     """``text`` as a metric or tag name part: lower case, ``+ < > %`` spelled out, other symbols ``_``."""
-    text = str(text).lower().replace("+", "_").replace(">", " gt ").replace("<", " lt ").replace("%", " pct ")
+    text = (
+        str(text)
+        .lower()
+        .replace("+", "_")
+        .replace(">", " gt ")
+        .replace("<", " lt ")
+        .replace("%", " pct ")
+    )
     text = re.sub(r"[^a-z0-9_.\-]+", "_", text)
     return re.sub(r"_+", "_", text).strip("_.")  # "." and ".." are not names MLflow takes
 
@@ -81,11 +97,21 @@ def _key_part(column: str, value: Any) -> str:
 def params_of(config: dict[str, Any]) -> dict[str, str]:
     """A resolved config as MLflow params: ``{"planner.n_samples": "50", ...}`` (lists as JSON, Hydra's node left
     out, values cut to MLflow's limit)."""
+
     def text(value: Any) -> str:
-        shown = json.dumps(value) if isinstance(value, (list, tuple)) else "null" if value is None else str(value)
+        shown = (
+            json.dumps(value)
+            if isinstance(value, (list, tuple))
+            else "null"
+            if value is None
+            else str(value)
+        )
         return shown[:MAX_PARAM_CHARS]
 
-    return {key: text(value) for key, value in flatten({k: v for k, v in config.items() if k != "hydra"}).items()}
+    return {
+        key: text(value)
+        for key, value in flatten({k: v for k, v in config.items() if k != "hydra"}).items()
+    }
 
 
 def _number(value: Any) -> float | None:
@@ -99,7 +125,9 @@ def _number(value: Any) -> float | None:
     return number if math.isfinite(number) else None
 
 
-def table_metrics(table: pd.DataFrame, keys: list[str], prefix: str = "", unprefixed: bool = False) -> dict[str, float]:
+def table_metrics(
+    table: pd.DataFrame, keys: list[str], prefix: str = "", unprefixed: bool = False
+) -> dict[str, float]:
     """Every numeric cell of ``table`` as a metric named by its row's key columns and its column."""
     metrics: dict[str, float] = {}
     for row in table.to_dict("records"):
@@ -127,7 +155,9 @@ def json_metrics(node: Any, prefix: str = "") -> dict[str, float]:
 def with_unsafe_episodes(table: pd.DataFrame) -> pd.DataFrame:
     """``table`` with each row's unsafe episodes, when it gives only the safety rate."""
     if {"episodes", "safety_rate"} <= set(table.columns) and "unsafe_episodes" not in table.columns:
-        table = table.assign(unsafe_episodes=(table["episodes"] * (1 - table["safety_rate"])).round())
+        table = table.assign(
+            unsafe_episodes=(table["episodes"] * (1 - table["safety_rate"])).round()
+        )
     return table
 
 
@@ -139,7 +169,9 @@ def claims_of(run_dir: Path) -> list[dict[str, Any]]:
 
 def claim_tags(claims: list[dict[str, Any]]) -> dict[str, str]:
     """``claim.<slug of its text>`` = holds | does not hold, for every claim (filterable in MLflow)."""
-    return {f"claim.{slug(c['text'])[:200]}": CLAIM_HOLDS if c["holds"] else CLAIM_FAILS for c in claims}
+    return {
+        f"claim.{slug(c['text'])[:200]}": CLAIM_HOLDS if c["holds"] else CLAIM_FAILS for c in claims
+    }
 
 
 def provenance_tags(manifest: dict[str, Any], run_dir: Path) -> dict[str, str]:
@@ -147,14 +179,26 @@ def provenance_tags(manifest: dict[str, Any], run_dir: Path) -> dict[str, str]:
     git = manifest.get("git") or {}
     versions = manifest.get("versions") or {}
     overrides = list(manifest.get("overrides") or [])
-    tags = {"pipeline": str(manifest.get("pipeline", "?")), "commit": str(git.get("commit") or "unknown"),
-            "dirty": str(git.get("dirty")).lower(), "cpu": str(manifest.get("cpu", "")),
-            "cpu_count": str(manifest.get("cpu_count", "")), "host": str(manifest.get("host", "")),
-            "sumo": str(versions.get("eclipse-sumo", "")), "started_utc": str(manifest.get("started_utc", "")),
-            "finished_utc": str(manifest.get("finished_utc", "")), "run_dir": str(Path(run_dir).resolve()),
-            "overrides": " ".join(overrides)[:MAX_PARAM_CHARS]}
+    tags = {
+        "pipeline": str(manifest.get("pipeline", "?")),
+        "commit": str(git.get("commit") or "unknown"),
+        "dirty": str(git.get("dirty")).lower(),
+        "cpu": str(manifest.get("cpu", "")),
+        "cpu_count": str(manifest.get("cpu_count", "")),
+        "host": str(manifest.get("host", "")),
+        "sumo": str(versions.get("eclipse-sumo", "")),
+        "started_utc": str(manifest.get("started_utc", "")),
+        "finished_utc": str(manifest.get("finished_utc", "")),
+        "run_dir": str(Path(run_dir).resolve()),
+        "overrides": " ".join(overrides)[:MAX_PARAM_CHARS],
+    }
     tags.update({f"version.{slug(name)}": str(v) for name, v in versions.items()})
-    tags.update({f"override.{key}": value[:MAX_PARAM_CHARS] for key, value in override_values(overrides).items()})
+    tags.update(
+        {
+            f"override.{key}": value[:MAX_PARAM_CHARS]
+            for key, value in override_values(overrides).items()
+        }
+    )
     return {k: v for k, v in tags.items() if v != ""}
 
 
@@ -175,14 +219,25 @@ def main_table(run_dir: Path, pipeline: str) -> pd.DataFrame | None:
     return pd.read_csv(path) if path is not None and path.is_file() else None
 
 
-def _files(run_dir: Path, limits: ArtifactLimits, with_episodes: bool) -> tuple[list[Path], list[Path]]:
+def _files(
+    run_dir: Path, limits: ArtifactLimits, with_episodes: bool
+) -> tuple[list[Path], list[Path]]:
     """(files to copy, files to list by path): the run's result files and recordings."""
-    top = [p for p in sorted(run_dir.iterdir()) if p.is_file() and p.suffix in ARTIFACT_SUFFIXES
-           and p.name not in NOT_ARTIFACTS and not p.name.startswith(".")
-           and (with_episodes or p.name != "episodes.parquet")]
+    top = [
+        p
+        for p in sorted(run_dir.iterdir())
+        if p.is_file()
+        and p.suffix in ARTIFACT_SUFFIXES
+        and p.name not in NOT_ARTIFACTS
+        and not p.name.startswith(".")
+        and (with_episodes or p.name != "episodes.parquet")
+    ]
     hydra = sorted((run_dir / ".hydra").glob("*.yaml")) if (run_dir / ".hydra").is_dir() else []
-    recordings = sorted((run_dir / "recordings").glob("*.rrd")) if (run_dir / "recordings").is_dir() else []
-    copied, listed = [], []
+    recordings = (
+        sorted((run_dir / "recordings").glob("*.rrd")) if (run_dir / "recordings").is_dir() else []
+    )
+    copied: list[Path] = []
+    listed: list[Path] = []
     if len(recordings) > limits.recordings_copied_max:
         listed += recordings
         recordings = []
@@ -197,7 +252,9 @@ def read_manifest(run_dir: Path) -> dict[str, Any] | None:
     return json.loads(path.read_text()) if path.is_file() else None
 
 
-def run_content(run_dir: Path, limits: ArtifactLimits = ArtifactLimits(), child: bool = False) -> RunContent:
+def run_content(
+    run_dir: Path, limits: ArtifactLimits = ArtifactLimits(), child: bool = False
+) -> RunContent:
     """Everything a finished run directory holds for the tracking store (an experiment's rows as children)."""
     run_dir = Path(run_dir)
     manifest = read_manifest(run_dir)
@@ -207,29 +264,42 @@ def run_content(run_dir: Path, limits: ArtifactLimits = ArtifactLimits(), child:
     content = RunContent(run_dir, pipeline, name=run_name(run_dir, manifest, child))
     content.params = params_of(manifest.get("config") or {})
     content.tags = provenance_tags(manifest, run_dir)
-    content.metrics = {k: float(manifest[k]) for k in ("wall_time_s", "rows_wall_time_s", "episodes")
-                       if _number(manifest.get(k)) is not None}
+    content.metrics = {
+        k: float(manifest[k])
+        for k in ("wall_time_s", "rows_wall_time_s", "episodes")
+        if _number(manifest.get(k)) is not None
+    }
     table = main_table(run_dir, pipeline)
     if table is not None:
         table = with_unsafe_episodes(table)
-        content.metrics.update(table_metrics(table, MAIN_TABLES[pipeline][1], unprefixed=pipeline == "sweep"))
+        content.metrics.update(
+            table_metrics(table, MAIN_TABLES[pipeline][1], unprefixed=pipeline == "sweep")
+        )
         if pipeline == "sweep" and not table.empty:
             content.tags["planner"] = str(table["planner"].iloc[0])
     if pipeline in PAIRED_TABLES and (run_dir / PAIRED_TABLES[pipeline][0]).is_file():
         name, keys, prefix = PAIRED_TABLES[pipeline]
         content.metrics.update(table_metrics(pd.read_csv(run_dir / name), keys, prefix=prefix))
     if pipeline in NUMERIC_JSON and (run_dir / NUMERIC_JSON[pipeline]).is_file():
-        content.metrics.update(json_metrics(json.loads((run_dir / NUMERIC_JSON[pipeline]).read_text())))
+        content.metrics.update(
+            json_metrics(json.loads((run_dir / NUMERIC_JSON[pipeline]).read_text()))
+        )
     claims = claims_of(run_dir)
     if claims:
         content.tags.update(claim_tags(claims))
         content.metrics["claims_held"] = float(sum(bool(c["holds"]) for c in claims))
         content.metrics["claims_checked"] = float(len(claims))
     content.files, content.listed = _files(run_dir, limits, with_episodes=not child)
-    content.children = [run_content(run_dir / row, limits, child=True) for row in manifest.get("rows", [])
-                        if (run_dir / row / "manifest.json").is_file()]
-    content.children += [run_content(run_dir / job, limits) for job in manifest.get("jobs", [])  # a multirun's
-                         if (run_dir / job / "manifest.json").is_file()]
+    content.children = [
+        run_content(run_dir / row, limits, child=True)
+        for row in manifest.get("rows", [])
+        if (run_dir / row / "manifest.json").is_file()
+    ]
+    content.children += [
+        run_content(run_dir / job, limits)
+        for job in manifest.get("jobs", [])  # a multirun's
+        if (run_dir / job / "manifest.json").is_file()
+    ]
     return content
 
 
@@ -238,5 +308,6 @@ def run_name(run_dir: Path, manifest: dict[str, Any], child: bool = False) -> st
     run_dir = Path(run_dir)
     if child:
         return run_dir.name
-    folder = f"{run_dir.parent.name}/{run_dir.name}" if run_dir.name.isdigit() else run_dir.name  # a multirun job
+    # a multirun job
+    folder = f"{run_dir.parent.name}/{run_dir.name}" if run_dir.name.isdigit() else run_dir.name
     return f"{manifest.get('pipeline', '?')}:{folder}"

@@ -19,6 +19,7 @@ import pandas as pd
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
+from spap.config.typed import plain
 from spap.sweep.manifest import RunStart, build_manifest, run_start
 from spap.sweep.outputs import atomic_write_text, write_json
 from spap.tracking.content import main_table, override_values, read_manifest
@@ -33,39 +34,56 @@ PIPELINE = "multirun"
 
 def job_dirs(sweep_dir: Path) -> list[Path]:
     """The multirun's finished job folders (``0``, ``1``, ...), in job order."""
-    found = [p for p in Path(sweep_dir).iterdir() if p.is_dir() and p.name.isdigit() and read_manifest(p)]
+    found = [
+        p for p in Path(sweep_dir).iterdir() if p.is_dir() and p.name.isdigit() and read_manifest(p)
+    ]
     return sorted(found, key=lambda p: int(p.name))
 
 
 def summary_table(jobs: list[Path]) -> pd.DataFrame:
     """One row per job and row of its main table: job, the keys the jobs differ in, the table's columns."""
-    manifests = [read_manifest(d) for d in jobs]
+    manifests = [read_manifest(d) or {} for d in jobs]  # a job that wrote none: its row stays empty
     values = [override_values(list(m.get("overrides") or [])) for m in manifests]
     keys = sorted({k for v in values for k in v})
     swept = [k for k in keys if len({v.get(k) for v in values}) > 1]
     frames = []
     for job_dir, manifest, overrides in zip(jobs, manifests, values):
         pipeline = manifest.get("pipeline")
-        table = main_table(job_dir, pipeline)
+        table = main_table(job_dir, pipeline) if pipeline else None
         table = table if table is not None else pd.DataFrame([{}])
         table.insert(0, "pipeline", pipeline)
-        for position, key in enumerate(swept):  # a swept key the table has too (planner) shows as override.KEY
-            table.insert(position, key if key not in table.columns else f"override.{key}", overrides.get(key))
+        # a swept key the table has too (planner) shows as override.KEY
+        for position, key in enumerate(swept):
+            table.insert(
+                position, key if key not in table.columns else f"override.{key}", overrides.get(key)
+            )
         table.insert(0, "job", int(job_dir.name))
         table["run_dir"] = str(job_dir)
         frames.append(table)
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["job"])
 
 
-def write_summary(sweep_dir: Path, config: dict[str, Any] | None = None, overrides: list[str] | None = None,
-                  start: RunStart | None = None) -> Path:
+def write_summary(
+    sweep_dir: Path,
+    config: dict[str, Any] | None = None,
+    overrides: list[str] | None = None,
+    start: RunStart | None = None,
+) -> Path:
     """Write ``multirun_summary.csv`` and a manifest.json (pipeline multirun, its jobs, ``start``: when the
     multirun began) in ``sweep_dir``."""
     sweep_dir = Path(sweep_dir)
     jobs = job_dirs(sweep_dir)
     atomic_write_text(sweep_dir / SUMMARY_FILE, summary_table(jobs).to_csv(index=False))
-    write_json(sweep_dir / "manifest.json", build_manifest(PIPELINE, config or {}, overrides or [],
-                                                            start or run_start(), jobs=[d.name for d in jobs]))
+    write_json(
+        sweep_dir / "manifest.json",
+        build_manifest(
+            PIPELINE,
+            config or {},
+            overrides or [],
+            start or run_start(),
+            jobs=[d.name for d in jobs],
+        ),
+    )
     return sweep_dir / SUMMARY_FILE
 
 
@@ -83,8 +101,15 @@ class MultirunTracking(Callback):
             return
         sweep_dir = Path(config.hydra.sweep.dir)
         sweep_dir.mkdir(parents=True, exist_ok=True)
-        self.session = Session(settings, PIPELINE, _job_part(config), sweep_dir, list(config.hydra.overrides.task),
-                               continue_run=False, experiment=str(config.hydra.job.name))  # beside its jobs
+        self.session = Session(
+            settings,
+            PIPELINE,
+            _job_part(config),
+            sweep_dir,
+            list(config.hydra.overrides.task),
+            continue_run=False,
+            experiment=str(config.hydra.job.name),
+        )  # beside its jobs
         start_warm_agent()  # the first job's
         run_id = self.session.wait_started()
         if run_id is not None:
@@ -95,7 +120,9 @@ class MultirunTracking(Callback):
         os.environ.pop(PARENT_ENV, None)
         stop_warm_agent()
         try:
-            path = write_summary(sweep_dir, _job_part(config), list(config.hydra.overrides.task), self.start)
+            path = write_summary(
+                sweep_dir, _job_part(config), list(config.hydra.overrides.task), self.start
+            )
             log.info("multirun summary (one row per job and planner): %s", path)
         except (OSError, ValueError, KeyError) as exc:  # the jobs' results stand on their own
             log.warning("could not write %s in %s: %s", SUMMARY_FILE, sweep_dir, exc)
@@ -106,5 +133,5 @@ class MultirunTracking(Callback):
 
 def _job_part(config: DictConfig) -> dict[str, Any]:
     """The config without Hydra's own node, resolved."""
-    part = OmegaConf.masked_copy(config, [k for k in config if k != "hydra"])
-    return OmegaConf.to_container(part, resolve=True)
+    part = OmegaConf.masked_copy(config, [str(k) for k in config if k != "hydra"])
+    return plain(part)

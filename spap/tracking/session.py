@@ -13,13 +13,15 @@ import logging
 import os
 import select
 import subprocess
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from spap.config.schema import TrackingKind
+from spap.config.typed import plain
 from spap.errors import UserError
 from spap.sweep.manifest import plain_config
 from spap.tracking.warm import absolute_uri, mlflow_installed, start_warm_agent, take_agent
@@ -28,8 +30,10 @@ log = logging.getLogger(__name__)
 
 PARENT_ENV = "SPAP_TRACKING_PARENT"  # {"uri", "run_id"} of a multirun's parent run, for its jobs
 START_TIMEOUT_S = 120.0  # [s] how long a multirun waits for its parent run to exist
-INSTALL_HINT = ("tracking: mlflow is not installed, so this run is not tracked (pip install 'spap[tracking]', or "
-                "tracking=none to silence this)")
+INSTALL_HINT = (
+    "tracking: mlflow is not installed, so this run is not tracked (pip install 'spap[tracking]', or "
+    "tracking=none to silence this)"
+)
 _hinted = False
 
 
@@ -49,7 +53,7 @@ def tracking_settings(cfg: DictConfig) -> dict[str, Any] | None:
             log.warning(INSTALL_HINT)
             _hinted = True
         return None
-    settings = OmegaConf.to_container(node, resolve=True)
+    settings = plain(node)
     settings["uri"] = absolute_uri(str(settings["uri"]))
     return settings
 
@@ -57,23 +61,43 @@ def tracking_settings(cfg: DictConfig) -> dict[str, Any] | None:
 class Session:
     """One agent process logging one run."""
 
-    def __init__(self, settings: dict[str, Any], pipeline: str, config: dict[str, Any], run_dir: Path,
-                 overrides: list[str], parent_id: str | None = None, continue_run: bool = True,
-                 experiment: str | None = None) -> None:
+    def __init__(
+        self,
+        settings: dict[str, Any],
+        pipeline: str,
+        config: dict[str, Any],
+        run_dir: Path,
+        overrides: list[str],
+        parent_id: str | None = None,
+        continue_run: bool = True,
+        experiment: str | None = None,
+    ) -> None:
         """``experiment``: the MLflow experiment when tracking.experiment is null (default: ``pipeline``)."""
         self.uri, self.run_dir = settings["uri"], Path(run_dir)
         self.timeout_s = float(settings.get("finish_timeout_s", 300.0))
         agent = take_agent()
         self.process, self.errors = agent.process, agent.errors
-        start = {"uri": self.uri, "experiment": settings.get("experiment") or experiment or pipeline,
-                 "run_dir": str(self.run_dir),
-                 "pipeline": pipeline, "config": config, "overrides": overrides, "parent_id": parent_id,
-                 "continue_run": continue_run,
-                 "limits": {k: settings[k] for k in ("recordings_copied_max", "file_copied_max_mb") if k in settings}}
+        start = {
+            "uri": self.uri,
+            "experiment": settings.get("experiment") or experiment or pipeline,
+            "run_dir": str(self.run_dir),
+            "pipeline": pipeline,
+            "config": config,
+            "overrides": overrides,
+            "parent_id": parent_id,
+            "continue_run": continue_run,
+            "limits": {
+                k: settings[k]
+                for k in ("recordings_copied_max", "file_copied_max_mb")
+                if k in settings
+            },
+        }
         self._send(start)
         self.run_id: str | None = None
 
     def _send(self, message: dict[str, Any]) -> bool:
+        if self.process.stdin is None:
+            return False
         try:
             self.process.stdin.write(json.dumps(message, default=str) + "\n")
             self.process.stdin.flush()
@@ -83,8 +107,11 @@ class Session:
 
     def wait_started(self, timeout_s: float = START_TIMEOUT_S) -> str | None:
         """The run's id once the agent has created it (None if it failed or took longer than ``timeout_s``)."""
-        ready, _, _ = select.select([self.process.stdout], [], [], timeout_s)
-        line = self.process.stdout.readline() if ready else ""
+        stdout = self.process.stdout
+        if stdout is None:
+            return None
+        ready, _, _ = select.select([stdout], [], [], timeout_s)
+        line = stdout.readline() if ready else ""
         self.run_id = json.loads(line)["run_id"] if line.strip() else None
         return self.run_id
 
@@ -92,7 +119,8 @@ class Session:
         """Tell the agent how the run ended and wait for its logging; warn (never raise) if it failed."""
         self._send({"status": status})
         try:
-            self.process.stdin.close()
+            if self.process.stdin is not None:
+                self.process.stdin.close()
         except OSError:
             pass
         try:
@@ -100,20 +128,30 @@ class Session:
         except subprocess.TimeoutExpired:
             self.process.kill()
             self.process.wait()
-            return self._warn(f"the tracking store at {self.uri} did not answer within {self.timeout_s:g} s "
-                              "(tracking.finish_timeout_s)")
+            return self._warn(
+                f"the tracking store at {self.uri} did not answer within {self.timeout_s:g} s "
+                "(tracking.finish_timeout_s)"
+            )
         if code != 0:
             self.errors.seek(0)
             lines = [line.strip() for line in self.errors.read().splitlines() if line.strip()]
-            return self._warn(lines[-1] if lines else f"the tracking process exited with code {code}")
+            return self._warn(
+                lines[-1] if lines else f"the tracking process exited with code {code}"
+            )
         return True
 
     def _warn(self, reason: str) -> bool:
         if not (self.run_dir / "manifest.json").is_file():
             log.warning("tracking: this run was not logged to %s: %s", self.uri, reason)
             return False
-        log.warning("tracking: this run was not (fully) logged to %s: %s. The results are complete in %s; "
-                    "log them later with\n  %s", self.uri, reason, self.run_dir, relog_command(self.run_dir, self.uri))
+        log.warning(
+            "tracking: this run was not (fully) logged to %s: %s. The results are complete in %s; "
+            "log them later with\n  %s",
+            self.uri,
+            reason,
+            self.run_dir,
+            relog_command(self.run_dir, self.uri),
+        )
         return False
 
 
@@ -147,8 +185,15 @@ def tracked(pipeline: str, cfg: DictConfig, run_dir: Path, overrides: list[str])
         return
     config = plain_config(cfg)
     parent_id = parent_run(settings["uri"])
-    session = Session(settings, pipeline, config, run_dir, overrides, parent_id,
-                      continue_run=bool(cfg.get("resume", False)))  # a resume continues the run; a rerun is new
+    session = Session(
+        settings,
+        pipeline,
+        config,
+        run_dir,
+        overrides,
+        parent_id,
+        continue_run=bool(cfg.get("resume", False)),
+    )  # a resume continues the run; a rerun is new
     if parent_id is not None:
         start_warm_agent()  # a multirun: the next job's agent warms up during this job
     try:

@@ -11,8 +11,9 @@ import datetime as _dt
 import json
 import logging
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from spap.sweep.outputs import atomic_write_text
 from spap.tracking.content import TRACKING_FILE, RunContent
@@ -24,7 +25,7 @@ LISTED_FILE = "artifact_paths.txt"  # the files logged by path, one per line
 
 def sqlite_path(uri: str) -> Path | None:
     """The database file of a ``sqlite:////abs/path`` URI, else None."""
-    return Path(uri[len("sqlite:///"):]) if uri.startswith("sqlite:////") else None
+    return Path(uri[len("sqlite:///") :]) if uri.startswith("sqlite:////") else None
 
 
 def known_run(run_dir: Path, uri: str) -> str | None:
@@ -60,7 +61,7 @@ def _epoch_ms(utc: str | None) -> int | None:
 
 def _batches(items: list[Any], size: int) -> Iterator[list[Any]]:
     for start in range(0, len(items), size):
-        yield items[start:start + size]
+        yield items[start : start + size]
 
 
 class Store:
@@ -69,7 +70,8 @@ class Store:
     def __init__(self, uri: str) -> None:
         from mlflow.tracking import MlflowClient
 
-        for name in ("mlflow", "alembic"):  # their set-up chatter ("Creating initial MLflow database tables...")
+        # their set-up chatter ("Creating initial MLflow database tables...")
+        for name in ("mlflow", "alembic"):
             logging.getLogger(name).setLevel(logging.WARNING)
         self.uri = uri
         database = sqlite_path(uri)
@@ -85,7 +87,9 @@ class Store:
                 self.client.restore_experiment(found.experiment_id)
             return found.experiment_id
         database = sqlite_path(self.uri)
-        location = (database.parent / "mlartifacts" / name).as_uri() if database is not None else None
+        location = (
+            (database.parent / "mlartifacts" / name).as_uri() if database is not None else None
+        )
         return self.client.create_experiment(name, artifact_location=location)
 
     def _existing(self, run_id: str | None) -> Any:
@@ -99,8 +103,13 @@ class Store:
             return None
         return run if run.info.lifecycle_stage == "active" else None
 
-    def begin(self, content: RunContent, experiment: str, parent_id: str | None = None,
-              continue_run: bool = True) -> str:
+    def begin(
+        self,
+        content: RunContent,
+        experiment: str,
+        parent_id: str | None = None,
+        continue_run: bool = True,
+    ) -> str:
         """Start (or, when ``run_dir`` was logged here before and ``continue_run``, continue) the run of
         ``content``'s directory with its params and tags; returns its run id."""
         from mlflow.entities import Param, RunStatus, RunTag
@@ -111,11 +120,17 @@ class Store:
             run_id, experiment_id = existing.info.run_id, existing.info.experiment_id
             self.client.update_run(run_id, status=RunStatus.to_string(RunStatus.RUNNING))
             logged = existing.data.params
-            params = {k: v for k, v in content.params.items() if k not in logged}  # params never change in MLflow
+            params = {
+                k: v for k, v in content.params.items() if k not in logged
+            }  # params never change in MLflow
         else:
             experiment_id = self.experiment_id(experiment)
-            run_id = self.client.create_run(experiment_id, run_name=content.name, tags={},
-                                            start_time=_epoch_ms(content.tags.get("started_utc"))).info.run_id
+            run_id = self.client.create_run(
+                experiment_id,
+                run_name=content.name,
+                tags={},
+                start_time=_epoch_ms(content.tags.get("started_utc")),
+            ).info.run_id
             params = content.params
         for batch in _batches([Param(k, v) for k, v in params.items()], PARAMS_PER_BATCH):
             self.client.log_batch(run_id, params=batch)
@@ -136,13 +151,20 @@ class Store:
             self.client.log_batch(run_id, tags=batch)
         for path in content.files:
             folder = path.parent.relative_to(content.run_dir).as_posix()
-            self.client.log_artifact(run_id, str(path), artifact_path=None if folder == "." else folder)
+            self.client.log_artifact(
+                run_id, str(path), artifact_path=None if folder == "." else folder
+            )
         if content.listed:
-            self.client.log_text(run_id, "".join(f"{p.resolve()}\n" for p in content.listed), LISTED_FILE)
+            self.client.log_text(
+                run_id, "".join(f"{p.resolve()}\n" for p in content.listed), LISTED_FILE
+            )
         for child in content.children:
-            if not self.finished(child.run_dir):  # a multirun's jobs log themselves; a reused row was logged before
+            # a multirun's jobs log themselves; a reused row was logged before
+            if not self.finished(child.run_dir):
                 self.log(child, experiment, parent_id=run_id)
-        self.client.set_terminated(run_id, "FINISHED", end_time=_epoch_ms(content.tags.get("finished_utc")))
+        self.client.set_terminated(
+            run_id, "FINISHED", end_time=_epoch_ms(content.tags.get("finished_utc"))
+        )
 
     def log(self, content: RunContent, experiment: str, parent_id: str | None = None) -> str:
         """Log a finished run directory (and its children) in one go; returns its run id."""

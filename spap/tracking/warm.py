@@ -17,11 +17,24 @@ from pathlib import Path
 from typing import IO
 
 DEFAULT_URI = "sqlite:///outputs/mlflow.db"  # conf/tracking/mlflow.yaml's default
-TRACKED_COMMANDS = {f"pipelines.{name}" for name in ("sweep", "table1", "figure_p1", "table2", "mechanism",
-                                                     "uncertain_speed", "bench", "replay")}
+TRACKED_COMMANDS = {
+    f"pipelines.{name}"
+    for name in (
+        "sweep",
+        "table1",
+        "figure_p1",
+        "table2",
+        "mechanism",
+        "uncertain_speed",
+        "bench",
+        "replay",
+    )
+}
 HTTP_DEFAULTS = {  # ours: MLflow's own retry an unreachable server for minutes; a run's tracking gives up sooner
-    "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "3", "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR": "1",
-    "MLFLOW_HTTP_REQUEST_TIMEOUT": "30"}
+    "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "3",
+    "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR": "1",
+    "MLFLOW_HTTP_REQUEST_TIMEOUT": "30",
+}
 
 
 def mlflow_installed() -> bool:
@@ -33,7 +46,7 @@ def absolute_uri(uri: str, cwd: Path | None = None) -> str:
     """``uri`` with a relative SQLite path made absolute (from ``cwd``, default the working folder)."""
     prefix = "sqlite:///"
     if uri.startswith(prefix) and not uri.startswith(prefix + "/"):
-        return prefix + str(((cwd or Path.cwd()) / uri[len(prefix):]).resolve())
+        return prefix + str(((cwd or Path.cwd()) / uri[len(prefix) :]).resolve())
     return uri
 
 
@@ -62,11 +75,22 @@ _warm: Agent | None = None  # the agent started ahead of need, warming up
 def spawn_agent(uri: str | None = None) -> Agent:
     """A new agent process, warming up (with the store at ``uri`` opened) until it is given a run."""
     errors = tempfile.TemporaryFile(mode="w+")
-    env = {**HTTP_DEFAULTS, **os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [
-        str(Path(__file__).resolve().parents[2]), os.environ.get("PYTHONPATH")]))}
-    process = subprocess.Popen([sys.executable, "-m", "spap.tracking.agent", *([uri] if uri else [])],
-                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=errors, text=True, env=env,
-                               start_new_session=True)
+    env = {
+        **HTTP_DEFAULTS,
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(
+            filter(None, [str(Path(__file__).resolve().parents[2]), os.environ.get("PYTHONPATH")])
+        ),
+    }
+    process = subprocess.Popen(
+        [sys.executable, "-m", "spap.tracking.agent", *([uri] if uri else [])],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=errors,
+        text=True,
+        env=env,
+        start_new_session=True,
+    )
     return Agent(process, errors)
 
 
@@ -81,7 +105,8 @@ def stop_warm_agent() -> None:
     """Let an agent that was started ahead but not needed end (a multirun's last job has run)."""
     global _warm
     if _warm is not None:
-        _warm.process.stdin.close()
+        if _warm.process.stdin is not None:
+            _warm.process.stdin.close()
         _warm = None
 
 
@@ -96,5 +121,5 @@ def warm_start_for_command(orig_argv: list[str]) -> None:
     """``python -m pipelines.NAME ARGS``: start the agent if NAME is a tracked pipeline."""
     if "-m" in orig_argv:
         at = orig_argv.index("-m")
-        if orig_argv[at + 1:at + 2] and orig_argv[at + 1] in TRACKED_COMMANDS:
-            start_warm_agent(orig_argv[at + 2:])
+        if orig_argv[at + 1 : at + 2] and orig_argv[at + 1] in TRACKED_COMMANDS:
+            start_warm_agent(orig_argv[at + 2 :])

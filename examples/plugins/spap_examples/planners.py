@@ -20,7 +20,8 @@ from spap.api import EpisodeContext, GreedyPlanner, GreedyPlannerConfig, State, 
 class MostLikelyRouteConfig(GreedyPlannerConfig):
     """The greedy planner's keys, plus how sure the planner must be to trust one route."""
 
-    trust_above: float = 0.0  # [-] trust the most likely route only if its probability is above this
+    # [-] trust the most likely route only if its probability is above this
+    trust_above: float = 0.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -44,5 +45,7 @@ class MostLikelyRoutePlanner(GreedyPlanner):
 
     def _plan(self, state: State) -> float:
         accel = super()._plan(state)
-        self._last["scalars"] = {"trusted_route": float(self.trusted_route)}  # a panel in the recordings
+        self._last["scalars"] = {
+            "trusted_route": float(self.trusted_route)
+        }  # a panel in the recordings
         return accel

@@ -10,8 +10,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spap.api import (N_ROUTES, Prediction, PredictionBase, PredictionInput, PredictionModel, diverge_position_m,
-                      require)
+from spap.api import (
+    N_ROUTES,
+    Prediction,
+    PredictionBase,
+    PredictionInput,
+    PredictionModel,
+    diverge_position_m,
+    require,
+)
 
 
 @dataclass
@@ -33,5 +40,9 @@ class SmoothedPrediction(PredictionModel):
     def predict(self, seen: PredictionInput) -> Prediction:
         s = self.config.smoothing
         probs = (1.0 - s) * seen.route_probs + s / N_ROUTES
-        return Prediction(probs=np.asarray(probs, dtype=float), gap=self.eq8_gap(seen), lc0_m=seen.lc0_m,
-                          diverge_m=diverge_position_m())
+        return Prediction(
+            probs=np.asarray(probs, dtype=float),
+            gap=self.eq8_gap(seen),
+            lc0_m=seen.lc0_m,
+            diverge_m=diverge_position_m(),
+        )
