@@ -65,3 +65,16 @@ def test_the_smoke_config_shrinks_a_sweep_and_an_experiment() -> None:
         assert (config.episodes, config.progress, config.record) == (8, False, "none")
     # a later override still wins
     assert typed(overrides=["debug=smoke", "episodes=3"]).episodes == 3
+
+
+def test_a_planner_config_without_its_safety_threshold_names_the_key() -> None:
+    """delta_d_s has no default in code: the planner files give ${scenario.min_gap_m} (d_m, one place)."""
+    from spap.config.planners import SpapPlannerConfig
+
+    with pytest.raises(ConfigError, match=r"planner\.safety_threshold_m='\?\?\?' is not allowed"):
+        SpapPlannerConfig(
+            _target_="spap.planners.spap.SpapPlanner", name="spap", display_name="SPAP"
+        )
+    for name in ("spap", "spap_agg", "mpc", "mpc_agg", "greedy", "greedy_agg"):
+        cfg = compose_config("sweep", [f"planner={name}", "scenario.min_gap_m=12.5"])
+        assert cfg.planner.safety_threshold_m == 12.5, name

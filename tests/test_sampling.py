@@ -14,7 +14,10 @@ from tests.conftest import typed
 from tests.test_spap import ACTIONS, DIVERGE_M, REWARD_STEPS, SCENARIO, STEPS, decision_inputs
 
 CONFIG = SpapPlannerConfig(
-    _target_="spap.planners.spap.SpapPlanner", name="spap", display_name="SPAP"
+    _target_="spap.planners.spap.SpapPlanner",
+    name="spap",
+    display_name="SPAP",
+    safety_threshold_m=SCENARIO.min_gap_m,
 )
 
 

@@ -303,6 +303,7 @@ def _comfort_config(weight: float) -> SpapPlannerConfig:
         _target_="spap.planners.spap.SpapPlanner",
         name="spap",
         display_name="SPAP",
+        safety_threshold_m=SCENARIO.min_gap_m,
         comfort_weight_s=weight,
     )
 

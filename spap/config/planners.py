@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
+from omegaconf import MISSING
+
 from spap.config.checks import require, require_all
 
 QP_SOLVERS = ("daqp", "osqp")
@@ -74,6 +76,18 @@ class IdmPlannerConfig(PlannerConfig):
         require(self.accel_exponent > 0, "planner.accel_exponent", self.accel_exponent, "> 0")
 
 
+def threshold_check(value: object) -> tuple[str, object, bool, str]:
+    """The check of ``planner.safety_threshold_m`` (delta_d_s [m]): a number >= 0. It has no default in
+    code: the planner files set it to ``${scenario.min_gap_m}``, so d_m is written in one place."""
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and value >= 0
+    return (
+        "planner.safety_threshold_m",
+        value,
+        ok,
+        ">= 0 [m] (the planner files give ${scenario.min_gap_m})",
+    )
+
+
 @dataclass
 class SpapPlannerConfig(PlannerConfig):
     """SPAP's parameters (all ours except N_s's default, the paper's sweet spot)."""
@@ -82,7 +96,9 @@ class SpapPlannerConfig(PlannerConfig):
     accel_step_mps2: float = 0.5  # [m/s^2] delta_a of the action grid
     # [s] planning horizon: time to stop from 30 m/s at a_min, or reach it from 15
     horizon_s: float = 8.0
-    safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
+    safety_threshold_m: float = (
+        MISSING  # [m] delta_d_s: its planner file gives ${scenario.min_gap_m}
+    )
     gap_weight_per_s: float = 0.01  # [1/s] w in phi: (m/s) of mean speed traded per m of MinGap
     gap_cap_m: float = 30.0  # [m] MinGap counted in phi up to this
     reward_horizon_s: float = 1.0  # [s] horizon of Q in ExpectedReward (<= horizon_s), calibrated
@@ -98,12 +114,7 @@ class SpapPlannerConfig(PlannerConfig):
             ("planner.n_samples", self.n_samples, self.n_samples >= 1, ">= 1"),
             ("planner.accel_step_mps2", self.accel_step_mps2, self.accel_step_mps2 > 0, "> 0"),
             ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
-            (
-                "planner.safety_threshold_m",
-                self.safety_threshold_m,
-                self.safety_threshold_m >= 0,
-                ">= 0",
-            ),
+            threshold_check(self.safety_threshold_m),
             ("planner.gap_weight_per_s", self.gap_weight_per_s, self.gap_weight_per_s >= 0, ">= 0"),
             ("planner.gap_cap_m", self.gap_cap_m, self.gap_cap_m >= 0, ">= 0"),
             (
@@ -123,19 +134,16 @@ class GreedyPlannerConfig(PlannerConfig):
 
     accel_step_mps2: float = 0.5  # [m/s^2] delta_a of the action grid, SPAP's
     horizon_s: float = 8.0  # [s] SafetyEval's horizon, SPAP's
-    safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
+    safety_threshold_m: float = (
+        MISSING  # [m] delta_d_s: its planner file gives ${scenario.min_gap_m}
+    )
 
     def __post_init__(self) -> None:
         require_all(
             [
                 ("planner.accel_step_mps2", self.accel_step_mps2, self.accel_step_mps2 > 0, "> 0"),
                 ("planner.horizon_s", self.horizon_s, self.horizon_s > 0, "> 0"),
-                (
-                    "planner.safety_threshold_m",
-                    self.safety_threshold_m,
-                    self.safety_threshold_m >= 0,
-                    ">= 0",
-                ),
+                threshold_check(self.safety_threshold_m),
             ]
         )
 
@@ -148,7 +156,9 @@ class MpcPlannerConfig(PlannerConfig):
     block_s: float = 0.5  # [s] accelerations held over blocks of this length after the first step
     accel_weight: float = 1.0  # [s^2] w_a: comfort, (m/s)^2 of speed error per (m/s^2)^2
     jerk_weight: float = 1.0  # [s^2] w_j: smoothness between consecutive accelerations
-    safety_threshold_m: float = 10.0  # [m] delta_d_s, = scenario.min_gap_m
+    safety_threshold_m: float = (
+        MISSING  # [m] delta_d_s: its planner file gives ${scenario.min_gap_m}
+    )
     margin_m: float = 0.05  # [m] extra gap that absorbs the solver's tolerance
     qp_solver: str = "daqp"  # daqp (dual active set, exact) or osqp (ADMM)
     solver_eps: float = 1e-4  # [-] OSQP eps_abs = eps_rel (every plan is verified afterwards)
@@ -166,12 +176,7 @@ class MpcPlannerConfig(PlannerConfig):
             ),
             ("planner.accel_weight", self.accel_weight, self.accel_weight >= 0, ">= 0"),
             ("planner.jerk_weight", self.jerk_weight, self.jerk_weight >= 0, ">= 0"),
-            (
-                "planner.safety_threshold_m",
-                self.safety_threshold_m,
-                self.safety_threshold_m >= 0,
-                ">= 0",
-            ),
+            threshold_check(self.safety_threshold_m),
             ("planner.margin_m", self.margin_m, self.margin_m > 0, "> 0"),
             (
                 "planner.qp_solver",

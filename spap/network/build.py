@@ -6,6 +6,7 @@ python -m spap.network.build [--output PATH]
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import shutil
 import subprocess
@@ -38,7 +39,9 @@ def build(output: Path) -> None:
     args = [netconvert_binary()]
     for option, path in SOURCES.items():
         args += [f"--{option}", path.name]
-    args += NETCONVERT_OPTIONS + ["--output-file", str(output.resolve()), "--no-warnings", "true"]
+    # the output named relative to the sources' folder: the header netconvert writes is the same everywhere
+    target = os.path.relpath(output.resolve(), NET_FILE.parent)
+    args += NETCONVERT_OPTIONS + ["--output-file", target, "--no-warnings", "true"]
     subprocess.run(args, check=True, cwd=NET_FILE.parent, capture_output=True, text=True)
 
 

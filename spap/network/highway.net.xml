@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 
-<!-- generated on 2026-12-12T18:13:54.337008+00:00 by Eclipse SUMO netconvert 1.28.0
+<!-- generated on 2026-12-18T07:19:35.868073+00:00 by Eclipse SUMO netconvert 1.28.0
 <netconvertConfiguration xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/netconvertConfiguration.xsd">
 
     <input>
@@ -10,7 +10,7 @@
     </input>
 
     <output>
-        <output-file value="/work/main/spap/sim/network/highway.net.xml"/>
+        <output-file value="highway.net.xml"/>
     </output>
 
     <junctions>

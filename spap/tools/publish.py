@@ -56,6 +56,9 @@ FILES = {
     ],
     "bench": ["bench.json", "manifest.json"],
 }
+# copied when a run has them: the claims as data (runs published before it have claims.md only), and
+# the failed episodes of a run published with allow_failures=true
+OPTIONAL_FILES = ["claims.json", FAILURES_FILE]
 COMMANDS = {
     "table1": "make reproduce  (python -m pipelines.table1)",
     "figure_p1": "python -m pipelines.figure_p1",
@@ -176,7 +179,8 @@ def publish(
     for name, run_dir in runs.items():
         target = published_dir / name
         target.mkdir(parents=True, exist_ok=True)
-        for file in FILES[experiment_of(name)]:
+        present = [f for f in OPTIONAL_FILES if (run_dir / f).is_file()]
+        for file in [*FILES[experiment_of(name)], *present]:
             # the repository's own paths as relative ones: the same on every machine
             if file.endswith(".md"):
                 (target / file).write_text(
