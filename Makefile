@@ -38,9 +38,6 @@ test-slow: install
 
 RESULTS := outputs/published
 TABLE1_DIR ?= outputs/table1/reproduce
-FIGURE_DIR ?= outputs/figure_p1/reproduce
-TABLE2_DIR ?= outputs/table2/reproduce
-BENCH_DIR ?= outputs/bench/reproduce
 # `make reproduce RESUME=true` finishes an interrupted run (finished rows are kept).
 RESUME_FLAG := $(if $(filter true,$(RESUME)),resume=true,)
 
@@ -49,12 +46,10 @@ reproduce: install
 	$(BIN)/python -m pipelines.table1 $(RESUME_FLAG) hydra.run.dir=$(TABLE1_DIR)
 	$(BIN)/python -m pipelines.publish table1=$(TABLE1_DIR)
 
-## Everything the README publishes: Table I, Fig. 2, Table II and the benchmarks.
-reproduce-all: reproduce
-	$(BIN)/python -m pipelines.figure_p1 $(RESUME_FLAG) hydra.run.dir=$(FIGURE_DIR)
-	$(BIN)/python -m pipelines.table2 $(RESUME_FLAG) hydra.run.dir=$(TABLE2_DIR)
-	$(BIN)/python -m pipelines.bench hydra.run.dir=$(BENCH_DIR)
-	$(BIN)/python -m pipelines.publish table1=$(TABLE1_DIR) figure_p1=$(FIGURE_DIR) table2=$(TABLE2_DIR) bench=$(BENCH_DIR)
+## Every published run made again and published (spap.config.experiments.PUBLISHED; about 3.5 h on 2 cores):
+## the README's sections and docs/reproduction.md regenerate from them. RESUME=true finishes an interrupted one.
+reproduce-all: install
+	$(BIN)/python -m pipelines.reproduce $(RESUME_FLAG)
 
 ## MLflow's UI on the project's tracking store (every tracked run): http://127.0.0.1:$(UI_PORT)
 UI_PORT ?= 5000

@@ -1,4 +1,4 @@
-"""Issue 21's paired measurements under scenario=uncertain_speed (conf/experiment/uncertain_speed.yaml): the N_s
+"""Paired measurements under scenario=uncertain_speed (conf/experiment/uncertain_speed.yaml, ours): the N_s
 effect against the width of S's parameter box, true against uniform route probabilities, SPAP against MPC.
 
     python -m pipelines.uncertain_speed [episodes=N] [seed=0] [n_jobs=2] [any scenario/prediction/planner key] \

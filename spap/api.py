@@ -11,11 +11,13 @@ and the greedy planner are built from: Adapt (``PredictionTracker``), the union 
 (``SafetyEvaluator``), SPAP's evaluation, the action grid and S's trajectory model (``s_trajectory``; with
 its parameters uncertain, ``s_envelope`` over the prediction's ``SpeedBox``).
 
-A planner's ``diagnostics`` (a dict, read after every decision) is what recordings show of its
-reasoning: ``adapted`` (an ``AdaptedPrediction``: the route probability panel and the union set),
-``evaluation`` and ``index`` (a ``SafetyResult``/``Evaluation`` and the chosen action: the candidates
-panel and the worst-case gap), ``fallback`` (bool: an event), and for any planner ``scalars``
-({name: float}, plotted under ``planner/scalars/<name>``) and ``notes`` (text, logged as events).
+A planner's ``diagnostics`` (a ``Diagnostics``, read after every decision; a planner sets
+``self.last_decision``) is what recordings show of its reasoning: ``adapted`` (an
+``AdaptedPrediction``: the route probability panel and the union set), ``evaluation`` and ``index``
+(a ``SafetyResult``/``Evaluation`` and the chosen action: the candidates panel and the worst-case gap),
+``fallback`` (an event), and for any planner ``scalars`` ({name: float}, plotted under
+``planner/scalars/<name>``) and ``notes`` (text, logged as events): ``self.annotate(scalars=...,
+notes=...)`` adds them to what a built-in planner set.
 """
 
 from spap.config.checks import require
@@ -28,7 +30,7 @@ from spap.config.planners import (
 from spap.config.schema import PredictionBase, PredictionConfig, ScenarioConfig
 from spap.errors import ConfigError
 from spap.network import diverge_position_m
-from spap.planners.base import EpisodeContext, Planner
+from spap.planners.base import Diagnostics, EpisodeContext, Planner
 from spap.planners.greedy import GreedyPlanner
 from spap.planners.rollout import SEnvelope, action_grid, s_envelope, s_trajectory
 from spap.planners.safety import SafetyEvaluator, SafetyResult, safest_action, union_window
@@ -51,6 +53,7 @@ __all__ = [
     "Q_RANGE",
     "AdaptedPrediction",
     "ConfigError",
+    "Diagnostics",
     "EpisodeContext",
     "Evaluation",
     "GapDistribution",

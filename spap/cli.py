@@ -282,7 +282,7 @@ def planner_key(arg: str) -> str:
 
 
 def experiment_command(name: str) -> None:
-    """``python -m pipelines.<name>`` for an experiment (table1, figure_p1, table2, mechanism, uncertain_speed)."""
+    """``python -m pipelines.<name>`` for an experiment of ``spap.config.experiments``."""
     from spap.experiments.pipeline import run, validator
 
     hydra_command(f"experiment/{name}", validator(name), partial(run, name), rewrite=planner_key)

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from spap.experiments.paper import paper_table1, paper_table2
-from tests.conftest import SMOKE, assert_no_results, assert_one_line_error, run_cli
+from tests.conftest import SMOKE, assert_no_results, assert_one_line_error, run_cli, run_process
 
 pytestmark = pytest.mark.sumo
 PAPER_ORDER = ["IDM1", "IDM2", "IDM3", "MPC", "MPC+agg", "SPAP", "SPAP+agg"]
@@ -708,3 +708,43 @@ def test_an_uncertain_speed_table1_is_published_in_its_readme_section(
         and (published / "table1_uncertain_speed" / "by_route.csv").is_file()
     )
     assert "## Table I, S's speed uncertain (ours)" in report.read_text()
+
+
+def test_reproduce_makes_a_published_run_with_its_reading_and_publishes_it(tmp_path: Path) -> None:
+    """pipelines.reproduce (make reproduce-all): each run is its pipeline with the overrides the registry
+    gives it, and the publish that follows accepts it as that variant (its manifest holds them)."""
+    readme = tmp_path / "README.md"
+    readme.write_text("intro\n")
+    folder, published = tmp_path / "runs", tmp_path / "published"
+    extra = (
+        f"{SMOKE} episodes=3 n_samples_values=[5,10] timing_episodes=2 timing_rounds=2 "
+        "sampling_check_episodes=0 tracking=none progress=false"
+    )
+    result = run_process(
+        "pipelines.reproduce",
+        "runs=table2_uncertain_speed_1s",
+        f"extra={extra}",
+        f"folder={folder}",
+        f"readme={readme}",
+        f"published={published}",
+        f"report={tmp_path / 'report.md'}",
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    manifest = json.loads((folder / "table2_uncertain_speed_1s" / "manifest.json").read_text())
+    assert manifest["pipeline"] == "table2"
+    assert {"scenario=uncertain_speed", "++planner.reward_horizon_s=1"} <= set(
+        manifest["overrides"]
+    )
+    assert (published / "table2_uncertain_speed_1s" / "table2.csv").is_file()
+    assert (
+        "Table II, S's speed uncertain, reward horizon 1 s (ours)"
+        in (tmp_path / "report.md").read_text()
+    )
+
+
+def test_reproduce_names_an_unknown_run_in_one_line(tmp_path: Path) -> None:
+    result = run_cli("pipelines.reproduce", "runs=table1,table9", f"folder={tmp_path / 'runs'}")
+    assert_one_line_error(
+        result, "runs=['table1', 'table9']", "expected names from table1, figure_p1"
+    )
+    assert not (tmp_path / "runs").exists()

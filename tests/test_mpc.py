@@ -167,7 +167,7 @@ def test_no_feasible_plan_falls_back_to_the_safest_action_and_records_it() -> No
     )
     planner.reset(EpisodeContext(seed=0, episode=0, prediction=prediction))
     accel = planner.plan(State(0, 100.0, 25.0, 2, 103.0, 20.0, 2, True))
-    assert planner.fallback_steps == 1 and planner.diagnostics["fallback"]
+    assert planner.fallback_steps == 1 and planner.diagnostics.fallback
     assert accel == SCENARIO.ego_accel_min_mps2  # the largest worst-case gap: brake hardest
 
 

@@ -352,3 +352,47 @@ def test_the_comfort_term_trades_speed_for_a_smaller_change() -> None:
     assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.2), -3.0)[0]] == -3.0
     # first step: nothing to keep
     assert COMFORT_ACTIONS[choose_action(evaluation, _comfort_config(0.2), None)[0]] == 2.5
+
+
+@pytest.mark.parametrize("name", ["spap", "greedy", "mpc"])
+def test_each_decision_leaves_typed_diagnostics_of_what_it_chose(name: str) -> None:
+    """Recordings and the sampling check read ``Planner.diagnostics``: a Diagnostics whose chosen candidate
+    (or plan) is the acceleration the planner returned (before the simulator applies it)."""
+    from spap.planners.base import Diagnostics
+
+    cfg = typed(overrides=[f"planner={name}"])
+    planner = build_planner(cfg.planner, cfg.scenario)
+    spec = _spec(2)
+    seen: list[tuple[float, Diagnostics]] = []
+    plan = planner.plan
+
+    def spy(state):  # type: ignore[no-untyped-def]
+        accel = plan(state)
+        seen.append((accel, planner.diagnostics))
+        return accel
+
+    planner.plan = spy  # type: ignore[method-assign]
+    run_episode(
+        spec,
+        planner,
+        KinematicSimulator(cfg.scenario),
+        cfg.scenario,
+        make_context(spec, planner, cfg.scenario, cfg.prediction),
+    )
+    decided = [(a, d) for a, d in seen if np.isfinite(a)]
+    assert decided and all(isinstance(d, Diagnostics) and d.adapted is not None for _, d in decided)
+    for accel, d in decided:
+        if d.plan is not None:  # MPC: the first step of the chosen (best) plan
+            assert d.plans[0] is d.plan and d.plan.accels_mps2[0] == accel
+        elif not d.fallback:
+            assert d.evaluation.actions[d.index] == accel and d.evaluation.safe[d.index]
+
+
+def test_a_plugins_dict_of_diagnostics_is_read_as_diagnostics() -> None:
+    from spap.planners.base import Diagnostics
+
+    read = Diagnostics.of(
+        {"scalars": {"trust": 1.0}, "notes": "hello", "unknown": 3, "plans": [1, 2]}
+    )
+    assert read == Diagnostics(scalars={"trust": 1.0}, notes="hello", plans=(1, 2))
+    assert Diagnostics.of(None) == Diagnostics() and Diagnostics.of(read) is read

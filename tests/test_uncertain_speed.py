@@ -424,7 +424,7 @@ def test_the_box_adapt_narrows_in_sumo_always_holds_s_true_parameters() -> None:
             episode,
             planner,
             simulator,
-            on_step=lambda state, accel, p, seen=seen: seen.append(p.diagnostics["adapted"].s_box),
+            on_step=lambda state, accel, p, seen=seen: seen.append(p.diagnostics.adapted.s_box),
         )
         assert all(box.contains(spec.s_speed_gain_per_s, spec.s_accel_max_mps2) for box in seen)
         assert (

@@ -6,15 +6,9 @@ from __future__ import annotations
 
 from hydra.core.config_store import ConfigStore
 
-from spap.config.pipelines import (
-    BenchConfig,
-    FigureP1Config,
-    MechanismConfig,
-    ReplayConfig,
-    SweepConfig,
-    Table1Config,
-    Table2Config,
-)
+from spap.config import pipelines
+from spap.config.experiments import EXPERIMENTS
+from spap.config.pipelines import BenchConfig, ReplayConfig, SweepConfig
 from spap.config.schema import AggressivenessConfig, BackendConfig, ScenarioConfig, TrackingConfig
 
 GROUP_SCHEMAS = {
@@ -27,11 +21,7 @@ PRIMARY_SCHEMAS = {
     "sweep_schema": SweepConfig,
     "replay_schema": ReplayConfig,
     "bench_schema": BenchConfig,
-    "table1_schema": Table1Config,
-    "figure_p1_schema": FigureP1Config,
-    "table2_schema": Table2Config,
-    "mechanism_schema": MechanismConfig,
-    "uncertain_speed_schema": MechanismConfig,
+    **{f"{name}_schema": getattr(pipelines, e.schema) for name, e in EXPERIMENTS.items()},
 }
 
 

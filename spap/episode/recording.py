@@ -33,7 +33,7 @@ import numpy as np
 
 from spap.config.schema import ScenarioConfig
 from spap.network import diverge_position_m, road_length_m
-from spap.planners.base import Planner
+from spap.planners.base import Diagnostics, Planner
 from spap.planners.rollout import SEnvelope, plan_path, s_envelope
 from spap.planners.safety import NO_CONFLICT_GAP_M
 from spap.scenario.lanes import EGO_LANE, RAMP_LANE
@@ -304,19 +304,17 @@ class EpisodeRecorder:
         self._log("gap/actual", rr.Scalars(state.gap_m))
         if np.isfinite(ego_accel_mps2):
             self._log("accel/ego", rr.Scalars(ego_accel_mps2))
-            self._log_planner(state, planner.diagnostics)
+            self._log_planner(state, Diagnostics.of(planner.diagnostics))
         self._log_events(state, planner)
         self._previous = state
 
-    def _log_planner(self, state: State, diagnostics: dict[str, Any]) -> None:
+    def _log_planner(self, state: State, diagnostics: Diagnostics) -> None:
         rr = self.rr
-        for name, value in (
-            diagnostics.get("scalars") or {}
-        ).items():  # any planner's own series (spap.api)
+        for name, value in diagnostics.scalars.items():  # any planner's own series (spap.api)
             self._log(f"planner/scalars/{name}", rr.Scalars(float(value)))
-        if diagnostics.get("notes"):
-            self.rec.log("events", rr.TextLog(self._event(str(diagnostics["notes"])), level="INFO"))
-        adapted = diagnostics.get("adapted")
+        if diagnostics.notes:
+            self.rec.log("events", rr.TextLog(self._event(str(diagnostics.notes)), level="INFO"))
+        adapted = diagnostics.adapted
         if adapted is None:
             return
         if self._feasible is None:  # first decision of a planner with a prediction
@@ -335,14 +333,14 @@ class EpisodeRecorder:
         for name, p in zip(ROUTES, adapted.probs):
             self._log(f"prediction/{name}", rr.Scalars(float(p)))
         self._feasible = adapted.feasible
-        evaluation = diagnostics.get("evaluation")
-        window = diagnostics.get("window", getattr(evaluation, "window", None))
+        evaluation = diagnostics.evaluation
+        window = diagnostics.conflict_window
         envelope = None
         if window is not None:
             envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, self.scenario, window.steps)
             self._log_union(window, envelope)
-        if evaluation is not None and "index" in diagnostics:
-            chosen = diagnostics["index"]
+        if evaluation is not None and diagnostics.index is not None:
+            chosen = diagnostics.index
             self._log(
                 "gap/worst_case",
                 rr.Scalars(float(min(evaluation.min_gap_m[chosen], NO_CONFLICT_GAP_M))),
@@ -357,7 +355,7 @@ class EpisodeRecorder:
                     radii=radii,
                 ),
             )
-        plan = diagnostics.get("plan")
+        plan = diagnostics.plan
         if plan is not None:
             path = plan_path(state.ego_d, state.ego_v, plan.accels_mps2, self.scenario.step_s)
             self._log(
@@ -382,7 +380,7 @@ class EpisodeRecorder:
                 )  # |d_S - d_E| if S is known
                 gap = min(float(clearance.min()), gap)
             self._log("gap/worst_case", rr.Scalars(gap))
-            plans = diagnostics["plans"]  # MPC's feasible branches, best (chosen) first
+            plans = diagnostics.plans  # MPC's feasible branches, best (chosen) first
             self._log(
                 "planner/candidates",
                 rr.Points2D(
@@ -431,7 +429,7 @@ class EpisodeRecorder:
         if self._feasible is not None and self._feasible.sum() == 1 and self._decided is None:
             self._decided = int(np.flatnonzero(self._feasible)[0]) + 1
             events.append(("INFO", f"route decided: only route {self._decided} is still possible"))
-        if planner.diagnostics.get("fallback"):
+        if Diagnostics.of(planner.diagnostics).fallback:
             events.append(("WARN", "planner fallback: no action judged safe"))
         for level, text in events:
             rec.log("events", rr.TextLog(self._event(text), level=level))

@@ -12,7 +12,6 @@ from spap.experiments.claims import Claim, figure_p1_claims
 from spap.experiments.rows import Row
 from spap.sweep.outputs import summarise, write_table
 
-TITLE = "Fig. 2"
 LABEL = "p1_setting"  # the row's p1 (equal to every episode's p1 column)
 COLUMNS = [
     "planner",
@@ -116,11 +115,11 @@ def _markdown(figure: pd.DataFrame) -> str:
 
 
 def render(
-    run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]
+    run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any], name: str = "figure_p1"
 ) -> tuple[str, list[Claim]]:
     """Write figure_p1.csv, figure_p1.md and figure_p1.png; return the markdown and the claims."""
     figure = curves(episodes)
     text = _markdown(figure)
-    write_table(run_dir, "figure_p1", figure, text)
-    plot(figure, run_dir / "figure_p1.png", config["p3"])
+    write_table(run_dir, name, figure, text)
+    plot(figure, run_dir / f"{name}.png", config["p3"])
     return text, figure_p1_claims(figure, episodes)

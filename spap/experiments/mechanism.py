@@ -22,8 +22,6 @@ from spap.experiments.rows import Row, sweep_of
 from spap.sweep.outputs import atomic_write_text, summarise, write_table
 from spap.sweep.stats import paired_columns
 
-TITLE = "Mechanism"
-CLAIMS_TITLE = "Mechanism: what each ablation measured on this run (our checks: the paper has no such experiment)"
 HORIZON_KEY = "reward_horizon_s"  # the planner key a variant is run at each horizon of
 # label of a variant whose planner has no reward horizon (runs once, compared at every horizon)
 NO_HORIZON = -1.0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import logging
 from collections.abc import Callable
@@ -13,9 +14,9 @@ from typing import Any
 import pandas as pd
 from omegaconf import DictConfig
 
+from spap.config.experiments import EXPERIMENTS
 from spap.config.typed import plain, to_schema
 from spap.errors import UserError
-from spap.experiments import figure_p1, mechanism, table1, table2, uncertain_speed
 from spap.experiments.claims import report, unchecked
 from spap.experiments.rows import ROWS_DIR, run_rows, validate_rows
 from spap.sweep.lock import RunLock
@@ -30,13 +31,10 @@ from spap.sweep.outputs import (
 
 log = logging.getLogger(__name__)
 
-EXPERIMENTS: dict[str, ModuleType] = {
-    "table1": table1,
-    "figure_p1": figure_p1,
-    "table2": table2,
-    "mechanism": mechanism,
-    "uncertain_speed": uncertain_speed,
-}
+
+def experiment_module(name: str) -> ModuleType:
+    """The module that makes experiment ``name``'s rows and renders its tables (spap.config.experiments)."""
+    return importlib.import_module(f"spap.experiments.{EXPERIMENTS[name].module}")
 
 
 def validator(name: str) -> Callable[[DictConfig], Any]:
@@ -44,7 +42,7 @@ def validator(name: str) -> Callable[[DictConfig], Any]:
 
     def check(cfg: DictConfig) -> Any:
         typed = to_schema(cfg)
-        validate_rows(cfg, EXPERIMENTS[name].rows(cfg))
+        validate_rows(cfg, experiment_module(name).rows(cfg))
         return typed
 
     return check
@@ -66,7 +64,7 @@ def run(
 def _run(
     name: str, cfg: DictConfig, run_dir: Path, overrides: list[str] | None, simulator: str
 ) -> Path:
-    module = EXPERIMENTS[name]
+    module = experiment_module(name)
     start = run_start()
     rows = module.rows(cfg)
     shown = " ".join(o for o in overrides or [] if not o.startswith("resume="))
@@ -143,9 +141,8 @@ def render(run_dir: Path) -> str:
             f"run={str(run_dir)!r} is not allowed: it is a {name!r} run; render rebuilds "
             f"{', '.join(EXPERIMENTS)} runs"
         )
-    module = EXPERIMENTS[name]
-    text, claims = module.render(
-        run_dir, pd.read_parquet(run_dir / "episodes.parquet"), manifest["config"]
+    text, claims = experiment_module(name).render(
+        run_dir, pd.read_parquet(run_dir / "episodes.parquet"), manifest["config"], name
     )
     failures = read_failures(run_dir)
     if not failures.empty:  # the tables above are over the episodes that ran; no claim can hold
@@ -154,9 +151,7 @@ def render(run_dir: Path) -> str:
             f"**{len(failures)} episode(s) failed and are missing from every table below** "
             f"({FAILURES_FILE}).\n\n{text}"
         )
-    claims_text = report(
-        getattr(module, "CLAIMS_TITLE", f"{module.TITLE}: the paper's claims on this run"), claims
-    )
+    claims_text = report(EXPERIMENTS[name].claims_title, claims)
     atomic_write_text(run_dir / "claims.md", claims_text)
     atomic_write_text(
         run_dir / "claims.json", json.dumps([asdict(claim) for claim in claims], indent=2) + "\n"

@@ -122,11 +122,11 @@ def measure(
     def check(state: State, ego_accel: float, _: Any) -> None:
         last = planner.diagnostics
         # after the last step, or no safe action to choose from
-        if np.isnan(ego_accel) or last["fallback"]:
+        if np.isnan(ego_accel) or last.fallback or last.index is None:
             return
         records.append(
             decision_effects(
-                last["evaluation"], last["index"], planner.config, n_samples_values, resamples, rng
+                last.evaluation, last.index, planner.config, n_samples_values, resamples, rng
             )
         )
 

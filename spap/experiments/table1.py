@@ -16,7 +16,6 @@ from spap.experiments.rows import Row
 from spap.sweep.outputs import atomic_write_text, read_failures, summarise, write_table
 from spap.sweep.stats import paired_columns
 
-TITLE = "Table I"
 COLUMNS = [
     "planner",
     "episodes",
@@ -190,7 +189,7 @@ def _num(value: float) -> str:
 
 
 def render(
-    run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]
+    run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any], name: str = "table1"
 ) -> tuple[str, list[Claim]]:
     """Write table1.csv, table1.md, paired_vs_spap.csv and by_route.csv; return the markdown and the claims."""
     summary = with_paper(summarise(episodes, read_failures(run_dir)))
@@ -207,7 +206,7 @@ def render(
             "",
         ]
     )
-    write_table(run_dir, "table1", table, text)
+    write_table(run_dir, name, table, text)
     atomic_write_text(run_dir / "paired_vs_spap.csv", paired.to_csv(index=False))
     atomic_write_text(run_dir / "by_route.csv", routes.to_csv(index=False))
     return text, table1_claims(table, episodes, config["scenario"]["desired_speed"])

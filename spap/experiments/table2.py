@@ -18,7 +18,6 @@ from spap.sweep.outputs import atomic_write_text, summarise, write_table
 
 log = logging.getLogger(__name__)
 
-TITLE = "Table II"
 TIMING_FILE = "time_cost.csv"  # the interleaved timing of every row, written by ``measure``
 SAMPLING_FILE = "sampling.csv"  # how much SPAP's choice depends on its draw, written by ``measure``
 COLUMNS = [
@@ -174,7 +173,7 @@ def _markdown(frame: pd.DataFrame) -> str:
 
 
 def render(
-    run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any]
+    run_dir: Path, episodes: pd.DataFrame, config: dict[str, Any], name: str = "table2"
 ) -> tuple[str, list[Claim]]:
     """Write table2.csv and table2.md; return the markdown and the claims (per planner)."""
     timing_path = Path(run_dir) / TIMING_FILE
@@ -183,7 +182,7 @@ def render(
     sampling_path = Path(run_dir) / SAMPLING_FILE
     if sampling_path.is_file():
         text += "\n" + sampling.markdown(pd.read_csv(sampling_path))
-    write_table(run_dir, "table2", frame, text)
+    write_table(run_dir, name, frame, text)
     claims = []
     for name, group in frame.groupby("planner", sort=False):
         for claim in table2_claims(group):

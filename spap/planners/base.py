@@ -10,7 +10,7 @@ import math
 import numbers
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -31,6 +31,53 @@ class EpisodeContext:
     told_q_a: float | None = None  # S's aggressiveness, for "+agg" planners only
 
 
+@dataclass(frozen=True)
+class Diagnostics:
+    """What a planner shows of its last decision; recordings read it after every decision.
+
+    Every field is optional: a planner sets what it has (``Planner.last_decision``).
+
+    - adapted: the ``AdaptedPrediction`` it decided on: the route-probability panel, and with a window
+      the union-set strip on the road.
+    - evaluation, index: the candidates judged (a ``SafetyResult`` or ``Evaluation``: ``actions``,
+      ``safe``, ``min_gap_m``, ``expected_reward``) and the index of the chosen one: the candidates
+      panel and the chosen action's MinGap.
+    - window: the union set's horizon steps (a ``ConflictWindow``), when no evaluation carries it.
+    - plan, plans: a trajectory planner's chosen plan and its feasible ones, best first (objects with
+      ``accels_mps2`` (H,) [m/s^2], ``cost`` and ``branch``: MPC's): the plan on the road, its
+      smallest clearance to the union set, and the candidates panel.
+    - fallback: no candidate was judged safe (an event).
+    - scalars: {name: value}, any planner's own series (``planner/scalars/<name>``).
+    - notes: a text logged as an event.
+    """
+
+    adapted: Any = None
+    evaluation: Any = None
+    index: int | None = None
+    window: Any = None
+    plan: Any = None
+    plans: tuple[Any, ...] = ()
+    fallback: bool = False
+    scalars: dict[str, float] = field(default_factory=dict)
+    notes: str = ""
+
+    @property
+    def conflict_window(self) -> Any:
+        """The union set's steps: ``window``, else the evaluation's (None without either)."""
+        return self.window if self.window is not None else getattr(self.evaluation, "window", None)
+
+    @classmethod
+    def of(cls, value: Diagnostics | dict[str, Any] | None) -> Diagnostics:
+        """``value`` as Diagnostics: a plugin's planner may still give a dict of these fields' names."""
+        if value is None or isinstance(value, Diagnostics):
+            return value or cls()
+        known = {f.name for f in fields(cls)}
+        given = {k: v for k, v in value.items() if k in known and v is not None}
+        if "plans" in given:
+            given["plans"] = tuple(given["plans"])
+        return cls(**given)
+
+
 class Planner(ABC):
     """Subclasses implement ``_plan``; ``plan`` records its wall time in ``decision_times_s``."""
 
@@ -44,6 +91,7 @@ class Planner(ABC):
         self.display_name = config.display_name
         self._times: list[float] = []
         self.fallback_steps = 0  # decisions where no action was judged safe
+        self.last_decision = Diagnostics()  # what the last decision shows (set by the subclass)
 
     def reset(self, context: EpisodeContext) -> None:
         """Start an episode; checks that the context holds what this planner declared it needs."""
@@ -91,9 +139,17 @@ class Planner(ABC):
         return np.asarray(self._times)
 
     @property
-    def diagnostics(self) -> dict[str, Any]:
-        """Planner reasoning of the last decision, for recordings (empty by default)."""
-        return {}
+    def diagnostics(self) -> Diagnostics:
+        """The planner's reasoning at its last decision, for recordings (``last_decision``)."""
+        return self.last_decision
+
+    def annotate(self, scalars: dict[str, float] | None = None, notes: str = "") -> None:
+        """Add series or a note to the last decision's diagnostics (what a subclass of a built-in adds)."""
+        self.last_decision = replace(
+            self.last_decision,
+            scalars={**self.last_decision.scalars, **(scalars or {})},
+            notes=notes or self.last_decision.notes,
+        )
 
 
 def planner_class(target: str) -> type[Planner]:

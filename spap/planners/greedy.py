@@ -8,13 +8,11 @@ argument applies to it as to SPAP: every chosen action has a follow-up safe for 
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from spap.config.planners import GreedyPlannerConfig
 from spap.config.schema import ScenarioConfig
-from spap.planners.base import EpisodeContext, Planner
+from spap.planners.base import Diagnostics, EpisodeContext, Planner
 from spap.planners.rollout import action_grid
 from spap.planners.safety import SafetyEvaluator, safest_action
 from spap.planners.spap import Evaluation
@@ -43,7 +41,6 @@ class GreedyPlanner(Planner):
         )
         steps = int(round(config.horizon_s / scenario.step_s))
         self.safety = SafetyEvaluator(scenario, self.actions, steps, config.safety_threshold_m)
-        self._last: dict[str, Any] = {}
 
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
@@ -60,17 +57,10 @@ class GreedyPlanner(Planner):
         evaluation = Evaluation(
             self.actions, safety.safe, safety.min_gap_m, next_speed, safety.window
         )
-        self._last = {
-            "adapted": adapted,
-            "evaluation": evaluation,
-            "index": index,
-            "fallback": fallback,
-        }
+        self.last_decision = Diagnostics(
+            adapted=adapted, evaluation=evaluation, index=index, fallback=fallback
+        )
         return float(self.actions[index])
-
-    @property
-    def diagnostics(self) -> dict[str, Any]:
-        return self._last
 
 
 class GreedyAggPlanner(GreedyPlanner):

@@ -27,7 +27,6 @@ the planner falls back to the grid action with the largest worst-case gap
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import daqp
 import numpy as np
@@ -36,7 +35,7 @@ from scipy import sparse
 
 from spap.config.planners import MpcPlannerConfig
 from spap.config.schema import ScenarioConfig
-from spap.planners.base import EpisodeContext, Planner
+from spap.planners.base import Diagnostics, EpisodeContext, Planner
 from spap.planners.qp_rows import branch_bounds, linear_cost, verified_plan
 from spap.planners.rollout import SEnvelope, action_grid, s_envelope
 from spap.planners.safety import ConflictWindow, SafetyEvaluator, safest_action, union_window
@@ -323,7 +322,6 @@ class MpcPlanner(Planner):
             config.fallback_accel_step_mps2,
         )
         self.fallback = SafetyEvaluator(scenario, grid, self.steps, config.safety_threshold_m)
-        self._last: dict[str, Any] = {}
 
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
@@ -339,30 +337,16 @@ class MpcPlanner(Planner):
         plans = self.qp.solve(state, envelope, window, self._last_accel)
         if plans:
             best = plans[0]
-            self._last = {
-                "adapted": adapted,
-                "window": window,
-                "plan": best,
-                "plans": plans,
-                "fallback": False,
-            }
+            self.last_decision = Diagnostics(
+                adapted=adapted, window=window, plan=best, plans=tuple(plans)
+            )
             self._last_accel = float(best.accels_mps2[0])
             return self._last_accel
         self.fallback_steps += 1
         safety = self.fallback.evaluate(state, adapted, self.tracker.prediction.diverge_m)
-        self._last = {
-            "adapted": adapted,
-            "window": window,
-            "plan": None,
-            "fallback": True,
-            "safety": safety,
-        }
+        self.last_decision = Diagnostics(adapted=adapted, window=window, fallback=True)
         self._last_accel = float(safety.actions[safest_action(safety.min_gap_m)])
         return self._last_accel
-
-    @property
-    def diagnostics(self) -> dict[str, Any]:
-        return self._last
 
 
 class MpcAggPlanner(MpcPlanner):

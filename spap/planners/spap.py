@@ -21,14 +21,13 @@ Every decision, vectorised over actions x follow-ups x horizon (x samples):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from spap.config.planners import RewardModel, SpapPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.errors import ConfigError
-from spap.planners.base import EpisodeContext, Planner
+from spap.planners.base import Diagnostics, EpisodeContext, Planner
 from spap.planners.fused import best_safe_action, gaps_cannot_jump, spap_decision
 from spap.planners.joint_reward import expected_reward_joint, sample_paths
 from spap.planners.kernels import best_reward_by_start, reward_after_reveal
@@ -372,7 +371,6 @@ class SpapPlanner(Planner):
                 "sampled with an uncertain S speed (scenario=uncertain_speed): the adaptive and "
                 "recourse models assume S's motion is known",
             )
-        self._last: dict[str, Any] = {}
 
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
@@ -396,12 +394,9 @@ class SpapPlanner(Planner):
         )
         index, fallback = choose_action(result, self.config, self.previous_accel)
         self.fallback_steps += fallback
-        self._last = {
-            "adapted": adapted,
-            "evaluation": result,
-            "index": index,
-            "fallback": fallback,
-        }
+        self.last_decision = Diagnostics(
+            adapted=adapted, evaluation=result, index=index, fallback=fallback
+        )
         self.previous_accel = float(result.actions[index])
         return self.previous_accel
 
@@ -417,10 +412,6 @@ class SpapPlanner(Planner):
             box.accel_max_high_mps2 - box.accel_max_low_mps2
         )
         return gains, accel_maxs
-
-    @property
-    def diagnostics(self) -> dict[str, Any]:
-        return self._last
 
 
 class SpapAggPlanner(SpapPlanner):

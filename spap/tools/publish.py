@@ -15,59 +15,17 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from spap.config.experiments import BENCH, EXPERIMENTS, PAPER_EXPERIMENTS, PUBLISHED
 from spap.errors import UserError
 from spap.sweep.outputs import FAILURES_FILE, atomic_write_text, read_failures
 from spap.tools.bench import format_bench
 from spap.tools.reproduction import render_report
-from spap.tools.variants import VARIANTS, experiment_of
 
 PUBLISHED_DIR = Path("outputs/published")
-FILES = {
-    "table1": [
-        "table1.csv",
-        "table1.md",
-        "paired_vs_spap.csv",
-        "by_route.csv",
-        "claims.md",
-        "manifest.json",
-    ],
-    "figure_p1": ["figure_p1.csv", "figure_p1.md", "figure_p1.png", "claims.md", "manifest.json"],
-    "table2": [
-        "table2.csv",
-        "table2.md",
-        "time_cost.csv",
-        "sampling.csv",
-        "claims.md",
-        "manifest.json",
-    ],
-    "mechanism": [
-        "mechanism.csv",
-        "mechanism.md",
-        "mechanism_paired.csv",
-        "claims.md",
-        "manifest.json",
-    ],
-    "uncertain_speed": [
-        "uncertain_speed.csv",
-        "uncertain_speed.md",
-        "uncertain_speed_paired.csv",
-        "claims.md",
-        "manifest.json",
-    ],
-    "bench": ["bench.json", "manifest.json"],
-}
 # copied when a run has them: the claims as data (runs published before it have claims.md only), and
 # the failed episodes of a run published with allow_failures=true
 OPTIONAL_FILES = ["claims.json", FAILURES_FILE]
-COMMANDS = {
-    "table1": "make reproduce  (python -m pipelines.table1)",
-    "figure_p1": "python -m pipelines.figure_p1",
-    "table2": "python -m pipelines.table2",
-    "mechanism": "python -m pipelines.mechanism",
-    "uncertain_speed": "python -m pipelines.uncertain_speed",
-    "bench": "python -m pipelines.bench",
-}
-PUBLISHABLE = [*FILES, *VARIANTS]  # the names `pipelines.publish` takes, NAME=DIR
+PUBLISHABLE = list(PUBLISHED)  # the names `pipelines.publish` takes, NAME=DIR
 REPORT = Path("docs/reproduction.md")  # regenerated from the published runs by every publish
 
 
@@ -86,9 +44,8 @@ def _provenance(manifest: dict[str, Any], name: str) -> str:
     if "resume=true" in manifest.get("overrides", []):
         rows_note += "; the wall time is the last, resumed, part's"
     overrides = " ".join(manifest.get("overrides", [])) or "none"
-    command = f"python -m pipelines.{experiment_of(name)}" if name in VARIANTS else COMMANDS[name]
     return (
-        f"`{command}`, overrides: `{overrides}`; {manifest.get('cpu', '?')}, "
+        f"`{PUBLISHED[name].shown_command}`, overrides: `{overrides}`; {manifest.get('cpu', '?')}, "
         f"{manifest.get('cpu_count', '?')} cores, Python {manifest.get('versions', {}).get('python', '?')}, "
         f"SUMO {manifest.get('versions', {}).get('libsumo', '?')}; wall time {minutes:.1f} min{rows_note}; "
         f"commit {commit}; finished {manifest.get('finished_utc', '?')}."
@@ -96,37 +53,33 @@ def _provenance(manifest: dict[str, Any], name: str) -> str:
 
 
 def _check_variant(name: str, run_dir: Path) -> None:
-    """A variant's run must be its experiment's, with the variant's override."""
-    experiment, wanted = VARIANTS[name]
+    """A variant's run must be its experiment's, with the variant's overrides."""
+    run = PUBLISHED[name]
     manifest = json.loads((run_dir / "manifest.json").read_text())
     overrides = manifest.get("overrides", [])
     given = [o.lstrip("+") for o in overrides]
-    if manifest.get("pipeline") != experiment or not all(o in given for o in wanted.split()):
+    if manifest.get("pipeline") != run.pipeline or not all(o in given for o in run.overrides):
         raise UserError(
-            f"{name}={str(run_dir)!r} is not allowed: expected a {experiment} run with the override(s) "
-            f"{wanted} (this is a {manifest.get('pipeline')} run with overrides: "
-            f"{' '.join(overrides) or 'none'})"
+            f"{name}={str(run_dir)!r} is not allowed: expected a {run.pipeline} run with the "
+            f"override(s) {' '.join(run.overrides)} (this is a {manifest.get('pipeline')} run with "
+            f"overrides: {' '.join(overrides) or 'none'})"
         )
 
 
 def _section(name: str, folder: Path, readme_dir: Path) -> str:
     manifest = json.loads((folder / "manifest.json").read_text())
     lines = [_provenance(manifest, name), ""]
-    if name == "bench":
+    run = PUBLISHED[name]
+    if run.pipeline == BENCH:
         lines += ["```", format_bench(json.loads((folder / "bench.json").read_text())), "```"]
         return "\n".join(lines)
-    if experiment_of(name) == "figure_p1":
-        lines += [
-            f"![Fig. 2 reproduced]({(folder / 'figure_p1.png').resolve().relative_to(readme_dir)})",
-            "",
-        ]
-    lines += [(folder / f"{experiment_of(name)}.md").read_text().strip(), ""]
+    experiment = EXPERIMENTS[run.pipeline]
+    for figure in (f for f in experiment.files if f.endswith(".png")):
+        where = (folder / figure).resolve().relative_to(readme_dir)
+        lines += [f"![{experiment.title} reproduced]({where})", ""]
+    lines += [(folder / f"{run.pipeline}.md").read_text().strip(), ""]
     claims = (folder / "claims.md").read_text().strip().splitlines()[1:]  # drop the title
-    whose = (
-        "Our checks"
-        if experiment_of(name) in ("mechanism", "uncertain_speed")
-        else "The paper's claims"
-    )
+    whose = "The paper's claims" if run.pipeline in PAPER_EXPERIMENTS else "Our checks"
     lines += [f"{whose} on this run (written by the pipeline to `claims.md`):", *claims]
     return "\n".join(lines)
 
@@ -160,14 +113,14 @@ def publish(
     A run with failed episodes is refused unless ``allow_failures`` (its claims then say "not checked")."""
     text = readme.read_text()
     for name, run_dir in runs.items():  # every run checked before anything is copied
-        experiment = experiment_of(name)
-        missing = [f for f in FILES[experiment] if not (run_dir / f).is_file()]
+        run = PUBLISHED[name]
+        missing = [f for f in run.files if not (run_dir / f).is_file()]
         if missing:
             raise UserError(
-                f"{name}={str(run_dir)!r} is not allowed: expected a finished {experiment} run "
+                f"{name}={str(run_dir)!r} is not allowed: expected a finished {run.pipeline} run "
                 f"(missing {', '.join(missing)})"
             )
-        if name in VARIANTS:
+        if run.is_variant:
             _check_variant(name, run_dir)
         failed = failed_episodes(run_dir)
         if failed and not allow_failures:
@@ -180,7 +133,7 @@ def publish(
         target = published_dir / name
         target.mkdir(parents=True, exist_ok=True)
         present = [f for f in OPTIONAL_FILES if (run_dir / f).is_file()]
-        for file in [*FILES[experiment_of(name)], *present]:
+        for file in [*PUBLISHED[name].files, *present]:
             # the repository's own paths as relative ones: the same on every machine
             if file.endswith(".md"):
                 (target / file).write_text(
@@ -190,7 +143,7 @@ def publish(
                 shutil.copyfile(run_dir / file, target / file)
         start, end = f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
         pattern = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
-        if name in VARIANTS and not pattern.search(text):
+        if PUBLISHED[name].is_variant and not pattern.search(text):
             continue  # a variant without a README section is published in the report only
         if not pattern.search(text):
             raise UserError(

@@ -13,38 +13,21 @@ from pathlib import Path
 
 import pandas as pd
 
+from spap.config.experiments import (
+    BENCH,
+    PAPER_EXPERIMENTS,
+    PUBLISHED,
+    RECOURSE,
+    UNCERTAIN_SPEED_TABLE2,
+)
 from spap.config.planners import SpapPlannerConfig
 from spap.experiments.claims import Claim, real_time_claim
 from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
-from spap.tools.variants import (
-    EXPERIMENTS,
-    RECOURSE,
-    UNCERTAIN_SPEED_TABLE2,
-    VARIANTS,
-    experiment_of,
-)
 
 UNCERTAIN_SPEED = ("table1_uncertain_speed", "uncertain_speed", *UNCERTAIN_SPEED_TABLE2.values())
-# published runs read, in its order
-REPORTED = (*EXPERIMENTS, "mechanism", *RECOURSE.values(), *UNCERTAIN_SPEED)
-TITLES = {
-    "table1": "Table I",
-    "figure_p1": "Fig. 2",
-    "table2": "Table II",
-    "mechanism": "Mechanism (ours)",
-}
-TITLES.update({RECOURSE[name]: f"{TITLES[name]}, recourse Q (ours)" for name in EXPERIMENTS})
-TITLES.update(
-    {
-        "table1_uncertain_speed": "Table I, S's speed uncertain (ours)",
-        "uncertain_speed": "S's speed uncertain: N_s, box width, probabilities (ours)",
-        **{
-            name: f"Table II, S's speed uncertain, reward horizon {h} s (ours)"
-            for h, name in UNCERTAIN_SPEED_TABLE2.items()
-        },
-    }
-)
+REPORTED = tuple(name for name, run in PUBLISHED.items() if run.pipeline != BENCH)  # in its order
+TITLES = {name: run.title for name, run in PUBLISHED.items()}
 # [s] SPAP's default: the setting of Table I
 DEFAULT_REWARD_HORIZON_S = SpapPlannerConfig.reward_horizon_s
 RARE_SHARE = 0.05  # [-] ours: a share of choices below this "rarely" depends on the draw
@@ -91,8 +74,9 @@ class Published:
 
 def _command(name: str) -> str:
     """How to make and publish the run ``name``."""
-    override = f" {VARIANTS[name][1]}" if name in VARIANTS else ""
-    return f"`python -m pipelines.{experiment_of(name)}{override}`, then `python -m pipelines.publish {name}=DIR`"
+    run = PUBLISHED[name]
+    override = "".join(f" {o}" for o in run.overrides)
+    return f"`python -m pipelines.{run.pipeline}{override}`, then `python -m pipelines.publish {name}=DIR`"
 
 
 def _paired(published: Published) -> pd.DataFrame | None:
@@ -346,7 +330,7 @@ def _recourse_at_full_scale(published: Published) -> list[str]:
     """Table I, Fig. 2 and Table II with the recourse Q beside the default (sampled) Q: claims and speeds."""
     pairs = [
         (name, RECOURSE[name])
-        for name in EXPERIMENTS
+        for name in PAPER_EXPERIMENTS
         if published.has(name) and published.has(RECOURSE[name])
     ]
     if not pairs:

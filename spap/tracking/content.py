@@ -19,16 +19,12 @@ from typing import Any
 import pandas as pd
 
 from spap.config.diff import flatten
+from spap.config.experiments import EXPERIMENTS
 
-MAIN_TABLES: dict[
-    str, tuple[str, list[str]]
-] = {  # pipeline -> (its main table, the columns naming a row)
+# pipeline -> (its main table, the columns naming a row)
+MAIN_TABLES: dict[str, tuple[str, list[str]]] = {
     "sweep": ("summary.csv", ["planner"]),
-    "table1": ("table1.csv", ["planner"]),
-    "figure_p1": ("figure_p1.csv", ["planner", "p1"]),
-    "table2": ("table2.csv", ["planner", "n_samples"]),
-    "mechanism": ("mechanism.csv", ["variant", "reward_horizon_s"]),
-    "uncertain_speed": ("uncertain_speed.csv", ["variant", "reward_horizon_s"]),
+    **{name: (e.main_table, list(e.row_columns)) for name, e in EXPERIMENTS.items()},
 }
 PAIRED_TABLES: dict[
     str, tuple[str, list[str], str]

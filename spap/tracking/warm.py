@@ -1,4 +1,5 @@
-"""The tracking agent started ahead of need: the first thing a pipeline command does (stdlib only).
+"""The tracking agent started ahead of need: the first thing a pipeline command does (standard library
+only, and the plain table of spap.config.experiments).
 
 ``python -m pipelines.NAME`` spends its first 1-2 s importing spap, Hydra, NumPy and SUMO on one core;
 an agent started before that imports MLflow (~3 s of CPU) on the other, so that the tracking costs the
@@ -16,20 +17,10 @@ from importlib.util import find_spec
 from pathlib import Path
 from typing import IO
 
+from spap.config.experiments import TRACKED_PIPELINES
+
 DEFAULT_URI = "sqlite:///outputs/mlflow.db"  # conf/tracking/mlflow.yaml's default
-TRACKED_COMMANDS = {
-    f"pipelines.{name}"
-    for name in (
-        "sweep",
-        "table1",
-        "figure_p1",
-        "table2",
-        "mechanism",
-        "uncertain_speed",
-        "bench",
-        "replay",
-    )
-}
+TRACKED_COMMANDS = {f"pipelines.{name}" for name in TRACKED_PIPELINES}
 HTTP_DEFAULTS = {  # ours: MLflow's own retry an unreachable server for minutes; a run's tracking gives up sooner
     "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "3",
     "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR": "1",

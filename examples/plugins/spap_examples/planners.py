@@ -45,7 +45,7 @@ class MostLikelyRoutePlanner(GreedyPlanner):
 
     def _plan(self, state: State) -> float:
         accel = super()._plan(state)
-        self._last["scalars"] = {
-            "trusted_route": float(self.trusted_route)
-        }  # a panel in the recordings
+        self.annotate(
+            scalars={"trusted_route": float(self.trusted_route)}
+        )  # a panel in the recordings
         return accel

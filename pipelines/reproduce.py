@@ -1,0 +1,41 @@
+"""Make every published run again and publish them: what `make reproduce-all` runs.
+
+    python -m pipelines.reproduce [runs=table1,figure_p1,...] [resume=true] [extra="debug=smoke ..."]
+                                  [folder=outputs/reproduce] [readme=README.md] [published=outputs/published]
+                                  [report=docs/reproduction.md]
+
+runs: names from spap.config.experiments.PUBLISHED (default: all, in the report's order; the full set
+takes about 3.5 hours on a 2-core machine). extra: overrides added to every run's command.
+"""
+
+from __future__ import annotations
+
+import logging
+import shlex
+import sys
+from pathlib import Path
+
+from spap.cli import fail, key_values, user_errors
+from spap.config.experiments import PUBLISHED
+from spap.tools.reproduce import REPRODUCE_DIR, reproduce
+
+
+def main() -> None:
+    args = key_values(
+        sys.argv[1:],
+        {"runs": ",".join(PUBLISHED), "resume": "false", "extra": "", "folder": str(REPRODUCE_DIR),
+         "readme": "README.md", "published": "outputs/published", "report": "docs/reproduction.md"},
+    )  # fmt: skip
+    if args["resume"] not in ("true", "false"):
+        fail(f"resume={args['resume']!r} is not allowed: expected true or false")
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    names = [n.strip() for n in args["runs"].strip("[]").split(",") if n.strip()]
+    publish_args = [f"{key}={args[key]}" for key in ("readme", "published", "report")]
+    with user_errors():
+        done = reproduce(names, Path(args["folder"]), args["resume"] == "true",
+                         shlex.split(args["extra"]), publish_args)  # fmt: skip
+    print(f"reproduced and published {', '.join(done)}")
+
+
+if __name__ == "__main__":
+    main()
