@@ -718,7 +718,7 @@ def test_reproduce_makes_a_published_run_with_its_reading_and_publishes_it(tmp_p
     folder, published = tmp_path / "runs", tmp_path / "published"
     extra = (
         f"{SMOKE} episodes=3 n_samples_values=[5,10] timing_episodes=2 timing_rounds=2 "
-        "sampling_check_episodes=0 tracking=none progress=false"
+        "sampling_check_episodes=2 sampling_check_reference=100 tracking=none progress=false"
     )
     result = run_process(
         "pipelines.reproduce",

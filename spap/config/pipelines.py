@@ -28,69 +28,10 @@ from spap.config.schema import (
 RECORD_MODES = ("unsafe", "none", "all")
 
 
-def check_run_settings(config: SweepConfig | ExperimentConfig) -> None:
-    """The checks of the settings every sweep and experiment has (episodes, seed, n_jobs, record)."""
-    require(config.episodes > 0, "episodes", config.episodes, "a positive number of episodes")
-    require(config.seed >= 0, "seed", config.seed, "a non-negative integer")
-    require(config.n_jobs >= 1, "n_jobs", config.n_jobs, "a positive number of worker processes")
-    require(config.record_cap >= 0, "record_cap", config.record_cap, ">= 0")
-    if isinstance(config.record, (list, tuple)):
-        ids = list(config.record)
-        require(
-            all(
-                isinstance(i, int) and not isinstance(i, bool) and 0 <= i < config.episodes
-                for i in ids
-            ),
-            "record",
-            ids,
-            f"episode ids in [0, {config.episodes - 1}]",
-        )
-        config.record = ids
-    else:
-        require(
-            config.record in RECORD_MODES,
-            "record",
-            config.record,
-            f"one of {', '.join(RECORD_MODES)} or a list of episode ids",
-        )
-
-
 @dataclass
-class SweepConfig:
-    """Top-level config of ``python -m pipelines.sweep``."""
-
-    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
-    # typed by its class's config_class (spap.config.plugins)
-    planner: Any = field(default_factory=dict)
-    prediction: Any = field(default_factory=dict)  # the same
-    aggressiveness: AggressivenessConfig = field(default_factory=AggressivenessConfig)
-    backend: BackendConfig = field(default_factory=BackendConfig)
-    # where the run is logged (spap.tracking)
-    tracking: TrackingConfig = field(default_factory=TrackingConfig)
-    episodes: int = 1000  # [episodes] ids 0 .. episodes-1
-    seed: int = 0  # [-] root seed; episode K uses SeedSequence([seed, K])
-    n_jobs: int = 2  # [processes]
-    progress: bool = True  # show a progress bar on stderr
-    record: Any = "unsafe"  # rerun recordings: unsafe | none | all | [ids]
-    record_cap: int = 20  # [files] at most this many recordings for record=unsafe
-    resume: bool = False  # finish an interrupted sweep in the same hydra.run.dir
-    # code raising on an episode: stop | carry_on (docs/failures.md)
-    on_failure: OnFailure = OnFailure.stop
-
-    def __post_init__(self) -> None:
-        self.planner = typed_node("planner", self.planner, PlannerConfig)
-        self.prediction = typed_node("prediction", self.prediction, PredictionBase)
-        check_run_settings(self)
-
-
-# ------------------------------------------------------------------------------ experiments
-@dataclass
-class ExperimentConfig:
-    """Settings shared by Table I, Fig. 2 and Table II: every row is a sweep with these groups.
-
-    ``planner`` holds planner-key overrides (``planner.n_samples=100``) applied to every row whose
-    planner has that key.
-    """
+class RunSettings:
+    """What every run made of sweeps shares: the groups its episodes are drawn and planned with, the root
+    seed, progress bars and recordings (a sweep, an experiment's rows, the bench's timings)."""
 
     scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
     # typed by its class's config_class (spap.config.plugins)
@@ -99,38 +40,90 @@ class ExperimentConfig:
     backend: BackendConfig = field(default_factory=BackendConfig)
     # where the run is logged (spap.tracking)
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
+    seed: int = 0  # [-] root seed; episode K uses SeedSequence([seed, K])
+    progress: bool = True  # show a progress bar on stderr
+    record: Any = "unsafe"  # rerun recordings: unsafe | none | all | [ids]
+    record_cap: int = 20  # [files] at most this many recordings for record=unsafe
+
+    def __post_init__(self) -> None:
+        self.prediction = typed_node("prediction", self.prediction, PredictionBase)
+        require(self.seed >= 0, "seed", self.seed, "a non-negative integer")
+        require(self.record_cap >= 0, "record_cap", self.record_cap, ">= 0")
+        if isinstance(self.record, (list, tuple)):
+            self.record = list(self.record)
+        else:
+            require(
+                self.record in RECORD_MODES,
+                "record",
+                self.record,
+                f"one of {', '.join(RECORD_MODES)} or a list of episode ids",
+            )
+
+
+@dataclass
+class SweepSettings(RunSettings):
+    """A run of a set number of episodes over worker processes: a sweep, or each row of an experiment."""
+
+    episodes: int = 1000  # [episodes] ids 0 .. episodes-1
+    n_jobs: int = 2  # [processes]
+    resume: bool = False  # finish an interrupted run in the same hydra.run.dir
+    # code raising on an episode: stop | carry_on (docs/failures.md)
+    on_failure: OnFailure = OnFailure.stop
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        require(self.episodes > 0, "episodes", self.episodes, "a positive number of episodes")
+        require(self.n_jobs >= 1, "n_jobs", self.n_jobs, "a positive number of worker processes")
+        if isinstance(self.record, list):
+            require(
+                all(
+                    isinstance(i, int) and not isinstance(i, bool) and 0 <= i < self.episodes
+                    for i in self.record
+                ),
+                "record",
+                self.record,
+                f"episode ids in [0, {self.episodes - 1}]",
+            )
+
+
+@dataclass
+class SweepConfig(SweepSettings):
+    """Top-level config of ``python -m pipelines.sweep``."""
+
+    # typed by its class's config_class (spap.config.plugins)
+    planner: Any = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.planner = typed_node("planner", self.planner, PlannerConfig)
+        super().__post_init__()
+
+
+def check_planners(planners: list[str]) -> None:
+    """A run's ``planners``: a non-empty list of planner config names, none repeated."""
+    known = group_options("planner")
+    require(len(planners) > 0, "planners", planners, f"a non-empty list of {', '.join(known)}")
+    for name in planners:
+        require(name in known, "planners", planners, f"names from {', '.join(known)}")
+    require(len(set(planners)) == len(planners), "planners", planners, "no repeated names")
+
+
+# ------------------------------------------------------------------------------ experiments
+@dataclass
+class ExperimentConfig(SweepSettings):
+    """Settings shared by Table I, Fig. 2 and Table II: every row is a sweep with these groups.
+
+    ``planner`` holds planner-key overrides (``planner.n_samples=100``) applied to every row whose
+    planner has that key.
+    """
+
     planner: dict[str, Any] = field(default_factory=dict)
     # planner config names (conf/planner/NAME.yaml)
     planners: list[str] = field(default_factory=list)
     episodes: int = 10000  # [episodes] per row
-    seed: int = 0
-    n_jobs: int = 2
-    progress: bool = True
-    record: Any = "unsafe"
-    record_cap: int = 20
-    resume: bool = False
-    on_failure: OnFailure = OnFailure.stop
 
     def __post_init__(self) -> None:
-        self.prediction = typed_node("prediction", self.prediction, PredictionBase)
-        check_run_settings(self)
-        known = group_options("planner")
-        require(
-            len(self.planners) > 0,
-            "planners",
-            list(self.planners),
-            f"a non-empty list of {', '.join(known)}",
-        )
-        for name in self.planners:
-            require(
-                name in known, "planners", list(self.planners), f"names from {', '.join(known)}"
-            )
-        require(
-            len(set(self.planners)) == len(self.planners),
-            "planners",
-            list(self.planners),
-            "no repeated names",
-        )
+        super().__post_init__()
+        check_planners(list(self.planners))
 
 
 @dataclass
