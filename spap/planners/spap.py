@@ -16,6 +16,21 @@ Every decision, vectorised over actions x follow-ups x horizon (x samples):
   largest phi(Omega, delta_d) = Omega / H + w * min(delta_d, cap) (ties: the
   larger acceleration, as Alg. 1's ">=" does). If no action is safe, the
   shared fallback (``safety.safest_action``).
+
+Which code computes a decision (``SpapEvaluator.evaluate``), one path per job:
+
+- S's motion known, ``reward_model: sampled`` (the paper's SPAP, every published row by default): one
+  compiled pass, ``fused.spap_decision``.
+- S's motion known, the reward models ``adaptive`` and ``recourse`` (ours), or Table II's sampling
+  check (``keep_samples``: each sample's reward, not only their mean): the numpy path,
+  ``evaluate_plain`` over the (H, A, F) rollouts. For the sampled model it computes the same floating
+  point operations in the same order as the fused pass (its mean over samples is numpy's pairwise
+  sum, which ``fused.pairwise_sum`` repeats), so the check measures the decisions the planner makes,
+  bit for bit; ``tests/test_fused.py`` holds the two to that.
+- S's speed parameters in a box (``scenario=uncertain_speed``): the fused pass for SafetyEval over the
+  envelope, then ``joint_reward.expected_reward_joint`` for ExpectedReward over joint samples.
+
+The loop-by-loop references every path is tested against live in ``tests/reference_spap.py``.
 """
 
 from __future__ import annotations

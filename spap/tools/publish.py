@@ -17,9 +17,10 @@ from typing import Any
 
 from spap.config.experiments import BENCH, EXPERIMENTS, PAPER_EXPERIMENTS, PUBLISHED
 from spap.errors import UserError
+from spap.experiments.claims import report
 from spap.sweep.outputs import FAILURES_FILE, atomic_write_text, read_failures
 from spap.tools.bench import format_bench
-from spap.tools.reproduction import render_report
+from spap.tools.reproduction import Published, render_report
 
 PUBLISHED_DIR = Path("outputs/published")
 # copied when a run has them: the claims as data (runs published before it have claims.md only), and
@@ -78,7 +79,8 @@ def _section(name: str, folder: Path, readme_dir: Path) -> str:
         where = (folder / figure).resolve().relative_to(readme_dir)
         lines += [f"![{experiment.title} reproduced]({where})", ""]
     lines += [(folder / f"{run.pipeline}.md").read_text().strip(), ""]
-    claims = (folder / "claims.md").read_text().strip().splitlines()[1:]  # drop the title
+    # claims.md without its title, written from the run's claims (claims.json where it has one)
+    claims = report("", Published(folder.parent).claims(name)).rstrip().splitlines()[1:]
     whose = "The paper's claims" if run.pipeline in PAPER_EXPERIMENTS else "Our checks"
     lines += [f"{whose} on this run (written by the pipeline to `claims.md`):", *claims]
     return "\n".join(lines)

@@ -21,7 +21,7 @@ from spap.config.experiments import (
     UNCERTAIN_SPEED_TABLE2,
 )
 from spap.config.planners import SpapPlannerConfig
-from spap.experiments.claims import Claim, real_time_claim
+from spap.experiments.claims import Claim, real_time_claim, verdict
 from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
 
@@ -42,21 +42,23 @@ class Published:
     def has(self, name: str) -> bool:
         return (self.folder / name / "manifest.json").is_file()
 
-    def claims(self, name: str) -> list[str]:
-        """The claim lines of a run's claims.md ("- **holds**: ...")."""
-        return [
-            line
-            for line in (self.folder / name / "claims.md").read_text().splitlines()
-            if line.startswith("- **")
-        ]
+    def claims(self, name: str) -> list[Claim]:
+        """A run's claims: its claims.json; for a run published before claims.json existed, its claims.md
+        read line by line ("- **VERDICT**: TEXT. EVIDENCE", TEXT ending at the first '. ')."""
+        folder = self.folder / name
+        if (folder / "claims.json").is_file():
+            return [Claim(**c) for c in json.loads((folder / "claims.json").read_text())]
+        out = []
+        for line in (folder / "claims.md").read_text().splitlines():
+            if line.startswith("- **"):
+                verdict, rest = line[len("- **") :].split("**: ", 1)
+                text, _, evidence = rest.partition(". ")
+                out.append(Claim(text, verdict == "holds", evidence, verdict != "not checked"))
+        return out
 
     def holding(self, name: str) -> set[str]:
-        """The claims of a run that hold, by their statement (the text before the evidence)."""
-        return {
-            line[len("- **holds**: ") :].split(". ")[0]
-            for line in self.claims(name)
-            if line.startswith("- **holds**")
-        }
+        """The statements of a run's claims that hold."""
+        return {claim.text for claim in self.claims(name) if claim.holds}
 
     def table(self, name: str, file: str) -> pd.DataFrame:
         return pd.read_csv(self.folder / name / file)
@@ -437,10 +439,9 @@ def render_report(published_dir: Path) -> str:
             body += [f"## {TITLES[name]}", "", f"Not published yet ({_command(name)}).", ""]
             continue
         claims = published.claims(name)
-        body += [f"## {TITLES[name]}", "", f"Run: {published.provenance(name)}.", "", *claims, ""]
-        for line in claims:
-            verdict, text = line[4:].split("**: ", 1)
-            summary.append(f"| {text.split('. ')[0]} | {verdict} | {TITLES[name]} |")
+        lines_of = [f"- **{verdict(c)}**: {c.text}. {c.evidence}" for c in claims]
+        body += [f"## {TITLES[name]}", "", f"Run: {published.provenance(name)}.", "", *lines_of, ""]
+        summary += [f"| {c.text} | {verdict(c)} | {TITLES[name]} |" for c in claims]
     statements = text_claims(published)
     body += ["## The paper's statements in its text", ""]
     for claim, source in statements:
