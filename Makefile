@@ -53,9 +53,10 @@ reproduce-all: install
 
 ## MLflow's UI on the project's tracking store (every tracked run): http://127.0.0.1:$(UI_PORT)
 UI_PORT ?= 5000
-TRACKING_URI ?= sqlite:///outputs/mlflow.db
+# TRACKING_URI=...: another store (default: spap.config.defaults.DEFAULT_TRACKING_URI)
 ui: install
-	MLFLOW_SERVER_ENABLE_JOB_EXECUTION=false $(BIN)/mlflow ui --backend-store-uri $(TRACKING_URI) --host 127.0.0.1 --port $(UI_PORT) --workers 1
+	MLFLOW_SERVER_ENABLE_JOB_EXECUTION=false $(BIN)/mlflow ui --host 127.0.0.1 --port $(UI_PORT) --workers 1 \
+		--backend-store-uri "$(or $(TRACKING_URI),$$($(BIN)/python -c 'from spap.config.defaults import DEFAULT_TRACKING_URI as u; print(u)'))"
 
 ## Rebuild the committed SUMO network from its plain XML sources.
 network: install

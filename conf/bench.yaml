@@ -8,6 +8,7 @@ defaults:
   - tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_
   - debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
+  - hydra/run_layout: spap   # where runs go (conf/hydra/run_layout/spap.yaml)
   - override hydra/job_logging: spap
 
 planners: [idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg]   # planners timed
@@ -32,11 +33,5 @@ record_cap: 0           # [files] no recordings inside the timings
 resume: false           # unused by the bench
 
 hydra:
-  callbacks:
-    multirun:   # a multirun's summary table and MLflow parent run (spap.tracking.multirun)
-      _target_: spap.tracking.multirun.MultirunTracking
-  run:
-    dir: outputs/bench/${now:%Y-%m-%d_%H-%M-%S}
   job:
-    name: bench      # the log file's name, bench.log
-    chdir: false
+    name: bench   # its log file (bench.log) and run folder (outputs/bench/<time>)

@@ -9,6 +9,7 @@ defaults:
   - tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_
   - debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
+  - hydra/run_layout: spap   # where runs go (conf/hydra/run_layout/spap.yaml)
   - override hydra/job_logging: spap
 
 episodes: 1000   # [episodes] ours: ids 0 .. episodes-1 (the paper uses 10,000 per row)
@@ -21,14 +22,5 @@ resume: false    # true: finish an interrupted sweep in the same hydra.run.dir (
 on_failure: stop   # a planner or kernel raising on an episode stops the run; carry_on: record it, go on
 
 hydra:
-  callbacks:
-    multirun:   # a multirun's summary table and MLflow parent run (spap.tracking.multirun)
-      _target_: spap.tracking.multirun.MultirunTracking
-  run:
-    dir: outputs/sweep/${now:%Y-%m-%d_%H-%M-%S}
-  sweep:
-    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.num}
   job:
-    name: sweep      # the log file's name, sweep.log
-    chdir: false
+    name: sweep   # its log file (sweep.log) and run folder (outputs/sweep/<time>)

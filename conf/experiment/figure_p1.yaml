@@ -9,6 +9,7 @@ defaults:
   - /tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_
   - /debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
+  - /hydra/run_layout: spap   # where runs go (conf/hydra/run_layout/spap.yaml)
   - override /hydra/job_logging: spap
 
 planners: [idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg]   # lines of the figure
@@ -24,14 +25,5 @@ resume: false    # true: finish an interrupted run in the same hydra.run.dir (fi
 on_failure: stop   # a planner or kernel raising on an episode stops the run; carry_on: record it, go on
 
 hydra:
-  callbacks:
-    multirun:   # a multirun's summary table and MLflow parent run (spap.tracking.multirun)
-      _target_: spap.tracking.multirun.MultirunTracking
-  run:
-    dir: outputs/figure_p1/${now:%Y-%m-%d_%H-%M-%S}
-  sweep:
-    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.num}
   job:
-    name: figure_p1      # the log file's name, figure_p1.log
-    chdir: false
+    name: figure_p1   # its log file (figure_p1.log) and run folder (outputs/figure_p1/<time>)

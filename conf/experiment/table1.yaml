@@ -9,6 +9,7 @@ defaults:
   - /tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_
   - /debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
+  - /hydra/run_layout: spap   # where runs go (conf/hydra/run_layout/spap.yaml)
   - override /hydra/job_logging: spap
 
 planners: [idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg]   # rows, in the paper's order
@@ -22,14 +23,5 @@ resume: false    # true: finish an interrupted run in the same hydra.run.dir (fi
 on_failure: stop   # a planner or kernel raising on an episode stops the run; carry_on: record it, go on
 
 hydra:
-  callbacks:
-    multirun:   # a multirun's summary table and MLflow parent run (spap.tracking.multirun)
-      _target_: spap.tracking.multirun.MultirunTracking
-  run:
-    dir: outputs/table1/${now:%Y-%m-%d_%H-%M-%S}
-  sweep:
-    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.num}
   job:
-    name: table1      # the log file's name, table1.log
-    chdir: false
+    name: table1   # its log file (table1.log) and run folder (outputs/table1/<time>)

@@ -12,6 +12,7 @@ defaults:
   - /tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_
   - /debug: null   # debug=smoke shrinks the run (conf/debug/smoke.yaml)
+  - /hydra/run_layout: spap   # where runs go (conf/hydra/run_layout/spap.yaml)
   - override /hydra/job_logging: spap
 
 scenario:
@@ -52,14 +53,5 @@ resume: false    # true: finish an interrupted run in the same hydra.run.dir (fi
 on_failure: stop   # a planner or kernel raising on an episode stops the run; carry_on: record it, go on
 
 hydra:
-  callbacks:
-    multirun:   # a multirun's summary table and MLflow parent run (spap.tracking.multirun)
-      _target_: spap.tracking.multirun.MultirunTracking
-  run:
-    dir: outputs/uncertain_speed/${now:%Y-%m-%d_%H-%M-%S}
-  sweep:
-    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.num}
   job:
-    name: uncertain_speed   # the log file's name, uncertain_speed.log
-    chdir: false
+    name: uncertain_speed   # its log file (uncertain_speed.log) and run folder (outputs/uncertain_speed/<time>)

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 from spap.config.checks import require, require_range
+from spap.config.defaults import DEFAULT_TRACKING_URI
 from spap.network import diverge_position_m, road_length_m
 
 
@@ -397,7 +398,8 @@ class TrackingConfig:
     """Where a run is logged (spap.tracking): an MLflow tracking store, or nowhere."""
 
     name: TrackingKind = TrackingKind.mlflow
-    uri: str = "sqlite:///outputs/mlflow.db"  # MLflow tracking URI; a relative sqlite path is from the working folder
+    # MLflow tracking URI; a relative sqlite path is from the working folder
+    uri: str = DEFAULT_TRACKING_URI
     # MLflow experiment; null: the pipeline's name (sweep, table1, ...)
     experiment: str | None = None
     # [files] more recordings than this are logged as a list of paths
@@ -413,7 +415,7 @@ class TrackingConfig:
             "tracking.uri",
             self.uri,
             f"an MLflow tracking URI with a scheme from {', '.join(TRACKING_SCHEMES)} "
-            "(e.g. sqlite:///outputs/mlflow.db or http://127.0.0.1:5000)",
+            f"(e.g. {DEFAULT_TRACKING_URI} or http://127.0.0.1:5000)",
         )
         if self.experiment is not None:
             require(

@@ -5,8 +5,10 @@ Planner and prediction configs name no schema: their class's ``config_class`` ty
 from __future__ import annotations
 
 from hydra.core.config_store import ConfigStore
+from omegaconf import OmegaConf
 
 from spap.config import pipelines
+from spap.config.defaults import DEFAULT_TRACKING_URI
 from spap.config.experiments import EXPERIMENTS
 from spap.config.pipelines import BenchConfig, ReplayConfig, SweepConfig
 from spap.config.schema import AggressivenessConfig, BackendConfig, ScenarioConfig, TrackingConfig
@@ -26,7 +28,10 @@ PRIMARY_SCHEMAS = {
 
 
 def register_configs() -> None:
-    """Store every schema under its group; idempotent."""
+    """Store every schema under its group, and the resolvers the configs use; idempotent."""
+    OmegaConf.register_new_resolver(
+        "spap.default_tracking_uri", lambda: DEFAULT_TRACKING_URI, replace=True
+    )
     store = ConfigStore.instance()
     for (group, name), node in GROUP_SCHEMAS.items():
         store.store(group=group, name=name, node=node)

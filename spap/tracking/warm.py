@@ -17,9 +17,10 @@ from importlib.util import find_spec
 from pathlib import Path
 from typing import IO
 
+from spap.config.defaults import DEFAULT_TRACKING_URI
 from spap.config.experiments import TRACKED_PIPELINES
 
-DEFAULT_URI = "sqlite:///outputs/mlflow.db"  # conf/tracking/mlflow.yaml's default
+DEFAULT_URI = DEFAULT_TRACKING_URI
 TRACKED_COMMANDS = {f"pipelines.{name}" for name in TRACKED_PIPELINES}
 HTTP_DEFAULTS = {  # ours: MLflow's own retry an unreachable server for minutes; a run's tracking gives up sooner
     "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "3",
