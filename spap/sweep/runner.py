@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -184,8 +185,10 @@ def run_sweep(
         for attempt in range(WORKER_DEATH_RETRIES + 1):
             jobs = chunk_jobs(config, simulator, np.flatnonzero(~finished))
             try:
-                # connect first: a bad backend fails before the bar shows
-                with executor(config) as run_jobs:
+                # connect first: a bad backend fails before the bar shows; a sweep stopped at a failed
+                # episode cancels the chunks still out, which joblib would warn about
+                with executor(config) as run_jobs, warnings.catch_warnings():
+                    warnings.filterwarnings("ignore", ".*input task iterator", UserWarning)
                     if bar is None:
                         bar = tqdm(
                             total=config.episodes,

@@ -38,7 +38,6 @@ class ChunkJob:
 
 # what a second attempt on a fresh simulator may not meet again
 TRANSIENT_ERRORS = (SimulationError,)
-FAILURE_KINDS = {"simulator": "SUMO failed twice", "bug": "code raised"}  # a failed row's ``kind``
 
 
 def run_chunk(job: ChunkJob, record_dir: Path | None = None) -> list[dict[str, Any]]:
