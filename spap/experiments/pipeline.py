@@ -18,7 +18,7 @@ from spap.config.experiments import EXPERIMENTS
 from spap.config.typed import plain, to_schema
 from spap.errors import UserError
 from spap.experiments.claims import report, unchecked
-from spap.experiments.rows import ROWS_DIR, run_rows, validate_rows
+from spap.experiments.rows import ROWS_DIR, Row, run_rows, validate_rows
 from spap.sweep.lock import RunLock
 from spap.sweep.manifest import build_manifest, run_start
 from spap.sweep.outputs import (
@@ -102,7 +102,7 @@ def _run(
     return run_dir
 
 
-def _gather_failures(run_dir: Path, rows: list[Any]) -> int:
+def _gather_failures(run_dir: Path, rows: list[Row]) -> int:
     """The rows' failed episodes (on_failure=carry_on), with their rows' labels, in ``run_dir/failures.csv``
     (removed when none failed); their count."""
     frames = []
@@ -110,7 +110,8 @@ def _gather_failures(run_dir: Path, rows: list[Any]) -> int:
         failed = read_failures(run_dir / ROWS_DIR / row.key)
         for key, value in row.labels.items():
             failed[key] = value
-        frames.append(failed)
+        if not failed.empty:
+            frames.append(failed)
     failures = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
     if failures.empty:
         (run_dir / FAILURES_FILE).unlink(missing_ok=True)
