@@ -12,7 +12,7 @@ defaults:
   - override hydra/job_logging: spap
 
 planners: [idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg]   # planners timed
-decision_episodes: 40   # [episodes] ours: per planner, in SUMO, in one process (4,800 decisions each)
+episodes: 40            # [episodes] ours: per planner, the decision timings in SUMO in one process (4,800 decisions each)
 rounds: 4              # [-] ours: interleaved slices, so a slow spell of a shared machine hits every planner alike
 n_samples: 50           # [-] N_s of the SPAP rows, the paper's Table II sweet spot
 n_samples_values: [10, 25, 50, 100, 200]   # [-] paper Table II: N_s for the time-against-N_s curve
@@ -24,13 +24,12 @@ memory_episodes: [10000, 100000]   # [episodes] ours: sweep sizes whose peak mem
 reward_models: [sampled, adaptive, recourse]   # [-] ours: SPAP's reward models timed beside the planners (planner.reward_model)
 reward_model_horizons_s: [1.0, 8.0]   # [s] ours: each timed at the calibrated 1 s and the safety horizon's 8 s
 uncertain_speed_planners: [spap, spap_agg, mpc, mpc_agg]   # [-] ours: timed again under scenario=uncertain_speed (S's parameters in a box), "NAME uncertain speed"
-episodes: 1             # unused by the bench (each measurement sets its own count)
 seed: 0                 # root seed of the timed episodes
-n_jobs: 2               # unused by the bench (the speed-up runs 1 and 2)
+n_jobs: 2               # [processes] ours: workers of the memory-at-scale sweeps (the speed-up times 1 and 2)
+on_failure: stop        # a planner or kernel raising in one of the bench's sweeps stops it; carry_on: record it, go on
 progress: false         # no progress bars inside the timings
 record: none            # no recordings inside the timings
 record_cap: 0           # [files] no recordings inside the timings
-resume: false           # unused by the bench
 
 hydra:
   job:

@@ -1,6 +1,6 @@
 """Benchmarks (docs/targets.md): per-planner decision and episode times in SUMO, time against N_s, two workers vs one.
 
-python -m pipelines.bench [decision_episodes=40] [speedup_episodes=400] hydra.run.dir=DIR   -> DIR/bench.json
+python -m pipelines.bench [episodes=40] [speedup_episodes=400] hydra.run.dir=DIR   -> DIR/bench.json
 """
 
 from __future__ import annotations

@@ -144,7 +144,7 @@ def test_the_example_planner_and_prediction_are_benchmarked(plugins: Path, tmp_p
         SMOKE,
         "planners=[idm1,spap,most_likely]",
         "prediction=smoothed",
-        "decision_episodes=2",
+        "episodes=2",
         "rounds=1",
         "speedup_episodes=2",
         "n_samples_values=[10]",

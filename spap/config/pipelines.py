@@ -285,10 +285,18 @@ class MechanismConfig(ExperimentConfig):
 
 
 @dataclass
-class BenchConfig(ExperimentConfig):
-    """``python -m pipelines.bench``."""
+class BenchConfig(RunSettings):
+    """``python -m pipelines.bench``: decision and episode times, time against N_s, two workers against one,
+    memory at scale. Every measurement sets its own episodes but the decision timings' (``episodes``)."""
 
-    decision_episodes: int = 40  # [episodes] per planner, in SUMO in this process
+    planner: dict[str, Any] = field(
+        default_factory=dict
+    )  # planner-key overrides, as an experiment's
+    planners: list[str] = field(default_factory=list)  # the planners timed (conf/planner/NAME.yaml)
+    episodes: int = 40  # [episodes] per planner, the decision timings in SUMO in this process
+    n_jobs: int = 2  # [processes] workers of the memory-at-scale sweeps
+    # code raising on an episode of the bench's sweeps: stop | carry_on (docs/failures.md)
+    on_failure: OnFailure = OnFailure.stop
     # [-] interleaved slices of those episodes (a slow spell hits every planner alike)
     rounds: int = 4
     n_samples: int = 50  # [-] N_s of the SPAP rows (paper Table II's sweet spot)
@@ -329,12 +337,14 @@ class BenchConfig(ExperimentConfig):
             list(self.reward_model_horizons_s),
             "horizons > 0 s",
         )
-        require(self.decision_episodes >= 1, "decision_episodes", self.decision_episodes, ">= 1")
+        check_planners(list(self.planners))
+        require(self.episodes >= 1, "episodes", self.episodes, ">= 1")
+        require(self.n_jobs >= 1, "n_jobs", self.n_jobs, "a positive number of worker processes")
         require(
-            1 <= self.rounds <= self.decision_episodes,
+            1 <= self.rounds <= self.episodes,
             "rounds",
             self.rounds,
-            f"in [1, decision_episodes] = [1, {self.decision_episodes}]",
+            f"in [1, episodes] = [1, {self.episodes}]",
         )
         require(self.speedup_episodes >= 2, "speedup_episodes", self.speedup_episodes, ">= 2")
         require(self.speedup_repeats >= 1, "speedup_repeats", self.speedup_repeats, ">= 1")

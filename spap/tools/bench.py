@@ -132,11 +132,11 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     log.info(
         "timing %s: %d episodes each in SUMO, %d rounds",
         ", ".join([*timed, *models, *uncertain]),
-        cfg.decision_episodes,
+        cfg.episodes,
         cfg.rounds,
     )
     interleaved = time_interleaved(
-        {**timed, **models, **uncertain}, cfg.decision_episodes, cfg.rounds
+        {**timed, **models, **uncertain}, cfg.episodes, cfg.rounds
     )  # one run: ratios hold
     planners = {name: interleaved[name] for name in timed}
     idm1 = interleaved.get("IDM1", {}).get("episode_s_median")
@@ -154,7 +154,7 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     log.info("timing SPAP at N_s = %s", ", ".join(map(str, by_samples)))
     by_n = [
         {"n_samples": n, **stats}
-        for n, stats in time_interleaved(by_samples, cfg.decision_episodes, cfg.rounds).items()
+        for n, stats in time_interleaved(by_samples, cfg.episodes, cfg.rounds).items()
     ]
     fit = (
         _stats.linregress([r["n_samples"] for r in by_n], [r["decision_ms_median"] for r in by_n])
@@ -247,7 +247,9 @@ def memory_at_scale(cfg: DictConfig) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         found = [
             memory.measure(
-                n, Path(tmp) / str(n), [f"planner={cfg.memory_planner}", f"seed={cfg.seed}"]
+                n,
+                Path(tmp) / str(n),
+                [f"planner={cfg.memory_planner}", f"seed={cfg.seed}", f"n_jobs={cfg.n_jobs}"],
             )
             for n in sizes
         ]
