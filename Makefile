@@ -63,4 +63,4 @@ network: install
 	$(BIN)/python -m spap.network.build
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis
+	rm -rf $(VENV) .pytest_cache .hypothesis .mypy_cache .ruff_cache
