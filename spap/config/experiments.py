@@ -27,7 +27,7 @@ class Experiment:
     @property
     def published_files(self) -> tuple[str, ...]:
         """What a published copy of one of its runs holds."""
-        return (*self.files, "claims.md", "manifest.json")
+        return (*self.files, "claims.md", "claims.json", "manifest.json")
 
 
 _OURS = "(our checks: the paper has no such experiment)"

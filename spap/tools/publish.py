@@ -23,9 +23,8 @@ from spap.tools.bench import format_bench
 from spap.tools.reproduction import Published, render_report
 
 PUBLISHED_DIR = Path("outputs/published")
-# copied when a run has them: the claims as data (runs published before it have claims.md only), and
-# the failed episodes of a run published with allow_failures=true
-OPTIONAL_FILES = ["claims.json", FAILURES_FILE]
+# copied when a run has it: the failed episodes of a run published with allow_failures=true
+OPTIONAL_FILES = [FAILURES_FILE]
 PUBLISHABLE = list(PUBLISHED)  # the names `pipelines.publish` takes, NAME=DIR
 REPORT = Path("docs/reproduction.md")  # regenerated from the published runs by every publish
 
@@ -79,7 +78,7 @@ def _section(name: str, folder: Path, readme_dir: Path) -> str:
         where = (folder / figure).resolve().relative_to(readme_dir)
         lines += [f"![{experiment.title} reproduced]({where})", ""]
     lines += [(folder / f"{run.pipeline}.md").read_text().strip(), ""]
-    # claims.md without its title, written from the run's claims (claims.json where it has one)
+    # claims.md without its title, written from the run's claims.json
     claims = report("", Published(folder.parent).claims(name)).rstrip().splitlines()[1:]
     whose = "The paper's claims" if run.pipeline in PAPER_EXPERIMENTS else "Our checks"
     lines += [f"{whose} on this run (written by the pipeline to `claims.md`):", *claims]

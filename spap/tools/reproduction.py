@@ -43,18 +43,8 @@ class Published:
         return (self.folder / name / "manifest.json").is_file()
 
     def claims(self, name: str) -> list[Claim]:
-        """A run's claims: its claims.json; for a run published before claims.json existed, its claims.md
-        read line by line ("- **VERDICT**: TEXT. EVIDENCE", TEXT ending at the first '. ')."""
-        folder = self.folder / name
-        if (folder / "claims.json").is_file():
-            return [Claim(**c) for c in json.loads((folder / "claims.json").read_text())]
-        out = []
-        for line in (folder / "claims.md").read_text().splitlines():
-            if line.startswith("- **"):
-                verdict, rest = line[len("- **") :].split("**: ", 1)
-                text, _, evidence = rest.partition(". ")
-                out.append(Claim(text, verdict == "holds", evidence, verdict != "not checked"))
-        return out
+        """A run's claims, as its pipeline wrote them to claims.json."""
+        return [Claim(**c) for c in json.loads((self.folder / name / "claims.json").read_text())]
 
     def holding(self, name: str) -> set[str]:
         """The statements of a run's claims that hold."""
