@@ -17,23 +17,36 @@ from pathlib import Path
 
 from spap.cli import fail, key_values, user_errors
 from spap.config.experiments import PUBLISHED
+from spap.tools.publish import PUBLISHED_DIR, REPORT
 from spap.tools.reproduce import REPRODUCE_DIR, reproduce
 
 
 def main() -> None:
     args = key_values(
         sys.argv[1:],
-        {"runs": ",".join(PUBLISHED), "resume": "false", "extra": "", "folder": str(REPRODUCE_DIR),
-         "readme": "README.md", "published": "outputs/published", "report": "docs/reproduction.md"},
-    )  # fmt: skip
+        {
+            "runs": ",".join(PUBLISHED),
+            "resume": "false",
+            "extra": "",
+            "folder": str(REPRODUCE_DIR),
+            "readme": "README.md",
+            "published": str(PUBLISHED_DIR),
+            "report": str(REPORT),
+        },
+    )
     if args["resume"] not in ("true", "false"):
         fail(f"resume={args['resume']!r} is not allowed: expected true or false")
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     names = [n.strip() for n in args["runs"].strip("[]").split(",") if n.strip()]
     publish_args = [f"{key}={args[key]}" for key in ("readme", "published", "report")]
     with user_errors():
-        done = reproduce(names, Path(args["folder"]), args["resume"] == "true",
-                         shlex.split(args["extra"]), publish_args)  # fmt: skip
+        done = reproduce(
+            names,
+            Path(args["folder"]),
+            args["resume"] == "true",
+            shlex.split(args["extra"]),
+            publish_args,
+        )
     print(f"reproduced and published {', '.join(done)}")
 
 

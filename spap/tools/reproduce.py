@@ -29,13 +29,27 @@ def commands(
     for name in names:
         run = PUBLISHED[name]
         resumed = ["resume=true"] if resume and run.pipeline != BENCH else []
-        out.append([sys.executable, "-m", f"pipelines.{run.pipeline}", *run.overrides, *resumed,
-                    *extra, f"hydra.run.dir={root / name}"])  # fmt: skip
+        out.append(
+            [
+                sys.executable,
+                "-m",
+                f"pipelines.{run.pipeline}",
+                *run.overrides,
+                *resumed,
+                *extra,
+                f"hydra.run.dir={root / name}",
+            ]
+        )
     return out
 
 
-def reproduce(names: Sequence[str], root: Path = REPRODUCE_DIR, resume: bool = False,
-              extra: Sequence[str] = (), publish_args: Sequence[str] = ()) -> list[str]:  # fmt: skip
+def reproduce(
+    names: Sequence[str],
+    root: Path = REPRODUCE_DIR,
+    resume: bool = False,
+    extra: Sequence[str] = (),
+    publish_args: Sequence[str] = (),
+) -> list[str]:
     """Run every one of ``names`` (all published runs by default), then publish them together."""
     unknown = [n for n in names if n not in PUBLISHED]
     if unknown:
@@ -45,8 +59,10 @@ def reproduce(names: Sequence[str], root: Path = REPRODUCE_DIR, resume: bool = F
     for index, command in enumerate(commands(names, root, resume, extra), start=1):
         log.info("[%d/%d] %s", index, len(names), " ".join(command[2:]))
         if subprocess.run(command, check=False).returncode != 0:
-            raise RunFailed(f"{names[index - 1]} did not finish ({' '.join(command[2:])}); finish it "
-                            "and the rest with the same command and resume=true")  # fmt: skip
+            raise RunFailed(
+                f"{names[index - 1]} did not finish ({' '.join(command[2:])}); finish it "
+                "and the rest with the same command and resume=true"
+            )
     publish = [
         sys.executable,
         "-m",

@@ -18,14 +18,19 @@ from spap.config.experiments import (
     PAPER_EXPERIMENTS,
     PUBLISHED,
     RECOURSE,
-    UNCERTAIN_SPEED_TABLE2,
+    UNCERTAIN_SPEED_OVERRIDE,
 )
 from spap.config.planners import SpapPlannerConfig
 from spap.experiments.claims import Claim, real_time_claim, verdict
 from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
 
-UNCERTAIN_SPEED = ("table1_uncertain_speed", "uncertain_speed", *UNCERTAIN_SPEED_TABLE2.values())
+# the runs with S's speed uncertain: the experiment of its own, and the paper's under its override
+UNCERTAIN_SPEED = tuple(
+    name
+    for name, run in PUBLISHED.items()
+    if run.pipeline == "uncertain_speed" or UNCERTAIN_SPEED_OVERRIDE in run.overrides
+)
 REPORTED = tuple(name for name, run in PUBLISHED.items() if run.pipeline != BENCH)  # in its order
 TITLES = {name: run.title for name, run in PUBLISHED.items()}
 # [s] SPAP's default: the setting of Table I
