@@ -78,3 +78,28 @@ def test_a_planner_config_without_its_safety_threshold_names_the_key() -> None:
     for name in ("spap", "spap_agg", "mpc", "mpc_agg", "greedy", "greedy_agg"):
         cfg = compose_config("sweep", [f"planner={name}", "scenario.min_gap_m=12.5"])
         assert cfg.planner.safety_threshold_m == 12.5, name
+
+
+def test_the_report_reads_only_comparisons_the_mechanism_run_makes() -> None:
+    """Every comparison docs/reproduction.md reads is one of the mechanism experiment's (renaming a
+    variant fails here, not as a silent "not measured" in the report)."""
+    from spap.config.pipelines import reading_pairs
+    from spap.tools.reproduction import MECHANISM_CONFIG, Readings
+
+    config = OmegaConf.load(MECHANISM_CONFIG)
+    compared = {tuple(pair) for pair in config.comparisons}
+    readings = Readings.load()
+    assert set(readings.roles) == set(config.readings)
+    for role, pairs in readings.roles.items():
+        assert pairs, role
+        for a, b, label in pairs:
+            assert (a, b) in compared, (role, a, b)
+            assert label
+    # a label defaults to the variants' labels, A - B
+    spap, uniform = readings.pair("probabilities")
+    assert readings.roles["probabilities"][0][2] == (
+        f"{config.variants[spap].label} - {config.variants[uniform].label}"
+    )
+    assert reading_pairs(["a", "b"]) == [("a", "b", None)]
+    assert reading_pairs([["a", "b", "l"], ["c", "d"]]) == [("a", "b", "l"), ("c", "d", None)]
+    assert reading_pairs("a") == reading_pairs([["a"]]) == reading_pairs([]) == []

@@ -66,6 +66,32 @@ comparisons:   # [A, B]: A - B on the same episodes, at each reward horizon
   - [mpc_shared_q, mpc]
   - [spap_agg, spap_shared_q]
   - [mpc_agg, mpc_shared_q]
+readings:   # what docs/reproduction.md reads of this run: [A, B] (A - B) or [A, B, label]; each a comparison above
+  probabilities: [spap, spap_uniform]   # the paper's Sec. III-A: SPAP's gain comes from p
+  expected_reward: [spap, greedy]       # Alg. 3 over the largest safe action
+  agg_gains: [[spap_agg, spap, SPAP], [mpc_agg, mpc, MPC]]   # Sec. IV: +agg is faster
+  lead_over_mpc: [spap, mpc]            # the sum of lead_parts
+  lead_parts:
+    - [spap, greedy, ExpectedReward over the largest safe action (SPAP - Greedy)]
+    - [greedy, mpc_no_comfort, the largest safe grid action over MPC without comfort weights]
+    - [mpc_no_comfort, mpc, MPC without its comfort weights over MPC]
+  reward_horizon: [[spap, spap_uniform], [spap, greedy], [spap, mpc_agg]]
+  reward_model:
+    - [spap_adaptive, spap, adaptive - sampled]
+    - [spap_adaptive, greedy, adaptive - Greedy]
+    - [spap_recourse, spap, recourse - sampled]
+    - [spap_recourse, spap_recourse_uniform, "recourse, true - uniform p"]
+    - [spap_recourse, greedy, recourse - Greedy]
+    - [spap_recourse, mpc_agg, recourse - MPC+agg]
+    - [spap_agg_recourse, spap_recourse, SPAP+agg recourse - SPAP recourse]
+  adapt_first_change: [[spap, spap_forget, SPAP], [mpc, mpc_forget, MPC]]
+  shared_q:
+    - [spap_shared_q, spap]
+    - [mpc_shared_q, mpc]
+    - [spap_agg, spap]
+    - [spap_agg, spap_shared_q]
+    - [mpc_agg, mpc]
+    - [mpc_agg, mpc_shared_q]
 episodes: 1000   # [episodes] ours: per row; the paired intervals of true - uniform are ~+-0.002 m/s here (39 rows: ~1 h on 2 cores)
 seed: 0          # root seed: episode K of every row draws from SeedSequence([seed, K])
 n_jobs: 2        # [processes] ours: worker processes, each with its own SUMO

@@ -211,6 +211,8 @@ class MechanismConfig(ExperimentConfig):
     scenario keys (``scenario_keys``: e.g. S's speed box), and any planner keys; a variant whose planner has
     ``reward_horizon_s`` runs once per ``reward_horizons_s``.
     ``comparisons`` lists [A, B] pairs of variants: A - B on the same episodes, at each horizon.
+    ``readings`` names the comparisons docs/reproduction.md reads, by role: a pair [A, B] or
+    [A, B, label], or a list of them (see ``reading_pairs``); each must be one of ``comparisons``.
     """
 
     variants: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -218,6 +220,7 @@ class MechanismConfig(ExperimentConfig):
     comparisons: list[list[str]] = field(default_factory=list)
     # run only these (empty: all); comparisons follow
     selected_variants: list[str] = field(default_factory=list)
+    readings: dict[str, Any] = field(default_factory=dict)  # role -> comparisons the report reads
 
     def __post_init__(self) -> None:
         planners, predictions = group_options("planner"), group_options("prediction")
@@ -282,6 +285,38 @@ class MechanismConfig(ExperimentConfig):
                 [list(p) for p in self.comparisons],
                 f"[A, B] pairs of two different variants from {', '.join(self.variants)}",
             )
+        compared = {tuple(pair) for pair in self.comparisons}
+        for role, value in self.readings.items():
+            pairs = reading_pairs(value)
+            require(
+                len(pairs) > 0
+                and all(
+                    (a, b) in compared
+                    for a, b, _ in pairs
+                    if not self.selected_variants or {a, b} <= set(self.variants)
+                ),
+                f"readings.{role}",
+                value,
+                "[A, B], [A, B, label] or a list of them, each [A, B] one of comparisons",
+            )
+
+
+def reading_pairs(value: Any) -> list[tuple[str, str, str | None]]:
+    """A reading's comparisons as (A, B, label or None); [] when ``value`` has neither form."""
+
+    def one(item: Any) -> tuple[str, str, str | None] | None:
+        if isinstance(item, (list, tuple)) and len(item) in (2, 3):
+            if all(isinstance(x, str) for x in item):
+                return (item[0], item[1], item[2] if len(item) == 3 else None)
+        return None
+
+    if one(value) is not None:
+        return [one(value)]  # type: ignore[list-item]
+    if isinstance(value, (list, tuple)):
+        pairs = [one(item) for item in value]
+        if pairs and all(p is not None for p in pairs):
+            return pairs  # type: ignore[return-value]
+    return []
 
 
 @dataclass

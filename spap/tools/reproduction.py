@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
+from omegaconf import OmegaConf
 
 from spap.config.experiments import (
     BENCH,
@@ -20,6 +21,8 @@ from spap.config.experiments import (
     RECOURSE,
     UNCERTAIN_SPEED_OVERRIDE,
 )
+from spap.config.paths import CONF_DIR
+from spap.config.pipelines import reading_pairs
 from spap.config.planners import SpapPlannerConfig
 from spap.experiments.claims import Claim, real_time_claim, verdict
 from spap.experiments.mechanism import interval_text
@@ -36,6 +39,38 @@ TITLES = {name: run.title for name, run in PUBLISHED.items()}
 # [s] SPAP's default: the setting of Table I
 DEFAULT_REWARD_HORIZON_S = SpapPlannerConfig.reward_horizon_s
 RARE_SHARE = 0.05  # [-] ours: a share of choices below this "rarely" depends on the draw
+MECHANISM_CONFIG = CONF_DIR / "experiment" / "mechanism.yaml"  # its variants and readings
+
+
+@dataclass(frozen=True)
+class Readings:
+    """The mechanism run's comparisons the report reads, by role (``readings`` in its config)."""
+
+    roles: dict[str, list[tuple[str, str, str]]]
+
+    @classmethod
+    def load(cls, path: Path = MECHANISM_CONFIG) -> Readings:
+        config = OmegaConf.to_container(OmegaConf.load(path))
+        assert isinstance(config, dict)
+        labels = {name: spec.get("label", name) for name, spec in config["variants"].items()}
+        return cls(
+            {
+                role: [
+                    (a, b, label or f"{labels[a]} - {labels[b]}")
+                    for a, b, label in reading_pairs(v)
+                ]
+                for role, v in config["readings"].items()
+            }
+        )
+
+    def pair(self, role: str) -> tuple[str, str]:
+        """The one comparison of ``role`` (A, B)."""
+        ((a, b, _),) = self.roles[role]
+        return a, b
+
+    def lines(self, paired: pd.DataFrame, role: str) -> list[str]:
+        """One bullet per comparison of ``role``: its label and A - B at every horizon."""
+        return [f"- {label}: {_by_horizon(paired, a, b)}" for a, b, label in self.roles[role]]
 
 
 @dataclass(frozen=True)
@@ -118,8 +153,10 @@ def text_claims(published: Published) -> list[tuple[Claim, str]]:
     out: list[tuple[Claim, str]] = []
     paired = _paired(published)
     h = DEFAULT_REWARD_HORIZON_S
+    readings = Readings.load()
     if paired is not None:
-        true_minus_uniform = _difference(paired, "spap", "spap_uniform", h)
+        with_p, without_p = readings.pair("probabilities")
+        true_minus_uniform = _difference(paired, with_p, without_p, h)
         out.append(
             (
                 Claim(
@@ -128,25 +165,27 @@ def text_claims(published: Published) -> list[tuple[Claim, str]]:
                     "the paper: the ego 'may keep its speed or accelerate since route 1 has the highest "
                     "probability'; if so, SPAP with the true route probabilities is faster than with uniform ones. "
                     f"SPAP (true p) - SPAP (uniform p) at the {h:g} s reward horizon of Table I: "
-                    f"{_text(true_minus_uniform)}; at every horizon: {_by_horizon(paired, 'spap', 'spap_uniform')}",
+                    f"{_text(true_minus_uniform)}; at every horizon: {_by_horizon(paired, with_p, without_p)}",
                 ),
                 "mechanism",
             )
         )
-        over_greedy = _difference(paired, "spap", "greedy", h)
+        spap, greedy = readings.pair("expected_reward")
+        ((*_, label),) = readings.roles["expected_reward"]
+        over_greedy = _difference(paired, spap, greedy, h)
         out.append(
             (
                 Claim(
                     "ExpectedReward (Alg. 3) adds speed over taking the largest safe action",
                     _significant(over_greedy),
-                    f"SPAP - Greedy at {h:g} s: {_text(over_greedy)}; at every horizon: "
-                    f"{_by_horizon(paired, 'spap', 'greedy')}",
+                    f"{label} at {h:g} s: {_text(over_greedy)}; at every horizon: "
+                    f"{_by_horizon(paired, spap, greedy)}",
                 ),
                 "mechanism",
             )
         )
         paper = paper_table1().set_index("planner")["average_speed"]
-        for agg, plain, name in (("spap_agg", "spap", "SPAP"), ("mpc_agg", "mpc", "MPC")):
+        for agg, plain, name in readings.roles["agg_gains"]:
             gain = _difference(paired, agg, plain, h)
             out.append(
                 (
@@ -166,20 +205,11 @@ def text_claims(published: Published) -> list[tuple[Claim, str]]:
     return out
 
 
-def _lead_over_mpc(paired: pd.DataFrame) -> list[str]:
+def _lead_over_mpc(paired: pd.DataFrame, readings: Readings) -> list[str]:
     """Where SPAP's lead over MPC comes from, as a sum of paired steps at Table I's reward horizon."""
     h = DEFAULT_REWARD_HORIZON_S
-    steps = [
-        ("spap", "greedy", "ExpectedReward over the largest safe action (SPAP - Greedy)"),
-        (
-            "greedy",
-            "mpc_no_comfort",
-            "the largest safe grid action over MPC without comfort weights",
-        ),
-        ("mpc_no_comfort", "mpc", "MPC without its comfort weights over MPC"),
-    ]
-    rows = [(label, _difference(paired, a, b, h)) for a, b, label in steps]
-    total = _difference(paired, "spap", "mpc", h)
+    rows = [(label, _difference(paired, a, b, h)) for a, b, label in readings.roles["lead_parts"]]
+    total = _difference(paired, *readings.pair("lead_over_mpc"), h)
     lines = [f"SPAP - MPC at the {h:g} s reward horizon: {_text(total)}, which is the sum of:"]
     lines += [f"- {label}: {_text(row)}" for label, row in rows]
     known = [(label, row.average_speed_diff) for label, row in rows if row is not None]
@@ -228,6 +258,7 @@ def _sampling_reading(published: Published, name: str = "table2") -> list[str]:
 
 def _readings(published: Published) -> list[str]:
     paired = _paired(published)
+    readings = Readings.load()
     lines = ["## Readings tried for what does not hold", "", *_sampling_reading(published)]
     if paired is None:
         return lines + [
@@ -237,16 +268,19 @@ def _readings(published: Published) -> list[str]:
             *_recourse_at_full_scale(published),
             *_not_measured(published),
         ]
-    lines += ["### Where SPAP's lead over MPC comes from", "", *_lead_over_mpc(paired), ""]
+    lines += [
+        "### Where SPAP's lead over MPC comes from",
+        "",
+        *_lead_over_mpc(paired, readings),
+        "",
+    ]
     lines += [
         "### The reward horizon of Q (ours: 1 s, calibrated; docs/scenario.md)",
         "",
         "With the reward horizon longer, the samples' entry points fall inside it and the probabilities "
         "can matter; what each horizon measured:",
         "",
-        f"- SPAP - SPAP (uniform p): {_by_horizon(paired, 'spap', 'spap_uniform')}",
-        f"- SPAP - Greedy: {_by_horizon(paired, 'spap', 'greedy')}",
-        f"- SPAP - MPC+agg: {_by_horizon(paired, 'spap', 'mpc_agg')}",
+        *readings.lines(paired, "reward_horizon"),
         "",
     ]
     lines += [
@@ -259,13 +293,7 @@ def _readings(published: Published) -> list[str]:
         "keeps one follow-up common to every sample until its reveal, then each sample's best (a two-stage "
         "plan with recourse). Measured:",
         "",
-        f"- adaptive - sampled: {_by_horizon(paired, 'spap_adaptive', 'spap')}",
-        f"- adaptive - Greedy: {_by_horizon(paired, 'spap_adaptive', 'greedy')}",
-        f"- recourse - sampled: {_by_horizon(paired, 'spap_recourse', 'spap')}",
-        f"- recourse, true - uniform p: {_by_horizon(paired, 'spap_recourse', 'spap_recourse_uniform')}",
-        f"- recourse - Greedy: {_by_horizon(paired, 'spap_recourse', 'greedy')}",
-        f"- recourse - MPC+agg: {_by_horizon(paired, 'spap_recourse', 'mpc_agg')}",
-        f"- SPAP+agg recourse - SPAP recourse: {_by_horizon(paired, 'spap_agg_recourse', 'spap_recourse')}",
+        *readings.lines(paired, "reward_model"),
         "",
     ]
     lines += _recourse_at_full_scale(published)
@@ -277,8 +305,7 @@ def _readings(published: Published) -> list[str]:
         "Theorem 3.1 relies on (a unit test shows the entry support's low end falling back). Measured "
         "(default minus forgetting):",
         "",
-        f"- SPAP: {_by_horizon(paired, 'spap', 'spap_forget')}",
-        f"- MPC: {_by_horizon(paired, 'mpc', 'mpc_forget')}",
+        *readings.lines(paired, "adapt_first_change"),
         "",
     ]
     paper = paper_table1().set_index("planner")["average_speed"]
@@ -290,13 +317,9 @@ def _readings(published: Published) -> list[str]:
         "be one that first gap allows). If the +agg gains come from q_a's information, they shrink when the "
         "plain planners already learn it this way. Measured:",
         "",
-        f"- SPAP (shared q_a) - SPAP: {_by_horizon(paired, 'spap_shared_q', 'spap')}",
-        f"- MPC (shared q_a) - MPC: {_by_horizon(paired, 'mpc_shared_q', 'mpc')}",
-        f"- SPAP+agg - SPAP: {_by_horizon(paired, 'spap_agg', 'spap')}; SPAP+agg - SPAP (shared q_a): "
-        f"{_by_horizon(paired, 'spap_agg', 'spap_shared_q')}; the paper: "
-        f"{paper['SPAP+agg'] - paper['SPAP']:+.2f} m/s",
-        f"- MPC+agg - MPC: {_by_horizon(paired, 'mpc_agg', 'mpc')}; MPC+agg - MPC (shared q_a): "
-        f"{_by_horizon(paired, 'mpc_agg', 'mpc_shared_q')}; the paper: {paper['MPC+agg'] - paper['MPC']:+.2f} m/s",
+        *readings.lines(paired, "shared_q"),
+        f"- the paper's Table I: SPAP+agg - SPAP {paper['SPAP+agg'] - paper['SPAP']:+.2f} m/s, "
+        f"MPC+agg - MPC {paper['MPC+agg'] - paper['MPC']:+.2f} m/s",
         "",
     ]
     return lines + _not_measured(published)
