@@ -260,7 +260,7 @@ def test_mpc_qp_over_the_bounded_rows_is_the_qp_over_every_row(decision, last_ac
             verified = bool(
                 np.all(full_rows >= full_lower - slack) and np.all(full_rows <= full_upper + slack)
             )
-            got, ok = verified_plan(
+            got, ok, bound_distance_m = verified_plan(
                 bounded[0],
                 qp._window_rows(steps).verified,
                 lower[b],
@@ -268,9 +268,17 @@ def test_mpc_qp_over_the_bounded_rows_is_the_qp_over_every_row(decision, last_ac
                 SCENARIO.ego_accel_min_mps2,
                 SCENARIO.ego_accel_max_mps2,
                 slack,
+                STEPS,
             )
             np.testing.assert_array_equal(got, blocks)
             assert ok == verified
+            if ok:  # the distance to the nearest position bound (off the window: none)
+                positions = slice(len(blocks) + STEPS, None)
+                distance = np.minimum(
+                    full_rows[positions] - full_lower[positions],
+                    full_upper[positions] - full_rows[positions],
+                )
+                assert bound_distance_m == pytest.approx(distance.min(), abs=1e-9)
             if not viable[b]:
                 assert not verified
 

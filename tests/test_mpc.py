@@ -92,6 +92,7 @@ def test_every_solved_plan_respects_every_constraint(name: str, solver: str) -> 
         ego_d, ego_v = _simulate(state, plan.accels_mps2)
         assert np.all(ego_v >= -1e-6) and np.all(ego_v <= SCENARIO.speed_limit_mps + 1e-6)
         if window.empty:
+            assert plan.min_gap_m == np.inf
             continue
         steps = np.arange(
             min(window.start, STEPS), (STEPS if window.beyond_horizon else window.stop - 1) + 1
@@ -102,6 +103,8 @@ def test_every_solved_plan_respects_every_constraint(name: str, solver: str) -> 
             plan.branch,
             gaps.min(),
         )
+        # the clearance the recording shows is the plan's own, measured on the simulated path
+        assert plan.min_gap_m == pytest.approx((sign * gaps).min(), abs=1e-6)
     if name == "S exiting":  # free after the exit: the plan speeds up once S is on the ramp
         assert window.stop <= STEPS and plans[0].accels_mps2[window.stop :].max() > 0
     if name == "S staying in lane 1":  # unconstrained: head for the speed limit at once

@@ -370,15 +370,8 @@ class EpisodeRecorder:
                     radii=0.15,
                 ),
             )
-            gap = NO_CONFLICT_GAP_M  # the chosen plan's smallest gap over the conflict window (the cap if none)
-            if window is not None and envelope is not None and not window.empty:
-                first, last = window.horizon_steps()
-                on_window = path[first - 1 : last]
-                clearance = np.maximum(
-                    envelope.d_low_m[first : last + 1] - on_window,
-                    on_window - envelope.d_high_m[first : last + 1],
-                )  # |d_S - d_E| if S is known
-                gap = min(float(clearance.min()), gap)
+            # the chosen plan's smallest clearance over the conflict window, as its planner measured it
+            gap = min(float(getattr(plan, "min_gap_m", np.inf)), NO_CONFLICT_GAP_M)
             self._log("gap/worst_case", rr.Scalars(gap))
             plans = diagnostics.plans  # MPC's feasible branches, best (chosen) first
             self._log(

@@ -44,8 +44,9 @@ class Diagnostics:
       panel and the chosen action's MinGap.
     - window: the union set's horizon steps (a ``ConflictWindow``), when no evaluation carries it.
     - plan, plans: a trajectory planner's chosen plan and its feasible ones, best first (objects with
-      ``accels_mps2`` (H,) [m/s^2], ``cost`` and ``branch``: MPC's): the plan on the road, its
-      smallest clearance to the union set, and the candidates panel.
+      ``accels_mps2`` (H,) [m/s^2], ``cost``, ``branch`` and optionally ``min_gap_m``, the plan's
+      smallest clearance to the union set [m]: MPC's ``Plan``): the plan on the road, that clearance
+      (capped; none: the cap) and the candidates panel.
     - fallback: no candidate was judged safe (an event).
     - scalars: {name: value}, any planner's own series (``planner/scalars/<name>``).
     - notes: a text logged as an event.

@@ -67,11 +67,13 @@ class WindowRows:
 
 @dataclass(frozen=True)
 class Plan:
-    """A solved branch: step accelerations (H,) [m/s^2], its cost (lower is better), the branch name."""
+    """A solved branch: step accelerations (H,) [m/s^2], its cost (lower is better), the branch name, and
+    its smallest clearance [m] to S's envelope on the conflict window (inf without a window)."""
 
     accels_mps2: np.ndarray
     cost: float
     branch: str
+    min_gap_m: float = np.inf
 
 
 def blocking_matrix(steps: int, block_steps: int) -> np.ndarray:
@@ -261,7 +263,7 @@ class EgoQp:
             solved = self._solve_branch(branch, linear, lower[b], upper[b], rows, steps)
             if solved is None:
                 continue
-            blocks, ok = verified_plan(
+            blocks, ok, bound_distance_m = verified_plan(
                 solved[0],
                 rows.verified,
                 lower[b],
@@ -269,10 +271,18 @@ class EgoQp:
                 sc.ego_accel_min_mps2,
                 sc.ego_accel_max_mps2,
                 self._slack_m,
+                self.steps,  # the speed rows come first
             )
             if ok:
-                # = blocks matrix @ blocks
-                plans.append(Plan(blocks[self._block_of_step], solved[1], branch))
+                # = blocks matrix @ blocks; the position bounds sit the gap inside the envelope
+                plans.append(
+                    Plan(
+                        blocks[self._block_of_step],
+                        solved[1],
+                        branch,
+                        bound_distance_m + self._bound_constants[0],
+                    )
+                )
         return sorted(plans, key=lambda plan: plan.cost)
 
     def _solve_branch(

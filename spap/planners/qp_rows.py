@@ -147,22 +147,30 @@ def verified_plan(
     accel_min_mps2: float,
     accel_max_mps2: float,
     slack: float,
-) -> tuple[np.ndarray, bool]:
-    """The solver's block accelerations clipped to [a_min, a_max] (as np.clip), and whether they meet every bounded
-    row within ``slack``: the blocks themselves (the first nb bounds) and ``rows`` @ blocks (the rest). The dot
-    products are summed in order, not as BLAS sums them, so a value within ~1e-15 of a bound +- the slack (half the
-    5 cm margin) could be judged otherwise than numpy would."""
+    first_position_row: int,
+) -> tuple[np.ndarray, bool, float]:
+    """The solver's block accelerations clipped to [a_min, a_max] (as np.clip), whether they meet every bounded
+    row within ``slack``, and their smallest distance [m] to a position bound (inf without position rows).
+
+    Rows are the blocks themselves (the first nb bounds) and ``rows`` @ blocks (the rest; from
+    ``first_position_row`` of ``rows`` on, the window's positions, bounded on one side by S's envelope
+    -+ the gap). The dot products are summed in order, not as BLAS sums them, so a value within ~1e-15 of
+    a bound +- the slack (half the 5 cm margin) could be judged otherwise than numpy would."""
     n_blocks = z.shape[0]
     blocks = np.empty(n_blocks)
+    clearance = np.inf
     for k in range(n_blocks):
         blocks[k] = min(max(z[k], accel_min_mps2), accel_max_mps2)
     for k in range(n_blocks):
         if not (blocks[k] >= lower[k] - slack and blocks[k] <= upper[k] + slack):
-            return blocks, False
+            return blocks, False, clearance
     for r in range(rows.shape[0]):
         value = 0.0
         for k in range(n_blocks):
             value += rows[r, k] * blocks[k]
-        if not (value >= lower[n_blocks + r] - slack and value <= upper[n_blocks + r] + slack):
-            return blocks, False
-    return blocks, True
+        low, high = lower[n_blocks + r], upper[n_blocks + r]
+        if not (value >= low - slack and value <= high + slack):
+            return blocks, False, clearance
+        if r >= first_position_row:
+            clearance = min(clearance, value - low, high - value)
+    return blocks, True, clearance
