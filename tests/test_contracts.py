@@ -3,6 +3,7 @@ threshold, the episode draw of a (seed, episode), and the intervals around their
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,6 +11,9 @@ import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.stats import binomtest
+from scipy.stats import sem as standard_error
+from scipy.stats import t as t_distribution
 
 from spap.config.schema import AggressivenessConfig, ScenarioConfig
 from spap.planners.rollout import action_grid
@@ -19,7 +23,7 @@ from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.spec import EpisodeSpec, sample_episode
 from spap.scenario.state import State
 from spap.sweep.outputs import summarise
-from spap.sweep.stats import mean_interval, wilson_interval
+from spap.sweep.stats import mean_interval, paired_columns, wilson_interval
 
 SCENARIO = ScenarioConfig()
 D_M = SCENARIO.min_gap_m  # [m] d_m
@@ -244,3 +248,127 @@ def test_a_summary_holds_each_estimate_inside_its_interval(
             row[f"{metric}_ci_low"] <= row[metric] + 1e-9
             and row[metric] - 1e-9 <= row[f"{metric}_ci_high"]
         )
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.integers(1, 20_000).flatmap(lambda n: st.tuples(st.integers(0, n), st.just(n))),
+    st.sampled_from([0.8, 0.9, 0.95, 0.99]),
+)
+def test_the_wilson_interval_is_scipys(case: tuple[int, int], confidence: float) -> None:
+    """The interval Table I prints is the Wilson score interval (scipy's, an independent implementation)."""
+    successes, trials = case
+    expected = binomtest(successes, trials).proportion_ci(confidence, method="wilson")
+    low, high = wilson_interval(successes, trials, confidence)
+    assert low == pytest.approx(expected.low, abs=1e-12)
+    assert high == pytest.approx(expected.high, abs=1e-12)
+
+
+def test_an_interval_over_no_trials_or_one_value_is_undefined() -> None:
+    assert all(np.isnan(wilson_interval(0, 0)))
+    assert all(np.isnan(mean_interval(np.array([27.0]))))
+    assert all(np.isfinite(mean_interval(np.array([27.0, 28.0]))))
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(st.floats(0.0, 30.0), min_size=2, max_size=50).filter(lambda v: np.std(v) > 1e-6),
+    st.sampled_from([0.9, 0.95, 0.99]),
+)
+def test_the_t_interval_is_scipys(values: list[float], confidence: float) -> None:
+    data = np.array(values)
+    expected = t_distribution.interval(
+        confidence, data.size - 1, loc=data.mean(), scale=standard_error(data)
+    )
+    assert mean_interval(data, confidence) == pytest.approx(expected, rel=1e-12, abs=1e-12)
+
+
+def test_paired_columns_give_each_metrics_difference_and_interval() -> None:
+    ours = pd.DataFrame({"average_speed": [27.0, 28.0, 29.0], "final_speed": [28.0, 28.0, 31.0]})
+    theirs = pd.DataFrame({"average_speed": [26.0, 26.5, 27.5], "final_speed": [28.0, 29.0, 29.0]})
+    columns = paired_columns(ours, theirs)
+    for metric in ("average_speed", "final_speed"):
+        diff = ours[metric] - theirs[metric]
+        low, high = mean_interval(diff.to_numpy())
+        assert columns[f"{metric}_diff"] == pytest.approx(diff.mean())
+        assert (columns[f"{metric}_diff_ci_low"], columns[f"{metric}_diff_ci_high"]) == (low, high)
+    assert len(columns) == 6
+
+
+# ------------------------------------------------------------------------------- the draw, other scenarios
+BOXES = {
+    "gain and a_max": {"s_speed_gain_box_per_s": [0.2, 1.0], "s_accel_max_box_mps2": [1.0, 3.0]},
+    "gain only": {"s_speed_gain_box_per_s": [0.2, 1.0]},
+    "a_max only": {"s_accel_max_box_mps2": [1.0, 3.0]},
+}
+
+
+@pytest.mark.parametrize("box", list(BOXES))
+def test_a_box_of_s_speed_parameters_draws_them_from_their_own_stream(box: str) -> None:
+    """With either box set, S's gain and a_max are drawn inside their ranges; every other draw is the
+    default scenario's (the box's stream is its own)."""
+    scenario = dataclasses.replace(SCENARIO, **BOXES[box])
+    gains, accels = set(), set()
+    for episode in range(40):
+        fixed = sample_episode(0, episode, SCENARIO, AggressivenessConfig())
+        boxed = sample_episode(0, episode, scenario, AggressivenessConfig())
+        assert (
+            dataclasses.replace(
+                boxed,
+                s_speed_gain_per_s=fixed.s_speed_gain_per_s,
+                s_accel_max_mps2=fixed.s_accel_max_mps2,
+            )
+            == fixed
+        )
+        low, high = scenario.s_speed_gain_range_per_s
+        assert low <= boxed.s_speed_gain_per_s <= high
+        low, high = scenario.s_accel_max_range_mps2
+        assert low <= boxed.s_accel_max_mps2 <= high
+        gains.add(boxed.s_speed_gain_per_s)
+        accels.add(boxed.s_accel_max_mps2)
+    # a parameter with a box varies; one without stays the scenario's
+    assert (len(gains) > 1) == ("s_speed_gain_box_per_s" in BOXES[box])
+    assert (len(accels) > 1) == ("s_accel_max_box_mps2" in BOXES[box])
+
+
+def test_the_first_lane_change_point_is_s_start_plus_its_offset() -> None:
+    scenario = dataclasses.replace(SCENARIO, lc0_offset_m=7.5)
+    spec = sample_episode(3, 11, scenario, AggressivenessConfig())
+    assert spec.lc0_m == pytest.approx(spec.s_d0_m + 7.5)
+
+
+# ---------------------------------------------------------------------------------------------- summaries
+def _episodes(planner: str, n: int, **columns: list) -> pd.DataFrame:  # type: ignore[type-arg]
+    base = {
+        "episode": range(n),
+        "planner": planner,
+        "safe": True,
+        "average_speed": 27.0,
+        "final_speed": 28.0,
+        "plan_time_mean_s": 0.001,
+        "plan_time_max_s": 0.002,
+    }
+    return pd.DataFrame({**base, **columns})
+
+
+def test_a_summary_keeps_the_planners_in_the_order_they_ran_one_row_each() -> None:
+    episodes = pd.concat([_episodes("SPAP", 3), _episodes("IDM1", 2), _episodes("MPC", 2)])
+    failures = pd.DataFrame(
+        {"episode": [5, 6, 0, 1], "planner": ["MPC", "MPC", "Zeta", "Alpha"]}
+    )  # two planners whose every episode failed, not in alphabetical order
+    summary = summarise(episodes, failures)
+    assert list(summary["planner"]) == ["SPAP", "IDM1", "MPC", "Zeta", "Alpha"]
+    assert list(summary["failed_episodes"]) == [0, 0, 2, 1, 1]
+    assert list(summary["episodes"]) == [3, 2, 2, 0, 0]
+
+
+def test_a_summary_counts_the_episodes_that_bent_an_assumption() -> None:
+    episodes = _episodes(
+        "SPAP",
+        5,
+        accel_clipped_steps=[0, 3, 0, 1, 0],
+        prediction_conservative=[True, False, True, True, False],
+    )
+    row = summarise(episodes).iloc[0]
+    assert row["accel_clipped_episodes"] == 2
+    assert row["unconservative_prediction_episodes"] == 2

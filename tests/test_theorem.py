@@ -155,7 +155,7 @@ def test_mpc_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: igno
     assert metrics["safe"], metrics
 
 
-def _check_theorem(case) -> None:  # type: ignore[no-untyped-def]
+def _check_theorem(case, simulator: str = "sumo") -> None:  # type: ignore[no-untyped-def]
     scenario, spec, prediction, agg, kind, spap_keys = case
     config_class, plain, told = PLANNER_CONFIGS[kind]
     name = f"{kind}_agg" if agg else kind
@@ -169,14 +169,15 @@ def _check_theorem(case) -> None:  # type: ignore[no-untyped-def]
         ),
         scenario,
     )
-    metrics = _episode_from_a_safe_start(spec, planner, scenario, prediction)
+    metrics = _episode_from_a_safe_start(spec, planner, scenario, prediction, simulator)
     assert metrics["safe"], metrics
     assert metrics["fallback_steps"] == 0  # a safe action existed at every step
 
 
-def _episode_from_a_safe_start(spec, planner, scenario, prediction):  # type: ignore[no-untyped-def]
-    """The episode's metrics in SUMO, if its first decision needed no fallback (Theorem 3.1: "there exists a safe
-    planning decision at the initial state"); hypothesis discards the case otherwise."""
+def _episode_from_a_safe_start(spec, planner, scenario, prediction, simulator="sumo"):  # type: ignore[no-untyped-def]
+    """The episode's metrics in ``simulator`` (SUMO unless told), if its first decision needed no
+    fallback (Theorem 3.1: "there exists a safe planning decision at the initial state");
+    hypothesis discards the case otherwise."""
     first_decision_safe: list[bool] = []
 
     def premise(state, accel, p):  # type: ignore[no-untyped-def]
@@ -185,7 +186,7 @@ def _episode_from_a_safe_start(spec, planner, scenario, prediction):  # type: ig
 
     context = make_context(spec, planner, scenario, prediction)
     result = run_episode(
-        spec, planner, worker_simulator("sumo", scenario, 0), scenario, context, on_step=premise
+        spec, planner, worker_simulator(simulator, scenario, 0), scenario, context, on_step=premise
     )
     assume(first_decision_safe[0])
     return result.metrics

@@ -1,0 +1,496 @@
+"""Mutation testing of the safety-critical modules with cosmic-ray: ``make mutation`` (docs/mutation.md).
+
+Each module is mutated in a copy of the repository of its own (``.mutation/trees/NAME``): cosmic-ray
+writes every mutant into the file it tests, so modules mutated side by side, or a run interrupted
+mid-mutant, never touch the checkout. Each mutant runs the fast tests that cover its module
+(``MODULES``), stopping at the first failure. A session is kept per module and its sources' hash,
+so an interrupted run goes on where it stopped and a changed module or test starts afresh.
+
+A survivor either is a gap in the tests or a change that cannot alter any result; the second kind
+is listed, with its reason, in ``tests/mutation_equivalent.yaml`` and left out of the score.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict, dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[2]
+WORK = REPO / ".mutation"  # sessions, trees and per-module results (git-ignored)
+EQUIVALENT = REPO / "tests" / "mutation_equivalent.yaml"
+REPORT = REPO / "docs" / "mutation.md"
+RESULTS = (
+    REPO / "docs" / "mutation.json"
+)  # each module's last result (with its sources' hash): the report's data
+MIN_SCORE = 0.90  # [-] killed share of the non-equivalent mutants each module must reach
+
+# module -> the fast tests that cover it (no SUMO processes, servers or installs), the likeliest
+# to fail first
+MODULES: dict[str, tuple[str, ...]] = {
+    "spap/planners/safety.py": (
+        "tests/test_contracts.py",
+        "tests/test_theorem_kinematic.py",
+        "tests/test_spap.py",
+        "tests/test_mpc.py",
+        "tests/test_greedy.py",
+        "tests/test_fused.py",
+    ),
+    "spap/planners/fused.py": (
+        "tests/test_fused.py",
+        "tests/test_contracts.py",
+        "tests/test_spap.py",
+        "tests/test_theorem_kinematic.py",
+    ),
+    "spap/planners/kernels.py": (
+        "tests/test_fused.py",
+        "tests/test_spap.py",
+        "tests/test_theorem_kinematic.py",
+    ),
+    "spap/planners/qp_rows.py": (
+        "tests/test_fused.py",
+        "tests/test_mpc.py",
+        "tests/test_theorem_kinematic.py",
+    ),
+    "spap/prediction/adapt.py": (
+        "tests/test_prediction.py",
+        "tests/test_contracts.py",
+        "tests/test_fused.py",
+        "tests/test_theorem_kinematic.py",
+    ),
+    "spap/scenario/state.py": (
+        "tests/test_contracts.py",
+        "tests/test_idm.py",
+        "tests/test_spap.py",
+    ),
+    "spap/scenario/spec.py": (
+        "tests/test_contracts.py",
+        "tests/test_surrounding.py",
+        "tests/test_prediction.py",
+    ),
+    "spap/experiments/claims.py": ("tests/test_claims.py", "tests/test_contracts.py"),
+    "spap/sweep/outputs.py": (
+        "tests/test_contracts.py",
+        "tests/test_claims.py",
+    ),  # SCOPES: summaries
+    "spap/sweep/stats.py": ("tests/test_contracts.py", "tests/test_claims.py"),
+}
+
+# module -> the functions mutated (others: every function of the module); the rest of outputs.py
+# writes files, which the SUMO tests of sweeps and resume cover
+SCOPES: dict[str, tuple[str, ...]] = {"spap/sweep/outputs.py": ("summarise", "_counted")}
+
+# The operators run (regular expressions over cosmic-ray's names): a wrong comparison or boundary,
+# a swapped sign or operation, a flipped condition or constant, a loop not run. The rest of
+# cosmic-ray's 170 (every operator into every other, bit operators, each number +-1) multiply the
+# mutants about fivefold with changes mostly caught by the same tests.
+OPERATORS = (
+    r"core/ReplaceComparisonOperator_(Lt_LtE|LtE_Lt|Gt_GtE|GtE_Gt|Lt_GtE|GtE_Lt|Gt_LtE|LtE_Gt)$",
+    r"core/ReplaceComparisonOperator_(Eq_NotEq|NotEq_Eq|Is_IsNot|IsNot_Is)$",
+    r"core/ReplaceBinaryOperator_(Add_Sub|Sub_Add|Mul_Div|Div_Mul|Mul_Add|Add_Mul)$",
+    r"core/ReplaceUnaryOperator_(USub_UAdd|Delete_Not)$",
+    r"core/(ReplaceTrueWithFalse|ReplaceFalseWithTrue|ReplaceAndWithOr|ReplaceOrWithAnd)$",
+    r"core/(ReplaceBreakWithContinue|ReplaceContinueWithBreak|ZeroIterationForLoop|AddNot)$",
+)
+NO_MUTATE = "pragma: no mutate"  # a line carrying this comment is not mutated (e.g. a log message)
+TIMEOUT_FACTOR = 4.0  # [-] a mutant's tests may take this many times the unmutated run
+TIMEOUT_MIN_S = 60.0  # [s] and at least this long (a compile of the mutated kernels)
+
+
+@dataclass(frozen=True)
+class Survivor:
+    """A mutant no test killed: where, which operator, and the source line before and after."""
+
+    module: str
+    operator: str
+    line: int
+    before: str
+    after: str
+
+    def key(self) -> tuple[str, str, str, str]:
+        """What identifies it across versions (line numbers move, the lines' text does not)."""
+        return (self.module, self.operator, self.before.strip(), self.after.strip())
+
+
+@dataclass
+class ModuleResult:
+    """One module's run: counts, survivors, the tests and how long it took."""
+
+    module: str
+    sources_sha256: str
+    tests: list[str]
+    mutants: int
+    killed: int
+    survived: int
+    incompetent: int
+    wall_time_s: float
+    survivors: list[dict[str, Any]]
+    finished_utc: str = ""
+
+    def score(self, equivalent: set[tuple[str, str, str, str]]) -> tuple[float, int]:
+        """Killed share of the mutants that are not listed as equivalent, and how many are."""
+        listed = sum(Survivor(**s).key() in equivalent for s in self.survivors)
+        competent = self.killed + self.survived - listed
+        return (self.killed / competent if competent else 1.0), listed
+
+
+def slug(module: str) -> str:
+    return module.removesuffix(".py").replace("/", ".")
+
+
+def sources_hash(module: str, tests: tuple[str, ...]) -> str:
+    """The module's and its tests' text (with the shared test helpers): a change starts afresh."""
+    paths = [
+        module,
+        *tests,
+        *sorted(str(p.relative_to(REPO)) for p in (REPO / "tests").glob("[!t]*.py")),
+    ]
+    digest = hashlib.sha256()
+    for path in paths:
+        digest.update(path.encode() + b"\0" + (REPO / path).read_bytes())
+    digest.update(json.dumps([OPERATORS, SCOPES.get(module)]).encode())
+    return digest.hexdigest()
+
+
+def tracked_files() -> list[str]:
+    """The repository's files as git tracks them (what a fresh clone has), published outputs aside."""
+    listed = subprocess.run(
+        ["git", "ls-files", "-z"], cwd=REPO, capture_output=True, check=True
+    ).stdout.decode()
+    return [p for p in listed.split("\0") if p and not p.startswith("outputs/")]
+
+
+def refresh_tree(tree: Path) -> None:
+    """Copy the checkout's tracked files into ``tree`` (kept: its compiled caches)."""
+    for path in tracked_files():
+        source, target = REPO / path, tree / path
+        if source.is_symlink():
+            if target.is_symlink() or target.exists():
+                target.unlink()
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.symlink_to(source.readlink())
+        elif source.is_file():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(source, target)
+
+
+def test_command(tests: tuple[str, ...]) -> str:
+    return shlex.join(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-x",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "-m",
+            "not sumo and not slow",
+            *tests,
+        ]
+    )
+
+
+def _environment(tree: Path) -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(tree)  # the tree's spap, not the checkout's (an editable install)
+    return env
+
+
+def _cosmic_ray(tree: Path, *args: str) -> None:
+    subprocess.run(
+        [str(Path(sys.executable).parent / "cosmic-ray"), *args],
+        cwd=tree,
+        env=_environment(tree),
+        check=True,
+    )
+
+
+def _skip_unrun(session: Path, tree: Path) -> None:
+    """Mark mutants of operators not run, or on lines marked ``NO_MUTATE``, as skipped."""
+    import re
+
+    from cosmic_ray.work_db import WorkDB, use_db
+    from cosmic_ray.work_item import WorkerOutcome, WorkResult
+
+    kept = re.compile("|".join(OPERATORS))
+    module = str(tree_module(session))
+    scope = SCOPES.get(module)
+    lines: dict[Path, list[str]] = {}
+    with use_db(str(session), WorkDB.Mode.open) as db:
+        skipped = []
+        for item in db.pending_work_items:
+            mutation = item.mutations[0]
+            path = tree / mutation.module_path
+            source = lines.setdefault(path, path.read_text().splitlines())
+            marked = NO_MUTATE in source[mutation.start_pos[0] - 1]
+            outside = scope is not None and mutation.definition_name not in scope
+            if marked or outside or not kept.match(mutation.operator_name):
+                skipped.append(item.job_id)
+        db.set_multiple_results(
+            skipped, WorkResult(output="not run", worker_outcome=WorkerOutcome.SKIPPED)
+        )
+
+
+def tree_module(session: Path) -> str:
+    """The module a session mutates (sessions are named after it)."""
+    name = session.name.removesuffix(".sqlite")
+    return next(m for m in MODULES if slug(m) == name)
+
+
+def _counts(session: Path) -> dict[str, Any]:
+    """Mutants run, by outcome, and the survivors (module, operator, line, before, after)."""
+    from cosmic_ray.work_db import WorkDB, use_db
+    from cosmic_ray.work_item import TestOutcome, WorkerOutcome
+
+    counts = {"mutants": 0, "killed": 0, "survived": 0, "incompetent": 0, "pending": 0}
+    survivors: list[Survivor] = []
+    with use_db(str(session), WorkDB.Mode.open) as db:
+        counts["pending"] = len(db.pending_work_items)
+        for item, result in db.completed_work_items:
+            if result.worker_outcome == WorkerOutcome.SKIPPED:
+                continue
+            counts["mutants"] += 1
+            if result.test_outcome == TestOutcome.SURVIVED:
+                counts["survived"] += 1
+                survivors.append(_survivor(item.mutations[0], result.diff or ""))
+            elif result.test_outcome == TestOutcome.KILLED:
+                counts["killed"] += 1
+            else:
+                counts["incompetent"] += 1
+        counts["mutants"] += counts["pending"]
+    counts["survivors"] = sorted(survivors, key=lambda s: s.line)
+    return counts
+
+
+def _survivor(mutation: Any, diff: str) -> Survivor:
+    body = [line for line in diff.splitlines() if not line.startswith(("---", "+++", "@@"))]
+    before = " / ".join(line[1:].strip() for line in body if line.startswith("-"))
+    after = " / ".join(line[1:].strip() for line in body if line.startswith("+"))
+    return Survivor(
+        str(mutation.module_path), mutation.operator_name, mutation.start_pos[0], before, after
+    )
+
+
+def run_module(module: str, fresh: bool, say: Any) -> ModuleResult:
+    """Mutate ``module`` in its own tree, run its tests on every mutant, and return the counts."""
+    tests = MODULES[module]
+    digest = sources_hash(module, tests)
+    name = slug(module)
+    tree, session, config = WORK / "trees" / name, WORK / f"{name}.sqlite", WORK / f"{name}.toml"
+    tree.mkdir(parents=True, exist_ok=True)
+    refresh_tree(tree)
+    stamp = WORK / f"{name}.sha256"  # the sources the session was made from
+    elapsed = (
+        WORK / f"{name}.elapsed_s"
+    )  # [s] the session's time so far, interrupted parts included
+    if fresh or not session.is_file() or not stamp.is_file() or stamp.read_text() != digest:
+        session.unlink(missing_ok=True)
+        started = time.monotonic()
+        baseline = subprocess.run(
+            shlex.split(test_command(tests)),
+            cwd=tree,
+            env=_environment(tree),
+            capture_output=True,
+            text=True,
+        )
+        if baseline.returncode != 0:
+            raise SystemExit(
+                f"mutation: the tests of {module} fail without any mutant; fix them first:\n"
+                + baseline.stdout[-2000:]
+            )
+        timeout = max(TIMEOUT_MIN_S, TIMEOUT_FACTOR * (time.monotonic() - started))
+        config.write_text(
+            "[cosmic-ray]\n"
+            f'module-path = "{module}"\n'
+            f"timeout = {timeout:.0f}\n"
+            "excluded-modules = []\n"
+            f"test-command = {json.dumps(test_command(tests))}\n"
+            '[cosmic-ray.distributor]\nname = "local"\n'
+        )
+        _cosmic_ray(tree, "init", str(config), str(session))
+        _skip_unrun(session, tree)
+        stamp.write_text(digest)
+        elapsed.unlink(missing_ok=True)
+    started = time.monotonic()
+    before_s = float(elapsed.read_text()) if elapsed.is_file() else 0.0  # an interrupted run's part
+    done = threading.Event()
+
+    def spent_s() -> float:
+        return before_s + time.monotonic() - started
+
+    def progress() -> None:
+        while not done.wait(60.0):
+            elapsed.write_text(f"{spent_s():.1f}")
+            c = _counts(session)
+            run = c["mutants"] - c["pending"]
+            say(f"{module}: {run} of {c['mutants']} mutants run, {c['survived']} survived")
+
+    watcher = threading.Thread(target=progress, daemon=True)
+    watcher.start()
+    try:
+        _cosmic_ray(tree, "exec", str(config), str(session))
+    finally:
+        done.set()
+        elapsed.write_text(f"{spent_s():.1f}")
+    counts = _counts(session)
+    spent = spent_s()
+    result = ModuleResult(
+        module=module,
+        sources_sha256=digest,
+        tests=list(tests),
+        mutants=counts["mutants"],
+        killed=counts["killed"],
+        survived=counts["survived"],
+        incompetent=counts["incompetent"],
+        wall_time_s=round(spent, 1),
+        survivors=[asdict(s) for s in counts["survivors"]],
+        finished_utc=datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M"),
+    )
+    return result
+
+
+def load_equivalent(
+    path: Path = EQUIVALENT,
+) -> tuple[set[tuple[str, str, str, str]], list[dict[str, Any]]]:
+    """The survivors listed as equivalent (each with its reason), as keys and as entries."""
+    entries = yaml.safe_load(path.read_text()) or [] if path.is_file() else []
+    for entry in entries:
+        missing = {"module", "operator", "before", "after", "reason"} - set(entry)
+        if missing:
+            raise SystemExit(
+                f"mutation: {path.name}: entry {entry} lacks {', '.join(sorted(missing))}"
+            )
+    keys = {(e["module"], e["operator"], e["before"].strip(), e["after"].strip()) for e in entries}
+    return keys, entries
+
+
+def load_results(path: Path = RESULTS) -> dict[str, ModuleResult]:
+    """Each module's last recorded result."""
+    data = json.loads(path.read_text()) if path.is_file() else {}
+    return {module: ModuleResult(**entry) for module, entry in data.items()}
+
+
+def save_results(results: dict[str, ModuleResult], path: Path = RESULTS) -> None:
+    ordered = {m: asdict(results[m]) for m in MODULES if m in results}
+    path.write_text(json.dumps(ordered, indent=1) + "\n")
+
+
+def render(results: dict[str, ModuleResult], equivalent: set[tuple[str, str, str, str]]) -> str:
+    """docs/mutation.md: the score per module (or why there is none), and every survivor not listed as
+    equivalent."""
+    lines = [
+        "# Mutation testing: scores",
+        "",
+        "Generated by `make mutation` from `docs/mutation.json` (do not edit by hand); how it works and how "
+        f"to run it: [testing](testing.md#mutation-testing). A module holds when at least {MIN_SCORE:.0%} of "
+        "its mutants that are not listed as equivalent (`tests/mutation_equivalent.yaml`, each with its "
+        "reason) are killed. A result is *stale* when the module or its tests changed since it was made.",
+        "",
+        "| module | mutants | killed | survived | equivalent | score | holds | wall time | run on |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    open_survivors: list[Survivor] = []
+    for module, tests in MODULES.items():
+        r = results.get(module)
+        if r is None:
+            lines.append(f"| `{module}` | not run yet | | | | | | | |")
+            continue
+        score, listed = r.score(equivalent)
+        stale = r.sources_sha256 != sources_hash(module, tests)
+        holds = "stale" if stale else ("yes" if score >= MIN_SCORE else "no")
+        lines.append(
+            f"| `{module}` | {r.mutants} | {r.killed} | {r.survived} | {listed} | {score:.1%} | {holds} | "
+            f"{r.wall_time_s / 60:.1f} min | {r.finished_utc} |"
+        )
+        open_survivors += [
+            Survivor(**s) for s in r.survivors if Survivor(**s).key() not in equivalent
+        ]
+    done = list(results.values())
+    lines += [
+        "",
+        f"Modules run: {len(done)} of {len(MODULES)}; their mutants killed: {sum(r.killed for r in done)} "
+        f"of {sum(r.mutants for r in done)}.",
+        "",
+        "## Survivors not listed as equivalent",
+        "",
+    ]
+    lines += [
+        f"- `{s.module}:{s.line}` {s.operator}: `{s.before}` -> `{s.after}`" for s in open_survivors
+    ] or ["- None."]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="make mutation", description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--module", action="append", choices=list(MODULES), help="only this module (repeatable)"
+    )
+    parser.add_argument(
+        "--jobs", type=int, default=2, help="modules mutated side by side (processes)"
+    )
+    parser.add_argument("--fresh", action="store_true", help="start every session afresh")
+    parser.add_argument(
+        "--report", action="store_true", help="only write docs/mutation.md from docs/mutation.json"
+    )
+    args = parser.parse_args(argv)
+    if args.report:
+        REPORT.write_text(render(load_results(), load_equivalent()[0]))
+        print(f"mutation: wrote {REPORT.relative_to(REPO)}", file=sys.stderr)
+        return 0
+    if args.jobs < 1:
+        parser.error(f"--jobs={args.jobs}: allowed: an integer >= 1")
+    modules = args.module or list(MODULES)
+    WORK.mkdir(exist_ok=True)
+    lock = threading.Lock()
+
+    def say(text: str) -> None:
+        with lock:
+            print(text, file=sys.stderr, flush=True)
+
+    # the smallest first: their results come in minutes, the compiled kernels' in hours
+    order = sorted(modules, key=lambda m: (REPO / m).stat().st_size)
+    say(
+        f"mutation: {len(order)} modules, {args.jobs} at a time; sessions in {WORK.relative_to(REPO)}/"
+    )
+    recorded = load_results()
+    lock_results = threading.Lock()
+
+    def one(module: str) -> ModuleResult:
+        result = run_module(module, args.fresh, say)
+        with lock_results:  # recorded as each module finishes: an interrupted run keeps the others
+            recorded[module] = result
+            save_results(recorded)
+        score, _ = result.score(load_equivalent()[0])
+        say(f"{module}: {result.killed} of {result.mutants} killed, score {score:.1%}")
+        return result
+
+    with ThreadPoolExecutor(args.jobs) as pool:
+        results = list(pool.map(one, order))
+    equivalent, _ = load_equivalent()
+    text = render(recorded, equivalent)
+    REPORT.write_text(text)
+    print(text)
+    say(f"mutation: wrote {REPORT.relative_to(REPO)} and {RESULTS.relative_to(REPO)}")
+    failing = [r.module for r in results if r.score(equivalent)[0] < MIN_SCORE]
+    if failing:
+        say(f"mutation: below {MIN_SCORE:.0%}: {', '.join(failing)}")
+    return 1 if failing else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,21 @@
+"""Theorem 3.1 on the kinematic simulator (SUMO's ballistic update without SUMO): the fast tier's
+check of the union set and SafetyEval, which mutation testing runs on every mutant of them. The
+same cases run in SUMO in ``tests/test_theorem.py``."""
+
+from __future__ import annotations
+
+from hypothesis import HealthCheck, given, settings
+
+from tests.test_theorem import _check_theorem, theorem_cases
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(theorem_cases())
+def test_spap_and_greedy_never_unsafe_with_a_conservative_prediction(case) -> None:  # type: ignore[no-untyped-def]
+    _check_theorem(case, simulator="kinematic")
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(theorem_cases(with_speed_box=True))
+def test_spap_and_greedy_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: ignore[no-untyped-def]
+    _check_theorem(case, simulator="kinematic")
