@@ -10,7 +10,8 @@ import pandas as pd
 import pytest
 
 from spap.episode.simulate import comfort
-from tests.conftest import assert_one_line_error, run_cli
+from spap.experiments.episodes import planner_names
+from tests.conftest import SMOKE, assert_one_line_error, run_cli
 from tests.test_recording import _series, _texts
 
 pytestmark = pytest.mark.sumo
@@ -182,4 +183,56 @@ def test_bad_paired_replay_input_is_one_clear_line(
         ),
         names,
         allowed,
+    )
+
+
+def test_without_compare_table1_compares_spap_with_the_fastest_other_planner(
+    table1_run: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "found.csv"
+    printed = _ok("pipelines.episodes", f"run={table1_run}", f"out={out}")
+    speeds = (
+        pd.read_parquet(table1_run / "episodes.parquet").groupby("planner")["average_speed"].mean()
+    )
+    config_name = {table: config for config, table in planner_names(table1_run).items()}
+    rival = config_name[speeds.drop("SPAP").idxmax()]
+    assert f"comparing spap and {rival}" in printed
+    assert pd.read_csv(out)["replay"].str.contains(f"planners=\\[spap,{rival}\\]").all()
+
+
+def test_without_compare_a_run_of_two_planners_compares_them(tmp_path: Path) -> None:
+    run = tmp_path / "pair"
+    _ok("pipelines.table1", SMOKE, "episodes=4", "planners=[idm1,mpc]", f"hydra.run.dir={run}")
+    printed = _ok("pipelines.episodes", f"run={run}", f"out={tmp_path / 'found.csv'}")
+    assert "comparing idm1 and mpc" in printed
+    # a replay of the experiment's folder without planner=: every row, paired on one timeline
+    out = tmp_path / "replay"
+    _ok("pipelines.replay", f"run={run}", "episode=2", f"hydra.run.dir={out}")
+    replayed = json.loads((out / "episode.json").read_text())["planners"]
+    episodes = pd.read_parquet(run / "episodes.parquet").set_index(["planner", "episode"])
+    assert set(replayed) == {"IDM1", "MPC"}
+    for name in replayed:
+        assert replayed[name]["average_speed"] == episodes.loc[(name, 2), "average_speed"]
+    assert (out / "paired_idm1_mpc_ep2.rrd").is_file()
+    # planner=NAME on the experiment's folder: that row alone
+    single = tmp_path / "single"
+    _ok("pipelines.replay", f"run={run}", "episode=2", "planner=mpc", f"hydra.run.dir={single}")
+    assert (
+        json.loads((single / "episode.json").read_text())["average_speed"]
+        == episodes.loc[("MPC", 2), "average_speed"]
+    )
+
+
+def test_replaying_an_experiment_folder_names_its_rows_when_the_planner_is_not_one(
+    table1_run: Path, tmp_path: Path
+) -> None:
+    result = run_cli(
+        "pipelines.replay",
+        f"run={table1_run}",
+        "episode=3",
+        "planner=greedy",
+        f"hydra.run.dir={tmp_path / 'out'}",
+    )
+    assert_one_line_error(
+        result, "planner='greedy'", "its rows are idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg"
     )

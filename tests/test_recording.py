@@ -241,6 +241,8 @@ def test_a_run_without_its_manifest_is_read_from_hydras_saved_config(
         (["RUN"], "episode is required"),
         (["RUN", "episode=1", "planner=spap"], "planner='spap'"),
         (["RUN", "episode=1", "planner=nope"], "planner='nope'"),
+        (["RUN", "episode=1", "planners=[idm1,mpc]"], "has no run of planner"),
+        (["RUN", "episode=1", "planner=idm1", "planners=[idm1,mpc]"], "give no planner"),
     ],
 )
 def test_bad_replay_input_is_one_clear_line(
@@ -250,3 +252,21 @@ def test_bad_replay_input_is_one_clear_line(
     out = tmp_path / "replay"
     assert_one_line_error(run_cli("pipelines.replay", *args, f"hydra.run.dir={out}"), message)
     assert not (out / "episode.json").exists()
+
+
+def test_replaying_fig2s_folder_without_a_point_names_its_points(tmp_path: Path) -> None:
+    """Fig. 2's rows are points (rows/p1_0.400/<planner>): the folder itself is not one run to replay."""
+    run = tmp_path / "figure_p1"
+    for point in ("p1_0.000", "p1_0.400"):
+        (run / "rows" / point / "spap").mkdir(parents=True)
+        (run / "rows" / point / "spap" / "manifest.json").write_text("{}")
+    for args in ([], ["planner=spap"]):
+        result = run_cli(
+            "pipelines.replay",
+            f"run={run}",
+            "episode=1",
+            *args,
+            f"hydra.run.dir={tmp_path / 'out'}",
+        )
+        assert_one_line_error(result, "not allowed", f"give run={run}/rows/POINT")
+        assert "p1_0.000, p1_0.400" in result.stderr

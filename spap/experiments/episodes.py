@@ -4,8 +4,10 @@ or those matching a filter on the episode's own columns; each with its replay co
     python -m pipelines.episodes run=DIR [compare=[spap,mpc_agg]] [metric=average_speed] [top=5]
                                  [where="route == 2 and q_a > 0.5"] [unsafe=false] [out=DIR/episodes_found.csv]
 
-Planners are named by their config name (``spap``) or their table name (``SPAP``). Episodes are paired
-on their id (and, in Fig. 2's runs, on the point p1, p2, p3 they belong to).
+Planners are named by their config name (``spap``) or their table name (``SPAP``). Without ``compare``:
+a run of one or two planners compares them; a run of more (Table I) compares SPAP with the fastest other
+planner on the run's episodes (its closest rival: the pair whose differences say most about SPAP).
+Episodes are paired on their id (and, in Fig. 2's runs, on the point p1, p2, p3 they belong to).
 """
 
 from __future__ import annotations
@@ -61,6 +63,31 @@ def planner_names(run: Path) -> dict[str, str]:
             if "name" in planner and "display_name" in planner:
                 names[planner["name"]] = planner["display_name"]
     return names
+
+
+DEFAULT_FOCUS = (
+    "spap"  # without compare=, in a run of more than two planners: this one against its rival
+)
+
+
+def default_planners(run: Path) -> list[str]:
+    """The planners ``compare`` defaults to (config names): the run's one or two, else SPAP and the fastest
+    other planner by mean average speed."""
+    names = planner_names(run)
+    if len(names) <= 2:
+        return list(names)
+    if DEFAULT_FOCUS not in names:
+        raise ConfigError(
+            "compare",
+            None,
+            f"one or two planners of run {run} (it has {len(names)} and no {DEFAULT_FOCUS} to default to): "
+            + ", ".join(names),
+        )
+    episodes = read_episodes(run)
+    speeds = episodes.groupby("planner")["average_speed"].mean()
+    others = {k: v for k, v in names.items() if k != DEFAULT_FOCUS and v in speeds.index}
+    rival = max(others, key=lambda k: speeds[others[k]])
+    return [DEFAULT_FOCUS, rival]
 
 
 def replay_run(run: Path, planner: str, episode_row: pd.Series) -> Path:

@@ -6,10 +6,12 @@
 With ``planners``, DIR is an experiment run (each planner's row in ``DIR/rows/<planner>``, or a Fig. 2
 point ``DIR/rows/p1_0.400``) or a folder of sweeps (``DIR/<planner>``) that share a seed: every named
 planner is re-simulated on episode K into one recording, on one timeline (``PairedRecording``).
+An experiment's folder with ``planner=NAME`` replays that row; with neither, every row together.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 from pathlib import Path
@@ -134,6 +136,38 @@ def run_paired(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
     return results
 
 
+def _experiment_row(config: ReplayConfig, run_dir: Path) -> ReplayConfig:
+    """What a replay of an experiment's folder means: ``planner=NAME`` its row ``rows/NAME``; no planner,
+    every row on the episode in one paired recording. Fig. 2's rows are points (``rows/p1_0.400``): one of
+    them is the run to give."""
+    rows = sorted(p.parent.name for p in run_dir.glob("rows/*/manifest.json"))
+    points = sorted(p.parent.parent.name for p in run_dir.glob("rows/*/*/manifest.json"))
+    if config.planner is not None:
+        if config.planner in rows:
+            return dataclasses.replace(config, run=str(run_dir / "rows" / config.planner))
+        where = (
+            f"its rows are {', '.join(rows)}"
+            if rows
+            else f"its rows are points: give run={run_dir}/rows/POINT with POINT one of "
+            + ", ".join(sorted(set(points)))
+        )
+        raise UserError(
+            f"planner={config.planner!r} is not allowed: run {run_dir} is an experiment; {where}"
+        )
+    if len(rows) < 2:
+        raise UserError(
+            f"run={str(run_dir)!r} is not allowed without planner=NAME: an experiment folder replays its rows "
+            "together, and "
+            + (
+                f"its rows are points: give run={run_dir}/rows/POINT (POINT one of "
+                f"{', '.join(sorted(set(points)))})"
+                if points
+                else f"it has {len(rows)} row(s) ({', '.join(rows) or 'none'})"
+            )
+        )
+    return dataclasses.replace(config, planners=rows)
+
+
 def run(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
     """Replay, write ``<planner>_ep<K>.rrd`` and ``episode.json`` to ``out_dir``; return the metrics."""
     run_dir = Path(config.run)
@@ -141,6 +175,8 @@ def run(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
         raise UserError(f"run={config.run!r} is not allowed: expected an existing run directory")
     if config.planners:
         return run_paired(config, out_dir)
+    if (run_dir / "rows").is_dir():  # an experiment's folder
+        return run(_experiment_row(config, run_dir), out_dir)
     sweep = sweep_config_from_saved(run_dir)
     if config.planner is not None and config.planner != sweep.planner.name:
         raise UserError(
