@@ -4,12 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install lint format test test-fast test-slow reproduce reproduce-all network ui clean
+.PHONY: install lint format test test-fast test-slow mutation docs docs-serve reproduce reproduce-all network ui clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test,dask,tracking,lint]"
+	$(BIN)/python -m pip install --quiet -e ".[test,dask,tracking,lint,mutation,docs]"
 	@touch $(STAMP)
 
 install: $(STAMP)
@@ -35,6 +35,21 @@ test-fast: install
 
 test-slow: install
 	$(BIN)/python -m pytest -m slow
+
+## Mutation testing of the safety-critical modules (cosmic-ray; docs/testing.md): hours on 2 cores, resumable.
+## MODULE=spap/planners/safety.py: one module; JOBS=N: modules side by side; FRESH=true: start afresh.
+mutation: install
+	$(BIN)/python -m spap.tools.mutation --jobs $(or $(JOBS),2) $(if $(MODULE),--module $(MODULE),) \
+		$(if $(filter true,$(FRESH)),--fresh,)
+
+## The documentation site from docs/ (mkdocs.yml), strict: a broken link or a missing page fails.
+docs: install
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
+
+DOCS_PORT ?= 8000
+## The documentation site on http://127.0.0.1:$(DOCS_PORT), rebuilt as pages change.
+docs-serve: install
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs serve --strict --dev-addr 127.0.0.1:$(DOCS_PORT)
 
 RESULTS := outputs/published
 TABLE1_DIR ?= outputs/table1/reproduce
@@ -63,4 +78,4 @@ network: install
 	$(BIN)/python -m spap.network.build
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis .mypy_cache .ruff_cache
+	rm -rf $(VENV) .pytest_cache .hypothesis .mypy_cache .ruff_cache .mutation site

@@ -1,7 +1,9 @@
 """Episodes of a run worth watching, each with its replay command (spap.experiments.episodes).
 
-python -m pipelines.episodes run=DIR compare=[spap,mpc_agg] [metric=average_speed] [top=5]
+python -m pipelines.episodes run=DIR [compare=[spap,mpc_agg]] [metric=average_speed] [top=5]
                              [where="route == 2 and q_a > 0.5"] [unsafe=false] [out=FILE.csv]
+
+Without compare: the run's two planners, or (more than two, as Table I) SPAP and the fastest other.
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ import sys
 from pathlib import Path
 
 from spap.cli import fail, key_values, user_errors
-from spap.experiments.episodes import Query, find, format_found
+from spap.experiments.episodes import Query, default_planners, find, format_found
 from spap.sweep.outputs import atomic_write_text
 
 BOOLEANS = {"true": True, "false": False}
@@ -21,15 +23,32 @@ def main() -> None:
         sys.argv[1:],
         {
             "run": None,
-            "compare": None,
+            "compare": "",
             "metric": "average_speed",
             "top": "5",
             "where": "",
             "unsafe": "false",
             "out": "",
         },
+        {
+            "run": "a finished run folder (a sweep, or an experiment with rows/)",
+            "compare": "one or two planners (config or table names); default: see above",
+            "metric": "a numeric episode column to rank the paired differences by",
+            "top": "episodes per direction",
+            "where": "a pandas query over the episode's columns (route, q_a, lc1_m, ...)",
+            "unsafe": "true: only episodes where one of the planners was unsafe",
+            "out": "the CSV written (default: RUN/episodes_found.csv)",
+        },
+        __doc__ or "",
     )
+    run = Path(args["run"])
+    if not run.is_dir():
+        fail(f"run={args['run']!r} is not allowed: expected an existing run directory")
     planners = [p.strip() for p in args["compare"].strip("[]").split(",") if p.strip()]
+    if not args["compare"]:
+        with user_errors():
+            planners = default_planners(run)
+        print(f"comparing {' and '.join(planners)} (compare=[A,B] to choose)", file=sys.stderr)
     if not 1 <= len(planners) <= 2:
         fail(
             f"compare={args['compare']!r} is not allowed: expected one planner or two, e.g. compare=[spap,mpc_agg]"
@@ -38,9 +57,6 @@ def main() -> None:
         fail(f"top={args['top']!r} is not allowed: expected a positive number of episodes")
     if args["unsafe"] not in BOOLEANS:
         fail(f"unsafe={args['unsafe']!r} is not allowed: expected true or false")
-    run = Path(args["run"])
-    if not run.is_dir():
-        fail(f"run={args['run']!r} is not allowed: expected an existing run directory")
     query = Query(
         run=run,
         planners=planners,

@@ -13,7 +13,12 @@ from spap.experiments.pipeline import render
 
 
 def main() -> None:
-    args = key_values(sys.argv[1:], {"run": None})
+    args = key_values(
+        sys.argv[1:],
+        {"run": None},
+        {"run": "a finished table1, figure_p1, table2, mechanism or uncertain_speed run folder"},
+        __doc__ or "",
+    )
     with user_errors():
         print(render(Path(args["run"])))
 

@@ -72,6 +72,14 @@ def main() -> None:
                     "top": "50",
                     "tracking.uri": "",
                 },
+                {
+                    "pipeline": "only this pipeline's runs (table1, sweep, ...)",
+                    "filter": "an MLflow search filter, e.g. metrics.safety_rate < 1",
+                    "children": "true: experiments' rows and multiruns' jobs too",
+                    "top": "at most this many runs, newest first",
+                    "tracking.uri": "the store (default: outputs/mlflow.db)",
+                },
+                __doc__ or "",
             )
             if args["children"] not in ("true", "false"):
                 fail(f"children={args['children']!r} is not allowed: expected true or false")

@@ -18,7 +18,14 @@ from spap.tracking.warm import default_uri, mlflow_installed
 def main() -> None:
     with user_errors():
         args = key_values(
-            sys.argv[1:], {"run": None, "tracking.uri": "", "tracking.experiment": ""}
+            sys.argv[1:],
+            {"run": None, "tracking.uri": "", "tracking.experiment": ""},
+            {
+                "run": "a finished run folder (a sweep, an experiment, a multirun, a replay)",
+                "tracking.uri": "the store (default: outputs/mlflow.db, spap.config.defaults)",
+                "tracking.experiment": "the MLflow experiment (default: the run's pipeline)",
+            },
+            __doc__ or "",
         )
         if not mlflow_installed():
             fail("tracking needs mlflow: pip install 'spap[tracking]' (make install has it)")

@@ -36,8 +36,6 @@ EXIT_BUG = 3
 EXIT_INTERRUPTED = 128 + signal.SIGINT
 MULTIRUN_FLAGS = ("--multirun", "-m")
 _HYDRA_FLAGS_THAT_SKIP_CHECK = {
-    "--help",
-    "-h",
     "--hydra-help",
     "--info",
     "-i",
@@ -248,6 +246,10 @@ def hydra_command(
     if rewrite is not None:
         sys.argv = [sys.argv[0], *map(rewrite, sys.argv[1:])]
     # imports MLflow on the idle core while this process starts the run
+    pipeline = config_name.rsplit("/", 1)[-1]
+    if any(arg in HELP_ARGS for arg in sys.argv[1:]):
+        _print_hydra_help(config_name, pipeline, [a for a in sys.argv[1:] if a not in HELP_ARGS])
+        sys.exit(0)
     start_warm_agent(sys.argv[1:])
     precheck(config_name, sys.argv[1:], validate=validate)
     run_dir = _override_value(sys.argv[1:], "hydra.run.dir")
@@ -261,8 +263,6 @@ def hydra_command(
         except UserError as exc:
             fail(str(exc))
     signal.signal(signal.SIGTERM, _terminate)
-
-    pipeline = config_name.rsplit("/", 1)[-1]
 
     @hydra_main(config_path=str(CONF_DIR), config_name=config_name, version_base="1.3")
     def _main(cfg: DictConfig) -> None:
@@ -288,9 +288,21 @@ def experiment_command(name: str) -> None:
     hydra_command(f"experiment/{name}", validator(name), partial(run, name), rewrite=planner_key)
 
 
-def key_values(argv: list[str], allowed: dict[str, str | None]) -> dict[str, str]:
+HELP_ARGS = ("--help", "-h", "help=true")
+
+
+def key_values(
+    argv: list[str],
+    allowed: dict[str, str | None],
+    described: dict[str, str] | None = None,
+    usage: str = "",
+) -> dict[str, str]:
     """``key=value`` arguments of a plain (non-Hydra) command; ``allowed`` maps each key to its default
-    (None: required). Anything else is a user error."""
+    (None: required). Anything else is a user error. ``--help`` (or ``help=true``) prints ``usage`` and
+    each key with its default and its line of ``described``, and exits 0."""
+    if any(arg in HELP_ARGS for arg in argv):
+        print_help(allowed, described or {}, usage)
+        sys.exit(0)
     values: dict[str, str] = {}
     for arg in argv:
         key, sep, value = arg.partition("=")
@@ -304,3 +316,28 @@ def key_values(argv: list[str], allowed: dict[str, str | None]) -> dict[str, str
             else:
                 values[key] = default
     return values
+
+
+def _print_hydra_help(config_name: str, pipeline: str, argv: list[str]) -> None:
+    """A Hydra command's ``--help``: its usage, groups and every key with its comment (the other arguments
+    are applied first, so ``planner=mpc --help`` shows MPC's keys)."""
+    from spap.config.compose import compose_config
+    from spap.tools.help import render_help
+
+    set_user_searchpath(searchpath_argument(argv))
+    try:
+        cfg = compose_config(config_name, [a for a in argv if a not in MULTIRUN_FLAGS])
+    except Exception as exc:
+        fail(describe_error(exc, argv))
+    print(render_help(pipeline, config_name, cfg))
+
+
+def print_help(allowed: dict[str, str | None], described: dict[str, str], usage: str) -> None:
+    """A command's usage, then one line per key: ``key=DEFAULT`` (``required``) and what it is."""
+    if usage.strip():
+        print(usage.strip(), end="\n\n")
+    print("keys:")
+    width = max(len(k) + len(d or "") for k, d in allowed.items()) + 2
+    for key, default in allowed.items():
+        shown = f"{key}=" + ("(required)" if default is None else default)
+        print(f"  {shown:<{width}} {described.get(key, '')}".rstrip())

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from spap.cli import EXIT_BUG
-from tests.conftest import assert_no_results, assert_one_line_error, run_cli, run_process
+from tests.conftest import ROOT, assert_no_results, assert_one_line_error, run_cli, run_process
 
 CASES = [
     (["planner=foo"], "planner='foo'", "idm1, idm2, idm3"),
@@ -113,3 +114,27 @@ def test_a_bug_met_while_checking_the_command_line_is_reported_as_a_bug_not_as_b
     assert "TypeError: injected bug in a config check" in last
     assert "Traceback (most recent call last)" in result.stderr and "__post_init__" in result.stderr
     assert not out.exists()
+
+
+COMMANDS = sorted(p.stem for p in (ROOT / "pipelines").glob("*.py") if p.stem != "__init__")
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_command_has_a_help_that_lists_its_keys(command: str) -> None:
+    """``--help`` (or ``help=true``) exits 0 and lists the command's keys, one line each with what it is."""
+    for flag in ("--help", "help=true"):
+        result = run_cli(f"pipelines.{command}", flag)
+        assert result.returncode == 0, result.stderr[-2000:]
+        assert "keys" in result.stdout and "Traceback" not in result.stderr
+    lines = result.stdout.splitlines()
+    keyed = [line for line in lines if re.match(r"^  [\w.]+=", line)]
+    assert keyed
+    described = [line for line in keyed if len(line.split(None, 1)) == 2]
+    assert len(described) >= 0.6 * len(keyed), [line for line in keyed if line not in described]
+
+
+def test_a_hydra_commands_help_follows_its_other_arguments() -> None:
+    """``planner=mpc --help`` shows MPC's keys with their comments (units and reasons)."""
+    text = run_cli("pipelines.sweep", "planner=mpc", "--help").stdout
+    assert "planner.qp_solver=daqp" in text and "[s]" in text
+    assert "aggressiveness_schema" not in text  # the schemas are not options

@@ -2,20 +2,27 @@
 
 from __future__ import annotations
 
-from spap.tools.docs_table import parameter_rows, render, with_readme_section
-from tests.conftest import ROOT, compose_config
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from spap.config.experiments import PUBLISHED
+from spap.tools.docs_table import parameter_rows, render
+from spap.tools.publish import publish
+from tests.conftest import ROOT, SMOKE, compose_config, run_cli
 
 
 def test_parameters_page_is_up_to_date() -> None:
     assert (ROOT / "docs" / "parameters.md").read_text() == render(), (
         "run: python -m spap.tools.docs_table"
     )
-
-
-def test_readme_lists_our_parameter_choices_as_generated() -> None:
-    text = (ROOT / "README.md").read_text()
-    assert with_readme_section(text) == text, "run: python -m spap.tools.docs_table"
-    assert "`planner.reward_horizon_s`" in text
 
 
 def test_every_listed_parameter_has_a_unit_a_source_and_a_reason() -> None:
@@ -31,3 +38,126 @@ def test_every_listed_parameter_has_a_unit_a_source_and_a_reason() -> None:
         assert row["unit"], row
         if row["source"] == "ours":
             assert len(row["reason"]) > 5, row
+
+
+# ------------------------------------------------------------------------------------- README and site
+README_MAX_LINES = 150  # two screens
+
+
+def _readme() -> str:
+    return (ROOT / "README.md").read_text()
+
+
+def test_the_readme_fits_on_two_screens() -> None:
+    assert len(_readme().splitlines()) <= README_MAX_LINES
+
+
+def test_every_command_the_readme_names_exists() -> None:
+    text = _readme()
+    makefile = (ROOT / "Makefile").read_text()
+    targets = set(re.findall(r"^([a-z][\w-]*):", makefile, re.M))
+    named = set(re.findall(r"`make ([a-z][\w-]*)", text)) | set(
+        re.findall(r"^make ([a-z][\w-]*)", text, re.M)
+    )
+    assert named and named <= targets, named - targets
+    pipelines = set(re.findall(r"python -m pipelines\.(\w+)", text))
+    assert pipelines and all((ROOT / "pipelines" / f"{p}.py").is_file() for p in pipelines)
+
+
+def test_every_relative_link_of_the_readme_and_the_pages_exists() -> None:
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+    for page in pages:
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", page.read_text()):
+            if "://" in target:
+                continue
+            assert (page.parent / target).exists(), f"{page.relative_to(ROOT)} links {target}"
+
+
+def test_no_absolute_path_of_this_machine_is_in_the_repository() -> None:
+    here = str(ROOT)
+    tracked = subprocess.run(
+        ["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.split()
+    texts = [p for p in tracked if p.endswith((".md", ".yaml", ".toml", ".py", ".csv", ".json"))]
+    offenders = [p for p in texts if (ROOT / p).is_file() and here in (ROOT / p).read_text()]
+    assert not offenders
+
+
+def test_the_published_pages_are_what_publish_makes_of_the_published_runs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Every generated region (README headline and commands, the results pages, the report) is up to
+    date with outputs/published/: publishing every run again changes nothing."""
+    for part in ("README.md", "docs", "outputs/published"):
+        source = ROOT / part
+        if source.is_dir():
+            shutil.copytree(source, tmp_path / part)
+        else:
+            shutil.copy(source, tmp_path / part)
+    monkeypatch.chdir(tmp_path)
+    runs = {
+        n: Path("outputs/published") / n
+        for n in PUBLISHED
+        if (ROOT / "outputs/published" / n).is_dir()
+    }
+    assert set(runs) == set(PUBLISHED)
+    written = publish(
+        runs, Path("README.md"), Path("outputs/published"), Path("docs/reproduction.md")
+    )
+    assert written == [], f"out of date: {written} (run: python -m pipelines.publish again=true)"
+
+
+def test_the_readme_headline_is_table1_as_published() -> None:
+    table = pd.read_csv(ROOT / "outputs/published/table1/table1.csv")
+    text = _readme()
+    for row in table.itertuples():
+        assert (
+            f"| {row.planner} | {100 * row.safety_rate:.2f}% | {100 * row.paper_safety_rate:.2f}% | "
+            f"{row.average_speed:.2f} | {row.paper_average_speed:.2f} |" in text
+        )
+
+
+@pytest.mark.sumo
+def test_the_readmes_planner_example_is_a_planner(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The README's planner, its config and its command, as a user would save them: a Table I row."""
+    text = _readme()
+    blocks = re.findall(r"```(python|yaml|bash)\n(.*?)```", text, re.S)
+    code = next(body for kind, body in blocks if kind == "python" and "class Cruise" in body)
+    config = next(body for kind, body in blocks if kind == "yaml" and "_target_" in body)
+    command = next(
+        body for kind, body in blocks if kind == "bash" and "planners=[spap,cruise]" in body
+    )
+    (tmp_path / "mypkg").mkdir()
+    (tmp_path / "mypkg" / "__init__.py").write_text("")
+    (tmp_path / "mypkg" / "cruise.py").write_text(code)
+    (tmp_path / "myconf" / "planner").mkdir(parents=True)
+    (tmp_path / "myconf" / "planner" / "cruise.yaml").write_text(config)
+    args = [a.strip("'") for a in shlex.split(command.split("python -m pipelines.table1", 1)[1])]
+    args = [a.replace("file://myconf", f"file://{tmp_path / 'myconf'}") for a in args]
+    monkeypatch.syspath_prepend(str(tmp_path))  # the command's PYTHONPATH=.
+    out = tmp_path / "run"
+    result = run_cli("pipelines.table1", *args, SMOKE, "tracking=none", f"hydra.run.dir={out}")
+    assert result.returncode == 0, result.stderr[-2000:]
+    table = pd.read_csv(out / "table1.csv").set_index("planner")
+    assert list(table.index) == ["SPAP", "Cruise"] and table.loc["Cruise", "episodes"] > 0
+
+
+def test_the_site_builds_strictly_with_every_api_name(tmp_path: Path) -> None:
+    """`make docs`: MkDocs in strict mode (a broken link or a missing page fails); the API reference
+    lists every name spap.api exports."""
+    import spap.api
+
+    site = tmp_path / "site"
+    done = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet", "--site-dir", str(site)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    api = (site / "api" / "index.html").read_text()
+    missing = [name for name in spap.api.__all__ if f'id="spap.api.{name}"' not in api]
+    assert not missing, missing

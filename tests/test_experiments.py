@@ -266,6 +266,7 @@ def test_publish_regenerates_the_readme_section_from_the_run(
         "pipelines.publish",
         f"table1={table1_run}",
         f"readme={readme}",
+        f"docs={tmp_path / 'docs'}",
         f"published={tmp_path / 'published'}",
         f"report={report}",
     )
@@ -545,6 +546,11 @@ BAD_MECHANISM = [
     (["+variants.spap.nonsense=1"], "variants.spap.nonsense=1", "a key of planner spap: "),
     (["variants.spap.planner=foo"], "variants.spap.planner='foo'", "one of greedy"),
     (["comparisons=[[spap,nope]]"], "comparisons", "pairs of two different variants"),
+    (
+        ["readings.probabilities=[spap,mpc_forget]"],
+        "readings.probabilities",
+        "each [A, B] one of comparisons",
+    ),
     (["reward_horizons_s=[0]"], "reward_horizons_s", "horizons > 0 s"),
     (
         ["+variants.spap.prediction_keys={nope:1}"],
@@ -587,6 +593,7 @@ def test_the_reproduction_report_holds_every_claim_the_pipelines_check(
         f"table1={table1_run}",
         f"mechanism={mechanism}",
         f"readme={readme}",
+        f"docs={tmp_path / 'docs'}",
         f"published={tmp_path / 'published'}",
         f"report={report}",
     )
@@ -629,6 +636,7 @@ def test_a_recourse_run_is_published_in_the_report_beside_the_default(
         f"table1={table1_run}",
         f"table1_recourse={table1_run}",
         f"readme={readme}",
+        f"docs={tmp_path / 'docs'}",
         f"published={published}",
         f"report={report}",
     )
@@ -639,6 +647,7 @@ def test_a_recourse_run_is_published_in_the_report_beside_the_default(
         f"table1={table1_run}",
         f"table1_recourse={recourse}",
         f"readme={readme}",
+        f"docs={tmp_path / 'docs'}",
         f"published={published}",
         f"report={report}",
     )
@@ -687,6 +696,7 @@ def test_an_uncertain_speed_table1_is_published_in_its_readme_section(
         "pipelines.publish",
         f"table1_uncertain_speed={table1_run}",
         f"readme={readme}",
+        f"docs={tmp_path / 'docs'}",
         f"published={published}",
         f"report={report}",
     )
@@ -695,6 +705,7 @@ def test_an_uncertain_speed_table1_is_published_in_its_readme_section(
         "pipelines.publish",
         f"table1_uncertain_speed={run}",
         f"readme={readme}",
+        f"docs={tmp_path / 'docs'}",
         f"published={published}",
         f"report={report}",
     )
@@ -726,6 +737,7 @@ def test_reproduce_makes_a_published_run_with_its_reading_and_publishes_it(tmp_p
         f"extra={extra}",
         f"folder={folder}",
         f"readme={readme}",
+        f"docs={tmp_path / 'docs'}",
         f"published={published}",
         f"report={tmp_path / 'report.md'}",
     )

@@ -291,6 +291,7 @@ def test_table1_carrying_on_over_failures_shows_them_and_no_claim_holds(tmp_path
         "pipelines.publish",
         f"table1={out}",
         f"readme={readme}",
+        f"docs={tmp_path / 'docs'}",
         f"published={tmp_path / 'published'}",
         f"report={tmp_path / 'report.md'}",
     ]

@@ -44,7 +44,9 @@ from spap.scenario.spec import PREDICTION_STREAM, EpisodeSpec, episode_rng
 from spap.scenario.speed_box import SpeedBox, SpeedNarrowing
 
 N_ROUTES = 3
-Q_RANGE = (-1.0, 1.0)  # paper Eq. 8
+"""The routes S may take: 1 ends in lane 1, 2 ends in the ego's lane, 3 leaves by the off-ramp."""
+Q_RANGE = (-1.0, 1.0)
+"""[-] The range of S's aggressiveness q_a (paper Eq. 8): -1 timid, 1 aggressive."""
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,8 @@ class SpeedNarrowing:
 
 @dataclass(frozen=True)
 class SpeedBox:
-    """k in [gain_low, gain_high] [1/s] and a_S_max in [accel_max_low, accel_max_high] [m/s^2]."""
+    """S's speed law's parameters in a box: the gain k [1/s] in ``[gain_low, gain_high]`` and the maximum
+    acceleration a_S_max [m/s^2] in ``[accel_max_low, accel_max_high]``."""
 
     gain_low_per_s: float
     gain_high_per_s: float

@@ -4,7 +4,7 @@ Every parameter line in a group YAML reads ``key: value  # [unit] ours: reason``
 (or ``paper: ...``). This collects them into two tables, the paper's facts and
 our choices, so the docs can never drift from the configs.
 
-    python -m spap.tools.docs_table      # rewrites docs/parameters.md and the README's table of our choices
+    python -m spap.tools.docs_table      # rewrites docs/parameters.md
 """
 
 from __future__ import annotations
@@ -41,7 +41,6 @@ FILES = [
     "bench.yaml",
 ]
 TOP_LEVEL = ("sweep.yaml", "bench.yaml", "experiment/")  # files whose keys are top-level keys
-README_START, README_END = "<!-- parameters:start -->", "<!-- parameters:end -->"
 
 
 def parameter_rows(conf_dir: Path = CONF_DIR) -> list[dict[str, str]]:
@@ -101,24 +100,10 @@ def render(conf_dir: Path = CONF_DIR) -> str:
     return "\n".join(out) + "\n"
 
 
-def readme_section(conf_dir: Path = CONF_DIR) -> str:
-    """The README's table of our choices, between its markers."""
-    lines = _table([r for r in parameter_rows(conf_dir) if r["source"] == "ours"])
-    return "\n".join([README_START, *lines, README_END])
-
-
-def with_readme_section(readme_text: str, conf_dir: Path = CONF_DIR) -> str:
-    """``readme_text`` with its parameters section regenerated."""
-    start, end = readme_text.index(README_START), readme_text.index(README_END) + len(README_END)
-    return readme_text[:start] + readme_section(conf_dir) + readme_text[end:]
-
-
 def main() -> None:
     root = CONF_DIR.parent
     (root / "docs" / "parameters.md").write_text(render())
-    readme = root / "README.md"
-    readme.write_text(with_readme_section(readme.read_text()))
-    print("wrote docs/parameters.md and the README's parameter table", file=sys.stderr)
+    print("wrote docs/parameters.md", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -1,19 +1,24 @@
-"""Publish finished runs: copy their tables into outputs/published/ and regenerate the README's results.
+"""Publish finished runs: copy their files into outputs/published/ and regenerate the pages that show them.
 
-The README's results sections sit between ``<!-- published:NAME:start -->`` and
-``<!-- published:NAME:end -->`` markers; this module rewrites what is between them
-from the run directories (tables, claims, machine, wall time, commit), so no
-published number is typed by hand.
+A run's results section sits between ``<!-- published:NAME:start -->`` and ``<!-- published:NAME:end -->``
+markers in a documentation page (``docs/``; docs/results/paper.md holds Table I, Fig. 2 and Table II);
+this module rewrites what is between them from the run's files (tables, claims, machine, wall time,
+commit), so no published number is typed by hand. The README's short headline (``published:headline``)
+comes from Table I, and its reproduction commands' wall times (``published:commands``) from every
+published manifest. Figures are copied under ``docs/figures/NAME/`` so that the site shows them.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+import pandas as pd
 
 from spap.config.experiments import BENCH, EXPERIMENTS, PAPER_EXPERIMENTS, PUBLISHED
 from spap.errors import UserError
@@ -23,6 +28,9 @@ from spap.tools.bench import format_bench
 from spap.tools.reproduction import Published, render_report
 
 PUBLISHED_DIR = Path("outputs/published")
+DOCS_DIR = Path("docs")  # the documentation pages (MkDocs' docs_dir)
+FIGURES = "figures"  # under DOCS_DIR: each published run's figures, FIGURES/NAME/FILE
+HEADLINE = "headline"  # the README's marker name of Table I's headline
 # copied when a run has it: the failed episodes of a run published with allow_failures=true
 OPTIONAL_FILES = [FAILURES_FILE]
 PUBLISHABLE = list(PUBLISHED)  # the names `pipelines.publish` takes, NAME=DIR
@@ -66,7 +74,7 @@ def _check_variant(name: str, run_dir: Path) -> None:
         )
 
 
-def _section(name: str, folder: Path, readme_dir: Path) -> str:
+def _section(name: str, folder: Path, page_dir: Path, docs_dir: Path) -> str:
     manifest = json.loads((folder / "manifest.json").read_text())
     lines = [_provenance(manifest, name), ""]
     run = PUBLISHED[name]
@@ -75,7 +83,7 @@ def _section(name: str, folder: Path, readme_dir: Path) -> str:
         return "\n".join(lines)
     experiment = EXPERIMENTS[run.pipeline]
     for figure in (f for f in experiment.files if f.endswith(".png")):
-        where = (folder / figure).resolve().relative_to(readme_dir)
+        where = os.path.relpath(docs_dir / FIGURES / name / figure, page_dir)
         lines += [f"![{experiment.title} reproduced]({where})", ""]
     lines += [(folder / f"{run.pipeline}.md").read_text().strip(), ""]
     # claims.md without its title, written from the run's claims.json
@@ -102,27 +110,128 @@ def failed_episodes(run_dir: Path) -> int:
     return max(failed, len(recorded) if isinstance(recorded, list) else int(recorded))
 
 
+def headline(folder: Path, readme_dir: Path, docs_dir: Path) -> str:
+    """The README's headline: Table I ours beside the paper's, how many of its claims hold, where the rest is."""
+    table = pd.read_csv(folder / "table1.csv")
+    manifest = json.loads((folder / "manifest.json").read_text())
+    claims = Published(folder.parent).claims(folder.name)
+    held = sum(claim.holds for claim in claims)
+    results = os.path.relpath(docs_dir / "results" / "paper.md", readme_dir)
+    report_page = os.path.relpath(docs_dir / "reproduction.md", readme_dir)
+    lines = [
+        "| planner | safety rate | paper | average speed (m/s) | paper | final speed (m/s) | paper |",
+        "|---|---|---|---|---|---|---|",
+        *(
+            f"| {r.planner} | {100 * r.safety_rate:.2f}% | {100 * r.paper_safety_rate:.2f}% | "
+            f"{r.average_speed:.2f} | {r.paper_average_speed:.2f} | {r.final_speed:.2f} | "
+            f"{r.paper_final_speed:.2f} |"
+            for r in table.itertuples()
+        ),
+        "",
+        f"{int(table['episodes'].min()):,} episodes per planner, the same for all; "
+        f"{manifest.get('wall_time_s', float('nan')) / 60:.0f} min on {manifest.get('cpu_count', '?')} cores "
+        f"({manifest.get('cpu', '?')}). {held} of {len(claims)} of the paper's Table I claims hold on this run "
+        f"([the claims, intervals and paired differences]({results}); [what reproduces and why]({report_page})).",
+    ]
+    return "\n".join(lines)
+
+
+COMMANDS = "commands"  # the README's marker name of the reproduction commands and their wall times
+PAPER_COMMANDS = {  # the README's reproduction commands: published run -> (command, what it makes)
+    "table1": ("make reproduce", "Table I: 7 planners x 10,000 paired episodes"),
+    "figure_p1": ("python -m pipelines.figure_p1", "Fig. 2: safety and speed against p1"),
+    "table2": ("python -m pipelines.table2", "Table II: SPAP against N_s, with its time cost"),
+}
+
+
+def wall_time_s(manifest: dict[str, Any]) -> float:
+    """[s] A run's wall time: a resumed run's manifest times its last part; its rows' sweeps add up every part."""
+    return max(
+        float(manifest.get("wall_time_s", 0.0)), float(manifest.get("rows_wall_time_s") or 0.0)
+    )
+
+
+def commands(published_dir: Path) -> str:
+    """The README's reproduction commands with the wall time of each published run (and of them all)."""
+
+    def minutes(name: str) -> float | None:
+        path = published_dir / name / "manifest.json"
+        return wall_time_s(json.loads(path.read_text())) / 60 if path.is_file() else None
+
+    lines = ["| command | what it makes | wall time (published run) |", "|---|---|---|"]
+    for name, (command, what) in PAPER_COMMANDS.items():
+        spent = minutes(name)
+        lines.append(
+            f"| `{command}` | {what} | {'not published' if spent is None else f'{spent:.0f} min'} |"
+        )
+    spent_all = [m for m in (minutes(n) for n in PUBLISHED) if m is not None]
+    lines.append(
+        f"| `make reproduce-all` | every published run ({len(spent_all)} of {len(PUBLISHED)} published), "
+        f"then the report and the docs | {sum(spent_all) / 60:.1f} h in all |"
+    )
+    cores = {
+        json.loads((published_dir / n / "manifest.json").read_text()).get("cpu_count")
+        for n in PUBLISHED
+        if (published_dir / n / "manifest.json").is_file()
+    }
+    shown = ", ".join(str(c) for c in sorted(cores, key=str))
+    lines += ["", f"Wall times on {shown} cores, as each run's manifest records."]
+    return "\n".join(lines)
+
+
+def _pages(readme: Path, docs_dir: Path, report: Path | None) -> list[Path]:
+    """The files that may hold results sections: the README and every documentation page but the report."""
+    pages = sorted(docs_dir.rglob("*.md")) if docs_dir.is_dir() else []
+    skip = report.resolve() if report is not None else None
+    return [readme, *(p for p in pages if p.resolve() != skip)]
+
+
+def _copy_run(name: str, run_dir: Path, target: Path, repo_root: Path) -> None:
+    """The run's published files into ``target`` (``.md`` with the repository's paths relative)."""
+    target.mkdir(parents=True, exist_ok=True)
+    present = [f for f in OPTIONAL_FILES if (run_dir / f).is_file()]
+    for file in [*PUBLISHED[name].files, *present]:
+        source, copy = run_dir / file, target / file
+        if source.resolve() == copy.resolve():
+            continue  # published again from its published copy
+        if file.endswith(".md"):
+            copy.write_text(relative_paths(source.read_text(), repo_root))
+        else:
+            shutil.copyfile(source, copy)
+
+
 def publish(
     runs: dict[str, Path],
     readme: Path,
     published_dir: Path = PUBLISHED_DIR,
     report: Path | None = REPORT,
     allow_failures: bool = False,
+    docs_dir: Path = DOCS_DIR,
 ) -> list[str]:
-    """Copy each run's files to ``published_dir/NAME/``, rewrite its README section (a variant has none) and
-    (unless ``report`` is None) regenerate docs/reproduction.md from everything published; names published.
-    A run with failed episodes is refused unless ``allow_failures`` (its claims then say "not checked")."""
-    text = readme.read_text()
+    """Copy each run's files to ``published_dir/NAME/`` and its figures to ``docs_dir/figures/NAME/``, rewrite
+    its section in whichever pages hold its markers (a variant may have none) and, for Table I, the README's
+    headline; (unless ``report`` is None) regenerate docs/reproduction.md from everything published.
+    Returns the files rewritten. A run with failed episodes is refused unless ``allow_failures`` (its claims
+    then say "not checked")."""
+    pages = _pages(readme, docs_dir, report)
+    texts = {page: page.read_text() for page in pages}
     for name, run_dir in runs.items():  # every run checked before anything is copied
         run = PUBLISHED[name]
+        # a published copy was checked when it was published (an older one may lack a newer file)
+        again = run_dir.resolve() == (published_dir / name).resolve()
         missing = [f for f in run.files if not (run_dir / f).is_file()]
-        if missing:
+        if missing and not again:
             raise UserError(
                 f"{name}={str(run_dir)!r} is not allowed: expected a finished {run.pipeline} run "
                 f"(missing {', '.join(missing)})"
             )
         if run.is_variant:
             _check_variant(name, run_dir)
+        elif not any(_pattern(name).search(text) for text in texts.values()):
+            raise UserError(
+                f"{name} cannot be published: no page in {docs_dir}/ (nor {readme}) has a "
+                f"'<!-- published:{name}:start -->' ... '<!-- published:{name}:end -->' section"
+            )
         failed = failed_episodes(run_dir)
         if failed and not allow_failures:
             raise UserError(
@@ -130,29 +239,40 @@ def publish(
                 f"({FAILURES_FILE}), so none of its claims holds; fix the cause and run it again, or "
                 "publish it anyway with allow_failures=true"
             )
+    root = readme.resolve().parent
     for name, run_dir in runs.items():
         target = published_dir / name
-        target.mkdir(parents=True, exist_ok=True)
-        present = [f for f in OPTIONAL_FILES if (run_dir / f).is_file()]
-        for file in [*PUBLISHED[name].files, *present]:
-            # the repository's own paths as relative ones: the same on every machine
-            if file.endswith(".md"):
-                (target / file).write_text(
-                    relative_paths((run_dir / file).read_text(), readme.resolve().parent)
-                )
-            else:
-                shutil.copyfile(run_dir / file, target / file)
-        start, end = f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
-        pattern = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
-        if PUBLISHED[name].is_variant and not pattern.search(text):
-            continue  # a variant without a README section is published in the report only
-        if not pattern.search(text):
-            raise UserError(
-                f"{name} cannot be published: {readme} has no '{start}' ... '{end}' section"
-            )
-        body = _section(name, target, readme.resolve().parent)
-        text = pattern.sub(_replacement(f"{start}\n{body}\n{end}"), text)
-    atomic_write_text(readme, text)
+        _copy_run(name, run_dir, target, root)
+        for figure in (f for f in PUBLISHED[name].files if f.endswith(".png")):
+            (docs_dir / FIGURES / name).mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(target / figure, docs_dir / FIGURES / name / figure)
+        for page, text in texts.items():
+            if _pattern(name).search(text):
+                body = _section(name, target, page.resolve().parent, docs_dir.resolve())
+                texts[page] = _with_section(text, name, body)
+        for page, text in texts.items():
+            if name == "table1" and _pattern(HEADLINE).search(text):
+                body = headline(target, page.resolve().parent, docs_dir.resolve())
+                texts[page] = _with_section(text, HEADLINE, body)
+    for page, text in texts.items():
+        if _pattern(COMMANDS).search(text):
+            texts[page] = _with_section(text, COMMANDS, commands(published_dir))
+    written = [page for page in pages if texts[page] != page.read_text()]
+    for page in written:
+        atomic_write_text(page, texts[page])
     if report is not None:
+        before = report.read_text() if report.is_file() else None
         atomic_write_text(report, render_report(published_dir))
-    return list(runs)
+        if report.read_text() != before:
+            written.append(report)
+    return [str(page) for page in written]
+
+
+def _pattern(name: str) -> re.Pattern[str]:
+    start, end = f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
+    return re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
+
+
+def _with_section(text: str, name: str, body: str) -> str:
+    start, end = f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
+    return _pattern(name).sub(_replacement(f"{start}\n{body}\n{end}"), text)
