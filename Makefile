@@ -70,6 +70,7 @@ reproduce-all: install
 UI_PORT ?= 5000
 # TRACKING_URI=...: another store (default: spap.config.defaults.DEFAULT_TRACKING_URI)
 ui: install
+	@echo "MLflow's UI: http://127.0.0.1:$(UI_PORT)/#/experiments?workflowType=machine_learning (runs, metrics, descriptions)"
 	MLFLOW_SERVER_ENABLE_JOB_EXECUTION=false $(BIN)/mlflow ui --host 127.0.0.1 --port $(UI_PORT) --workers 1 \
 		--backend-store-uri "$(or $(TRACKING_URI),$$($(BIN)/python -c 'from spap.config.defaults import DEFAULT_TRACKING_URI as u; print(u)'))"
 

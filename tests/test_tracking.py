@@ -185,6 +185,15 @@ def test_table1_is_a_parent_run_with_its_claims_and_a_child_run_per_row(tmp_path
         search_all_experiments=True, filter_string=f"tags.`claim.{slug(held[0]['text'])}` = 'holds'"
     )
     assert list(found["run_id"]) == [parent.run_id]
+    # MLflow's UI opens the experiment as model development, and the run describes itself
+    experiment = MlflowClient(tracking_uri=uri).get_experiment_by_name("table1")
+    assert experiment.tags["mlflow.experimentKind"] == "custom_model_development"
+    assert "pipelines.table1" in experiment.tags["mlflow.note.content"]
+    assert parent["end_time"] >= parent["start_time"]  # the command's start, not the agent's
+    note = parent["tags.mlflow.note.content"]
+    assert (out / "table1.md").read_text().strip() in note
+    assert held[0]["text"] in note
+    assert "| idm1 |" in children.loc["idm1", "tags.mlflow.note.content"].lower()
 
 
 def test_a_multirun_is_one_parent_with_a_run_per_job_and_a_summary_table(tmp_path: Path) -> None:

@@ -257,7 +257,13 @@ def _counts(session: Path) -> dict[str, Any]:
     from cosmic_ray.work_db import WorkDB, use_db
     from cosmic_ray.work_item import TestOutcome, WorkerOutcome
 
-    counts = {"mutants": 0, "killed": 0, "survived": 0, "incompetent": 0, "pending": 0}
+    counts: dict[str, Any] = {
+        "mutants": 0,
+        "killed": 0,
+        "survived": 0,
+        "incompetent": 0,
+        "pending": 0,
+    }
     survivors: list[Survivor] = []
     with use_db(str(session), WorkDB.Mode.open) as db:
         counts["pending"] = len(db.pending_work_items)

@@ -15,6 +15,7 @@ KILLED. Problems go to stderr, one line each; exit code 1.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import signal
@@ -38,7 +39,9 @@ STATUSES = ("FINISHED", "KILLED", "FAILED", "REFUSED")
 def start_content(start: dict[str, Any]) -> RunContent:
     """What is known of a run when it starts: its config as params, provenance as tags."""
     run_dir = Path(start["run_dir"])
-    manifest = build_manifest(start["pipeline"], start["config"], start["overrides"], run_start())
+    began = run_start()
+    began = dataclasses.replace(began, utc=start.get("started_utc") or began.utc)
+    manifest = build_manifest(start["pipeline"], start["config"], start["overrides"], began)
     tags = {k: v for k, v in provenance_tags(manifest, run_dir).items() if k != "finished_utc"}
     return RunContent(
         run_dir,

@@ -281,6 +281,7 @@ def run_content(
             json_metrics(json.loads((run_dir / NUMERIC_JSON[pipeline]).read_text()))
         )
     claims = claims_of(run_dir)
+    content.tags[NOTE_TAG] = description(run_dir, pipeline, table)
     if claims:
         content.tags.update(claim_tags(claims))
         content.metrics["claims_held"] = float(sum(bool(c["holds"]) for c in claims))
@@ -297,6 +298,49 @@ def run_content(
         if (run_dir / job / "manifest.json").is_file()
     ]
     return content
+
+
+NOTE_TAG = "mlflow.note.content"  # the description MLflow's UI shows (markdown)
+EXPERIMENT_KIND_TAG = "mlflow.experimentKind"  # which view MLflow's UI opens an experiment in
+EXPERIMENT_KIND = "custom_model_development"  # runs, metrics and tables, not GenAI traces
+NOTE_MAX_CHARS = 20_000  # ours: a note is a summary; the tables are the run's files
+
+
+def description(run_dir: Path, pipeline: str, table: pd.DataFrame | None) -> str:
+    """A run's description in MLflow's UI: its main table as the pipeline wrote it (``<pipeline>.md``, or the
+    summary), then its claims (``claims.md``), cut to ``NOTE_MAX_CHARS``."""
+    parts = [f"**{pipeline}** run `{run_dir.name}`"]
+    written = run_dir / f"{pipeline}.md"
+    if written.is_file():
+        parts.append(written.read_text().strip())
+    elif table is not None and not table.empty:
+        shown = [
+            c
+            for c in ("planner", "episodes", "safety_rate", "average_speed", "final_speed")
+            if c in table
+        ]
+        rows = ["| " + " | ".join(shown) + " |", "|" + "---|" * len(shown)]
+        rows += [
+            "| " + " | ".join(f"{v:.4g}" if isinstance(v, float) else str(v) for v in r) + " |"
+            for r in table[shown].itertuples(index=False)
+        ]
+        parts.append("\n".join(rows))
+    if (run_dir / "claims.md").is_file():
+        parts.append((run_dir / "claims.md").read_text().strip())
+    return "\n\n".join(parts)[:NOTE_MAX_CHARS]
+
+
+def experiment_description(pipeline: str) -> str:
+    """An MLflow experiment's description: what the pipeline makes and where its runs' files are."""
+    from spap.config.experiments import EXPERIMENTS
+
+    what = EXPERIMENTS[pipeline].title if pipeline in EXPERIMENTS else pipeline
+    return (
+        f"spap's `python -m pipelines.{pipeline}` runs ({what}). Each run's description holds its main "
+        "table and claims; metrics hold each planner's safety rate and speeds with their 95 % intervals; "
+        "an experiment's rows are its child runs. Columns worth showing: the metrics "
+        "`<planner>/safety_rate`, `<planner>/average_speed`, `claims_held` (docs/tracking.md)."
+    )
 
 
 def run_name(run_dir: Path, manifest: dict[str, Any], child: bool = False) -> str:

@@ -23,7 +23,7 @@ from omegaconf import DictConfig
 from spap.config.schema import TrackingKind
 from spap.config.typed import plain
 from spap.errors import UserError
-from spap.sweep.manifest import plain_config
+from spap.sweep.manifest import plain_config, utc_now
 from spap.tracking.warm import absolute_uri, mlflow_installed, start_warm_agent, take_agent
 
 log = logging.getLogger(__name__)
@@ -82,6 +82,7 @@ class Session:
             "experiment": settings.get("experiment") or experiment or pipeline,
             "run_dir": str(self.run_dir),
             "pipeline": pipeline,
+            "started_utc": utc_now(),  # the command's clock: the agent may read this line seconds later
             "config": config,
             "overrides": overrides,
             "parent_id": parent_id,

@@ -16,7 +16,14 @@ from pathlib import Path
 from typing import Any
 
 from spap.sweep.outputs import atomic_write_text
-from spap.tracking.content import TRACKING_FILE, RunContent
+from spap.tracking.content import (
+    EXPERIMENT_KIND,
+    EXPERIMENT_KIND_TAG,
+    NOTE_TAG,
+    TRACKING_FILE,
+    RunContent,
+    experiment_description,
+)
 
 PARENT_TAG = "mlflow.parentRunId"
 PARAMS_PER_BATCH, METRICS_PER_BATCH = 100, 1000  # MLflow's limits per log_batch call
@@ -79,18 +86,28 @@ class Store:
             database.parent.mkdir(parents=True, exist_ok=True)
         self.client = MlflowClient(tracking_uri=uri)
 
-    def experiment_id(self, name: str) -> str:
-        """The id of experiment ``name``, created when missing (a SQLite store keeps its artifacts beside it)."""
+    def experiment_id(self, name: str, pipeline: str | None = None) -> str:
+        """The id of experiment ``name``, created when missing (a SQLite store keeps its artifacts beside it),
+        tagged as model development with a description (``pipeline``'s, default ``name``)."""
         found = self.client.get_experiment_by_name(name)
         if found is not None:
             if found.lifecycle_stage == "deleted":
                 self.client.restore_experiment(found.experiment_id)
-            return found.experiment_id
-        database = sqlite_path(self.uri)
-        location = (
-            (database.parent / "mlartifacts" / name).as_uri() if database is not None else None
-        )
-        return self.client.create_experiment(name, artifact_location=location)
+            experiment_id = str(found.experiment_id)
+            tagged = found.tags.get(EXPERIMENT_KIND_TAG) == EXPERIMENT_KIND
+        else:
+            database = sqlite_path(self.uri)
+            location = (
+                (database.parent / "mlartifacts" / name).as_uri() if database is not None else None
+            )
+            experiment_id = self.client.create_experiment(name, artifact_location=location)
+            tagged = False
+        if not tagged:  # a store made before these tags gets them too
+            self.client.set_experiment_tag(experiment_id, EXPERIMENT_KIND_TAG, EXPERIMENT_KIND)
+            self.client.set_experiment_tag(
+                experiment_id, NOTE_TAG, experiment_description(pipeline or name)
+            )
+        return experiment_id
 
     def _existing(self, run_id: str | None) -> Any:
         if run_id is None:
@@ -124,7 +141,7 @@ class Store:
                 k: v for k, v in content.params.items() if k not in logged
             }  # params never change in MLflow
         else:
-            experiment_id = self.experiment_id(experiment)
+            experiment_id = self.experiment_id(experiment, content.pipeline)
             run_id = self.client.create_run(
                 experiment_id,
                 run_name=content.name,
