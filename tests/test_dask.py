@@ -73,17 +73,29 @@ class Cluster:
                 process.wait(timeout=30)
 
 
-@pytest.fixture
-def cluster() -> Iterator[Cluster]:
-    """``dask scheduler`` and two separate ``dask worker --nthreads 1`` on a free port; stopped afterwards."""
+def _start_cluster(protocol: str = "tcp", tls: list[str] | None = None) -> Cluster:
+    """``dask scheduler`` and two ``dask worker --nthreads 1`` on a free port of 127.0.0.1 (with ``tls``: the
+    scheduler's and workers' ``--tls-*`` flags), each in its own process group; running when returned."""
     dask = str(Path(sys.executable).with_name("dask"))
     port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
+    address = f"{protocol}://127.0.0.1:{port}"
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "start_new_session": True}
+    flags = tls or []
     started = Cluster(
         address,
         subprocess.Popen(
-            [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            [
+                dask,
+                "scheduler",
+                "--protocol",
+                protocol,
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(port),
+                "--no-dashboard",
+                *flags,
+            ],
             **quiet,
         ),
         [],
@@ -101,18 +113,131 @@ def cluster() -> Iterator[Cluster]:
                         "--no-dashboard",
                         "--host",
                         "127.0.0.1",
+                        *flags,
                     ],
                     **quiet,
                 )
             )
         from dask.distributed import Client
+        from distributed.security import Security
 
+        security = (
+            Security(
+                tls_ca_file=flags[1],
+                tls_client_cert=flags[3],
+                tls_client_key=flags[5],
+                require_encryption=True,
+            )
+            if tls
+            else None
+        )
         deadline = time.monotonic() + 60
-        with Client(address, timeout=30) as client:
+        with Client(address, timeout=30, security=security) as client:
             while len(client.scheduler_info()["workers"]) < 2:
                 assert time.monotonic() < deadline, "dask workers did not start"
                 time.sleep(0.2)
+    except BaseException:
+        started.stop()
+        raise
+    return started
+
+
+@pytest.fixture
+def cluster() -> Iterator[Cluster]:
+    """A plain (tcp) scheduler and two workers, stopped afterwards."""
+    started = _start_cluster()
+    try:
         yield started
+    finally:
+        started.stop()
+
+
+def make_certificates(folder: Path) -> dict[str, Path]:
+    """A certificate authority and one certificate it signs for 127.0.0.1 (scheduler, workers and client
+    share it here; a cluster gives each its own), as PEM files: ca, cert, key."""
+    import datetime
+
+    from cryptography import x509
+    from cryptography.hazmat.primitives import hashes, serialization
+    from cryptography.hazmat.primitives.asymmetric import ec
+    from cryptography.x509.oid import NameOID
+
+    now = datetime.datetime.now(datetime.timezone.utc)
+    ca_key, key = ec.generate_private_key(ec.SECP256R1()), ec.generate_private_key(ec.SECP256R1())
+    ca_name = x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, "spap test CA")])
+    ca = (
+        x509.CertificateBuilder()
+        .subject_name(ca_name)
+        .issuer_name(ca_name)
+        .public_key(ca_key.public_key())
+        .serial_number(x509.random_serial_number())
+        .not_valid_before(now - datetime.timedelta(minutes=5))
+        .not_valid_after(now + datetime.timedelta(days=1))
+        .add_extension(x509.BasicConstraints(ca=True, path_length=None), critical=True)
+        .sign(ca_key, hashes.SHA256())
+    )
+    import ipaddress
+
+    cert = (
+        x509.CertificateBuilder()
+        .subject_name(x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, "127.0.0.1")]))
+        .issuer_name(ca_name)
+        .public_key(key.public_key())
+        .serial_number(x509.random_serial_number())
+        .not_valid_before(now - datetime.timedelta(minutes=5))
+        .not_valid_after(now + datetime.timedelta(days=1))
+        .add_extension(
+            x509.SubjectAlternativeName([x509.IPAddress(ipaddress.ip_address("127.0.0.1"))]),
+            critical=False,
+        )
+        .sign(ca_key, hashes.SHA256())
+    )
+    paths = {name: folder / f"{name}.pem" for name in ("ca", "cert", "key")}
+    paths["ca"].write_bytes(ca.public_bytes(serialization.Encoding.PEM))
+    paths["cert"].write_bytes(cert.public_bytes(serialization.Encoding.PEM))
+    paths["key"].write_bytes(
+        key.private_bytes(
+            serialization.Encoding.PEM,
+            serialization.PrivateFormat.PKCS8,
+            serialization.NoEncryption(),
+        )
+    )
+    return paths
+
+
+def test_a_sweep_on_a_tls_secured_cluster_equals_loky_and_a_client_without_certificates_is_refused(
+    loky_result: pd.DataFrame, tmp_path: Path
+) -> None:
+    """docs/scale.md's safe recipe: scheduler and workers with --tls-*, the sweep with backend.tls_*."""
+    pem = make_certificates(tmp_path)
+    tls = [
+        "--tls-ca-file",
+        str(pem["ca"]),
+        "--tls-cert",
+        str(pem["cert"]),
+        "--tls-key",
+        str(pem["key"]),
+    ]
+    started = _start_cluster("tls", tls)
+    try:
+        keys = [
+            "backend=dask",
+            f"backend.address={started.address}",
+            f"backend.tls_ca_file={pem['ca']}",
+            f"backend.tls_cert_file={pem['cert']}",
+            f"backend.tls_key_file={pem['key']}",
+        ]
+        pd.testing.assert_frame_equal(_frame(*keys), loky_result, check_exact=True)
+        # a tls:// address without the client's certificate: one line naming the key
+        result = run_cli(
+            "pipelines.sweep",
+            "planner=idm1",
+            "episodes=5",
+            "backend=dask",
+            f"backend.address={started.address}",
+            f"hydra.run.dir={tmp_path / 'refused'}",
+        )
+        assert_one_line_error(result, "backend.tls_ca_file", "a tls:// address needs")
     finally:
         started.stop()
 
@@ -193,6 +318,20 @@ def test_with_every_worker_gone_the_sweep_stops_and_keeps_its_chunks(
         ),
         (["backend=dask", "backend.address=localhost"], "tcp://HOST:8786"),
         (["backend.address=tcp://127.0.0.1:8786"], "backend=dask"),
+        (
+            ["backend=dask", "backend.address=tcp://127.0.0.1:8786", "backend.tls_ca_file=ca.pem"],
+            "only with a tls:// backend.address",
+        ),
+        (
+            [
+                "backend=dask",
+                "backend.address=tls://127.0.0.1:8786",
+                "backend.tls_ca_file=/nope/ca.pem",
+                "backend.tls_cert_file=/nope/cert.pem",
+                "backend.tls_key_file=/nope/key.pem",
+            ],
+            "an existing PEM file",
+        ),
     ],
 )
 def test_bad_dask_settings_are_one_clear_line(

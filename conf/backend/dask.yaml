@@ -7,3 +7,6 @@ chunk_episodes: 25   # [episodes] ours: per task; amortises task overhead and ke
 address: null        # tcp://HOST:PORT of a running `dask scheduler`; null starts a LocalCluster on this machine
 connect_timeout_s: 10.0   # [s] ours: dask only, how long to wait for a scheduler at `address` before giving up
 no_worker_timeout_s: 60.0  # [s] ours: dask only, how long a sweep waits with no worker at all before it stops (chunks kept)
+tls_ca_file: null     # dask only: the CA of a tls:// scheduler (PEM); with tls_cert_file and tls_key_file (docs/scale.md)
+tls_cert_file: null   # dask only: this client's certificate for a tls:// scheduler (PEM)
+tls_key_file: null    # dask only: that certificate's private key (PEM)

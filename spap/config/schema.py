@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
+from pathlib import Path
 
 from spap.config.checks import require, require_range
 from spap.config.defaults import DEFAULT_TRACKING_URI
@@ -349,9 +350,31 @@ class BackendConfig:
     connect_timeout_s: float = 10.0
     # [s] dask only: how long a sweep waits with no worker at all before it stops
     no_worker_timeout_s: float = 60.0
+    # dask only, a tls:// address: the CA, this client's certificate and its key (PEM files)
+    tls_ca_file: str | None = None
+    tls_cert_file: str | None = None
+    tls_key_file: str | None = None
 
     def __post_init__(self) -> None:
         require(self.chunk_episodes >= 1, "backend.chunk_episodes", self.chunk_episodes, ">= 1")
+        files = {
+            "tls_ca_file": self.tls_ca_file,
+            "tls_cert_file": self.tls_cert_file,
+            "tls_key_file": self.tls_key_file,
+        }
+        tls = self.address is not None and self.address.startswith("tls://")
+        for key, path in files.items():
+            if tls:
+                require(
+                    path is not None,
+                    f"backend.{key}",
+                    path,
+                    "a PEM file: a tls:// address needs "
+                    "tls_ca_file, tls_cert_file and tls_key_file (docs/scale.md)",
+                )
+            if path is not None:
+                require(tls, f"backend.{key}", path, "only with a tls:// backend.address")
+                require(Path(path).is_file(), f"backend.{key}", path, "an existing PEM file")
         require(
             self.connect_timeout_s > 0, "backend.connect_timeout_s", self.connect_timeout_s, "> 0"
         )

@@ -37,7 +37,14 @@ RESUME_FREE_KEYS = (
     "tracking",
     "on_failure",
 )
-BACKEND_RESUME_FREE_KEYS = ("chunk_episodes", "connect_timeout_s", "no_worker_timeout_s")
+BACKEND_RESUME_FREE_KEYS = (
+    "chunk_episodes",
+    "connect_timeout_s",
+    "no_worker_timeout_s",
+    "tls_ca_file",
+    "tls_cert_file",
+    "tls_key_file",
+)
 FINGERPRINT_KEY = b"spap.results_defining_sha256"  # parquet metadata of each chunk
 SET_ASIDE_DIR = "set_aside"  # chunks that a resume found damaged or foreign, kept for inspection
 # [episodes] ours: rows per row group of episodes.parquet (bounds the merge's memory)

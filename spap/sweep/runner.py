@@ -51,6 +51,21 @@ def chunk_jobs(
 RunJobs = Callable[[Iterator[ChunkJob]], Iterator[list[dict[str, Any]]]]
 
 
+def _security(backend: Any) -> Any:
+    """dask's TLS settings for a ``tls://`` address (encryption required, the client's own certificate), else
+    None (dask's configuration decides)."""
+    if backend.tls_ca_file is None:
+        return None
+    from distributed.security import Security
+
+    return Security(
+        tls_ca_file=backend.tls_ca_file,
+        tls_client_cert=backend.tls_cert_file,
+        tls_client_key=backend.tls_key_file,
+        require_encryption=True,
+    )
+
+
 @contextmanager
 def executor(config: SweepConfig) -> Iterator[RunJobs]:
     """Connect to the configured backend; yields a function giving each job's rows as it finishes.
@@ -83,7 +98,11 @@ def executor(config: SweepConfig) -> Iterator[RunJobs]:
         client = Client(cluster)
     else:
         try:
-            client = Client(config.backend.address, timeout=config.backend.connect_timeout_s)
+            client = Client(
+                config.backend.address,
+                timeout=config.backend.connect_timeout_s,
+                security=_security(config.backend),
+            )
         except OSError as exc:
             raise UserError(
                 f"backend.address={config.backend.address!r} is not allowed: no dask scheduler "
