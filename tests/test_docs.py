@@ -12,11 +12,12 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from omegaconf import OmegaConf
 
 from spap.config.experiments import PUBLISHED
 from spap.tools.docs_table import parameter_rows, render
 from spap.tools.publish import publish
-from tests.conftest import ROOT, SMOKE, compose_config, run_cli
+from tests.conftest import ROOT, SMOKE, compose_config, run_process
 
 
 def test_parameters_page_is_up_to_date() -> None:
@@ -118,9 +119,7 @@ def test_the_readme_headline_is_table1_as_published() -> None:
 
 
 @pytest.mark.sumo
-def test_the_readmes_planner_example_is_a_planner(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_the_readmes_planner_example_is_a_planner(tmp_path: Path) -> None:
     """The README's planner, its config and its command, as a user would save them: a Table I row."""
     text = _readme()
     blocks = re.findall(r"```(python|yaml|bash)\n(.*?)```", text, re.S)
@@ -135,10 +134,17 @@ def test_the_readmes_planner_example_is_a_planner(
     (tmp_path / "myconf" / "planner").mkdir(parents=True)
     (tmp_path / "myconf" / "planner" / "cruise.yaml").write_text(config)
     args = [a.strip("'") for a in shlex.split(command.split("python -m pipelines.table1", 1)[1])]
-    args = [a.replace("file://myconf", f"file://{tmp_path / 'myconf'}") for a in args]
-    monkeypatch.syspath_prepend(str(tmp_path))  # the command's PYTHONPATH=.
     out = tmp_path / "run"
-    result = run_cli("pipelines.table1", *args, SMOKE, "tracking=none", f"hydra.run.dir={out}")
+    # as typed in the folder holding mypkg/ and myconf/: PYTHONPATH=. reaches the worker processes too
+    result = run_process(
+        "pipelines.table1",
+        *args,
+        SMOKE,
+        "tracking=none",
+        f"hydra.run.dir={out}",
+        cwd=tmp_path,
+        env={"PYTHONPATH": f"{tmp_path}{os.pathsep}{ROOT}"},
+    )
     assert result.returncode == 0, result.stderr[-2000:]
     table = pd.read_csv(out / "table1.csv").set_index("planner")
     assert list(table.index) == ["SPAP", "Cruise"] and table.loc["Cruise", "episodes"] > 0
@@ -161,3 +167,15 @@ def test_the_site_builds_strictly_with_every_api_name(tmp_path: Path) -> None:
     api = (site / "api" / "index.html").read_text()
     missing = [name for name in spap.api.__all__ if f'id="spap.api.{name}"' not in api]
     assert not missing, missing
+
+
+def test_the_readmes_numbers_are_the_projects() -> None:
+    """The set-up facts the README states: the Python it needs, the smoke size, the ports it names."""
+    text = _readme()
+    python = re.search(r'requires-python = ">=([\d.]+)"', (ROOT / "pyproject.toml").read_text())
+    assert python and f"({python[1]}+)" in text
+    smoke = OmegaConf.load(ROOT / "conf" / "debug" / "smoke.yaml")
+    assert f"# {smoke.episodes} episodes per planner" in text
+    makefile = (ROOT / "Makefile").read_text()
+    for key, port in (("DOCS_PORT", 8000), ("UI_PORT", 5000)):
+        assert f"{key} ?= {port}" in makefile and f"http://127.0.0.1:{port}" in text

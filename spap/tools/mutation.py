@@ -468,8 +468,11 @@ def main(argv: list[str] | None = None) -> int:
         with lock:
             print(text, file=sys.stderr, flush=True)
 
-    # the smallest first: their results come in minutes, the compiled kernels' in hours
-    order = sorted(modules, key=lambda m: (REPO / m).stat().st_size)
+    # plain Python first, smallest first: their results come in minutes; the compiled kernels' (each
+    # mutant compiled again) in hours
+    order = sorted(
+        modules, key=lambda m: ("@njit" in (REPO / m).read_text(), (REPO / m).stat().st_size)
+    )
     say(
         f"mutation: {len(order)} modules, {args.jobs} at a time; sessions in {WORK.relative_to(REPO)}/"
     )
