@@ -140,6 +140,7 @@ def test_the_readmes_planner_example_is_a_planner(tmp_path: Path) -> None:
         "pipelines.table1",
         *args,
         SMOKE,
+        "episodes=3",
         "tracking=none",
         f"hydra.run.dir={out}",
         cwd=tmp_path,

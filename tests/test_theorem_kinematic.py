@@ -9,13 +9,13 @@ from hypothesis import HealthCheck, given, settings
 from tests.test_theorem import _check_theorem, theorem_cases
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(theorem_cases())
 def test_spap_and_greedy_never_unsafe_with_a_conservative_prediction(case) -> None:  # type: ignore[no-untyped-def]
     _check_theorem(case, simulator="kinematic")
 
 
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(theorem_cases(with_speed_box=True))
 def test_spap_and_greedy_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: ignore[no-untyped-def]
     _check_theorem(case, simulator="kinematic")

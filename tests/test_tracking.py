@@ -291,7 +291,7 @@ def _start_tracked(
 def test_an_interrupted_then_resumed_sweep_is_one_mlflow_run(tmp_path: Path) -> None:
     uri, out = _store(tmp_path), tmp_path / "sweep"
     # long enough to be still running once its run is queried
-    process = _start_tracked(out, uri, episodes=1200)
+    process = _start_tracked(out, uri, episodes=600)
     wait_for_chunks(process, out, 3, timeout_s=240)
     deadline = time.monotonic() + 60
     while not (out / "tracking.json").exists():  # the run exists in the store while it runs
@@ -308,7 +308,7 @@ def test_an_interrupted_then_resumed_sweep_is_one_mlflow_run(tmp_path: Path) -> 
         "pipelines.sweep",
         SMOKE,
         "planner=spap",
-        "episodes=1200",
+        "episodes=600",
         "seed=5",
         "backend.chunk_episodes=4",
         f"tracking.uri={uri}",
@@ -321,7 +321,7 @@ def test_an_interrupted_then_resumed_sweep_is_one_mlflow_run(tmp_path: Path) -> 
         and runs.iloc[0]["run_id"] == running.run_id
         and runs.iloc[0]["status"] == "FINISHED"
     )
-    assert runs.iloc[0]["metrics.episodes"] == 1200 and runs.iloc[0]["params.resume"] == "False"
+    assert runs.iloc[0]["metrics.episodes"] == 600 and runs.iloc[0]["params.resume"] == "False"
 
 
 @pytest.mark.slow  # MLflow's 20 s SQLite busy timeout runs out in it; the unwritable store's test is in the default run
