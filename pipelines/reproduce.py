@@ -4,10 +4,11 @@
                                   [folder=outputs/reproduce] [readme=README.md] [docs=docs]
                                   [published=outputs/published] [report=docs/reproduction.md]
 
-runs: names from spap.config.experiments.PUBLISHED (default: all, in the report's order; the full set
-takes about 3.5 hours on a 2-core machine; before it starts it prints each run with the wall time its
-published run took). extra: overrides added to every run's command. The publish that follows regenerates
-every page that shows them (``docs``), the README's headline and docs/reproduction.md.
+runs: names from spap.config.experiments.PUBLISHED (default: all, in the report's order; the full
+set takes about 3.5 hours on a 2-core machine). Before it starts it prints each run with an estimate:
+the wall time its published run took, times this machine's IDM1 episode time over the published
+bench's. extra: overrides added to every run's command. The publish that follows regenerates every
+page that shows them (``docs``), the README's headline and docs/reproduction.md.
 """
 
 from __future__ import annotations

@@ -4,7 +4,8 @@ Each run is its pipeline's command with the run's overrides (``PublishedRun.over
 folder ``outputs/reproduce/NAME`` (``resume=true`` finishes an interrupted one, keeping finished rows);
 then one ``pipelines.publish`` of all of them, which regenerates the pages that show them, the README's
 headline and docs/reproduction.md. Each command runs as a process of its own, as a user would type it.
-Before the first, the plan: each run with the wall time its published run took (and on what machine).
+Before the first, the plan: each run with an estimate, its published run's wall time scaled by this
+machine's speed (30 IDM1 episodes in SUMO against the published bench's IDM1 episode).
 """
 
 from __future__ import annotations
@@ -46,14 +47,41 @@ def commands(
     return out
 
 
-def plan(names: Sequence[str], published_dir: Path) -> list[str]:
-    """What will run, each with its published run's wall time as the estimate, and the total."""
+CALIBRATION_EPISODES = (
+    30  # ours: IDM1 episodes timed on this machine to scale the published wall times
+)
+
+
+def machine_factor(published_dir: Path) -> float | None:
+    """This machine's IDM1 episode time (SUMO, one process) over the published bench's: the published wall
+    times times this are the estimate here. None without a published bench (or if timing fails)."""
+    bench = published_dir / BENCH / "bench.json"
+    if not bench.is_file():
+        return None
+    try:
+        published_s = json.loads(bench.read_text())["planners"]["IDM1"]["episode_s_median"]
+        from spap.config.compose import compose_config
+        from spap.config.typed import to_schema
+        from spap.episode.timing import time_interleaved
+
+        config = to_schema(compose_config("sweep", ["planner=idm1", "tracking=none"]))
+        local = time_interleaved({"IDM1": config}, CALIBRATION_EPISODES, 1)["IDM1"]
+        return float(local["episode_s_median"]) / float(published_s)
+    except Exception as exc:  # an estimate only: the runs themselves say what is wrong
+        log.warning("could not time this machine (%s): the estimates are the published times", exc)
+        return None
+
+
+def plan(names: Sequence[str], published_dir: Path, factor: float | None = None) -> list[str]:
+    """What will run, each with its estimate (its published run's wall time, times ``factor``: this machine
+    against the published bench's), and the total."""
+    scale = 1.0 if factor is None else factor
     lines, total_s, machines = [], 0.0, set()
     for index, name in enumerate(names, start=1):
         manifest_path = published_dir / name / "manifest.json"
         if manifest_path.is_file():
             manifest = json.loads(manifest_path.read_text())
-            spent_s = wall_time_s(manifest)
+            spent_s = wall_time_s(manifest) * scale
             total_s += spent_s
             machines.add(f"{manifest.get('cpu', '?')}, {manifest.get('cpu_count', '?')} cores")
             estimate = f"about {spent_s / 60:.0f} min"
@@ -61,11 +89,10 @@ def plan(names: Sequence[str], published_dir: Path) -> list[str]:
             estimate = "no published run to estimate from"
         lines.append(f"  [{index}/{len(names)}] {name} ({PUBLISHED[name].title}): {estimate}")
     where = "; ".join(sorted(machines)) or "no published run"
-    return [
-        f"reproduce: {len(names)} runs, about {total_s / 3600:.1f} h in all "
-        f"(the published runs' wall times, on {where}):",
-        *lines,
-    ]
+    basis = f"the published runs' wall times on {where}" + (
+        "" if factor is None else f", times {factor:.2f} for this machine (its IDM1 episode time)"
+    )
+    return [f"reproduce: {len(names)} runs, about {total_s / 3600:.1f} h in all ({basis}):", *lines]
 
 
 def reproduce(
@@ -82,7 +109,7 @@ def reproduce(
         raise UserError(
             f"runs={list(names)!r} is not allowed: expected names from {', '.join(PUBLISHED)}"
         )
-    for line in plan(names, published_dir):
+    for line in plan(names, published_dir, machine_factor(published_dir)):
         log.info("%s", line)
     for index, command in enumerate(commands(names, root, resume, extra), start=1):
         log.info("[%d/%d] %s", index, len(names), " ".join(command[2:]))
