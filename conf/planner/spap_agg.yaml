@@ -11,4 +11,4 @@ gap_cap_m: 30.0            # [m] ours: beyond 30 m more gap buys nothing in phi
 reward_horizon_s: 1.0      # [s] ours: calibrated, horizon of Q; SPAP's speed falls as it grows past 1 s (docs/scenario.md)
 samples_per_action: true   # [-] paper: Alg. 1 calls Alg. 3 once per a_t and Alg. 3 draws its N_s samples inside; false shares one set (ours, an ablation)
 reward_model: sampled      # [-] paper: Eq. 4 as written, each sample's follow-up knows the sample at once; adaptive and recourse are ours: a sample is known only once Adapt reveals it (docs/reproduction.md)
-comfort_weight_s: 0.0      # [s] ours, off so Alg. 1 stays as written: phi pays this (m/s) per (m/s^2) of change from the last action (README: ride comfort)
+comfort_weight_s: 0.0      # [s] ours, off so Alg. 1 stays as written: phi pays this (m/s) per (m/s^2) of change from the last action (docs/replay.md: ride comfort)

@@ -1,7 +1,7 @@
 """Every experiment and every published run, in one table that every other place reads.
 
 The pipelines (``spap.experiments.pipeline``), the schemas Hydra validates (``spap.config.store``),
-tracking (which commands it follows, which table it logs), publishing (which files, which README
+tracking (which commands it follows, which table it logs), publishing (which files, which page
 section), the reproduction report (titles, order) and ``pipelines.reproduce`` take their lists from
 here. Plain data, standard library only: the tracking agent reads it before anything heavy loads.
 """
@@ -72,13 +72,13 @@ BENCH_FILES = ("bench.json", "manifest.json")
 
 @dataclass(frozen=True)
 class PublishedRun:
-    """A run published as ``NAME`` (``outputs/published/NAME/``, the report, a README section if any)."""
+    """A run published as ``NAME`` (``outputs/published/NAME/``, the report, a docs section if any)."""
 
     name: str
     pipeline: str  # an experiment's name, or BENCH
     title: str  # its heading in the report
     overrides: tuple[str, ...] = ()  # the reading it runs under: its manifest must hold these
-    command: str = ""  # how the README names the command that made it (default: the pipeline's)
+    command: str = ""  # how the pages name the command that made it (default: the pipeline's)
 
     @property
     def is_variant(self) -> bool:

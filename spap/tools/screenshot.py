@@ -1,4 +1,4 @@
-"""Render a recording with rerun's own viewer, headless, to a PNG (for the README).
+"""Render a recording with rerun's own viewer, headless, to a PNG (for the docs).
 
     python -m spap.tools.screenshot FILE.rrd OUT.png [--wait-s 15]
 

@@ -1,4 +1,4 @@
-"""Screenshots of MLflow's UI in headless Chromium (for the README).
+"""Screenshots of MLflow's UI in headless Chromium (for the docs).
 
     python -m spap.tools.ui_screenshot --uri sqlite:///outputs/mlflow.db --out docs/images \
         --run RUN_ID --compare RUN_ID,RUN_ID,RUN_ID [--wait-s 25]
