@@ -40,10 +40,31 @@ RESULTS = (
 MIN_SCORE = 0.90  # [-] killed share of the non-equivalent mutants each module must reach
 
 # module -> the fast tests that cover it (no SUMO processes, servers or installs), the likeliest
-# to fail first
+# to fail first; a FILE::TEST entry runs that test alone (a plain module's tests are seconds, not the
+# compiled kernels' of the whole file)
+CONTRACTS = "tests/test_contracts.py"
+INTERVALS = tuple(
+    f"{CONTRACTS}::{name}"
+    for name in (
+        "test_the_wilson_interval_is_scipys",
+        "test_the_t_interval_is_scipys",
+        "test_an_interval_over_no_trials_or_one_value_is_undefined",
+        "test_paired_columns_give_each_metrics_difference_and_interval",
+        "test_a_wilson_interval_holds_its_rate",
+        "test_a_t_interval_holds_its_mean",
+    )
+)
+SUMMARIES = tuple(
+    f"{CONTRACTS}::{name}"
+    for name in (
+        "test_a_summary_keeps_the_planners_in_the_order_they_ran_one_row_each",
+        "test_a_summary_counts_the_episodes_that_bent_an_assumption",
+        "test_a_summary_holds_each_estimate_inside_its_interval",
+    )
+)
 MODULES: dict[str, tuple[str, ...]] = {
     "spap/planners/safety.py": (
-        "tests/test_contracts.py",
+        CONTRACTS,
         "tests/test_theorem_kinematic.py",
         "tests/test_spap.py",
         "tests/test_mpc.py",
@@ -52,7 +73,7 @@ MODULES: dict[str, tuple[str, ...]] = {
     ),
     "spap/planners/fused.py": (
         "tests/test_fused.py",
-        "tests/test_contracts.py",
+        CONTRACTS,
         "tests/test_spap.py",
         "tests/test_theorem_kinematic.py",
     ),
@@ -68,26 +89,37 @@ MODULES: dict[str, tuple[str, ...]] = {
     ),
     "spap/prediction/adapt.py": (
         "tests/test_prediction.py",
-        "tests/test_contracts.py",
+        CONTRACTS,
         "tests/test_fused.py",
         "tests/test_theorem_kinematic.py",
     ),
     "spap/scenario/state.py": (
-        "tests/test_contracts.py",
+        *(
+            f"{CONTRACTS}::{name}"
+            for name in (
+                "test_a_gap_of_exactly_d_m_in_the_ego_lane_is_safe",
+                "test_a_gap_below_d_m_in_the_ego_lane_is_unsafe",
+                "test_any_gap_in_another_lane_is_safe",
+            )
+        ),
         "tests/test_idm.py",
         "tests/test_spap.py",
     ),
     "spap/scenario/spec.py": (
-        "tests/test_contracts.py",
+        *(
+            f"{CONTRACTS}::{name}"
+            for name in (
+                "test_episode_k_of_seed_s_is_the_episode_every_published_run_used",
+                "test_a_box_of_s_speed_parameters_draws_them_from_their_own_stream",
+                "test_the_first_lane_change_point_is_s_start_plus_its_offset",
+            )
+        ),
         "tests/test_surrounding.py",
         "tests/test_prediction.py",
     ),
-    "spap/experiments/claims.py": ("tests/test_claims.py", "tests/test_contracts.py"),
-    "spap/sweep/outputs.py": (
-        "tests/test_contracts.py",
-        "tests/test_claims.py",
-    ),  # SCOPES: summaries
-    "spap/sweep/stats.py": ("tests/test_contracts.py", "tests/test_claims.py"),
+    "spap/experiments/claims.py": ("tests/test_claims.py", *SUMMARIES),
+    "spap/sweep/outputs.py": (*SUMMARIES, "tests/test_claims.py"),  # SCOPES: summaries
+    "spap/sweep/stats.py": (*INTERVALS, *SUMMARIES, "tests/test_claims.py"),
 }
 
 # module -> the functions mutated (others: every function of the module); the rest of outputs.py
@@ -156,15 +188,16 @@ def slug(module: str) -> str:
 
 def sources_hash(module: str, tests: tuple[str, ...]) -> str:
     """The module's and its tests' text (with the shared test helpers): a change starts afresh."""
+    files = dict.fromkeys(test.split("::")[0] for test in tests)  # a file once, however many tests
     paths = [
         module,
-        *tests,
+        *files,
         *sorted(str(p.relative_to(REPO)) for p in (REPO / "tests").glob("[!t]*.py")),
     ]
     digest = hashlib.sha256()
     for path in paths:
         digest.update(path.encode() + b"\0" + (REPO / path).read_bytes())
-    digest.update(json.dumps([OPERATORS, SCOPES.get(module)]).encode())
+    digest.update(json.dumps([OPERATORS, SCOPES.get(module), list(tests)]).encode())
     return digest.hexdigest()
 
 
