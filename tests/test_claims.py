@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from spap.experiments.claims import figure_p1_claims, table1_claims, table2_claims
+from spap.experiments.claims import (
+    Claim,
+    figure_p1_claims,
+    report,
+    table1_claims,
+    table2_claims,
+    verdict,
+)
 from spap.experiments.table1 import with_paper
 from spap.sweep.outputs import summarise
 
@@ -163,3 +170,119 @@ def test_figure_p1_claims_read_the_curves() -> None:
     )
     ordering = claims["average speed SPAP > IDM1 > IDM2 at every p1"]
     assert not ordering.holds and "IDM1 > IDM2" in ordering.evidence
+
+
+# ------------------------------------------------------------------ each claim at its boundary, its numbers
+def _table1(**changes: dict[str, float]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Table I of the paper-like run, with ``changes`` = {column: {planner: value}} applied."""
+    episodes = _episodes(PAPER_LIKE, {"IDM1": 10, "IDM2": 6})
+    table = with_paper(summarise(episodes)).set_index("planner")
+    for column, values in changes.items():
+        for planner, value in values.items():
+            table.loc[planner, column] = value
+    return table.reset_index(), episodes
+
+
+def _by_text(
+    table: pd.DataFrame, episodes: pd.DataFrame, desired: float = 25.0
+) -> dict[str, Claim]:
+    return {c.text: c for c in table1_claims(table, episodes, desired)}
+
+
+SAFETY = "safety IDM1 < IDM2 < 100%"
+
+
+def test_the_idm_safety_claim_needs_both_below_100_and_rising() -> None:
+    assert _by_text(*_table1())[SAFETY].holds
+    assert not _by_text(*_table1(safety_rate={"IDM2": 1.0}))[SAFETY].holds  # exactly 100%
+    assert not _by_text(*_table1(safety_rate={"IDM1": 0.99, "IDM2": 0.97}))[SAFETY].holds
+    assert _by_text(*_table1())[SAFETY].evidence == "IDM1 95.00%, IDM2 97.00%"
+
+
+def test_a_failed_episode_of_an_always_safe_row_fails_the_100_percent_claim_and_is_named() -> None:
+    table, episodes = _table1(failed_episodes={"MPC": 2})
+    claim = next(c for c in table1_claims(table, episodes, 25.0) if c.text.startswith("exactly"))
+    assert not claim.holds
+    assert claim.evidence.endswith("; failed episodes (not counted as safe): MPC 2")
+    clean = next(c for c in table1_claims(*_table1(), 25.0) if c.text.startswith("exactly"))
+    assert clean.holds and "failed" not in clean.evidence
+
+
+def test_two_planners_are_enough_for_an_ordering() -> None:
+    episodes = _episodes({"SPAP": 28.4, "MPC": 28.0}, {})
+    claims = table1_claims(summarise(episodes), episodes, 25.0)
+    assert [c.text for c in claims if c.text.startswith("average speed")] == [
+        "average speed SPAP > MPC"
+    ]
+
+
+def test_final_speeds_near_the_limit_and_below_the_desired_speed_at_their_boundaries() -> None:
+    near = "final speeds of MPC, MPC+agg, SPAP, SPAP+agg near the 30 m/s limit (>= 28 m/s, ours)"
+    below = "final speeds of IDM1, IDM2, IDM3 below 25 m/s"
+    at_limits = _by_text(*_table1(final_speed={"MPC": 28.0, "IDM1": 24.0, "IDM3": 24.99}))
+    assert at_limits[near].holds and at_limits[below].holds
+    assert "MPC 28.00" in at_limits[near].evidence and "IDM3 24.99" in at_limits[below].evidence
+    assert not _by_text(*_table1(final_speed={"MPC": 27.99}))[near].holds
+    idm = {"IDM1": 24.0, "IDM2": 24.0}
+    assert not _by_text(*_table1(final_speed={**idm, "IDM3": 25.0}))[below].holds  # v_d is not below
+
+
+def test_the_aims_hold_at_exactly_their_tolerance_and_print_their_deltas() -> None:
+    paper = _table1()[0].set_index("planner")
+    exact = {
+        "average_speed": {p: paper.loc[p, "paper_average_speed"] + 1.0 for p in paper.index},
+        "final_speed": {p: paper.loc[p, "paper_final_speed"] - 1.0 for p in paper.index},
+        "safety_rate": {"IDM1": paper.loc["IDM1", "paper_safety_rate"] + 0.01},
+    }
+    claims = _by_text(*_table1(**exact))
+    speeds = claims["(aim) every average and final speed within 1 m/s of the paper's"]
+    assert speeds.holds and speeds.evidence == "all within"
+    safety = claims["(aim) IDM1 and IDM2 safety within 1.5 points of the paper's"]
+    assert safety.evidence.startswith("IDM1 +1.00 points, IDM2 ")
+
+
+def test_the_verdicts_and_the_report_of_claims() -> None:
+    claims = [
+        Claim("A", True, "a."),
+        Claim("B", False, "b."),
+        Claim("C", False, "c.", checked=False),
+    ]
+    assert [verdict(c) for c in claims] == ["holds", "does not hold", "not checked"]
+    assert report("Title", claims) == (
+        "# Title\n\n- **holds**: A. a.\n- **does not hold**: B. b.\n- **not checked**: C. c.\n\n"
+        "1 of 3 claims hold.\n"
+    )
+
+
+def test_fig2s_claims_print_each_rate() -> None:
+    figure, episodes = _figure(
+        {"IDM1": [0.9, 0.95], "IDM2": [0.96, 0.98], "SPAP": [1.0, 1.0]},
+        {"IDM1": 24.0, "IDM2": 23.0, "SPAP": 28.0},
+        [0.0, 0.4],
+    )
+    idm1 = next(c for c in figure_p1_claims(figure, episodes) if c.text.startswith("IDM1"))
+    assert idm1.holds and idm1.evidence.startswith("safety 90.0%, 95.0% at p1 = 0, 0.4")
+
+
+def test_table2s_claims_at_their_boundaries() -> None:
+    table = pd.DataFrame(
+        {
+            "n_samples": [10, 25, 50, 100],
+            "time_cost_s": [0.0002, 0.0002, 0.0003, 0.0004],  # not strictly growing
+            "safety_rate": 1.0,
+            "average_speed": [27.0, 27.2, 27.4, 27.0],  # beyond 50 it falls by more than it rose
+        }
+    )
+    held = {c.text: c for c in table2_claims(table)}
+    assert not held["time cost per control step grows with N_s, roughly linearly"].holds
+    flattens = held["average speed rises from N_s = 10 to 50, then flattens"]
+    assert not flattens.holds and flattens.evidence.endswith("beyond 50: -0.400")
+    assert held[
+        "real time: the time cost per control step at N_s = 50 is below the 0.1 s control step"
+    ].evidence == (
+        "time cost per step 0.20 ms at N_s = 10, 0.20 ms at N_s = 25, 0.30 ms at N_s = 50, "
+        "0.40 ms at N_s = 100"
+    )
+    up_to_50 = {c.text: c for c in table2_claims(table[table["n_samples"] <= 50])}
+    rises = up_to_50["average speed rises from N_s = 10 to 50, then flattens"]
+    assert rises.holds and rises.evidence.endswith("beyond 50: no rows")
