@@ -20,3 +20,8 @@
   before: "if TYPE_CHECKING:"
   after: "if not TYPE_CHECKING:"
   reason: the guarded import (pandas, for a type hint) only also runs at run time; no value changes
+- module: spap/planners/safety.py
+  operator: core/ReplaceTrueWithFalse
+  before: "@dataclass(frozen=True)"
+  after: "@dataclass(frozen=False)"
+  reason: nothing in spap assigns to a SafetyResult's field; freezing only turns such a future bug into an error

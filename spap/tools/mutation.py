@@ -64,6 +64,7 @@ SUMMARIES = tuple(
 )
 MODULES: dict[str, tuple[str, ...]] = {
     "spap/planners/safety.py": (
+        "tests/test_safety_boundaries.py",
         CONTRACTS,
         "tests/test_theorem_kinematic.py",
         "tests/test_spap.py",

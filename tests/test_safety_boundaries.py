@@ -1,0 +1,69 @@
+"""SafetyEval's check that a conflict lasting past the horizon can only get safer, at its boundaries:
+the gap at the horizon's end must be above the threshold (exactly the threshold is unsafe, as Eq. 6's
+strict ``< d_m``), and an ego behind S may be exactly as fast as S's slowest, ahead exactly as slow as
+its fastest (the gap then cannot shrink)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from spap.config.schema import ScenarioConfig
+from spap.planners.rollout import action_grid
+from spap.planners.safety import SafetyEvaluator
+
+LIMIT_M = 10.0  # [m] the threshold (with its rounding margin, as the evaluator passes it)
+S_V_LOW, S_V_HIGH = 20.0, 24.0  # [m/s] S's slowest and fastest speed at the horizon's end
+FOLLOWUPS = np.array(
+    [-2.0, 0.0, 2.0]
+)  # [m/s^2] braking, holding, accelerating after the first step
+
+
+def _terminal_ok(behind_end: float, ahead_end: float, v_end: float) -> np.ndarray:
+    """(F,) for one action: the check on every follow-up, each ending at ``v_end``."""
+    evaluator = SafetyEvaluator(ScenarioConfig(), action_grid(-6.0, 2.0, 2.0), 30, LIMIT_M)
+    ego = SimpleNamespace(followups=FOLLOWUPS, speeds_mps=np.full((30, 1, 3), v_end))
+    ends = (np.full((1, 3), behind_end), np.full((1, 3), ahead_end))
+    return evaluator._terminal_ok(*ends, ego, S_V_LOW, S_V_HIGH, LIMIT_M)[0]
+
+
+@pytest.mark.parametrize(
+    "behind_end, v_end, expected",
+    [
+        (LIMIT_M, S_V_LOW, [False, False, False]),  # the gap exactly at the threshold
+        (
+            np.nextafter(LIMIT_M, np.inf),
+            S_V_LOW,
+            [True, True, False],
+        ),  # above it, as fast as S's slowest
+        (
+            LIMIT_M + 5.0,
+            np.nextafter(S_V_LOW, np.inf),
+            [False, False, False],
+        ),  # faster: S may fall back
+    ],
+)
+def test_staying_behind_past_the_horizon(
+    behind_end: float, v_end: float, expected: list[bool]
+) -> None:
+    assert list(_terminal_ok(behind_end, -100.0, v_end)) == expected
+
+
+@pytest.mark.parametrize(
+    "ahead_end, v_end, expected",
+    [
+        (LIMIT_M, S_V_HIGH, [False, False, False]),
+        (np.nextafter(LIMIT_M, np.inf), S_V_HIGH, [False, True, True]),  # as slow as S's fastest
+        (
+            LIMIT_M + 5.0,
+            np.nextafter(S_V_HIGH, 0.0),
+            [False, False, False],
+        ),  # slower: S may catch up
+    ],
+)
+def test_staying_ahead_past_the_horizon(
+    ahead_end: float, v_end: float, expected: list[bool]
+) -> None:
+    assert list(_terminal_ok(-100.0, ahead_end, v_end)) == expected
