@@ -25,3 +25,13 @@
   before: "@dataclass(frozen=True)"
   after: "@dataclass(frozen=False)"
   reason: nothing in spap assigns to a SafetyResult's field; freezing only turns such a future bug into an error
+- module: spap/experiments/claims.py
+  operator: core/ReplaceUnaryOperator_USub_UAdd
+  before: "bool(all(np.diff(rates) > 0) and rates[-1] < 1.0),"
+  after: "bool(all(np.diff(rates) > 0) and rates[+1] < 1.0),"
+  reason: the sometimes-unsafe rows are the paper's two (IDM1, IDM2), so rates[1] is rates[-1]
+- module: spap/experiments/claims.py
+  operator: core/ReplaceComparisonOperator_Lt_LtE
+  before: "for name in _PAPER.loc[_PAPER[\"final_speed\"] < PAPER_DESIRED_SPEED_MPS, \"planner\"]"
+  after: "for name in _PAPER.loc[_PAPER[\"final_speed\"] <= PAPER_DESIRED_SPEED_MPS, \"planner\"]"
+  reason: it reads the paper's fixed Table I, where no final speed is exactly v_d = 25 m/s

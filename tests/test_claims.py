@@ -8,9 +8,11 @@ import pandas as pd
 from spap.experiments.claims import (
     Claim,
     figure_p1_claims,
+    real_time_claim,
     report,
     table1_claims,
     table2_claims,
+    unchecked,
     verdict,
 )
 from spap.experiments.table1 import with_paper
@@ -224,7 +226,9 @@ def test_final_speeds_near_the_limit_and_below_the_desired_speed_at_their_bounda
     assert "MPC 28.00" in at_limits[near].evidence and "IDM3 24.99" in at_limits[below].evidence
     assert not _by_text(*_table1(final_speed={"MPC": 27.99}))[near].holds
     idm = {"IDM1": 24.0, "IDM2": 24.0}
-    assert not _by_text(*_table1(final_speed={**idm, "IDM3": 25.0}))[below].holds  # v_d is not below
+    assert not _by_text(*_table1(final_speed={**idm, "IDM3": 25.0}))[
+        below
+    ].holds  # v_d is not below
 
 
 def test_the_aims_hold_at_exactly_their_tolerance_and_print_their_deltas() -> None:
@@ -286,3 +290,55 @@ def test_table2s_claims_at_their_boundaries() -> None:
     up_to_50 = {c.text: c for c in table2_claims(table[table["n_samples"] <= 50])}
     rises = up_to_50["average speed rises from N_s = 10 to 50, then flattens"]
     assert rises.holds and rises.evidence.endswith("beyond 50: no rows")
+
+
+def test_a_run_with_failures_checks_nothing_and_says_so_first() -> None:
+    claims = [Claim("A", True, "a."), Claim("B", False, "b.")]
+    failures = pd.DataFrame({"episode": [3, 4, 9], "planner": ["MPC", "MPC", "SPAP"]})
+    first, *rest = unchecked(claims, failures)
+    assert first.text == "every episode of every row ran to its end" and not first.holds
+    assert (
+        first.checked
+        and "3 episode(s) failed" in first.evidence
+        and "MPC 2, SPAP 1" in first.evidence
+    )
+    assert [(c.text, c.holds, c.checked) for c in rest] == [
+        ("A", False, False),
+        ("B", False, False),
+    ]
+
+
+def test_equal_idm_safety_rates_are_not_rising() -> None:
+    assert not _by_text(*_table1(safety_rate={"IDM1": 0.97, "IDM2": 0.97}))[SAFETY].holds
+
+
+def test_fig2s_claims_with_a_short_curve_a_flat_curve_and_an_unsafe_point() -> None:
+    figure, episodes = _figure(
+        {"IDM1": [0.9, 0.92, 0.95], "IDM2": [0.9, 0.95, 0.9], "SPAP": [1.0, 0.995, 1.0]},
+        {"IDM1": 24.0, "IDM2": 23.0, "SPAP": 28.0},
+        [0.0, 0.4, 0.8],
+    )
+    figure = figure[~((figure["planner"] == "IDM1") & (figure["p1"] > 0))]  # one point: no curve
+    claims = {
+        c.text.split(" safety")[0].split(" 100%")[0]: c for c in figure_p1_claims(figure, episodes)
+    }
+    assert "IDM1" not in claims  # a curve of one point is left out, and the others still checked
+    assert not claims["IDM2"].holds  # lowest at p1 = 0, but not rising (Spearman rho 0)
+    safe = next(c for c in figure_p1_claims(figure, episodes) if c.text.endswith("at every p1"))
+    assert not safe.holds and safe.evidence == "below 100%: SPAP at p1 = 0.4 (99.50%)"
+
+
+def test_table2s_real_time_and_safety_claims_at_their_boundaries() -> None:
+    table = pd.DataFrame(
+        {
+            "n_samples": [10, 25, 50],
+            "time_cost_s": [0.05, 0.08, 0.1],  # exactly the control step at N_s = 50
+            "safety_rate": [1.0, 0.999, 1.0],
+            "average_speed": [27.0, 27.1, 27.2],
+        }
+    )
+    held = {c.text.split(":")[0]: c for c in table2_claims(table)}
+    assert not held["real time"].holds
+    assert not real_time_claim(table.assign(time_cost_s=[0.05, 0.08, 0.2])).holds
+    assert not held["100% safe at every N_s"].holds
+    assert held["100% safe at every N_s"].evidence == "below 100% at N_s = 25"

@@ -12,7 +12,7 @@ import pytest
 
 from spap.config.schema import ScenarioConfig
 from spap.planners.rollout import action_grid
-from spap.planners.safety import SafetyEvaluator
+from spap.planners.safety import ConflictWindow, SafetyEvaluator
 
 LIMIT_M = 10.0  # [m] the threshold (with its rounding margin, as the evaluator passes it)
 S_V_LOW, S_V_HIGH = 20.0, 24.0  # [m/s] S's slowest and fastest speed at the horizon's end
@@ -67,3 +67,13 @@ def test_staying_ahead_past_the_horizon(
     ahead_end: float, v_end: float, expected: list[bool]
 ) -> None:
     assert list(_terminal_ok(-100.0, ahead_end, v_end)) == expected
+
+
+def test_a_window_ending_at_the_horizons_last_step_does_not_go_beyond_it() -> None:
+    """[start, stop) with stop = steps ends inside the horizon; only stop = steps + 1 goes on past it."""
+    inside = ConflictWindow(start=5, stop=30, steps=30)
+    beyond = ConflictWindow(start=5, stop=31, steps=30)
+    assert not inside.beyond_horizon and inside.horizon_steps() == (5, 29)
+    assert beyond.beyond_horizon and beyond.horizon_steps() == (5, 30)
+    assert ConflictWindow(start=31, stop=31, steps=30).beyond_horizon  # starts past it, never empty
+    assert ConflictWindow.none(30).empty

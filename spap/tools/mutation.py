@@ -70,6 +70,7 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/test_spap.py",
         "tests/test_mpc.py",
         "tests/test_greedy.py",
+        "tests/test_uncertain_speed.py",
         "tests/test_fused.py",
     ),
     "spap/planners/fused.py": (
