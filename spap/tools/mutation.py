@@ -497,8 +497,9 @@ def render(results: dict[str, ModuleResult], equivalent: set[tuple[str, str, str
     done = list(results.values())
     lines += [
         "",
-        f"Modules run: {len(done)} of {len(MODULES)}; their mutants killed: {sum(r.killed for r in done)} "
-        f"of {sum(r.mutants for r in done)}.",
+        f"Modules with results: {len(done)} of {len(MODULES)}, "
+        f"{sum(not r.pending for r in done)} of them complete; mutants killed: "
+        f"{sum(r.killed for r in done)} of {sum(r.mutants - r.pending for r in done)} run.",
         "",
         "## Survivors not listed as equivalent",
         "",
