@@ -24,7 +24,7 @@
   operator: core/ReplaceTrueWithFalse
   before: "@dataclass(frozen=True)"
   after: "@dataclass(frozen=False)"
-  reason: nothing in spap assigns to a SafetyResult's field; freezing only turns such a future bug into an error
+  reason: nothing in spap assigns to a SafetyResult's or a ConflictWindow's field (both frozen dataclasses on such a line); freezing only turns such a future bug into an error
 - module: spap/experiments/claims.py
   operator: core/ReplaceUnaryOperator_USub_UAdd
   before: "bool(all(np.diff(rates) > 0) and rates[-1] < 1.0),"
