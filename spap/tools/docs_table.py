@@ -40,14 +40,20 @@ FILES = [
     "experiment/uncertain_speed.yaml",
     "bench.yaml",
 ]
-TOP_LEVEL = ("sweep.yaml", "bench.yaml", "experiment/")  # files whose keys are top-level keys
+# files whose keys are top-level keys (a group's file holds its group's keys)
+TOP_LEVEL = ("sweep.yaml", "bench.yaml", "replay.yaml", "experiment/")
+
+
+def key_prefix(name: str) -> str:
+    """The prefix of the keys of the config file ``name`` (relative to conf/): ``group.`` or none."""
+    return "" if name.startswith(TOP_LEVEL) else name.split("/")[0] + "."
 
 
 def parameter_rows(conf_dir: Path = CONF_DIR) -> list[dict[str, str]]:
     """Rows (key, value, unit, source, reason) of every commented parameter of FILES."""
     rows = []
     for name in FILES:
-        prefix = "" if name.startswith(TOP_LEVEL) else name.split("/")[0] + "."
+        prefix = key_prefix(name)
         for line in (conf_dir / name).read_text().splitlines():
             match = _LINE.match(line)
             if not match:

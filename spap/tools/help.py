@@ -11,14 +11,9 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from spap.config.paths import CONF_DIR, group_options
+from spap.tools.docs_table import key_prefix
 
 _KEY_LINE = re.compile(r"^(?P<indent>\s*)(?P<key>[A-Za-z_]\w*):[^#]*#\s*(?P<comment>.+)$")
-TOP_LEVEL_FILES = (
-    "sweep.yaml",
-    "bench.yaml",
-    "replay.yaml",
-    "experiment/",
-)  # their keys are top-level
 GROUPS = ("planner", "prediction", "aggressiveness", "scenario", "backend", "tracking", "debug")
 
 
@@ -34,7 +29,7 @@ def key_comments(own: str = "sweep", conf_dir: Path = CONF_DIR) -> dict[str, str
         name = str(path.relative_to(conf_dir))
         if name.startswith("hydra/"):
             continue
-        prefix = "" if name.startswith(TOP_LEVEL_FILES) else name.split("/")[0] + "."
+        prefix = key_prefix(name)
         for line in path.read_text().splitlines():
             match = _KEY_LINE.match(line)
             if match and not match["indent"]:

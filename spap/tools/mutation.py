@@ -257,7 +257,7 @@ def _cosmic_ray(tree: Path, *args: str) -> None:
     )
 
 
-def _skip_unrun(session: Path, tree: Path) -> None:
+def _skip_unrun(module: str, session: Path, tree: Path) -> None:
     """Mark mutants of operators not run, or on lines marked ``NO_MUTATE``, as skipped."""
     import re
 
@@ -265,7 +265,6 @@ def _skip_unrun(session: Path, tree: Path) -> None:
     from cosmic_ray.work_item import WorkerOutcome, WorkResult
 
     kept = re.compile("|".join(OPERATORS))
-    module = str(tree_module(session))
     scope = SCOPES.get(module)
     lines: dict[Path, list[str]] = {}
     with use_db(str(session), WorkDB.Mode.open) as db:
@@ -281,12 +280,6 @@ def _skip_unrun(session: Path, tree: Path) -> None:
         db.set_multiple_results(
             skipped, WorkResult(output="not run", worker_outcome=WorkerOutcome.SKIPPED)
         )
-
-
-def tree_module(session: Path) -> str:
-    """The module a session mutates (sessions are named after it)."""
-    name = session.name.removesuffix(".sqlite")
-    return next(m for m in MODULES if slug(m) == name)
 
 
 def _counts(session: Path) -> dict[str, Any]:
@@ -363,7 +356,7 @@ def run_module(module: str, fresh: bool, say: Any) -> ModuleResult:
             '[cosmic-ray.distributor]\nname = "local"\n'
         )
         _cosmic_ray(tree, "init", str(config), str(session))
-        _skip_unrun(session, tree)
+        _skip_unrun(module, session, tree)
         stamp.write_text(digest)
         elapsed.unlink(missing_ok=True)
     started = time.monotonic()

@@ -151,29 +151,27 @@ def wall_time_s(manifest: dict[str, Any]) -> float:
     )
 
 
+def published_manifests(published_dir: Path) -> dict[str, dict[str, Any]]:
+    """The manifest of every run published in ``published_dir``, by name (in the registry's order)."""
+    paths = {name: published_dir / name / "manifest.json" for name in PUBLISHED}
+    return {name: json.loads(path.read_text()) for name, path in paths.items() if path.is_file()}
+
+
 def commands(published_dir: Path) -> str:
     """The README's reproduction commands with the wall time of each published run (and of them all)."""
-
-    def minutes(name: str) -> float | None:
-        path = published_dir / name / "manifest.json"
-        return wall_time_s(json.loads(path.read_text())) / 60 if path.is_file() else None
-
+    manifests = published_manifests(published_dir)
     lines = ["| command | what it makes | wall time (published run) |", "|---|---|---|"]
     for name, (command, what) in PAPER_COMMANDS.items():
-        spent = minutes(name)
-        lines.append(
-            f"| `{command}` | {what} | {'not published' if spent is None else f'{spent:.0f} min'} |"
+        spent = (
+            f"{wall_time_s(manifests[name]) / 60:.0f} min" if name in manifests else "not published"
         )
-    spent_all = [m for m in (minutes(n) for n in PUBLISHED) if m is not None]
+        lines.append(f"| `{command}` | {what} | {spent} |")
+    total_h = sum(wall_time_s(m) for m in manifests.values()) / 3600
     lines.append(
-        f"| `make reproduce-all` | every published run ({len(spent_all)} of {len(PUBLISHED)} published), "
-        f"then the report and the docs | {sum(spent_all) / 60:.1f} h in all |"
+        f"| `make reproduce-all` | every published run ({len(manifests)} of {len(PUBLISHED)} published), "
+        f"then the report and the docs | {total_h:.1f} h in all |"
     )
-    cores = {
-        json.loads((published_dir / n / "manifest.json").read_text()).get("cpu_count")
-        for n in PUBLISHED
-        if (published_dir / n / "manifest.json").is_file()
-    }
+    cores = {m.get("cpu_count") for m in manifests.values()}
     shown = ", ".join(str(c) for c in sorted(cores, key=str))
     lines += ["", f"Wall times on {shown} cores, as each run's manifest records."]
     return "\n".join(lines)
@@ -268,11 +266,16 @@ def publish(
     return [str(page) for page in written]
 
 
+def _markers(name: str) -> tuple[str, str]:
+    """The comments around a page's section ``name``."""
+    return f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
+
+
 def _pattern(name: str) -> re.Pattern[str]:
-    start, end = f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
+    start, end = _markers(name)
     return re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
 
 
 def _with_section(text: str, name: str, body: str) -> str:
-    start, end = f"<!-- published:{name}:start -->", f"<!-- published:{name}:end -->"
+    start, end = _markers(name)
     return _pattern(name).sub(_replacement(f"{start}\n{body}\n{end}"), text)

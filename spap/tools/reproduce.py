@@ -19,7 +19,7 @@ from pathlib import Path
 
 from spap.config.experiments import BENCH, PUBLISHED
 from spap.errors import RunFailed, UserError
-from spap.tools.publish import wall_time_s
+from spap.tools.publish import published_manifests, wall_time_s
 
 log = logging.getLogger(__name__)
 REPRODUCE_DIR = Path("outputs/reproduce")  # ours: one folder per published run, git-ignored
@@ -76,11 +76,11 @@ def plan(names: Sequence[str], published_dir: Path, factor: float | None = None)
     """What will run, each with its estimate (its published run's wall time, times ``factor``: this machine
     against the published bench's), and the total."""
     scale = 1.0 if factor is None else factor
+    manifests = published_manifests(published_dir)
     lines, total_s, machines = [], 0.0, set()
     for index, name in enumerate(names, start=1):
-        manifest_path = published_dir / name / "manifest.json"
-        if manifest_path.is_file():
-            manifest = json.loads(manifest_path.read_text())
+        if name in manifests:
+            manifest = manifests[name]
             spent_s = wall_time_s(manifest) * scale
             total_s += spent_s
             machines.add(f"{manifest.get('cpu', '?')}, {manifest.get('cpu_count', '?')} cores")
