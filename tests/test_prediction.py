@@ -15,6 +15,7 @@ from spap.prediction.adapt import PredictionTracker
 from spap.prediction.gaps import GapDistribution
 from spap.prediction.model import Prediction, build_prediction
 from spap.scenario.spec import sample_episode
+from spap.scenario.speed_box import SpeedBox, SpeedNarrowing
 from spap.scenario.state import State
 from spap.scenario.surrounding import SurroundingDriver
 from spap.sim.dynamics import bounded_accel
@@ -208,6 +209,69 @@ def test_inconsistent_history_falls_back_to_s_entering_now() -> None:
         adapted = tracker.update(_state(k, 150.0 + 2.5 * k, 0))
     assert not adapted.consistent
     assert adapted.conflict_routes.any() and adapted.entry_low_m == -np.inf
+
+
+def test_route_3_stays_possible_in_lane_2_until_s_reaches_the_diverge_point() -> None:
+    """Route 3 leaves lane 2 for the ramp in the step S reaches the diverge point (d_S >= diverge), so S
+    seen in lane 2 exactly there is not on route 3; a hair before it, it may still be."""
+    before = PredictionTracker(PRIOR).update(_state(0, np.nextafter(PRIOR.diverge_m, 0.0), 2))
+    at = PredictionTracker(PRIOR).update(_state(0, PRIOR.diverge_m, 2))
+    assert list(before.feasible) == [False, True, True]
+    assert list(at.feasible) == [False, True, False] and at.probs == pytest.approx([0, 1, 0])
+
+
+def test_the_conflict_routes_are_the_feasible_ones_of_routes_2_and_3() -> None:
+    _, adapted = _feed([(150.0 + 2.5 * k, 0) for k in range(3)])
+    assert list(adapted[-1].conflict_routes) == [False, True, True]
+    only_route_3 = Prediction(np.array([0.0, 0.0, 1.0]), PRIOR.gap, 150.0, 350.0)
+    seen = PredictionTracker(only_route_3).update(_state(0, 150.0, 0))
+    assert list(seen.conflict_routes) == [False, False, True] and seen.entry_is_uncertain
+
+
+def test_routes_with_no_weight_left_share_the_probability_equally() -> None:
+    """Routes 2 and 3 alone in the prior, S in lane 1 just short of the last possible second change: every
+    midpoint of the first change's interval has its second change behind S (likelihood 0), yet both routes
+    stay feasible, so their probability is shared equally (and sums to 1)."""
+    two_routes = Prediction(np.array([0.0, 0.5, 0.5]), PRIOR.gap, 150.0, 350.0)
+    low, high = 195.0, 197.5  # the first change's interval
+    last_second = high + PRIOR.gap.high_m
+    last_node = low + 0.9 * (high - low)  # the last of Adapt's five midpoints
+    x_prev = 0.5 * (last_node + PRIOR.gap.high_m + last_second)  # between them
+    tracker = PredictionTracker(two_routes)
+    tracker._first_change = (low, high)
+    tracker._previous_d = [x_prev, x_prev - 2.5]
+    tracker._previous_lane = 1
+    adapted = tracker.update(_state(40, x_prev + 2.5, 1))
+    assert adapted.consistent and list(adapted.feasible) == [False, True, True]
+    assert list(adapted.probs) == [0.0, 0.5, 0.5]
+
+
+def test_adapt_narrows_s_speed_box_from_the_second_state_on() -> None:
+    """prediction.adapt_s_speed: the first state has no speed before it, so the box stays the prior's; each
+    later state narrows it to the parameters consistent with S's observed acceleration, truth inside."""
+    scenario = SCENARIO
+    prior_box = SpeedBox(0.1, 2.0, 0.5, 3.0)
+    gain, accel_max = 0.5, 2.0  # the truth, inside the box
+    prediction = dataclasses.replace(
+        PRIOR,
+        s_speed_box=prior_box,
+        s_speed_narrowing=SpeedNarrowing.of(scenario, 0.01),
+    )
+    tracker = PredictionTracker(prediction)
+    s_v, boxes = 20.0, []
+    for k in range(3):
+        boxes.append(
+            tracker.update(dataclasses.replace(_state(k, 150.0 + 2.5 * k, 0), s_v=s_v)).s_box
+        )
+        accel = min(
+            max(gain * (scenario.desired_speed - s_v), scenario.s_accel_min_mps2), accel_max
+        )
+        s_v += accel * scenario.step_s
+    assert boxes[0] == prior_box
+    assert boxes[1] != prior_box and boxes[2] is not None
+    for box in boxes[1:]:
+        assert box is not None and box.contains(gain, accel_max)
+        assert prior_box.gain_low_per_s <= box.gain_low_per_s <= box.gain_high_per_s <= 2.0
 
 
 @pytest.mark.parametrize("told", [False, True])

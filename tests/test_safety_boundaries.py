@@ -13,6 +13,10 @@ import pytest
 from spap.config.schema import ScenarioConfig
 from spap.planners.rollout import action_grid
 from spap.planners.safety import ConflictWindow, SafetyEvaluator
+from spap.prediction.adapt import PredictionTracker
+from spap.prediction.gaps import GapDistribution
+from spap.prediction.model import Prediction
+from spap.scenario.state import State
 
 LIMIT_M = 10.0  # [m] the threshold (with its rounding margin, as the evaluator passes it)
 S_V_LOW, S_V_HIGH = 20.0, 24.0  # [m/s] S's slowest and fastest speed at the horizon's end
@@ -77,3 +81,33 @@ def test_a_window_ending_at_the_horizons_last_step_does_not_go_beyond_it() -> No
     assert beyond.beyond_horizon and beyond.horizon_steps() == (5, 30)
     assert ConflictWindow(start=31, stop=31, steps=30).beyond_horizon  # starts past it, never empty
     assert ConflictWindow.none(30).empty
+
+
+@pytest.mark.parametrize("s_v0_mps", [18.0, 30.0])
+def test_s_speeds_past_the_horizon_run_from_its_speed_at_the_end_to_v_d(s_v0_mps: float) -> None:
+    """S's speed moves monotonically to v_d, so after the horizon it stays between its speed at the horizon's
+    end and v_d: below v_d that end is its slowest, above v_d its fastest."""
+    scenario = ScenarioConfig()
+    evaluator = SafetyEvaluator(scenario, action_grid(-6.0, 2.0, 2.0), 30, LIMIT_M)
+    prediction = Prediction(
+        np.array([0.5, 0.3, 0.2]),
+        GapDistribution.from_eq8(-15.0, 50.0, 10.0, -1.0, 1.0),
+        150.0,
+        350.0,
+    )
+    state = State(
+        step=0,
+        ego_d=100.0,
+        ego_v=25.0,
+        ego_lane=2,
+        s_d=150.0,
+        s_v=s_v0_mps,
+        s_lane=0,
+        s_indicating_right=True,
+    )
+    conflict = evaluator.conflict(state, PredictionTracker(prediction).update(state), 350.0)
+    speeds = conflict.envelope.v_high_mps  # S's law known: one trajectory, both sides
+    v_d, end = scenario.desired_speed, float(speeds[-1])
+    assert min(s_v0_mps, v_d) < end < max(s_v0_mps, v_d)  # not there yet after 30 steps
+    expected = (end, v_d) if s_v0_mps < v_d else (v_d, end)
+    assert (conflict.s_v_low_mps, conflict.s_v_high_mps) == expected

@@ -225,21 +225,55 @@ def refresh_tree(tree: Path) -> None:
             shutil.copy2(source, target)
 
 
-def test_command(tests: tuple[str, ...]) -> str:
-    return shlex.join(
-        [
-            sys.executable,
-            "-m",
-            "pytest",
-            "-x",
-            "-q",
-            "-p",
-            "no:cacheprovider",
-            "-m",
-            "not sumo and not slow",
-            *tests,
-        ]
-    )
+def pytest_command(tests: tuple[str, ...]) -> list[str]:
+    """The fast tests ``tests``, stopping at the first failure."""
+    return [
+        sys.executable,
+        "-m",
+        "pytest",
+        "-x",
+        "-q",
+        "-p",
+        "no:cacheprovider",
+        "-m",
+        "not sumo and not slow",
+        *tests,
+    ]
+
+
+def test_command(module: str) -> str:
+    """What cosmic-ray runs on each mutant of ``module``: ``--tests-of`` (stale caches cleared, then its tests)."""
+    return shlex.join([sys.executable, "-m", "spap.tools.mutation", "--tests-of", module])
+
+
+def compiled_dependents(module: str, root: Path) -> list[Path]:
+    """The files of compiled code (``@njit``) under ``root`` that import from ``module``, directly or through
+    another such file. numba's on-disk cache checks only the file a function is defined in, so their cached
+    machine code would keep ``module``'s unmutated functions and constants compiled in."""
+    sources = {p: p.read_text() for p in (root / "spap").rglob("*.py")}
+    compiled = {p for p, text in sources.items() if "@njit" in text}
+    found: set[Path] = set()
+    reached = [root / module]
+    while reached:
+        dotted = slug(str(reached.pop().relative_to(root)))
+        for path in compiled - found - {root / module}:
+            if f"from {dotted} import" in sources[path]:
+                found.add(path)
+                reached.append(path)
+    return sorted(found)
+
+
+def clear_stale_caches(module: str, root: Path) -> None:
+    """Remove the numba cache files (``__pycache__/NAME.*.nbi``, ``.nbc``) of ``module``'s compiled dependents."""
+    for source in compiled_dependents(module, root):
+        for cached in (source.parent / "__pycache__").glob(f"{source.stem}.*.nb[ic]"):
+            cached.unlink(missing_ok=True)
+
+
+def run_tests_of(module: str, root: Path) -> int:
+    """Clear the stale caches of ``module``'s compiled dependents in ``root``, then run its tests."""
+    clear_stale_caches(module, root)
+    return subprocess.run(pytest_command(MODULES[module]), cwd=root).returncode
 
 
 def _environment(tree: Path) -> dict[str, str]:
@@ -335,7 +369,7 @@ def run_module(module: str, fresh: bool, say: Any) -> ModuleResult:
         session.unlink(missing_ok=True)
         started = time.monotonic()
         baseline = subprocess.run(
-            shlex.split(test_command(tests)),
+            shlex.split(test_command(module)),
             cwd=tree,
             env=_environment(tree),
             capture_output=True,
@@ -352,7 +386,7 @@ def run_module(module: str, fresh: bool, say: Any) -> ModuleResult:
             f'module-path = "{module}"\n'
             f"timeout = {timeout:.0f}\n"
             "excluded-modules = []\n"
-            f"test-command = {json.dumps(test_command(tests))}\n"
+            f"test-command = {json.dumps(test_command(module))}\n"
             '[cosmic-ray.distributor]\nname = "local"\n'
         )
         _cosmic_ray(tree, "init", str(config), str(session))
@@ -515,7 +549,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--report", action="store_true", help="only write docs/mutation.md from docs/mutation.json"
     )
+    parser.add_argument(
+        "--tests-of", choices=list(MODULES), help=argparse.SUPPRESS
+    )  # one mutant's tests
     args = parser.parse_args(argv)
+    if args.tests_of:
+        return run_tests_of(args.tests_of, REPO)
     if args.report:
         current = current_sessions(load_results())
         save_results(current)
@@ -544,6 +583,13 @@ def main(argv: list[str] | None = None) -> int:
     lock_results = threading.Lock()
 
     def one(module: str) -> ModuleResult:
+        previous = recorded.get(module)
+        current = previous is not None and previous.sources_sha256 == sources_hash(
+            module, MODULES[module]
+        )
+        if previous is not None and current and not previous.pending and not args.fresh:
+            say(f"{module}: up to date ({previous.finished_utc}); FRESH=true runs it again")
+            return previous
         result = run_module(module, args.fresh, say)
         with lock_results:  # recorded as each module finishes: an interrupted run keeps the others
             recorded[module] = result
