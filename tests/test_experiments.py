@@ -377,7 +377,22 @@ def test_bench_writes_the_contract_keys_and_is_tracked(tmp_path: Path) -> None:
     assert bench["targets"]["episode_over_idm1"]["SPAP"] == 5.0
     assert bench["targets_met"]["episode_over_idm1.SPAP"] == (spap_ratio <= 5.0)
     assert "episode_over_idm1.IDM1" not in bench["targets_met"]
+    # the bare SUMO episode, timed in the same rounds: every row's ratio to it, IDM1's target included
+    bare = bench["bare_sumo_episode"]
+    assert bare["episodes"] == 2 and 0 < bare["episode_s_median"]
+    assert set(bench["episode_over_bare_sumo"]) == set(every)
+    idm1_over_bare = every["IDM1"]["episode_s_median"] / bare["episode_s_median"]
+    assert bench["episode_over_bare_sumo"]["IDM1"] == pytest.approx(idm1_over_bare)
+    assert bench["targets"]["episode_over_bare_sumo"] == {
+        "IDM1": 1.5,
+        "SPAP": 6.0,
+        "SPAP+agg": 6.0,
+        "MPC": 5.0,
+        "MPC+agg": 5.0,
+    }
+    assert bench["targets_met"]["episode_over_bare_sumo.IDM1"] == (idm1_over_bare <= 1.5)
     log_text = (out / "bench.log").read_text()
+    assert "x bare SUMO" in log_text and "bare SUMO episode" in log_text
     spap_line = next(
         line for line in log_text.splitlines() if line.startswith("SPAP ") and "<= 5:" in line
     )

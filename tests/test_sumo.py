@@ -11,6 +11,7 @@ from spap.network import diverge_position_m
 from spap.planners.base import Planner, build_planner
 from spap.scenario.spec import sample_episode
 from spap.sim.kinematic import KinematicSimulator
+from spap.sim.sumo import SumoSimulator
 from tests.conftest import typed
 
 pytestmark = pytest.mark.sumo
@@ -31,6 +32,30 @@ def test_sumo_trajectories_equal_the_kinematic_model(planner: str) -> None:
             np.testing.assert_allclose(
                 a[key], b[key], atol=1e-9, err_msg=f"episode {episode} {key}"
             )
+
+
+def test_a_bare_sumo_episode_runs_every_step_and_leaves_the_next_episode_unchanged() -> None:
+    """The bench's yardstick: SUMO's own work of an episode, on the simulator the episodes use."""
+    cfg = typed(overrides=["planner=idm1"])
+    sumo = worker_simulator("sumo", cfg.scenario, 0)
+    assert isinstance(sumo, SumoSimulator)
+    plan = build_planner(cfg.planner, cfg.scenario)
+    spec = sample_episode(0, 3, cfg.scenario, cfg.aggressiveness)
+
+    def episode():  # type: ignore[no-untyped-def]
+        ctx = make_context(spec, plan, cfg.scenario, cfg.prediction)
+        return run_episode(spec, plan, sumo, cfg.scenario, ctx, keep_trace=True).trace
+
+    before = episode()
+    start_s = sumo._sumo.simulation.getTime()
+    assert sumo.bare_episode(spec) == cfg.scenario.n_steps == 120
+    # one insertion step and every control step, both vehicles removed
+    elapsed_s = sumo._sumo.simulation.getTime() - start_s
+    assert elapsed_s == pytest.approx((cfg.scenario.n_steps + 1) * cfg.scenario.step_s)
+    assert sumo._sumo.vehicle.getIDList() == ()
+    after = episode()
+    for key in ("ego_d", "ego_v", "s_d", "s_v", "s_lane", "unsafe"):
+        np.testing.assert_array_equal(before[key], after[key], err_msg=key)
 
 
 def test_route_3_leaves_by_the_ramp_edge_in_sumo() -> None:

@@ -13,6 +13,10 @@ from spap.config.pipelines import SweepConfig
 from spap.episode.simulate import simulate_episode
 from spap.episode.worker import worker_simulator
 from spap.planners.base import build_planner
+from spap.scenario.spec import sample_episode
+from spap.sim.sumo import SumoSimulator
+
+BARE_SUMO = "bare SUMO episode"  # the key of the bare SUMO loop's timings (``time_interleaved``)
 
 K = TypeVar("K")  # what the timed configs are keyed by (a planner name, an N_s)
 
@@ -32,19 +36,48 @@ def time_planner(
     return {"decision_ms": np.concatenate(decisions), "episode_s": np.array(episode_s)}
 
 
+def time_bare_sumo(config: SweepConfig, episodes: range) -> np.ndarray:
+    """Each episode's wall time [s] of ``SumoSimulator.bare_episode``: SUMO's own cost of the episode."""
+    simulator = worker_simulator("sumo", config.scenario, config.seed)
+    assert isinstance(simulator, SumoSimulator)
+    seconds = []
+    for episode in episodes:
+        spec = sample_episode(config.seed, episode, config.scenario, config.aggressiveness)
+        clock = time.perf_counter()
+        simulator.bare_episode(spec)
+        seconds.append(time.perf_counter() - clock)
+    return np.array(seconds)
+
+
 def time_interleaved(
-    configs: Mapping[K, SweepConfig], episodes: int, rounds: int, simulator_name: str = "sumo"
-) -> dict[K, dict[str, Any]]:
+    configs: Mapping[K, SweepConfig],
+    episodes: int,
+    rounds: int,
+    simulator_name: str = "sumo",
+    bare_sumo: SweepConfig | None = None,
+) -> dict[K | str, dict[str, Any]]:
     """Time every config on the same episodes, in ``rounds`` interleaved slices, so that a slow spell of a
-    shared machine hits every config alike; the statistics pool all slices."""
+    shared machine hits every config alike; the statistics pool all slices. With ``bare_sumo``, the bare
+    SUMO loop of its episodes is timed in the same slices, under ``BARE_SUMO``."""
     slices = np.array_split(np.arange(episodes), rounds)
     pooled: dict[K, list[dict[str, np.ndarray]]] = {name: [] for name in configs}
+    bare: list[np.ndarray] = []
     for ids in slices:
+        chosen = range(int(ids[0]), int(ids[-1]) + 1)
+        if bare_sumo is not None:
+            bare.append(time_bare_sumo(bare_sumo, chosen))
         for name, config in configs.items():
-            pooled[name].append(
-                time_planner(config, range(int(ids[0]), int(ids[-1]) + 1), simulator_name)
-            )
-    out: dict[K, dict[str, Any]] = {}
+            pooled[name].append(time_planner(config, chosen, simulator_name))
+    out: dict[K | str, dict[str, Any]] = {}
+    if bare:
+        seconds = np.concatenate(bare)
+        assert bare_sumo is not None
+        out[BARE_SUMO] = {
+            "episode_s_median": float(np.median(seconds)),
+            "step_ms_median": float(np.median(seconds)) * 1e3 / bare_sumo.scenario.n_steps,
+            "episode_s_mean": float(seconds.mean()),
+            "episodes": episodes,
+        }
     for name, parts in pooled.items():
         ms = np.concatenate([p["decision_ms"] for p in parts])
         seconds = np.concatenate([p["episode_s"] for p in parts])

@@ -99,33 +99,38 @@ class SumoSimulator(Simulator):
             sumo.route.add(f"route{route}", list(edges))
         self._sumo = sumo
 
+    def _add_vehicles(self, spec: EpisodeSpec, ego: str, surrounding: str) -> None:
+        """Add E and S of ``spec`` (departing at the next step), both with speed and lane-change modes off."""
+        vehicle = self._sumo.vehicle
+        vehicle.add(
+            ego,
+            "route1",
+            typeID=VEHICLE_TYPE,
+            depart="now",
+            departLane=str(sumo_lane_index(EGO_LANE)),
+            departPos=sumo_number(spec.ego_d0_m),
+            departSpeed=sumo_number(spec.ego_v0_mps),
+        )
+        vehicle.add(
+            surrounding,
+            f"route{spec.route}",
+            typeID=VEHICLE_TYPE,
+            depart="now",
+            departLane=str(sumo_lane_index(S_START_LANE)),
+            departPos=sumo_number(spec.s_d0_m),
+            departSpeed=sumo_number(spec.s_v0_mps),
+        )
+        for name in (ego, surrounding):
+            vehicle.setSpeedMode(name, 0)
+            vehicle.setLaneChangeMode(name, 0)
+
     def _place(self, spec: EpisodeSpec) -> None:
         sumo = self._sumo
         try:
             self._remove_vehicles()
             self._count += 1
             ego, surrounding = f"ego.{self._count}", f"s.{self._count}"
-            sumo.vehicle.add(
-                ego,
-                "route1",
-                typeID=VEHICLE_TYPE,
-                depart="now",
-                departLane=str(sumo_lane_index(EGO_LANE)),
-                departPos=sumo_number(spec.ego_d0_m),
-                departSpeed=sumo_number(spec.ego_v0_mps),
-            )
-            sumo.vehicle.add(
-                surrounding,
-                f"route{spec.route}",
-                typeID=VEHICLE_TYPE,
-                depart="now",
-                departLane=str(sumo_lane_index(S_START_LANE)),
-                departPos=sumo_number(spec.s_d0_m),
-                departSpeed=sumo_number(spec.s_v0_mps),
-            )
-            for vehicle in (ego, surrounding):
-                sumo.vehicle.setSpeedMode(vehicle, 0)
-                sumo.vehicle.setLaneChangeMode(vehicle, 0)
+            self._add_vehicles(spec, ego, surrounding)
             self._ids = (ego, surrounding)
             self._collisions_seen: set[tuple] = set()
             self._depart_m = (spec.ego_d0_m, spec.s_d0_m)
@@ -139,6 +144,35 @@ class SumoSimulator(Simulator):
             raise SimulationError(
                 f"SUMO did not insert both vehicles of episode {spec.episode} (got {sorted(present)})"
             )
+
+    def bare_episode(self, spec: EpisodeSpec) -> int:
+        """What any episode of ``spec`` makes SUMO do, and none of spap's own work: add E and S (modes off),
+        then each control step two ``setAcceleration`` (zero), ``simulationStep``, the eight getters
+        ``_read`` calls and ``getCollisions``, and remove both. The bench's yardstick for the cost of our code
+        around SUMO. Returns the steps run."""
+        self.start()
+        sumo, vehicle, step_s = self._sumo, self._sumo.vehicle, self.scenario.step_s
+        self._remove_vehicles()
+        self._count += 1
+        ids = (f"ego.{self._count}", f"s.{self._count}")
+        try:
+            self._add_vehicles(spec, *ids)
+            sumo.simulationStep()
+            for _ in range(self.scenario.n_steps):
+                for name in ids:
+                    vehicle.setAcceleration(name, 0.0, step_s)
+                sumo.simulationStep()
+                for name in ids:
+                    vehicle.getDistance(name)
+                    vehicle.getSpeed(name)
+                    vehicle.getRoadID(name)
+                    vehicle.getLaneIndex(name)
+                sumo.simulation.getCollisions()
+            for name in ids:
+                vehicle.remove(name)
+        except Exception as exc:
+            raise SimulationError(f"SUMO failed in a bare episode {spec.episode}: {exc}") from None
+        return self.scenario.n_steps
 
     def _advance(self, ego_accel_mps2: float, s_accel_mps2: float, s_lane_cmd: int | None) -> None:
         assert self._ids is not None

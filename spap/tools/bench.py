@@ -19,7 +19,7 @@ from scipy import stats as _stats
 from spap.config.compose import compose_config
 from spap.config.pipelines import BenchConfig, SweepConfig
 from spap.config.typed import plain, to_schema
-from spap.episode.timing import time_interleaved
+from spap.episode.timing import BARE_SUMO, time_interleaved
 from spap.experiments.rows import Row, row_sweep_config, validate_rows
 from spap.sweep.manifest import build_manifest, cpu_model, run_start
 from spap.sweep.outputs import write_json
@@ -43,6 +43,13 @@ EPISODE_OVER_IDM1_TARGETS = {
     "MPC": 4.0,
     "MPC+agg": 4.0,
 }  # docs/targets.md: episode medians
+EPISODE_OVER_BARE_SUMO_TARGETS = {
+    "IDM1": 1.5,
+    "SPAP": 6.0,
+    "SPAP+agg": 6.0,
+    "MPC": 5.0,
+    "MPC+agg": 5.0,
+}  # docs/targets.md, round 3: episode medians over the bare SUMO episode's
 TABLE1_EPISODES = 10000  # per row of Table I
 # what scenario=uncertain_speed sets
 UNCERTAIN_SPEED_KEYS = ("s_speed_gain_box_per_s", "s_accel_max_box_mps2")
@@ -135,16 +142,14 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
         cfg.episodes,
         cfg.rounds,
     )
+    yardstick = next(iter(timed.values()), None)  # the bare loop on the same episodes
     interleaved = time_interleaved(
-        {**timed, **models, **uncertain}, cfg.episodes, cfg.rounds
+        {**timed, **models, **uncertain}, cfg.episodes, cfg.rounds, bare_sumo=yardstick
     )  # one run: ratios hold
+    bare = interleaved.pop(BARE_SUMO, None)
     planners = {name: interleaved[name] for name in timed}
-    idm1 = interleaved.get("IDM1", {}).get("episode_s_median")
-    over_idm1 = (
-        {name: stats["episode_s_median"] / idm1 for name, stats in interleaved.items()}
-        if idm1
-        else {}
-    )
+    over_idm1 = episode_ratios(interleaved, interleaved.get("IDM1"))
+    over_bare = episode_ratios(interleaved, bare)
     by_samples = {
         int(n): row_sweep_config(
             cfg, Row(key="spap", planner="spap", planner_keys={"n_samples": n})
@@ -190,7 +195,9 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
         "planners": planners,
         "reward_models": {name: interleaved[name] for name in models},
         "uncertain_speed": {name: interleaved[name] for name in uncertain},
+        "bare_sumo_episode": bare,
         "episode_over_idm1": over_idm1,
+        "episode_over_bare_sumo": over_bare,
         "n_samples_sweep": by_n,
         "n_samples_linear_fit": None
         if fit is None
@@ -208,10 +215,14 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
         "table1_estimate_minutes": table1_s / 60 if planners else None,
         "worker_memory_mib": memory_mib,
         **scale,
-        "targets": {**TARGETS, "episode_over_idm1": EPISODE_OVER_IDM1_TARGETS},
+        "targets": {
+            **TARGETS,
+            "episode_over_idm1": EPISODE_OVER_IDM1_TARGETS,
+            "episode_over_bare_sumo": EPISODE_OVER_BARE_SUMO_TARGETS,
+        },
         "targets_met": {
             **_targets_met(planners, speedup, table1_s / 60, memory_mib),
-            **_ratio_targets_met(over_idm1, by_n),
+            **_ratio_targets_met(over_idm1, over_bare, by_n),
             **(
                 {
                     "memory_largest_over_smallest": max(
@@ -281,12 +292,31 @@ def _targets_met(
     return met
 
 
-def _ratio_targets_met(over_idm1: dict[str, float], by_n: list[dict[str, Any]]) -> dict[str, bool]:
-    """Each timed planner's episode over an IDM1 episode against its target (docs/targets.md), and N_s = 200 over 50."""
+def episode_ratios(
+    timed: dict[str, dict[str, Any]], yardstick: dict[str, Any] | None
+) -> dict[str, float]:
+    """Each timed row's median episode over the ``yardstick``'s ({} without one)."""
+    if not yardstick:
+        return {}
+    return {
+        name: stats["episode_s_median"] / yardstick["episode_s_median"]
+        for name, stats in timed.items()
+    }
+
+
+def _ratio_targets_met(
+    over_idm1: dict[str, float], over_bare: dict[str, float], by_n: list[dict[str, Any]]
+) -> dict[str, bool]:
+    """Each timed planner's episode over an IDM1 episode and over the bare SUMO episode against its target
+    (docs/targets.md), and N_s = 200 over 50."""
     met = {
-        f"episode_over_idm1.{name}": over_idm1[name] <= target
-        for name, target in EPISODE_OVER_IDM1_TARGETS.items()
-        if name in over_idm1
+        f"{key}.{name}": ratios[name] <= target
+        for key, ratios, targets in (
+            ("episode_over_idm1", over_idm1, EPISODE_OVER_IDM1_TARGETS),
+            ("episode_over_bare_sumo", over_bare, EPISODE_OVER_BARE_SUMO_TARGETS),
+        )
+        for name, target in targets.items()
+        if name in ratios
     }
     decision = {r["n_samples"]: r["decision_ms_median"] for r in by_n}
     if 50 in decision and 200 in decision:
@@ -299,30 +329,42 @@ def _ratio_targets_met(over_idm1: dict[str, float], by_n: list[dict[str, Any]]) 
 def format_bench(result: dict[str, Any]) -> str:
     """The console table of a bench.json."""
     # absent from benches published before it was measured
-    over = result.get("episode_over_idm1", {})
-    ratio_targets = result["targets"].get("episode_over_idm1", {})
+    ratio_keys = [key for key in ("episode_over_idm1", "episode_over_bare_sumo") if result.get(key)]
     met = result["targets_met"]
+    headings = {"episode_over_idm1": "x IDM1 episode", "episode_over_bare_sumo": "x bare SUMO"}
     lines = [
         f"CPU: {result['cpu']} ({result['cpu_count']} cores); N_s = {result['n_samples']}",
         "",
         f"{'planner':<26} {'decision median ms':>18} {'p95 ms':>8} {'mean ms':>8} {'episode median s':>16}"
-        + (f" {'x IDM1 episode':>14} {'target':>16}" if over else ""),
+        + "".join(f" {headings[key]:>14} {'target':>16}" for key in ratio_keys),
     ]
     timed = {
         **result["planners"],
         **result.get("reward_models", {}),
         **result.get("uncertain_speed", {}),
     }
-    for name, p in timed.items():
-        target = (
-            f"<= {ratio_targets[name]:g}: {'met' if met[f'episode_over_idm1.{name}'] else 'NOT met'}"
-            if f"episode_over_idm1.{name}" in met
-            else ""
+
+    def ratio_cells(name: str) -> str:
+        cells = ""
+        for key in ratio_keys:
+            ratio, target = result[key].get(name), result["targets"].get(key, {}).get(name)
+            verdict = (
+                f"<= {target:g}: {'met' if met[f'{key}.{name}'] else 'NOT met'}"
+                if f"{key}.{name}" in met
+                else ""
+            )
+            cells += f" {ratio:>14.2f} {verdict:>16}" if ratio is not None else f" {'':>31}"
+        return cells
+
+    bare = result.get("bare_sumo_episode")
+    if bare:
+        lines.append(
+            f"{'bare SUMO episode':<26} {'':>18} {'':>8} {'':>8} {bare['episode_s_median']:>16.4f}"
         )
+    for name, p in timed.items():
         lines.append(
             f"{name:<26} {p['decision_ms_median']:>18.3f} {p['decision_ms_p95']:>8.3f} "
-            f"{p['decision_ms_mean']:>8.3f} {p['episode_s_median']:>16.4f}"
-            + (f" {over[name]:>14.2f} {target:>16}" if name in over else "")
+            f"{p['decision_ms_mean']:>8.3f} {p['episode_s_median']:>16.4f}" + ratio_cells(name)
         )
     lines += [
         "",
