@@ -332,12 +332,19 @@ def _print_hydra_help(config_name: str, pipeline: str, argv: list[str]) -> None:
     print(render_help(pipeline, config_name, cfg))
 
 
+HELP_KEY_WIDTH = 40  # columns a key=default takes in --help before its description moves down
+
+
 def print_help(allowed: dict[str, str | None], described: dict[str, str], usage: str) -> None:
     """A command's usage, then one line per key: ``key=DEFAULT`` (``required``) and what it is."""
     if usage.strip():
         print(usage.strip(), end="\n\n")
     print("keys:")
-    width = max(len(k) + len(d or "") for k, d in allowed.items()) + 2
-    for key, default in allowed.items():
-        shown = f"{key}=" + ("(required)" if default is None else default)
-        print(f"  {shown:<{width}} {described.get(key, '')}".rstrip())
+    shown = {k: f"{k}=" + ("(required)" if d is None else d) for k, d in allowed.items()}
+    width = min(max(map(len, shown.values())) + 2, HELP_KEY_WIDTH)
+    for key, text in shown.items():
+        what = described.get(key, "")
+        if len(text) >= width and what:  # a long default: its description on the next line
+            print(f"  {text}\n  {'':<{width}} {what}")
+        else:
+            print(f"  {text:<{width}} {what}".rstrip())
