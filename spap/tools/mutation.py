@@ -85,6 +85,7 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/test_theorem_kinematic.py",
     ),
     "spap/planners/qp_rows.py": (
+        "tests/test_qp_rows.py",
         "tests/test_fused.py",
         "tests/test_mpc.py",
         "tests/test_theorem_kinematic.py",
