@@ -142,6 +142,7 @@ OPERATORS = (
     r"core/(ReplaceBreakWithContinue|ReplaceContinueWithBreak|ZeroIterationForLoop|AddNot)$",
 )
 NO_MUTATE = "pragma: no mutate"  # a line carrying this comment is not mutated (e.g. a log message)
+HYPOTHESIS_SEED = 0  # the seed of the property tests' examples in every mutant's run
 TIMEOUT_FACTOR = 4.0  # [-] a mutant's tests may take this many times the unmutated run
 TIMEOUT_MIN_S = 60.0  # [s] and at least this long (a compile of the mutated kernels)
 
@@ -227,7 +228,8 @@ def refresh_tree(tree: Path) -> None:
 
 
 def pytest_command(tests: tuple[str, ...]) -> list[str]:
-    """The fast tests ``tests``, stopping at the first failure."""
+    """The fast tests ``tests``, stopping at the first failure, hypothesis's examples the same for every
+    mutant (a fixed seed), so a mutant is killed or not whatever order the mutants run in."""
     return [
         sys.executable,
         "-m",
@@ -236,6 +238,7 @@ def pytest_command(tests: tuple[str, ...]) -> list[str]:
         "-q",
         "-p",
         "no:cacheprovider",
+        f"--hypothesis-seed={HYPOTHESIS_SEED}",
         "-m",
         "not sumo and not slow",
         *tests,
