@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from spap.tools import mutation
 from spap.tools.mutation import REPO, clear_stale_caches, compiled_dependents
 
 NJIT = "from numba import njit\n\n\n@njit(cache=True)\ndef {name}():\n    return {body}\n"
@@ -50,3 +51,63 @@ def test_a_mutants_run_clears_its_dependents_caches_and_keeps_the_others(tmp_pat
 def test_the_kernels_dependents_in_spap_are_found() -> None:
     names = {p.name for p in compiled_dependents("spap/planners/kernels.py", REPO)}
     assert {"fused.py", "qp_rows.py", "joint_reward.py"} <= names
+
+
+def _session(root: Path, name: str) -> Path:
+    """A cosmic-ray session over ``spap/x/a.py`` with two comparisons (the project's operators only)."""
+    import subprocess
+    import sys
+
+    (root / "spap" / "x").mkdir(parents=True, exist_ok=True)
+    (root / "spap" / "x" / "a.py").write_text("def f(x):\n    return x < 1 and x > -1\n")
+    config = root / "cr.toml"
+    config.write_text(
+        '[cosmic-ray]\nmodule-path = "spap/x/a.py"\ntimeout = 10\nexcluded-modules = []\n'
+        'test-command = "true"\n[cosmic-ray.distributor]\nname = "local"\n'
+    )
+    session = root / f"{name}.sqlite"
+    cosmic_ray = Path(sys.executable).parent / "cosmic-ray"
+    subprocess.run([str(cosmic_ray), "init", str(config), str(session)], cwd=root, check=True)
+    mutation._skip_unrun("spap/x/a.py", session, root)
+    return session
+
+
+def test_a_new_session_resumes_from_the_recorded_outcomes_of_the_same_sources(
+    tmp_path: Path,
+) -> None:
+    """The sessions are local; the outcomes recorded in docs/mutation.json let a run on another machine
+    go on where the last one stopped, survivors and their lines included."""
+    from cosmic_ray.work_db import WorkDB, use_db
+    from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
+
+    first = _session(tmp_path, "first")
+    with use_db(str(first), WorkDB.Mode.open) as db:
+        items = db.pending_work_items
+        assert len(items) >= 4  # < and > into their boundaries and opposites
+        for k, item in enumerate(items[:-1]):  # the last one left pending, as an interrupted run
+            survived = k == 0
+            m = item.mutations[0]
+            db.set_result(
+                item.job_id,
+                WorkResult(
+                    worker_outcome=WorkerOutcome.NORMAL,
+                    output="timeout" if k == 1 else "",
+                    test_outcome=TestOutcome.SURVIVED if survived else TestOutcome.KILLED,
+                    diff=f"--- a\n+++ b\n@@ -2 +2 @@\n-    before {m.occurrence}\n+    after\n"
+                    if survived
+                    else None,
+                ),
+            )
+    recorded = mutation.module_result("spap/x/a.py", first, "sha", 12.0)
+    assert recorded.pending == 1 and len(recorded.outcomes) == len(items) - 1
+    assert list(recorded.outcomes.values()).count("timeout") == 1
+    second = _session(tmp_path, "second")
+    assert mutation._restore(second, recorded) == len(items) - 1
+    resumed = mutation.module_result("spap/x/a.py", second, "sha", 0.0)
+    assert resumed.pending == 1 and resumed.outcomes == recorded.outcomes
+    assert (resumed.killed, resumed.survived, resumed.timed_out) == (
+        recorded.killed,
+        recorded.survived,
+        recorded.timed_out,
+    )
+    assert resumed.survivors == recorded.survivors

@@ -23,7 +23,7 @@ import sys
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -156,6 +156,7 @@ class Survivor:
     line: int
     before: str
     after: str
+    occurrence: int = -1  # cosmic-ray's index of it among its operator's mutants (-1: not recorded)
 
     def key(self) -> tuple[str, str, str, str]:
         """What identifies it across versions (line numbers move, the lines' text does not)."""
@@ -178,6 +179,9 @@ class ModuleResult:
     finished_utc: str = ""
     timed_out: int = 0  # of the killed: their tests ran past the timeout (a loop made endless, or a busy machine)
     pending: int = 0  # mutants not run yet (an interrupted run)
+    # each mutant run, "OPERATOR#OCCURRENCE" -> killed / timeout / survived / incompetent: what a run on
+    # another machine resumes from (the sessions are local)
+    outcomes: dict[str, str] = field(default_factory=dict)
 
     def score(self, equivalent: set[tuple[str, str, str, str]]) -> tuple[float, int]:
         """Killed share of the mutants that are not listed as equivalent, and how many are."""
@@ -329,6 +333,7 @@ def _counts(session: Path) -> dict[str, Any]:
         ("mutants", "killed", "survived", "incompetent", "pending", "timed_out"), 0
     )
     survivors: list[Survivor] = []
+    outcomes: dict[str, str] = {}
     with use_db(str(session), WorkDB.Mode.open) as db:
         counts["pending"] = len(db.pending_work_items)
         for item, result in db.completed_work_items:
@@ -338,14 +343,61 @@ def _counts(session: Path) -> dict[str, Any]:
             if result.test_outcome == TestOutcome.SURVIVED:
                 counts["survived"] += 1
                 survivors.append(_survivor(item.mutations[0], result.diff or ""))
+                outcome = "survived"
             elif result.test_outcome == TestOutcome.KILLED:
                 counts["killed"] += 1
                 counts["timed_out"] += result.output == "timeout"
+                outcome = "timeout" if result.output == "timeout" else "killed"
             else:
                 counts["incompetent"] += 1
+                outcome = "incompetent"
+            outcomes[_mutant_key(item.mutations[0])] = outcome
         counts["mutants"] += counts["pending"]
     counts["survivors"] = sorted(survivors, key=lambda s: s.line)
+    counts["outcomes"] = dict(sorted(outcomes.items()))
     return counts
+
+
+def _mutant_key(mutation: Any) -> str:
+    """A mutant's name that holds across sessions of the same sources: its operator and occurrence."""
+    return f"{mutation.operator_name}#{mutation.occurrence}"
+
+
+def _restore(session: Path, previous: ModuleResult) -> int:
+    """Mark the mutants ``previous`` ran (a run of the same sources, perhaps on another machine) with their
+    recorded outcomes, so that only the others run; returns how many were restored."""
+    from cosmic_ray.work_db import WorkDB, use_db
+    from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
+
+    survivors = {(s["operator"], s.get("occurrence", -1)): s for s in previous.survivors}
+    restored = 0
+    with use_db(str(session), WorkDB.Mode.open) as db:
+        for item in db.pending_work_items:
+            mutation = item.mutations[0]
+            outcome = previous.outcomes.get(_mutant_key(mutation))
+            if outcome is None:
+                continue
+            diff = None
+            if outcome == "survived":
+                survivor = survivors.get((mutation.operator_name, mutation.occurrence))
+                if survivor is None:  # no line to show for it: run it again
+                    continue
+                diff = f"-{survivor['before']}\n+{survivor['after']}\n"
+            test = {
+                "survived": TestOutcome.SURVIVED,
+                "incompetent": TestOutcome.INCOMPETENT,
+            }.get(outcome, TestOutcome.KILLED)
+            db.set_result(
+                item.job_id,
+                WorkResult(
+                    worker_outcome=WorkerOutcome.NORMAL,
+                    output="timeout" if outcome == "timeout" else "restored",
+                    test_outcome=test,
+                    diff=diff,
+                ),
+            )
+            restored += 1
+    return restored
 
 
 def _survivor(mutation: Any, diff: str) -> Survivor:
@@ -353,12 +405,20 @@ def _survivor(mutation: Any, diff: str) -> Survivor:
     before = " / ".join(line[1:].strip() for line in body if line.startswith("-"))
     after = " / ".join(line[1:].strip() for line in body if line.startswith("+"))
     return Survivor(
-        str(mutation.module_path), mutation.operator_name, mutation.start_pos[0], before, after
+        str(mutation.module_path),
+        mutation.operator_name,
+        mutation.start_pos[0],
+        before,
+        after,
+        mutation.occurrence,
     )
 
 
-def run_module(module: str, fresh: bool, say: Any) -> ModuleResult:
-    """Mutate ``module`` in its own tree, run its tests on every mutant, and return the counts."""
+def run_module(
+    module: str, fresh: bool, say: Any, previous: ModuleResult | None = None
+) -> ModuleResult:
+    """Mutate ``module`` in its own tree, run its tests on every mutant, and return the counts. A new
+    session starts from ``previous``'s outcomes when they are of the same sources (unless ``fresh``)."""
     tests = MODULES[module]
     digest = sources_hash(module, tests)
     name = slug(module)
@@ -397,6 +457,12 @@ def run_module(module: str, fresh: bool, say: Any) -> ModuleResult:
         _skip_unrun(module, session, tree)
         stamp.write_text(digest)
         elapsed.unlink(missing_ok=True)
+        if previous is not None and previous.sources_sha256 == digest and not fresh:
+            restored = _restore(session, previous)
+            elapsed.write_text(f"{previous.wall_time_s:.1f}")
+            say(
+                f"{module}: {restored} mutants' outcomes taken from the recorded run of these sources"
+            )
     started = time.monotonic()
     before_s = float(elapsed.read_text()) if elapsed.is_file() else 0.0  # an interrupted run's part
     done = threading.Event()
@@ -444,7 +510,7 @@ def module_result(module: str, session: Path, digest: str, wall_time_s: float) -
     return ModuleResult(
         module=module,
         sources_sha256=digest,
-        tests=list(MODULES[module]),
+        tests=list(MODULES.get(module, ())),
         mutants=counts["mutants"],
         killed=counts["killed"],
         survived=counts["survived"],
@@ -454,6 +520,7 @@ def module_result(module: str, session: Path, digest: str, wall_time_s: float) -
         finished_utc=datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M"),
         timed_out=counts["timed_out"],
         pending=counts["pending"],
+        outcomes=counts["outcomes"],
     )
 
 
@@ -594,7 +661,7 @@ def main(argv: list[str] | None = None) -> int:
         if previous is not None and current and not previous.pending and not args.fresh:
             say(f"{module}: up to date ({previous.finished_utc}); FRESH=true runs it again")
             return previous
-        result = run_module(module, args.fresh, say)
+        result = run_module(module, args.fresh, say, previous)
         with lock_results:  # recorded as each module finishes: an interrupted run keeps the others
             recorded[module] = result
             save_results(recorded)
