@@ -111,3 +111,26 @@ def test_a_new_session_resumes_from_the_recorded_outcomes_of_the_same_sources(
         recorded.timed_out,
     )
     assert resumed.survivors == recorded.survivors
+
+
+def test_the_report_scores_current_results_and_lists_only_their_survivors() -> None:
+    module = "spap/sweep/outputs.py"
+    survivor = {
+        "module": module,
+        "operator": "core/X",
+        "line": 3,
+        "before": "a < b",
+        "after": "a <= b",
+    }
+
+    def result(digest: str) -> mutation.ModuleResult:
+        return mutation.ModuleResult(module, digest, [], 10, 9, 1, 0, 60.0, [survivor])
+
+    current = mutation.sources_hash(module, mutation.MODULES[module])
+    fresh_text = mutation.render({module: result(current)}, set())
+    assert f"| `{module}` | 10 | 9 | 1 | 0 | 90.0% | yes |" in fresh_text
+    assert "`a < b` -> `a <= b`" in fresh_text
+    listed = {(module, "core/X", "a < b", "a <= b")}
+    assert "| 1 | 100.0% | yes |" in mutation.render({module: result(current)}, listed)
+    stale_text = mutation.render({module: result("an older version")}, set())
+    assert "| stale |" in stale_text and "`a < b`" not in stale_text

@@ -589,9 +589,10 @@ def render(results: dict[str, ModuleResult], equivalent: set[tuple[str, str, str
             f"| `{module}` | {mutants} | {killed} | {r.survived} | {listed} | {score:.1%} | {holds} | "
             f"{r.wall_time_s / 60:.1f} min | {r.finished_utc} |"
         )
-        open_survivors += [
-            Survivor(**s) for s in r.survivors if Survivor(**s).key() not in equivalent
-        ]
+        if not stale:  # a stale result's survivors are of sources that changed since
+            open_survivors += [
+                Survivor(**s) for s in r.survivors if Survivor(**s).key() not in equivalent
+            ]
     done = list(results.values())
     lines += [
         "",
@@ -600,6 +601,8 @@ def render(results: dict[str, ModuleResult], equivalent: set[tuple[str, str, str
         f"{sum(r.killed for r in done)} of {sum(r.mutants - r.pending for r in done)} run.",
         "",
         "## Survivors not listed as equivalent",
+        "",
+        "Of the results that are not stale.",
         "",
     ]
     lines += [
