@@ -44,4 +44,10 @@ def test_the_plan_scales_by_this_machines_speed() -> None:
 
 def test_a_run_not_published_has_no_estimate(tmp_path) -> None:  # type: ignore[no-untyped-def]
     lines = plan(["table2"], tmp_path)
-    assert "no published run to estimate from" in lines[1] and "about 0.0 h" in lines[0]
+    assert "no published run to estimate from" in lines[1]
+    assert lines[0] == f"reproduce: 1 runs, no estimate (no published run in {tmp_path}):"
+
+
+def test_the_plan_says_its_estimate_is_of_the_published_scale() -> None:
+    header = plan(["table1"], PUBLISHED_DIR, extra=["debug=smoke"])[0]
+    assert header.endswith("; at the published scale, which debug=smoke may change):")

@@ -72,9 +72,15 @@ def machine_factor(published_dir: Path) -> float | None:
         return None
 
 
-def plan(names: Sequence[str], published_dir: Path, factor: float | None = None) -> list[str]:
+def plan(
+    names: Sequence[str],
+    published_dir: Path,
+    factor: float | None = None,
+    extra: Sequence[str] = (),
+) -> list[str]:
     """What will run, each with its estimate (its published run's wall time, times ``factor``: this machine
-    against the published bench's), and the total."""
+    against the published bench's), and the total; the estimates are of the published scale, which
+    overrides in ``extra`` may change."""
     scale = 1.0 if factor is None else factor
     manifests = published_manifests(published_dir)
     lines, total_s, machines = [], 0.0, set()
@@ -88,10 +94,16 @@ def plan(names: Sequence[str], published_dir: Path, factor: float | None = None)
         else:
             estimate = "no published run to estimate from"
         lines.append(f"  [{index}/{len(names)}] {name} ({PUBLISHED[name].title}): {estimate}")
-    where = "; ".join(sorted(machines)) or "no published run"
-    basis = f"the published runs' wall times on {where}" + (
+    if not machines:
+        return [
+            f"reproduce: {len(names)} runs, no estimate (no published run in {published_dir}):",
+            *lines,
+        ]
+    basis = f"the published runs' wall times on {'; '.join(sorted(machines))}" + (
         "" if factor is None else f", times {factor:.2f} for this machine (its IDM1 episode time)"
     )
+    if extra:
+        basis += f"; at the published scale, which {' '.join(extra)} may change"
     return [f"reproduce: {len(names)} runs, about {total_s / 3600:.1f} h in all ({basis}):", *lines]
 
 
@@ -109,7 +121,7 @@ def reproduce(
         raise UserError(
             f"runs={list(names)!r} is not allowed: expected names from {', '.join(PUBLISHED)}"
         )
-    for line in plan(names, published_dir, machine_factor(published_dir)):
+    for line in plan(names, published_dir, machine_factor(published_dir), extra):
         log.info("%s", line)
     for index, command in enumerate(commands(names, root, resume, extra), start=1):
         log.info("[%d/%d] %s", index, len(names), " ".join(command[2:]))
