@@ -35,3 +35,8 @@
   before: "for name in _PAPER.loc[_PAPER[\"final_speed\"] < PAPER_DESIRED_SPEED_MPS, \"planner\"]"
   after: "for name in _PAPER.loc[_PAPER[\"final_speed\"] <= PAPER_DESIRED_SPEED_MPS, \"planner\"]"
   reason: it reads the paper's fixed Table I, where no final speed is exactly v_d = 25 m/s
+- module: spap/prediction/adapt.py
+  operator: core/ReplaceTrueWithFalse
+  before: "@dataclass(frozen=True)"
+  after: "@dataclass(frozen=False)"
+  reason: nothing in spap assigns to an AdaptedPrediction's field; freezing only turns such a future bug into an error

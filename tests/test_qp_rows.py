@@ -61,3 +61,43 @@ def test_a_plan_outside_its_own_block_bounds_is_not_verified() -> None:
     assert list(blocks) == [1.0, 0.0] and not ok and clearance == np.inf
     _, ok_inside, _ = verified_plan(z, no_rows, lower, np.array([1.0, 1.0]), A_MIN, A_MAX, 0.025, 0)
     assert ok_inside
+
+
+def _window_bounds(s_d_m: float):  # type: ignore[no-untyped-def]
+    """S ``s_d_m`` ahead at every step, a window of steps 5..10, no terminal rows, v0 = 25 m/s."""
+    s_path = np.full(STEPS + 1, s_d_m)
+    return branch_bounds(
+        25.0, 0.0, s_path, s_path, STEP_S * np.arange(1, STEPS + 1), 5, 10, False,
+        0.0, 0.0, 10.0, 3, A_MIN, A_MAX, V_MAX_MPS, STEP_S, 0.025,
+    )  # fmt: skip
+
+
+def test_a_branch_whose_position_bound_no_plan_reaches_is_not_viable() -> None:
+    """Behind S needs d_E(tau) <= S - gap on the window, ahead d_E(tau) >= S + gap. S 40 m ahead: braking
+    keeps the ego behind, no acceleration gets it ahead; S 100 m behind: the other way round; S exactly
+    where full acceleration reaches S + gap at the window's first step: ahead is (just) viable."""
+    _, _, viable = _window_bounds(40.0)
+    assert viable[BEHIND] and not viable[AHEAD]
+    _, _, far_behind = _window_bounds(-100.0)
+    assert far_behind[AHEAD] and not far_behind[BEHIND]
+    farthest = _extreme_position(5.0, float(STEPS), 25.0, A_MAX, STEP_S, V_MAX_MPS)
+    _, _, exact = _window_bounds(farthest - 10.0)
+    assert exact[AHEAD]
+    _, _, beyond = _window_bounds(
+        farthest - 10.0 + 0.1
+    )  # 0.1 m more than it reaches, past the slack
+    assert not beyond[AHEAD]
+
+
+def test_a_plan_exactly_at_a_rows_bound_plus_the_slack_is_verified() -> None:
+    """|row - bound| up to the slack is within tolerance, on both sides; a hair beyond is not."""
+    z, rows = np.array([1.0, 0.0]), np.array([[1.0, 0.0]])  # the row's value: 1.0
+    slack = 0.5  # (0.5 + 0.5 and 1.5 - 0.5 are exact)
+    blocks_lo, blocks_hi = np.array([-2.0, -2.0]), np.array([2.0, 2.0])
+
+    def verified(low: float, high: float) -> bool:
+        lower, upper = np.append(blocks_lo, low), np.append(blocks_hi, high)
+        return bool(verified_plan(z, rows, lower, upper, A_MIN, A_MAX, slack, 0)[1])
+
+    assert verified(-1.0, 0.5) and verified(1.5, 3.0)
+    assert not verified(-1.0, 0.5 - 1e-12) and not verified(1.5 + 1e-12, 3.0)

@@ -91,6 +91,7 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/test_theorem_kinematic.py",
     ),
     "spap/prediction/adapt.py": (
+        "tests/test_adapt_boundaries.py",
         "tests/test_prediction.py",
         CONTRACTS,
         "tests/test_fused.py",
