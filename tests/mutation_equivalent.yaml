@@ -40,3 +40,23 @@
   before: "@dataclass(frozen=True)"
   after: "@dataclass(frozen=False)"
   reason: nothing in spap assigns to an AdaptedPrediction's field; freezing only turns such a future bug into an error
+- module: spap/prediction/adapt.py
+  operator: core/ReplaceTrueWithFalse
+  before: "@njit(cache=True)"
+  after: "@njit(cache=False)"
+  reason: the on-disk cache only saves compiling again in a new process; the compiled function is the same
+- module: spap/planners/kernels.py
+  operator: core/ReplaceTrueWithFalse
+  before: "@njit(cache=True)"
+  after: "@njit(cache=False)"
+  reason: the on-disk cache only saves compiling again in a new process; the compiled function is the same
+- module: spap/planners/fused.py
+  operator: core/ReplaceTrueWithFalse
+  before: "@njit(cache=True)"
+  after: "@njit(cache=False)"
+  reason: the on-disk cache only saves compiling again in a new process; the compiled function is the same
+- module: spap/planners/qp_rows.py
+  operator: core/ReplaceTrueWithFalse
+  before: "@njit(cache=True)"
+  after: "@njit(cache=False)"
+  reason: the on-disk cache only saves compiling again in a new process; the compiled function is the same
