@@ -60,3 +60,8 @@
   before: "@njit(cache=True)"
   after: "@njit(cache=False)"
   reason: the on-disk cache only saves compiling again in a new process; the compiled function is the same
+- module: spap/planners/qp_rows.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "bound = v_max_mps if accel_mps2 > 0 else 0.0"
+  after: "bound = v_max_mps if accel_mps2 >= 0 else 0.0"
+  reason: the two differ only at a = 0, where the speed never ramps (ramp_cap gives the whole horizon) and the bound multiplies zero steps; the viability check asks only for a_max > 0 and a_min < 0
