@@ -65,3 +65,8 @@
   before: "bound = v_max_mps if accel_mps2 > 0 else 0.0"
   after: "bound = v_max_mps if accel_mps2 >= 0 else 0.0"
   reason: the two differ only at a = 0, where the speed never ramps (ramp_cap gives the whole horizon) and the bound multiplies zero steps; the viability check asks only for a_max > 0 and a_min < 0
+- module: spap/prediction/adapt.py
+  operator: core/ReplaceUnaryOperator_USub_UAdd
+  before: "self._previous_d = [-np.inf, -np.inf]  # d_S(k-1), d_S(k-2)"
+  after: "self._previous_d = [-np.inf, +np.inf]  # d_S(k-1), d_S(k-2)"
+  reason: d_S(k-2)'s first value is read only by the first update, which records no lane change (there is no lane before it)

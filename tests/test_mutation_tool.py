@@ -111,6 +111,11 @@ def test_a_new_session_resumes_from_the_recorded_outcomes_of_the_same_sources(
         recorded.timed_out,
     )
     assert resumed.survivors == recorded.survivors
+    # the tests changed, the module did not: the kills are kept, the survivor runs again
+    third = _session(tmp_path, "third")
+    assert mutation._restore(third, recorded, survivors_again=True) == len(items) - 2
+    again = mutation.module_result("spap/x/a.py", third, "sha", 0.0)
+    assert again.pending == 2 and again.survived == 0 and again.killed == recorded.killed
 
 
 def test_the_report_scores_current_results_and_lists_only_their_survivors() -> None:

@@ -183,6 +183,12 @@ class ModuleResult:
     # each mutant run, "OPERATOR#OCCURRENCE" -> killed / timeout / survived / incompetent: what a run on
     # another machine resumes from (the sessions are local)
     outcomes: dict[str, str] = field(default_factory=dict)
+    module_sha256: str = (
+        ""  # the module's text alone (with the operators): its mutants, whatever the tests
+    )
+    # set when the killed mutants came from a run with fewer tests (the module unchanged), whose
+    # survivors alone were run again: that run's date
+    kills_from: str = ""
 
     def score(self, equivalent: set[tuple[str, str, str, str]]) -> tuple[float, int]:
         """Killed share of the mutants that are not listed as equivalent, and how many are."""
@@ -207,6 +213,13 @@ def sources_hash(module: str, tests: tuple[str, ...]) -> str:
     for path in paths:
         digest.update(path.encode() + b"\0" + (REPO / path).read_bytes())
     digest.update(json.dumps([OPERATORS, SCOPES.get(module), list(tests)]).encode())
+    return digest.hexdigest()
+
+
+def module_hash(module: str) -> str:
+    """The module's text and the operators and scope it is mutated with: the same mutants while it holds."""
+    digest = hashlib.sha256((REPO / module).read_bytes())
+    digest.update(json.dumps([OPERATORS, SCOPES.get(module)]).encode())
     return digest.hexdigest()
 
 
@@ -364,9 +377,10 @@ def _mutant_key(mutation: Any) -> str:
     return f"{mutation.operator_name}#{mutation.occurrence}"
 
 
-def _restore(session: Path, previous: ModuleResult) -> int:
+def _restore(session: Path, previous: ModuleResult, survivors_again: bool = False) -> int:
     """Mark the mutants ``previous`` ran (a run of the same sources, perhaps on another machine) with their
-    recorded outcomes, so that only the others run; returns how many were restored."""
+    recorded outcomes, so that only the others run; with ``survivors_again`` (the tests changed, the module
+    did not), its survivors are left to run again. Returns how many were restored."""
     from cosmic_ray.work_db import WorkDB, use_db
     from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
 
@@ -376,7 +390,7 @@ def _restore(session: Path, previous: ModuleResult) -> int:
         for item in db.pending_work_items:
             mutation = item.mutations[0]
             outcome = previous.outcomes.get(_mutant_key(mutation))
-            if outcome is None:
+            if outcome is None or (survivors_again and outcome == "survived"):
                 continue
             diff = None
             if outcome == "survived":
@@ -458,11 +472,22 @@ def run_module(
         _skip_unrun(module, session, tree)
         stamp.write_text(digest)
         elapsed.unlink(missing_ok=True)
+        same_module = previous is not None and previous.module_sha256 == module_hash(module)
+        kills_from = WORK / f"{name}.kills_from"
+        kills_from.unlink(missing_ok=True)
         if previous is not None and previous.sources_sha256 == digest and not fresh:
             restored = _restore(session, previous)
             elapsed.write_text(f"{previous.wall_time_s:.1f}")
+            kills_from.write_text(previous.kills_from)
             say(
                 f"{module}: {restored} mutants' outcomes taken from the recorded run of these sources"
+            )
+        elif previous is not None and same_module and not previous.pending and not fresh:
+            restored = _restore(session, previous, survivors_again=True)
+            kills_from.write_text(previous.kills_from or previous.finished_utc)
+            say(
+                f"{module}: its tests changed, the module did not: {restored} killed mutants kept from "
+                f"{previous.finished_utc}, its survivors run again (FRESH=true runs every mutant)"
             )
     started = time.monotonic()
     before_s = float(elapsed.read_text()) if elapsed.is_file() else 0.0  # an interrupted run's part
@@ -522,7 +547,13 @@ def module_result(module: str, session: Path, digest: str, wall_time_s: float) -
         timed_out=counts["timed_out"],
         pending=counts["pending"],
         outcomes=counts["outcomes"],
+        module_sha256=module_hash(module) if (REPO / module).is_file() else "",
+        kills_from=_read(WORK / f"{slug(module)}.kills_from"),
     )
+
+
+def _read(path: Path) -> str:
+    return path.read_text() if path.is_file() else ""
 
 
 def current_sessions(recorded: dict[str, ModuleResult]) -> dict[str, ModuleResult]:
@@ -588,7 +619,9 @@ def render(results: dict[str, ModuleResult], equivalent: set[tuple[str, str, str
         killed = f"{r.killed} ({r.timed_out} timed out)" if r.timed_out else str(r.killed)
         lines.append(
             f"| `{module}` | {mutants} | {killed} | {r.survived} | {listed} | {score:.1%} | {holds} | "
-            f"{r.wall_time_s / 60:.1f} min | {r.finished_utc} |"
+            f"{r.wall_time_s / 60:.1f} min | {r.finished_utc}"
+            + (f" (kills from {r.kills_from}, survivors again)" if r.kills_from else "")
+            + " |"
         )
         if not stale:  # a stale result's survivors are of sources that changed since
             open_survivors += [
