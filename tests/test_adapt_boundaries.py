@@ -36,3 +36,35 @@ def test_a_first_change_seen_straddling_the_earliest_point_is_clipped_to_it() ->
     seen = adapted[-1]
     assert seen.first_change_m == (172.5, 177.5)  # what was observed, unclipped
     assert seen.consistent and seen.entry_low_m == pytest.approx(175.0 + gap_low_m)
+
+
+def test_no_first_change_is_seen_while_s_stays_in_lane_0() -> None:
+    """The first change is recorded when S's lane goes from 0 to 1, and only then."""
+    tracker = PredictionTracker(PRIOR)
+    in_lane_0 = [tracker.update(_state(k, 150.0 + 5.0 * k, 0)) for k in range(5)]
+    assert all(a.first_change_m is None for a in in_lane_0)
+    moved = tracker.update(_state(5, 177.5, 1))
+    assert moved.first_change_m == (165.0, 170.0)
+
+
+def test_s_still_in_lane_0_after_passing_the_latest_first_change_point_is_inconsistent() -> None:
+    """A change is commanded once d_S >= d_lc^1 and shows in the next state, so S seen in lane 0 one step
+    after it was exactly at the latest point the prediction allows (lc0 + the gap's upper bound) should
+    have changed: no route explains it. Just short of that point, it still may."""
+    latest_m = PRIOR.lc0_m + PRIOR.gap.high_m
+    for before_m, consistent in ((latest_m, False), (np.nextafter(latest_m, 0.0), True)):
+        tracker = PredictionTracker(PRIOR)
+        tracker.update(_state(0, before_m, 0))
+        assert tracker.update(_state(1, before_m + 2.5, 0)).consistent is consistent
+
+
+def test_the_second_gap_is_the_one_of_the_interval_asked_for() -> None:
+    """With the gaps sharing q_a, the second gap depends on where the first change was seen; Adapt keeps
+    the last one it built, and builds a new one for another interval."""
+    import dataclasses
+
+    shared = dataclasses.replace(PRIOR, shared_q_eq8=(-15.0, 50.0, 10.0, -1.0, 1.0))
+    tracker = PredictionTracker(shared)
+    for low_m, high_m in ((180.0, 182.5), (180.0, 182.5), (210.0, 212.5)):
+        expected = shared.second_gap(low_m - shared.lc0_m, high_m - shared.lc0_m)
+        assert tracker._second_gap(low_m, high_m) == expected

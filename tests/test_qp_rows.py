@@ -101,3 +101,69 @@ def test_a_plan_exactly_at_a_rows_bound_plus_the_slack_is_verified() -> None:
 
     assert verified(-1.0, 0.5) and verified(1.5, 3.0)
     assert not verified(-1.0, 0.5 - 1e-12) and not verified(1.5 + 1e-12, 3.0)
+
+
+def _bounds_with_slack(s_d_m: float, slack_m: float):  # type: ignore[no-untyped-def]
+    s_path = np.full(STEPS + 1, s_d_m)
+    return branch_bounds(
+        25.0, 0.0, s_path, s_path, STEP_S * np.arange(1, STEPS + 1), 5, 10, False,
+        0.0, 0.0, 10.0, 3, A_MIN, A_MAX, V_MAX_MPS, STEP_S, slack_m,
+    )  # fmt: skip
+
+
+def _reach(tau: int, accel_mps2: float) -> float:
+    """d_E(tau) - d_E(0) - tau dt v0 [m] of holding ``accel_mps2``, as the viability check computes it."""
+    free_run = (STEP_S * np.arange(1, STEPS + 1))[tau - 1] * 25.0
+    return (
+        _extreme_position(float(tau), float(STEPS), 25.0, accel_mps2, STEP_S, V_MAX_MPS) - free_run
+    )
+
+
+def test_a_plan_reaching_a_position_bound_exactly_at_the_slack_keeps_its_branch_viable() -> None:
+    """The check is `>=` / `<=` within the slack. Ahead binds at the window's first step (5): with the
+    slack exactly the distance full acceleration falls short of S + gap, the branch is viable; 1e-12 m
+    less, not. Behind binds at its last step (10), against full braking, alike. (The slack is the
+    difference of two close floats, so bound - slack and bound + slack land exactly on the plan.)"""
+    ahead_row, behind_row = 3 + STEPS + 0, 3 + STEPS + 5
+    reach_ahead = _reach(5, A_MAX)
+    # lower = S - free run + gap (free run 12.5 m at step 5): S puts it 0.02 m above the reach
+    s_ahead = reach_ahead + 12.5 - 10.0 + 0.02
+    lower = _bounds_with_slack(s_ahead, 0.025)[0]
+    slack = lower[AHEAD, ahead_row] - reach_ahead
+    assert lower[AHEAD, ahead_row] - slack == reach_ahead and 0 < slack < 0.05
+    assert _bounds_with_slack(s_ahead, slack)[2][AHEAD]
+    assert not _bounds_with_slack(s_ahead, slack - 1e-12)[2][AHEAD]
+    reach_behind = _reach(10, A_MIN)
+    s_behind = (
+        reach_behind + 25.0 + 10.0 - 0.02
+    )  # upper = S - 25 m - gap: 0.02 m short of the reach
+    upper = _bounds_with_slack(s_behind, 0.025)[1]
+    slack = reach_behind - upper[BEHIND, behind_row]
+    assert upper[BEHIND, behind_row] + slack == reach_behind and 0 < slack < 0.05
+    assert _bounds_with_slack(s_behind, slack)[2][BEHIND]
+    assert not _bounds_with_slack(s_behind, slack - 1e-12)[2][BEHIND]
+
+
+def test_one_block_still_bounds_every_speed_row() -> None:
+    """Rows nb .. nb + H - 1 are the speeds' [-v0, v_max - v0], whatever the number of blocks."""
+    s_path = np.full(STEPS + 1, 1e4)
+    for n_blocks in (1, 2, 3):
+        lower, upper, _ = branch_bounds(
+            25.0, 0.0, s_path, s_path, STEP_S * np.arange(1, STEPS + 1), 1, 0, False,
+            0.0, 0.0, 10.0, n_blocks, A_MIN, A_MAX, V_MAX_MPS, STEP_S, 0.025,
+        )  # fmt: skip
+        speeds = slice(n_blocks, n_blocks + STEPS)
+        assert (lower[:, speeds] == -25.0).all() and (upper[:, speeds] == V_MAX_MPS - 25.0).all()
+        assert lower.shape == (2, n_blocks + STEPS)
+
+
+def test_a_block_exactly_at_its_bound_plus_the_slack_is_verified() -> None:
+    """The blocks' own rows have the same tolerance as the others, on both sides."""
+    no_rows, slack = np.zeros((0, 1)), 0.5
+
+    def verified(block: float, low: float, high: float) -> bool:
+        z, lower, upper = np.array([block]), np.array([low]), np.array([high])
+        return bool(verified_plan(z, no_rows, lower, upper, A_MIN, A_MAX, slack, 0)[1])
+
+    assert verified(1.0, -2.0, 0.5) and verified(-1.0, -0.5, 2.0)
+    assert not verified(1.0, -2.0, 0.5 - 1e-12) and not verified(-1.0, -0.5 + 1e-12, 2.0)
