@@ -80,6 +80,7 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/test_theorem_kinematic.py",
     ),
     "spap/planners/kernels.py": (
+        "tests/test_kernels_boundaries.py",
         "tests/test_fused.py",
         "tests/test_spap.py",
         "tests/test_theorem_kinematic.py",
@@ -482,12 +483,12 @@ def run_module(
             say(
                 f"{module}: {restored} mutants' outcomes taken from the recorded run of these sources"
             )
-        elif previous is not None and same_module and not previous.pending and not fresh:
+        elif previous is not None and same_module and not fresh:
             restored = _restore(session, previous, survivors_again=True)
             kills_from.write_text(previous.kills_from or previous.finished_utc)
             say(
                 f"{module}: its tests changed, the module did not: {restored} killed mutants kept from "
-                f"{previous.finished_utc}, its survivors run again (FRESH=true runs every mutant)"
+                f"{previous.finished_utc}, its survivors (and any not run yet) run (FRESH=true runs every mutant)"
             )
     started = time.monotonic()
     before_s = float(elapsed.read_text()) if elapsed.is_file() else 0.0  # an interrupted run's part
