@@ -485,6 +485,9 @@ def run_module(
             )
         elif previous is not None and same_module and not fresh:
             restored = _restore(session, previous, survivors_again=True)
+            elapsed.write_text(
+                f"{previous.wall_time_s:.1f}"
+            )  # the wall time includes the kills' run
             kills_from.write_text(previous.kills_from or previous.finished_utc)
             say(
                 f"{module}: its tests changed, the module did not: {restored} killed mutants kept from "
