@@ -396,7 +396,8 @@ def test_bench_writes_the_contract_keys_and_is_tracked(tmp_path: Path) -> None:
     spap_line = next(
         line for line in log_text.splitlines() if line.startswith("SPAP ") and "<= 5:" in line
     )
-    assert f"{spap_ratio:.2f}" in spap_line and ("NOT met" in spap_line) == (spap_ratio > 5.0)
+    verdict = "NOT met" if spap_ratio > 5.0 else "met"  # the IDM1 column's (the bare one's follows)
+    assert f"{spap_ratio:.2f}" in spap_line and f"<= 5: {verdict} " in spap_line
     assert "x IDM1 episode" in log_text and "x N_s = 50" in log_text
     assert any(line.startswith("SPAP uncertain speed ") for line in log_text.splitlines())
     for entry in bench["planners"].values():
