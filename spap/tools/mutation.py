@@ -184,9 +184,8 @@ class ModuleResult:
     # each mutant run, "OPERATOR#OCCURRENCE" -> killed / timeout / survived / incompetent: what a run on
     # another machine resumes from (the sessions are local)
     outcomes: dict[str, str] = field(default_factory=dict)
-    module_sha256: str = (
-        ""  # the module's text alone (with the operators): its mutants, whatever the tests
-    )
+    # the module's text alone (with the operators): the same mutants, whatever the tests
+    module_sha256: str = ""
     # set when the killed mutants came from a run with fewer tests (the module unchanged), whose
     # survivors alone were run again: that run's date
     kills_from: str = ""
@@ -572,7 +571,9 @@ def current_sessions(recorded: dict[str, ModuleResult]) -> dict[str, ModuleResul
             spent = float(elapsed.read_text()) if elapsed.is_file() else 0.0
             previous = recorded.get(module)
             result = module_result(module, session, digest, spent)
-            if previous is not None and previous.sources_sha256 == digest and not result.pending:
+            # a complete result, or one with nothing run since, keeps its date
+            ran_since = result.pending and previous and previous.outcomes != result.outcomes
+            if previous is not None and previous.sources_sha256 == digest and not ran_since:
                 result.finished_utc = previous.finished_utc
             out[module] = result
     return out
@@ -696,10 +697,13 @@ def main(argv: list[str] | None = None) -> int:
 
     def one(module: str) -> ModuleResult:
         previous = recorded.get(module)
-        current = previous is not None and previous.sources_sha256 == sources_hash(
-            module, MODULES[module]
-        )
-        if previous is not None and current and not previous.pending and not args.fresh:
+        digest = sources_hash(module, MODULES[module])
+        if (
+            previous
+            and previous.sources_sha256 == digest
+            and not previous.pending
+            and not args.fresh
+        ):
             say(f"{module}: up to date ({previous.finished_utc}); FRESH=true runs it again")
             return previous
         result = run_module(module, args.fresh, say, previous)
