@@ -70,3 +70,58 @@
   before: "self._previous_d = [-np.inf, -np.inf]  # d_S(k-1), d_S(k-2)"
   after: "self._previous_d = [-np.inf, +np.inf]  # d_S(k-1), d_S(k-2)"
   reason: d_S(k-2)'s first value is read only by the first update, which records no lane change (there is no lane before it)
+- module: spap/planners/kernels.py
+  operator: core/ReplaceBreakWithContinue
+  before: "break"
+  after: "continue"
+  reason: "in reward_after_reveal's step loop, once ok is False the remaining steps only advance d, v_prev and post, which a follow-up that is not clear discards (the module's other break, taken once a clear follow-up is found, is not equivalent: test_kernels_boundaries kills it)"
+- module: spap/planners/fused.py
+  operator: core/ReplaceUnaryOperator_USub_UAdd
+  before: "best, index = -np.inf, -1"
+  after: "best, index = +np.inf, -1"
+  reason: best_safe_action's first iteration sets best whatever it starts at (index < 0 holds there), so its start value is never compared
+- module: spap/planners/fused.py
+  operator: core/ReplaceUnaryOperator_USub_UAdd
+  before: "best, index = -np.inf, -1"
+  after: "best, index = -np.inf, +1"
+  reason: at least one action is safe (choose_action takes its no-safe-action fallback otherwise) and a safe action's phi is finite (its safe follow-up is clear of every sample's entry, so its Omega is a finite Q), so the first safe action met has phi > -inf and sets the index whatever it starts at
+- module: spap/planners/kernels.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "bound = v_max_mps if f > 0 else 0.0"
+  after: "bound = v_max_mps if f >= 0 else 0.0"
+  reason: the two differ only at f = 0, where the speed never ramps (ramp_cap gives the whole horizon), so the bound multiplies zero steps in ego_at and in the summed speeds
+- module: spap/planners/fused.py
+  operator: core/ReplaceBinaryOperator_Add_Mul
+  before: "rest = max(first, reward_steps + 1)  # the window's steps past the reward horizon"
+  after: "rest = max(first, reward_steps * 1)  # the window's steps past the reward horizon"
+  reason: with first > R both are first; with first <= R the step R it adds again is already in window_min (the same ego_at, the same clearance) or past the window's end, and min is idempotent
+- module: spap/planners/fused.py
+  operator: core/ReplaceOrWithAnd
+  before: "if ok_low or ok_high or max(gap_low, gap_high) >= crossing_gap_max:"
+  after: "if ok_low and ok_high or max(gap_low, gap_high) >= crossing_gap_max:"
+  reason: it only sends more actions to the scan of every follow-up, which gives the same safe flag and MinGap as the extreme follow-ups (the module docstring's exact shortcut; test_fused checks both against the plain path), more slowly
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "row = i if entries_m.shape[0] > 1 else 0"
+  after: "row = i if entries_m.shape[0] >= 1 else 0"
+  reason: with one shared sample set (shape[0] = 1) the branch runs only for i = 0 (its condition), where row = i = 0 either way
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "if comfort_weight_s > 0 and previous_accel == previous_accel:"
+  after: "if comfort_weight_s >= 0 and previous_accel == previous_accel:"
+  reason: with a weight of 0 the term subtracted is 0 x |a - previous|, which is 0 for the finite actions and a previous acceleration that is not NaN (the condition's second part)
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Lt_GtE
+  before: "ascending = ascending and followups[j] < followups[j + 1]"
+  after: "ascending = ascending and followups[j] >= followups[j + 1]"
+  reason: "the shortcut needs the grid's extreme follow-ups at its two ends, which a non-increasing grid (the only one the mutant calls ascending) has too; an ascending grid it refuses is scanned follow-up by follow-up, with the same safe flags and MinGaps (the shortcut is exact)"
+- module: spap/planners/fused.py
+  operator: core/ReplaceBinaryOperator_Mul_Add
+  before: "first_jump = max(max(v0_mps, v_max_mps) * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  after: "first_jump = max(max(v0_mps, v_max_mps) + step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  reason: "for a step of at most 1 s (the scenario's is 0.1 s) v + dt >= v dt, so the bound on a gap's change only grows: S is judged out of reach less often and the full pass runs, giving the same results (the shortcut skips only work whose outcome is known)"
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_GtE_Gt
+  before: "if ok_low or ok_high or max(gap_low, gap_high) >= crossing_gap_max:"
+  after: "if ok_low or ok_high or max(gap_low, gap_high) > crossing_gap_max:"
+  reason: it only sends an action whose larger extreme gap equals crossing_gap_max exactly to the scan of every follow-up, which gives the same safe flag and MinGap (the module docstring's exact shortcut), more slowly

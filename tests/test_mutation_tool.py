@@ -4,6 +4,9 @@ functions compiled in."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 from spap.tools import mutation
@@ -31,21 +34,45 @@ def test_compiled_dependents_are_the_compiled_files_importing_it_directly_or_not
     assert [p.name for p in compiled_dependents("spap/x/c.py", tmp_path)] == []
 
 
+def _compile(root: Path, code: str) -> subprocess.CompletedProcess[str]:
+    """Run ``code`` in ``root``'s tree as a mutant's tests run: ``MUTANT_ENV``, the bounds-checked cache."""
+    env = {
+        **os.environ,
+        **mutation.MUTANT_ENV,
+        "PYTHONPATH": str(root),
+        "NUMBA_CACHE_DIR": str(root / mutation.BOUNDSCHECKED_CACHE),
+    }
+    return subprocess.run(
+        [sys.executable, "-c", code], cwd=root, env=env, capture_output=True, text=True
+    )
+
+
 def test_a_mutants_run_clears_its_dependents_caches_and_keeps_the_others(tmp_path: Path) -> None:
+    """numba writes the cache where the runner looks for it, and a mutant of a clears b's and c's only."""
     _tree(tmp_path)
-    cache = tmp_path / "spap" / "x" / "__pycache__"
-    cache.mkdir()
-    names = [
-        "a.f-4.py311.nbi",
-        "b.g-5.py311.nbi",
-        "b.g-5.py311.1.nbc",
-        "c.h-5.py311.nbi",
-        "e.k-4.py311.nbi",
-    ]
-    for name in names:
-        (cache / name).write_bytes(b"")
+    done = _compile(tmp_path, "import spap.x.c, spap.x.e; spap.x.c.h(); spap.x.e.k()")
+    assert done.returncode == 0, done.stderr
+
+    def cached() -> set[str]:
+        found = (tmp_path / mutation.BOUNDSCHECKED_CACHE).rglob("*.nbi")
+        return {p.name.split(".")[0] for p in found}
+
+    assert cached() == {"a", "b", "c", "e"}
     clear_stale_caches("spap/x/a.py", tmp_path)
-    assert sorted(p.name for p in cache.iterdir()) == ["a.f-4.py311.nbi", "e.k-4.py311.nbi"]
+    assert cached() == {"a", "e"}
+
+
+def test_a_mutant_reading_past_an_arrays_end_fails_as_numpy_would(tmp_path: Path) -> None:
+    """Compiled code in a mutant's run is bounds-checked: a loop mutated one step too far raises IndexError
+    instead of reading whatever lies past the array."""
+    (tmp_path / "spap" / "x").mkdir(parents=True)
+    (tmp_path / "spap" / "x" / "a.py").write_text(
+        "import numpy as np\nfrom numba import njit\n\n\n@njit(cache=True)\ndef f(n):\n"
+        "    x = np.zeros(n)\n    total = 0.0\n    for i in range(n + 1):\n        total += x[i]\n"
+        "    return total\n"
+    )
+    done = _compile(tmp_path, "import spap.x.a; spap.x.a.f(3)")
+    assert done.returncode != 0 and "IndexError" in done.stderr
 
 
 def test_the_kernels_dependents_in_spap_are_found() -> None:
@@ -55,9 +82,6 @@ def test_the_kernels_dependents_in_spap_are_found() -> None:
 
 def _session(root: Path, name: str) -> Path:
     """A cosmic-ray session over ``spap/x/a.py`` with two comparisons (the project's operators only)."""
-    import subprocess
-    import sys
-
     (root / "spap" / "x").mkdir(parents=True, exist_ok=True)
     (root / "spap" / "x" / "a.py").write_text("def f(x):\n    return x < 1 and x > -1\n")
     config = root / "cr.toml"

@@ -119,6 +119,14 @@ MODULES: dict[str, tuple[str, ...]] = {
                 "test_the_first_lane_change_point_is_s_start_plus_its_offset",
             )
         ),
+        *(
+            f"tests/test_stress.py::{name}"
+            for name in (
+                "test_no_stress_draws_the_same_episodes",
+                "test_wider_lane_change_noise_stretches_the_same_draws",
+                "test_q_a_beyond_its_range_comes_from_the_same_draw_and_agg_planners_are_told_it_clipped",
+            )
+        ),
         "tests/test_surrounding.py",
         "tests/test_prediction.py",
     ),
@@ -147,6 +155,11 @@ NO_MUTATE = "pragma: no mutate"  # a line carrying this comment is not mutated (
 HYPOTHESIS_SEED = 0  # the seed of the property tests' examples in every mutant's run
 TIMEOUT_FACTOR = 4.0  # [-] a mutant's tests may take this many times the unmutated run
 TIMEOUT_MIN_S = 60.0  # [s] and at least this long (a compile of the mutated kernels)
+# compiled code runs with numba's bounds checks, so a mutant that reads or writes past an array's end fails
+# with IndexError (as numpy would) instead of reading whatever memory lies there; such machine code is kept
+# in a cache of its own (numba's cache key does not include the setting)
+MUTANT_ENV = {"NUMBA_BOUNDSCHECK": "1"}
+BOUNDSCHECKED_CACHE = ".numba-boundscheck"  # under the mutated tree
 
 
 @dataclass(frozen=True)
@@ -213,6 +226,8 @@ def sources_hash(module: str, tests: tuple[str, ...]) -> str:
     for path in paths:
         digest.update(path.encode() + b"\0" + (REPO / path).read_bytes())
     digest.update(json.dumps([OPERATORS, SCOPES.get(module), list(tests)]).encode())
+    if "@njit" in (REPO / module).read_text():  # the environment matters to compiled code only
+        digest.update(json.dumps(MUTANT_ENV).encode())
     return digest.hexdigest()
 
 
@@ -286,16 +301,20 @@ def compiled_dependents(module: str, root: Path) -> list[Path]:
 
 
 def clear_stale_caches(module: str, root: Path) -> None:
-    """Remove the numba cache files (``__pycache__/NAME.*.nbi``, ``.nbc``) of ``module``'s compiled dependents."""
+    """Remove the numba cache files (``NAME.*.nbi``, ``.nbc``) of ``module``'s compiled dependents from the
+    bounds-checked cache under ``root`` (numba names a source's folder there ``PARENT_HASH``)."""
+    cache = root / BOUNDSCHECKED_CACHE
     for source in compiled_dependents(module, root):
-        for cached in (source.parent / "__pycache__").glob(f"{source.stem}.*.nb[ic]"):
+        for cached in cache.glob(f"{source.parent.name}_*/{source.stem}.*.nb[ic]"):
             cached.unlink(missing_ok=True)
 
 
 def run_tests_of(module: str, root: Path) -> int:
-    """Clear the stale caches of ``module``'s compiled dependents in ``root``, then run its tests."""
+    """Clear the stale caches of ``module``'s compiled dependents in ``root``, then run its tests with
+    ``MUTANT_ENV`` (compiled code bounds-checked, cached apart)."""
     clear_stale_caches(module, root)
-    return subprocess.run(pytest_command(MODULES[module]), cwd=root).returncode
+    env = {**os.environ, **MUTANT_ENV, "NUMBA_CACHE_DIR": str(root / BOUNDSCHECKED_CACHE)}
+    return subprocess.run(pytest_command(MODULES[module]), cwd=root, env=env).returncode
 
 
 def _environment(tree: Path) -> dict[str, str]:
@@ -522,7 +541,10 @@ def load_equivalent(
     path: Path = EQUIVALENT,
 ) -> tuple[set[tuple[str, str, str, str]], list[dict[str, Any]]]:
     """The survivors listed as equivalent (each with its reason), as keys and as entries."""
-    entries = yaml.safe_load(path.read_text()) or [] if path.is_file() else []
+    try:
+        entries = yaml.safe_load(path.read_text()) or [] if path.is_file() else []
+    except yaml.YAMLError as error:
+        raise SystemExit(f"mutation: {path.name} is not valid YAML: {error}") from None
     for entry in entries:
         missing = {"module", "operator", "before", "after", "reason"} - set(entry)
         if missing:
