@@ -4,6 +4,7 @@ defaults:
   - scenario: default
   - prediction: oracle
   - aggressiveness: uniform
+  - stress: none   # perturbations of the theorem's assumptions (docs/stress.md)
   - backend: loky
   - tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_

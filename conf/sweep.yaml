@@ -5,6 +5,7 @@ defaults:
   - planner: spap
   - prediction: oracle
   - aggressiveness: uniform
+  - stress: none   # perturbations of the theorem's assumptions (docs/stress.md)
   - backend: loky
   - tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_

@@ -12,7 +12,7 @@ from spap.experiments.paper import paper_table1
 from spap.planners.base import build_planner, planner_class
 from tests.conftest import compose_config, typed
 
-GROUPS = ["scenario", "planner", "prediction", "aggressiveness", "backend"]
+GROUPS = ["scenario", "planner", "prediction", "aggressiveness", "stress", "backend"]
 
 
 @pytest.mark.parametrize("group, option", [(g, o) for g in GROUPS for o in group_options(g)])

@@ -5,6 +5,7 @@ defaults:
   - /scenario: default
   - /prediction: oracle
   - /aggressiveness: uniform
+  - /stress: none
   - /backend: loky
   - /tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_

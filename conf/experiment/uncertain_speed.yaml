@@ -8,6 +8,7 @@ defaults:
   - /scenario: uncertain_speed
   - /prediction: oracle
   - /aggressiveness: uniform
+  - /stress: none
   - /backend: loky
   - /tracking: mlflow   # tracking=none: log nowhere (docs/tracking.md)
   - _self_

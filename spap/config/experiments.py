@@ -63,6 +63,12 @@ EXPERIMENTS: dict[str, Experiment] = {
             ("uncertain_speed.csv", "uncertain_speed.md", "uncertain_speed_paired.csv"),
             "uncertain_speed.csv", ("variant", "reward_horizon_s"),
         ),
+        Experiment(
+            "stress", "stress", "StressExperimentConfig", "Stress",
+            f"Stress: where the guarantee ends on this run {_OURS}",
+            ("stress.csv", "stress.md", "stress_margin.csv", "stress.png"),
+            "stress.csv", ("perturbation", "size", "planner", "margin_m"),
+        ),
     )
 }
 # fmt: on

@@ -22,6 +22,7 @@ from spap.config.schema import (
     PredictionBase,
     PredictionConfig,
     ScenarioConfig,
+    StressConfig,
     TrackingConfig,
 )
 
@@ -37,6 +38,8 @@ class RunSettings:
     # typed by its class's config_class (spap.config.plugins)
     prediction: Any = field(default_factory=dict)
     aggressiveness: AggressivenessConfig = field(default_factory=AggressivenessConfig)
+    # perturbations of the theorem's assumptions (docs/stress.md); none by default
+    stress: StressConfig = field(default_factory=StressConfig)
     backend: BackendConfig = field(default_factory=BackendConfig)
     # where the run is logged (spap.tracking)
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
@@ -47,6 +50,7 @@ class RunSettings:
 
     def __post_init__(self) -> None:
         self.prediction = typed_node("prediction", self.prediction, PredictionBase)
+        self.stress.check_with(self.scenario)
         require(self.seed >= 0, "seed", self.seed, "a non-negative integer")
         require(self.record_cap >= 0, "record_cap", self.record_cap, ">= 0")
         if isinstance(self.record, (list, tuple)):
@@ -299,6 +303,107 @@ class MechanismConfig(ExperimentConfig):
                 value,
                 "[A, B], [A, B, label] or a list of them, each [A, B] one of comparisons",
             )
+
+
+PERTURBATION_KEYS = ("key", "sizes", "unit", "label", "set", "margin_at")
+
+
+@dataclass
+class StressMargin:
+    """The planners whose safety threshold is raised to buy safety back, by how much, under each perturbation at
+    its ``margin_at`` size (and unperturbed: what the margin costs without stress)."""
+
+    planners: list[str] = field(default_factory=lambda: ["spap", "mpc"])
+    margins_m: list[float] = field(
+        default_factory=lambda: [1.0, 2.0, 4.0]
+    )  # [m] above scenario.min_gap_m
+
+
+@dataclass
+class StressExperimentConfig(ExperimentConfig):
+    """``python -m pipelines.stress``: every planner under each perturbation of ``stress``, at each of its sizes.
+
+    ``perturbations`` maps a name to ``key`` (the ``stress`` key it sizes), ``sizes`` (ascending, from 0),
+    ``unit``, ``label``, optionally ``set`` (other stress keys it fixes) and ``margin_at`` (the size the
+    margins are measured at; default its largest)."""
+
+    perturbations: dict[str, dict[str, Any]] = field(default_factory=dict)
+    # run only these (empty: all)
+    selected_perturbations: list[str] = field(default_factory=list)
+    margin: StressMargin = field(default_factory=StressMargin)
+
+    def __post_init__(self) -> None:
+        stress_keys = [f.name for f in fields(StressConfig) if f.name != "name"]
+        for name in self.selected_perturbations:
+            require(
+                name in self.perturbations,
+                "selected_perturbations",
+                list(self.selected_perturbations),
+                f"names from {', '.join(self.perturbations)}",
+            )
+        if self.selected_perturbations:
+            chosen = set(self.selected_perturbations)
+            self.perturbations = {k: v for k, v in self.perturbations.items() if k in chosen}
+        require(
+            len(self.perturbations) > 0,
+            "perturbations",
+            dict(self.perturbations),
+            "a non-empty mapping name -> {key: a stress key, sizes: [0, ...]}",
+        )
+        for name, spec in self.perturbations.items():
+            where = f"perturbations.{name}"
+            require(
+                isinstance(spec, dict) and set(spec) <= set(PERTURBATION_KEYS),
+                where,
+                spec,
+                f"a mapping of {', '.join(PERTURBATION_KEYS)}",
+            )
+            require(
+                spec.get("key") in stress_keys,
+                f"{where}.key",
+                spec.get("key"),
+                f"a stress key: {', '.join(stress_keys)}",
+            )
+            sizes = list(spec.get("sizes", []))
+            require(
+                len(sizes) >= 2
+                and sizes[0] == 0
+                and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in sizes)
+                and all(a < b for a, b in zip(sizes, sizes[1:])),
+                f"{where}.sizes",
+                sizes,
+                "an ascending list of two or more sizes starting at 0 (0: unperturbed)",
+            )
+            for key in spec.get("set", {}):
+                require(
+                    key in stress_keys and key != spec["key"],
+                    f"{where}.set.{key}",
+                    spec["set"][key],
+                    f"another stress key: {', '.join(k for k in stress_keys if k != spec['key'])}",
+                )
+            if "margin_at" in spec:
+                require(
+                    spec["margin_at"] in sizes[1:],
+                    f"{where}.margin_at",
+                    spec["margin_at"],
+                    f"one of its sizes above 0: {sizes[1:]}",
+                )
+        known = group_options("planner")
+        for name in self.margin.planners:
+            require(
+                name in known,
+                "margin.planners",
+                list(self.margin.planners),
+                f"names from {', '.join(known)}",
+            )
+        require(
+            all(m > 0 for m in self.margin.margins_m)
+            and all(a < b for a, b in zip(self.margin.margins_m, self.margin.margins_m[1:])),
+            "margin.margins_m",
+            list(self.margin.margins_m),
+            "an ascending list of margins > 0 m (empty: no margin rows)",
+        )
+        super().__post_init__()
 
 
 def reading_pairs(value: Any) -> list[tuple[str, str, str | None]]:

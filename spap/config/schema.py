@@ -280,6 +280,146 @@ class AggressivenessConfig:
         )
 
 
+# ----------------------------------------------------------------------------- stress
+class NoiseLaw(str, Enum):
+    """The law of the noise on S's observed position and speed (``stress.observation_noise``)."""
+
+    uniform = "uniform"  # U[-b, b]: bounded by the key's value
+    gaussian = "gaussian"  # N(0, sigma^2): the key's value is sigma
+
+
+@dataclass
+class StressConfig:
+    """Perturbations of what Theorem 3.1 assumes (ours, docs/stress.md); every one off by default, so a run
+    without them is the unperturbed run bit for bit."""
+
+    name: str = "none"
+    observation_noise: NoiseLaw = (
+        NoiseLaw.uniform
+    )  # law of the noise on S's observed position and speed
+    s_position_noise_m: float = (
+        0.0  # [m] its bound (uniform) or standard deviation (gaussian) on d_S
+    )
+    s_speed_noise_mps: float = 0.0  # [m/s] the same on v_S
+    actuation_delay_steps: int = (
+        0  # [steps] the ego applies the acceleration planned this many steps before
+    )
+    actuation_lag_s: float = (
+        0.0  # [s] time constant of a first-order lag of the applied acceleration
+    )
+    braking_shortfall_mps2: float = (
+        0.0  # [m/s^2] the ego's actual a_min lies this far above the assumed one
+    )
+    lc_noise_excess_m: float = (
+        0.0  # [m] S's lane-change noise half-width beyond the prediction's bound
+    )
+    q_a_excess: float = 0.0  # [-] S's q_a drawn from [q_min - e, q_max + e] (beyond [-1, 1])
+    s_brake_mps2: float = (
+        0.0  # [m/s^2] S brakes this hard once in each episode, against its speed law
+    )
+    s_brake_duration_s: float = 2.0  # [s] for this long, starting at a time drawn per episode
+
+    def __post_init__(self) -> None:
+        for key in (
+            "s_position_noise_m",
+            "s_speed_noise_mps",
+            "actuation_lag_s",
+            "braking_shortfall_mps2",
+            "lc_noise_excess_m",
+            "q_a_excess",
+            "s_brake_mps2",
+        ):
+            value = getattr(self, key)
+            require(
+                math.isfinite(value) and value >= 0,
+                f"stress.{key}",
+                value,
+                "a number >= 0 (0: off)",
+            )
+        require(
+            self.actuation_delay_steps >= 0,
+            "stress.actuation_delay_steps",
+            self.actuation_delay_steps,
+            "a whole number of control steps >= 0 (0: off)",
+        )
+        require(
+            self.s_brake_duration_s > 0,
+            "stress.s_brake_duration_s",
+            self.s_brake_duration_s,
+            "a positive duration in s",
+        )
+
+    @property
+    def observes_noise(self) -> bool:
+        """Whether S's observed state differs from the truth."""
+        return self.s_position_noise_m > 0 or self.s_speed_noise_mps > 0
+
+    @property
+    def bends_actuation(self) -> bool:
+        """Whether the applied acceleration may differ from the planned one (beyond the speed bounds)."""
+        return (
+            self.actuation_delay_steps > 0
+            or self.actuation_lag_s > 0
+            or self.braking_shortfall_mps2 > 0
+        )
+
+    @property
+    def active(self) -> bool:
+        """Whether any perturbation is on."""
+        return (
+            self.observes_noise
+            or self.bends_actuation
+            or self.lc_noise_excess_m > 0
+            or self.q_a_excess > 0
+            or self.s_brake_mps2 > 0
+        )
+
+    def check_with(self, scenario: ScenarioConfig) -> None:
+        """The cross-group limits: a braking shortfall that leaves the ego some braking, S's wider lane-change
+        gaps still longer than a step of travel, and S's brake shorter than an episode."""
+        require(
+            self.braking_shortfall_mps2 < -scenario.ego_accel_min_mps2,
+            "stress.braking_shortfall_mps2",
+            self.braking_shortfall_mps2,
+            f"< -scenario.ego_accel_min_mps2 = {-scenario.ego_accel_min_mps2} m/s^2 (the ego must keep "
+            "some braking)",
+        )
+        shortest_m = (
+            scenario.lc_gap_min_m
+            - self.lc_noise_excess_m
+            + scenario.lc_aggr_coeff_m * self.q_a_excess
+        )
+        require(
+            shortest_m > scenario.speed_limit_mps * scenario.step_s,
+            "stress.lc_noise_excess_m",
+            [self.lc_noise_excess_m, self.q_a_excess],
+            f"an excess (with q_a_excess) that keeps S's shortest lane-change gap ({shortest_m:g} m) "
+            f"longer than one step of travel ({scenario.speed_limit_mps * scenario.step_s:g} m)",
+        )
+        longest_m = (
+            scenario.lc_gap_max_m
+            + self.lc_noise_excess_m
+            - scenario.lc_aggr_coeff_m * self.q_a_excess
+        )
+        last_change_m = (
+            scenario.ego_start_m + scenario.s_gap0_m[1] + scenario.lc0_offset_m + 2 * longest_m
+        )
+        require(
+            last_change_m + scenario.speed_limit_mps * scenario.step_s < diverge_position_m(),
+            "stress.lc_noise_excess_m",
+            [self.lc_noise_excess_m, self.q_a_excess],
+            f"an excess (with q_a_excess) that still puts route-3 S in lane 2 before the ramp at "
+            f"{diverge_position_m():.0f} m (its latest change now at {last_change_m:.0f} m)",
+        )
+        require(
+            scenario.step_s <= self.s_brake_duration_s <= scenario.episode_s,
+            "stress.s_brake_duration_s",
+            self.s_brake_duration_s,
+            f"a duration in [scenario.step_s, scenario.episode_s] = [{scenario.step_s}, "
+            f"{scenario.episode_s}] s",
+        )
+
+
 # ------------------------------------------------------------------------- prediction
 class PredictionKind(str, Enum):
     oracle = "oracle"

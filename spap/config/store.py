@@ -11,11 +11,18 @@ from spap.config import pipelines
 from spap.config.defaults import DEFAULT_TRACKING_URI
 from spap.config.experiments import EXPERIMENTS
 from spap.config.pipelines import BenchConfig, ReplayConfig, SweepConfig
-from spap.config.schema import AggressivenessConfig, BackendConfig, ScenarioConfig, TrackingConfig
+from spap.config.schema import (
+    AggressivenessConfig,
+    BackendConfig,
+    ScenarioConfig,
+    StressConfig,
+    TrackingConfig,
+)
 
 GROUP_SCHEMAS = {
     ("scenario", "scenario_schema"): ScenarioConfig,
     ("aggressiveness", "aggressiveness_schema"): AggressivenessConfig,
+    ("stress", "stress_schema"): StressConfig,
     ("backend", "backend_schema"): BackendConfig,
     ("tracking", "tracking_schema"): TrackingConfig,
 }

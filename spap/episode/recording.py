@@ -13,7 +13,9 @@ the timelines ``step`` and ``sim_time``:
   speed; green safe, red unsafe, large the chosen one); for MPC its feasible
   branches (behind / ahead; x: first acceleration, y: minus the QP cost);
 - ``events``: lane changes, route decided, S leaving by the ramp, unsafe
-  steps, planner fallbacks.
+  steps, planner fallbacks, and at step 0 the stress perturbations on (if any);
+- under ``stress``: ``road/s_seen`` and ``gap/seen``, S as the planner saw it (observation noise), and
+  ``accel/ego_planned``, what the planner asked for before the actuation's delay, lag and brakes.
 
 A default blueprint lays these out so the viewer opens ready to read.
 
@@ -31,13 +33,13 @@ from typing import Any
 
 import numpy as np
 
-from spap.config.schema import ScenarioConfig
+from spap.config.schema import ScenarioConfig, StressConfig
 from spap.network import diverge_position_m, road_length_m
 from spap.planners.base import Diagnostics, Planner
 from spap.planners.rollout import SEnvelope, plan_path, s_envelope
 from spap.planners.safety import NO_CONFLICT_GAP_M
 from spap.scenario.lanes import EGO_LANE, RAMP_LANE
-from spap.scenario.spec import EpisodeSpec
+from spap.scenario.spec import NO_STRESS, EpisodeSpec
 from spap.scenario.state import State
 
 LANE_DRAW_M = 12.0  # [m] lane width as drawn: the lateral axis is stretched ~4x so both cars show
@@ -213,10 +215,11 @@ class EpisodeRecorder:
         track: str | None = None,
         color: tuple[int, int, int] = EGO_COLOR,
         logs_s: bool = True,
+        stress: StressConfig = NO_STRESS,
     ) -> None:
         import rerun as rr
 
-        self.rr, self.spec, self.scenario = rr, spec, scenario
+        self.rr, self.spec, self.scenario, self.stress = rr, spec, scenario, stress
         self.path = Path(path)
         self.track, self.color, self.logs_s, self.planner_name = track, color, logs_s, planner_name
         self.owns_stream = stream is None
@@ -303,6 +306,7 @@ class EpisodeRecorder:
         self._log("speed/ego", rr.Scalars(state.ego_v))
         self._log("gap/actual", rr.Scalars(state.gap_m))
         if np.isfinite(ego_accel_mps2):
+            self._log_stressed(planner)
             self._log("accel/ego", rr.Scalars(ego_accel_mps2))
             self._log_planner(state, Diagnostics.of(planner.diagnostics))
         self._log_events(state, planner)
@@ -405,9 +409,38 @@ class EpisodeRecorder:
             ),
         )
 
+    def _log_stressed(self, planner: Planner) -> None:
+        """What the planner saw of S and asked for, where ``stress`` makes them differ from the truth."""
+        rr, seen = self.rr, planner.last_state
+        if self.stress.observes_noise and seen is not None:
+            length = self.scenario.vehicle_length_m
+            self._log(
+                "road/s_seen",
+                rr.Boxes2D(
+                    centers=[[seen.s_d - length / 2, lane_y_m(seen.s_lane)]],
+                    sizes=[[length, 0.6 * LANE_DRAW_M]],
+                    colors=[(*S_COLOR, 90)],
+                    labels=["S as seen"],
+                ),
+            )
+            self._log("gap/seen", rr.Scalars(seen.gap_m))
+        if self.stress.bends_actuation:
+            self._log("accel/ego_planned", rr.Scalars(planner.last_accel_mps2))
+
+    def _stress_event(self) -> str | None:
+        """The perturbations on in this episode's run, or None."""
+        if not self.stress.active:
+            return None
+        off = vars(NO_STRESS)
+        keys = [f"{k}={v}" for k, v in vars(self.stress).items() if k != "name" and v != off[k]]
+        return "stress (the theorem's assumptions bent): " + ", ".join(keys)
+
     def _log_events(self, state: State, planner: Planner) -> None:
         rr, rec, before = self.rr, self.rec, self._previous
         events = []
+        stressed = self._stress_event() if before is None else None
+        if stressed is not None:
+            events.append(("WARN", stressed))
         if before is not None and state.s_lane != before.s_lane and self.logs_s:
             events.append(
                 (
@@ -460,7 +493,8 @@ class PairedRecording:
         )
         log_road(self.rec, spec, names)
 
-    def track(self, index: int) -> EpisodeRecorder:
+    def track(self, index: int, stress: StressConfig = NO_STRESS) -> EpisodeRecorder:
+        """The recorder of planner ``index``'s track (its run's ``stress``, if any)."""
         name, shown = self.tracks[index]
         return EpisodeRecorder(
             self.path,
@@ -471,6 +505,7 @@ class PairedRecording:
             track=name,
             color=TRACK_COLORS[index % len(TRACK_COLORS)],
             logs_s=index == 0,
+            stress=stress,
         )
 
     def close(self) -> None:

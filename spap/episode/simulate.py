@@ -6,6 +6,9 @@ run, and optionally record it for rerun and call a hook every step.
 
 Safety (paper Eq. 6) is ``State.is_unsafe``. SUMO's own collision report is cross-checked: a
 collision on a step we call safe is a bug and raises.
+
+Under ``stress`` (docs/stress.md) the planner sees S through ``Observer`` and its accelerations are applied
+through ``Actuator``; S's driver may brake against its speed law. The metrics always use the true state.
 """
 
 from __future__ import annotations
@@ -18,15 +21,22 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from spap.config.schema import AggressivenessConfig, PredictionConfig, ScenarioConfig
+from spap.config.schema import (
+    AggressivenessConfig,
+    PredictionConfig,
+    ScenarioConfig,
+    StressConfig,
+)
+from spap.episode.observation import Observer
 from spap.episode.recording import EpisodeRecorder
 from spap.errors import SimulationError
 from spap.planners.base import EpisodeContext, Planner
-from spap.prediction.model import build_prediction
+from spap.prediction.model import Q_RANGE, build_prediction
 from spap.scenario.lanes import EGO_LANE
-from spap.scenario.spec import EpisodeSpec, sample_episode
+from spap.scenario.spec import NO_STRESS, EpisodeSpec, sample_episode
 from spap.scenario.state import State
 from spap.scenario.surrounding import SurroundingDriver
+from spap.sim.actuation import Actuator
 from spap.sim.base import Simulator
 from spap.sim.dynamics import bounded_accel
 
@@ -65,6 +75,8 @@ class EpisodeSetting(Protocol):
     def prediction(self) -> PredictionConfig: ...
     @property
     def aggressiveness(self) -> AggressivenessConfig: ...
+    @property
+    def stress(self) -> StressConfig: ...
 
 
 @dataclass(frozen=True)
@@ -78,8 +90,9 @@ class EpisodeResult:
 def make_context(
     spec: EpisodeSpec, planner: Planner, scenario: ScenarioConfig, prediction: PredictionConfig
 ) -> EpisodeContext:
-    """What ``planner`` is told about episode ``spec`` before step 0."""
-    told = spec.q_a if planner.requires_aggressiveness else None
+    """What ``planner`` is told about episode ``spec`` before step 0. A "+agg" planner is told q_a as its
+    model allows it, clipped to [-1, 1] (it lies outside only under ``stress.q_a_excess``)."""
+    told = min(max(spec.q_a, Q_RANGE[0]), Q_RANGE[1]) if planner.requires_aggressiveness else None
     built = (
         build_prediction(spec, scenario, prediction, told_q_a=told)
         if planner.requires_prediction
@@ -98,18 +111,27 @@ def simulate_episode(
     keep_trace: bool = False,
 ) -> EpisodeResult:
     """Episode ``episode`` of ``setting`` with ``planner``; with ``record_to``, also a rerun recording there."""
-    spec = sample_episode(setting.seed, episode, setting.scenario, setting.aggressiveness)
+    spec = sample_episode(
+        setting.seed, episode, setting.scenario, setting.aggressiveness, setting.stress
+    )
     context = make_context(spec, planner, setting.scenario, setting.prediction)
+    stress = setting.stress
     if record_to is None:
-        return run_episode(spec, planner, simulator, setting.scenario, context, keep_trace, on_step)
-    with EpisodeRecorder(record_to, spec, planner.display_name, setting.scenario) as recorder:
+        return run_episode(
+            spec, planner, simulator, setting.scenario, context, keep_trace, on_step, stress
+        )
+    with EpisodeRecorder(
+        record_to, spec, planner.display_name, setting.scenario, stress=stress
+    ) as recorder:
         hooks = [recorder.on_step] + ([on_step] if on_step is not None else [])
 
         def both(state: State, ego_accel: float, planner_: Planner) -> None:
             for hook in hooks:
                 hook(state, ego_accel, planner_)
 
-        return run_episode(spec, planner, simulator, setting.scenario, context, keep_trace, both)
+        return run_episode(
+            spec, planner, simulator, setting.scenario, context, keep_trace, both, stress
+        )
 
 
 def run_episode(
@@ -120,19 +142,22 @@ def run_episode(
     context: EpisodeContext,
     keep_trace: bool = False,
     on_step: StepHook | None = None,
+    stress: StressConfig = NO_STRESS,
 ) -> EpisodeResult:
     """Simulate ``spec`` with ``planner`` for ``scenario.n_steps`` control steps (an episode drawn elsewhere:
-    the theorem's property test builds its own)."""
+    the theorem's property test builds its own), under ``stress``'s perturbations if any."""
     clock = time.perf_counter()
-    driver = SurroundingDriver(spec, scenario)
+    driver = SurroundingDriver(spec, scenario, stress)
     planner.reset(context)
     state = simulator.reset(spec)
     n = scenario.n_steps
+    observer = Observer(spec, stress, n)
+    actuator = Actuator(stress, scenario) if stress.bends_actuation else None
     trace = {name: np.zeros(n + 1) for name in TRACE_FIELDS}
     _store(trace, 0, state, 0.0, scenario)
     clipped = 0
     for k in range(n):
-        wanted = planner.plan(state)
+        wanted = planner.plan(observer.observe(state))
         if not (
             scenario.ego_accel_min_mps2 - ACCEL_TOLERANCE_MPS2
             <= wanted
@@ -140,6 +165,8 @@ def run_episode(
         ):  # clipped and counted, never silently
             wanted = min(max(wanted, scenario.ego_accel_min_mps2), scenario.ego_accel_max_mps2)
             clipped += 1
+        if actuator is not None:
+            wanted = actuator.apply(wanted)
         ego_accel = bounded_accel(state.ego_v, wanted, scenario.step_s, scenario.speed_limit_mps)
         if on_step is not None:
             on_step(state, ego_accel, planner)
@@ -155,8 +182,11 @@ def run_episode(
     # steps whose asked acceleration was outside [a_min, a_max]
     metrics["accel_clipped_steps"] = clipped
     # Theorem 3.1's assumption held for this episode: the truth inside the prediction's support (None: no prediction)
+    # (S braking against its speed law leaves the prediction's support)
     metrics["prediction_conservative"] = (
-        None if context.prediction is None else context.prediction.covers(spec)
+        None
+        if context.prediction is None
+        else context.prediction.covers(spec) and driver.brake_steps[0] == driver.brake_steps[1]
     )
     metrics["step_time_mean_s"] = (time.perf_counter() - clock) / n  # planner, driver and simulator
     return EpisodeResult(metrics=metrics, trace=trace if keep_trace else {})

@@ -42,7 +42,9 @@ def time_bare_sumo(config: SweepConfig, episodes: range) -> np.ndarray:
     assert isinstance(simulator, SumoSimulator)
     seconds = []
     for episode in episodes:
-        spec = sample_episode(config.seed, episode, config.scenario, config.aggressiveness)
+        spec = sample_episode(
+            config.seed, episode, config.scenario, config.aggressiveness, config.stress
+        )
         clock = time.perf_counter()
         simulator.bare_episode(spec)
         seconds.append(time.perf_counter() - clock)

@@ -93,6 +93,10 @@ class Planner(ABC):
         self._times: list[float] = []
         self.fallback_steps = 0  # decisions where no action was judged safe
         self.last_decision = Diagnostics()  # what the last decision shows (set by the subclass)
+        self.last_state: State | None = (
+            None  # the state the last decision was given (S as observed)
+        )
+        self.last_accel_mps2 = math.nan  # [m/s^2] what the last decision asked for
 
     def reset(self, context: EpisodeContext) -> None:
         """Start an episode; checks that the context holds what this planner declared it needs."""
@@ -115,6 +119,7 @@ class Planner(ABC):
         """[m/s^2] the acceleration to apply for this step; a PlannerError if ``_plan`` returns anything but a
         finite number."""
         start = time.perf_counter()
+        self.last_state = state
         try:
             wanted = self._plan(state)
         finally:
@@ -128,7 +133,8 @@ class Planner(ABC):
                 f"planner {self.display_name} returned {wanted!r} ({type(wanted).__name__}) at "
                 f"step {state.step}: expected a finite acceleration in m/s^2"
             )
-        return float(wanted)
+        self.last_accel_mps2 = float(wanted)
+        return self.last_accel_mps2
 
     @abstractmethod
     def _plan(self, state: State) -> float:

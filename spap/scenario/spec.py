@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spap.config.schema import AggressivenessConfig, ScenarioConfig
+from spap.config.schema import AggressivenessConfig, ScenarioConfig, StressConfig
 
 SPEC_STREAM = 0  # SeedSequence spawn key of the episode draws
 PREDICTION_STREAM = 1  # of the prediction model's own noise (e.g. 'noisy')
@@ -21,6 +21,10 @@ CHECK_STREAM = 3  # of Table II's sampling check (its resampling of SPAP's sampl
 S_SPEED_STREAM = 4
 # of a planner's samples of S's longitudinal parameters (ExpectedReward's joint draw)
 PLANNER_SPEED_STREAM = 5
+# of the noise on S's observed state (stress.s_position_noise_m, s_speed_noise_mps)
+OBSERVATION_STREAM = 6
+S_BRAKE_STREAM = 7  # of when S brakes (stress.s_brake_mps2)
+NO_STRESS = StressConfig()
 
 
 def episode_rng(seed: int, episode: int, stream: int) -> np.random.Generator:
@@ -54,14 +58,23 @@ class EpisodeSpec:
 
 
 def sample_episode(
-    seed: int, episode: int, scenario: ScenarioConfig, aggressiveness: AggressivenessConfig
+    seed: int,
+    episode: int,
+    scenario: ScenarioConfig,
+    aggressiveness: AggressivenessConfig,
+    stress: StressConfig = NO_STRESS,
 ) -> EpisodeSpec:
-    """Draw episode ``episode`` of ``seed``. The draw order is fixed: never reorder it."""
+    """Draw episode ``episode`` of ``seed``. The draw order is fixed: never reorder it. ``stress``'s excesses
+    stretch the ranges of the same draws (q_a and the lane-change noise): off, they change nothing."""
     rng = episode_rng(seed, episode, SPEC_STREAM)
     sampled_probs = rng.dirichlet([scenario.route_prob_concentration] * 3)
     route_u = rng.random()
-    q_a = rng.uniform(aggressiveness.q_min, aggressiveness.q_max)
-    noise = rng.uniform(-1.0, 1.0, size=2) * scenario.lc_noise_halfwidth_m
+    q_a = rng.uniform(
+        aggressiveness.q_min - stress.q_a_excess, aggressiveness.q_max + stress.q_a_excess
+    )
+    noise = rng.uniform(-1.0, 1.0, size=2) * (
+        scenario.lc_noise_halfwidth_m + stress.lc_noise_excess_m
+    )
     ego_v0 = rng.uniform(scenario.ego_speed0_mps[0], scenario.ego_speed0_mps[1])
     s_gap0 = rng.uniform(scenario.s_gap0_m[0], scenario.s_gap0_m[1])
     s_v0 = rng.uniform(scenario.s_speed0_mps[0], scenario.s_speed0_mps[1])

@@ -24,6 +24,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from spap.config.diff import differences
+from spap.config.schema import StressConfig
 from spap.errors import UserError
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text
 
@@ -59,7 +60,17 @@ def results_defining(config: dict[str, Any]) -> dict[str, Any]:
     out["backend"] = {
         k: v for k, v in out.get("backend", {}).items() if k not in BACKEND_RESUME_FREE_KEYS
     }
+    if _unperturbed(out.get("stress")):  # the same results as a run saved before stress existed
+        out.pop("stress", None)
     return out
+
+
+def _unperturbed(stress: dict[str, Any] | None) -> bool:
+    """Whether a saved ``stress`` group (None: absent) perturbs nothing: every key but its name at its default."""
+    if stress is None:
+        return True
+    defaults = vars(StressConfig())
+    return all(value == defaults.get(key) for key, value in stress.items() if key != "name")
 
 
 def chunk_name(first: int, last: int) -> str:

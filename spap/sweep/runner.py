@@ -43,6 +43,7 @@ def chunk_jobs(
             planner=config.planner,
             prediction=config.prediction,
             aggressiveness=config.aggressiveness,
+            stress=config.stress,
             simulator=simulator,
             on_failure=config.on_failure,
         )

@@ -15,6 +15,7 @@ from spap.config.schema import (
     BackendConfig,
     PredictionConfig,
     ScenarioConfig,
+    StressConfig,
     TrackingConfig,
 )
 from spap.errors import UserError
@@ -25,6 +26,7 @@ LEGACY_PREDICTION = PredictionConfig._target_
 GROUP_SCHEMAS = {
     "scenario": ScenarioConfig,
     "aggressiveness": AggressivenessConfig,
+    "stress": StressConfig,  # runs saved before it existed ran unperturbed: its defaults
     "backend": BackendConfig,
     "tracking": TrackingConfig,
 }

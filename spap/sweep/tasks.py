@@ -7,12 +7,18 @@ import multiprocessing
 import signal
 import threading
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from spap.config.planners import PlannerConfig
-from spap.config.schema import AggressivenessConfig, OnFailure, PredictionConfig, ScenarioConfig
+from spap.config.schema import (
+    AggressivenessConfig,
+    OnFailure,
+    PredictionConfig,
+    ScenarioConfig,
+    StressConfig,
+)
 from spap.episode.recording import recording_path
 from spap.episode.simulate import simulate_episode
 from spap.episode.worker import restart_simulator, worker_simulator
@@ -32,6 +38,7 @@ class ChunkJob:
     planner: PlannerConfig
     prediction: PredictionConfig
     aggressiveness: AggressivenessConfig
+    stress: StressConfig = field(default_factory=StressConfig)
     simulator: str = "sumo"
     on_failure: OnFailure = OnFailure.stop
 

@@ -32,12 +32,14 @@ FILES = [
     "prediction/noisy.yaml",
     "prediction/overconfident.yaml",
     "aggressiveness/uniform.yaml",
+    "stress/none.yaml",
     "backend/loky.yaml",
     "tracking/mlflow.yaml",
     "experiment/figure_p1.yaml",
     "experiment/table2.yaml",
     "experiment/mechanism.yaml",
     "experiment/uncertain_speed.yaml",
+    "experiment/stress.yaml",
     "bench.yaml",
 ]
 # files whose keys are top-level keys (a group's file holds its group's keys)

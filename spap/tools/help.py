@@ -14,7 +14,16 @@ from spap.config.paths import CONF_DIR, group_options
 from spap.tools.docs_table import key_prefix
 
 _KEY_LINE = re.compile(r"^(?P<indent>\s*)(?P<key>[A-Za-z_]\w*):[^#]*#\s*(?P<comment>.+)$")
-GROUPS = ("planner", "prediction", "aggressiveness", "scenario", "backend", "tracking", "debug")
+GROUPS = (
+    "planner",
+    "prediction",
+    "aggressiveness",
+    "stress",
+    "scenario",
+    "backend",
+    "tracking",
+    "debug",
+)
 
 
 def key_comments(own: str = "sweep", conf_dir: Path = CONF_DIR) -> dict[str, str]:

@@ -85,7 +85,10 @@ def run_paired(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
         )
     dirs = [_row_dir(run_dir, name) for name in config.planners]
     sweeps = [sweep_config_from_saved(d) for d in dirs]
-    specs = [sample_episode(s.seed, config.episode, s.scenario, s.aggressiveness) for s in sweeps]
+    specs = [
+        sample_episode(s.seed, config.episode, s.scenario, s.aggressiveness, s.stress)
+        for s in sweeps
+    ]
     if any(spec != specs[0] for spec in specs[1:]):
         raise UserError(
             f"planners={list(config.planners)} is not allowed: their runs in {run_dir} do not share "
@@ -99,7 +102,7 @@ def run_paired(config: ReplayConfig, out_dir: Path) -> dict[str, Any]:
     with PairedRecording(path, specs[0], tracks, sweeps[0].scenario) as recording:
         for index, (sweep, row) in enumerate(zip(sweeps, rows)):
             planner = build_planner(sweep.planner, sweep.scenario)
-            recorder = recording.track(index)
+            recorder = recording.track(index, sweep.stress)
             simulator = worker_simulator("sumo", sweep.scenario, sweep.seed)
             metrics = simulate_episode(
                 sweep, config.episode, planner, simulator, on_step=recorder.on_step
