@@ -39,6 +39,7 @@ nav:
   - Reproducing the paper: results/paper.md
   - What reproduces, and why: reproduction.md
   - Our experiments: results/ours.md
+  - Stress tests: stress.md
   - Sweeps, ablations and multiruns: ablations.md
   - Replay and the episode finder: replay.md
   - Tracking: tracking.md

@@ -32,7 +32,7 @@ from spap.sweep.pipeline import validate
 log = logging.getLogger(__name__)
 
 ROWS_DIR = "rows"
-SHARED_GROUPS = ("scenario", "prediction", "aggressiveness", "backend", "tracking")
+SHARED_GROUPS = ("scenario", "prediction", "aggressiveness", "stress", "backend", "tracking")
 SHARED_KEYS = ("episodes", "seed", "n_jobs", "progress", "record", "record_cap", "on_failure")
 
 
@@ -50,6 +50,7 @@ class Row:
     prediction: str | None = None
     # prediction keys set for this row
     prediction_keys: dict[str, Any] = field(default_factory=dict)
+    stress: dict[str, Any] = field(default_factory=dict)  # stress keys set for this row
 
 
 def sweep_of(planner: str, prediction: str | None = None) -> DictConfig:
@@ -86,6 +87,8 @@ def row_config(experiment: DictConfig, row: Row) -> DictConfig:
         cfg.scenario[key] = value
     for key, value in row.prediction_keys.items():
         cfg.prediction[key] = value
+    for key, value in row.stress.items():
+        cfg.stress[key] = value
     for key, value in {**plain(experiment.planner, resolve=False), **row.planner_keys}.items():
         if key in cfg.planner:
             cfg.planner[key] = value
