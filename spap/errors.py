@@ -73,11 +73,18 @@ def bug_in(exc: BaseException) -> BaseException | None:
 
 
 def _raised_in(exc: BaseException) -> str:
-    """The file of the frame that raised ``exc`` ('' if it has no traceback)."""
-    tb = exc.__traceback__
-    while tb is not None and tb.tb_next is not None:
+    """The file of the innermost frame of ``exc``'s traceback outside Python's standard library ('' if none):
+    where the code that raised it was (an enum's KeyError for a bad name is OmegaConf's, not enum.py's)."""
+    import sysconfig
+
+    stdlib = sysconfig.get_paths()["stdlib"]
+    found, tb = "", exc.__traceback__
+    while tb is not None:
+        name = tb.tb_frame.f_code.co_filename
+        if not name.startswith(stdlib):
+            found = name
         tb = tb.tb_next
-    return "" if tb is None else tb.tb_frame.f_code.co_filename
+    return found
 
 
 def exception_chain(exc: BaseException) -> list[BaseException]:

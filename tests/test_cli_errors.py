@@ -31,6 +31,12 @@ CASES = [
     (["planner=mpc", "planner.margin_m=-1"], "planner.margin_m=-1", "> 0"),
     (["record=sometimes"], "record='sometimes'", "unsafe, none, all"),
     (["episodes=10", "record=[3,99]"], "record=[3, 99]", "episode ids in [0, 9]"),
+    (["stress.actuation_lag_s=-0.1"], "stress.actuation_lag_s=-0.1", ">= 0"),
+    (["stress.braking_shortfall_mps2=7"], "stress.braking_shortfall_mps2=7", "some braking"),
+    (["stress.lc_noise_excess_m=15"], "stress.lc_noise_excess_m", "before the ramp"),
+    (["stress.observation_noise=laser"], "stress.observation_noise", "uniform"),
+    (["on_failure=sometimes"], "on_failure='sometimes'", "stop, carry_on"),
+    (["stress.actuation_delay_steps=1.5"], "stress.actuation_delay_steps", "Integer"),
 ]
 
 
