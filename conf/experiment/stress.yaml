@@ -31,7 +31,7 @@ perturbations:
   s_brake: {key: s_brake_mps2, sizes: [0, 1, 2, 4, 6], unit: m/s^2, label: "S braking against its speed law"}
 selected_perturbations: []   # [-] ours: run only these perturbations (empty: all)
 margin:
-  planners: [spap, mpc]      # [-] ours: the planners whose safety threshold a margin raises (each needs a safety_threshold_m key)
+  planners: [spap, mpc]      # [-] ours: the planners (of planners) whose safety threshold a margin raises (each needs a safety_threshold_m key)
   margins_m: [1.0, 2.0, 4.0] # [m] ours: above scenario.min_gap_m; each at every perturbation's margin_at size and unperturbed
 episodes: 1000   # [episodes] ours: per row (287 rows without margins: ~1 h on 2 cores)
 seed: 0          # root seed: episode K of every row draws from SeedSequence([seed, K])

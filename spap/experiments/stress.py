@@ -57,7 +57,8 @@ def _stress_keys(spec: dict[str, Any], size: float) -> dict[str, Any]:
 
 
 def rows(cfg: DictConfig) -> list[Row]:
-    """Every planner unperturbed and at every size above 0 of every perturbation; then the margin rows."""
+    """Every planner unperturbed and at every size above 0 of every perturbation; then the margin rows of
+    the margin planners that are among the run's planners."""
     perturbations = selected(cfg)
     threshold_m = float(cfg.scenario.min_gap_m)
     out = [
@@ -76,6 +77,8 @@ def rows(cfg: DictConfig) -> list[Row]:
             for name in cfg.planners
         ]
     for name in cfg.margin.planners:
+        if name not in cfg.planners:  # no row without the margin to compare with
+            continue
         if THRESHOLD_KEY not in sweep_of(name).planner:
             raise ConfigError(
                 "margin.planners", list(cfg.margin.planners), f"planners with a {THRESHOLD_KEY} key"
