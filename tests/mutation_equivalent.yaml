@@ -125,3 +125,18 @@
   before: "if ok_low or ok_high or max(gap_low, gap_high) >= crossing_gap_max:"
   after: "if ok_low or ok_high or max(gap_low, gap_high) > crossing_gap_max:"
   reason: it only sends an action whose larger extreme gap equals crossing_gap_max exactly to the scan of every follow-up, which gives the same safe flag and MinGap (the module docstring's exact shortcut), more slowly
+- module: spap/planners/fused.py
+  operator: core/ReplaceBinaryOperator_Mul_Add
+  before: "gap_jump_max = max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  after: "gap_jump_max = max(v_max_mps + step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  reason: "for a step of at most 1 s v + dt >= v dt, so the bound on a gap's change only grows: the extreme follow-ups decide less often and more actions are scanned follow-up by follow-up, with the same results (the shortcut is exact)"
+- module: spap/planners/fused.py
+  operator: core/ReplaceBinaryOperator_Sub_Add
+  before: "first_jump = max(max(v0_mps, v_max_mps) * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  after: "first_jump = max(max(v0_mps, v_max_mps) * step_s + s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  reason: "S's positions never decrease (its speed is >= 0), so its smallest step is >= 0 and the bound only grows: S is judged out of reach less often and the full pass runs, with the same results"
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "if entry_uncertain and (i == 0 or entries_m.shape[0] > 1):"
+  after: "if entry_uncertain and (i == 0 or entries_m.shape[0] >= 1):"
+  reason: with one shared sample set (shape[0] = 1) every action then recomputes the entry steps of that same row, the values the first action computed

@@ -22,17 +22,17 @@ def test_a_clearance_exactly_at_the_threshold_is_a_conflict_step() -> None:
     assert window_min[0, 0] == 5.0
 
 
-def _reveal(s_ahead_m: np.ndarray | float, reveal_step: int = 2) -> float:
+def _reveal(s_ahead_m: np.ndarray | float, reveal_step: int = 2, conflict_stop: int = 6) -> float:
     """Q [m/s summed] of holding 25 m/s until S is revealed at ``reveal_step``, then the best follow-up, with S
     ``s_ahead_m`` ahead (one value, or one per step) and in the ego's lane throughout (conflict_stop past
-    the horizon)."""
+    the horizon, unless ``conflict_stop`` says S leaves it earlier)."""
     steps = 5
     followups = np.array([0.0, 1.0])  # [m/s^2] the grid's follow-ups, one plan each (F = 2)
     speeds = np.full((steps, 1, 2), 25.0)  # entry [0, 0]: the plan that holds 25 m/s (f = 0)
     positions = np.repeat((STEP_S * 25.0 * np.arange(1, steps + 1)).reshape(steps, 1, 1), 2, axis=2)
     table = reward_after_reveal(
         speeds, positions, followups, np.broadcast_to(s_ahead_m, steps).astype(float), STEP_S,
-        V_MAX_MPS, 10.0, steps, np.array([reveal_step]), steps + 1,
+        V_MAX_MPS, 10.0, steps, np.array([reveal_step]), conflict_stop,
     )  # fmt: skip
     return float(table[0, 0, 0])
 
@@ -58,3 +58,11 @@ def test_a_reveal_at_the_horizons_last_step_still_needs_that_step_clear() -> Non
     assert _reveal(1e3, reveal_step=5) == 125.0
     assert _reveal(5.0, reveal_step=5) == -np.inf
     assert _reveal(1e3, reveal_step=6) == 125.0  # past the horizon: no constraint within it
+
+
+def test_a_conflict_that_ends_at_the_reveal_constrains_nothing() -> None:
+    """S within the threshold throughout but out of the ego's lane from the reveal step on (conflict_stop =
+    rho = 2): the plan is clear and takes the largest follow-up; one step later (conflict_stop = 3) the
+    reveal step itself conflicts."""
+    assert abs(_reveal(5.0, conflict_stop=2) - (50.0 + 25.1 + 25.2 + 25.3)) <= 1e-9
+    assert _reveal(5.0, conflict_stop=3) == -np.inf

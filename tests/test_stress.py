@@ -256,3 +256,44 @@ def test_in_sumo_the_planner_sees_the_noisy_s_and_the_row_uses_the_true_one() ->
     assert same_lane.any() and result.metrics["min_gap_m"] == true_gaps.min() != seen_gaps.min()
     kinematic = episode(Seeing(), noisy)
     np.testing.assert_allclose(kinematic.trace["s_d"], result.trace["s_d"], atol=1e-9)
+
+
+def test_a_run_saved_before_stress_existed_resumes_as_an_unperturbed_one() -> None:
+    """What defines a run's results ignores a stress group that perturbs nothing, so a run saved without
+    one and the same run saved with the defaults are the same run; any perturbation makes another."""
+    import json
+
+    from spap.config.typed import plain
+    from spap.sweep.chunks import results_defining
+    from tests.conftest import compose_config
+
+    saved = json.loads(json.dumps(plain(compose_config("sweep", ["planner=idm1"])), default=str))
+    older = {k: v for k, v in saved.items() if k != "stress"}
+    assert results_defining(saved) == results_defining(older)
+    bent = {**saved, "stress": {**saved["stress"], "actuation_delay_steps": 1}}
+    assert results_defining(bent) != results_defining(older)
+
+
+@pytest.mark.sumo
+@pytest.mark.parametrize(
+    "keys",
+    [
+        {"s_brake_mps2": 4.0},
+        {"actuation_lag_s": 0.3, "braking_shortfall_mps2": 2.0},
+        {"lc_noise_excess_m": 12.0},
+    ],
+    ids=["s_brakes", "lag_and_weak_brakes", "wide_lane_changes"],
+)
+def test_in_sumo_each_perturbed_episode_is_the_kinematic_models(keys: dict[str, float]) -> None:
+    """SUMO applies S's brake, the lagged and weakened accelerations and the stretched lane changes as the
+    kinematic model does, and each differs from the unperturbed episode."""
+    stressed = stress(**keys)
+    spap = build_planner(typed(overrides=["planner=spap"]).planner, SCENARIO)
+    sumo = episode(spap, stressed, simulator=worker_simulator("sumo", SCENARIO, 0))
+    kinematic = episode(spap, stressed)
+    plain = episode(spap, OFF)
+    for key in ("ego_d", "ego_v", "ego_accel", "s_d", "s_v", "s_lane"):
+        np.testing.assert_allclose(sumo.trace[key], kinematic.trace[key], atol=1e-9, err_msg=key)
+    assert any(
+        not np.array_equal(sumo.trace[k], plain.trace[k]) for k in ("ego_accel", "s_v", "s_lane")
+    )
