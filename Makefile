@@ -37,9 +37,11 @@ test-slow: install
 	$(BIN)/python -m pytest -m slow
 
 ## Mutation testing of the safety-critical modules (cosmic-ray; docs/testing.md): hours on 2 cores, resumable.
-## MODULE=spap/planners/safety.py: one module; JOBS=N: modules side by side; FRESH=true: start afresh.
+## MODULE=spap/planners/safety.py: one module; JOBS=N: modules side by side; WORKERS=N: processes per module
+## (JOBS x WORKERS <= cores); FRESH=true: start afresh.
 mutation: install
-	$(BIN)/python -m spap.tools.mutation --jobs $(or $(JOBS),2) $(if $(MODULE),--module $(MODULE),) \
+	$(BIN)/python -m spap.tools.mutation --jobs $(or $(JOBS),2) --workers $(or $(WORKERS),1) \
+		$(if $(MODULE),--module $(MODULE),) \
 		$(if $(filter true,$(FRESH)),--fresh,)
 
 ## The documentation site from docs/ (mkdocs.yml), strict: a broken link or a missing page fails.

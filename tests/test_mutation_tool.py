@@ -4,6 +4,7 @@ functions compiled in."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -163,3 +164,88 @@ def test_the_report_scores_current_results_and_lists_only_their_survivors() -> N
     assert "| 1 | 100.0% | yes |" in mutation.render({module: result(current)}, listed)
     stale_text = mutation.render({module: result("an older version")}, set())
     assert "| stale |" in stale_text and "`a < b`" not in stale_text
+
+
+def test_a_modules_mutants_run_on_http_workers_each_in_a_tree_of_its_own(
+    tmp_path: Path, monkeypatch
+) -> None:  # type: ignore[no-untyped-def]
+    """--workers N: N cosmic-ray http workers, each in its own copy of the tree, run one session's mutants
+    side by side; every mutant gets its outcome and each worker's tree is left unmutated."""
+    from cosmic_ray.work_db import WorkDB, use_db
+
+    monkeypatch.setattr(mutation, "WORK", tmp_path)
+    source = "def f(x):\n    return x < 1 and x > -1\n"
+
+    def tiny_tree(tree: Path) -> None:
+        (tree / "spap" / "x").mkdir(parents=True, exist_ok=True)
+        (tree / "spap" / "x" / "a.py").write_text(source)
+
+    monkeypatch.setattr(mutation, "refresh_tree", tiny_tree)
+    tree = tmp_path / "trees" / "x"
+    tree.mkdir(parents=True)
+    session = _session(tree, "x")
+    with mutation.WorkerPool("x", 2) as pool:
+        assert len(pool.urls) == 2 and len(set(pool.urls)) == 2
+        config = tree / "cr.toml"
+        config.write_text(
+            '[cosmic-ray]\nmodule-path = "spap/x/a.py"\ntimeout = 10\nexcluded-modules = []\n'
+            'test-command = "true"\n[cosmic-ray.distributor]\nname = "http"\n'
+            f"[cosmic-ray.distributor.http]\nworker-urls = {json.dumps(pool.urls)}\n"
+        )
+        mutation._cosmic_ray(tree, "exec", str(config), str(session))
+    counts = mutation._counts(session)
+    assert (
+        counts["pending"] == 0 and counts["survived"] == counts["mutants"] >= 4
+    )  # "true" kills none
+    for worker_tree in pool.trees:
+        assert (worker_tree / "spap" / "x" / "a.py").read_text() == source
+    with use_db(str(session), WorkDB.Mode.open) as db:
+        assert len(list(db.completed_work_items)) >= 4
+
+
+def test_a_sessions_config_keeps_its_timeout_and_names_where_mutants_run(tmp_path: Path) -> None:
+    import tomllib
+
+    config = tmp_path / "cr.toml"
+    mutation.write_config(config, "spap/planners/safety.py", 123.0, [])
+    assert tomllib.loads(config.read_text())["cosmic-ray"]["distributor"]["name"] == "local"
+    urls = ["http://127.0.0.1:5001", "http://127.0.0.1:5002"]
+    mutation.write_config(
+        config, "spap/planners/safety.py", mutation.configured_timeout(config), urls
+    )
+    parsed = tomllib.loads(config.read_text())["cosmic-ray"]
+    assert parsed["timeout"] == 123 and parsed["distributor"]["http"]["worker-urls"] == urls
+    assert "--tests-of spap/planners/safety.py" in parsed["test-command"]
+
+
+def test_a_session_whose_tests_changed_since_is_kept_as_a_stale_result_of_the_same_module(
+    tmp_path: Path, monkeypatch
+) -> None:  # type: ignore[no-untyped-def]
+    """An interrupted run whose tests changed meanwhile loses nothing: its session is read as a stale result
+    of its own sources (so the next run keeps its kills), unless the module itself changed."""
+    from cosmic_ray.work_db import WorkDB, use_db
+    from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
+
+    (tmp_path / "spap" / "x").mkdir(parents=True)
+    (tmp_path / "spap" / "x" / "a.py").write_text("def f(x):\n    return x < 1 and x > -1\n")
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests" / "test_x.py").write_text("def test_x():\n    pass\n")
+    work = tmp_path / ".mutation"
+    work.mkdir()
+    monkeypatch.setattr(mutation, "REPO", tmp_path)
+    monkeypatch.setattr(mutation, "WORK", work)
+    monkeypatch.setattr(mutation, "MODULES", {"spap/x/a.py": ("tests/test_x.py",)})
+    session = _session(work, "spap.x.a")
+    with use_db(str(session), WorkDB.Mode.open) as db:
+        first = db.pending_work_items[0]
+        db.set_result(
+            first.job_id,
+            WorkResult(worker_outcome=WorkerOutcome.NORMAL, test_outcome=TestOutcome.KILLED),
+        )
+    (work / "spap.x.a.sha256").write_text("the sources before the tests changed")
+    (work / "spap.x.a.module_sha256").write_text(mutation.module_hash("spap/x/a.py"))
+    kept = mutation.current_sessions({})["spap/x/a.py"]
+    assert kept.sources_sha256 == "the sources before the tests changed"
+    assert kept.killed == 1 and kept.pending >= 3
+    (tmp_path / "spap" / "x" / "a.py").write_text("def f(x):\n    return x <= 1\n")
+    assert mutation.current_sessions({}) == {}  # the module changed: its mutants are others

@@ -13,6 +13,7 @@ is listed, with its reason, in ``tests/mutation_equivalent.yaml`` and left out o
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
 import json
 import os
@@ -74,6 +75,7 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/test_fused.py",
     ),
     "spap/planners/fused.py": (
+        "tests/test_fused_boundaries.py",
         "tests/test_fused.py",
         CONTRACTS,
         "tests/test_spap.py",
@@ -448,11 +450,104 @@ def _survivor(mutation: Any, diff: str) -> Survivor:
     )
 
 
+def write_config(config: Path, module: str, timeout_s: float, worker_urls: list[str]) -> None:
+    """cosmic-ray's config of ``module``'s session: its tests, their timeout, and where mutants run (this
+    process, or the http workers at ``worker_urls``)."""
+    distributor = (
+        '[cosmic-ray.distributor]\nname = "http"\n'
+        f"[cosmic-ray.distributor.http]\nworker-urls = {json.dumps(worker_urls)}\n"
+        if worker_urls
+        else '[cosmic-ray.distributor]\nname = "local"\n'
+    )
+    config.write_text(
+        "[cosmic-ray]\n"
+        f'module-path = "{module}"\n'
+        f"timeout = {timeout_s:.0f}\n"
+        "excluded-modules = []\n"
+        f"test-command = {json.dumps(test_command(module))}\n" + distributor
+    )
+
+
+def configured_timeout(config: Path) -> float:
+    """[s] The per-mutant timeout a session was made with (from its unmutated tests' time)."""
+    import tomllib
+
+    return float(tomllib.loads(config.read_text())["cosmic-ray"]["timeout"])
+
+
+class WorkerPool:
+    """``count`` cosmic-ray http workers for one module, each in a tree of its own (``trees/NAME``, then
+    ``trees/NAME.w1`` ...: a worker mutates its tree's files in place), on free local ports; stopped on
+    exit."""
+
+    def __init__(self, name: str, count: int) -> None:
+        self.trees = [WORK / "trees" / (name if i == 0 else f"{name}.w{i}") for i in range(count)]
+        self.urls: list[str] = []
+        self._processes: list[subprocess.Popen[bytes]] = []
+
+    def __enter__(self) -> WorkerPool:
+        import socket
+
+        for tree in self.trees:
+            tree.mkdir(parents=True, exist_ok=True)
+            refresh_tree(tree)
+            with socket.socket() as probe:
+                probe.bind(("127.0.0.1", 0))
+                port = probe.getsockname()[1]
+            log = (tree / "http-worker.log").open("wb")
+            self._processes.append(
+                subprocess.Popen(
+                    [
+                        str(Path(sys.executable).parent / "cosmic-ray"),
+                        "http-worker",
+                        "--port",
+                        str(port),
+                    ],
+                    cwd=tree,
+                    env=_environment(tree),
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                )
+            )
+            self.urls.append(f"http://127.0.0.1:{port}")
+            _wait_for_port(port, self._processes[-1])
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for process in self._processes:
+            process.terminate()
+        for process in self._processes:
+            try:
+                process.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                process.kill()
+
+
+def _wait_for_port(port: int, process: subprocess.Popen[bytes], timeout_s: float = 60.0) -> None:
+    """Until a worker listens on ``port`` (SystemExit if it ends or does not within ``timeout_s``)."""
+    import socket
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            raise SystemExit(f"mutation: an http worker ended at start (exit {process.returncode})")
+        with socket.socket() as probe:
+            if probe.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.2)
+    raise SystemExit(f"mutation: no http worker listening on port {port} after {timeout_s:g} s")
+
+
 def run_module(
-    module: str, fresh: bool, say: Any, previous: ModuleResult | None = None
+    module: str,
+    fresh: bool,
+    say: Any,
+    previous: ModuleResult | None = None,
+    workers: int = 1,
 ) -> ModuleResult:
-    """Mutate ``module`` in its own tree, run its tests on every mutant, and return the counts. A new
-    session starts from ``previous``'s outcomes when they are of the same sources (unless ``fresh``)."""
+    """Mutate ``module`` in its own tree, run its tests on every mutant (on ``workers`` processes, each in a
+    tree of its own), and return the counts. A new session starts from ``previous``'s outcomes when they
+    are of the same sources (unless ``fresh``)."""
     tests = MODULES[module]
     digest = sources_hash(module, tests)
     name = slug(module)
@@ -479,17 +574,11 @@ def run_module(
                 + baseline.stdout[-2000:]
             )
         timeout = max(TIMEOUT_MIN_S, TIMEOUT_FACTOR * (time.monotonic() - started))
-        config.write_text(
-            "[cosmic-ray]\n"
-            f'module-path = "{module}"\n'
-            f"timeout = {timeout:.0f}\n"
-            "excluded-modules = []\n"
-            f"test-command = {json.dumps(test_command(module))}\n"
-            '[cosmic-ray.distributor]\nname = "local"\n'
-        )
+        write_config(config, module, timeout, [])
         _cosmic_ray(tree, "init", str(config), str(session))
         _skip_unrun(module, session, tree)
         stamp.write_text(digest)
+        (WORK / f"{name}.module_sha256").write_text(module_hash(module))
         elapsed.unlink(missing_ok=True)
         same_module = previous is not None and previous.module_sha256 == module_hash(module)
         kills_from = WORK / f"{name}.kills_from"
@@ -527,8 +616,11 @@ def run_module(
 
     watcher = threading.Thread(target=progress, daemon=True)
     watcher.start()
+    pool = WorkerPool(name, workers) if workers > 1 else None
     try:
-        _cosmic_ray(tree, "exec", str(config), str(session))
+        with pool or contextlib.nullcontext():
+            write_config(config, module, configured_timeout(config), pool.urls if pool else [])
+            _cosmic_ray(tree, "exec", str(config), str(session))
     finally:
         done.set()
         elapsed.write_text(f"{spent_s():.1f}")
@@ -581,22 +673,45 @@ def _read(path: Path) -> str:
     return path.read_text() if path.is_file() else ""
 
 
+def session_module_hash(module: str) -> str:
+    """The module hash of ``module``'s session (what it mutates): its stamp, or for a session without one, the
+    checkout's when the session's tree holds the module unmutated as the checkout has it ('' otherwise)."""
+    name = slug(module)
+    stamp = WORK / f"{name}.module_sha256"
+    if stamp.is_file():
+        return stamp.read_text()
+    copy = WORK / "trees" / name / module
+    same = copy.is_file() and copy.read_bytes() == (REPO / module).read_bytes()
+    return module_hash(module) if same else ""
+
+
 def current_sessions(recorded: dict[str, ModuleResult]) -> dict[str, ModuleResult]:
-    """``recorded``, with each module whose session matches its current sources read from that session
-    (an interrupted run's progress included)."""
+    """``recorded``, with each module's session read in (an interrupted run's progress included): a session of
+    the current sources as the module's result; one whose tests changed since it began, of the same module,
+    as a stale result of its own sources, when it has run at least what is recorded, so that the next run
+    keeps its kills and runs its survivors and the rest again (nothing run is lost)."""
     out = dict(recorded)
     for module, tests in MODULES.items():
         name, digest = slug(module), sources_hash(module, tests)
         session, stamp = WORK / f"{name}.sqlite", WORK / f"{name}.sha256"
-        if session.is_file() and stamp.is_file() and stamp.read_text() == digest:
-            elapsed = WORK / f"{name}.elapsed_s"
-            spent = float(elapsed.read_text()) if elapsed.is_file() else 0.0
-            previous = recorded.get(module)
+        if not (session.is_file() and stamp.is_file()):
+            continue
+        elapsed = WORK / f"{name}.elapsed_s"
+        spent = float(elapsed.read_text()) if elapsed.is_file() else 0.0
+        previous = recorded.get(module)
+        if stamp.read_text() == digest:
             result = module_result(module, session, digest, spent)
             # a complete result, or one with nothing run since, keeps its date
             ran_since = result.pending and previous and previous.outcomes != result.outcomes
             if previous is not None and previous.sources_sha256 == digest and not ran_since:
                 result.finished_utc = previous.finished_utc
+            out[module] = result
+            continue
+        mutated = session_module_hash(module)
+        if not mutated or mutated != module_hash(module):
+            continue  # the module changed since: its mutants are others
+        result = module_result(module, session, stamp.read_text(), spent)
+        if previous is None or len(result.outcomes) >= len(previous.outcomes):
             out[module] = result
     return out
 
@@ -680,6 +795,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--jobs", type=int, default=2, help="modules mutated side by side (processes)"
     )
+    parser.add_argument(
+        "--workers", type=int, default=1, help="processes running one module's mutants side by side"
+    )
     parser.add_argument("--fresh", action="store_true", help="start every session afresh")
     parser.add_argument(
         "--report", action="store_true", help="only write docs/mutation.md from docs/mutation.json"
@@ -698,6 +816,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.jobs < 1:
         parser.error(f"--jobs={args.jobs}: allowed: an integer >= 1")
+    if args.workers < 1:
+        parser.error(f"--workers={args.workers}: allowed: an integer >= 1")
     modules = args.module or list(MODULES)
     WORK.mkdir(exist_ok=True)
     lock = threading.Lock()
@@ -728,7 +848,7 @@ def main(argv: list[str] | None = None) -> int:
         ):
             say(f"{module}: up to date ({previous.finished_utc}); FRESH=true runs it again")
             return previous
-        result = run_module(module, args.fresh, say, previous)
+        result = run_module(module, args.fresh, say, previous, args.workers)
         with lock_results:  # recorded as each module finishes: an interrupted run keeps the others
             recorded[module] = result
             save_results(recorded)
