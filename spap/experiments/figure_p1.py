@@ -61,6 +61,26 @@ def curves(episodes: pd.DataFrame) -> pd.DataFrame:
 MARKERS = "ov^sDP*XdhH<>p"  # one per line, in the order the planners appear
 
 
+def line_style(index: int, label: str, markersize: float = 5) -> dict[str, Any]:
+    """The style of the ``index``-th planner's line in a figure of planners."""
+    return {
+        "marker": MARKERS[index % len(MARKERS)],
+        "label": label,
+        "linewidth": 1.5,
+        "markersize": markersize,
+    }
+
+
+def save_figure(fig: Any, path: Path, dpi: int) -> None:
+    """Write ``fig`` to ``path`` atomically (a temporary name, then a rename) and close it."""
+    import matplotlib.pyplot as plt
+
+    tmp = path.with_name(f".{path.stem}.tmp.png")
+    fig.savefig(tmp, dpi=dpi)
+    plt.close(fig)
+    tmp.replace(path)
+
+
 def plot(figure: pd.DataFrame, path: Path, p3: float) -> None:
     """Two panels, paper-style: safety rate and average speed against p1, one line per planner."""
     import matplotlib
@@ -71,12 +91,7 @@ def plot(figure: pd.DataFrame, path: Path, p3: float) -> None:
     fig, (ax_safe, ax_speed) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
     for index, (name, curve) in enumerate(figure.groupby("planner", sort=False)):
         curve = curve.sort_values("p1")
-        style = {
-            "marker": MARKERS[index % len(MARKERS)],
-            "label": name,
-            "linewidth": 1.5,
-            "markersize": 5,
-        }
+        style = line_style(index, name)
         ax_safe.plot(curve["p1"], 100 * curve["safety_rate"], **style)
         ax_speed.plot(curve["p1"], curve["average_speed"], **style)
         ax_speed.fill_between(
@@ -92,10 +107,7 @@ def plot(figure: pd.DataFrame, path: Path, p3: float) -> None:
         f"p3 = {p3:g}, p2 = {1.0 - p3:g} - p1; {episodes} episodes per point (95% CI shaded)",
         fontsize=9,
     )
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=150)
-    plt.close(fig)
-    tmp.replace(path)
+    save_figure(fig, path, dpi=150)
 
 
 def _markdown(figure: pd.DataFrame) -> str:

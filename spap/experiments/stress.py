@@ -23,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 from spap.config.typed import plain
 from spap.errors import ConfigError
 from spap.experiments.claims import Claim
-from spap.experiments.figure_p1 import MARKERS
+from spap.experiments.figure_p1 import line_style, save_figure
 from spap.experiments.rows import Row, sweep_of
 from spap.sweep.outputs import atomic_write_text, summarise, write_table
 from spap.sweep.stats import paired_columns
@@ -366,12 +366,7 @@ def plot(results: pd.DataFrame, perturbations: dict[str, Any], path: Path) -> No
         mine = bare[bare["perturbation"] == name]
         for index, (planner, curve) in enumerate(mine.groupby("planner", sort=False)):
             curve = curve.sort_values("size")
-            style = {
-                "marker": MARKERS[index % len(MARKERS)],
-                "label": planner,
-                "linewidth": 1.5,
-                "markersize": 4,
-            }
+            style = line_style(index, planner, markersize=4)
             ax_safe.plot(curve["size"], 100 * curve["safety_rate"], **style)
             ax_safe.fill_between(
                 curve["size"],
@@ -391,10 +386,7 @@ def plot(results: pd.DataFrame, perturbations: dict[str, Any], path: Path) -> No
         f"Where the guarantee ends: {episodes} episodes per point (95% Wilson interval shaded)",
         fontsize=9,
     )
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    save_figure(fig, path, dpi=110)
 
 
 def render(
