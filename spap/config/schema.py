@@ -294,29 +294,22 @@ class StressConfig:
     without them is the unperturbed run bit for bit."""
 
     name: str = "none"
-    observation_noise: NoiseLaw = (
-        NoiseLaw.uniform
-    )  # law of the noise on S's observed position and speed
-    s_position_noise_m: float = (
-        0.0  # [m] its bound (uniform) or standard deviation (gaussian) on d_S
-    )
+    # law of the noise on S's observed position and speed
+    observation_noise: NoiseLaw = NoiseLaw.uniform
+    # [m] its bound (uniform) or standard deviation (gaussian) on d_S
+    s_position_noise_m: float = 0.0
     s_speed_noise_mps: float = 0.0  # [m/s] the same on v_S
-    actuation_delay_steps: int = (
-        0  # [steps] the ego applies the acceleration planned this many steps before
-    )
-    actuation_lag_s: float = (
-        0.0  # [s] time constant of a first-order lag of the applied acceleration
-    )
-    braking_shortfall_mps2: float = (
-        0.0  # [m/s^2] the ego's actual a_min lies this far above the assumed one
-    )
-    lc_noise_excess_m: float = (
-        0.0  # [m] S's lane-change noise half-width beyond the prediction's bound
-    )
+    # [steps] the ego applies the acceleration planned this many steps before
+    actuation_delay_steps: int = 0
+    # [s] time constant of a first-order lag of the applied acceleration
+    actuation_lag_s: float = 0.0
+    # [m/s^2] the ego's actual a_min lies this far above the assumed one
+    braking_shortfall_mps2: float = 0.0
+    # [m] S's lane-change noise half-width beyond the prediction's bound
+    lc_noise_excess_m: float = 0.0
     q_a_excess: float = 0.0  # [-] S's q_a drawn from [q_min - e, q_max + e] (beyond [-1, 1])
-    s_brake_mps2: float = (
-        0.0  # [m/s^2] S brakes this hard once in each episode, against its speed law
-    )
+    # [m/s^2] S brakes this hard once in each episode, against its speed law
+    s_brake_mps2: float = 0.0
     s_brake_duration_s: float = 2.0  # [s] for this long, starting at a time drawn per episode
 
     def __post_init__(self) -> None:

@@ -93,9 +93,8 @@ class Planner(ABC):
         self._times: list[float] = []
         self.fallback_steps = 0  # decisions where no action was judged safe
         self.last_decision = Diagnostics()  # what the last decision shows (set by the subclass)
-        self.last_state: State | None = (
-            None  # the state the last decision was given (S as observed)
-        )
+        # the state the last decision was given (S as observed)
+        self.last_state: State | None = None
         self.last_accel_mps2 = math.nan  # [m/s^2] what the last decision asked for
 
     def reset(self, context: EpisodeContext) -> None:
