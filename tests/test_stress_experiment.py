@@ -173,3 +173,13 @@ def test_a_stressed_recording_shows_what_the_planner_saw_and_asked_for(tmp_path:
         "actuation_delay_steps=1" in t and "s_position_noise_m=1.0" in t
         for t in _texts(path, "/events")
     )
+
+
+def test_two_stress_runs_compare_row_by_row(stress_run: Path, tmp_path: Path) -> None:
+    import shutil
+
+    copy = tmp_path / "again"
+    shutil.copytree(stress_run, copy)
+    result = run_cli("pipelines.runs", "compare", str(stress_run), str(copy))
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "actuation_delay" in result.stdout and "paired_episodes" in result.stdout

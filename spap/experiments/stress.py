@@ -150,6 +150,7 @@ def table(episodes: pd.DataFrame, perturbations: dict[str, Any]) -> pd.DataFrame
                     "average_speed": row["average_speed"],
                     "average_speed_ci_low": row["average_speed_ci_low"],
                     "average_speed_ci_high": row["average_speed_ci_high"],
+                    "final_speed": row["final_speed"],
                     "smallest_gap_m": float(np.nanmin(mine["min_gap_m"]))
                     if mine["min_gap_m"].notna().any()
                     else float("nan"),
