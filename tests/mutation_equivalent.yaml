@@ -140,3 +140,8 @@
   before: "if entry_uncertain and (i == 0 or entries_m.shape[0] > 1):"
   after: "if entry_uncertain and (i == 0 or entries_m.shape[0] >= 1):"
   reason: with one shared sample set (shape[0] = 1) every action then recomputes the entry steps of that same row, the values the first action computed
+- module: spap/planners/kernels.py
+  operator: core/ReplaceComparisonOperator_Lt_LtE
+  before: "if in_window and size < window_min[i, j]:"
+  after: "if in_window and size <= window_min[i, j]:"
+  reason: when the two are equal the running minimum is set to the value it already holds

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from spap.planners.kernels import gap_profile, reward_after_reveal
+from spap.planners.kernels import gap_profile, reward_after_reveal, s_path
+from spap.sim.dynamics import ballistic_step, bounded_accel
 
 STEP_S, V_MAX_MPS = 0.1, 30.0  # [s], [m/s]
 
@@ -22,19 +23,60 @@ def test_a_clearance_exactly_at_the_threshold_is_a_conflict_step() -> None:
     assert window_min[0, 0] == 5.0
 
 
+def test_the_clearances_at_the_horizons_end_are_the_last_steps() -> None:
+    """S 5, 10 and 20 m ahead (its envelope 4 m wide at the end) of an ego standing still: at step 3 the ego
+    is 20 m behind S's low side and 24 m below its high side."""
+    positions = np.zeros((3, 1, 1))
+    _, behind_end, ahead_end, _, _ = gap_profile(
+        positions, np.array([5.0, 10.0, 20.0]), np.array([5.0, 12.0, 24.0]), 10.0, 1, 3, 3, 3
+    )
+    assert behind_end[0, 0] == 20.0 and ahead_end[0, 0] == -24.0
+
+
+def _s_path_loop(v0_mps: float, gain: float, desired: float, steps: int) -> tuple[list, list]:
+    """S's speed keeping step by step as the simulator runs it (the law, its bounds, bounded_accel, the
+    ballistic update)."""
+    d, v = [0.0], [v0_mps]
+    for _ in range(steps):
+        accel = min(max(gain * (desired - v[-1]), -3.0), 2.0)
+        accel = bounded_accel(v[-1], accel, STEP_S)
+        position, speed = ballistic_step(d[-1], v[-1], accel, STEP_S)
+        d.append(position)
+        v.append(speed)
+    return d, v
+
+
+def test_s_modelled_path_is_the_simulators_and_stops_without_reversing() -> None:
+    """S above its desired speed brakes at its a_min (-3 m/s^2) and, with a gain that would overshoot, stops at
+    exactly 0 m/s (the speed floor), as the simulator's own step does; below it, it speeds up."""
+    for v0, gain, desired in ((1.0, 20.0, 0.0), (30.0, 0.5, 25.0), (15.0, 0.5, 25.0)):
+        d, v = s_path(0.0, v0, gain, desired, -3.0, 2.0, STEP_S, 8)
+        expected_d, expected_v = _s_path_loop(v0, gain, desired, 8)
+        assert list(v) == expected_v and list(d) == expected_d
+    _, v = s_path(0.0, 1.0, 20.0, 0.0, -3.0, 2.0, STEP_S, 8)
+    assert min(v) == 0.0 and v[-1] == 0.0 and np.all(np.diff(v) <= 0)
+
+
 def _reveal(s_ahead_m: np.ndarray | float, reveal_step: int = 2, conflict_stop: int = 6) -> float:
     """Q [m/s summed] of holding 25 m/s until S is revealed at ``reveal_step``, then the best follow-up, with S
     ``s_ahead_m`` ahead (one value, or one per step) and in the ego's lane throughout (conflict_stop past
     the horizon, unless ``conflict_stop`` says S leaves it earlier)."""
+    return float(_reveal_table(s_ahead_m, [reveal_step], conflict_stop)[0])
+
+
+def _reveal_table(
+    s_ahead_m: np.ndarray | float, reveal_steps: list[int], conflict_stop: int = 6
+) -> np.ndarray:
+    """``_reveal``'s Q for each of ``reveal_steps``, in their order."""
     steps = 5
     followups = np.array([0.0, 1.0])  # [m/s^2] the grid's follow-ups, one plan each (F = 2)
     speeds = np.full((steps, 1, 2), 25.0)  # entry [0, 0]: the plan that holds 25 m/s (f = 0)
     positions = np.repeat((STEP_S * 25.0 * np.arange(1, steps + 1)).reshape(steps, 1, 1), 2, axis=2)
     table = reward_after_reveal(
         speeds, positions, followups, np.broadcast_to(s_ahead_m, steps).astype(float), STEP_S,
-        V_MAX_MPS, 10.0, steps, np.array([reveal_step]), conflict_stop,
+        V_MAX_MPS, 10.0, steps, np.array(reveal_steps), conflict_stop,
     )  # fmt: skip
-    return float(table[0, 0, 0])
+    return np.asarray(table[0, 0, :])
 
 
 def test_a_plan_clear_of_s_after_the_reveal_takes_the_best_follow_up() -> None:
@@ -66,3 +108,31 @@ def test_a_conflict_that_ends_at_the_reveal_constrains_nothing() -> None:
     reveal step itself conflicts."""
     assert abs(_reveal(5.0, conflict_stop=2) - (50.0 + 25.1 + 25.2 + 25.3)) <= 1e-9
     assert _reveal(5.0, conflict_stop=3) == -np.inf
+
+
+def test_s_exactly_at_the_threshold_at_the_reveal_is_a_conflict() -> None:
+    """S exactly 10 m (the threshold) ahead of the ego at the reveal step and far at every other: no follow-up
+    can undo the conflict at the reveal; 1 cm farther, the best follow-up is free."""
+    at = np.array([1e3, 15.0, 1e3, 1e3, 1e3])  # the ego is at 5 m at step 2
+    assert _reveal(at) == -np.inf
+    assert abs(_reveal(at + np.array([0, 0.01, 0, 0, 0])) - (50.0 + 25.1 + 25.2 + 25.3)) <= 1e-9
+
+
+def test_reveal_steps_in_any_order_each_get_their_reward() -> None:
+    """The table's columns follow the reveal steps given, one past the horizon among them."""
+    table = _reveal_table(1e3, [6, 2, 5])
+    assert table[0] == 125.0 and table[2] == 125.0
+    assert abs(table[1] - (50.0 + 25.1 + 25.2 + 25.3)) <= 1e-9
+
+
+def test_after_the_reveal_a_step_at_exactly_the_threshold_is_a_conflict_and_the_windows_end_is_free() -> (
+    None
+):
+    """S exactly 10 m ahead of the holding ego at step 3 (at 17.5 m; accelerating, the ego is 7.505 m along):
+    no follow-up stays clear. With S leaving the ego's lane at step 3 (conflict_stop = 3), step 3 constrains
+    nothing and the largest follow-up is free."""
+    at = np.array([1e3, 1e3, 17.5, 1e3, 1e3])
+    assert _reveal(at) == -np.inf
+    close = np.array([1e3, 1e3, 10.0, 1e3, 1e3])
+    assert _reveal(close) == -np.inf
+    assert abs(_reveal(close, conflict_stop=3) - (50.0 + 25.1 + 25.2 + 25.3)) <= 1e-9
