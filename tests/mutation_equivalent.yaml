@@ -145,3 +145,23 @@
   before: "if in_window and size < window_min[i, j]:"
   after: "if in_window and size <= window_min[i, j]:"
   reason: when the two are equal the running minimum is set to the value it already holds
+- module: spap/planners/fused.py
+  operator: core/ReplaceBinaryOperator_Mul_Add
+  before: "crossing_gap_max = 0.5 * gap_jump_max"
+  after: "crossing_gap_max = 0.5 + gap_jump_max"
+  reason: "a larger bound on a crossing plan's gap only sends more unsafe actions to the scan of every follow-up, which gives the same MinGap (the module docstring's exact shortcut), more slowly"
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Lt_LtE
+  before: "by_extremes = ascending and n_f >= 2 and gap_jump_max < 2 * limit_m"
+  after: "by_extremes = ascending and n_f >= 2 and gap_jump_max <= 2 * limit_m"
+  reason: "to jump over [-delta, delta] a gap must change by more than 2 delta in one step, and gap_jump_max bounds the change with ROUNDING_SLACK_M to spare: at equality no gap can jump the band, so the extreme follow-ups still decide exactly"
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "quiet = first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m"
+  after: "quiet = first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump >= limit_m"
+  reason: "first_jump bounds a gap's change per step with ROUNDING_SLACK_M to spare, so at equality every gap within the reward horizon is still above the threshold and no step there is unsafe: skipping them gives the same results"
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Lt_LtE
+  before: "if phi > best or index < 0:"
+  after: "if phi > best or index <= 0:"
+  reason: best_safe_action runs j from the top action down to 0 and sets index to j, so index is 0 only after the last iteration, where the condition is no longer read

@@ -5,8 +5,13 @@ speed keeps its gap), and Omega when no feasible route has any probability."""
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from spap.planners.fused import gaps_cannot_jump, spap_decision
+from spap.planners.fused import gaps_cannot_jump, pairwise_sum, spap_decision
+from spap.planners.spap import SpapEvaluator
+from tests.test_fused import DIVERGE_M, GRID, SCENARIO, decisions
+from tests.test_fused import STEPS as PLANNER_STEPS
 
 STEP_S, V_MAX_MPS, LIMIT_M = 0.1, 30.0, 10.0  # [s], [m/s], [m]
 STEPS = 30  # the horizon H [steps]
@@ -77,3 +82,62 @@ def test_omega_is_each_actions_best_q_when_no_feasible_route_has_any_probability
     _, _, omega, plan_reward = _decide(50.0, [0.0, 1.0], [0.0, 0.0, 1.0], [True, True, False])
     assert np.array_equal(omega, plan_reward.max(axis=1))
     assert np.all(np.diff(omega) > 0)  # a larger action, a larger Q: three different values
+
+
+def test_the_pairwise_sum_of_every_block_size_is_numpys() -> None:
+    """numpy's pairwise order at every length up to three blocks, with magnitudes far apart so that any other
+    order of the additions rounds differently."""
+    rng = np.random.default_rng(0)
+    for n in range(0, 400):
+        for _ in range(3):
+            values = rng.standard_normal(n) * 10.0 ** rng.integers(-8, 9, n)
+            assert pairwise_sum(values) == np.add.reduce(values), n
+    # eight values: eight accumulators (4.0), not one after the other (5.0)
+    eight = np.array([1e16, 1.0, -1e16, 1.0, 1.0, 1.0, 1.0, 1.0])
+    assert pairwise_sum(eight) == np.add.reduce(eight) == 4.0
+
+
+@settings(max_examples=200, deadline=None)
+@given(decisions(), st.sampled_from([0.0, 0.5, 1.0, 1.5]))
+def test_the_fused_pass_is_the_plain_path_at_thresholds_a_gap_can_jump(
+    decision, threshold_m: float
+) -> None:  # type: ignore[no-untyped-def]
+    """At thresholds below half of a gap's largest change per step (about 3 m at 30 m/s), a plan may jump over
+    the unsafe band, so the extreme follow-ups cannot decide: every follow-up is scanned, as the plain path
+    does."""
+    state, adapted, entries = decision
+    evaluator = SpapEvaluator(SCENARIO, GRID, PLANNER_STEPS, threshold_m, 10)
+    fused = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
+    plain = evaluator.evaluate_plain(state, adapted, entries, DIVERGE_M)
+    np.testing.assert_array_equal(fused.safe, plain.safe)
+    np.testing.assert_array_equal(fused.min_gap_m, plain.min_gap_m)
+    np.testing.assert_array_equal(fused.expected_reward, plain.expected_reward)
+
+
+def test_a_grid_that_falls_then_rises_is_scanned_not_decided_by_its_ends() -> None:
+    """Follow-ups 0, -6 and 2.5 m/s^2 in that order: the grid's ends are not its extremes, so the fused pass
+    scans every follow-up as the plain path does. With S 37 m ahead in the ego's lane at 18 m/s and the ego at
+    28 m/s, braking at a = -6 m/s^2 keeps 30.76 m with the hardest follow-up (the middle one), which a pass
+    decided by the grid's ends would miss."""
+    from spap.prediction.adapt import AdaptedPrediction
+    from spap.scenario.state import State
+
+    grid = np.array([0.0, -6.0, 2.5])
+    state = State(5, 100.0, 28.0, 2, 137.0, 18.0, 2, False)
+    adapted = AdaptedPrediction(
+        probs=np.array([0.0, 1.0, 0.0]),
+        feasible=np.array([False, True, False]),
+        in_ego_lane=True,
+        entry_low_m=137.0,
+        entry_high_m=137.0,
+        consistent=True,
+        first_change_m=None,
+        previous_s_d_m=135.5,
+    )
+    entries = np.full(7, 137.0)
+    evaluator = SpapEvaluator(SCENARIO, grid, PLANNER_STEPS, SCENARIO.min_gap_m, 10)
+    fused = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
+    plain = evaluator.evaluate_plain(state, adapted, entries, DIVERGE_M)
+    np.testing.assert_array_equal(fused.safe, plain.safe)
+    np.testing.assert_array_equal(fused.min_gap_m, plain.min_gap_m)
+    assert plain.safe[1] and abs(plain.min_gap_m[1] - 30.76) < 1e-9
