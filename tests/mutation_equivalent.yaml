@@ -165,3 +165,8 @@
   before: "if phi > best or index < 0:"
   after: "if phi > best or index <= 0:"
   reason: best_safe_action runs j from the top action down to 0 and sets index to j, so index is 0 only after the last iteration, where the condition is no longer read
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_GtE_Lt
+  before: "by_extremes = ascending and n_f >= 2 and gap_jump_max < 2 * limit_m"
+  after: "by_extremes = ascending and n_f < 2 and gap_jump_max < 2 * limit_m"
+  reason: "with one follow-up its two extremes are that follow-up, so deciding by them is the scan; with two or more the mutant scans every follow-up, which gives the same results (the shortcut is exact)"
