@@ -170,3 +170,18 @@
   before: "by_extremes = ascending and n_f >= 2 and gap_jump_max < 2 * limit_m"
   after: "by_extremes = ascending and n_f < 2 and gap_jump_max < 2 * limit_m"
   reason: "with one follow-up its two extremes are that follow-up, so deciding by them is the scan; with two or more the mutant scans every follow-up, which gives the same results (the shortcut is exact)"
+- module: spap/planners/fused.py
+  operator: core/ReplaceBinaryOperator_Mul_Div
+  before: "gap_jump_max = max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  after: "gap_jump_max = max(v_max_mps / step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  reason: "for a step of at most 1 s v / dt >= v dt, so the bound on a gap's change only grows: the extreme follow-ups decide less often and more actions are scanned follow-up by follow-up, with the same results (the shortcut is exact)"
+- module: spap/planners/fused.py
+  operator: core/ReplaceTrueWithFalse
+  before: "ascending = True"
+  after: "ascending = False"
+  reason: the extreme follow-ups then never decide and every action is scanned follow-up by follow-up, with the same results (the shortcut is exact), more slowly
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_GtE_Gt
+  before: "by_extremes = ascending and n_f >= 2 and gap_jump_max < 2 * limit_m"
+  after: "by_extremes = ascending and n_f > 2 and gap_jump_max < 2 * limit_m"
+  reason: "with two follow-ups both are the extremes, so the scan the mutant makes looks at the same two; with more the two are the same"
