@@ -184,4 +184,4 @@
   operator: core/ReplaceComparisonOperator_GtE_Gt
   before: "by_extremes = ascending and n_f >= 2 and gap_jump_max < 2 * limit_m"
   after: "by_extremes = ascending and n_f > 2 and gap_jump_max < 2 * limit_m"
-  reason: "with two follow-ups both are the extremes, so the scan the mutant makes looks at the same two; with more the two are the same"
+  reason: "the two differ only with exactly two follow-ups, where the scan the mutant makes looks at the same two follow-ups the extremes are, so both give the same results"
