@@ -185,3 +185,28 @@
   before: "by_extremes = ascending and n_f >= 2 and gap_jump_max < 2 * limit_m"
   after: "by_extremes = ascending and n_f > 2 and gap_jump_max < 2 * limit_m"
   reason: "the two differ only with exactly two follow-ups, where the scan the mutant makes looks at the same two follow-ups the extremes are, so both give the same results"
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "bound[j] = v_max_mps if followups[j] > 0 else 0.0"
+  after: "bound[j] = v_max_mps if followups[j] >= 0 else 0.0"
+  reason: the two differ only at f = 0, where the speed never ramps (ramp_cap gives the whole horizon), so the bound multiplies zero steps in ego_at
+- module: spap/planners/fused.py
+  operator: core/ReplaceBinaryOperator_Add_Mul
+  before: "ascending = ascending and followups[j] < followups[j + 1]"
+  after: "ascending = ascending and followups[j] < followups[j * 1]"
+  reason: a follow-up is never below itself, so the grid is never taken as ascending and every action is scanned follow-up by follow-up, with the same results (the shortcut is exact)
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Lt_LtE
+  before: "ascending = ascending and followups[j] < followups[j + 1]"
+  after: "ascending = ascending and followups[j] <= followups[j + 1]"
+  reason: a non-decreasing grid still has its extreme follow-ups at its two ends, which is all the shortcut needs (a repeated follow-up is the same plan twice)
+- module: spap/planners/fused.py
+  operator: core/ReplaceOrWithAnd
+  before: "if ok_low or ok_high or max(gap_low, gap_high) >= crossing_gap_max:"
+  after: "if ok_low or ok_high and max(gap_low, gap_high) >= crossing_gap_max:"
+  reason: it only sends more actions to the scan of every follow-up, which gives the same safe flag and MinGap as the extreme follow-ups (the module docstring's exact shortcut), more slowly
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Lt_LtE
+  before: "return max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M < 2 * limit_m"
+  after: "return max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M <= 2 * limit_m"
+  reason: "at equality a gap's largest change is 2 delta less the slack, and a gap must change by more than 2 delta to jump over [-delta, delta]: no gap can, so True is as right as False there and the shortcut that asks gives the same results"

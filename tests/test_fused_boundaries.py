@@ -76,6 +76,14 @@ def test_a_plan_ending_exactly_the_threshold_behind_s_is_not_safe_after_the_hori
     assert 20.0 * STEP_S * STEPS == 60.0  # the ego's position at H: S's lead stays exactly 10 m
 
 
+def test_a_plan_ending_exactly_the_threshold_ahead_of_s_is_not_safe_after_the_horizon() -> None:
+    """The same ahead of S: the ego 10 m ahead holding S's speed keeps exactly the threshold, a conflict; only
+    accelerating (a = 1 m/s^2, ending faster than S and farther ahead) is safe."""
+    window = (STEPS + 1, STEPS + 20)
+    safe, _, _, _ = _decide(-LIMIT_M, [-1.0, 0.0], [1.0, 0.0, 0.0], [True, True, True], window)
+    assert safe.tolist() == [False, False, True]
+
+
 def test_omega_is_each_actions_best_q_when_no_feasible_route_has_any_probability() -> None:
     """p' on route 3 only, which is infeasible: the weight of the feasible routes is 0 and every action's
     Omega is its best plan's Q (Alg. 3 with route 1's term alone), not 0 / 0."""
