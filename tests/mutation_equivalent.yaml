@@ -210,3 +210,23 @@
   before: "return max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M < 2 * limit_m"
   after: "return max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M <= 2 * limit_m"
   reason: "at equality a gap's largest change is 2 delta less the slack, and a gap must change by more than 2 delta to jump over [-delta, delta]: no gap can, so True is as right as False there and the shortcut that asks gives the same results"
+- module: spap/planners/fused.py
+  operator: core/ReplaceBinaryOperator_Sub_Add
+  before: "gap_jump_max = max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  after: "gap_jump_max = max(v_max_mps * step_s + s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  reason: "S's positions never decrease (its speed is >= 0), so its smallest step is >= 0 and the bound only grows: more actions are scanned follow-up by follow-up, with the same results"
+- module: spap/planners/fused.py
+  operator: core/ReplaceBinaryOperator_Mul_Div
+  before: "first_jump = max(max(v0_mps, v_max_mps) * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  after: "first_jump = max(max(v0_mps, v_max_mps) / step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  reason: "for a step of at most 1 s v / dt >= v dt, so the bound only grows: S is judged out of reach less often and the full pass runs, with the same results"
+- module: spap/planners/fused.py
+  operator: core/ReplaceBinaryOperator_Add_Sub
+  before: "rest = max(first, reward_steps + 1)  # the window's steps past the reward horizon"
+  after: "rest = max(first, reward_steps - 1)  # the window's steps past the reward horizon"
+  reason: with first > R both are first; with first <= R the steps R - 1 and R it adds again are already in window_min (the same ego_at, the same clearance) or outside the window, and min is idempotent
+- module: spap/planners/fused.py
+  operator: core/ReplaceOrWithAnd
+  before: "if not feasible[route] or p == 0:"
+  after: "if not feasible[route] and p == 0:"
+  reason: "Adapt's p' is 0 for every infeasible route (AdaptedPrediction's contract), so the routes the mutant adds have p = 0 and add 0 x a finite value (a plan's Q) to Omega"
