@@ -204,6 +204,14 @@ class Table2Config(ExperimentConfig):
 
 
 # a variant's own; others: planner
+def selected_entries(entries: dict[str, Any], chosen: list[str], key: str) -> dict[str, Any]:
+    """``entries`` restricted to the names ``chosen`` (the config key ``key``; empty: all of them), each of
+    which must be one of them."""
+    for name in chosen:
+        require(name in entries, key, list(chosen), f"names from {', '.join(entries)}")
+    return {k: v for k, v in entries.items() if not chosen or k in chosen}
+
+
 VARIANT_KEYS = ("planner", "prediction", "prediction_keys", "scenario_keys", "label")
 
 
@@ -228,15 +236,8 @@ class MechanismConfig(ExperimentConfig):
 
     def __post_init__(self) -> None:
         planners, predictions = group_options("planner"), group_options("prediction")
-        for name in self.selected_variants:
-            require(
-                name in self.variants,
-                "selected_variants",
-                list(self.selected_variants),
-                f"names from {', '.join(self.variants)}",
-            )
+        self.variants = selected_entries(self.variants, self.selected_variants, "selected_variants")
         if self.selected_variants:
-            self.variants = {k: v for k, v in self.variants.items() if k in self.selected_variants}
             self.comparisons = [p for p in self.comparisons if all(v in self.variants for v in p)]
         require(
             len(self.variants) > 0,
@@ -334,16 +335,9 @@ class StressExperimentConfig(ExperimentConfig):
 
     def __post_init__(self) -> None:
         stress_keys = [f.name for f in fields(StressConfig) if f.name != "name"]
-        for name in self.selected_perturbations:
-            require(
-                name in self.perturbations,
-                "selected_perturbations",
-                list(self.selected_perturbations),
-                f"names from {', '.join(self.perturbations)}",
-            )
-        if self.selected_perturbations:
-            chosen = set(self.selected_perturbations)
-            self.perturbations = {k: v for k, v in self.perturbations.items() if k in chosen}
+        self.perturbations = selected_entries(
+            self.perturbations, self.selected_perturbations, "selected_perturbations"
+        )
         require(
             len(self.perturbations) > 0,
             "perturbations",

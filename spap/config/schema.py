@@ -166,16 +166,14 @@ class ScenarioConfig:
         )
         require(self.lc0_offset_m >= 0, "scenario.lc0_offset_m", self.lc0_offset_m, ">= 0")
         require(
-            self.lc_gap_min_m > self.speed_limit_mps * self.step_s,
+            self.lc_gap_min_m > self.step_travel_m,
             "scenario.lc_const_m",
             self.lc_const_m,
             "d_c + d_a - noise larger than one step of travel (one lane change per step)",
         )
-        last_change_m = (
-            self.ego_start_m + self.s_gap0_m[1] + self.lc0_offset_m + 2 * self.lc_gap_max_m
-        )
+        last_change_m = self.latest_lane_change_m()
         require(
-            last_change_m + self.speed_limit_mps * self.step_s < diverge_position_m(),
+            last_change_m + self.step_travel_m < diverge_position_m(),
             "scenario.s_gap0_m",
             self.s_gap0_m,
             f"starts and lane-change gaps that put route-3 S in lane 2 before the ramp at "
@@ -261,6 +259,21 @@ class ScenarioConfig:
         """[m] largest possible lane-change gap d_a*(-1) + d_c + w."""
         return -self.lc_aggr_coeff_m + self.lc_const_m + self.lc_noise_halfwidth_m
 
+    @property
+    def step_travel_m(self) -> float:
+        """[m] the farthest a vehicle moves in one step (at the speed limit)."""
+        return self.speed_limit_mps * self.step_s
+
+    def latest_lane_change_m(self, widening_m: float = 0.0) -> float:
+        """[m] where S's second lane change is at the latest: its farthest start, then two of the longest
+        gaps (each ``widening_m`` longer than Eq. 8 allows)."""
+        return (
+            self.ego_start_m
+            + self.s_gap0_m[1]
+            + self.lc0_offset_m
+            + 2 * (self.lc_gap_max_m + widening_m)
+        )
+
 
 # --------------------------------------------------------------------- aggressiveness
 @dataclass
@@ -281,6 +294,13 @@ class AggressivenessConfig:
 
 
 # ----------------------------------------------------------------------------- stress
+def stress_changes(values: dict[str, object]) -> dict[str, object]:
+    """The keys of a stress group's ``values`` (a StressConfig's or a saved run's) that differ from the
+    unperturbed defaults, its name aside: empty, the run is unperturbed."""
+    defaults = vars(StressConfig())
+    return {k: v for k, v in values.items() if k != "name" and v != defaults.get(k)}
+
+
 class NoiseLaw(str, Enum):
     """The law of the noise on S's observed position and speed (``stress.observation_noise``)."""
 
@@ -377,28 +397,19 @@ class StressConfig:
             f"< -scenario.ego_accel_min_mps2 = {-scenario.ego_accel_min_mps2} m/s^2 (the ego must keep "
             "some braking)",
         )
-        shortest_m = (
-            scenario.lc_gap_min_m
-            - self.lc_noise_excess_m
-            + scenario.lc_aggr_coeff_m * self.q_a_excess
-        )
+        # [m] the excesses widen Eq. 8's gap range by this much at each end
+        widening_m = self.lc_noise_excess_m - scenario.lc_aggr_coeff_m * self.q_a_excess
+        shortest_m = scenario.lc_gap_min_m - widening_m
         require(
-            shortest_m > scenario.speed_limit_mps * scenario.step_s,
+            shortest_m > scenario.step_travel_m,
             "stress.lc_noise_excess_m",
             [self.lc_noise_excess_m, self.q_a_excess],
             f"an excess (with q_a_excess) that keeps S's shortest lane-change gap ({shortest_m:g} m) "
-            f"longer than one step of travel ({scenario.speed_limit_mps * scenario.step_s:g} m)",
+            f"longer than one step of travel ({scenario.step_travel_m:g} m)",
         )
-        longest_m = (
-            scenario.lc_gap_max_m
-            + self.lc_noise_excess_m
-            - scenario.lc_aggr_coeff_m * self.q_a_excess
-        )
-        last_change_m = (
-            scenario.ego_start_m + scenario.s_gap0_m[1] + scenario.lc0_offset_m + 2 * longest_m
-        )
+        last_change_m = scenario.latest_lane_change_m(widening_m)
         require(
-            last_change_m + scenario.speed_limit_mps * scenario.step_s < diverge_position_m(),
+            last_change_m + scenario.step_travel_m < diverge_position_m(),
             "stress.lc_noise_excess_m",
             [self.lc_noise_excess_m, self.q_a_excess],
             f"an excess (with q_a_excess) that still puts route-3 S in lane 2 before the ramp at "

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from spap.config.schema import ScenarioConfig, StressConfig
+from spap.config.schema import ScenarioConfig, StressConfig, stress_changes
 from spap.network import diverge_position_m, road_length_m
 from spap.planners.base import Diagnostics, Planner
 from spap.planners.rollout import SEnvelope, plan_path, s_envelope
@@ -431,8 +431,7 @@ class EpisodeRecorder:
         """The perturbations on in this episode's run, or None."""
         if not self.stress.active:
             return None
-        off = vars(NO_STRESS)
-        keys = [f"{k}={v}" for k, v in vars(self.stress).items() if k != "name" and v != off[k]]
+        keys = [f"{k}={v}" for k, v in stress_changes(vars(self.stress)).items()]
         return "stress (the theorem's assumptions bent): " + ", ".join(keys)
 
     def _log_events(self, state: State, planner: Planner) -> None:

@@ -151,13 +151,13 @@ def run_episode(
     planner.reset(context)
     state = simulator.reset(spec)
     n = scenario.n_steps
-    observer = Observer(spec, stress, n)
+    observer = Observer(spec, stress, n) if stress.observes_noise else None
     actuator = Actuator(stress, scenario) if stress.bends_actuation else None
     trace = {name: np.zeros(n + 1) for name in TRACE_FIELDS}
     _store(trace, 0, state, 0.0, scenario)
     clipped = 0
     for k in range(n):
-        wanted = planner.plan(observer.observe(state))
+        wanted = planner.plan(state if observer is None else observer.observe(state))
         if not (
             scenario.ego_accel_min_mps2 - ACCEL_TOLERANCE_MPS2
             <= wanted
@@ -186,7 +186,7 @@ def run_episode(
     metrics["prediction_conservative"] = (
         None
         if context.prediction is None
-        else context.prediction.covers(spec) and driver.brake_steps[0] == driver.brake_steps[1]
+        else context.prediction.covers(spec) and not driver.brakes
     )
     metrics["step_time_mean_s"] = (time.perf_counter() - clock) / n  # planner, driver and simulator
     return EpisodeResult(metrics=metrics, trace=trace if keep_trace else {})

@@ -31,7 +31,6 @@ from spap.sweep.stats import paired_columns
 NONE = "none"  # the perturbation label of the unperturbed rows (size 0 of every perturbation)
 THRESHOLD_KEY = "safety_threshold_m"  # the planner key a margin raises
 GUARANTEED = ("SPAP", "SPAP+agg", "MPC", "MPC+agg")  # Theorem 3.1's planners, as tables name them
-LABELS = ("perturbation", "size", "margin_m")
 
 
 def _size_text(size: float) -> str:
@@ -133,8 +132,7 @@ def table(episodes: pd.DataFrame, perturbations: dict[str, Any]) -> pd.DataFrame
         summary = summarise(group)
         for row in summary.to_dict("records"):
             mine = group[group["planner"] == row["planner"]]
-            conservative = mine["prediction_conservative"]
-            told = conservative.notna()
+            told = int(mine["prediction_conservative"].notna().sum())  # episodes with a prediction
             out.append(
                 {
                     "perturbation": name,
@@ -154,8 +152,8 @@ def table(episodes: pd.DataFrame, perturbations: dict[str, Any]) -> pd.DataFrame
                     "smallest_gap_m": float(np.nanmin(mine["min_gap_m"]))
                     if mine["min_gap_m"].notna().any()
                     else float("nan"),
-                    "unconservative_share": float((~conservative[told].astype(bool)).mean())
-                    if told.any()
+                    "unconservative_share": row["unconservative_prediction_episodes"] / told
+                    if told
                     else float("nan"),
                     "failed_episodes": row["failed_episodes"],
                 }

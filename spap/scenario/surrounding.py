@@ -48,6 +48,11 @@ class SurroundingDriver:
         self.brake_steps = brake_window(spec, scenario, stress)  # [first, stop) steps; (0, 0): none
         self._brake_mps2 = -stress.s_brake_mps2
 
+    @property
+    def brakes(self) -> bool:
+        """Whether S brakes against its speed law in this episode."""
+        return self.brake_steps[0] < self.brake_steps[1]
+
     def target_lane(self, s_d_m: float) -> int:
         """Paper lane S wants to be in once it has reached ``s_d_m``."""
         passed = sum(1 for point in self._targets_m if s_d_m >= point)

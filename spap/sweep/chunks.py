@@ -24,7 +24,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from spap.config.diff import differences
-from spap.config.schema import StressConfig
+from spap.config.schema import stress_changes
 from spap.errors import UserError
 from spap.sweep.outputs import atomic_write_parquet, atomic_write_text
 
@@ -60,17 +60,10 @@ def results_defining(config: dict[str, Any]) -> dict[str, Any]:
     out["backend"] = {
         k: v for k, v in out.get("backend", {}).items() if k not in BACKEND_RESUME_FREE_KEYS
     }
-    if _unperturbed(out.get("stress")):  # the same results as a run saved before stress existed
+    # an unperturbed stress group: the same results as a run saved before stress existed
+    if not stress_changes(out.get("stress") or {}):
         out.pop("stress", None)
     return out
-
-
-def _unperturbed(stress: dict[str, Any] | None) -> bool:
-    """Whether a saved ``stress`` group (None: absent) perturbs nothing: every key but its name at its default."""
-    if stress is None:
-        return True
-    defaults = vars(StressConfig())
-    return all(value == defaults.get(key) for key, value in stress.items() if key != "name")
 
 
 def chunk_name(first: int, last: int) -> str:

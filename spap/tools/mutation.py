@@ -673,18 +673,6 @@ def _read(path: Path) -> str:
     return path.read_text() if path.is_file() else ""
 
 
-def session_module_hash(module: str) -> str:
-    """The module hash of ``module``'s session (what it mutates): its stamp, or for a session without one, the
-    checkout's when the session's tree holds the module unmutated as the checkout has it ('' otherwise)."""
-    name = slug(module)
-    stamp = WORK / f"{name}.module_sha256"
-    if stamp.is_file():
-        return stamp.read_text()
-    copy = WORK / "trees" / name / module
-    same = copy.is_file() and copy.read_bytes() == (REPO / module).read_bytes()
-    return module_hash(module) if same else ""
-
-
 def current_sessions(recorded: dict[str, ModuleResult]) -> dict[str, ModuleResult]:
     """``recorded``, with each module's session read in (an interrupted run's progress included): a session of
     the current sources as the module's result; one whose tests changed since it began, of the same module,
@@ -707,9 +695,9 @@ def current_sessions(recorded: dict[str, ModuleResult]) -> dict[str, ModuleResul
                 result.finished_utc = previous.finished_utc
             out[module] = result
             continue
-        mutated = session_module_hash(module)
-        if not mutated or mutated != module_hash(module):
-            continue  # the module changed since: its mutants are others
+        mutated = WORK / f"{name}.module_sha256"  # what the session mutates (its module's hash)
+        if not mutated.is_file() or mutated.read_text() != module_hash(module):
+            continue  # the module changed since, or the session does not say: its mutants may be others
         result = module_result(module, session, stamp.read_text(), spent)
         if previous is None or len(result.outcomes) >= len(previous.outcomes):
             out[module] = result
