@@ -40,6 +40,7 @@ nav:
   - What reproduces, and why: reproduction.md
   - Our experiments: results/ours.md
   - Stress tests: stress.md
+  - Traffic: traffic.md
   - Sweeps, ablations and multiruns: ablations.md
   - Replay and the episode finder: replay.md
   - Tracking: tracking.md

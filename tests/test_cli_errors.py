@@ -37,6 +37,23 @@ CASES = [
     (["stress.observation_noise=laser"], "stress.observation_noise", "uniform"),
     (["on_failure=sometimes"], "on_failure='sometimes'", "stop, carry_on"),
     (["stress.actuation_delay_steps=1.5"], "stress.actuation_delay_steps", "Integer"),
+    (["scenario=traffic", "scenario.vehicles=0"], "scenario.vehicles=0", "in 1..8"),
+    (["scenario.vehicles=9"], "scenario.vehicles=9", "in 1..8"),
+    (["scenario.vehicles=2.5"], "scenario.vehicles", "Integer"),
+    (["scenario.traffic_gap0_m=[90,20]"], "scenario.traffic_gap0_m", "low <= high"),
+    (["scenario.traffic_gap0_m=[2,90]"], "scenario.traffic_gap0_m", "vehicle_length_m"),
+    (["scenario=traffic", "planner=spap"], "scenario.vehicles=3", "1 for planner spap"),
+    (["scenario=traffic", "planner=mpc"], "scenario.vehicles=3", "1 for planner mpc"),
+    (
+        ["scenario=traffic", "planner=idm1", "stress.actuation_delay_steps=1"],
+        "stress.actuation_delay_steps=1",
+        "off with scenario.vehicles=3",
+    ),
+    (
+        ["planner=idm1", "scenario.vehicles=8", "episodes=5"],
+        "scenario.traffic_gap0_m",
+        "room for 8 vehicles",
+    ),
 ]
 
 

@@ -25,3 +25,7 @@ lc0_offset_m: 0.0          # [m] ours: S indicates right from its start (d_lc^0 
 lc_aggr_coeff_m: -15.0     # [m] ours: d_a < 0, an aggressive driver changes 15 m sooner
 lc_const_m: 50.0           # [m] ours: d_c, two seconds of travel at v_d
 lc_noise_halfwidth_m: 10.0 # [m] ours: d_n ~ U[-10, 10], bounded so a prediction can be conservative
+vehicles: 1                # [-] ours: K surrounding vehicles; 1 is the paper's scenario (scenario=traffic: several, docs/traffic.md)
+traffic_gap0_m: [20.0, 120.0] # [m] ours: with vehicles > 1, where vehicles 2..K start ahead of the ego (conf/scenario/traffic.yaml)
+traffic_clearance_m: 2.0   # [m] ours: with vehicles > 1, slack above d_m between the surrounding vehicles' modelled paths
+traffic_draws_max: 1000    # [-] ours: with vehicles > 1, tries at a start that keeps a vehicle clear of the earlier ones

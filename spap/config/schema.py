@@ -22,8 +22,12 @@ from spap.config.checks import require, require_range
 from spap.config.defaults import DEFAULT_TRACKING_URI
 from spap.network import diverge_position_m, road_length_m
 
-
 # --------------------------------------------------------------------------- scenario
+MAX_VEHICLES = (
+    8  # [-] ours: the most surrounding vehicles a scenario holds (the bench measures up to 4)
+)
+
+
 @dataclass
 class ScenarioConfig:
     """The highway scenario: paper facts plus our calibrated choices."""
@@ -56,6 +60,14 @@ class ScenarioConfig:
     lc_aggr_coeff_m: float = -15.0  # [m] d_a (< 0, paper Eq. 8)
     lc_const_m: float = 50.0  # [m] d_c (paper Eq. 8)
     lc_noise_halfwidth_m: float = 10.0  # [m] d_n ~ U[-w, w]
+    # Traffic (ours, docs/traffic.md): K surrounding vehicles of S's kind; K = 1 is the paper's scenario.
+    vehicles: int = 1  # [-] K, the surrounding vehicles (S is vehicle 1)
+    # [m] vehicles 2..K start ahead of the ego in lane 0, U[lo, hi]
+    traffic_gap0_m: list[float] = field(default_factory=lambda: [20.0, 120.0])
+    traffic_clearance_m: float = 2.0  # [m] beyond d_m, between surrounding vehicles' modelled paths
+    traffic_draws_max: int = (
+        1000  # [-] tries at a start that keeps a vehicle clear of the earlier ones
+    )
 
     def __post_init__(self) -> None:
         require(
@@ -117,7 +129,7 @@ class ScenarioConfig:
             [self.ego_accel_min_mps2, self.ego_accel_max_mps2],
             "a_min < 0 < a_max",
         )
-        for key in ("ego_speed0_mps", "s_gap0_m", "s_speed0_mps"):
+        for key in ("ego_speed0_mps", "s_gap0_m", "s_speed0_mps", "traffic_gap0_m"):
             pair = getattr(self, key)
             require(len(pair) == 2, f"scenario.{key}", pair, "a [low, high] pair")
             require_range(f"scenario.{key}", *pair)
@@ -152,6 +164,7 @@ class ScenarioConfig:
             "min < 0 < max",
         )
         self._check_speed_box()
+        self._check_traffic()
         require(
             self.lc_aggr_coeff_m < 0,
             "scenario.lc_aggr_coeff_m",
@@ -173,14 +186,14 @@ class ScenarioConfig:
         )
         last_change_m = self.latest_lane_change_m()
         require(
-            last_change_m + self.step_travel_m < diverge_position_m(),
+            self.changes_before_ramp(last_change_m),
             "scenario.s_gap0_m",
             self.s_gap0_m,
             f"starts and lane-change gaps that put route-3 S in lane 2 before the ramp at "
             f"{diverge_position_m():.0f} m (latest change now at {last_change_m:.0f} m)",
         )
         reach_m = (
-            max(self.ego_start_m, self.ego_start_m + self.s_gap0_m[1])
+            max(self.ego_start_m, self.ego_start_m + self.farthest_gap0_m)
             + self.speed_limit_mps * self.episode_s
         )
         require(
@@ -189,6 +202,41 @@ class ScenarioConfig:
             self.episode_s,
             f"an episode short enough to stay on the {road_length_m():.0f} m road",
         )
+
+    def _check_traffic(self) -> None:
+        """K surrounding vehicles: a count the recordings and columns can hold, starts ahead of the ego that leave
+        room for the vehicle length, and a clearance and a number of tries that can place them."""
+        require(
+            isinstance(self.vehicles, int) and 1 <= self.vehicles <= MAX_VEHICLES,
+            "scenario.vehicles",
+            self.vehicles,
+            f"a whole number of surrounding vehicles in 1..{MAX_VEHICLES}",
+        )
+        require(
+            self.traffic_gap0_m[0] >= self.vehicle_length_m,
+            "scenario.traffic_gap0_m",
+            self.traffic_gap0_m,
+            f"gaps >= vehicle_length_m={self.vehicle_length_m} (no overlap with the ego at insertion)",
+        )
+        require(
+            self.traffic_clearance_m >= 0,
+            "scenario.traffic_clearance_m",
+            self.traffic_clearance_m,
+            ">= 0 m",
+        )
+        require(
+            self.traffic_draws_max >= 1,
+            "scenario.traffic_draws_max",
+            self.traffic_draws_max,
+            "a whole number of tries >= 1",
+        )
+
+    @property
+    def farthest_gap0_m(self) -> float:
+        """[m] the farthest ahead of the ego any surrounding vehicle starts."""
+        if self.vehicles > 1:
+            return max(self.s_gap0_m[1], self.traffic_gap0_m[1])
+        return self.s_gap0_m[1]
 
     def _check_speed_box(self) -> None:
         """S's uncertain longitudinal parameters: boxes in which its dynamics are monotone, so the box's corners
@@ -263,6 +311,12 @@ class ScenarioConfig:
     def step_travel_m(self) -> float:
         """[m] the farthest a vehicle moves in one step (at the speed limit)."""
         return self.speed_limit_mps * self.step_s
+
+    def changes_before_ramp(self, change_point_m: float) -> bool:
+        """Whether a lane change into lane 2 at ``change_point_m`` is done before the ramp: it is commanded at the
+        first step at or past the point (less than a step of travel past it) and shows after the next step's
+        move (SUMO moves, then changes lanes), so the vehicle must still be on the approach edge then."""
+        return change_point_m + 2 * self.step_travel_m <= diverge_position_m()
 
     def latest_lane_change_m(self, widening_m: float = 0.0) -> float:
         """[m] where S's second lane change is at the latest: its farthest start, then two of the longest
@@ -388,8 +442,17 @@ class StressConfig:
         )
 
     def check_with(self, scenario: ScenarioConfig) -> None:
-        """The cross-group limits: a braking shortfall that leaves the ego some braking, S's wider lane-change
-        gaps still longer than a step of travel, and S's brake shorter than an episode."""
+        """The cross-group limits: perturbations of S alone (one surrounding vehicle), a braking shortfall that
+        leaves the ego some braking, S's wider lane-change gaps still longer than a step of travel, and S's
+        brake shorter than an episode."""
+        changed = stress_changes(vars(self))
+        require(
+            scenario.vehicles == 1 or not changed,
+            f"stress.{next(iter(changed), 'name')}",
+            next(iter(changed.values()), self.name),
+            f"off with scenario.vehicles={scenario.vehicles}: the perturbations are of S alone "
+            "(scenario.vehicles=1)",
+        )
         require(
             self.braking_shortfall_mps2 < -scenario.ego_accel_min_mps2,
             "stress.braking_shortfall_mps2",
@@ -409,7 +472,7 @@ class StressConfig:
         )
         last_change_m = scenario.latest_lane_change_m(widening_m)
         require(
-            last_change_m + scenario.step_travel_m < diverge_position_m(),
+            scenario.changes_before_ramp(last_change_m),
             "stress.lc_noise_excess_m",
             [self.lc_noise_excess_m, self.q_a_excess],
             f"an excess (with q_a_excess) that still puts route-3 S in lane 2 before the ramp at "

@@ -40,7 +40,7 @@ from spap.planners.rollout import SEnvelope, plan_path, s_envelope
 from spap.planners.safety import NO_CONFLICT_GAP_M
 from spap.scenario.lanes import EGO_LANE, RAMP_LANE
 from spap.scenario.spec import NO_STRESS, EpisodeSpec
-from spap.scenario.state import State
+from spap.scenario.state import State, VehicleState
 
 LANE_DRAW_M = 12.0  # [m] lane width as drawn: the lateral axis is stretched ~4x so both cars show
 EGO_COLOR, S_COLOR = (40, 110, 230), (230, 120, 30)
@@ -287,22 +287,8 @@ class EpisodeRecorder:
             ),
         )
         if self.logs_s:
-            indicator = " >" if state.s_indicating_right else ""
-            on_ramp_m = (
-                max(state.s_d - diverge_position_m(), 0.0) if state.s_lane == RAMP_LANE else 0.0
-            )
-            # along the drawn ramp
-            s_y = lane_y_m(state.s_lane) + on_ramp_m * RAMP_DRAW_M[1] / RAMP_DRAW_M[0]
-            rec.log(
-                "road/s",
-                rr.Boxes2D(
-                    centers=[[state.s_d - length / 2, s_y]],
-                    sizes=[[length, height]],
-                    colors=[S_COLOR],
-                    labels=[f"S lane {state.s_lane}{indicator}"],
-                ),
-            )
-            rec.log("speed/s", rr.Scalars(state.s_v))
+            for number, vehicle in enumerate(state.vehicles, start=1):
+                self._log_surrounding("s" if number == 1 else f"s{number}", vehicle)
         self._log("speed/ego", rr.Scalars(state.ego_v))
         self._log("gap/actual", rr.Scalars(state.gap_m))
         if np.isfinite(ego_accel_mps2):
@@ -311,6 +297,26 @@ class EpisodeRecorder:
             self._log_planner(state, Diagnostics.of(planner.diagnostics))
         self._log_events(state, planner)
         self._previous = state
+
+    def _log_surrounding(self, name: str, vehicle: VehicleState) -> None:
+        """A surrounding vehicle's box on the road (``road/<name>``, along the drawn ramp once on it) and its
+        speed (``speed/<name>``); S is ``s``, vehicles 2..K ``s2``.. ``sK``."""
+        rr, length = self.rr, self.scenario.vehicle_length_m
+        indicator = " >" if vehicle.indicating_right else ""
+        on_ramp_m = (
+            max(vehicle.d_m - diverge_position_m(), 0.0) if vehicle.lane == RAMP_LANE else 0.0
+        )
+        y_m = lane_y_m(vehicle.lane) + on_ramp_m * RAMP_DRAW_M[1] / RAMP_DRAW_M[0]
+        self.rec.log(
+            f"road/{name}",
+            rr.Boxes2D(
+                centers=[[vehicle.d_m - length / 2, y_m]],
+                sizes=[[length, 0.6 * LANE_DRAW_M]],
+                colors=[S_COLOR],
+                labels=[f"{name.upper()} lane {vehicle.lane}{indicator}"],
+            ),
+        )
+        self.rec.log(f"speed/{name}", rr.Scalars(vehicle.v_mps))
 
     def _log_planner(self, state: State, diagnostics: Diagnostics) -> None:
         rr = self.rr

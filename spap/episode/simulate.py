@@ -7,6 +7,9 @@ run, and optionally record it for rerun and call a hook every step.
 Safety (paper Eq. 6) is ``State.is_unsafe``. SUMO's own collision report is cross-checked: a
 collision on a step we call safe is a bug and raises.
 
+With several surrounding vehicles (``scenario.vehicles`` > 1, docs/traffic.md) each has its own driver, and
+the row adds the columns of ``spap.episode.traffic``.
+
 Under ``stress`` (docs/stress.md) the planner sees S through ``Observer`` and its accelerations are applied
 through ``Actuator``; S's driver may brake against its speed law. The metrics always use the true state.
 """
@@ -29,13 +32,14 @@ from spap.config.schema import (
 )
 from spap.episode.observation import Observer
 from spap.episode.recording import EpisodeRecorder
+from spap.episode.traffic import add_trace_fields, store_others, traffic_metrics
 from spap.errors import SimulationError
 from spap.planners.base import EpisodeContext, Planner
 from spap.prediction.model import Q_RANGE, build_prediction
 from spap.scenario.lanes import EGO_LANE
 from spap.scenario.spec import NO_STRESS, EpisodeSpec, sample_episode
 from spap.scenario.state import State
-from spap.scenario.surrounding import SurroundingDriver
+from spap.scenario.surrounding import SurroundingDriver, VehicleDriver
 from spap.sim.actuation import Actuator
 from spap.sim.base import Simulator
 from spap.sim.dynamics import bounded_accel
@@ -148,12 +152,15 @@ def run_episode(
     the theorem's property test builds its own), under ``stress``'s perturbations if any."""
     clock = time.perf_counter()
     driver = SurroundingDriver(spec, scenario, stress)
+    others = [VehicleDriver(vehicle, scenario) for vehicle in spec.traffic]  # vehicles 2..K
     planner.reset(context)
     state = simulator.reset(spec)
     n = scenario.n_steps
     observer = Observer(spec, stress, n) if stress.observes_noise else None
     actuator = Actuator(stress, scenario) if stress.bends_actuation else None
     trace = {name: np.zeros(n + 1) for name in TRACE_FIELDS}
+    if others:
+        add_trace_fields(trace, spec, n)
     _store(trace, 0, state, 0.0, scenario)
     clipped = 0
     for k in range(n):
@@ -172,12 +179,15 @@ def run_episode(
             on_step(state, ego_accel, planner)
         s_accel, s_lane_cmd = driver.act(state)
         s_accel = bounded_accel(state.s_v, s_accel, scenario.step_s)
-        state = simulator.step(ego_accel, s_accel, s_lane_cmd)
+        commands = _commands(others, state, scenario.step_s) if others else ()
+        state = simulator.step(ego_accel, s_accel, s_lane_cmd, commands)
         trace["ego_accel"][k] = ego_accel
         _store(trace, k + 1, state, (k + 1) * scenario.step_s, scenario)
     if on_step is not None:
         on_step(state, float("nan"), planner)
     metrics = _metrics(spec, planner, trace)
+    if others:
+        metrics.update(traffic_metrics(spec, trace, scenario.min_gap_m))
     metrics.update(comfort(trace["ego_accel"][:n], scenario.step_s))
     # steps whose asked acceleration was outside [a_min, a_max]
     metrics["accel_clipped_steps"] = clipped
@@ -225,6 +235,17 @@ def _same(a: Any, b: Any) -> bool:
     return bool(a == b)
 
 
+def _commands(
+    drivers: list[VehicleDriver], state: State, step_s: float
+) -> list[tuple[float, int | None]]:
+    """Vehicles 2..K's commands at ``state``, accelerations speed-bounded as S's."""
+    commands = []
+    for driver, vehicle in zip(drivers, state.others):
+        accel, lane = driver.command(vehicle.d_m, vehicle.v_mps, vehicle.lane)
+        commands.append((bounded_accel(vehicle.v_mps, accel, step_s), lane))
+    return commands
+
+
 def _store(
     trace: dict[str, np.ndarray], k: int, state: State, time_s: float, scenario: ScenarioConfig
 ) -> None:
@@ -240,6 +261,8 @@ def _store(
     trace["s_indicating"][k] = state.s_indicating_right
     trace["unsafe"][k] = unsafe
     trace["collision"][k] = state.collision
+    if state.others:
+        store_others(trace, k, state)
 
 
 def _metrics(spec: EpisodeSpec, planner: Planner, trace: dict[str, np.ndarray]) -> dict[str, Any]:

@@ -17,7 +17,7 @@ import numpy as np
 
 from spap.config.planners import PlannerConfig
 from spap.config.schema import ScenarioConfig
-from spap.errors import PlannerError
+from spap.errors import ConfigError, PlannerError
 from spap.scenario.state import State
 
 
@@ -84,12 +84,21 @@ class Planner(ABC):
 
     requires_prediction: ClassVar[bool] = False
     requires_aggressiveness: ClassVar[bool] = False
+    # a planner that requires a prediction plans against several surrounding vehicles' (scenario.vehicles > 1)
+    plans_in_traffic: ClassVar[bool] = False
     config_class: ClassVar[type] = PlannerConfig  # the schema of this planner's config group files
 
     def __init__(self, config: PlannerConfig, scenario: ScenarioConfig) -> None:
         self.config = config
         self.scenario = scenario
         self.display_name = config.display_name
+        if scenario.vehicles > 1 and self.requires_prediction and not self.plans_in_traffic:
+            raise ConfigError(
+                "scenario.vehicles",
+                scenario.vehicles,
+                f"1 for planner {config.name}: it plans with the prediction of one surrounding vehicle "
+                "(docs/traffic.md lists the planners that plan in traffic)",
+            )
         self._times: list[float] = []
         self.fallback_steps = 0  # decisions where no action was judged safe
         self.last_decision = Diagnostics()  # what the last decision shows (set by the subclass)

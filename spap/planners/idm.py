@@ -2,7 +2,8 @@
 
 IDM1 follows S only in the ego's lane, IDM2 also when S is in the adjacent
 lane 1 indicating right, IDM3 whenever S is ahead on the highway (our reading
-of the paper, docs/scenario.md). Without a leader the ego runs free towards v_0.
+of the paper, docs/scenario.md). With several surrounding vehicles, the nearest
+one ahead that its rule picks leads. Without a leader the ego runs free towards v_0.
 """
 
 from __future__ import annotations
@@ -33,19 +34,38 @@ def idm_accel_mps2(
     return config.max_accel_mps2 * (free - (s_star / gap) ** 2)
 
 
-def is_leader(rule: LeaderRule, state: State) -> bool:
-    """Whether S is the ego's leader under ``rule`` (S must be ahead in all rules)."""
-    if state.s_d <= state.ego_d or state.s_lane >= HIGHWAY_LANES:
+def leads(rule: LeaderRule, ego_d_m: float, d_m: float, lane: int, indicating_right: bool) -> bool:
+    """Whether a vehicle at ``d_m`` in ``lane`` leads the ego at ``ego_d_m`` under ``rule`` (it must be ahead in
+    all rules)."""
+    if d_m <= ego_d_m or lane >= HIGHWAY_LANES:
         return False
-    if state.s_lane == EGO_LANE:
+    if lane == EGO_LANE:
         return True
     if rule is LeaderRule.adjacent_indicating:
-        return state.s_lane == EGO_LANE - 1 and state.s_indicating_right
+        return lane == EGO_LANE - 1 and indicating_right
     return rule is LeaderRule.any_lane
 
 
+def is_leader(rule: LeaderRule, state: State) -> bool:
+    """Whether S (vehicle 1) is the ego's leader under ``rule``."""
+    return leads(rule, state.ego_d, state.s_d, state.s_lane, state.s_indicating_right)
+
+
+def leader(rule: LeaderRule, state: State) -> tuple[float, float] | None:
+    """(position [m], speed [m/s]) of the nearest surrounding vehicle ahead that leads the ego under ``rule``;
+    None: none does."""
+    best = (state.s_d, state.s_v) if is_leader(rule, state) else None
+    for other in state.others:
+        if leads(rule, state.ego_d, other.d_m, other.lane, other.indicating_right) and (
+            best is None or other.d_m < best[0]
+        ):
+            best = (other.d_m, other.v_mps)
+    return best
+
+
 class IdmPlanner(Planner):
-    """IDM with the leader rule of ``config.leader_rule``; output clipped to [a_min, a_max]."""
+    """IDM with the leader rule of ``config.leader_rule`` applied to the nearest vehicle it picks; output clipped
+    to [a_min, a_max]."""
 
     config: IdmPlannerConfig
     config_class = IdmPlannerConfig
@@ -55,8 +75,13 @@ class IdmPlanner(Planner):
         self._rule = LeaderRule(config.leader_rule)
 
     def _plan(self, state: State) -> float:
-        gap = state.gap_m - self.scenario.vehicle_length_m if is_leader(self._rule, state) else None
+        front = leader(self._rule, state)
+        gap = None if front is None else front[0] - state.ego_d - self.scenario.vehicle_length_m
         accel = idm_accel_mps2(
-            state.ego_v, self.config.desired_speed_mps, gap, state.s_v, self.config
+            state.ego_v,
+            self.config.desired_speed_mps,
+            gap,
+            state.s_v if front is None else front[1],
+            self.config,
         )
         return min(max(accel, self.scenario.ego_accel_min_mps2), self.scenario.ego_accel_max_mps2)

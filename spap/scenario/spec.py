@@ -7,11 +7,14 @@ order, from ``np.random.SeedSequence([S, K])``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 
 from spap.config.schema import AggressivenessConfig, ScenarioConfig, StressConfig
+from spap.scenario.traffic import VehiclePath, modelled_path, place_vehicle
+from spap.scenario.vehicle import SurroundingSpec
 
 SPEC_STREAM = 0  # SeedSequence spawn key of the episode draws
 PREDICTION_STREAM = 1  # of the prediction model's own noise (e.g. 'noisy')
@@ -24,6 +27,8 @@ PLANNER_SPEED_STREAM = 5
 # of the noise on S's observed state (stress.s_position_noise_m, s_speed_noise_mps)
 OBSERVATION_STREAM = 6
 S_BRAKE_STREAM = 7  # of when S brakes (stress.s_brake_mps2)
+# of surrounding vehicle j >= 2 (scenario.vehicles > 1): SeedSequence([seed, episode, TRAFFIC_STREAM, j])
+TRAFFIC_STREAM = 8
 NO_STRESS = StressConfig()
 
 
@@ -49,12 +54,28 @@ class EpisodeSpec:
     s_v0_mps: float  # [m/s]
     s_speed_gain_per_s: float  # [1/s] k of S's speed keeping a = clip(k (v_d - v), a_min, a_max)
     s_accel_max_mps2: float  # [m/s^2] S's a_max
+    traffic: tuple[SurroundingSpec, ...] = ()  # vehicles 2..K (scenario.vehicles > 1), in order
+
+    @cached_property
+    def vehicles(self) -> tuple[SurroundingSpec, ...]:
+        """Every surrounding vehicle, S (vehicle 1, the fields above) first."""
+        s = SurroundingSpec(
+            route_probs=self.route_probs,
+            route=self.route,
+            q_a=self.q_a,
+            lc_gaps_m=self.lc_gaps_m,
+            lc0_m=self.lc0_m,
+            d0_m=self.s_d0_m,
+            v0_mps=self.s_v0_mps,
+            speed_gain_per_s=self.s_speed_gain_per_s,
+            accel_max_mps2=self.s_accel_max_mps2,
+        )
+        return (s, *self.traffic)
 
     @property
     def lane_change_points_m(self) -> tuple[float, float]:
-        """[m] (d_lc^1, d_lc^2); route 1 makes only the first change."""
-        first = self.lc0_m + self.lc_gaps_m[0]
-        return first, first + self.lc_gaps_m[1]
+        """[m] S's (d_lc^1, d_lc^2); route 1 makes only the first change."""
+        return self.vehicles[0].lane_change_points_m
 
 
 def sample_episode(
@@ -67,39 +88,22 @@ def sample_episode(
     """Draw episode ``episode`` of ``seed``. The draw order is fixed: never reorder it. ``stress``'s excesses
     stretch the ranges of the same draws (q_a and the lane-change noise): off, they change nothing."""
     rng = episode_rng(seed, episode, SPEC_STREAM)
-    sampled_probs = rng.dirichlet([scenario.route_prob_concentration] * 3)
-    route_u = rng.random()
-    q_a = rng.uniform(
-        aggressiveness.q_min - stress.q_a_excess, aggressiveness.q_max + stress.q_a_excess
-    )
-    noise = rng.uniform(-1.0, 1.0, size=2) * (
-        scenario.lc_noise_halfwidth_m + stress.lc_noise_excess_m
-    )
+    probs, route, q_a, gaps = _draw_behaviour(rng, scenario, aggressiveness, stress)
     ego_v0 = rng.uniform(scenario.ego_speed0_mps[0], scenario.ego_speed0_mps[1])
     s_gap0 = rng.uniform(scenario.s_gap0_m[0], scenario.s_gap0_m[1])
     s_v0 = rng.uniform(scenario.s_speed0_mps[0], scenario.s_speed0_mps[1])
-
-    probs = np.asarray(
-        scenario.route_probs if scenario.route_probs is not None else sampled_probs, dtype=float
-    )
-    probs = probs / probs.sum()
-    route = 1 + int(np.searchsorted(np.cumsum(probs), route_u, side="right"))
-    route = min(route, 3)
-    gaps = scenario.lc_aggr_coeff_m * q_a + scenario.lc_const_m + noise
     s_d0 = scenario.ego_start_m + s_gap0
     gain, accel_max = scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2
     if scenario.s_speed_gain_box_per_s is not None or scenario.s_accel_max_box_mps2 is not None:
         # its own stream: the draws above stay as they were
-        speed_rng = episode_rng(seed, episode, S_SPEED_STREAM)
-        gain = float(speed_rng.uniform(*scenario.s_speed_gain_range_per_s))
-        accel_max = float(speed_rng.uniform(*scenario.s_accel_max_range_mps2))
-    return EpisodeSpec(
+        gain, accel_max = _draw_speed_law(episode_rng(seed, episode, S_SPEED_STREAM), scenario)
+    spec = EpisodeSpec(
         seed=seed,
         episode=episode,
-        route_probs=(float(probs[0]), float(probs[1]), float(probs[2])),
+        route_probs=probs,
         route=route,
-        q_a=float(q_a),
-        lc_gaps_m=(float(gaps[0]), float(gaps[1])),
+        q_a=q_a,
+        lc_gaps_m=gaps,
         lc0_m=s_d0 + scenario.lc0_offset_m,
         ego_d0_m=scenario.ego_start_m,
         ego_v0_mps=float(ego_v0),
@@ -108,3 +112,90 @@ def sample_episode(
         s_speed_gain_per_s=gain,
         s_accel_max_mps2=accel_max,
     )
+    if scenario.vehicles == 1:
+        return spec
+    placed, paths = [], [modelled_path(spec.vehicles[0], scenario)]
+    for number in range(2, scenario.vehicles + 1):
+        vehicle, path = _draw_vehicle(seed, episode, number, paths, scenario, aggressiveness)
+        placed.append(vehicle)
+        paths.append(path)
+    return replace(spec, traffic=tuple(placed))
+
+
+def _draw_behaviour(
+    rng: np.random.Generator,
+    scenario: ScenarioConfig,
+    aggressiveness: AggressivenessConfig,
+    stress: StressConfig,
+) -> tuple[tuple[float, float, float], int, float, tuple[float, float]]:
+    """A vehicle's route probabilities, route, q_a and lane-change gaps (Eq. 8), in this draw order. ``stress``'s
+    excesses stretch the ranges of the same draws (q_a and the lane-change noise): off, they change nothing."""
+    sampled_probs = rng.dirichlet([scenario.route_prob_concentration] * 3)
+    route_u = rng.random()
+    q_a = rng.uniform(
+        aggressiveness.q_min - stress.q_a_excess, aggressiveness.q_max + stress.q_a_excess
+    )
+    noise = rng.uniform(-1.0, 1.0, size=2) * (
+        scenario.lc_noise_halfwidth_m + stress.lc_noise_excess_m
+    )
+    probs = np.asarray(
+        scenario.route_probs if scenario.route_probs is not None else sampled_probs, dtype=float
+    )
+    probs = probs / probs.sum()
+    route = 1 + int(np.searchsorted(np.cumsum(probs), route_u, side="right"))
+    route = min(route, 3)
+    gaps = scenario.lc_aggr_coeff_m * q_a + scenario.lc_const_m + noise
+    return (
+        (float(probs[0]), float(probs[1]), float(probs[2])),
+        route,
+        float(q_a),
+        (float(gaps[0]), float(gaps[1])),
+    )
+
+
+def _draw_speed_law(rng: np.random.Generator, scenario: ScenarioConfig) -> tuple[float, float]:
+    """[1/s], [m/s^2] a vehicle's speed gain and maximum acceleration, uniform over the scenario's box."""
+    gain = float(rng.uniform(*scenario.s_speed_gain_range_per_s))
+    accel_max = float(rng.uniform(*scenario.s_accel_max_range_mps2))
+    return gain, accel_max
+
+
+def _draw_vehicle(
+    seed: int,
+    episode: int,
+    number: int,
+    earlier: list[VehiclePath],
+    scenario: ScenarioConfig,
+    aggressiveness: AggressivenessConfig,
+) -> tuple[SurroundingSpec, VehiclePath]:
+    """Surrounding vehicle ``number`` (>= 2) from a stream of its own: its route, q_a and gaps as S's are drawn,
+    its speed law (when uncertain), then starts in lane 0 ahead of the ego until one keeps it clear of every
+    ``earlier`` vehicle's path (``traffic.place_vehicle``): the earlier vehicles' draws never depend on it."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, episode, TRAFFIC_STREAM, number]))
+    probs, route, q_a, gaps = _draw_behaviour(rng, scenario, aggressiveness, NO_STRESS)
+    gain, accel_max = scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2
+    if scenario.s_speed_uncertain:
+        gain, accel_max = _draw_speed_law(rng, scenario)
+
+    def at(gap0_m: float, v0_mps: float) -> SurroundingSpec:
+        d0 = scenario.ego_start_m + gap0_m
+        return SurroundingSpec(
+            route_probs=probs,
+            route=route,
+            q_a=q_a,
+            lc_gaps_m=gaps,
+            lc0_m=d0 + scenario.lc0_offset_m,
+            d0_m=d0,
+            v0_mps=v0_mps,
+            speed_gain_per_s=gain,
+            accel_max_mps2=accel_max,
+        )
+
+    def starts() -> tuple[float, float]:
+        gaps_m, speeds_mps = scenario.traffic_gap0_m, scenario.s_speed0_mps
+        return (
+            float(rng.uniform(gaps_m[0], gaps_m[1])),
+            float(rng.uniform(speeds_mps[0], speeds_mps[1])),
+        )
+
+    return place_vehicle(number, episode, at, starts, earlier, scenario)

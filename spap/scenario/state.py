@@ -1,8 +1,18 @@
-"""Frozen per-step snapshot of both vehicles, read once per step from the simulator."""
+"""Frozen per-step snapshot of the ego and the surrounding vehicles, read once per step from the simulator."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
+
+
+class VehicleState(NamedTuple):
+    """One surrounding vehicle at a step: position [m], speed [m/s], paper lane, right indicator."""
+
+    d_m: float
+    v_mps: float
+    lane: int
+    indicating_right: bool
 
 
 @dataclass(frozen=True)
@@ -21,13 +31,31 @@ class State:
     s_v: float  # [m/s] v_S
     s_lane: int  # [-] l_S
     s_indicating_right: bool  # S's right indicator
-    collision: bool = False  # SUMO reported a collision between E and S in this step
+    collision: bool = (
+        False  # SUMO reported a collision between E and a surrounding vehicle in this step
+    )
+    others: tuple[
+        VehicleState, ...
+    ] = ()  # surrounding vehicles 2..K (scenario.vehicles > 1), in order
 
     @property
     def gap_m(self) -> float:
         """[m] d_S - d_E (positive: S ahead)."""
         return self.s_d - self.ego_d
 
+    @property
+    def vehicles(self) -> tuple[VehicleState, ...]:
+        """Every surrounding vehicle, S (vehicle 1) first."""
+        return (
+            VehicleState(self.s_d, self.s_v, self.s_lane, self.s_indicating_right),
+            *self.others,
+        )
+
     def is_unsafe(self, min_gap_m: float) -> bool:
-        """Paper Eq. 6 violated at this step: same lane and |d_E - d_S| < d_m."""
-        return self.ego_lane == self.s_lane and abs(self.gap_m) < min_gap_m
+        """Paper Eq. 6 violated at this step against some surrounding vehicle: in the ego's lane with
+        |d_E - d_S| < d_m."""
+        if self.ego_lane == self.s_lane and abs(self.gap_m) < min_gap_m:
+            return True
+        return any(
+            o.lane == self.ego_lane and abs(o.d_m - self.ego_d) < min_gap_m for o in self.others
+        )

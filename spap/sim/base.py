@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 
 from spap.config.schema import ScenarioConfig
 from spap.scenario.lanes import EGO_LANE, S_START_LANE
 from spap.scenario.spec import EpisodeSpec
-from spap.scenario.state import State
-from spap.scenario.surrounding import indicating_right
+from spap.scenario.state import State, VehicleState
+from spap.scenario.vehicle import indicates_right
+
+# a surrounding vehicle's commands for one step: acceleration [m/s^2], lane to change to or None
+VehicleCommand = tuple[float, int | None]
 
 
 class Simulator(ABC):
@@ -25,15 +29,25 @@ class Simulator(ABC):
 
     @abstractmethod
     def _place(self, spec: EpisodeSpec) -> None:
-        """Put E in lane 2 and S in lane 0 at their start positions and speeds."""
+        """Put E in lane 2 and every surrounding vehicle in lane 0 at their start positions and speeds."""
 
     @abstractmethod
-    def _advance(self, ego_accel_mps2: float, s_accel_mps2: float, s_lane_cmd: int | None) -> None:
-        """Apply the commands for one step and integrate."""
+    def _advance(
+        self,
+        ego_accel_mps2: float,
+        s_accel_mps2: float,
+        s_lane_cmd: int | None,
+        others: Sequence[VehicleCommand],
+    ) -> None:
+        """Apply the commands of E, S and vehicles 2..K (``others``) for one step and integrate."""
 
     @abstractmethod
     def _read(self) -> tuple[float, float, int, float, float, int, bool]:
-        """(ego_d, ego_v, ego_lane, s_d, s_v, s_lane, collision) of the current step."""
+        """(ego_d, ego_v, ego_lane, s_d, s_v, s_lane, collision of E with any vehicle) of the current step."""
+
+    @abstractmethod
+    def _read_others(self) -> tuple[tuple[float, float, int], ...]:
+        """(d, v, lane) of vehicles 2..K at the current step (empty with one surrounding vehicle)."""
 
     @abstractmethod
     def close(self) -> None:
@@ -46,22 +60,36 @@ class Simulator(ABC):
         self._step = 0
         self._place(spec)
         state = self._snapshot()
-        if state.ego_lane != EGO_LANE or state.s_lane != S_START_LANE:
+        lanes = [v.lane for v in state.vehicles]
+        if state.ego_lane != EGO_LANE or any(lane != S_START_LANE for lane in lanes):
             raise RuntimeError(
-                f"vehicles inserted in lanes {state.ego_lane}, {state.s_lane}, "
-                f"expected {EGO_LANE}, {S_START_LANE}"
+                f"vehicles inserted in lanes {state.ego_lane}, {lanes}, "
+                f"expected {EGO_LANE}, {S_START_LANE} for every surrounding vehicle"
             )
         return state
 
-    def step(self, ego_accel_mps2: float, s_accel_mps2: float, s_lane_cmd: int | None) -> State:
-        """Advance one step with E's and S's commands (accelerations already speed-bounded)."""
-        self._advance(ego_accel_mps2, s_accel_mps2, s_lane_cmd)
+    def step(
+        self,
+        ego_accel_mps2: float,
+        s_accel_mps2: float,
+        s_lane_cmd: int | None,
+        others: Sequence[VehicleCommand] = (),
+    ) -> State:
+        """Advance one step with E's, S's and vehicles 2..K's commands (accelerations already speed-bounded)."""
+        self._advance(ego_accel_mps2, s_accel_mps2, s_lane_cmd, others)
         self._step += 1
         return self._snapshot()
 
     def _snapshot(self) -> State:
-        assert self._spec is not None, "reset() before step()"
+        spec = self._spec
+        assert spec is not None, "reset() before step()"
         ego_d, ego_v, ego_lane, s_d, s_v, s_lane, collision = self._read()
+        others: tuple[VehicleState, ...] = ()
+        if spec.traffic:
+            others = tuple(
+                VehicleState(d, v, lane, indicates_right(vehicle.lc0_m, d, lane))
+                for vehicle, (d, v, lane) in zip(spec.traffic, self._read_others())
+            )
         return State(
             step=self._step,
             ego_d=ego_d,
@@ -70,8 +98,9 @@ class Simulator(ABC):
             s_d=s_d,
             s_v=s_v,
             s_lane=s_lane,
-            s_indicating_right=indicating_right(self._spec, s_d, s_lane),
+            s_indicating_right=indicates_right(spec.lc0_m, s_d, s_lane),
             collision=collision,
+            others=others,
         )
 
     def __enter__(self) -> Simulator:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import io
 import warnings
+from collections.abc import Sequence
 from typing import Any
 
 from spap.config.schema import ScenarioConfig
@@ -20,7 +21,7 @@ from spap.errors import SimulationError
 from spap.network import NET_FILE, ROUTE_EDGES
 from spap.scenario.lanes import EGO_LANE, S_START_LANE, paper_lane, sumo_lane_index
 from spap.scenario.spec import EpisodeSpec
-from spap.sim.base import Simulator
+from spap.sim.base import Simulator, VehicleCommand
 
 VEHICLE_TYPE = "car"
 _MAX_SPEED_MPS = 60.0  # SUMO's own cap, above anything we command
@@ -51,7 +52,7 @@ class SumoSimulator(Simulator):
         super().__init__(scenario)
         self._seed = seed
         self._sumo: Any = None
-        self._ids: tuple[str, str] | None = None
+        self._ids: tuple[str, ...] | None = None  # E's, S's and vehicles 2..K's SUMO ids
         self._count = 0
 
     def start(self) -> None:
@@ -99,11 +100,12 @@ class SumoSimulator(Simulator):
             sumo.route.add(f"route{route}", list(edges))
         self._sumo = sumo
 
-    def _add_vehicles(self, spec: EpisodeSpec, ego: str, surrounding: str) -> None:
-        """Add E and S of ``spec`` (departing at the next step), both with speed and lane-change modes off."""
+    def _add_vehicles(self, spec: EpisodeSpec, ids: tuple[str, ...]) -> None:
+        """Add E and every surrounding vehicle of ``spec`` under ``ids`` (E first; departing at the next step),
+        all with speed and lane-change modes off."""
         vehicle = self._sumo.vehicle
         vehicle.add(
-            ego,
+            ids[0],
             "route1",
             typeID=VEHICLE_TYPE,
             depart="now",
@@ -111,52 +113,57 @@ class SumoSimulator(Simulator):
             departPos=sumo_number(spec.ego_d0_m),
             departSpeed=sumo_number(spec.ego_v0_mps),
         )
-        vehicle.add(
-            surrounding,
-            f"route{spec.route}",
-            typeID=VEHICLE_TYPE,
-            depart="now",
-            departLane=str(sumo_lane_index(S_START_LANE)),
-            departPos=sumo_number(spec.s_d0_m),
-            departSpeed=sumo_number(spec.s_v0_mps),
-        )
-        for name in (ego, surrounding):
+        for name, surrounding in zip(ids[1:], spec.vehicles):
+            vehicle.add(
+                name,
+                f"route{surrounding.route}",
+                typeID=VEHICLE_TYPE,
+                depart="now",
+                departLane=str(sumo_lane_index(S_START_LANE)),
+                departPos=sumo_number(surrounding.d0_m),
+                departSpeed=sumo_number(surrounding.v0_mps),
+            )
+        for name in ids:
             vehicle.setSpeedMode(name, 0)
             vehicle.setLaneChangeMode(name, 0)
+
+    def _new_ids(self, spec: EpisodeSpec) -> tuple[str, ...]:
+        """Fresh SUMO ids of E and the surrounding vehicles of ``spec`` (E first; S is ``s.<n>``)."""
+        self._count += 1
+        n = self._count
+        return (f"ego.{n}", f"s.{n}", *(f"s{j}.{n}" for j in range(2, len(spec.vehicles) + 1)))
 
     def _place(self, spec: EpisodeSpec) -> None:
         sumo = self._sumo
         try:
             self._remove_vehicles()
-            self._count += 1
-            ego, surrounding = f"ego.{self._count}", f"s.{self._count}"
-            self._add_vehicles(spec, ego, surrounding)
-            self._ids = (ego, surrounding)
+            ids = self._new_ids(spec)
+            self._add_vehicles(spec, ids)
+            self._ids = ids
             self._collisions_seen: set[tuple] = set()
-            self._depart_m = (spec.ego_d0_m, spec.s_d0_m)
-            sumo.simulationStep()  # inserts both at their exact positions; nobody moves
+            self._depart_m = (spec.ego_d0_m, *(v.d0_m for v in spec.vehicles))
+            sumo.simulationStep()  # inserts every vehicle at its exact position; nobody moves
             present = set(sumo.vehicle.getIDList())
         except SimulationError:
             raise
         except Exception as exc:
             raise SimulationError(f"SUMO failed to insert episode {spec.episode}: {exc}") from None
-        if not {ego, surrounding} <= present:
+        if not set(ids) <= present:
             raise SimulationError(
-                f"SUMO did not insert both vehicles of episode {spec.episode} (got {sorted(present)})"
+                f"SUMO did not insert every vehicle of episode {spec.episode} (got {sorted(present)})"
             )
 
     def bare_episode(self, spec: EpisodeSpec) -> int:
-        """What any episode of ``spec`` makes SUMO do, and none of spap's own work: add E and S (modes off),
-        then each control step two ``setAcceleration`` (zero), ``simulationStep``, the eight getters
-        ``_read`` calls and ``getCollisions``, and remove both. The bench's yardstick for the cost of our code
-        around SUMO. Returns the steps run."""
+        """What any episode of ``spec`` makes SUMO do, and none of spap's own work: add E and the surrounding
+        vehicles (modes off), then each control step a ``setAcceleration`` (zero) per vehicle,
+        ``simulationStep``, the four getters per vehicle ``_read`` calls and ``getCollisions``, and remove
+        them. The bench's yardstick for the cost of our code around SUMO. Returns the steps run."""
         self.start()
         sumo, vehicle, step_s = self._sumo, self._sumo.vehicle, self.scenario.step_s
         self._remove_vehicles()
-        self._count += 1
-        ids = (f"ego.{self._count}", f"s.{self._count}")
+        ids = self._new_ids(spec)
         try:
-            self._add_vehicles(spec, *ids)
+            self._add_vehicles(spec, ids)
             sumo.simulationStep()
             for _ in range(self.scenario.n_steps):
                 for name in ids:
@@ -174,29 +181,39 @@ class SumoSimulator(Simulator):
             raise SimulationError(f"SUMO failed in a bare episode {spec.episode}: {exc}") from None
         return self.scenario.n_steps
 
-    def _advance(self, ego_accel_mps2: float, s_accel_mps2: float, s_lane_cmd: int | None) -> None:
+    def _advance(
+        self,
+        ego_accel_mps2: float,
+        s_accel_mps2: float,
+        s_lane_cmd: int | None,
+        others: Sequence[VehicleCommand],
+    ) -> None:
         assert self._ids is not None
-        ego, surrounding = self._ids
-        vehicle = self._sumo.vehicle
+        ego, surrounding = self._ids[0], self._ids[1]
+        vehicle, step_s = self._sumo.vehicle, self.scenario.step_s
         try:
-            vehicle.setAcceleration(ego, ego_accel_mps2, self.scenario.step_s)
-            vehicle.setAcceleration(surrounding, s_accel_mps2, self.scenario.step_s)
+            vehicle.setAcceleration(ego, ego_accel_mps2, step_s)
+            vehicle.setAcceleration(surrounding, s_accel_mps2, step_s)
             if s_lane_cmd is not None:
-                vehicle.changeLane(surrounding, sumo_lane_index(s_lane_cmd), self.scenario.step_s)
+                vehicle.changeLane(surrounding, sumo_lane_index(s_lane_cmd), step_s)
+            for name, (accel, lane_cmd) in zip(self._ids[2:], others):
+                vehicle.setAcceleration(name, accel, step_s)
+                if lane_cmd is not None:
+                    vehicle.changeLane(name, sumo_lane_index(lane_cmd), step_s)
             self._sumo.simulationStep()
         except Exception as exc:
             raise SimulationError(f"SUMO step {self._step} failed: {exc}") from None
 
     def _read(self) -> tuple[float, float, int, float, float, int, bool]:
         assert self._ids is not None
-        ego, surrounding = self._ids
+        ego, surrounding = self._ids[0], self._ids[1]
         vehicle = self._sumo.vehicle
         try:
             ego_d = self._depart_m[0] + vehicle.getDistance(ego)
             s_d = self._depart_m[1] + vehicle.getDistance(surrounding)
             ego_lane = paper_lane(vehicle.getRoadID(ego), vehicle.getLaneIndex(ego))
             s_lane = paper_lane(vehicle.getRoadID(surrounding), vehicle.getLaneIndex(surrounding))
-            collision = self._new_collision(ego, surrounding)
+            collision = self._new_collision(ego)
             return (
                 ego_d,
                 vehicle.getSpeed(ego),
@@ -209,15 +226,31 @@ class SumoSimulator(Simulator):
         except Exception as exc:
             raise SimulationError(f"SUMO state read failed at step {self._step}: {exc}") from None
 
-    def _new_collision(self, ego: str, surrounding: str) -> bool:
-        """Whether SUMO reports a collision of the two vehicles that it had not reported before.
+    def _read_others(self) -> tuple[tuple[float, float, int], ...]:
+        assert self._ids is not None
+        vehicle = self._sumo.vehicle
+        try:
+            return tuple(
+                (
+                    depart + vehicle.getDistance(name),
+                    vehicle.getSpeed(name),
+                    paper_lane(vehicle.getRoadID(name), vehicle.getLaneIndex(name)),
+                )
+                for name, depart in zip(self._ids[2:], self._depart_m[2:])
+            )
+        except Exception as exc:
+            raise SimulationError(f"SUMO state read failed at step {self._step}: {exc}") from None
+
+    def _new_collision(self, ego: str) -> bool:
+        """Whether SUMO reports a collision of the ego with a surrounding vehicle that it had not reported
+        before.
 
         SUMO (1.28, ``collision.action warn``) may list a past collision again on later steps with the
         same position and speeds; such a repeat is not a new collision.
         """
         found = False
         for c in self._sumo.simulation.getCollisions():
-            if {c.collider, c.victim} != {ego, surrounding}:
+            if ego not in (c.collider, c.victim):
                 continue
             key = (c.collider, c.victim, c.type, c.lane, c.pos, c.colliderSpeed, c.victimSpeed)
             if key not in self._collisions_seen:

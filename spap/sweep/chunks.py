@@ -46,6 +46,8 @@ BACKEND_RESUME_FREE_KEYS = (
     "tls_cert_file",
     "tls_key_file",
 )
+# scenario keys that act only with several surrounding vehicles (scenario.vehicles > 1)
+TRAFFIC_KEYS = ("vehicles", "traffic_gap0_m", "traffic_clearance_m", "traffic_draws_max")
 FINGERPRINT_KEY = b"spap.results_defining_sha256"  # parquet metadata of each chunk
 SET_ASIDE_DIR = "set_aside"  # chunks that a resume found damaged or foreign, kept for inspection
 # [episodes] ours: rows per row group of episodes.parquet (bounds the merge's memory)
@@ -63,6 +65,10 @@ def results_defining(config: dict[str, Any]) -> dict[str, Any]:
     # an unperturbed stress group: the same results as a run saved before stress existed
     if not stress_changes(out.get("stress") or {}):
         out.pop("stress", None)
+    # one surrounding vehicle: the traffic keys act on nothing (as in a run saved before traffic existed)
+    scenario = out.get("scenario")
+    if isinstance(scenario, dict) and scenario.get("vehicles", 1) == 1:
+        out["scenario"] = {k: v for k, v in scenario.items() if k not in TRAFFIC_KEYS}
     return out
 
 

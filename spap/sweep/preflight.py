@@ -14,7 +14,7 @@ import traceback
 from spap.config.pipelines import SweepConfig
 from spap.episode.simulate import simulate_episode
 from spap.episode.worker import make_simulator
-from spap.errors import PlannerError, PredictionError, UserError
+from spap.errors import ConfigError, PlannerError, PredictionError, UserError
 from spap.planners.base import build_planner
 
 log = logging.getLogger(__name__)
@@ -42,6 +42,10 @@ def preflight(config: SweepConfig, episode: int) -> None:
             f"{culprit} is not allowed: on episode {episode} (run in this process on the kinematic "
             f"simulator before any worker started), {exc}"
         ) from None
+    except (
+        ConfigError
+    ):  # the config cannot make this episode (a scenario too dense for its vehicles)
+        raise
     except Exception as exc:
         log.error(
             "planner %s (%s) raised on episode %d before the sweep started; its traceback:\n%s",
