@@ -25,6 +25,8 @@ memory_episodes: [10000, 100000]   # [episodes] ours: sweep sizes whose peak mem
 reward_models: [sampled, adaptive, recourse]   # [-] ours: SPAP's reward models timed beside the planners (planner.reward_model)
 reward_model_horizons_s: [1.0, 8.0]   # [s] ours: each timed at the calibrated 1 s and the safety horizon's 8 s
 uncertain_speed_planners: [spap, spap_agg, mpc, mpc_agg]   # [-] ours: timed again under scenario=uncertain_speed (S's parameters in a box), "NAME uncertain speed"
+traffic_planners: [idm1, spap, mpc]   # [-] ours: timed with K surrounding vehicles (scenario=traffic), "NAME K=k"; IDM1 is each K's yardstick
+traffic_vehicles: [1, 2, 3, 4]        # [-] ours: the K timed (K = 1 is the default scenario); SPAP's and MPC's decisions at K against K = 1
 seed: 0                 # root seed of the timed episodes
 n_jobs: 2               # [processes] ours: workers of the memory-at-scale sweeps (the speed-up times 1 and 2)
 on_failure: stop        # a planner or kernel raising in one of the bench's sweeps stops it; carry_on: record it, go on

@@ -35,6 +35,7 @@ from spap.planners.greedy import GreedyPlanner
 from spap.planners.rollout import SEnvelope, action_grid, s_envelope, s_trajectory
 from spap.planners.safety import SafetyEvaluator, SafetyResult, safest_action, union_window
 from spap.planners.spap import Evaluation, SpapEvaluator, SpapPlanner
+from spap.planners.traffic import combined_safety
 from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
 from spap.prediction.gaps import GapDistribution
 from spap.prediction.model import (
@@ -46,7 +47,7 @@ from spap.prediction.model import (
     PredictionModel,
 )
 from spap.scenario.speed_box import SpeedBox, SpeedNarrowing
-from spap.scenario.state import State
+from spap.scenario.state import State, VehicleState
 
 __all__ = [
     "N_ROUTES",
@@ -79,7 +80,9 @@ __all__ = [
     "SpeedBox",
     "SpeedNarrowing",
     "State",
+    "VehicleState",
     "action_grid",
+    "combined_safety",
     "diverge_position_m",
     "require",
     "s_envelope",

@@ -342,3 +342,13 @@ def test_table2s_real_time_and_safety_claims_at_their_boundaries() -> None:
     assert not real_time_claim(table.assign(time_cost_s=[0.05, 0.08, 0.2])).holds
     assert not held["100% safe at every N_s"].holds
     assert held["100% safe at every N_s"].evidence == "below 100% at N_s = 25"
+
+
+def test_a_scenario_of_ours_is_held_to_the_papers_pattern_not_its_numbers() -> None:
+    """In traffic (another scenario) the aims of matching the paper's numbers are left out; the pattern stays."""
+    episodes = _episodes(PAPER_LIKE, {"IDM1": 10, "IDM2": 6})
+    table = with_paper(summarise(episodes))
+    alone = [c.text for c in table1_claims(table, episodes, 25.0)]
+    traffic = [c.text for c in table1_claims(table, episodes, 25.0, against_paper=False)]
+    assert [t for t in alone if not t.startswith("(aim)")] == traffic
+    assert any(t.startswith("(aim)") for t in alone)

@@ -42,8 +42,21 @@ CASES = [
     (["scenario.vehicles=2.5"], "scenario.vehicles", "Integer"),
     (["scenario.traffic_gap0_m=[90,20]"], "scenario.traffic_gap0_m", "low <= high"),
     (["scenario.traffic_gap0_m=[2,90]"], "scenario.traffic_gap0_m", "vehicle_length_m"),
-    (["scenario=traffic", "planner=spap"], "scenario.vehicles=3", "1 for planner spap"),
-    (["scenario=traffic", "planner=mpc"], "scenario.vehicles=3", "1 for planner mpc"),
+    (
+        ["scenario=traffic", "planner=spap", "planner.reward_model=recourse"],
+        "planner.reward_model='recourse'",
+        "sampled with scenario.vehicles=3",
+    ),
+    (
+        ["scenario=traffic", "planner=mpc", "planner.qp_solver=osqp"],
+        "planner.qp_solver='osqp'",
+        "daqp with scenario.vehicles=3",
+    ),
+    (
+        ["scenario=uncertain_speed", "scenario.vehicles=2", "planner=spap"],
+        "scenario.vehicles=2",
+        "uncertain S speed",
+    ),
     (
         ["scenario=traffic", "planner=idm1", "stress.actuation_delay_steps=1"],
         "stress.actuation_delay_steps=1",

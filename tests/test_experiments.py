@@ -344,10 +344,23 @@ def test_bench_writes_the_contract_keys_and_is_tracked(tmp_path: Path) -> None:
         "reward_models=[recourse]",
         "reward_model_horizons_s=[3]",
         "uncertain_speed_planners=[spap,mpc]",
+        "traffic_planners=[idm1,spap]",
+        "traffic_vehicles=[1,2]",
         f"tracking.uri={store}",
         f"hydra.run.dir={out}",
     )
     bench = json.loads((out / "bench.json").read_text())
+    # in traffic: each row against IDM1 at its K, and each planner's decision against its own at K = 1
+    assert set(bench["traffic"]) == {"IDM1 K=1", "SPAP K=1", "IDM1 K=2", "SPAP K=2"}
+    traffic = bench["traffic"]
+    assert bench["traffic_episode_over_idm1"]["SPAP K=2"] == pytest.approx(
+        traffic["SPAP K=2"]["episode_s_median"] / traffic["IDM1 K=2"]["episode_s_median"]
+    )
+    assert bench["traffic_episode_over_idm1"]["IDM1 K=2"] == 1.0
+    assert bench["traffic_decision_over_k1"]["SPAP K=2"] == pytest.approx(
+        traffic["SPAP K=2"]["decision_ms_median"] / traffic["SPAP K=1"]["decision_ms_median"]
+    )
+    assert bench["targets"]["traffic_decision_over_k1"]["SPAP K=4"] == 4.0
     # the bench as an MLflow run: bench.json's numbers as metrics
     from mlflow.tracking import MlflowClient
 

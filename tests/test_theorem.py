@@ -3,6 +3,8 @@ planner, which shares its SafetyEval) never has an unsafe step."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
@@ -15,6 +17,8 @@ from spap.episode.worker import worker_simulator
 from spap.errors import ConfigError
 from spap.planners.base import build_planner
 from spap.scenario.spec import EpisodeSpec
+from spap.scenario.traffic import drivable, modelled_path, paths_conflict
+from spap.scenario.vehicle import SurroundingSpec
 from spap.sweep.runner import run_sweep
 from tests.conftest import SMOKE, typed
 
@@ -106,6 +110,48 @@ def theorem_cases(draw, with_speed_box: bool = False):  # type: ignore[no-untype
     return scenario, spec, prediction, agg, kind, spap_keys
 
 
+@st.composite
+def traffic_theorem_cases(draw):  # type: ignore[no-untyped-def]
+    """A theorem case with K = 2..4 surrounding vehicles: S as ``theorem_cases`` draws it, and each further
+    vehicle with its own route, probabilities, q_a and lane-change noise (the supports' edges included),
+    start and speed, kept off the ramp's edge and clear of the others as the scenario keeps them."""
+    scenario, spec, prediction, agg, _, _ = draw(theorem_cases())
+    scenario = dataclasses.replace(scenario, vehicles=draw(st.integers(2, 4)))
+    w = scenario.lc_noise_halfwidth_m
+    vehicles, d0 = [], spec.s_d0_m
+    for _ in range(scenario.vehicles - 1):
+        route = draw(st.sampled_from([1, 2, 3]))
+        q_a = draw(_edge_or_inside(-1.0, 1.0))
+        noise = np.array([draw(_edge_or_inside(-w, w)), draw(_edge_or_inside(-w, w))])
+        gaps = scenario.lc_aggr_coeff_m * q_a + scenario.lc_const_m + noise
+        d0 += draw(st.floats(scenario.min_gap_m, 60.0))  # each ahead of the one before
+        vehicles.append(
+            SurroundingSpec(
+                route_probs=draw(probabilities(route)),
+                route=route,
+                q_a=q_a,
+                lc_gaps_m=(float(gaps[0]), float(gaps[1])),
+                lc0_m=d0,
+                d0_m=d0,
+                v0_mps=draw(st.floats(0.0, 30.0)),
+                speed_gain_per_s=scenario.s_speed_gain_per_s,
+                accel_max_mps2=scenario.s_accel_max_mps2,
+            )
+        )
+    spec = dataclasses.replace(spec, traffic=tuple(vehicles))
+    assume(all(drivable(v, scenario) for v in spec.vehicles))
+    paths = [modelled_path(v, scenario) for v in spec.vehicles]
+    assume(
+        not any(
+            paths_conflict(a, b, scenario.min_gap_m)
+            for i, a in enumerate(paths)
+            for b in paths[i + 1 :]
+        )
+    )
+    keys = {"reward_model": "sampled", "reward_horizon_s": draw(st.sampled_from([1.0, 3.0, 8.0]))}
+    return scenario, spec, prediction, agg, "spap", keys
+
+
 PLANNER_CONFIGS = {
     "spap": (
         SpapPlannerConfig,
@@ -127,6 +173,14 @@ def test_spap_never_unsafe_with_a_conservative_prediction(case) -> None:  # type
     _check_theorem(case)
 
 
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(traffic_theorem_cases())
+def test_spap_never_unsafe_in_traffic(case) -> None:  # type: ignore[no-untyped-def]
+    """Theorem 3.1 with K = 2..4 surrounding vehicles, each inside its own prediction's support: SafetyEval
+    against the union of every vehicle's union set keeps SPAP and SPAP+agg safe from every one of them."""
+    _check_theorem(case)
+
+
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(theorem_cases(with_speed_box=True))
 def test_spap_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: ignore[no-untyped-def]
@@ -140,6 +194,18 @@ def test_spap_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: ign
 def test_mpc_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: ignore[no-untyped-def]
     """MPC and MPC+agg against the box's envelope: no theorem in the paper, but the same premise (a feasible
     first QP) keeps them safe for any parameter of the box, its corners included."""
+    _check_mpc(case)  # from a feasible first QP
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(traffic_theorem_cases())
+def test_mpc_never_unsafe_in_traffic(case) -> None:  # type: ignore[no-untyped-def]
+    """MPC and MPC+agg against K = 2..4 vehicles' union sets, behind or ahead of each: from a feasible first
+    QP, never unsafe."""
+    _check_mpc(case)
+
+
+def _check_mpc(case, simulator: str = "sumo") -> None:  # type: ignore[no-untyped-def]
     scenario, spec, prediction, agg, _, _ = case
     name = "mpc_agg" if agg else "mpc"
     planner = build_planner(
@@ -151,7 +217,7 @@ def test_mpc_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: igno
         ),
         scenario,
     )
-    metrics = _episode_from_a_safe_start(spec, planner, scenario, prediction)  # a feasible first QP
+    metrics = _episode_from_a_safe_start(spec, planner, scenario, prediction, simulator)
     assert metrics["safe"], metrics
 
 

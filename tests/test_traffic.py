@@ -22,13 +22,14 @@ from spap.errors import ConfigError
 from spap.network import diverge_position_m
 from spap.planners.base import build_planner
 from spap.planners.idm import leader
+from spap.planners.spap import SpapPlanner
 from spap.scenario.lanes import EGO_LANE, RAMP_LANE
 from spap.scenario.spec import TRAFFIC_STREAM, sample_episode
 from spap.scenario.state import State, VehicleState
 from spap.scenario.traffic import conflict_steps, modelled_path
 from spap.sim.kinematic import KinematicSimulator
 from spap.sweep.chunks import results_defining
-from tests.conftest import ROOT, compose_config, typed
+from tests.conftest import ROOT, SMOKE, compose_config, run_cli, typed
 
 BASE = typed()
 TRAFFIC = typed(overrides=["scenario=traffic"])
@@ -230,10 +231,19 @@ def test_the_rows_traffic_columns_name_the_vehicle() -> None:
     assert np.isnan(quiet["min_gap_m"]) and quiet["min_gap_vehicle"] == 0
 
 
-def test_planners_with_a_prediction_of_one_vehicle_refuse_traffic() -> None:
+def test_a_planner_with_a_prediction_of_one_vehicle_refuses_traffic() -> None:
+    """A planner with a prediction plans in traffic only if it says so (``plans_in_traffic``): a plugin
+    written for one vehicle stops with one line instead of ignoring vehicles 2..K."""
+
+    class OneVehicle(SpapPlanner):
+        plans_in_traffic = False
+
     cfg = typed(overrides=["planner=spap", "scenario=traffic"])
     with pytest.raises(ConfigError, match=r"scenario\.vehicles=3.*1 for planner spap"):
-        build_planner(cfg.planner, cfg.scenario)
+        OneVehicle(cfg.planner, cfg.scenario)
+    for name in ("spap", "spap_agg", "mpc", "mpc_agg", "greedy", "greedy_agg"):
+        cfg = typed(overrides=[f"planner={name}", "scenario=traffic"])
+        assert build_planner(cfg.planner, cfg.scenario).plans_in_traffic
 
 
 def test_one_vehicle_runs_keep_their_fingerprint() -> None:
@@ -245,7 +255,7 @@ def test_one_vehicle_runs_keep_their_fingerprint() -> None:
 
 
 @pytest.mark.sumo
-def test_a_traffic_sweep_in_sumo_writes_its_columns_and_records_every_vehicle(
+def test_a_spap_sweep_in_traffic_writes_its_columns_and_records_every_vehicle(
     tmp_path: Path,
 ) -> None:
     out = tmp_path / "run"
@@ -254,7 +264,7 @@ def test_a_traffic_sweep_in_sumo_writes_its_columns_and_records_every_vehicle(
             sys.executable,
             "-m",
             "pipelines.sweep",
-            "planner=idm1",
+            "planner=spap",
             "scenario=traffic",
             "episodes=40",
             "n_jobs=2",
@@ -276,7 +286,10 @@ def test_a_traffic_sweep_in_sumo_writes_its_columns_and_records_every_vehicle(
 
     (recording,) = (out / "recordings").glob("*.rrd")
     entities = {chunk.entity_path for chunk in RrdReader(str(recording)).stream()}
+    # every vehicle on the road with its speed, route probabilities and union set
     assert {"/road/s", "/road/s2", "/road/s3", "/speed/s2", "/speed/s3"} <= entities
+    assert {f"/prediction/s{j}/p{r}" for j in (2, 3) for r in (1, 2, 3)} <= entities
+    assert {"/road/union", "/road/union_s2", "/road/union_s3"} <= entities
 
 
 def test_the_traffic_config_composes_with_its_documented_keys() -> None:
@@ -303,3 +316,32 @@ def test_the_placements_path_is_the_planners_model_of_s(seed: int, episode: int)
             sc.n_steps,
         )
         np.testing.assert_array_equal(modelled_path(vehicle, sc).d_m, d)
+
+
+@pytest.mark.sumo
+def test_a_users_traffic_config_on_the_search_path_runs_table1(tmp_path: Path) -> None:
+    """A user's own traffic scenario (a file on the search path built on scenario=traffic) runs Table I
+    and prints its claims, as the built-in one does."""
+    conf = tmp_path / "myconf" / "scenario"
+    conf.mkdir(parents=True)
+    (conf / "dense.yaml").write_text(
+        "defaults:\n  - traffic\n  - _self_\n\nvehicles: 2\ntraffic_gap0_m: [20.0, 80.0]\n"
+    )
+    out = tmp_path / "run"
+    result = run_cli(
+        "pipelines.table1",
+        SMOKE,
+        "planners=[idm3,spap,mpc]",
+        "scenario=dense",
+        f"hydra.searchpath=[file://{tmp_path / 'myconf'}]",
+        f"hydra.run.dir={out}",
+    )
+    assert result.returncode == 0, result.stderr
+    rows = pd.read_parquet(out / "episodes.parquet")
+    assert (rows["vehicles"] == 2).all()
+    assert (
+        "exactly 100% safe (zero unsafe episodes): IDM3, MPC, SPAP" in result.stdout + result.stderr
+    )
+    assert (
+        "(aim)" not in (out / "claims.md").read_text()
+    )  # the paper's numbers are another scenario's

@@ -16,6 +16,7 @@ from spap.config.paths import group_options
 from spap.config.planners import PlannerConfig, RewardModel
 from spap.config.plugins import typed_node
 from spap.config.schema import (
+    MAX_VEHICLES,
     AggressivenessConfig,
     BackendConfig,
     OnFailure,
@@ -448,15 +449,25 @@ class BenchConfig(RunSettings):
     reward_model_horizons_s: list[float] = field(default_factory=lambda: [1.0, 8.0])
     # timed again under scenario=uncertain_speed
     uncertain_speed_planners: list[str] = field(default_factory=list)
+    # timed with K surrounding vehicles (scenario=traffic), each against IDM1 at the same K
+    traffic_planners: list[str] = field(default_factory=list)
+    traffic_vehicles: list[int] = field(default_factory=list)  # [-] the K timed
 
     def __post_init__(self) -> None:
         super().__post_init__()
         known = group_options("planner")
+        for key in ("uncertain_speed_planners", "traffic_planners"):
+            require(
+                all(name in known for name in getattr(self, key)),
+                key,
+                list(getattr(self, key)),
+                f"names from {', '.join(known)}",
+            )
         require(
-            all(name in known for name in self.uncertain_speed_planners),
-            "uncertain_speed_planners",
-            list(self.uncertain_speed_planners),
-            f"names from {', '.join(known)}",
+            all(isinstance(k, int) and 1 <= k <= MAX_VEHICLES for k in self.traffic_vehicles),
+            "traffic_vehicles",
+            list(self.traffic_vehicles),
+            f"whole numbers of surrounding vehicles in 1..{MAX_VEHICLES}",
         )
         models = [m.value for m in RewardModel]
         require(

@@ -349,6 +349,19 @@ class EpisodeRecorder:
         if window is not None:
             envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, self.scenario, window.steps)
             self._log_union(window, envelope)
+        for number, (vehicle, (other, other_window)) in enumerate(
+            zip(state.others, diagnostics.traffic), start=2
+        ):  # vehicles 2..K: their route probabilities and union sets
+            for name, p in zip(ROUTES, other.probs):
+                self._log(f"prediction/s{number}/{name}", rr.Scalars(float(p)))
+            if other_window is not None:
+                self._log_union(
+                    other_window,
+                    s_envelope(
+                        vehicle.d_m, vehicle.v_mps, other.s_box, self.scenario, other_window.steps
+                    ),
+                    f"s{number}",
+                )
         if evaluation is not None and diagnostics.index is not None:
             chosen = diagnostics.index
             self._log(
@@ -394,19 +407,22 @@ class EpisodeRecorder:
                 ),
             )
 
-    def _log_union(self, window: Any, envelope: SEnvelope) -> None:
-        """S's possible positions while it may be in the ego's lane (the union set, over its envelope), as one
-        strip."""
+    def _log_union(self, window: Any, envelope: SEnvelope, vehicle: str = "s") -> None:
+        """A surrounding vehicle's possible positions while it may be in the ego's lane (its union set, over its
+        envelope), as one strip: ``road/union`` for S, ``road/union_s2``.. for vehicles 2..K."""
         rr = self.rr
+        entity = "road/union" if vehicle == "s" else f"road/union_{vehicle}"
         if window.empty:
-            self._log("road/union", rr.Clear(recursive=False))
+            self._log(entity, rr.Clear(recursive=False))
             return
         first, last = window.horizon_steps()
         y = lane_y_m(EGO_LANE)
-        label = "S may be here" + ("" if self.track is None else f" ({self.planner_name})")
+        label = f"{vehicle.upper()} may be here" + (
+            "" if self.track is None else f" ({self.planner_name})"
+        )
         start_m = float(envelope.d_low_m[first]) - self.scenario.vehicle_length_m
         self._log(
-            "road/union",
+            entity,
             rr.LineStrips2D(
                 [[[start_m, y], [float(envelope.d_high_m[last]), y]]],
                 radii=0.45 * LANE_DRAW_M,
@@ -456,7 +472,14 @@ class EpisodeRecorder:
                 )
             )
         if state.is_unsafe(self.scenario.min_gap_m):
-            events.append(("ERROR", f"unsafe: |d_E - d_S| = {abs(state.gap_m):.2f} m < d_m"))
+            gaps = [
+                (abs(v.d_m - state.ego_d), number)
+                for number, v in enumerate(state.vehicles, start=1)
+                if v.lane == state.ego_lane
+            ]
+            gap, number = min(gaps)
+            name = "S" if number == 1 else f"S{number}"
+            events.append(("ERROR", f"unsafe: |d_E - d_{name}| = {gap:.2f} m < d_m"))
         if self._feasible is not None and self._feasible.sum() == 1 and self._decided is None:
             self._decided = int(np.flatnonzero(self._feasible)[0]) + 1
             events.append(("INFO", f"route decided: only route {self._decided} is still possible"))

@@ -94,15 +94,26 @@ class EpisodeResult:
 def make_context(
     spec: EpisodeSpec, planner: Planner, scenario: ScenarioConfig, prediction: PredictionConfig
 ) -> EpisodeContext:
-    """What ``planner`` is told about episode ``spec`` before step 0. A "+agg" planner is told q_a as its
-    model allows it, clipped to [-1, 1] (it lies outside only under ``stress.q_a_excess``)."""
-    told = min(max(spec.q_a, Q_RANGE[0]), Q_RANGE[1]) if planner.requires_aggressiveness else None
-    built = (
-        build_prediction(spec, scenario, prediction, told_q_a=told)
-        if planner.requires_prediction
-        else None
+    """What ``planner`` is told about episode ``spec`` before step 0: a prediction of each surrounding vehicle
+    if it requires one. A "+agg" planner is told each vehicle's q_a as its model allows it, clipped to [-1, 1]
+    (it lies outside only under ``stress.q_a_excess``)."""
+    told = [
+        min(max(v.q_a, Q_RANGE[0]), Q_RANGE[1]) if planner.requires_aggressiveness else None
+        for v in spec.vehicles
+    ]
+    if not planner.requires_prediction:
+        return EpisodeContext(seed=spec.seed, episode=spec.episode, told_q_a=told[0])
+    built = tuple(
+        build_prediction(spec, scenario, prediction, told_q_a=told_j, vehicle=j)
+        for j, told_j in enumerate(told, start=1)
     )
-    return EpisodeContext(seed=spec.seed, episode=spec.episode, prediction=built, told_q_a=told)
+    return EpisodeContext(
+        seed=spec.seed,
+        episode=spec.episode,
+        prediction=built[0],
+        told_q_a=told[0],
+        predictions=built if spec.traffic else (),
+    )
 
 
 def simulate_episode(
@@ -196,7 +207,8 @@ def run_episode(
     metrics["prediction_conservative"] = (
         None
         if context.prediction is None
-        else context.prediction.covers(spec) and not driver.brakes
+        else all(p.covers_vehicle(v) for p, v in zip(context.vehicle_predictions, spec.vehicles))
+        and not driver.brakes
     )
     metrics["step_time_mean_s"] = (time.perf_counter() - clock) / n  # planner, driver and simulator
     return EpisodeResult(metrics=metrics, trace=trace if keep_trace else {})

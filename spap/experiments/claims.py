@@ -111,10 +111,14 @@ def _ordering(groups: dict[str, pd.DataFrame], order: list[str]) -> Claim:
 
 
 def table1_claims(
-    table: pd.DataFrame, episodes: pd.DataFrame, desired_speed_mps: float
+    table: pd.DataFrame,
+    episodes: pd.DataFrame,
+    desired_speed_mps: float,
+    against_paper: bool = True,
 ) -> list[Claim]:
     """Table I's pattern on the rows present (a claim about a missing row is left out); the baselines' final
-    speeds are judged against S's (and IDM's) desired speed ``desired_speed_mps``."""
+    speeds are judged against S's (and IDM's) desired speed ``desired_speed_mps``. ``against_paper``: also the
+    aims of matching the paper's numbers (not in a scenario of ours, such as traffic)."""
     rows = table.set_index("planner")
     present = set(rows.index)
     claims = []
@@ -175,7 +179,8 @@ def table1_claims(
                 ", ".join(f"{k} {v:.2f}" for k, v in finals.items()),
             )
         )
-    claims += _paper_aims(rows)
+    if against_paper:
+        claims += _paper_aims(rows)
     return claims
 
 

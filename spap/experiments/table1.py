@@ -209,4 +209,7 @@ def render(
     write_table(run_dir, name, table, text)
     atomic_write_text(run_dir / "paired_vs_spap.csv", paired.to_csv(index=False))
     atomic_write_text(run_dir / "by_route.csv", routes.to_csv(index=False))
-    return text, table1_claims(table, episodes, config["scenario"]["desired_speed"])
+    scenario = config["scenario"]
+    # several surrounding vehicles: the paper's pattern, not its numbers (another scenario)
+    alone = scenario.get("vehicles", 1) == 1
+    return text, table1_claims(table, episodes, scenario["desired_speed"], against_paper=alone)

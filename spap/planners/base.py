@@ -27,8 +27,15 @@ class EpisodeContext:
 
     seed: int
     episode: int
-    prediction: Any = None  # spap.prediction.Prediction for planners that require one
+    prediction: Any = None  # spap.prediction.Prediction of S, for planners that require one
     told_q_a: float | None = None  # S's aggressiveness, for "+agg" planners only
+    # with several surrounding vehicles (scenario.vehicles > 1): each one's prediction, S's first
+    predictions: tuple[Any, ...] = ()
+
+    @property
+    def vehicle_predictions(self) -> tuple[Any, ...]:
+        """The prediction of every surrounding vehicle, S's first (one vehicle: ``prediction``)."""
+        return self.predictions or (self.prediction,)
 
 
 @dataclass(frozen=True)
@@ -47,6 +54,8 @@ class Diagnostics:
       ``accels_mps2`` (H,) [m/s^2], ``cost``, ``branch`` and optionally ``min_gap_m``, the plan's
       smallest clearance to the union set [m]: MPC's ``Plan``): the plan on the road, that clearance
       (capped; none: the cap) and the candidates panel.
+    - traffic: with several surrounding vehicles, (adapted, window) of each of vehicles 2..K (vehicle 1's are
+      ``adapted`` and the window): their route-probability panels and union-set strips.
     - fallback: no candidate was judged safe (an event).
     - scalars: {name: value}, any planner's own series (``planner/scalars/<name>``).
     - notes: a text logged as an event.
@@ -58,6 +67,7 @@ class Diagnostics:
     window: Any = None
     plan: Any = None
     plans: tuple[Any, ...] = ()
+    traffic: tuple[tuple[Any, Any], ...] = ()
     fallback: bool = False
     scalars: dict[str, float] = field(default_factory=dict)
     notes: str = ""

@@ -16,6 +16,7 @@ from spap.planners.base import Diagnostics, EpisodeContext, Planner
 from spap.planners.rollout import action_grid
 from spap.planners.safety import SafetyEvaluator, safest_action
 from spap.planners.spap import Evaluation
+from spap.planners.traffic import combined_safety
 from spap.prediction.adapt import PredictionTracker
 from spap.scenario.state import State
 
@@ -28,9 +29,11 @@ def greedy_action(safe: np.ndarray, min_gap_m: np.ndarray) -> tuple[int, bool]:
 
 
 class GreedyPlanner(Planner):
-    """Worst-case greedy: not told S's aggressiveness."""
+    """Worst-case greedy: not told S's aggressiveness. With several surrounding vehicles, SafetyEval against
+    every vehicle's union set (``traffic.combined_safety``), as SPAP's."""
 
     requires_prediction = True
+    plans_in_traffic = True
     config: GreedyPlannerConfig
     config_class = GreedyPlannerConfig
 
@@ -44,21 +47,32 @@ class GreedyPlanner(Planner):
 
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
+        self.trackers = [PredictionTracker(p) for p in context.predictions]  # several vehicles
 
     def _plan(self, state: State) -> float:
-        adapted = self.tracker.update(state)
-        safety = self.safety.evaluate(state, adapted, self.tracker.prediction.diverge_m)
-        index, fallback = greedy_action(safety.safe, safety.min_gap_m)
+        diverge_m = self.tracker.prediction.diverge_m
+        if state.others:
+            views = [state.with_s(vehicle) for vehicle in state.vehicles]
+            every = [tracker.update(view) for tracker, view in zip(self.trackers, views)]
+            ego = self.safety.rollouts(state.ego_v)
+            results = [self.safety.evaluate(v, a, diverge_m, ego) for v, a in zip(views, every)]
+            adapted, window = every[0], results[0].window
+            safe, min_gap = combined_safety(results)
+            traffic = tuple((a, r.window) for a, r in zip(every[1:], results[1:]))
+        else:
+            traffic = ()
+            adapted = self.tracker.update(state)
+            safety = self.safety.evaluate(state, adapted, diverge_m)
+            safe, min_gap, window = safety.safe, safety.min_gap_m, safety.window
+        index, fallback = greedy_action(safe, min_gap)
         self.fallback_steps += fallback
         next_speed = np.clip(
             state.ego_v + self.actions * self.scenario.step_s, 0.0, self.scenario.speed_limit_mps
         )
         # The recordings' candidates panel plots each action's value: here the next step's speed [m/s].
-        evaluation = Evaluation(
-            self.actions, safety.safe, safety.min_gap_m, next_speed, safety.window
-        )
+        evaluation = Evaluation(self.actions, safe, min_gap, next_speed, window)
         self.last_decision = Diagnostics(
-            adapted=adapted, evaluation=evaluation, index=index, fallback=fallback
+            adapted=adapted, evaluation=evaluation, index=index, fallback=fallback, traffic=traffic
         )
         return float(self.actions[index])
 

@@ -26,6 +26,7 @@ the planner falls back to the grid action with the largest worst-case gap
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import daqp
@@ -33,12 +34,14 @@ import numpy as np
 import osqp
 from scipy import sparse
 
+from spap.config.checks import require
 from spap.config.planners import MpcPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.planners.base import Diagnostics, EpisodeContext, Planner
 from spap.planners.qp_rows import branch_bounds, linear_cost, verified_plan
 from spap.planners.rollout import SEnvelope, action_grid, s_envelope
 from spap.planners.safety import ConflictWindow, SafetyEvaluator, safest_action, union_window
+from spap.planners.traffic import combined_safety
 from spap.prediction.adapt import PredictionTracker
 from spap.scenario.state import State
 
@@ -285,6 +288,83 @@ class EgoQp:
                 )
         return sorted(plans, key=lambda plan: plan.cost)
 
+    def solve_in_traffic(
+        self,
+        state: State,
+        conflicts: list[tuple[SEnvelope, ConflictWindow]],
+        last_accel: float,
+    ) -> list[Plan]:
+        """Feasible, verified plans against several vehicles' union sets (S's envelope and window each, S
+        first), best cost first: one QP per choice of behind or ahead for every vehicle whose window meets the
+        horizon (2^K' choices), its rows each vehicle's branch rows intersected; a choice whose bounds
+        contradict each other (behind one vehicle and ahead of another where they cannot be so) is skipped
+        unsolved."""
+        sc, h = self.scenario, self.steps
+        meeting = [(e, w) for e, w in conflicts if not w.empty]
+        if not meeting:
+            return self.solve(state, conflicts[0][0], ConflictWindow.none(h), last_accel)
+        per_vehicle = []
+        for envelope, window in meeting:
+            steps = window.horizon_steps()
+            v_low_end, v_high_end = float(envelope.v_low_mps[-1]), float(envelope.v_high_mps[-1])
+            lower, upper, viable = self._bounds(
+                state.ego_v,
+                state.ego_d,
+                envelope,
+                steps,
+                window.beyond_horizon,
+                (min(v_low_end, sc.desired_speed), max(v_high_end, sc.desired_speed)),
+            )
+            full = [
+                (self._full(lower[b], steps, -np.inf), self._full(upper[b], steps, np.inf))
+                for b in range(len(BRANCHES))
+            ]
+            per_vehicle.append((full, viable))
+        linear = self._linear(state.ego_v, last_accel)
+        nb = self.blocks.shape[1]
+        plans = []
+        for choice in itertools.product(range(len(BRANCHES)), repeat=len(per_vehicle)):
+            if not all(viable[b] for (_, viable), b in zip(per_vehicle, choice)):
+                continue
+            lower = np.max([full[b][0] for (full, _), b in zip(per_vehicle, choice)], axis=0)
+            upper = np.min([full[b][1] for (full, _), b in zip(per_vehicle, choice)], axis=0)
+            if np.any(lower > upper):
+                continue
+            on = (
+                nb + h + np.flatnonzero(np.isfinite(lower[nb + h :]) | np.isfinite(upper[nb + h :]))
+            )
+            bounded = np.concatenate([np.arange(nb + h), on])
+            positions = self.position_rows[on - nb - h]
+            rows = WindowRows(
+                np.ascontiguousarray(np.vstack([self.speed_rows, positions])),
+                np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], positions])),
+                np.concatenate([np.arange(nb), nb + self._speed_kinks, on]),
+            )
+            solved = self._solve_branch("traffic", linear, lower, upper, rows, (1, 0))
+            if solved is None:
+                continue
+            blocks, ok, bound_distance_m = verified_plan(
+                solved[0],
+                rows.verified,
+                lower[bounded],
+                upper[bounded],
+                sc.ego_accel_min_mps2,
+                sc.ego_accel_max_mps2,
+                self._slack_m,
+                h,
+            )
+            if ok:
+                branch = ", ".join(BRANCHES[b] for b in choice)
+                plans.append(
+                    Plan(
+                        blocks[self._block_of_step],
+                        solved[1],
+                        branch,
+                        bound_distance_m + self._bound_constants[0],
+                    )
+                )
+        return sorted(plans, key=lambda plan: plan.cost)
+
     def _solve_branch(
         self,
         branch: str,
@@ -316,9 +396,11 @@ class EgoQp:
 
 
 class MpcPlanner(Planner):
-    """MPC: not told S's aggressiveness."""
+    """MPC: not told S's aggressiveness. With several surrounding vehicles, robust against every vehicle's
+    union set, behind or ahead of each (``EgoQp.solve_in_traffic``)."""
 
     requires_prediction = True
+    plans_in_traffic = True
     config: MpcPlannerConfig
     config_class = MpcPlannerConfig
 
@@ -332,13 +414,22 @@ class MpcPlanner(Planner):
             config.fallback_accel_step_mps2,
         )
         self.fallback = SafetyEvaluator(scenario, grid, self.steps, config.safety_threshold_m)
+        require(
+            scenario.vehicles == 1 or config.qp_solver == "daqp",
+            "planner.qp_solver",
+            config.qp_solver,
+            f"daqp with scenario.vehicles={scenario.vehicles} (the traffic QPs change rows each decision)",
+        )
 
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
+        self.trackers = [PredictionTracker(p) for p in context.predictions]  # several vehicles
         self.qp.reset()
         self._last_accel = 0.0
 
     def _plan(self, state: State) -> float:
+        if state.others:
+            return self._plan_in_traffic(state)
         adapted = self.tracker.update(state)
         envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, self.scenario, self.steps)
         window = union_window(
@@ -356,6 +447,40 @@ class MpcPlanner(Planner):
         safety = self.fallback.evaluate(state, adapted, self.tracker.prediction.diverge_m)
         self.last_decision = Diagnostics(adapted=adapted, window=window, fallback=True)
         self._last_accel = float(safety.actions[safest_action(safety.min_gap_m)])
+        return self._last_accel
+
+    def _plan_in_traffic(self, state: State) -> float:
+        """The QP against every surrounding vehicle's union set; the fallback against all of them."""
+        views = [state.with_s(vehicle) for vehicle in state.vehicles]
+        adapted = [tracker.update(view) for tracker, view in zip(self.trackers, views)]
+        diverge_m = self.tracker.prediction.diverge_m
+        conflicts = []
+        for view, a in zip(views, adapted):
+            envelope = s_envelope(view.s_d, view.s_v, a.s_box, self.scenario, self.steps)
+            conflicts.append(
+                (envelope, union_window(a, envelope.d_high_m, diverge_m, envelope.d_low_m))
+            )
+        plans = self.qp.solve_in_traffic(state, conflicts, self._last_accel)
+        traffic = tuple((a, window) for a, (_, window) in zip(adapted[1:], conflicts[1:]))
+        if plans:
+            best = plans[0]
+            self.last_decision = Diagnostics(
+                adapted=adapted[0],
+                window=conflicts[0][1],
+                plan=best,
+                plans=tuple(plans),
+                traffic=traffic,
+            )
+            self._last_accel = float(best.accels_mps2[0])
+            return self._last_accel
+        self.fallback_steps += 1
+        ego = self.fallback.rollouts(state.ego_v)
+        results = [self.fallback.evaluate(v, a, diverge_m, ego) for v, a in zip(views, adapted)]
+        _, min_gap = combined_safety(results)
+        self.last_decision = Diagnostics(
+            adapted=adapted[0], window=conflicts[0][1], fallback=True, traffic=traffic
+        )
+        self._last_accel = float(results[0].actions[safest_action(min_gap)])
         return self._last_accel
 
 

@@ -132,6 +132,7 @@ class SafetyResult:
     s_ahead_m: (H,) S's position at tau = 1..H relative to the ego's now [m] (its envelope's low side);
     exit_at: route 3's latest ramp step.
     limit_m: the threshold the gaps are judged against (delta_d_s and a rounding margin).
+    pair_gap_m: (A, F) MinGap of each (action, follow-up), capped at NO_CONFLICT_GAP_M.
     """
 
     actions: np.ndarray
@@ -146,6 +147,7 @@ class SafetyResult:
     s_ahead_m: np.ndarray
     exit_at: int
     limit_m: float
+    pair_gap_m: np.ndarray
 
 
 class SafetyEvaluator:
@@ -194,10 +196,17 @@ class SafetyEvaluator:
             self.threshold_m + ROUNDING_MARGIN_M,
         )
 
-    def evaluate(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> SafetyResult:
-        """SafetyEval of every action against the union set of ``adapted``."""
+    def evaluate(
+        self,
+        state: State,
+        adapted: AdaptedPrediction,
+        diverge_m: float,
+        ego: EgoRollouts | None = None,
+    ) -> SafetyResult:
+        """SafetyEval of every action against the union set of ``adapted`` (``ego``: the rollouts from
+        ``state``, when already made)."""
         c = self.conflict(state, adapted, diverge_m)
-        ego = self.rollouts(state.ego_v)
+        ego = self.rollouts(state.ego_v) if ego is None else ego
         s_low_ahead = c.envelope.d_low_m[1:] - state.ego_d
         s_high_ahead = s_low_ahead if c.envelope.is_path else c.envelope.d_high_m[1:] - state.ego_d
         window_min, behind_end, ahead_end, bad_stay, bad_exit = (
@@ -237,6 +246,7 @@ class SafetyEvaluator:
             s_low_ahead,
             c.exit_at,
             c.limit_m,
+            pair_gap,
         )
 
     def _terminal_ok(

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spap.config.checks import require
 from spap.config.planners import RewardModel, SpapPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.errors import ConfigError
@@ -48,6 +49,12 @@ from spap.planners.joint_reward import expected_reward_joint, sample_paths
 from spap.planners.kernels import best_reward_by_start, reward_after_reveal
 from spap.planners.rollout import EgoRollouts, action_grid, entry_steps
 from spap.planners.safety import ConflictWindow, SafetyEvaluator, SafetyResult, safest_action
+from spap.planners.traffic import (
+    combined_safety,
+    joint_expected_reward,
+    sample_starts,
+    sampled_routes,
+)
 from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
 from spap.scenario.spec import PLANNER_SPEED_STREAM, PLANNER_STREAM, episode_rng
 from spap.scenario.speed_box import SpeedBox
@@ -346,9 +353,11 @@ class SpapEvaluator:
 
 
 class SpapPlanner(Planner):
-    """SPAP: not told S's aggressiveness."""
+    """SPAP: not told S's aggressiveness. With several surrounding vehicles, SafetyEval and ExpectedReward over
+    all of them (``spap.planners.traffic``), each vehicle adapted from its own lane history."""
 
     requires_prediction = True
+    plans_in_traffic = True
     config: SpapPlannerConfig
     config_class = SpapPlannerConfig
 
@@ -386,16 +395,32 @@ class SpapPlanner(Planner):
                 "sampled with an uncertain S speed (scenario=uncertain_speed): the adaptive and "
                 "recourse models assume S's motion is known",
             )
+        if scenario.vehicles > 1:
+            _check_traffic(config, scenario)
+            # each step's draws per vehicle: the entry point's two uniforms and the route's one
+            self._traffic_uniforms = [
+                np.empty((*shape, config.n_samples, 3)) for _ in range(scenario.vehicles)
+            ]
 
     def _reset(self, context: EpisodeContext) -> None:
         self.tracker = PredictionTracker(context.prediction)
         self.rng = episode_rng(context.seed, context.episode, PLANNER_STREAM)
+        if context.predictions:  # several vehicles: a tracker and a sampling stream per vehicle
+            self.trackers = [PredictionTracker(p) for p in context.predictions]
+            self.rngs = [self.rng] + [
+                np.random.default_rng(
+                    np.random.SeedSequence([context.seed, context.episode, PLANNER_STREAM, j])
+                )
+                for j in range(2, len(context.predictions) + 1)
+            ]
         # S's sampled parameters
         self.speed_rng = episode_rng(context.seed, context.episode, PLANNER_SPEED_STREAM)
         # the last chosen action [m/s^2] (the comfort term's reference)
         self.previous_accel: float | None = None
 
     def _plan(self, state: State) -> float:
+        if state.others:
+            return self._plan_in_traffic(state)
         adapted = self.tracker.update(state)
         # every step, so later draws never depend on use
         uniforms = self.rng.random(out=self._uniforms)
@@ -415,6 +440,46 @@ class SpapPlanner(Planner):
         self.previous_accel = float(result.actions[index])
         return self.previous_accel
 
+    def _plan_in_traffic(self, state: State) -> float:
+        """Alg. 1 against every surrounding vehicle (``spap.planners.traffic``)."""
+        views = [state.with_s(vehicle) for vehicle in state.vehicles]
+        adapted = [tracker.update(view) for tracker, view in zip(self.trackers, views)]
+        # every step, so later draws never depend on use
+        uniforms = [rng.random(out=u) for rng, u in zip(self.rngs, self._traffic_uniforms)]
+        diverge_m = self.tracker.prediction.diverge_m
+        safety = self.evaluator.safety
+        ego = safety.rollouts(state.ego_v)
+        results = [safety.evaluate(v, a, diverge_m, ego) for v, a in zip(views, adapted)]
+        safe, min_gap = combined_safety(results)
+        routes, starts = [], []
+        for tracker, a, r, u in zip(self.trackers, adapted, results, uniforms):
+            entries = (
+                tracker.sample_entry_points(a, u[..., :2]) if a.entry_is_uncertain else u[..., 0]
+            )
+            starts.append(sample_starts(a, r, entries, self.evaluator.reward_steps))
+            routes.append(np.broadcast_to(sampled_routes(a, u[..., 2]), starts[-1].shape))
+        steps = self.evaluator.reward_steps
+        reward, per_sample = joint_expected_reward(ego, results, routes, starts, steps)
+        result = Evaluation(
+            self.actions,
+            safe,
+            min_gap,
+            reward / steps,
+            results[0].window,
+            per_sample / steps if self.evaluator.keep_samples else None,
+        )
+        index, fallback = choose_action(result, self.config, self.previous_accel)
+        self.fallback_steps += fallback
+        self.last_decision = Diagnostics(
+            adapted=adapted[0],
+            evaluation=result,
+            index=index,
+            fallback=fallback,
+            traffic=tuple((a, r.window) for a, r in zip(adapted[1:], results[1:])),
+        )
+        self.previous_accel = float(result.actions[index])
+        return self.previous_accel
+
     def _speed_samples(self, adapted: AdaptedPrediction) -> tuple[np.ndarray, np.ndarray] | None:
         """(rows, N) speed gains [1/s] and maximum accelerations [m/s^2] of S for this step's samples, uniform over
         the adapted box (drawn every step when S's speed is uncertain, so later draws never depend on use)."""
@@ -427,6 +492,24 @@ class SpapPlanner(Planner):
             box.accel_max_high_mps2 - box.accel_max_low_mps2
         )
         return gains, accel_maxs
+
+
+def _check_traffic(config: SpapPlannerConfig, scenario: ScenarioConfig) -> None:
+    """What SPAP plans with in traffic: the sampled reward model, each vehicle's motion known."""
+    require(
+        RewardModel(config.reward_model) is RewardModel.sampled,
+        "planner.reward_model",
+        RewardModel(config.reward_model).value,
+        f"sampled with scenario.vehicles={scenario.vehicles} (the adaptive and recourse models reveal one "
+        "vehicle's samples)",
+    )
+    require(
+        not scenario.s_speed_uncertain,
+        "scenario.vehicles",
+        scenario.vehicles,
+        "1 for SPAP with an uncertain S speed (scenario=uncertain_speed): its joint samples of S's "
+        "parameters are of one vehicle",
+    )
 
 
 class SpapAggPlanner(SpapPlanner):

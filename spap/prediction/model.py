@@ -42,6 +42,7 @@ from spap.network import diverge_position_m
 from spap.prediction.gaps import GapDistribution
 from spap.scenario.spec import PREDICTION_STREAM, EpisodeSpec, episode_rng
 from spap.scenario.speed_box import SpeedBox, SpeedNarrowing
+from spap.scenario.vehicle import SurroundingSpec
 
 N_ROUTES = 3
 """The routes S may take: 1 ends in lane 1, 2 ends in the ego's lane, 3 leaves by the off-ramp."""
@@ -125,16 +126,20 @@ class Prediction:
             )
 
     def covers(self, spec: EpisodeSpec) -> bool:
-        """Whether this prediction is conservative for ``spec`` (Theorem 3.1's assumption): the true route has
-        p > 0 and its true lane-change gaps lie in the supports (the second given the first)."""
-        first, second = spec.lc_gaps_m
-        if self.probs[spec.route - 1] <= 0 or not self.gap.low_m <= first <= self.gap.high_m:
+        """Whether this prediction is conservative for S of ``spec`` (Theorem 3.1's assumption)."""
+        return self.covers_vehicle(spec.vehicles[0])
+
+    def covers_vehicle(self, vehicle: SurroundingSpec) -> bool:
+        """Whether this prediction is conservative for ``vehicle``: its true route has p > 0 and its true
+        lane-change gaps lie in the supports (the second given the first), its speed law in the box."""
+        first, second = vehicle.lc_gaps_m
+        if self.probs[vehicle.route - 1] <= 0 or not self.gap.low_m <= first <= self.gap.high_m:
             return False
         if self.s_speed_box is not None and not self.s_speed_box.contains(
-            spec.s_speed_gain_per_s, spec.s_accel_max_mps2
+            vehicle.speed_gain_per_s, vehicle.accel_max_mps2
         ):
             return False
-        if spec.route == 1:
+        if vehicle.route == 1:
             return True
         later = self.second_gap(first, first)
         return bool(later.low_m <= second <= later.high_m)
@@ -158,24 +163,39 @@ class PredictionInput:
     s_v0_mps: float  # [m/s] S's initial speed
     told_q_a: float | None  # S's aggressiveness, for "+agg" planners only (None otherwise)
     scenario: ScenarioConfig  # the road, the episode length and Eq. 8's constants (public)
-    rng: np.random.Generator  # the episode's own prediction stream (the same for every planner)
+    rng: np.random.Generator  # the vehicle's own prediction stream (the same for every planner)
+    vehicle: int = 1  # [-] which surrounding vehicle (1: S; 2..K with scenario.vehicles > 1)
 
     @classmethod
     def of(
-        cls, spec: EpisodeSpec, scenario: ScenarioConfig, told_q_a: float | None
+        cls,
+        spec: EpisodeSpec,
+        scenario: ScenarioConfig,
+        told_q_a: float | None,
+        vehicle: int = 1,
     ) -> PredictionInput:
-        """What may be seen of ``spec``."""
+        """What may be seen of surrounding vehicle ``vehicle`` of ``spec``; its stream is the episode's
+        prediction stream for S, ``SeedSequence([seed, episode, PREDICTION_STREAM, j])`` for vehicle j."""
+        seen = spec.vehicles[vehicle - 1]
+        rng = (
+            episode_rng(spec.seed, spec.episode, PREDICTION_STREAM)
+            if vehicle == 1
+            else np.random.default_rng(
+                np.random.SeedSequence([spec.seed, spec.episode, PREDICTION_STREAM, vehicle])
+            )
+        )
         return cls(
             seed=spec.seed,
             episode=spec.episode,
-            route_probs=np.asarray(spec.route_probs, dtype=float),
-            lc0_m=spec.lc0_m,
+            route_probs=np.asarray(seen.route_probs, dtype=float),
+            lc0_m=seen.lc0_m,
             ego_v0_mps=spec.ego_v0_mps,
-            s_gap0_m=spec.s_d0_m - spec.ego_d0_m,
-            s_v0_mps=spec.s_v0_mps,
+            s_gap0_m=seen.d0_m - spec.ego_d0_m,
+            s_v0_mps=seen.v0_mps,
             told_q_a=told_q_a,
             scenario=scenario,
-            rng=episode_rng(spec.seed, spec.episode, PREDICTION_STREAM),
+            rng=rng,
+            vehicle=vehicle,
         )
 
 
@@ -255,12 +275,16 @@ def prediction_class(target: str) -> type[PredictionModel]:
 
 
 def build_prediction(
-    spec: EpisodeSpec, scenario: ScenarioConfig, config: Any, told_q_a: float | None = None
+    spec: EpisodeSpec,
+    scenario: ScenarioConfig,
+    config: Any,
+    told_q_a: float | None = None,
+    vehicle: int = 1,
 ) -> Prediction:
-    """The prediction a planner gets for ``spec`` (``told_q_a`` for "+agg" planners) from the model
-    ``config._target_`` names; a PredictionError if the model's P is not one."""
+    """The prediction a planner gets for surrounding vehicle ``vehicle`` of ``spec`` (``told_q_a`` for "+agg"
+    planners) from the model ``config._target_`` names; a PredictionError if the model's P is not one."""
     model = prediction_class(config._target_)(config, scenario)
-    prediction = model.predict(PredictionInput.of(spec, scenario, told_q_a))
+    prediction = model.predict(PredictionInput.of(spec, scenario, told_q_a, vehicle))
     if not isinstance(prediction, Prediction):
         raise PredictionError(
             f"prediction model {config.name} returned {prediction!r}: expected a spap.api.Prediction"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 
@@ -49,6 +49,18 @@ class State:
         return (
             VehicleState(self.s_d, self.s_v, self.s_lane, self.s_indicating_right),
             *self.others,
+        )
+
+    def with_s(self, vehicle: VehicleState) -> State:
+        """This state with ``vehicle`` in S's place and no others: what reasoning about one vehicle reads
+        (its Adapt, its SafetyEval)."""
+        return replace(
+            self,
+            s_d=vehicle.d_m,
+            s_v=vehicle.v_mps,
+            s_lane=vehicle.lane,
+            s_indicating_right=vehicle.indicating_right,
+            others=(),
         )
 
     def is_unsafe(self, min_gap_m: float) -> bool:

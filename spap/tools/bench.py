@@ -21,6 +21,7 @@ from spap.config.pipelines import BenchConfig, SweepConfig
 from spap.config.typed import plain, to_schema
 from spap.episode.timing import BARE_SUMO, time_interleaved
 from spap.experiments.rows import Row, row_sweep_config, validate_rows
+from spap.sweep.chunks import TRAFFIC_KEYS
 from spap.sweep.manifest import build_manifest, cpu_model, run_start
 from spap.sweep.outputs import write_json
 from spap.sweep.runner import run_sweep
@@ -50,6 +51,10 @@ EPISODE_OVER_BARE_SUMO_TARGETS = {
     "MPC": 5.0,
     "MPC+agg": 5.0,
 }  # docs/targets.md, round 3: episode medians over the bare SUMO episode's
+TRAFFIC_DECISION_OVER_K1_TARGETS = {
+    "SPAP K=4": 4.0,
+    "MPC K=4": 4.0,
+}  # docs/targets.md, round 3: a decision with four surrounding vehicles at most 4x one with one
 TABLE1_EPISODES = 10000  # per row of Table I
 # what scenario=uncertain_speed sets
 UNCERTAIN_SPEED_KEYS = ("s_speed_gain_box_per_s", "s_accel_max_box_mps2")
@@ -101,6 +106,43 @@ def uncertain_speed_rows(cfg: DictConfig) -> dict[str, SweepConfig]:
     return {f"{config.planner.display_name} uncertain speed": config for config in configs}
 
 
+def traffic_rows(cfg: DictConfig) -> dict[str, SweepConfig]:
+    """Each of ``traffic_planners`` with each of ``traffic_vehicles`` surrounding vehicles (scenario=traffic's
+    keys), by name ("SPAP K=3")."""
+    traffic = compose_config("sweep", ["scenario=traffic"]).scenario
+    keys = {key: traffic[key] for key in TRAFFIC_KEYS if key != "vehicles"}
+    configs = {
+        (name, k): row_sweep_config(
+            cfg,
+            Row(
+                key=f"{name}_k{k}",
+                planner=name,
+                scenario={**keys, "vehicles": int(k)},
+                planner_keys={"n_samples": cfg.n_samples},
+            ),
+        )
+        for k in cfg.traffic_vehicles
+        for name in cfg.traffic_planners
+    }
+    return {f"{config.planner.display_name} K={k}": config for (_, k), config in configs.items()}
+
+
+def traffic_ratios(timed: dict[str, dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """Per traffic row ("NAME K=k"): its median episode over IDM1's at the same K, and its median decision over
+    its own at K = 1 (when both were timed)."""
+    out: dict[str, dict[str, float]] = {"episode_over_idm1": {}, "decision_over_k1": {}}
+    for name, stats in timed.items():
+        planner, k = name.rsplit(" K=", 1)
+        idm1, first = timed.get(f"IDM1 K={k}"), timed.get(f"{planner} K=1")
+        if idm1:
+            out["episode_over_idm1"][name] = stats["episode_s_median"] / idm1["episode_s_median"]
+        if first:
+            out["decision_over_k1"][name] = (
+                stats["decision_ms_median"] / first["decision_ms_median"]
+            )
+    return out
+
+
 def validate(cfg: DictConfig) -> BenchConfig:
     """The typed bench config and every timed row's sweep config (bad input fails before any timing)."""
     typed = to_schema(cfg)
@@ -150,6 +192,11 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
     planners = {name: interleaved[name] for name in timed}
     over_idm1 = episode_ratios(interleaved, interleaved.get("IDM1"))
     over_bare = episode_ratios(interleaved, bare)
+    traffic = traffic_rows(cfg)
+    traffic_timed = {}
+    if traffic:
+        log.info("timing %s in traffic", ", ".join(traffic))
+        traffic_timed = time_interleaved(traffic, cfg.episodes, cfg.rounds)  # one run: ratios hold
     by_samples = {
         int(n): row_sweep_config(
             cfg, Row(key="spap", planner="spap", planner_keys={"n_samples": n})
@@ -195,6 +242,8 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
         "planners": planners,
         "reward_models": {name: interleaved[name] for name in models},
         "uncertain_speed": {name: interleaved[name] for name in uncertain},
+        "traffic": traffic_timed,
+        **{f"traffic_{key}": ratios for key, ratios in traffic_ratios(traffic_timed).items()},
         "bare_sumo_episode": bare,
         "episode_over_idm1": over_idm1,
         "episode_over_bare_sumo": over_bare,
@@ -219,10 +268,16 @@ def run(cfg: DictConfig, run_dir: Path, overrides: list[str] | None = None) -> d
             **TARGETS,
             "episode_over_idm1": EPISODE_OVER_IDM1_TARGETS,
             "episode_over_bare_sumo": EPISODE_OVER_BARE_SUMO_TARGETS,
+            "traffic_decision_over_k1": TRAFFIC_DECISION_OVER_K1_TARGETS,
         },
         "targets_met": {
             **_targets_met(planners, speedup, table1_s / 60, memory_mib),
             **_ratio_targets_met(over_idm1, over_bare, by_n),
+            **{
+                f"traffic_decision_over_k1.{name}": ratio <= TRAFFIC_DECISION_OVER_K1_TARGETS[name]
+                for name, ratio in traffic_ratios(traffic_timed)["decision_over_k1"].items()
+                if name in TRAFFIC_DECISION_OVER_K1_TARGETS
+            },
             **(
                 {
                     "memory_largest_over_smallest": max(
@@ -389,6 +444,7 @@ def format_bench(result: dict[str, Any]) -> str:
             f"linear fit: {fit['ms_per_sample'] * 1e3:.2f} us per sample + {fit['intercept_ms']:.3f} ms, "
             f"R^2 = {fit['r2']:.3f}"
         )
+    lines += format_traffic(result)
     s = result["speedup"]
     lines += [
         "",
@@ -423,3 +479,26 @@ def format_bench(result: dict[str, Any]) -> str:
         + ", ".join(f"{k} {'met' if v else 'NOT met'}" for k, v in result["targets_met"].items()),
     ]
     return "\n".join(lines)
+
+
+def format_traffic(result: dict[str, Any]) -> list[str]:
+    """The console table of the traffic timings (none in benches published before them)."""
+    timed = result.get("traffic") or {}
+    if not timed:
+        return []
+    over_idm1, over_k1 = result["traffic_episode_over_idm1"], result["traffic_decision_over_k1"]
+    met, targets = result["targets_met"], result["targets"].get("traffic_decision_over_k1", {})
+    lines = [
+        "",
+        f"{'in traffic':<14} {'decision median ms':>18} {'episode median s':>16} "
+        f"{'x IDM1, same K':>14} {'decision x K=1':>14} {'target':>16}",
+    ]
+    for name, p in timed.items():
+        key = f"traffic_decision_over_k1.{name}"
+        verdict = f"<= {targets[name]:g}: {'met' if met[key] else 'NOT met'}" if key in met else ""
+        lines.append(
+            f"{name:<14} {p['decision_ms_median']:>18.3f} {p['episode_s_median']:>16.4f} "
+            f"{over_idm1.get(name, float('nan')):>14.2f} {over_k1.get(name, float('nan')):>14.2f} "
+            f"{verdict:>16}"
+        )
+    return lines
