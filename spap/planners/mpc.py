@@ -264,29 +264,43 @@ class EgoQp:
             if not viable[b]:  # no plan can pass verification
                 continue
             solved = self._solve_branch(branch, linear, lower[b], upper[b], rows, steps)
-            if solved is None:
-                continue
-            blocks, ok, bound_distance_m = verified_plan(
-                solved[0],
-                rows.verified,
-                lower[b],
-                upper[b],
-                sc.ego_accel_min_mps2,
-                sc.ego_accel_max_mps2,
-                self._slack_m,
-                self.steps,  # the speed rows come first
+            plan = (
+                None if solved is None else self._verified(solved, rows, lower[b], upper[b], branch)
             )
-            if ok:
-                # = blocks matrix @ blocks; the position bounds sit the gap inside the envelope
-                plans.append(
-                    Plan(
-                        blocks[self._block_of_step],
-                        solved[1],
-                        branch,
-                        bound_distance_m + self._bound_constants[0],
-                    )
-                )
+            if plan is not None:
+                plans.append(plan)
         return sorted(plans, key=lambda plan: plan.cost)
+
+    def _verified(
+        self,
+        solved: tuple[np.ndarray, float],
+        rows: WindowRows,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        branch: str,
+    ) -> Plan | None:
+        """The solved branch as a Plan if it meets every bounded row (``lower``, ``upper`` over the z bounds and
+        ``rows.verified``) within the slack, else None."""
+        sc = self.scenario
+        blocks, ok, bound_distance_m = verified_plan(
+            solved[0],
+            rows.verified,
+            lower,
+            upper,
+            sc.ego_accel_min_mps2,
+            sc.ego_accel_max_mps2,
+            self._slack_m,
+            self.steps,  # the speed rows come first
+        )
+        if not ok:
+            return None
+        # = blocks matrix @ blocks; the position bounds sit the gap inside the envelope
+        return Plan(
+            blocks[self._block_of_step],
+            solved[1],
+            branch,
+            bound_distance_m + self._bound_constants[0],
+        )
 
     def solve_in_traffic(
         self,
@@ -340,29 +354,15 @@ class EgoQp:
                 np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], positions])),
                 np.concatenate([np.arange(nb), nb + self._speed_kinks, on]),
             )
-            solved = self._solve_branch("traffic", linear, lower, upper, rows, (1, 0))
-            if solved is None:
-                continue
-            blocks, ok, bound_distance_m = verified_plan(
-                solved[0],
-                rows.verified,
-                lower[bounded],
-                upper[bounded],
-                sc.ego_accel_min_mps2,
-                sc.ego_accel_max_mps2,
-                self._slack_m,
-                h,
+            branch = ", ".join(BRANCHES[b] for b in choice)
+            solved = self._solve_branch(branch, linear, lower, upper, rows, (1, 0))
+            plan = (
+                None
+                if solved is None
+                else self._verified(solved, rows, lower[bounded], upper[bounded], branch)
             )
-            if ok:
-                branch = ", ".join(BRANCHES[b] for b in choice)
-                plans.append(
-                    Plan(
-                        blocks[self._block_of_step],
-                        solved[1],
-                        branch,
-                        bound_distance_m + self._bound_constants[0],
-                    )
-                )
+            if plan is not None:
+                plans.append(plan)
         return sorted(plans, key=lambda plan: plan.cost)
 
     def _solve_branch(
