@@ -345,3 +345,19 @@ def test_a_users_traffic_config_on_the_search_path_runs_table1(tmp_path: Path) -
     assert (
         "(aim)" not in (out / "claims.md").read_text()
     )  # the paper's numbers are another scenario's
+
+
+def test_every_vehicle_draws_its_speed_law_from_the_scenarios_box() -> None:
+    """With S's speed law in a box, each vehicle's gain and maximum acceleration come from that box (a point
+    box too: the same values as S's), each from the vehicle's own stream."""
+    box = _scenario(3, s_speed_gain_box_per_s=[0.2, 0.9], s_accel_max_box_mps2=[1.0, 3.0])
+    point = _scenario(3, s_speed_gain_box_per_s=[0.7, 0.7], s_accel_max_box_mps2=[1.5, 1.5])
+    for episode in range(20):
+        vehicles = sample_episode(0, episode, box, AGGR).vehicles
+        assert all(0.2 <= v.speed_gain_per_s <= 0.9 for v in vehicles)
+        assert all(1.0 <= v.accel_max_mps2 <= 3.0 for v in vehicles)
+        assert len({v.speed_gain_per_s for v in vehicles}) == 3  # each its own draw
+        assert {
+            (v.speed_gain_per_s, v.accel_max_mps2)
+            for v in sample_episode(0, episode, point, AGGR).vehicles
+        } == {(0.7, 1.5)}

@@ -94,8 +94,7 @@ def sample_episode(
     s_v0 = rng.uniform(scenario.s_speed0_mps[0], scenario.s_speed0_mps[1])
     s_d0 = scenario.ego_start_m + s_gap0
     gain, accel_max = scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2
-    if scenario.s_speed_gain_box_per_s is not None or scenario.s_accel_max_box_mps2 is not None:
-        # its own stream: the draws above stay as they were
+    if _draws_speed_law(scenario):  # from its own stream: the draws above stay as they were
         gain, accel_max = _draw_speed_law(episode_rng(seed, episode, S_SPEED_STREAM), scenario)
     spec = EpisodeSpec(
         seed=seed,
@@ -153,6 +152,11 @@ def _draw_behaviour(
     )
 
 
+def _draws_speed_law(scenario: ScenarioConfig) -> bool:
+    """Whether a vehicle's speed gain and maximum acceleration are drawn (from the scenario's box)."""
+    return scenario.s_speed_gain_box_per_s is not None or scenario.s_accel_max_box_mps2 is not None
+
+
 def _draw_speed_law(rng: np.random.Generator, scenario: ScenarioConfig) -> tuple[float, float]:
     """[1/s], [m/s^2] a vehicle's speed gain and maximum acceleration, uniform over the scenario's box."""
     gain = float(rng.uniform(*scenario.s_speed_gain_range_per_s))
@@ -174,7 +178,7 @@ def _draw_vehicle(
     rng = np.random.default_rng(np.random.SeedSequence([seed, episode, TRAFFIC_STREAM, number]))
     probs, route, q_a, gaps = _draw_behaviour(rng, scenario, aggressiveness, NO_STRESS)
     gain, accel_max = scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2
-    if scenario.s_speed_uncertain:
+    if _draws_speed_law(scenario):
         gain, accel_max = _draw_speed_law(rng, scenario)
 
     def at(gap0_m: float, v0_mps: float) -> SurroundingSpec:
