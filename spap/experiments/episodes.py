@@ -30,6 +30,7 @@ PAIR_KEYS = [
 ]  # the same episode: its id and the route prior it was drawn under
 SHOWN = [
     "route",
+    "routes",  # every vehicle's, in traffic
     "q_a",
     "lc1_m",
     "lc2_m",
