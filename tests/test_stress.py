@@ -297,3 +297,49 @@ def test_in_sumo_each_perturbed_episode_is_the_kinematic_models(keys: dict[str, 
     assert any(
         not np.array_equal(sumo.trace[k], plain.trace[k]) for k in ("ego_accel", "s_v", "s_lane")
     )
+
+
+def _at_the_diverge(**kw: float) -> State:
+    base: dict[str, object] = dict(
+        step=89,
+        ego_d=349.45,
+        ego_v=19.9,
+        ego_lane=2,
+        s_d=354.34,
+        s_v=18.5,
+        s_lane=3,
+        s_indicating_right=False,
+        collision=True,
+    )
+    base.update(kw)
+    return State(**base)  # type: ignore[arg-type]
+
+
+def test_only_a_vehicle_straddling_the_diverge_makes_a_collision_eq6_does_not_see() -> None:
+    """S's front on the ramp with its rear still beside the ego's lane, the ego within a car length behind:
+    SUMO's collision, with lane ids that say S has left the lane. Anywhere else such a report is a bug."""
+    from spap.episode.simulate import _store, straddles_the_diverge
+
+    assert straddles_the_diverge(_at_the_diverge(), 5.0)
+    assert not straddles_the_diverge(_at_the_diverge(s_d=356.0, ego_d=352.0), 5.0)  # rear past it
+    assert not straddles_the_diverge(_at_the_diverge(ego_d=344.0), 5.0)  # a car length behind
+    assert not straddles_the_diverge(_at_the_diverge(s_lane=2, s_d=354.34), 5.0)
+    trace = {name: np.zeros(2) for name in ("time_s", "ego_d", "ego_v", "ego_accel", "s_d", "s_v")}
+    trace.update({name: np.zeros(2) for name in ("s_lane", "s_indicating", "unsafe", "collision")})
+    _store(trace, 1, _at_the_diverge(), 8.9, SCENARIO)
+    assert trace["unsafe"][1] == 1.0 and trace["collision"][1] == 1.0
+    with pytest.raises(RuntimeError, match=r"Eq\. 6 calls safe"):
+        _store(trace, 1, _at_the_diverge(s_lane=1, s_d=354.34, ego_d=350.0), 8.9, SCENARIO)
+
+
+@pytest.mark.sumo
+def test_s_braking_onto_the_ramp_with_the_ego_on_its_tail_is_an_unsafe_episode_in_sumo() -> None:
+    """The episode the full stress run met (S braking at 4 m/s^2, SPAP, episode 1051): SUMO's collision at
+    the diverge point is counted, not raised."""
+    cfg = typed(overrides=["planner=spap", "stress.s_brake_mps2=4"])
+    planner = build_planner(cfg.planner, cfg.scenario)
+    spec = sample_episode(0, 1051, cfg.scenario, cfg.aggressiveness, cfg.stress)
+    context = make_context(spec, planner, cfg.scenario, cfg.prediction)
+    sumo = worker_simulator("sumo", cfg.scenario, 0)
+    metrics = run_episode(spec, planner, sumo, cfg.scenario, context, stress=cfg.stress).metrics
+    assert not metrics["safe"] and metrics["collision_steps"] >= 1

@@ -5,7 +5,9 @@ Table II's sampling check all use it): draw episode K of the seed, tell the plan
 run, and optionally record it for rerun and call a hook every step.
 
 Safety (paper Eq. 6) is ``State.is_unsafe``. SUMO's own collision report is cross-checked: a
-collision on a step we call safe is a bug and raises.
+collision on a step we call safe is a bug and raises, but where a vehicle straddles the diverge point (its
+front on the ramp, its rear still beside the ego's lane; only ever seen with S braking against its speed
+law under ``stress``): there the collision counts as unsafe.
 
 With several surrounding vehicles (``scenario.vehicles`` > 1, docs/traffic.md) each has its own driver, and
 the row adds the columns of ``spap.episode.traffic``.
@@ -34,9 +36,10 @@ from spap.episode.observation import Observer
 from spap.episode.recording import EpisodeRecorder
 from spap.episode.traffic import add_trace_fields, store_others, traffic_metrics
 from spap.errors import SimulationError
+from spap.network import diverge_position_m
 from spap.planners.base import EpisodeContext, Planner
 from spap.prediction.model import Q_RANGE, build_prediction
-from spap.scenario.lanes import EGO_LANE
+from spap.scenario.lanes import EGO_LANE, RAMP_LANE
 from spap.scenario.spec import NO_STRESS, EpisodeSpec, sample_episode
 from spap.scenario.state import State
 from spap.scenario.surrounding import SurroundingDriver, VehicleDriver
@@ -258,12 +261,29 @@ def _commands(
     return commands
 
 
+def straddles_the_diverge(state: State, vehicle_length_m: float) -> bool:
+    """Whether a surrounding vehicle has its front on the ramp (paper lane 3) and its body still over the
+    approach edge's end, within a vehicle length of the ego in lane 2: the one place a SUMO collision has no
+    Eq. 6 counterpart (lane ids say it has left the ego's lane; its rear has not)."""
+    diverge_m = diverge_position_m()
+    return state.ego_lane == EGO_LANE and any(
+        v.lane == RAMP_LANE
+        and v.d_m - vehicle_length_m < diverge_m
+        and abs(v.d_m - state.ego_d) < vehicle_length_m
+        for v in state.vehicles
+    )
+
+
 def _store(
     trace: dict[str, np.ndarray], k: int, state: State, time_s: float, scenario: ScenarioConfig
 ) -> None:
     unsafe = state.is_unsafe(scenario.min_gap_m)
     if state.collision and not unsafe:
-        raise RuntimeError(f"SUMO reports a collision at step {k} that Eq. 6 calls safe: {state}")
+        if not straddles_the_diverge(state, scenario.vehicle_length_m):
+            raise RuntimeError(
+                f"SUMO reports a collision at step {k} that Eq. 6 calls safe: {state}"
+            )
+        unsafe = True  # a collision is unsafe, where Eq. 6's lane ids part from the road too
     trace["time_s"][k] = time_s
     trace["ego_d"][k] = state.ego_d
     trace["ego_v"][k] = state.ego_v
