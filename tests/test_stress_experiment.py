@@ -183,3 +183,49 @@ def test_two_stress_runs_compare_row_by_row(stress_run: Path, tmp_path: Path) ->
     result = run_cli("pipelines.runs", "compare", str(stress_run), str(copy))
     assert result.returncode == 0, result.stderr[-2000:]
     assert "actuation_delay" in result.stdout and "paired_episodes" in result.stdout
+
+
+def test_the_reports_reading_says_where_each_planner_first_broke(tmp_path: Path) -> None:
+    """docs/reproduction.md's stress reading, on a built run: 100 % up to the size before the first unsafe
+    one, the follower's rate there, the smallest margin that restored 100 %, and the tally."""
+    from spap.tools.stress_reading import stress_reading
+
+    rows = []
+    for planner, unsafe in (("SPAP", [0, 0, 3]), ("MPC", [0, 0, 0]), ("IDM3", [0, 0, 0])):
+        for size, bad in zip([0.0, 1.0, 2.0], unsafe):
+            rows.append(
+                {
+                    "perturbation": "none" if size == 0 else "actuation_delay",
+                    "size": size,
+                    "unit": "steps",
+                    "planner": planner,
+                    "margin_m": 0.0,
+                    "episodes": 100,
+                    "safety_rate": 1 - bad / 100,
+                    "safety_rate_ci_low": 0.9,
+                    "safety_rate_ci_high": 1.0,
+                    "unsafe_episodes": bad,
+                }
+            )
+    pd.DataFrame(rows).to_csv(tmp_path / "stress.csv", index=False)
+    margin = {"perturbation": "actuation_delay", "size": 2.0, "planner": "SPAP", "episodes": 100}
+    pd.DataFrame(
+        [
+            {**margin, "margin_m": 1.0, "safety_rate": 0.99, "safety_rate_without": 0.97},
+            {**margin, "margin_m": 2.0, "safety_rate": 1.0, "safety_rate_without": 0.97},
+        ]
+    ).assign(
+        average_speed_diff=[-0.1, -0.2],
+        average_speed_diff_ci_low=[-0.15, -0.25],
+        average_speed_diff_ci_high=[-0.05, -0.15],
+    ).to_csv(tmp_path / "stress_margin.csv", index=False)
+    text = "\n".join(stress_reading(tmp_path))
+    assert (
+        "| SPAP | 1 steps | 2 steps: 97.00 % [90.00, 100.00] | 100.00 % | 2 m, -0.20 [-0.25, -0.15] m/s |"
+        in text
+    )
+    assert "| MPC | 2 steps | never, at every size measured | - | - |" in text
+    assert "SPAP lost its 100 % first under 1, MPC under 0" in text
+    assert (
+        "- actuation_delay: SPAP broke first, at 2 steps; MPC held at every size measured." in text
+    )

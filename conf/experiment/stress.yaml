@@ -33,12 +33,12 @@ selected_perturbations: []   # [-] ours: run only these perturbations (empty: al
 margin:
   planners: [spap, mpc]      # [-] ours: the planners (of planners) whose safety threshold a margin raises (each needs a safety_threshold_m key)
   margins_m: [1.0, 2.0, 4.0] # [m] ours: above scenario.min_gap_m; each at every perturbation's margin_at size and unperturbed
-episodes: 1000   # [episodes] ours: per row (287 rows without margins: ~1 h on 2 cores)
+episodes: 2000   # [episodes] ours: per row, where a 100 % rate's 95 % interval starts at 99.81 % (353 rows with the margins: 2.2 h of sweeps on 2 cores, published)
 seed: 0          # root seed: episode K of every row draws from SeedSequence([seed, K])
 n_jobs: 2        # [processes] ours: worker processes, each with its own SUMO (this machine has 2 cores)
 progress: true   # progress bar on stderr, one per row
 record: unsafe   # rerun recordings of each row's unsafe episodes: the first place the guarantee broke
-record_cap: 5    # [files] ours: at most 5 recordings per row for record=unsafe (375 rows)
+record_cap: 5    # [files] ours: at most 5 recordings per row for record=unsafe (353 rows)
 resume: false    # true: finish an interrupted run in the same hydra.run.dir (finished rows are kept)
 on_failure: stop   # a planner or kernel raising on an episode stops the run; carry_on: record it, go on
 

@@ -128,6 +128,7 @@ _runs = [
                      (UNCERTAIN_SPEED_OVERRIDE, f"planner.reward_horizon_s={h}"))
         for h, name in UNCERTAIN_SPEED_TABLE2.items()
     ),
+    PublishedRun("stress", "stress", "Beyond the paper: where the guarantee ends (ours)"),
     PublishedRun(BENCH, BENCH, "Benchmarks"),
 ]
 # fmt: on

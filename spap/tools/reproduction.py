@@ -27,6 +27,7 @@ from spap.config.planners import SpapPlannerConfig
 from spap.experiments.claims import Claim, real_time_claim, verdict
 from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
+from spap.tools.stress_reading import stress_reading
 
 # the runs with S's speed uncertain: the experiment of its own, and the paper's under its override
 UNCERTAIN_SPEED = tuple(
@@ -471,4 +472,5 @@ def render_report(published_dir: Path) -> str:
             f"| {claim.text} | {'holds' if claim.holds else 'does not hold'} | {TITLES[source]} |"
         )
     body.append("")
-    return "\n".join(lines + summary + [""] + body + _readings(published)).rstrip() + "\n"
+    beyond = stress_reading(published.folder / "stress") if published.has("stress") else []
+    return "\n".join(lines + summary + [""] + body + _readings(published) + beyond).rstrip() + "\n"
