@@ -205,6 +205,7 @@ def test_the_reports_reading_says_where_each_planner_first_broke(tmp_path: Path)
                     "safety_rate_ci_low": 0.9,
                     "safety_rate_ci_high": 1.0,
                     "unsafe_episodes": bad,
+                    "smallest_gap_m": {"SPAP": 10.0, "MPC": 10.05, "IDM3": 24.7}[planner],
                 }
             )
     pd.DataFrame(rows).to_csv(tmp_path / "stress.csv", index=False)
@@ -226,6 +227,10 @@ def test_the_reports_reading_says_where_each_planner_first_broke(tmp_path: Path)
     )
     assert "| MPC | 2 steps | never, at every size measured | - | - |" in text
     assert "SPAP lost its 100 % first under 1, MPC under 0" in text
+    assert (
+        "smallest gap to S in the ego's lane over all episodes was SPAP 10.000 m, MPC 10.050 m"
+        in text
+    )
     assert (
         "- actuation_delay: SPAP broke first, at 2 steps; MPC held at every size measured." in text
     )

@@ -125,7 +125,20 @@ def stress_reading(folder: Path) -> list[str]:
         broke_by[perturbation] = broke
         summary.append(_compare(perturbation, broke, unit))
     tally = _tally(broke_by, all(rate >= 1.0 for rate in follower_rates))
-    return lines + ["", tally, "", *summary, ""]
+    return lines + ["", tally + _closest(plain[plain["size"] == 0]), "", *summary, ""]
+
+
+def _closest(unperturbed: pd.DataFrame) -> str:
+    """How close each read planner (and the follower) came to S unperturbed: the slack a perturbation eats."""
+    if "smallest_gap_m" not in unperturbed:
+        return ""
+    gaps = unperturbed.drop_duplicates("planner").set_index("planner")["smallest_gap_m"]
+    shown = [f"{name} {gaps[name]:.3f} m" for name in (*READ_PLANNERS, FOLLOWER) if name in gaps]
+    return (
+        " Unperturbed, the smallest gap to S in the ego's lane over all episodes was "
+        + ", ".join(shown)
+        + " (d_m is the scenario's min_gap_m)."
+    )
 
 
 def _compare(perturbation: str, broke: dict[str, float | None], unit: str) -> str:
