@@ -16,8 +16,12 @@ from spap.planners.base import Diagnostics, EpisodeContext, Planner
 from spap.planners.rollout import action_grid
 from spap.planners.safety import SafetyEvaluator, safest_action
 from spap.planners.spap import Evaluation
-from spap.planners.traffic import combined_safety
-from spap.prediction.adapt import PredictionTracker
+from spap.planners.traffic import (
+    adapt_every_vehicle,
+    combined_safety,
+    safety_against_every_vehicle,
+    vehicle_trackers,
+)
 from spap.scenario.state import State
 
 
@@ -46,16 +50,14 @@ class GreedyPlanner(Planner):
         self.safety = SafetyEvaluator(scenario, self.actions, steps, config.safety_threshold_m)
 
     def _reset(self, context: EpisodeContext) -> None:
-        self.tracker = PredictionTracker(context.prediction)
-        self.trackers = [PredictionTracker(p) for p in context.predictions]  # several vehicles
+        self.trackers = vehicle_trackers(context.vehicle_predictions)
+        self.tracker = self.trackers[0]  # S's
 
     def _plan(self, state: State) -> float:
         diverge_m = self.tracker.prediction.diverge_m
         if state.others:
-            views = [state.with_s(vehicle) for vehicle in state.vehicles]
-            every = [tracker.update(view) for tracker, view in zip(self.trackers, views)]
-            ego = self.safety.rollouts(state.ego_v)
-            results = [self.safety.evaluate(v, a, diverge_m, ego) for v, a in zip(views, every)]
+            views, every = adapt_every_vehicle(self.trackers, state)
+            _, results = safety_against_every_vehicle(self.safety, views, every, diverge_m)
             adapted, window = every[0], results[0].window
             safe, min_gap = combined_safety(results)
             traffic = tuple((a, r.window) for a, r in zip(every[1:], results[1:]))

@@ -41,8 +41,12 @@ from spap.planners.base import Diagnostics, EpisodeContext, Planner
 from spap.planners.qp_rows import branch_bounds, linear_cost, verified_plan
 from spap.planners.rollout import SEnvelope, action_grid, s_envelope
 from spap.planners.safety import ConflictWindow, SafetyEvaluator, safest_action, union_window
-from spap.planners.traffic import combined_safety
-from spap.prediction.adapt import PredictionTracker
+from spap.planners.traffic import (
+    adapt_every_vehicle,
+    combined_safety,
+    safety_against_every_vehicle,
+    vehicle_trackers,
+)
 from spap.scenario.state import State
 
 BRANCHES = ("behind", "ahead")
@@ -211,6 +215,24 @@ class EgoQp:
             *self._bound_constants,
         )
 
+    def _window_bounds(
+        self, state: State, envelope: SEnvelope, window: ConflictWindow
+    ) -> tuple[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """The window's 1-based steps ((1, 0): none) and ``_bounds`` of a decision from ``state`` against
+        ``envelope`` on ``window``; S's speed after the horizon lies between its envelope's end speeds and v_d."""
+        v_d = self.scenario.desired_speed
+        v_low_end, v_high_end = float(envelope.v_low_mps[-1]), float(envelope.v_high_mps[-1])
+        steps = (1, 0) if window.empty else window.horizon_steps()
+        bounds = self._bounds(
+            state.ego_v,
+            state.ego_d,
+            envelope,
+            steps,
+            window.beyond_horizon,
+            (min(v_low_end, v_d), max(v_high_end, v_d)),
+        )
+        return steps, bounds
+
     def _window_rows(self, steps: tuple[int, int]) -> WindowRows:
         """The bounded rows of a decision whose window has the 1-based ``steps`` (first, last), cached (a
         decision's window is one of few)."""
@@ -246,17 +268,7 @@ class EgoQp:
         self, state: State, envelope: SEnvelope, window: ConflictWindow, last_accel: float
     ) -> list[Plan]:
         """Feasible, verified plans of both branches (one if there is no conflict), best cost first."""
-        sc = self.scenario
-        v_low_end, v_high_end = float(envelope.v_low_mps[-1]), float(envelope.v_high_mps[-1])
-        steps = (1, 0) if window.empty else window.horizon_steps()
-        lower, upper, viable = self._bounds(
-            state.ego_v,
-            state.ego_d,
-            envelope,
-            steps,
-            window.beyond_horizon,
-            (min(v_low_end, sc.desired_speed), max(v_high_end, sc.desired_speed)),
-        )
+        steps, (lower, upper, viable) = self._window_bounds(state, envelope, window)
         linear = self._linear(state.ego_v, last_accel)
         rows = self._window_rows(steps)
         plans = []
@@ -313,22 +325,13 @@ class EgoQp:
         horizon (2^K' choices), its rows each vehicle's branch rows intersected; a choice whose bounds
         contradict each other (behind one vehicle and ahead of another where they cannot be so) is skipped
         unsolved."""
-        sc, h = self.scenario, self.steps
+        h = self.steps
         meeting = [(e, w) for e, w in conflicts if not w.empty]
         if not meeting:
             return self.solve(state, conflicts[0][0], ConflictWindow.none(h), last_accel)
         per_vehicle = []
         for envelope, window in meeting:
-            steps = window.horizon_steps()
-            v_low_end, v_high_end = float(envelope.v_low_mps[-1]), float(envelope.v_high_mps[-1])
-            lower, upper, viable = self._bounds(
-                state.ego_v,
-                state.ego_d,
-                envelope,
-                steps,
-                window.beyond_horizon,
-                (min(v_low_end, sc.desired_speed), max(v_high_end, sc.desired_speed)),
-            )
+            steps, (lower, upper, viable) = self._window_bounds(state, envelope, window)
             full = [
                 (self._full(lower[b], steps, -np.inf), self._full(upper[b], steps, np.inf))
                 for b in range(len(BRANCHES))
@@ -422,8 +425,8 @@ class MpcPlanner(Planner):
         )
 
     def _reset(self, context: EpisodeContext) -> None:
-        self.tracker = PredictionTracker(context.prediction)
-        self.trackers = [PredictionTracker(p) for p in context.predictions]  # several vehicles
+        self.trackers = vehicle_trackers(context.vehicle_predictions)
+        self.tracker = self.trackers[0]  # S's
         self.qp.reset()
         self._last_accel = 0.0
 
@@ -451,8 +454,7 @@ class MpcPlanner(Planner):
 
     def _plan_in_traffic(self, state: State) -> float:
         """The QP against every surrounding vehicle's union set; the fallback against all of them."""
-        views = [state.with_s(vehicle) for vehicle in state.vehicles]
-        adapted = [tracker.update(view) for tracker, view in zip(self.trackers, views)]
+        views, adapted = adapt_every_vehicle(self.trackers, state)
         diverge_m = self.tracker.prediction.diverge_m
         conflicts = []
         for view, a in zip(views, adapted):
@@ -474,8 +476,7 @@ class MpcPlanner(Planner):
             self._last_accel = float(best.accels_mps2[0])
             return self._last_accel
         self.fallback_steps += 1
-        ego = self.fallback.rollouts(state.ego_v)
-        results = [self.fallback.evaluate(v, a, diverge_m, ego) for v, a in zip(views, adapted)]
+        _, results = safety_against_every_vehicle(self.fallback, views, adapted, diverge_m)
         _, min_gap = combined_safety(results)
         self.last_decision = Diagnostics(
             adapted=adapted[0], window=conflicts[0][1], fallback=True, traffic=traffic

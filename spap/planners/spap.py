@@ -50,12 +50,15 @@ from spap.planners.kernels import best_reward_by_start, reward_after_reveal
 from spap.planners.rollout import EgoRollouts, action_grid, entry_steps
 from spap.planners.safety import ConflictWindow, SafetyEvaluator, SafetyResult, safest_action
 from spap.planners.traffic import (
+    adapt_every_vehicle,
     combined_safety,
     joint_expected_reward,
+    safety_against_every_vehicle,
     sample_starts,
     sampled_routes,
+    vehicle_trackers,
 )
-from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
+from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.spec import PLANNER_SPEED_STREAM, PLANNER_STREAM, episode_rng
 from spap.scenario.speed_box import SpeedBox
 from spap.scenario.state import State
@@ -403,10 +406,10 @@ class SpapPlanner(Planner):
             ]
 
     def _reset(self, context: EpisodeContext) -> None:
-        self.tracker = PredictionTracker(context.prediction)
+        self.trackers = vehicle_trackers(context.vehicle_predictions)
+        self.tracker = self.trackers[0]  # S's
         self.rng = episode_rng(context.seed, context.episode, PLANNER_STREAM)
-        if context.predictions:  # several vehicles: a tracker and a sampling stream per vehicle
-            self.trackers = [PredictionTracker(p) for p in context.predictions]
+        if context.predictions:  # several vehicles: a sampling stream per vehicle
             self.rngs = [self.rng] + [
                 np.random.default_rng(
                     np.random.SeedSequence([context.seed, context.episode, PLANNER_STREAM, j])
@@ -442,23 +445,19 @@ class SpapPlanner(Planner):
 
     def _plan_in_traffic(self, state: State) -> float:
         """Alg. 1 against every surrounding vehicle (``spap.planners.traffic``)."""
-        views = [state.with_s(vehicle) for vehicle in state.vehicles]
-        adapted = [tracker.update(view) for tracker, view in zip(self.trackers, views)]
+        views, adapted = adapt_every_vehicle(self.trackers, state)
         # every step, so later draws never depend on use
         uniforms = [rng.random(out=u) for rng, u in zip(self.rngs, self._traffic_uniforms)]
-        diverge_m = self.tracker.prediction.diverge_m
-        safety = self.evaluator.safety
-        ego = safety.rollouts(state.ego_v)
-        results = [safety.evaluate(v, a, diverge_m, ego) for v, a in zip(views, adapted)]
+        ego, results = safety_against_every_vehicle(
+            self.evaluator.safety, views, adapted, self.tracker.prediction.diverge_m
+        )
         safe, min_gap = combined_safety(results)
+        steps = self.evaluator.reward_steps
         routes, starts = [], []
         for tracker, a, r, u in zip(self.trackers, adapted, results, uniforms):
-            entries = (
-                tracker.sample_entry_points(a, u[..., :2]) if a.entry_is_uncertain else u[..., 0]
-            )
-            starts.append(sample_starts(a, r, entries, self.evaluator.reward_steps))
+            entries = tracker.sample_entry_points(a, u[..., :2]) if a.entry_is_uncertain else None
+            starts.append(sample_starts(r, entries, self.config.n_samples, steps))
             routes.append(np.broadcast_to(sampled_routes(a, u[..., 2]), starts[-1].shape))
-        steps = self.evaluator.reward_steps
         reward, per_sample = joint_expected_reward(ego, results, routes, starts, steps)
         result = Evaluation(
             self.actions,

@@ -15,13 +15,40 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 
 from spap.planners.rollout import EgoRollouts, entry_steps
-from spap.planners.safety import SafetyResult
-from spap.prediction.adapt import AdaptedPrediction
+from spap.planners.safety import SafetyEvaluator, SafetyResult
+from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
 from spap.prediction.model import N_ROUTES
+from spap.scenario.state import State
+
+
+def vehicle_trackers(predictions: tuple[Any, ...]) -> list[PredictionTracker]:
+    """An Adapt tracker per surrounding vehicle's prediction (``EpisodeContext.vehicle_predictions``), S's first."""
+    return [PredictionTracker(prediction) for prediction in predictions]
+
+
+def adapt_every_vehicle(
+    trackers: list[PredictionTracker], state: State
+) -> tuple[list[State], list[AdaptedPrediction]]:
+    """Each vehicle's view of ``state`` (it in S's place) and its prediction adapted to it, S first."""
+    views = [state.with_s(vehicle) for vehicle in state.vehicles]
+    return views, [tracker.update(view) for tracker, view in zip(trackers, views)]
+
+
+def safety_against_every_vehicle(
+    safety: SafetyEvaluator,
+    views: list[State],
+    adapted: list[AdaptedPrediction],
+    diverge_m: float,
+) -> tuple[EgoRollouts, list[SafetyResult]]:
+    """The ego's rollouts (one set for all) and SafetyEval against each vehicle's union set."""
+    ego = safety.rollouts(views[0].ego_v)
+    return ego, [safety.evaluate(v, a, diverge_m, ego) for v, a in zip(views, adapted)]
 
 
 def combined_safety(results: list[SafetyResult]) -> tuple[np.ndarray, np.ndarray]:
@@ -46,17 +73,16 @@ def sampled_routes(adapted: AdaptedPrediction, uniforms: np.ndarray) -> np.ndarr
 
 
 def sample_starts(
-    adapted: AdaptedPrediction, result: SafetyResult, entries_m: np.ndarray, reward_steps: int
+    result: SafetyResult, entries_m: np.ndarray | None, n_samples: int, reward_steps: int
 ) -> np.ndarray:
     """(A, N) each sample's first step in the ego's lane (capped at R + 1), as Alg. 3 reads it for one vehicle:
-    from the sampled entry points while the entry is uncertain, else 1 (in the lane, or entering now)."""
+    from the sampled entry points while the entry is uncertain, else (``entries_m`` None) 1: in the lane, or
+    entering now."""
     n_actions = len(result.actions)
-    if not adapted.entry_is_uncertain:
-        return np.ones((n_actions, entries_m.shape[-1]), dtype=np.int64)
+    if entries_m is None:
+        return np.ones((n_actions, n_samples), dtype=np.int64)
     starts = np.minimum(entry_steps(result.envelope.d_low_m, entries_m), reward_steps + 1)
-    return np.ascontiguousarray(np.broadcast_to(starts, (n_actions, starts.shape[-1]))).astype(
-        np.int64
-    )
+    return np.broadcast_to(starts, (n_actions, starts.shape[-1])).astype(np.int64)  # a C-order copy
 
 
 def joint_expected_reward(

@@ -181,7 +181,9 @@ def _draw_vehicle(
     if _draws_speed_law(scenario):
         gain, accel_max = _draw_speed_law(rng, scenario)
 
-    def at(gap0_m: float, v0_mps: float) -> SurroundingSpec:
+    def at_a_new_start() -> SurroundingSpec:  # its gap ahead of the ego, then its speed
+        gap0_m = float(rng.uniform(scenario.traffic_gap0_m[0], scenario.traffic_gap0_m[1]))
+        v0_mps = float(rng.uniform(scenario.s_speed0_mps[0], scenario.s_speed0_mps[1]))
         d0 = scenario.ego_start_m + gap0_m
         return SurroundingSpec(
             route_probs=probs,
@@ -195,11 +197,4 @@ def _draw_vehicle(
             accel_max_mps2=accel_max,
         )
 
-    def starts() -> tuple[float, float]:
-        gaps_m, speeds_mps = scenario.traffic_gap0_m, scenario.s_speed0_mps
-        return (
-            float(rng.uniform(gaps_m[0], gaps_m[1])),
-            float(rng.uniform(speeds_mps[0], speeds_mps[1])),
-        )
-
-    return place_vehicle(number, episode, at, starts, earlier, scenario)
+    return place_vehicle(number, episode, at_a_new_start, earlier, scenario)

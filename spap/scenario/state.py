@@ -68,6 +68,6 @@ class State:
         |d_E - d_S| < d_m."""
         if self.ego_lane == self.s_lane and abs(self.gap_m) < min_gap_m:
             return True
-        return any(
+        return bool(self.others) and any(
             o.lane == self.ego_lane and abs(o.d_m - self.ego_d) < min_gap_m for o in self.others
         )

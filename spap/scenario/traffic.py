@@ -96,35 +96,42 @@ def drivable(vehicle: SurroundingSpec, scenario: ScenarioConfig) -> bool:
     )
 
 
+def too_close(
+    d_a_m: np.ndarray, lane_a: np.ndarray, d_b_m: np.ndarray, lane_b: np.ndarray, limit_m: float
+) -> np.ndarray:
+    """Per step, whether two vehicles share a lane less than ``limit_m`` apart."""
+    close: np.ndarray = (lane_a == lane_b) & (np.abs(d_a_m - d_b_m) < limit_m)
+    return close
+
+
 def conflict_steps(d_m: np.ndarray, lanes: np.ndarray, limit_m: float) -> np.ndarray:
     """(n + 1,) bool: steps where two of the vehicles (columns of the (n + 1, K) ``d_m`` and ``lanes``) share a
     lane less than ``limit_m`` apart."""
     found = np.zeros(len(d_m), dtype=bool)
     for i in range(d_m.shape[1]):
         for j in range(i + 1, d_m.shape[1]):
-            found |= (lanes[:, i] == lanes[:, j]) & (np.abs(d_m[:, i] - d_m[:, j]) < limit_m)
+            found |= too_close(d_m[:, i], lanes[:, i], d_m[:, j], lanes[:, j], limit_m)
     return found
 
 
 def paths_conflict(a: VehiclePath, b: VehiclePath, limit_m: float) -> bool:
     """Whether the two paths share a lane less than ``limit_m`` apart at some step."""
-    return bool(((a.lane == b.lane) & (np.abs(a.d_m - b.d_m) < limit_m)).any())
+    return bool(too_close(a.d_m, a.lane, b.d_m, b.lane, limit_m).any())
 
 
 def place_vehicle(
     number: int,
     episode: int,
-    at: Callable[[float, float], SurroundingSpec],
-    draw_start: Callable[[], tuple[float, float]],
+    draw: Callable[[], SurroundingSpec],
     earlier: list[VehiclePath],
     scenario: ScenarioConfig,
 ) -> tuple[SurroundingSpec, VehiclePath]:
-    """Vehicle ``number`` at the first start (gap ahead of the ego [m], speed [m/s]) ``draw_start`` gives from
-    which its route can be driven and whose path keeps clear of every ``earlier`` path; a ConfigError after
-    ``scenario.traffic_draws_max`` tries."""
+    """Vehicle ``number`` as the first of ``draw``'s tries (each a new start) from which its route can be driven
+    and whose path keeps clear of every ``earlier`` path; a ConfigError after ``scenario.traffic_draws_max``
+    tries."""
     limit_m = scenario.min_gap_m + scenario.traffic_clearance_m
     for _ in range(scenario.traffic_draws_max):
-        vehicle = at(*draw_start())
+        vehicle = draw()
         if not drivable(vehicle, scenario):
             continue
         path = modelled_path(vehicle, scenario)
