@@ -107,6 +107,15 @@ UNCERTAIN_SPEED_HORIZONS_S = (1, 3, 8)  # [s] the reward horizons Table II is pu
 # each paper artefact's run with the recourse Q
 RECOURSE = {name: f"{name}_recourse" for name in PAPER_EXPERIMENTS}
 UNCERTAIN_SPEED_TABLE2 = {h: f"table2_uncertain_speed_{h}s" for h in UNCERTAIN_SPEED_HORIZONS_S}
+TRAFFIC_OVERRIDE = "scenario=traffic"  # K surrounding vehicles (docs/traffic.md); it sets K = 3
+TRAFFIC_TABLE1 = {k: f"table1_traffic_{k}" for k in (2, 3)}  # Table I's runs in traffic, by K
+TRAFFIC_MECHANISM = "mechanism_traffic_3"
+TRAFFIC_TABLE2 = "table2_traffic_3"
+# the mechanism's variants that plan in traffic (its reward-model variants reveal one vehicle's samples)
+TRAFFIC_MECHANISM_VARIANTS = (
+    "spap", "spap_uniform", "spap_noisy", "spap_agg", "spap_agg_uniform",
+    "greedy", "greedy_agg", "mpc", "mpc_agg", "mpc_no_comfort",
+)  # fmt: skip
 
 # fmt: off
 _runs = [
@@ -129,6 +138,14 @@ _runs = [
         for h, name in UNCERTAIN_SPEED_TABLE2.items()
     ),
     PublishedRun("stress", "stress", "Beyond the paper: where the guarantee ends (ours)"),
+    *(
+        PublishedRun(name, "table1", f"Table I in traffic, K = {k} (ours)",
+                     (TRAFFIC_OVERRIDE, f"scenario.vehicles={k}"))
+        for k, name in TRAFFIC_TABLE1.items()
+    ),
+    PublishedRun(TRAFFIC_MECHANISM, "mechanism", "Mechanism in traffic, K = 3 (ours)",
+                 (TRAFFIC_OVERRIDE, f"selected_variants=[{','.join(TRAFFIC_MECHANISM_VARIANTS)}]")),
+    PublishedRun(TRAFFIC_TABLE2, "table2", "Table II in traffic, K = 3 (ours)", (TRAFFIC_OVERRIDE,)),
     PublishedRun(BENCH, BENCH, "Benchmarks"),
 ]
 # fmt: on

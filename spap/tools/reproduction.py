@@ -7,7 +7,6 @@ from, then the readings tried for what does not hold. A run not yet published is
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,7 +26,17 @@ from spap.config.planners import SpapPlannerConfig
 from spap.experiments.claims import Claim, real_time_claim, verdict
 from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
+from spap.tools.published import (
+    Published,
+    by_horizon,
+    difference,
+    difference_text,
+    publish_command,
+    sampling_reading,
+    significant,
+)
 from spap.tools.stress_reading import stress_reading
+from spap.tools.traffic_reading import traffic_reading
 
 # the runs with S's speed uncertain: the experiment of its own, and the paper's under its override
 UNCERTAIN_SPEED = tuple(
@@ -39,7 +48,6 @@ REPORTED = tuple(name for name, run in PUBLISHED.items() if run.pipeline != BENC
 TITLES = {name: run.title for name, run in PUBLISHED.items()}
 # [s] SPAP's default: the setting of Table I
 DEFAULT_REWARD_HORIZON_S = SpapPlannerConfig.reward_horizon_s
-RARE_SHARE = 0.05  # [-] ours: a share of choices below this "rarely" depends on the draw
 MECHANISM_CONFIG = CONF_DIR / "experiment" / "mechanism.yaml"  # its variants and readings
 
 
@@ -71,82 +79,12 @@ class Readings:
 
     def lines(self, paired: pd.DataFrame, role: str) -> list[str]:
         """One bullet per comparison of ``role``: its label and A - B at every horizon."""
-        return [f"- {label}: {_by_horizon(paired, a, b)}" for a, b, label in self.roles[role]]
-
-
-@dataclass(frozen=True)
-class Published:
-    """The published runs the report reads (``outputs/published/NAME/``)."""
-
-    folder: Path
-
-    def has(self, name: str) -> bool:
-        return (self.folder / name / "manifest.json").is_file()
-
-    def claims(self, name: str) -> list[Claim]:
-        """A run's claims, as its pipeline wrote them to claims.json."""
-        return [Claim(**c) for c in json.loads((self.folder / name / "claims.json").read_text())]
-
-    def holding(self, name: str) -> set[str]:
-        """The statements of a run's claims that hold."""
-        return {claim.text for claim in self.claims(name) if claim.holds}
-
-    def table(self, name: str, file: str) -> pd.DataFrame:
-        return pd.read_csv(self.folder / name / file)
-
-    def provenance(self, name: str) -> str:
-        manifest = json.loads((self.folder / name / "manifest.json").read_text())
-        commit = ((manifest.get("git") or {}).get("commit") or "unknown")[:10]
-        overrides = " ".join(manifest.get("overrides", [])) or "none"
-        return (
-            f"`python -m pipelines.{manifest.get('pipeline', name)}` (overrides: `{overrides}`), "
-            f"{manifest.get('episodes', '?')} episodes per row, commit {commit}, finished "
-            f"{manifest.get('finished_utc', '?')}; files in `{self.folder / name}/`"
-        )
-
-
-def _command(name: str) -> str:
-    """How to make and publish the run ``name``."""
-    run = PUBLISHED[name]
-    override = "".join(f" {o}" for o in run.overrides)
-    return f"`python -m pipelines.{run.pipeline}{override}`, then `python -m pipelines.publish {name}=DIR`"
+        return [f"- {label}: {by_horizon(paired, a, b)}" for a, b, label in self.roles[role]]
 
 
 def _paired(published: Published) -> pd.DataFrame | None:
     path = published.folder / "mechanism" / "mechanism_paired.csv"
     return pd.read_csv(path) if path.is_file() else None
-
-
-def _difference(
-    paired: pd.DataFrame, a: str, b: str, horizon: float | None = None
-) -> pd.Series | None:
-    rows = paired[(paired["a"] == a) & (paired["b"] == b)]
-    if horizon is not None and (rows["reward_horizon_s"] >= 0).any():
-        rows = rows[rows["reward_horizon_s"] == horizon]
-    return None if rows.empty else rows.iloc[0]
-
-
-def _text(row: pd.Series | None) -> str:
-    if row is None:
-        return "not measured"
-    return (
-        f"{interval_text(row.average_speed_diff, row.average_speed_diff_ci_low, row.average_speed_diff_ci_high)}"
-        f" m/s ({row.identical_episodes} of {row.episodes} episodes identical)"
-    )
-
-
-def _by_horizon(paired: pd.DataFrame, a: str, b: str) -> str:
-    rows = paired[(paired["a"] == a) & (paired["b"] == b)]
-    if rows.empty:
-        return "not measured"
-    return "; ".join(
-        ("" if r.reward_horizon_s < 0 else f"{r.reward_horizon_s:g} s: ") + _text(r)
-        for _, r in rows.iterrows()
-    )
-
-
-def _significant(row: pd.Series | None) -> bool:
-    return row is not None and row.average_speed_diff_ci_low > 0
 
 
 def text_claims(published: Published) -> list[tuple[Claim, str]]:
@@ -157,44 +95,44 @@ def text_claims(published: Published) -> list[tuple[Claim, str]]:
     readings = Readings.load()
     if paired is not None:
         with_p, without_p = readings.pair("probabilities")
-        true_minus_uniform = _difference(paired, with_p, without_p, h)
+        true_minus_uniform = difference(paired, with_p, without_p, h)
         out.append(
             (
                 Claim(
                     "SPAP's gain comes from its probabilistic prediction (Sec. III-A)",
-                    _significant(true_minus_uniform),
+                    significant(true_minus_uniform),
                     "the paper: the ego 'may keep its speed or accelerate since route 1 has the highest "
                     "probability'; if so, SPAP with the true route probabilities is faster than with uniform ones. "
                     f"SPAP (true p) - SPAP (uniform p) at the {h:g} s reward horizon of Table I: "
-                    f"{_text(true_minus_uniform)}; at every horizon: {_by_horizon(paired, with_p, without_p)}",
+                    f"{difference_text(true_minus_uniform)}; at every horizon: {by_horizon(paired, with_p, without_p)}",
                 ),
                 "mechanism",
             )
         )
         spap, greedy = readings.pair("expected_reward")
         ((*_, label),) = readings.roles["expected_reward"]
-        over_greedy = _difference(paired, spap, greedy, h)
+        over_greedy = difference(paired, spap, greedy, h)
         out.append(
             (
                 Claim(
                     "ExpectedReward (Alg. 3) adds speed over taking the largest safe action",
-                    _significant(over_greedy),
-                    f"{label} at {h:g} s: {_text(over_greedy)}; at every horizon: "
-                    f"{_by_horizon(paired, spap, greedy)}",
+                    significant(over_greedy),
+                    f"{label} at {h:g} s: {difference_text(over_greedy)}; at every horizon: "
+                    f"{by_horizon(paired, spap, greedy)}",
                 ),
                 "mechanism",
             )
         )
         paper = paper_table1().set_index("planner")["average_speed"]
         for agg, plain, name in readings.roles["agg_gains"]:
-            gain = _difference(paired, agg, plain, h)
+            gain = difference(paired, agg, plain, h)
             out.append(
                 (
                     Claim(
                         f"{name}+agg is faster than {name}: knowing S's aggressiveness reduces the prediction's "
                         "uncertainty (Sec. IV)",
-                        _significant(gain),
-                        f"{name}+agg - {name}: {_text(gain)}; the paper's Table I: "
+                        significant(gain),
+                        f"{name}+agg - {name}: {difference_text(gain)}; the paper's Table I: "
                         f"{paper[name + '+agg'] - paper[name]:+.2f} m/s",
                     ),
                     "mechanism",
@@ -209,10 +147,12 @@ def text_claims(published: Published) -> list[tuple[Claim, str]]:
 def _lead_over_mpc(paired: pd.DataFrame, readings: Readings) -> list[str]:
     """Where SPAP's lead over MPC comes from, as a sum of paired steps at Table I's reward horizon."""
     h = DEFAULT_REWARD_HORIZON_S
-    rows = [(label, _difference(paired, a, b, h)) for a, b, label in readings.roles["lead_parts"]]
-    total = _difference(paired, *readings.pair("lead_over_mpc"), h)
-    lines = [f"SPAP - MPC at the {h:g} s reward horizon: {_text(total)}, which is the sum of:"]
-    lines += [f"- {label}: {_text(row)}" for label, row in rows]
+    rows = [(label, difference(paired, a, b, h)) for a, b, label in readings.roles["lead_parts"]]
+    total = difference(paired, *readings.pair("lead_over_mpc"), h)
+    lines = [
+        f"SPAP - MPC at the {h:g} s reward horizon: {difference_text(total)}, which is the sum of:"
+    ]
+    lines += [f"- {label}: {difference_text(row)}" for label, row in rows]
     known = [(label, row.average_speed_diff) for label, row in rows if row is not None]
     if known and total is not None:
         label, value = max(known, key=lambda item: abs(item[1]))
@@ -223,44 +163,10 @@ def _lead_over_mpc(paired: pd.DataFrame, readings: Readings) -> list[str]:
     return lines
 
 
-def _sampling_reading(published: Published, name: str = "table2") -> list[str]:
-    """Table II's own sampling check: how much SPAP's choice depends on its draw of N_s samples."""
-    path = published.folder / name / "sampling.csv"
-    if not path.is_file():
-        return []
-    check = pd.read_csv(path)
-    parts = [
-        f"N_s = {r.n_samples}: {100 * r.choice_changed_share:.2f}% of choices change, "
-        f"{r.accel_lost_mps2:.4f} m/s^2 lost"
-        for r in check.itertuples()
-    ]
-    largest = float(check["choice_changed_share"].max())
-    verdict = (
-        f"At most {100 * largest:.1f}% of choices depend on the draw at any N_s, so the speed has little room "
-        "to rise with N_s"
-        if largest < RARE_SHARE
-        else f"Up to {100 * largest:.1f}% of choices depend on the draw"
-    )
-    title = "Table II's sampling check" + (", recourse Q" if name != "table2" else "")
-    return [
-        f"### How much SPAP's choice depends on its N_s samples ({title})",
-        "",
-        "The check redraws N_s of 1,000 reference samples per decision: "
-        + "; ".join(parts)
-        + f" ({int(check['decisions'].iloc[0])} decisions). {verdict}"
-        + (
-            "; the reward horizons and Q readings below are what could make the samples matter."
-            if name == "table2"
-            else "."
-        ),
-        "",
-    ]
-
-
 def _readings(published: Published) -> list[str]:
     paired = _paired(published)
     readings = Readings.load()
-    lines = ["## Readings tried for what does not hold", "", *_sampling_reading(published)]
+    lines = ["## Readings tried for what does not hold", "", *sampling_reading(published)]
     if paired is None:
         return lines + [
             "The mechanism run is not published yet: `python -m pipelines.mechanism`, then "
@@ -421,7 +327,7 @@ def _recourse_at_full_scale(published: Published) -> list[str]:
         lines += [
             "Table II, SPAP's average speed (m/s): " + "; ".join(trend) + ".",
             "",
-            *_sampling_reading(published, RECOURSE["table2"]),
+            *sampling_reading(published, RECOURSE["table2"], ", recourse Q"),
         ]
     lost_text = (
         f"; it loses {'; '.join(lost)}" if lost else "; it loses none that holds with the default"
@@ -455,7 +361,7 @@ def render_report(published_dir: Path) -> str:
     body: list[str] = []
     for name in REPORTED:
         if not published.has(name):
-            body += [f"## {TITLES[name]}", "", f"Not published yet ({_command(name)}).", ""]
+            body += [f"## {TITLES[name]}", "", f"Not published yet ({publish_command(name)}).", ""]
             continue
         claims = published.claims(name)
         lines_of = [f"- **{verdict(c)}**: {c.text}. {c.evidence}" for c in claims]
@@ -473,4 +379,8 @@ def render_report(published_dir: Path) -> str:
         )
     body.append("")
     beyond = stress_reading(published.folder / "stress") if published.has("stress") else []
-    return "\n".join(lines + summary + [""] + body + _readings(published) + beyond).rstrip() + "\n"
+    traffic = traffic_reading(published)
+    return (
+        "\n".join(lines + summary + [""] + body + _readings(published) + beyond + traffic).rstrip()
+        + "\n"
+    )

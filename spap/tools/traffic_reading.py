@@ -1,0 +1,236 @@
+"""docs/reproduction.md's traffic reading: the paper's questions asked again with K surrounding vehicles.
+
+Three parts, each the published traffic run beside the default scenario's (K = 1) on the same seed: Table I
+at every K published (safety and speeds, which of its claims hold), the mechanism's paired comparisons
+at K = 3 against K = 1 (does speculating on the route probabilities matter once several vehicles may
+enter?) and Table II's N_s trend. Every number is read from the runs' files; nothing is typed by hand.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from spap.config.experiments import (
+    PUBLISHED,
+    TRAFFIC_MECHANISM,
+    TRAFFIC_TABLE1,
+    TRAFFIC_TABLE2,
+)
+from spap.experiments.mechanism import interval_text
+from spap.tools.published import (
+    Published,
+    difference,
+    difference_text,
+    publish_command,
+    sampling_reading,
+)
+
+GUARANTEED = ("MPC", "MPC+agg", "SPAP", "SPAP+agg")  # Theorem 3.1's planners (and MPC's robust QP)
+PROBABILITIES = ("spap", "spap_uniform")  # true - uniform p: does speculating on p matter?
+DEFAULT_TABLE1, DEFAULT_MECHANISM, DEFAULT_TABLE2 = "table1", "mechanism", "table2"  # K = 1
+
+
+def _missing(name: str) -> str:
+    return f"{PUBLISHED[name].title}: not published yet ({publish_command(name)})."
+
+
+def _cell(row: pd.Series) -> str:
+    return f"{100 * row.safety_rate:.2f} % / {row.average_speed:.2f} / {row.final_speed:.2f}"
+
+
+def _table1_runs(published: Published) -> dict[int, str]:
+    """K -> the published Table I run at K (K = 1 is the default scenario's)."""
+    runs = {1: DEFAULT_TABLE1, **TRAFFIC_TABLE1}
+    return {k: name for k, name in runs.items() if published.has(name)}
+
+
+def table1_reading(published: Published) -> list[str]:
+    """Table I at every published K: a planner per row, safety and speeds per K, and the claims per K."""
+    runs = _table1_runs(published)
+    lines = ["### Table I with K surrounding vehicles", ""]
+    missing = [f"- {_missing(n)}" for n in TRAFFIC_TABLE1.values() if not published.has(n)]
+    lines += [*missing, ""] if missing else []
+    if not set(runs) - {1}:
+        return lines
+    tables = {k: published.table(n, "table1.csv").set_index("planner") for k, n in runs.items()}
+    planners = list(tables[max(runs)].index)
+    lines += [
+        "Safety rate / average speed / final speed (m/s), every row on the same episodes of its K "
+        "(vehicle 1 is the default scenario's S in every episode):",
+        "",
+        "| planner | " + " | ".join(f"K = {k}" for k in runs) + " |",
+        "|---|" + "---|" * len(runs),
+    ]
+    lines += [
+        f"| {p} | "
+        + " | ".join(_cell(tables[k].loc[p]) if p in tables[k].index else "-" for k in runs)
+        + " |"
+        for p in planners
+    ]
+    lines.append("")
+    unsafe = {
+        k: [p for p in GUARANTEED if p in t.index and t.loc[p].safety_rate < 1]
+        for k, t in tables.items()
+    }
+    broken = {k: ps for k, ps in unsafe.items() if ps}
+    lines.append(
+        f"{', '.join(GUARANTEED)}: 100 % safe at every K ({', '.join(str(k) for k in runs)}), as Theorem 3.1 "
+        "says they must be."
+        if not broken
+        else "Below 100 % (the theorem says they cannot be): "
+        + "; ".join(f"K = {k}: {', '.join(ps)}" for k, ps in broken.items())
+        + "."
+    )
+    gaps = []
+    for k, name in runs.items():
+        paired = published.table(name, "paired_vs_spap.csv").set_index("planner")
+        if "MPC+agg" in paired.index:
+            g = paired.loc["MPC+agg"]
+            gaps.append(
+                f"K = {k}: "
+                + interval_text(
+                    -g.average_speed_diff,
+                    -g.average_speed_diff_ci_high,
+                    -g.average_speed_diff_ci_low,
+                )
+            )
+    lines += ["", "SPAP - MPC+agg, average speed (paired, m/s): " + "; ".join(gaps) + ".", ""]
+    lines += [
+        "The paper's pattern (Table I's checks; in traffic its numbers are not compared):",
+        "",
+    ]
+    for k, name in runs.items():
+        claims = [c for c in published.claims(name) if not c.text.startswith("(aim)")]
+        failed = [c for c in claims if not c.holds]
+        detail = "; ".join(f"{c.text} ({c.evidence})" for c in failed)
+        lines.append(
+            f"- K = {k}: {len(claims) - len(failed)} of {len(claims)} hold"
+            + (f"; not: {detail}" if failed else "")
+        )
+    return lines + [""]
+
+
+def _comparison_rows(traffic: pd.DataFrame, default: pd.DataFrame | None) -> list[str]:
+    rows = []
+    for _, r in traffic.iterrows():
+        horizon = None if r.reward_horizon_s < 0 else float(r.reward_horizon_s)
+        base = None if default is None else difference(default, r.a, r.b, horizon)
+        shown = "-" if horizon is None else f"{horizon:g} s"
+        rows.append(
+            f"| {r.a_label} - {r.b_label} | {shown} | {difference_text(base)} | {difference_text(r)} |"
+        )
+    return rows
+
+
+def _probabilities_verdict(traffic: pd.DataFrame, default: pd.DataFrame | None) -> list[str]:
+    """Whether true - uniform p separates from zero at K = 3, at each reward horizon, beside K = 1."""
+    a, b = PROBABILITIES
+    lines = []
+    for horizon in sorted(traffic.loc[(traffic.a == a) & (traffic.b == b), "reward_horizon_s"]):
+        row = difference(traffic, a, b, horizon)
+        base = None if default is None else difference(default, a, b, horizon)
+        assert row is not None
+        sign = (
+            "faster with the true probabilities"
+            if row.average_speed_diff_ci_low > 0
+            else "slower with the true probabilities"
+            if row.average_speed_diff_ci_high < 0
+            else "no faster or slower (the interval holds zero)"
+        )
+        lines.append(
+            f"- {horizon:g} s: at K = 3 SPAP is {sign}, {row.average_speed_diff:+.3f} m/s, and drives "
+            f"{row.episodes - row.identical_episodes} of {row.episodes} episodes differently"
+            + (
+                f"; at K = 1 {base.average_speed_diff:+.3f} m/s, {base.episodes - base.identical_episodes} "
+                f"of {base.episodes} episodes differently"
+                if base is not None
+                else ""
+            )
+            + "."
+        )
+    return lines
+
+
+def mechanism_reading(published: Published) -> list[str]:
+    """The mechanism's comparisons at K = 3 beside the same comparisons at K = 1."""
+    lines = ["### Does speculating on the route probabilities matter in traffic?", ""]
+    if not published.has(TRAFFIC_MECHANISM):
+        return lines + [_missing(TRAFFIC_MECHANISM), ""]
+    traffic = published.table(TRAFFIC_MECHANISM, "mechanism_paired.csv")
+    default = (
+        published.table(DEFAULT_MECHANISM, "mechanism_paired.csv")
+        if published.has(DEFAULT_MECHANISM)
+        else None
+    )
+    lines += [
+        "With one S the worst case over its routes is close to its expectation; with three vehicles that "
+        "may each enter the ego's lane it need not be. Each comparison is A - B, average speed on the same "
+        "episodes (m/s, 95 % interval), at each reward horizon of the mechanism run; K = 1 is the published "
+        "default-scenario mechanism run:",
+        "",
+        "| comparison | reward horizon | K = 1 | K = 3 |",
+        "|---|---|---|---|",
+        *_comparison_rows(traffic, default),
+        "",
+        "True minus uniform route probabilities (SPAP):",
+        "",
+        *_probabilities_verdict(traffic, default),
+        "",
+    ]
+    return lines
+
+
+def table2_reading(published: Published) -> list[str]:
+    """Table II's N_s trend at K = 3 beside K = 1, and its sampling check in traffic."""
+    lines = ["### Table II's N_s trend in traffic", ""]
+    if not published.has(TRAFFIC_TABLE2):
+        return lines + [_missing(TRAFFIC_TABLE2), ""]
+    runs = {1: DEFAULT_TABLE2, 3: TRAFFIC_TABLE2}
+    tables = {
+        k: published.table(n, "table2.csv").set_index("n_samples")
+        for k, n in runs.items()
+        if published.has(n)
+    }
+    ks = list(tables)
+    lines += [
+        "SPAP with every vehicle's route probabilities at Table II's (0.4, 0.4, 0.2), average speed "
+        "(m/s, 95 % interval) and time per step (ms, timed in one process):",
+        "",
+        "| N_s | " + " | ".join(f"K = {k} speed | K = {k} time" for k in ks) + " |",
+        "|---|" + "---|---|" * len(ks),
+    ]
+    for n in tables[3].index:
+        cells = []
+        for k in ks:
+            if n not in tables[k].index:
+                cells += ["-", "-"]
+                continue
+            r = tables[k].loc[n]
+            cells += [
+                f"{r.average_speed:.3f} [{r.average_speed_ci_low:.3f}, {r.average_speed_ci_high:.3f}]",
+                f"{1000 * r.time_cost_s:.3f}",
+            ]
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+    speeds = tables[3]["average_speed"]
+    lines += [
+        "",
+        f"At K = 3, N_s = {speeds.idxmax()} is fastest, {speeds.max() - speeds.min():.3f} m/s above the "
+        f"slowest (N_s = {speeds.idxmin()}); the intervals are about "
+        f"+-{(tables[3].average_speed_ci_high - tables[3].average_speed_ci_low).mean() / 2:.3f} m/s.",
+        "",
+    ]
+    return lines + sampling_reading(published, TRAFFIC_TABLE2, ", in traffic, K = 3")
+
+
+def traffic_reading(published: Published) -> list[str]:
+    """The report's traffic section (docs/traffic.md describes the scenario)."""
+    return [
+        "## In traffic: the paper's questions with several surrounding vehicles (ours)",
+        "",
+        "`scenario=traffic`: K surrounding vehicles of S's kind, each with its own route probabilities, "
+        "q_a and lane-change points (docs/traffic.md). The paper has one; these runs are ours.",
+        "",
+        *table1_reading(published),
+        *mechanism_reading(published),
+        *table2_reading(published),
+    ]
