@@ -1,11 +1,6 @@
 # Surviving mutants that cannot alter any result (make mutation; docs/testing.md#mutation-testing).
 # An entry matches a survivor by module, operator and its line's text before and after the mutation.
 - module: spap/scenario/state.py
-  operator: core/ReplaceTrueWithFalse
-  before: "@dataclass(frozen=True)"
-  after: "@dataclass(frozen=False)"
-  reason: nothing in spap assigns to a State's field; freezing only turns such a future bug into an error
-- module: spap/scenario/state.py
   operator: core/ReplaceFalseWithTrue
   before: "collision: bool = False  # SUMO reported a collision between E and S in this step"
   after: "collision: bool = True  # SUMO reported a collision between E and S in this step"

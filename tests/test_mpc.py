@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from spap.planners.base import EpisodeContext, build_planner
@@ -112,6 +112,9 @@ def test_every_solved_plan_respects_every_constraint(name: str, solver: str) -> 
 
 
 @settings(max_examples=60, deadline=None)
+@example(
+    27.5, 27.5, 27.5, 1, [False, True, True], 0.0
+)  # costs 0.00195 and 0.00211: OSQP's eps near zero
 @given(
     st.floats(-30, 80),
     st.floats(15, 30),
@@ -144,8 +147,8 @@ def test_daqp_and_osqp_find_the_same_plans(
     # a case where neither finds a plan has nothing to compare (the health check counts these)
     assume(both)
     for branch in both:
-        # OSQP: within its eps
-        assert costs["daqp"][branch] == pytest.approx(costs["osqp"][branch], rel=5e-3)
+        # OSQP: within its eps (eps_abs = 1e-4 on the residuals: near a cost of zero, the absolute bound decides)
+        assert costs["daqp"][branch] == pytest.approx(costs["osqp"][branch], rel=5e-3, abs=5e-4)
     if (
         set(costs["daqp"]) == set(costs["osqp"]) == set(BRANCHES)
         and abs(np.diff(list(costs["daqp"].values()))[0]) > 0.1

@@ -260,9 +260,7 @@ def test_adapt_narrows_s_speed_box_from_the_second_state_on() -> None:
     tracker = PredictionTracker(prediction)
     s_v, boxes = 20.0, []
     for k in range(3):
-        boxes.append(
-            tracker.update(dataclasses.replace(_state(k, 150.0 + 2.5 * k, 0), s_v=s_v)).s_box
-        )
+        boxes.append(tracker.update(_state(k, 150.0 + 2.5 * k, 0)._replace(s_v=s_v)).s_box)
         accel = min(
             max(gain * (scenario.desired_speed - s_v), scenario.s_accel_min_mps2), accel_max
         )

@@ -8,8 +8,6 @@ observed speed below 0 is read as 0. The metrics always use the true state.
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from spap.config.schema import NoiseLaw, StressConfig
@@ -38,6 +36,6 @@ class Observer:
         if self._noise is None:
             return state
         position_m, speed_mps = self._noise[state.step]
-        return dataclasses.replace(
-            state, s_d=state.s_d + float(position_m), s_v=max(state.s_v + float(speed_mps), 0.0)
+        return state._replace(
+            s_d=state.s_d + float(position_m), s_v=max(state.s_v + float(speed_mps), 0.0)
         )

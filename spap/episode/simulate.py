@@ -51,11 +51,11 @@ StepHook = Callable[
     [State, float, Planner], None
 ]  # (state, commanded ego acceleration or NaN after the last step, planner)
 
-TRACE_FIELDS = (
+# the per-step trace of what is read of each state (beside "ego_accel", the acceleration applied from it)
+STATE_FIELDS = (
     "time_s",
     "ego_d",
     "ego_v",
-    "ego_accel",
     "s_d",
     "s_v",
     "s_lane",
@@ -169,36 +169,39 @@ def run_episode(
     others = [VehicleDriver(vehicle, scenario) for vehicle in spec.traffic]  # vehicles 2..K
     planner.reset(context)
     state = simulator.reset(spec)
-    n = scenario.n_steps
+    n, step_s = scenario.n_steps, scenario.step_s
     observer = Observer(spec, stress, n) if stress.observes_noise else None
     actuator = Actuator(stress, scenario) if stress.bends_actuation else None
-    trace = {name: np.zeros(n + 1) for name in TRACE_FIELDS}
+    others_trace: dict[str, np.ndarray] = {}
     if others:
-        add_trace_fields(trace, spec, n)
-    _store(trace, 0, state, 0.0, scenario)
+        add_trace_fields(others_trace, spec, n)
+    # [m/s^2] outside these an asked acceleration is clipped and counted, never silently
+    accel_min, accel_max = scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2
+    asked_low, asked_high = accel_min - ACCEL_TOLERANCE_MPS2, accel_max + ACCEL_TOLERANCE_MPS2
+    rows = [_row(0, state, 0.0, scenario, others_trace)]  # one per step: STATE_FIELDS' values
+    applied: list[float] = []  # [m/s^2] the ego's acceleration from each step
     clipped = 0
     for k in range(n):
         wanted = planner.plan(state if observer is None else observer.observe(state))
-        if not (
-            scenario.ego_accel_min_mps2 - ACCEL_TOLERANCE_MPS2
-            <= wanted
-            <= scenario.ego_accel_max_mps2 + ACCEL_TOLERANCE_MPS2
-        ):  # clipped and counted, never silently
-            wanted = min(max(wanted, scenario.ego_accel_min_mps2), scenario.ego_accel_max_mps2)
+        if not asked_low <= wanted <= asked_high:
+            wanted = min(max(wanted, accel_min), accel_max)
             clipped += 1
         if actuator is not None:
             wanted = actuator.apply(wanted)
-        ego_accel = bounded_accel(state.ego_v, wanted, scenario.step_s, scenario.speed_limit_mps)
+        ego_accel = bounded_accel(state.ego_v, wanted, step_s, scenario.speed_limit_mps)
         if on_step is not None:
             on_step(state, ego_accel, planner)
         s_accel, s_lane_cmd = driver.act(state)
-        s_accel = bounded_accel(state.s_v, s_accel, scenario.step_s)
-        commands = _commands(others, state, scenario.step_s) if others else ()
+        s_accel = bounded_accel(state.s_v, s_accel, step_s)
+        commands = _commands(others, state, step_s) if others else ()
         state = simulator.step(ego_accel, s_accel, s_lane_cmd, commands)
-        trace["ego_accel"][k] = ego_accel
-        _store(trace, k + 1, state, (k + 1) * scenario.step_s, scenario)
+        applied.append(ego_accel)
+        rows.append(_row(k + 1, state, (k + 1) * step_s, scenario, others_trace))
     if on_step is not None:
         on_step(state, float("nan"), planner)
+    trace = dict(zip(STATE_FIELDS, np.array(rows, dtype=float).T))
+    trace["ego_accel"] = np.array([*applied, 0.0])
+    trace.update(others_trace)
     metrics = _metrics(spec, planner, trace)
     if others:
         metrics.update(traffic_metrics(spec, trace, scenario.min_gap_m))
@@ -274,9 +277,15 @@ def straddles_the_diverge(state: State, vehicle_length_m: float) -> bool:
     )
 
 
-def _store(
-    trace: dict[str, np.ndarray], k: int, state: State, time_s: float, scenario: ScenarioConfig
-) -> None:
+def _row(
+    k: int,
+    state: State,
+    time_s: float,
+    scenario: ScenarioConfig,
+    others_trace: dict[str, np.ndarray],
+) -> tuple[float, ...]:
+    """Step ``k``'s values of STATE_FIELDS; vehicles 2..K go into ``others_trace``. Eq. 6 is checked against
+    SUMO's collision report here."""
     unsafe = state.is_unsafe(scenario.min_gap_m)
     if state.collision and not unsafe:
         if not straddles_the_diverge(state, scenario.vehicle_length_m):
@@ -284,17 +293,19 @@ def _store(
                 f"SUMO reports a collision at step {k} that Eq. 6 calls safe: {state}"
             )
         unsafe = True  # a collision is unsafe, where Eq. 6's lane ids part from the road too
-    trace["time_s"][k] = time_s
-    trace["ego_d"][k] = state.ego_d
-    trace["ego_v"][k] = state.ego_v
-    trace["s_d"][k] = state.s_d
-    trace["s_v"][k] = state.s_v
-    trace["s_lane"][k] = state.s_lane
-    trace["s_indicating"][k] = state.s_indicating_right
-    trace["unsafe"][k] = unsafe
-    trace["collision"][k] = state.collision
     if state.others:
-        store_others(trace, k, state)
+        store_others(others_trace, k, state)
+    return (
+        time_s,
+        state.ego_d,
+        state.ego_v,
+        state.s_d,
+        state.s_v,
+        state.s_lane,
+        state.s_indicating_right,
+        unsafe,
+        state.collision,
+    )
 
 
 def _metrics(spec: EpisodeSpec, planner: Planner, trace: dict[str, np.ndarray]) -> dict[str, Any]:

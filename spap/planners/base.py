@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import math
 import numbers
-import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field, fields, replace
+from time import perf_counter
 from typing import Any, ClassVar
 
 import numpy as np
@@ -136,22 +136,20 @@ class Planner(ABC):
     def plan(self, state: State) -> float:
         """[m/s^2] the acceleration to apply for this step; a PlannerError if ``_plan`` returns anything but a
         finite number."""
-        start = time.perf_counter()
+        start = perf_counter()
         self.last_state = state
         try:
             wanted = self._plan(state)
         finally:
-            self._times.append(time.perf_counter() - start)
-        if (
-            not isinstance(wanted, numbers.Real)
-            or isinstance(wanted, bool)
-            or not math.isfinite(wanted)
-        ):
+            self._times.append(perf_counter() - start)
+        if not (
+            (type(wanted) is float or _is_real(wanted)) and math.isfinite(wanted)
+        ):  # a float is checked at once: the ABC check of numbers.Real costs more than a decision of IDM
             raise PlannerError(
                 f"planner {self.display_name} returned {wanted!r} ({type(wanted).__name__}) at "
                 f"step {state.step}: expected a finite acceleration in m/s^2"
             )
-        self.last_accel_mps2 = float(wanted)
+        self.last_accel_mps2 = wanted if type(wanted) is float else float(wanted)
         return self.last_accel_mps2
 
     @abstractmethod
@@ -175,6 +173,11 @@ class Planner(ABC):
             scalars={**self.last_decision.scalars, **(scalars or {})},
             notes=notes or self.last_decision.notes,
         )
+
+
+def _is_real(value: object) -> bool:
+    """A real number that is not a bool (numpy's floats and ints included)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def planner_class(target: str) -> type[Planner]:

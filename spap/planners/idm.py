@@ -9,6 +9,7 @@ one ahead that its rule picks leads. Without a leader the ego runs free towards 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from spap.config.planners import IdmPlannerConfig, LeaderRule
 from spap.config.schema import ScenarioConfig
@@ -17,21 +18,44 @@ from spap.scenario.lanes import EGO_LANE, HIGHWAY_LANES
 from spap.scenario.state import State
 
 
+class IdmConstants(NamedTuple):
+    """What IDM's formula reads of its config, looked up once per planner (the formula runs every step)."""
+
+    max_accel_mps2: float  # a
+    accel_exponent: float  # delta
+    standstill_gap_m: float  # s_0
+    time_headway_s: float  # T
+    sqrt_ab_twice_mps2: float  # 2 sqrt(a b)
+
+    @classmethod
+    def of(cls, config: IdmPlannerConfig) -> IdmConstants:
+        return cls(
+            config.max_accel_mps2,
+            config.accel_exponent,
+            config.standstill_gap_m,
+            config.time_headway_s,
+            2.0 * math.sqrt(config.max_accel_mps2 * config.comfortable_decel_mps2),
+        )
+
+
 def idm_accel_mps2(
-    v_mps: float, v0_mps: float, gap_m: float | None, leader_v_mps: float, config: IdmPlannerConfig
+    v_mps: float,
+    v0_mps: float,
+    gap_m: float | None,
+    leader_v_mps: float,
+    config: IdmPlannerConfig | IdmConstants,
 ) -> float:
     """IDM acceleration; ``gap_m`` is the bumper-to-bumper gap, None without a leader."""
-    free = 1.0 - (v_mps / v0_mps) ** config.accel_exponent
+    c = config if isinstance(config, IdmConstants) else IdmConstants.of(config)
+    free = 1.0 - (v_mps / v0_mps) ** c.accel_exponent
     if gap_m is None:
-        return config.max_accel_mps2 * free
+        return c.max_accel_mps2 * free
     dv = v_mps - leader_v_mps
-    s_star = config.standstill_gap_m + max(
-        0.0,
-        v_mps * config.time_headway_s
-        + v_mps * dv / (2.0 * math.sqrt(config.max_accel_mps2 * config.comfortable_decel_mps2)),
+    s_star = c.standstill_gap_m + max(
+        0.0, v_mps * c.time_headway_s + v_mps * dv / c.sqrt_ab_twice_mps2
     )
     gap = max(gap_m, 1e-3)
-    return config.max_accel_mps2 * (free - (s_star / gap) ** 2)
+    return c.max_accel_mps2 * (free - (s_star / gap) ** 2)
 
 
 def leads(rule: LeaderRule, ego_d_m: float, d_m: float, lane: int, indicating_right: bool) -> bool:
@@ -54,9 +78,14 @@ def is_leader(rule: LeaderRule, state: State) -> bool:
 def leader(rule: LeaderRule, state: State) -> tuple[float, float] | None:
     """(position [m], speed [m/s]) of the nearest surrounding vehicle ahead that leads the ego under ``rule``;
     None: none does."""
-    best = (state.s_d, state.s_v) if is_leader(rule, state) else None
+    ego_d = state.ego_d
+    best = (
+        (state.s_d, state.s_v)
+        if leads(rule, ego_d, state.s_d, state.s_lane, state.s_indicating_right)
+        else None
+    )
     for other in state.others:
-        if leads(rule, state.ego_d, other.d_m, other.lane, other.indicating_right) and (
+        if leads(rule, ego_d, other.d_m, other.lane, other.indicating_right) and (
             best is None or other.d_m < best[0]
         ):
             best = (other.d_m, other.v_mps)
@@ -73,15 +102,17 @@ class IdmPlanner(Planner):
     def __init__(self, config: IdmPlannerConfig, scenario: ScenarioConfig) -> None:
         super().__init__(config, scenario)
         self._rule = LeaderRule(config.leader_rule)
+        self._constants = IdmConstants.of(config)
+        self._v0_mps = config.desired_speed_mps
+        self._length_m = scenario.vehicle_length_m
+        self._accel_range_mps2 = (scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2)
 
     def _plan(self, state: State) -> float:
         front = leader(self._rule, state)
-        gap = None if front is None else front[0] - state.ego_d - self.scenario.vehicle_length_m
-        accel = idm_accel_mps2(
-            state.ego_v,
-            self.config.desired_speed_mps,
-            gap,
-            state.s_v if front is None else front[1],
-            self.config,
-        )
-        return min(max(accel, self.scenario.ego_accel_min_mps2), self.scenario.ego_accel_max_mps2)
+        if front is None:
+            accel = idm_accel_mps2(state.ego_v, self._v0_mps, None, state.s_v, self._constants)
+        else:
+            gap = front[0] - state.ego_d - self._length_m
+            accel = idm_accel_mps2(state.ego_v, self._v0_mps, gap, front[1], self._constants)
+        low, high = self._accel_range_mps2
+        return min(max(accel, low), high)

@@ -147,7 +147,8 @@ def plan_path(d0_m: float, v0_mps: float, accels_mps2: np.ndarray, step_s: float
     """(H,) positions [m] at tau = 1..H of a plan of step accelerations (ballistic update)."""
     speeds = v0_mps + step_s * np.cumsum(accels_mps2)
     previous = np.concatenate([[v0_mps], speeds[:-1]])
-    return d0_m + np.cumsum(0.5 * (previous + speeds) * step_s)
+    positions: np.ndarray = d0_m + np.cumsum(0.5 * (previous + speeds) * step_s)
+    return positions
 
 
 def entry_steps(s_positions_m: np.ndarray, entry_points_m: np.ndarray) -> np.ndarray:

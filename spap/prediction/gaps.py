@@ -62,7 +62,8 @@ class GapDistribution:
         """Inverse CDF for u in [0, 1]."""
         a, b = self._widths
         u = np.asarray(u, dtype=float)
-        return self.low_m + _trapezoid_ppf(u.ravel(), a, b).reshape(u.shape)
+        drawn: np.ndarray = self.low_m + _trapezoid_ppf(u.ravel(), a, b).reshape(u.shape)
+        return drawn
 
     def sample_above(self, lower_m: np.ndarray | float, u: np.ndarray) -> np.ndarray:
         """Draws truncated to ``gap > lower_m`` (broadcast), from uniforms ``u`` in [0, 1) (the planners draw
@@ -73,7 +74,8 @@ class GapDistribution:
 
     def survival(self, x_m: np.ndarray | float) -> np.ndarray:
         """P(gap > x)."""
-        return 1.0 - self.cdf(x_m)
+        survives: np.ndarray = 1.0 - self.cdf(x_m)
+        return survives
 
 
 @njit(cache=True)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 
@@ -15,9 +14,9 @@ class VehicleState(NamedTuple):
     indicating_right: bool
 
 
-@dataclass(frozen=True)
-class State:
-    """System state S(t) of the paper plus what the simulator reports.
+class State(NamedTuple):
+    """System state S(t) of the paper plus what the simulator reports; immutable (a named tuple: read
+    once per step, so it must be cheap to build; ``_replace`` makes a changed copy).
 
     Positions are front-bumper distances along the road from its start [m];
     lanes are paper ids (0..2 highway from the left, 3 the off-ramp).
@@ -54,8 +53,7 @@ class State:
     def with_s(self, vehicle: VehicleState) -> State:
         """This state with ``vehicle`` in S's place and no others: what reasoning about one vehicle reads
         (its Adapt, its SafetyEval)."""
-        return replace(
-            self,
+        return self._replace(
             s_d=vehicle.d_m,
             s_v=vehicle.v_mps,
             s_lane=vehicle.lane,
@@ -66,8 +64,10 @@ class State:
     def is_unsafe(self, min_gap_m: float) -> bool:
         """Paper Eq. 6 violated at this step against some surrounding vehicle: in the ego's lane with
         |d_E - d_S| < d_m."""
-        if self.ego_lane == self.s_lane and abs(self.gap_m) < min_gap_m:
+        if self.ego_lane == self.s_lane and abs(self.s_d - self.ego_d) < min_gap_m:
             return True
-        return bool(self.others) and any(
+        if not self.others:
+            return False
+        return any(
             o.lane == self.ego_lane and abs(o.d_m - self.ego_d) < min_gap_m for o in self.others
         )

@@ -52,7 +52,9 @@ class SumoSimulator(Simulator):
         super().__init__(scenario)
         self._seed = seed
         self._sumo: Any = None
-        self._ids: tuple[str, ...] | None = None  # E's, S's and vehicles 2..K's SUMO ids
+        self._ids: tuple[
+            str, ...
+        ] = ()  # E's, S's and vehicles 2..K's SUMO ids (none between episodes)
         self._count = 0
 
     def start(self) -> None:
@@ -99,6 +101,17 @@ class SumoSimulator(Simulator):
         for route, edges in ROUTE_EDGES.items():
             sumo.route.add(f"route{route}", list(edges))
         self._sumo = sumo
+        v = sumo.vehicle  # the functions every step calls, looked up once
+        self._set_accel = v.setAcceleration
+        self._change_lane = v.changeLane
+        self._get_distance = v.getDistance
+        self._get_speed = v.getSpeed
+        self._get_lane_id = v.getLaneID
+        self._simulation_step = sumo.simulationStep
+        self._get_collisions = sumo.simulation.getCollisions
+        self._paper_lanes: dict[
+            str, int
+        ] = {}  # SUMO lane id -> paper lane, filled as lanes are seen
 
     def _add_vehicles(self, spec: EpisodeSpec, ids: tuple[str, ...]) -> None:
         """Add E and every surrounding vehicle of ``spec`` under ``ids`` (E first; departing at the next step),
@@ -156,8 +169,10 @@ class SumoSimulator(Simulator):
     def bare_episode(self, spec: EpisodeSpec) -> int:
         """What any episode of ``spec`` makes SUMO do, and none of spap's own work: add E and the surrounding
         vehicles (modes off), then each control step a ``setAcceleration`` (zero) per vehicle,
-        ``simulationStep``, the four getters per vehicle ``_read`` calls and ``getCollisions``, and remove
-        them. The bench's yardstick for the cost of our code around SUMO. Returns the steps run."""
+        ``simulationStep``, one getter each of every vehicle's distance, speed, road and lane index, and
+        ``getCollisions``, and remove them. The bench's yardstick for the cost of our code around SUMO
+        (``_read`` asks for the lane id instead of road and index: one getter fewer). Returns the steps
+        run."""
         self.start()
         sumo, vehicle, step_s = self._sumo, self._sumo.vehicle, self.scenario.step_s
         self._remove_vehicles()
@@ -188,68 +203,66 @@ class SumoSimulator(Simulator):
         s_lane_cmd: int | None,
         others: Sequence[VehicleCommand],
     ) -> None:
-        assert self._ids is not None
-        ego, surrounding = self._ids[0], self._ids[1]
-        vehicle, step_s = self._sumo.vehicle, self.scenario.step_s
+        ids, step_s, set_accel = self._ids, self.scenario.step_s, self._set_accel
         try:
-            vehicle.setAcceleration(ego, ego_accel_mps2, step_s)
-            vehicle.setAcceleration(surrounding, s_accel_mps2, step_s)
+            set_accel(ids[0], ego_accel_mps2, step_s)
+            set_accel(ids[1], s_accel_mps2, step_s)
             if s_lane_cmd is not None:
-                vehicle.changeLane(surrounding, sumo_lane_index(s_lane_cmd), step_s)
-            for name, (accel, lane_cmd) in zip(self._ids[2:], others):
-                vehicle.setAcceleration(name, accel, step_s)
+                self._change_lane(ids[1], sumo_lane_index(s_lane_cmd), step_s)
+            for name, (accel, lane_cmd) in zip(ids[2:], others):
+                set_accel(name, accel, step_s)
                 if lane_cmd is not None:
-                    vehicle.changeLane(name, sumo_lane_index(lane_cmd), step_s)
-            self._sumo.simulationStep()
+                    self._change_lane(name, sumo_lane_index(lane_cmd), step_s)
+            self._simulation_step()
         except Exception as exc:
             raise SimulationError(f"SUMO step {self._step} failed: {exc}") from None
 
     def _read(self) -> tuple[float, float, int, float, float, int, bool]:
-        assert self._ids is not None
         ego, surrounding = self._ids[0], self._ids[1]
-        vehicle = self._sumo.vehicle
+        distance, speed, lane_id = self._get_distance, self._get_speed, self._get_lane_id
         try:
-            ego_d = self._depart_m[0] + vehicle.getDistance(ego)
-            s_d = self._depart_m[1] + vehicle.getDistance(surrounding)
-            ego_lane = paper_lane(vehicle.getRoadID(ego), vehicle.getLaneIndex(ego))
-            s_lane = paper_lane(vehicle.getRoadID(surrounding), vehicle.getLaneIndex(surrounding))
-            collision = self._new_collision(ego)
-            return (
-                ego_d,
-                vehicle.getSpeed(ego),
-                ego_lane,
-                s_d,
-                vehicle.getSpeed(surrounding),
-                s_lane,
-                collision,
-            )
+            ego_d = self._depart_m[0] + distance(ego)
+            s_d = self._depart_m[1] + distance(surrounding)
+            ego_lane = self._paper_lane(lane_id(ego))
+            s_lane = self._paper_lane(lane_id(surrounding))
+            collisions = self._get_collisions()
+            collision = bool(collisions) and self._new_collision(ego, collisions)
+            return ego_d, speed(ego), ego_lane, s_d, speed(surrounding), s_lane, collision
+        except SimulationError:
+            raise
         except Exception as exc:
             raise SimulationError(f"SUMO state read failed at step {self._step}: {exc}") from None
 
     def _read_others(self) -> tuple[tuple[float, float, int], ...]:
-        assert self._ids is not None
-        vehicle = self._sumo.vehicle
+        distance, speed, lane_id = self._get_distance, self._get_speed, self._get_lane_id
         try:
             return tuple(
-                (
-                    depart + vehicle.getDistance(name),
-                    vehicle.getSpeed(name),
-                    paper_lane(vehicle.getRoadID(name), vehicle.getLaneIndex(name)),
-                )
+                (depart + distance(name), speed(name), self._paper_lane(lane_id(name)))
                 for name, depart in zip(self._ids[2:], self._depart_m[2:])
             )
+        except SimulationError:
+            raise
         except Exception as exc:
             raise SimulationError(f"SUMO state read failed at step {self._step}: {exc}") from None
 
-    def _new_collision(self, ego: str) -> bool:
-        """Whether SUMO reports a collision of the ego with a surrounding vehicle that it had not reported
-        before.
+    def _paper_lane(self, lane_id: str) -> int:
+        """The paper lane of SUMO lane ``lane_id`` ("<edge>_<index>"), remembered once seen."""
+        try:
+            return self._paper_lanes[lane_id]
+        except KeyError:
+            edge, index = lane_id.rsplit("_", 1)
+            lane = self._paper_lanes[lane_id] = paper_lane(edge, int(index))
+            return lane
+
+    def _new_collision(self, ego: str, collisions: Sequence[Any]) -> bool:
+        """Whether ``collisions`` (SUMO's of this step) hold one of the ego with a surrounding vehicle that
+        SUMO had not reported before.
 
         SUMO (1.28, ``collision.action warn``) may list a past collision again on later steps with the
         same position and speeds; such a repeat is not a new collision.
         """
         found = False
-        for c in self._sumo.simulation.getCollisions():
+        for c in collisions:
             if ego not in (c.collider, c.victim):
                 continue
             key = (c.collider, c.victim, c.type, c.lane, c.pos, c.colliderSpeed, c.victimSpeed)
@@ -259,13 +272,13 @@ class SumoSimulator(Simulator):
         return found
 
     def _remove_vehicles(self) -> None:
-        if self._ids is None:
+        if not self._ids:
             return
         present = set(self._sumo.vehicle.getIDList())
         for vehicle in self._ids:
             if vehicle in present:
                 self._sumo.vehicle.remove(vehicle)
-        self._ids = None
+        self._ids = ()
 
     def close(self) -> None:
         if self._sumo is None:
@@ -274,4 +287,4 @@ class SumoSimulator(Simulator):
             self._sumo.close()
         finally:
             self._sumo = None
-            self._ids = None
+            self._ids = ()
