@@ -342,9 +342,10 @@ def test_a_users_traffic_config_on_the_search_path_runs_table1(tmp_path: Path) -
     assert (
         "exactly 100% safe (zero unsafe episodes): IDM3, MPC, SPAP" in result.stdout + result.stderr
     )
-    assert (
-        "(aim)" not in (out / "claims.md").read_text()
-    )  # the paper's numbers are another scenario's
+    # the paper's numbers are another scenario's: neither checked nor shown beside ours
+    assert "(aim)" not in (out / "claims.md").read_text()
+    header = (out / "table1.md").read_text().splitlines()[0]
+    assert header.startswith("| planner | episodes | safety rate") and "paper" not in header
 
 
 def test_every_vehicle_draws_its_speed_law_from_the_scenarios_box() -> None:

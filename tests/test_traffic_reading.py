@@ -45,19 +45,20 @@ def _table1(safety: dict[str, float], speed: float) -> dict[str, pd.DataFrame]:
 
 
 def _paired(true_minus_uniform: tuple[float, float, float], identical: int) -> pd.DataFrame:
+    """Comparisons of a mechanism run: true - uniform p, SPAP - Greedy and SPAP - MPC at 1 s, MPC+agg - MPC."""
     mean, low, high = true_minus_uniform
     return pd.DataFrame(
         {
-            "a": ["spap", "spap"],
-            "b": ["spap_uniform", "mpc"],
-            "a_label": ["SPAP", "SPAP"],
-            "b_label": ["SPAP (uniform p)", "MPC"],
-            "reward_horizon_s": [1.0, 1.0],
-            "episodes": [1000, 1000],
-            "average_speed_diff": [mean, 0.4],
-            "average_speed_diff_ci_low": [low, 0.3],
-            "average_speed_diff_ci_high": [high, 0.5],
-            "identical_episodes": [identical, 0],
+            "a": ["spap", "spap", "spap", "mpc_agg"],
+            "b": ["spap_uniform", "greedy", "mpc", "mpc"],
+            "a_label": ["SPAP", "SPAP", "SPAP", "MPC+agg"],
+            "b_label": ["SPAP (uniform p)", "Greedy", "MPC", "MPC"],
+            "reward_horizon_s": [1.0, 1.0, 1.0, -1.0],
+            "episodes": [1000] * 4,
+            "average_speed_diff": [mean, -0.2, 0.4, 0.1],
+            "average_speed_diff_ci_low": [low, -0.3, 0.3, 0.05],
+            "average_speed_diff_ci_high": [high, -0.1, 0.5, 0.15],
+            "identical_episodes": [identical, 0, 0, 500],
         }
     )
 
@@ -114,11 +115,20 @@ def test_the_traffic_reading_says_what_each_run_measured(tmp_path: Path) -> None
         "+0.050 [+0.030, +0.070] m/s (100 of 1000 episodes identical) |"
     ) in text
     assert (
-        "- 1 s: at K = 3 SPAP is faster with the true probabilities, +0.050 m/s, and drives 900 of 1000 "
-        "episodes differently; at K = 1 -0.003 m/s, 511 of 1000 episodes differently."
+        "- At Table I's reward horizon (1 s), SPAP with the true route probabilities is faster than with "
+        "uniform ones at K = 3, +0.050 [+0.030, +0.070] m/s (100 of 1000 episodes identical); at K = 1 "
+        "-0.003 m/s."
     ) in text
+    assert (
+        "at that horizon SPAP is slower than the worst-case greedy planner (the largest safe action, no "
+        "probabilities), -0.200 m/s."
+    ) in text
+    assert "- Knowing q_a: MPC+agg - MPC: +0.100 [+0.050, +0.150] m/s" in text
     assert "| 50 | 27.800 [27.750, 27.850] | 0.400 | 26.200 [26.150, 26.250] | 0.400 |" in text
-    assert "At K = 3, N_s = 50 is fastest, 0.200 m/s above the slowest (N_s = 10)" in text
+    assert (
+        "Across N_s the average speed spans 0.000 m/s at K = 1, 0.200 m/s at K = 3 (each interval about "
+        "+-0.050 m/s wide at K = 3); the time per step at N_s = 50 is 2.0x that at N_s = 10 at K = 3."
+    ) in text
 
 
 def test_the_traffic_reading_names_the_command_of_each_missing_run(tmp_path: Path) -> None:

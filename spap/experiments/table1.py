@@ -138,20 +138,26 @@ def _worth_replaying(run_dir: Path, episodes: pd.DataFrame, names: dict[str, str
     return lines
 
 
-def _markdown(table: pd.DataFrame, paired: pd.DataFrame) -> str:
+def _markdown(table: pd.DataFrame, paired: pd.DataFrame, against_paper: bool = True) -> str:
+    """The table, with the paper's numbers beside ours when ``against_paper`` (its scenario), and the paired
+    differences against SPAP."""
+    paper = " paper |" if against_paper else ""
     lines = [
-        "| planner | episodes | safety rate [95% CI] | paper | average speed [95% CI] (m/s) | paper | "
-        "final speed [95% CI] (m/s) | paper |",
-        "|---|---|---|---|---|---|---|---|",
+        f"| planner | episodes | safety rate [95% CI] |{paper} average speed [95% CI] (m/s) |{paper} "
+        f"final speed [95% CI] (m/s) |{paper}",
+        "|---|---|---|---|---|" + ("---|---|---|" if against_paper else ""),
     ]
     for r in table.itertuples():
-        lines.append(
-            f"| {r.planner} | {_episodes(r)} | {100 * r.safety_rate:.2f}% [{100 * r.safety_rate_ci_low:.2f}, "
-            f"{100 * r.safety_rate_ci_high:.2f}] | {_pct(r.paper_safety_rate)} | {r.average_speed:.2f} "
-            f"[{r.average_speed_ci_low:.2f}, {r.average_speed_ci_high:.2f}] | {_num(r.paper_average_speed)} | "
-            f"{r.final_speed:.2f} [{r.final_speed_ci_low:.2f}, {r.final_speed_ci_high:.2f}] | "
-            f"{_num(r.paper_final_speed)} |"
-        )
+        cells = [
+            f"{100 * r.safety_rate:.2f}% [{100 * r.safety_rate_ci_low:.2f}, {100 * r.safety_rate_ci_high:.2f}]",
+            _pct(r.paper_safety_rate),
+            f"{r.average_speed:.2f} [{r.average_speed_ci_low:.2f}, {r.average_speed_ci_high:.2f}]",
+            _num(r.paper_average_speed),
+            f"{r.final_speed:.2f} [{r.final_speed_ci_low:.2f}, {r.final_speed_ci_high:.2f}]",
+            _num(r.paper_final_speed),
+        ]
+        shown = cells if against_paper else cells[::2]
+        lines.append(f"| {r.planner} | {_episodes(r)} | " + " | ".join(shown) + " |")
     if not paired.empty:
         lines += [
             "",
@@ -198,7 +204,9 @@ def render(
     routes = by_route.by_route(episodes)
     # the rows, in order: config name -> table name
     names = dict(zip(config["planners"], table["planner"]))
-    text = _markdown(table, paired) + "\n".join(
+    # several surrounding vehicles: the paper's pattern, not its numbers (another scenario)
+    alone = config["scenario"].get("vehicles", 1) == 1
+    text = _markdown(table, paired, against_paper=alone) + "\n".join(
         [
             *_comfort_markdown(table),
             *by_route.markdown(routes),
@@ -209,7 +217,6 @@ def render(
     write_table(run_dir, name, table, text)
     atomic_write_text(run_dir / "paired_vs_spap.csv", paired.to_csv(index=False))
     atomic_write_text(run_dir / "by_route.csv", routes.to_csv(index=False))
-    scenario = config["scenario"]
-    # several surrounding vehicles: the paper's pattern, not its numbers (another scenario)
-    alone = scenario.get("vehicles", 1) == 1
-    return text, table1_claims(table, episodes, scenario["desired_speed"], against_paper=alone)
+    return text, table1_claims(
+        table, episodes, config["scenario"]["desired_speed"], against_paper=alone
+    )

@@ -26,7 +26,11 @@ from spap.tools.published import (
 )
 
 GUARANTEED = ("MPC", "MPC+agg", "SPAP", "SPAP+agg")  # Theorem 3.1's planners (and MPC's robust QP)
+# the mechanism's comparisons (variant names of conf/experiment/mechanism.yaml) the summary reads
 PROBABILITIES = ("spap", "spap_uniform")  # true - uniform p: does speculating on p matter?
+OVER_GREEDY = ("spap", "greedy")  # ExpectedReward over the largest safe action
+AGG_GAINS = (("spap_agg", "spap", "SPAP"), ("mpc_agg", "mpc", "MPC"))  # what knowing q_a adds
+DEFAULT_HORIZON_S = 1.0  # [s] SPAP's reward horizon in Table I
 DEFAULT_TABLE1, DEFAULT_MECHANISM, DEFAULT_TABLE2 = "table1", "mechanism", "table2"  # K = 1
 
 
@@ -122,32 +126,58 @@ def _comparison_rows(traffic: pd.DataFrame, default: pd.DataFrame | None) -> lis
     return rows
 
 
-def _probabilities_verdict(traffic: pd.DataFrame, default: pd.DataFrame | None) -> list[str]:
-    """Whether true - uniform p separates from zero at K = 3, at each reward horizon, beside K = 1."""
+def _at(paired: pd.DataFrame | None, a: str, b: str, horizon: float | None) -> pd.Series | None:
+    return None if paired is None else difference(paired, a, b, horizon)
+
+
+def _value(row: pd.Series | None) -> str:
+    return "not measured" if row is None else f"{row.average_speed_diff:+.3f} m/s"
+
+
+def _compared(row: pd.Series, other: str) -> str:
+    """'faster than OTHER' where A - B is above zero, 'slower' below, else neither, in words."""
+    if row.average_speed_diff_ci_low > 0:
+        return f"faster than {other}"
+    if row.average_speed_diff_ci_high < 0:
+        return f"slower than {other}"
+    return f"no faster or slower than {other} (the interval holds zero)"
+
+
+def mechanism_summary(traffic: pd.DataFrame, default: pd.DataFrame | None) -> list[str]:
+    """The answers the comparisons give, K = 3 beside K = 1: true against uniform p at Table I's horizon and
+    where it gains most, what ExpectedReward does there, and the +agg gains."""
     a, b = PROBABILITIES
+    horizons = sorted(traffic.loc[(traffic.a == a) & (traffic.b == b), "reward_horizon_s"])
+    if not horizons:
+        return []
     lines = []
-    for horizon in sorted(traffic.loc[(traffic.a == a) & (traffic.b == b), "reward_horizon_s"]):
-        row = difference(traffic, a, b, horizon)
-        base = None if default is None else difference(default, a, b, horizon)
-        assert row is not None
-        sign = (
-            "faster with the true probabilities"
-            if row.average_speed_diff_ci_low > 0
-            else "slower with the true probabilities"
-            if row.average_speed_diff_ci_high < 0
-            else "no faster or slower (the interval holds zero)"
-        )
+    first = _at(traffic, a, b, DEFAULT_HORIZON_S)
+    if first is not None:
         lines.append(
-            f"- {horizon:g} s: at K = 3 SPAP is {sign}, {row.average_speed_diff:+.3f} m/s, and drives "
-            f"{row.episodes - row.identical_episodes} of {row.episodes} episodes differently"
-            + (
-                f"; at K = 1 {base.average_speed_diff:+.3f} m/s, {base.episodes - base.identical_episodes} "
-                f"of {base.episodes} episodes differently"
-                if base is not None
-                else ""
-            )
-            + "."
+            f"- At Table I's reward horizon ({DEFAULT_HORIZON_S:g} s), SPAP with the true route probabilities is "
+            f"{_compared(first, 'with uniform ones')} at K = 3, {difference_text(first)}; at K = 1 "
+            f"{_value(_at(default, a, b, DEFAULT_HORIZON_S))}."
         )
+    gains = {h: row for h in horizons if (row := difference(traffic, a, b, h)) is not None}
+    best = max(gains, key=lambda h: float(gains[h].average_speed_diff))
+    gain, greedy = gains[best], _at(traffic, *OVER_GREEDY, best)
+    lines.append(
+        f"- The probabilities gain most at a reward horizon of {best:g} s: {difference_text(gain)} at K = 3 "
+        f"against {_value(_at(default, a, b, best))} at K = 1"
+        + (
+            f"; at that horizon SPAP is {_compared(greedy, 'the worst-case greedy planner')} (the largest "
+            f"safe action, no probabilities), {_value(greedy)}."
+            if greedy is not None
+            else "."
+        )
+    )
+    for agg, plain, name in AGG_GAINS:  # SPAP's at Table I's reward horizon; MPC has none
+        row = _at(traffic, agg, plain, DEFAULT_HORIZON_S)
+        if row is not None:
+            lines.append(
+                f"- Knowing q_a: {name}+agg - {name}: {difference_text(row)} at K = 3, "
+                f"{_value(_at(default, agg, plain, DEFAULT_HORIZON_S))} at K = 1."
+            )
     return lines
 
 
@@ -172,9 +202,9 @@ def mechanism_reading(published: Published) -> list[str]:
         "|---|---|---|---|",
         *_comparison_rows(traffic, default),
         "",
-        "True minus uniform route probabilities (SPAP):",
+        "What the comparisons answer:",
         "",
-        *_probabilities_verdict(traffic, default),
+        *mechanism_summary(traffic, default),
         "",
     ]
     return lines
@@ -211,12 +241,19 @@ def table2_reading(published: Published) -> list[str]:
                 f"{1000 * r.time_cost_s:.3f}",
             ]
         lines.append(f"| {n} | " + " | ".join(cells) + " |")
-    speeds = tables[3]["average_speed"]
+    spans = {
+        k: f"{t.average_speed.max() - t.average_speed.min():.3f} m/s at K = {k}"
+        for k, t in tables.items()
+    }
+    half_width = (tables[3].average_speed_ci_high - tables[3].average_speed_ci_low).mean() / 2
     lines += [
         "",
-        f"At K = 3, N_s = {speeds.idxmax()} is fastest, {speeds.max() - speeds.min():.3f} m/s above the "
-        f"slowest (N_s = {speeds.idxmin()}); the intervals are about "
-        f"+-{(tables[3].average_speed_ci_high - tables[3].average_speed_ci_low).mean() / 2:.3f} m/s.",
+        "Across N_s the average speed spans "
+        + ", ".join(spans.values())
+        + f" (each interval about "
+        f"+-{half_width:.3f} m/s wide at K = 3); the time per step at N_s = {tables[3].index.max()} is "
+        f"{tables[3].time_cost_s.iloc[-1] / tables[3].time_cost_s.iloc[0]:.1f}x that at N_s = "
+        f"{tables[3].index.min()} at K = 3.",
         "",
     ]
     return lines + sampling_reading(published, TRAFFIC_TABLE2, ", in traffic, K = 3")
