@@ -105,7 +105,7 @@ def test_the_traffic_reading_says_what_each_run_measured(tmp_path: Path) -> None
         "| IDM1 | 95.00 % / 24.00 / 25.00 | 93.00 % / 23.00 / 24.00 | 91.00 % / 22.00 / 23.00 |"
         in text
     )
-    assert "Below 100 % (the theorem says they cannot be): K = 3: SPAP." in text
+    assert "Below 100 % (their guarantees say they cannot be): K = 3: SPAP." in text
     assert "SPAP - MPC+agg, average speed (paired, m/s): K = 1: +0.200 [+0.150, +0.250]" in text
     # the paper's numbers are not compared in traffic, and a claim that fails is named with its evidence
     assert "- K = 1: 1 of 1 hold" in text
@@ -123,7 +123,7 @@ def test_the_traffic_reading_says_what_each_run_measured(tmp_path: Path) -> None
         "at that horizon SPAP is slower than the worst-case greedy planner (the largest safe action, no "
         "probabilities), -0.200 m/s."
     ) in text
-    assert "- Knowing q_a: MPC+agg - MPC: +0.100 [+0.050, +0.150] m/s" in text
+    assert "- Knowing q_a, MPC+agg - MPC: at K = 3 +0.100 [+0.050, +0.150] m/s" in text
     assert "| 50 | 27.800 [27.750, 27.850] | 0.400 | 26.200 [26.150, 26.250] | 0.400 |" in text
     assert (
         "Across N_s the average speed spans 0.000 m/s at K = 1, 0.200 m/s at K = 3 (each interval about "

@@ -19,6 +19,7 @@ from spap.config.experiments import (
 from spap.experiments.mechanism import interval_text
 from spap.tools.published import (
     Published,
+    by_horizon,
     difference,
     difference_text,
     publish_command,
@@ -78,10 +79,10 @@ def table1_reading(published: Published) -> list[str]:
     }
     broken = {k: ps for k, ps in unsafe.items() if ps}
     lines.append(
-        f"{', '.join(GUARANTEED)}: 100 % safe at every K ({', '.join(str(k) for k in runs)}), as Theorem 3.1 "
-        "says they must be."
+        f"{', '.join(GUARANTEED)}: 100 % safe at every K ({', '.join(str(k) for k in runs)}), as their "
+        "guarantees say (Theorem 3.1 for SPAP; MPC's plans are robust over every vehicle's routes)."
         if not broken
-        else "Below 100 % (the theorem says they cannot be): "
+        else "Below 100 % (their guarantees say they cannot be): "
         + "; ".join(f"K = {k}: {', '.join(ps)}" for k, ps in broken.items())
         + "."
     )
@@ -171,12 +172,12 @@ def mechanism_summary(traffic: pd.DataFrame, default: pd.DataFrame | None) -> li
             else "."
         )
     )
-    for agg, plain, name in AGG_GAINS:  # SPAP's at Table I's reward horizon; MPC has none
-        row = _at(traffic, agg, plain, DEFAULT_HORIZON_S)
-        if row is not None:
+    for agg, plain, name in AGG_GAINS:  # SPAP's at every reward horizon; MPC has none
+        if _at(traffic, agg, plain, None) is not None:
+            before = "not measured" if default is None else by_horizon(default, agg, plain)
             lines.append(
-                f"- Knowing q_a: {name}+agg - {name}: {difference_text(row)} at K = 3, "
-                f"{_value(_at(default, agg, plain, DEFAULT_HORIZON_S))} at K = 1."
+                f"- Knowing q_a, {name}+agg - {name}: at K = 3 {by_horizon(traffic, agg, plain)}; "
+                f"at K = 1 {before}."
             )
     return lines
 
