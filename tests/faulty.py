@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,6 +36,15 @@ class FaultyPlanner(IdmPlanner):
             if not marker.exists() or os.environ.get("SPAP_TEST_KILL_ALWAYS"):
                 marker.write_text("the worker of episode 7 died here\n")
                 os._exit(1)
+
+
+class SlowPlanner(IdmPlanner):
+    """IDM1 that sleeps ``SPAP_TEST_EPISODE_SLEEP_S`` seconds before each episode (none without it): a sweep
+    still running when a test interrupts it, on a machine of any speed, and the same config resumed fast."""
+
+    def _reset(self, context: EpisodeContext) -> None:
+        super()._reset(context)
+        time.sleep(float(os.environ.get("SPAP_TEST_EPISODE_SLEEP_S", "0")))
 
 
 class HidesUnsafePlanner(IdmPlanner):

@@ -266,7 +266,12 @@ def test_bad_input_in_a_tracked_multirun_is_one_line_and_tracks_nothing(tmp_path
 
 
 def _start_tracked(
-    run_dir: Path, uri: str, planner: str = "spap", episodes: int = 400
+    run_dir: Path,
+    uri: str,
+    planner: str = "spap",
+    episodes: int = 400,
+    extra: tuple[str, ...] = (),
+    env: dict[str, str] | None = None,
 ) -> subprocess.Popen[bytes]:
     """A tracked sweep in a process group of its own (so that Ctrl-C reaches it as from a terminal)."""
     args = [
@@ -276,11 +281,12 @@ def _start_tracked(
         "seed=5",
         "backend.chunk_episodes=4",
         f"tracking.uri={uri}",
+        *extra,
     ]
     return subprocess.Popen(
         [sys.executable, "-m", "pipelines.sweep", *args, f"hydra.run.dir={run_dir}"],
         cwd=ROOT,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})},
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         start_new_session=True,
@@ -290,8 +296,16 @@ def _start_tracked(
 
 def test_an_interrupted_then_resumed_sweep_is_one_mlflow_run(tmp_path: Path) -> None:
     uri, out = _store(tmp_path), tmp_path / "sweep"
-    # long enough to be still running once its run is queried
-    process = _start_tracked(out, uri, episodes=600)
+    # still running once its run is queried, however fast the machine: 50 ms asleep before each episode
+    slow = ("planner._target_=tests.faulty.SlowPlanner",)
+    process = _start_tracked(
+        out,
+        uri,
+        planner="idm1",
+        episodes=600,
+        extra=slow,
+        env={"SPAP_TEST_EPISODE_SLEEP_S": "0.05"},
+    )
     wait_for_chunks(process, out, 3, timeout_s=240)
     deadline = time.monotonic() + 60
     while not (out / "tracking.json").exists():  # the run exists in the store while it runs
@@ -304,14 +318,15 @@ def test_an_interrupted_then_resumed_sweep_is_one_mlflow_run(tmp_path: Path) -> 
     assert process.returncode == EXIT_INTERRUPTED, stderr.decode()[-2000:]
     assert _by_dir(uri, out)["status"] == "KILLED"
 
-    _ok(
+    _ok(  # the same config, without the sleep
         "pipelines.sweep",
         SMOKE,
-        "planner=spap",
+        "planner=idm1",
         "episodes=600",
         "seed=5",
         "backend.chunk_episodes=4",
         f"tracking.uri={uri}",
+        *slow,
         "resume=true",
         f"hydra.run.dir={out}",
     )
