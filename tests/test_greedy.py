@@ -8,25 +8,22 @@ from hypothesis import given, settings
 from spap.planners.greedy import greedy_action
 from spap.planners.spap import SpapEvaluator, choose_action
 from tests.conftest import typed
-from tests.reference_spap import reference_evaluate
-from tests.test_spap import ACTIONS, DIVERGE_M, REWARD_STEPS, SCENARIO, STEPS, decision_inputs
+from tests.test_spap import (
+    ACTIONS,
+    DIVERGE_M,
+    REWARD_STEPS,
+    SCENARIO,
+    STEPS,
+    decision_inputs,
+    reference_decision,
+)
 
 
 @settings(max_examples=100, deadline=None)
 @given(decision_inputs())
 def test_greedy_takes_the_largest_action_the_reference_judges_safe(inputs) -> None:  # type: ignore[no-untyped-def]
     state, adapted, entries = inputs
-    safe, min_gap, _ = reference_evaluate(
-        state,
-        adapted,
-        entries,
-        ACTIONS,
-        SCENARIO,
-        STEPS,
-        SCENARIO.min_gap_m,
-        DIVERGE_M,
-        REWARD_STEPS,
-    )
+    safe, min_gap, _ = reference_decision(state, adapted, entries)
     index, fallback = greedy_action(np.asarray(safe), np.asarray(min_gap))
     if any(safe):
         assert not fallback and safe[index] and not any(safe[index + 1 :])

@@ -58,13 +58,11 @@ def decision_inputs(draw):  # type: ignore[no-untyped-def]
     return state, adapted, entries
 
 
-@settings(max_examples=150, deadline=None)
-@given(decision_inputs())
-def test_vectorised_safety_eval_and_expected_reward_equal_the_reference(inputs) -> None:  # type: ignore[no-untyped-def]
-    state, adapted, entries = inputs
-    evaluator = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
-    got = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
-    safe, min_gap, reward = reference_evaluate(
+def reference_decision(
+    state: State, adapted: AdaptedPrediction, entries: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The plain reference's (safe, MinGap, Omega) of one decision in this module's setting."""
+    return reference_evaluate(
         state,
         adapted,
         entries,
@@ -75,6 +73,15 @@ def test_vectorised_safety_eval_and_expected_reward_equal_the_reference(inputs) 
         DIVERGE_M,
         REWARD_STEPS,
     )
+
+
+@settings(max_examples=150, deadline=None)
+@given(decision_inputs())
+def test_vectorised_safety_eval_and_expected_reward_equal_the_reference(inputs) -> None:  # type: ignore[no-untyped-def]
+    state, adapted, entries = inputs
+    evaluator = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
+    got = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
+    safe, min_gap, reward = reference_decision(state, adapted, entries)
     np.testing.assert_array_equal(got.safe, safe)
     np.testing.assert_allclose(got.min_gap_m, min_gap, atol=1e-6)
     np.testing.assert_allclose(got.expected_reward, reward, atol=1e-6)
@@ -212,17 +219,7 @@ def test_conflict_only_past_the_horizon_reports_a_capped_min_gap() -> None:
     got = SpapEvaluator(SCENARIO, ACTIONS, STEPS, SCENARIO.min_gap_m, REWARD_STEPS).evaluate(
         state, adapted, entries, DIVERGE_M
     )
-    _, min_gap, _ = reference_evaluate(
-        state,
-        adapted,
-        entries,
-        ACTIONS,
-        SCENARIO,
-        STEPS,
-        SCENARIO.min_gap_m,
-        DIVERGE_M,
-        REWARD_STEPS,
-    )
+    _, min_gap, _ = reference_decision(state, adapted, entries)
     assert got.min_gap_m.max() <= 100.0
     np.testing.assert_allclose(got.min_gap_m, min_gap, atol=1e-6)
 

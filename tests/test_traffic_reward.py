@@ -9,8 +9,15 @@ from hypothesis.extra import numpy as hnp
 
 from spap.planners.spap import SpapEvaluator
 from spap.planners.traffic import best_rewards, joint_expected_reward, sample_starts, sampled_routes
-from tests.reference_spap import reference_evaluate
-from tests.test_spap import ACTIONS, DIVERGE_M, REWARD_STEPS, SCENARIO, STEPS, decision_inputs
+from tests.test_spap import (
+    ACTIONS,
+    DIVERGE_M,
+    REWARD_STEPS,
+    SCENARIO,
+    STEPS,
+    decision_inputs,
+    reference_decision,
+)
 
 
 @settings(max_examples=100, deadline=None)
@@ -33,17 +40,7 @@ def test_the_joint_reward_of_one_vehicle_is_alg3s_route_by_route(inputs) -> None
         got = sum(w * v for w, v in zip(weights, by_route)) / weights.sum()
     else:  # no feasible route with weight: no conflict
         got = by_route[0]
-    *_, expected = reference_evaluate(
-        state,
-        adapted,
-        entries,
-        ACTIONS,
-        SCENARIO,
-        STEPS,
-        SCENARIO.min_gap_m,
-        DIVERGE_M,
-        REWARD_STEPS,
-    )
+    *_, expected = reference_decision(state, adapted, entries)
     np.testing.assert_allclose(got / REWARD_STEPS, expected, atol=1e-6)
 
 
