@@ -318,16 +318,15 @@ def _at_the_diverge(**kw: float) -> State:
 def test_only_a_vehicle_straddling_the_diverge_makes_a_collision_eq6_does_not_see() -> None:
     """S's front on the ramp with its rear still beside the ego's lane, the ego within a car length behind:
     SUMO's collision, with lane ids that say S has left the lane. Anywhere else such a report is a bug."""
-    from spap.episode.simulate import STATE_FIELDS, _row, straddles_the_diverge
+    from spap.episode.simulate import _unsafe, straddles_the_diverge
 
     assert straddles_the_diverge(_at_the_diverge(), 5.0)
     assert not straddles_the_diverge(_at_the_diverge(s_d=356.0, ego_d=352.0), 5.0)  # rear past it
     assert not straddles_the_diverge(_at_the_diverge(ego_d=344.0), 5.0)  # a car length behind
     assert not straddles_the_diverge(_at_the_diverge(s_lane=2, s_d=354.34), 5.0)
-    row = dict(zip(STATE_FIELDS, _row(1, _at_the_diverge(), 8.9, SCENARIO, {})))
-    assert row["unsafe"] and row["collision"]
+    assert _unsafe(_at_the_diverge(), SCENARIO)  # S's lane id says ramp; SUMO's collision counts
     with pytest.raises(RuntimeError, match=r"Eq\. 6 calls safe"):
-        _row(1, _at_the_diverge(s_lane=1, s_d=354.34, ego_d=350.0), 8.9, SCENARIO, {})
+        _unsafe(_at_the_diverge(s_lane=1, s_d=354.34, ego_d=350.0), SCENARIO)
 
 
 @pytest.mark.sumo

@@ -41,7 +41,7 @@ from spap.planners.base import EpisodeContext, Planner
 from spap.prediction.model import Q_RANGE, build_prediction
 from spap.scenario.lanes import EGO_LANE, RAMP_LANE
 from spap.scenario.spec import NO_STRESS, EpisodeSpec, sample_episode
-from spap.scenario.state import State
+from spap.scenario.state import State, eq6_unsafe
 from spap.scenario.surrounding import SurroundingDriver, VehicleDriver
 from spap.sim.actuation import Actuator
 from spap.sim.base import Simulator
@@ -51,18 +51,6 @@ StepHook = Callable[
     [State, float, Planner], None
 ]  # (state, commanded ego acceleration or NaN after the last step, planner)
 
-# the per-step trace of what is read of each state (beside "ego_accel", the acceleration applied from it)
-STATE_FIELDS = (
-    "time_s",
-    "ego_d",
-    "ego_v",
-    "s_d",
-    "s_v",
-    "s_lane",
-    "s_indicating",
-    "unsafe",
-    "collision",
-)
 # wall times: differ between runs
 TIMING_COLUMNS = ("plan_time_mean_s", "plan_time_max_s", "step_time_mean_s")
 # [m/s^2] ours: a planner's acceleration this far outside [a_min, a_max] is clipped
@@ -172,16 +160,13 @@ def run_episode(
     n, step_s = scenario.n_steps, scenario.step_s
     observer = Observer(spec, stress, n) if stress.observes_noise else None
     actuator = Actuator(stress, scenario) if stress.bends_actuation else None
-    others_trace: dict[str, np.ndarray] = {}
-    if others:
-        add_trace_fields(others_trace, spec, n)
     # [m/s^2] outside these an asked acceleration is clipped and counted, never silently
     accel_min, accel_max = scenario.ego_accel_min_mps2, scenario.ego_accel_max_mps2
     asked_low, asked_high = accel_min - ACCEL_TOLERANCE_MPS2, accel_max + ACCEL_TOLERANCE_MPS2
-    rows = [_row(0, state, 0.0, scenario, others_trace)]  # one per step: STATE_FIELDS' values
+    states = [state]  # the true state at every step (the trace is built from them at the end)
     applied: list[float] = []  # [m/s^2] the ego's acceleration from each step
     clipped = 0
-    for k in range(n):
+    for _ in range(n):
         wanted = planner.plan(state if observer is None else observer.observe(state))
         if not asked_low <= wanted <= asked_high:
             wanted = min(max(wanted, accel_min), accel_max)
@@ -195,13 +180,13 @@ def run_episode(
         s_accel = bounded_accel(state.s_v, s_accel, step_s)
         commands = _commands(others, state, step_s) if others else ()
         state = simulator.step(ego_accel, s_accel, s_lane_cmd, commands)
+        if state.collision:  # a collision Eq. 6 calls safe stops the episode at its step
+            _unsafe(state, scenario)
         applied.append(ego_accel)
-        rows.append(_row(k + 1, state, (k + 1) * step_s, scenario, others_trace))
+        states.append(state)
     if on_step is not None:
         on_step(state, float("nan"), planner)
-    trace = dict(zip(STATE_FIELDS, np.array(rows, dtype=float).T))
-    trace["ego_accel"] = np.array([*applied, 0.0])
-    trace.update(others_trace)
+    trace = _trace(spec, states, applied, scenario)
     metrics = _metrics(spec, planner, trace)
     if others:
         metrics.update(traffic_metrics(spec, trace, scenario.min_gap_m))
@@ -277,35 +262,53 @@ def straddles_the_diverge(state: State, vehicle_length_m: float) -> bool:
     )
 
 
-def _row(
-    k: int,
-    state: State,
-    time_s: float,
-    scenario: ScenarioConfig,
-    others_trace: dict[str, np.ndarray],
-) -> tuple[float, ...]:
-    """Step ``k``'s values of STATE_FIELDS; vehicles 2..K go into ``others_trace``. Eq. 6 is checked against
-    SUMO's collision report here."""
+def _unsafe(state: State, scenario: ScenarioConfig) -> bool:
+    """Eq. 6 violated at ``state``, or SUMO's collision where a vehicle straddles the diverge point (the one
+    place lane ids part from the road); any other collision that Eq. 6 calls safe is a bug and raises."""
     unsafe = state.is_unsafe(scenario.min_gap_m)
     if state.collision and not unsafe:
         if not straddles_the_diverge(state, scenario.vehicle_length_m):
             raise RuntimeError(
-                f"SUMO reports a collision at step {k} that Eq. 6 calls safe: {state}"
+                f"SUMO reports a collision at step {state.step} that Eq. 6 calls safe: {state}"
             )
-        unsafe = True  # a collision is unsafe, where Eq. 6's lane ids part from the road too
-    if state.others:
-        store_others(others_trace, k, state)
-    return (
-        time_s,
-        state.ego_d,
-        state.ego_v,
-        state.s_d,
-        state.s_v,
-        state.s_lane,
-        state.s_indicating_right,
-        unsafe,
-        state.collision,
-    )
+        return True
+    return unsafe
+
+
+def _trace(
+    spec: EpisodeSpec, states: list[State], applied: list[float], scenario: ScenarioConfig
+) -> dict[str, np.ndarray]:
+    """The per-step trace of an episode's true states (time, E's and S's position, speed, lane, indicator,
+    Eq. 6 and SUMO's collision), ``ego_accel`` (the acceleration applied from each step, 0 after the last)
+    and, with several vehicles, vehicles 2..K (``spap.episode.traffic``)."""
+    n = len(states) - 1
+    # State's fields 1..8: ego_d, ego_v, ego_lane, s_d, s_v, s_lane, s_indicating_right, collision
+    values = np.array([state[1:9] for state in states], dtype=float)
+    trace = {
+        "time_s": np.arange(n + 1) * scenario.step_s,
+        "ego_d": values[:, 0],
+        "ego_v": values[:, 1],
+        "s_d": values[:, 3],
+        "s_v": values[:, 4],
+        "s_lane": values[:, 5],
+        "s_indicating": values[:, 6],
+        "collision": values[:, 7],
+        "ego_accel": np.array([*applied, 0.0]),
+    }
+    ego_lane, ego_d, gap_m = values[:, 2], values[:, 0], scenario.min_gap_m
+    unsafe = eq6_unsafe(ego_lane, ego_d, trace["s_lane"], trace["s_d"], gap_m)
+    if spec.traffic:
+        add_trace_fields(trace, spec, n)
+        for k, state in enumerate(states):
+            store_others(trace, k, state)
+        for j in range(len(spec.traffic)):
+            unsafe |= eq6_unsafe(
+                ego_lane, ego_d, trace["others_lane"][:, j], trace["others_d"][:, j], gap_m
+            )
+    for step in np.flatnonzero(values[:, 7].astype(bool) & ~unsafe):  # collisions Eq. 6 calls safe
+        unsafe[step] = _unsafe(states[int(step)], scenario)
+    trace["unsafe"] = unsafe.astype(float)
+    return trace
 
 
 def _metrics(spec: EpisodeSpec, planner: Planner, trace: dict[str, np.ndarray]) -> dict[str, Any]:

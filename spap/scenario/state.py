@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 
 class VehicleState(NamedTuple):
@@ -62,12 +62,17 @@ class State(NamedTuple):
         )
 
     def is_unsafe(self, min_gap_m: float) -> bool:
-        """Paper Eq. 6 violated at this step against some surrounding vehicle: in the ego's lane with
-        |d_E - d_S| < d_m."""
-        if self.ego_lane == self.s_lane and abs(self.s_d - self.ego_d) < min_gap_m:
+        """Paper Eq. 6 violated at this step against some surrounding vehicle (``eq6_unsafe``)."""
+        if eq6_unsafe(self.ego_lane, self.ego_d, self.s_lane, self.s_d, min_gap_m):
             return True
         if not self.others:
             return False
         return any(
-            o.lane == self.ego_lane and abs(o.d_m - self.ego_d) < min_gap_m for o in self.others
+            eq6_unsafe(self.ego_lane, self.ego_d, o.lane, o.d_m, min_gap_m) for o in self.others
         )
+
+
+def eq6_unsafe(ego_lane: Any, ego_d_m: Any, lane: Any, d_m: Any, min_gap_m: float) -> Any:
+    """Paper Eq. 6 against one vehicle: in the ego's lane with |d_E - d| < d_m. On numbers a bool, on arrays
+    (an episode's steps) an array of them."""
+    return (lane == ego_lane) & (abs(d_m - ego_d_m) < min_gap_m)

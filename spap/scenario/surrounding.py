@@ -44,9 +44,10 @@ class SurroundingDriver(VehicleDriver):
 
     def act(self, state: State) -> tuple[float, int | None]:
         """(acceleration [m/s^2], lane to change to or None) for this step."""
-        accel, lane = self.command(state.s_d, state.s_v, state.s_lane)
         first, stop = self.brake_steps
-        return (self._brake_mps2 if first <= state.step < stop else accel), lane
+        if first <= state.step < stop:
+            return self._brake_mps2, lane_command(self._targets_m, state.s_d, state.s_lane)
+        return self.command(state.s_d, state.s_v, state.s_lane)
 
 
 def brake_window(

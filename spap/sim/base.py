@@ -90,17 +90,17 @@ class Simulator(ABC):
                 VehicleState(d, v, lane, indicates_right(vehicle.lc0_m, d, lane))
                 for vehicle, (d, v, lane) in zip(spec.traffic, self._read_others())
             )
-        return State(
-            step=self._step,
-            ego_d=ego_d,
-            ego_v=ego_v,
-            ego_lane=ego_lane,
-            s_d=s_d,
-            s_v=s_v,
-            s_lane=s_lane,
-            s_indicating_right=indicates_right(spec.lc0_m, s_d, s_lane),
-            collision=collision,
-            others=others,
+        return State(  # positional: a named tuple builds faster so, once per step
+            self._step,
+            ego_d,
+            ego_v,
+            ego_lane,
+            s_d,
+            s_v,
+            s_lane,
+            indicates_right(spec.lc0_m, s_d, s_lane),
+            collision,
+            others,
         )
 
     def __enter__(self) -> Simulator:

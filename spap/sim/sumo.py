@@ -209,10 +209,11 @@ class SumoSimulator(Simulator):
             set_accel(ids[1], s_accel_mps2, step_s)
             if s_lane_cmd is not None:
                 self._change_lane(ids[1], sumo_lane_index(s_lane_cmd), step_s)
-            for name, (accel, lane_cmd) in zip(ids[2:], others):
-                set_accel(name, accel, step_s)
-                if lane_cmd is not None:
-                    self._change_lane(name, sumo_lane_index(lane_cmd), step_s)
+            if others:
+                for name, (accel, lane_cmd) in zip(ids[2:], others):
+                    set_accel(name, accel, step_s)
+                    if lane_cmd is not None:
+                        self._change_lane(name, sumo_lane_index(lane_cmd), step_s)
             self._simulation_step()
         except Exception as exc:
             raise SimulationError(f"SUMO step {self._step} failed: {exc}") from None
@@ -223,8 +224,14 @@ class SumoSimulator(Simulator):
         try:
             ego_d = self._depart_m[0] + distance(ego)
             s_d = self._depart_m[1] + distance(surrounding)
-            ego_lane = self._paper_lane(lane_id(ego))
-            s_lane = self._paper_lane(lane_id(surrounding))
+            ego_lane_id, s_lane_id = lane_id(ego), lane_id(surrounding)
+            lanes = self._paper_lanes  # every lane id seen so far (a handful)
+            ego_lane = lanes.get(ego_lane_id)
+            if ego_lane is None:
+                ego_lane = self._paper_lane(ego_lane_id)
+            s_lane = lanes.get(s_lane_id)
+            if s_lane is None:
+                s_lane = self._paper_lane(s_lane_id)
             collisions = self._get_collisions()
             collision = bool(collisions) and self._new_collision(ego, collisions)
             return ego_d, speed(ego), ego_lane, s_d, speed(surrounding), s_lane, collision
