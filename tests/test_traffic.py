@@ -181,6 +181,33 @@ def _state(others: tuple[VehicleState, ...], **kw: object) -> State:
     return State(**base)  # type: ignore[arg-type]
 
 
+def test_the_traces_eq6_over_arrays_is_each_states_eq6() -> None:
+    """The trace's unsafe column (Eq. 6 over the episode's arrays, every vehicle) is State.is_unsafe of each
+    step's state, in traffic episodes of IDM1 that are unsafe at some steps."""
+    sc = _scenario(3)
+    kin = KinematicSimulator(sc)
+    kin.start()
+    cfg = typed(overrides=["planner=idm1", "scenario=traffic"])
+    plan = build_planner(cfg.planner, sc)
+    unsafe_steps = 0
+    for episode in range(40):
+        spec = sample_episode(0, episode, sc, AGGR)
+        states: list[State] = []
+        result = run_episode(
+            spec,
+            plan,
+            kin,
+            sc,
+            make_context(spec, plan, sc, cfg.prediction),
+            keep_trace=True,
+            on_step=lambda state, _accel, _planner, seen=states: seen.append(state),
+        )
+        expected = [float(state.is_unsafe(sc.min_gap_m)) for state in states]
+        np.testing.assert_array_equal(result.trace["unsafe"], expected)
+        unsafe_steps += int(sum(expected))
+    assert unsafe_steps > 0  # the comparison saw unsafe steps, not only safe ones
+
+
 def test_eq6_is_against_every_vehicle() -> None:
     near = VehicleState(207.0, 25.0, EGO_LANE, False)  # 7 m ahead in the ego's lane
     assert _state((near,)).is_unsafe(10.0)

@@ -109,6 +109,8 @@ MODULES: dict[str, tuple[str, ...]] = {
                 "test_any_gap_in_another_lane_is_safe",
             )
         ),
+        "tests/test_traffic.py::test_eq6_is_against_every_vehicle",
+        "tests/test_traffic.py::test_the_traces_eq6_over_arrays_is_each_states_eq6",
         "tests/test_idm.py",
         "tests/test_spap.py",
     ),
