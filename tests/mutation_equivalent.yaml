@@ -2,9 +2,9 @@
 # An entry matches a survivor by module, operator and its line's text before and after the mutation.
 - module: spap/scenario/state.py
   operator: core/ReplaceFalseWithTrue
-  before: "collision: bool = False  # SUMO reported a collision between E and S in this step"
-  after: "collision: bool = True  # SUMO reported a collision between E and S in this step"
-  reason: the one State spap builds (Simulator._snapshot) passes collision explicitly; the default serves callers outside spap
+  before: "False  # SUMO reported a collision between E and a surrounding vehicle in this step"
+  after: "True  # SUMO reported a collision between E and a surrounding vehicle in this step"
+  reason: every State the simulators build (Simulator._snapshot) passes collision; the default serves callers outside spap
 - module: spap/scenario/spec.py
   operator: core/ReplaceTrueWithFalse
   before: "@dataclass(frozen=True)"

@@ -57,6 +57,13 @@ def test_any_gap_in_another_lane_is_safe() -> None:
     assert not any(_state(0.0, s_lane=lane).is_unsafe(D_M) for lane in (0, 1, 3))
 
 
+@pytest.mark.parametrize("gap_m", [12.5, -7.0])
+def test_the_gap_is_d_s_minus_d_e_positive_with_s_ahead(gap_m: float) -> None:
+    """``State.gap_m``, what recordings plot and a plugin planner reads: d_S - d_E."""
+    state = _state(0.0)._replace(ego_d=100.0, s_d=100.0 + gap_m)
+    assert state.gap_m == pytest.approx(gap_m, abs=1e-12)
+
+
 # -------------------------------------------------------------------------------- SafetyEval's threshold
 ACTIONS = action_grid(-6.0, 2.0, 2.0)
 STEPS = 30

@@ -64,8 +64,9 @@ def test_adding_a_vehicle_never_changes_the_others(seed: int, episode: int) -> N
 
 def test_each_vehicle_draws_from_a_stream_of_its_own() -> None:
     """Vehicle j's route probabilities, q_a and lane-change gaps are the first draws of
-    SeedSequence([seed, episode, TRAFFIC_STREAM, j]), as S's are of its episode stream (Eq. 8)."""
-    sc = _scenario(3)
+    SeedSequence([seed, episode, TRAFFIC_STREAM, j]), as S's are of its episode stream (Eq. 8); each
+    indicates from its start plus the scenario's offset."""
+    sc = _scenario(3, lc0_offset_m=7.5)
     for episode in range(20):
         spec = sample_episode(7, episode, sc, AGGR)
         for number, vehicle in enumerate(spec.vehicles[1:], start=2):

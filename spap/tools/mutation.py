@@ -107,6 +107,7 @@ MODULES: dict[str, tuple[str, ...]] = {
                 "test_a_gap_of_exactly_d_m_in_the_ego_lane_is_safe",
                 "test_a_gap_below_d_m_in_the_ego_lane_is_unsafe",
                 "test_any_gap_in_another_lane_is_safe",
+                "test_the_gap_is_d_s_minus_d_e_positive_with_s_ahead",
             )
         ),
         "tests/test_traffic.py::test_eq6_is_against_every_vehicle",
@@ -133,6 +134,16 @@ MODULES: dict[str, tuple[str, ...]] = {
         ),
         "tests/test_surrounding.py",
         "tests/test_prediction.py",
+        *(
+            f"tests/test_traffic.py::{name}"
+            for name in (
+                "test_vehicle_1_is_the_default_scenarios_s",
+                "test_adding_a_vehicle_never_changes_the_others",
+                "test_each_vehicle_draws_from_a_stream_of_its_own",
+                "test_every_vehicle_draws_its_speed_law_from_the_scenarios_box",
+                "test_placed_vehicles_keep_apart_and_route_3_reaches_the_ramp",
+            )
+        ),
     ),
     "spap/experiments/claims.py": ("tests/test_claims.py", *SUMMARIES),
     "spap/sweep/outputs.py": (*SUMMARIES, "tests/test_claims.py"),  # SCOPES: summaries
