@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spap.config.planners import IdmPlannerConfig, LeaderRule
-from spap.planners.idm import IdmPlanner, idm_accel_mps2, is_leader
+from spap.planners.idm import IdmConstants, IdmPlanner, idm_accel_mps2, is_leader
 from spap.scenario.state import State
 from spap.sim.dynamics import ballistic_step, bounded_accel
 from tests.conftest import typed
@@ -92,9 +92,12 @@ def test_accel_is_within_bounds_and_speed_within_limit(
 
 def test_closer_leader_means_harder_braking(scenario) -> None:  # type: ignore[no-untyped-def]
     cfg = _planner(LeaderRule.same_lane, scenario).config
-    accels = [idm_accel_mps2(25.0, 25.0, gap, 25.0, cfg) for gap in (5.0, 15.0, 40.0, 100.0)]
+    accels = [
+        idm_accel_mps2(25.0, 25.0, gap, 25.0, IdmConstants.of(cfg))
+        for gap in (5.0, 15.0, 40.0, 100.0)
+    ]
     assert accels == sorted(accels)
-    assert idm_accel_mps2(25.0, 25.0, None, 0.0, cfg) == pytest.approx(0.0)
+    assert idm_accel_mps2(25.0, 25.0, None, 0.0, IdmConstants.of(cfg)) == pytest.approx(0.0)
 
 
 @pytest.mark.parametrize(

@@ -305,7 +305,9 @@ def _trace(
             unsafe |= eq6_unsafe(
                 ego_lane, ego_d, trace["others_lane"][:, j], trace["others_d"][:, j], gap_m
             )
-    for step in np.flatnonzero(values[:, 7].astype(bool) & ~unsafe):  # collisions Eq. 6 calls safe
+    for step in np.flatnonzero(
+        trace["collision"].astype(bool) & ~unsafe
+    ):  # collisions Eq. 6 calls safe
         unsafe[step] = _unsafe(states[int(step)], scenario)
     trace["unsafe"] = unsafe.astype(float)
     return trace

@@ -149,7 +149,7 @@ class Planner(ABC):
                 f"planner {self.display_name} returned {wanted!r} ({type(wanted).__name__}) at "
                 f"step {state.step}: expected a finite acceleration in m/s^2"
             )
-        self.last_accel_mps2 = wanted if type(wanted) is float else float(wanted)
+        self.last_accel_mps2 = float(wanted)
         return self.last_accel_mps2
 
     @abstractmethod

@@ -67,9 +67,8 @@ def lane_changes_of_route(route: int) -> int:
 def lane_command(targets_m: tuple[float, ...], d_m: float, lane: int) -> int | None:
     """The lane to change to at position ``d_m`` in ``lane`` (None: stay), one change per step."""
     wanted = S_START_LANE
-    for (
-        point
-    ) in targets_m:  # a loop, not sum() over a generator: this runs every step for every vehicle
+    # a loop, not sum() over a generator: this runs every step for every vehicle
+    for point in targets_m:
         if d_m >= point:
             wanted += 1
     return lane + 1 if lane < wanted < HIGHWAY_LANES else None

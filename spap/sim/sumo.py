@@ -45,6 +45,15 @@ def sumo_number(value: float) -> str:
     return repr(0.0 if abs(value) < 1e-12 else float(value))
 
 
+class PaperLanes(dict[str, int]):
+    """SUMO lane id ("<edge>_<index>") -> paper lane, each id worked out once, when first seen."""
+
+    def __missing__(self, lane_id: str) -> int:
+        edge, index = lane_id.rsplit("_", 1)
+        lane = self[lane_id] = paper_lane(edge, int(index))
+        return lane
+
+
 class SumoSimulator(Simulator):
     """The scenario in SUMO. ``close()`` is safe to call twice."""
 
@@ -52,9 +61,8 @@ class SumoSimulator(Simulator):
         super().__init__(scenario)
         self._seed = seed
         self._sumo: Any = None
-        self._ids: tuple[
-            str, ...
-        ] = ()  # E's, S's and vehicles 2..K's SUMO ids (none between episodes)
+        # E's, S's and vehicles 2..K's SUMO ids (none between episodes)
+        self._ids: tuple[str, ...] = ()
         self._count = 0
 
     def start(self) -> None:
@@ -109,9 +117,7 @@ class SumoSimulator(Simulator):
         self._get_lane_id = v.getLaneID
         self._simulation_step = sumo.simulationStep
         self._get_collisions = sumo.simulation.getCollisions
-        self._paper_lanes: dict[
-            str, int
-        ] = {}  # SUMO lane id -> paper lane, filled as lanes are seen
+        self._paper_lanes = PaperLanes()
 
     def _add_vehicles(self, spec: EpisodeSpec, ids: tuple[str, ...]) -> None:
         """Add E and every surrounding vehicle of ``spec`` under ``ids`` (E first; departing at the next step),
@@ -224,19 +230,11 @@ class SumoSimulator(Simulator):
         try:
             ego_d = self._depart_m[0] + distance(ego)
             s_d = self._depart_m[1] + distance(surrounding)
-            ego_lane_id, s_lane_id = lane_id(ego), lane_id(surrounding)
-            lanes = self._paper_lanes  # every lane id seen so far (a handful)
-            ego_lane = lanes.get(ego_lane_id)
-            if ego_lane is None:
-                ego_lane = self._paper_lane(ego_lane_id)
-            s_lane = lanes.get(s_lane_id)
-            if s_lane is None:
-                s_lane = self._paper_lane(s_lane_id)
+            ego_lane = self._paper_lanes[lane_id(ego)]
+            s_lane = self._paper_lanes[lane_id(surrounding)]
             collisions = self._get_collisions()
             collision = bool(collisions) and self._new_collision(ego, collisions)
             return ego_d, speed(ego), ego_lane, s_d, speed(surrounding), s_lane, collision
-        except SimulationError:
-            raise
         except Exception as exc:
             raise SimulationError(f"SUMO state read failed at step {self._step}: {exc}") from None
 
@@ -244,22 +242,11 @@ class SumoSimulator(Simulator):
         distance, speed, lane_id = self._get_distance, self._get_speed, self._get_lane_id
         try:
             return tuple(
-                (depart + distance(name), speed(name), self._paper_lane(lane_id(name)))
+                (depart + distance(name), speed(name), self._paper_lanes[lane_id(name)])
                 for name, depart in zip(self._ids[2:], self._depart_m[2:])
             )
-        except SimulationError:
-            raise
         except Exception as exc:
             raise SimulationError(f"SUMO state read failed at step {self._step}: {exc}") from None
-
-    def _paper_lane(self, lane_id: str) -> int:
-        """The paper lane of SUMO lane ``lane_id`` ("<edge>_<index>"), remembered once seen."""
-        try:
-            return self._paper_lanes[lane_id]
-        except KeyError:
-            edge, index = lane_id.rsplit("_", 1)
-            lane = self._paper_lanes[lane_id] = paper_lane(edge, int(index))
-            return lane
 
     def _new_collision(self, ego: str, collisions: Sequence[Any]) -> bool:
         """Whether ``collisions`` (SUMO's of this step) hold one of the ego with a surrounding vehicle that

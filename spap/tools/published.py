@@ -86,6 +86,14 @@ def by_horizon(paired: pd.DataFrame, a: str, b: str) -> str:
     )
 
 
+def spap_minus_text(row: pd.Series) -> str:
+    """SPAP minus the planner of a Table I run's ``paired_vs_spap.csv`` row (which holds planner - SPAP): the
+    difference of average speeds and its interval."""
+    return interval_text(
+        -row.average_speed_diff, -row.average_speed_diff_ci_high, -row.average_speed_diff_ci_low
+    )
+
+
 def significant(row: pd.Series | None) -> bool:
     return row is not None and row.average_speed_diff_ci_low > 0
 

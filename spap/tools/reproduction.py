@@ -24,7 +24,6 @@ from spap.config.paths import CONF_DIR
 from spap.config.pipelines import reading_pairs
 from spap.config.planners import SpapPlannerConfig
 from spap.experiments.claims import Claim, real_time_claim, verdict
-from spap.experiments.mechanism import interval_text
 from spap.experiments.paper import paper_table1
 from spap.tools.published import (
     Published,
@@ -34,6 +33,7 @@ from spap.tools.published import (
     publish_command,
     sampling_reading,
     significant,
+    spap_minus_text,
 )
 from spap.tools.stress_reading import stress_reading
 from spap.tools.traffic_reading import traffic_reading
@@ -307,11 +307,7 @@ def _recourse_at_full_scale(published: Published) -> list[str]:
                 for p in ("SPAP", "SPAP+agg")
             )
             + "; SPAP - MPC+agg (paired): "
-            + ", ".join(
-                f"{interval_text(-g.average_speed_diff, -g.average_speed_diff_ci_high, -g.average_speed_diff_ci_low)}"
-                f" m/s ({q})"
-                for q, g in gaps.items()
-            )
+            + ", ".join(f"{spap_minus_text(g)} m/s ({q})" for q, g in gaps.items())
             + ".",
             "",
         ]

@@ -16,7 +16,6 @@ from spap.config.experiments import (
     TRAFFIC_TABLE1,
     TRAFFIC_TABLE2,
 )
-from spap.experiments.mechanism import interval_text
 from spap.tools.published import (
     Published,
     by_horizon,
@@ -24,6 +23,7 @@ from spap.tools.published import (
     difference_text,
     publish_command,
     sampling_reading,
+    spap_minus_text,
 )
 
 GUARANTEED = ("MPC", "MPC+agg", "SPAP", "SPAP+agg")  # Theorem 3.1's planners (and MPC's robust QP)
@@ -90,15 +90,7 @@ def table1_reading(published: Published) -> list[str]:
     for k, name in runs.items():
         paired = published.table(name, "paired_vs_spap.csv").set_index("planner")
         if "MPC+agg" in paired.index:
-            g = paired.loc["MPC+agg"]
-            gaps.append(
-                f"K = {k}: "
-                + interval_text(
-                    -g.average_speed_diff,
-                    -g.average_speed_diff_ci_high,
-                    -g.average_speed_diff_ci_low,
-                )
-            )
+            gaps.append(f"K = {k}: {spap_minus_text(paired.loc['MPC+agg'])}")
     lines += ["", "SPAP - MPC+agg, average speed (paired, m/s): " + "; ".join(gaps) + ".", ""]
     lines += [
         "The paper's pattern (Table I's checks; in traffic its numbers are not compared):",
@@ -152,7 +144,7 @@ def mechanism_summary(traffic: pd.DataFrame, default: pd.DataFrame | None) -> li
     if not horizons:
         return []
     lines = []
-    first = _at(traffic, a, b, DEFAULT_HORIZON_S)
+    first = difference(traffic, a, b, DEFAULT_HORIZON_S)
     if first is not None:
         lines.append(
             f"- At Table I's reward horizon ({DEFAULT_HORIZON_S:g} s), SPAP with the true route probabilities is "
