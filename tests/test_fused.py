@@ -351,6 +351,60 @@ def test_compiled_entry_draws_compose_two_truncated_draws(
 
 @settings(max_examples=300, deadline=None)
 @given(
+    st.floats(1.0, 80.0),
+    st.floats(0.0, 40.0),
+    st.floats(0.0, 40.0),
+    st.floats(-200.0, 400.0),
+    st.booleans(),
+    st.floats(0.0, 300.0),
+    st.floats(0.0, 50.0),
+    st.floats(0.0, 700.0),
+    st.integers(0, 2**32 - 1),
+)
+def test_entry_draws_sure_to_lie_beyond_a_point_are_inf_and_the_rest_exact(
+    low: float,
+    width_a: float,
+    width_b: float,
+    x_prev: float,
+    pending: bool,
+    first_low: float,
+    first_width: float,
+    beyond: float,
+    seed: int,
+) -> None:
+    """With ``beyond_m``, each draw is the full draw, or +inf where the full draw lies beyond that point: so the
+    entry steps of SPAP's reward horizon (the last S position of which is ``beyond_m``) are the same."""
+    from spap.prediction.gaps import draw_entry_points
+
+    gaps = GapDistribution(low, width_a, width_b), GapDistribution(low + 5.0, width_b, width_a)
+    u = np.random.default_rng(seed).random((64, 2))
+    args = (u, x_prev, 100.0, pending, first_low, first_width, *gaps)
+    full = draw_entry_points(*args)
+    cut = draw_entry_points(*args, beyond)
+    exact = cut == full
+    assert np.all(exact | ((cut == np.inf) & (full > beyond)))
+    within = np.linspace(beyond - 30.0, beyond, 10)  # S's positions over a reward horizon
+    np.testing.assert_array_equal(
+        np.searchsorted(within, cut, side="left"), np.searchsorted(within, full, side="left")
+    )
+    lowest = (100.0 + low if pending else first_low) + gaps[1].low_m  # the lowest any draw can be
+    if lowest > beyond:
+        assert np.all(cut == np.inf)
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(0, 5000))
+def test_skipping_uniforms_moves_the_stream_as_drawing_them(seed: int, count: int) -> None:
+    """SPAP skips the step's draws it does not use; the next draws are those after drawing them."""
+    from spap.planners.spap import skip_uniforms
+
+    drawn, skipped = np.random.default_rng(seed), np.random.default_rng(seed)
+    drawn.random(count)
+    skip_uniforms(skipped, count)
+    np.testing.assert_array_equal(skipped.random(7), drawn.random(7))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
     st.sampled_from(["oracle", "uniform", "shared_q", "overconfident"]),
     st.integers(0, 200),
     st.sampled_from([0, 1, 2, 3]),

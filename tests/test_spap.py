@@ -108,9 +108,9 @@ def test_spap_draws_a_sample_set_per_action_unless_told_to_share(per_action: boo
     shapes = []
     evaluate = planner.evaluator.evaluate
 
-    def spy(state, adapted, entries, diverge_m, s_params):  # type: ignore[no-untyped-def]
+    def spy(state, adapted, entries, *rest):  # type: ignore[no-untyped-def]
         shapes.append(entries.shape)
-        return evaluate(state, adapted, entries, diverge_m, s_params)
+        return evaluate(state, adapted, entries, *rest)
 
     planner.evaluator.evaluate = spy  # type: ignore[method-assign]
     spec = _spec(2)

@@ -80,6 +80,8 @@ def pairwise_sum(values: np.ndarray) -> float:
     """Sum of a contiguous float64 array in numpy's pairwise order (``np.add.reduce``): blocks of up to 128
     values, a longer run split in two halves (the first a multiple of 8) whose sums are added. The recursion
     is unrolled into a stack (numba's on-disk cache cannot hold a recursive function)."""
+    if values.shape[0] <= _PAIRWISE_BLOCK:
+        return _block_sum(values, 0, values.shape[0])
     starts = np.empty(64, np.int64)
     counts = np.empty(64, np.int64)
     phases = np.zeros(64, np.int64)  # 0: left half next, 1: right half next, 2: both summed

@@ -48,7 +48,13 @@ from spap.planners.fused import best_safe_action, gaps_cannot_jump, spap_decisio
 from spap.planners.joint_reward import expected_reward_joint, sample_paths
 from spap.planners.kernels import best_reward_by_start, reward_after_reveal
 from spap.planners.rollout import EgoRollouts, action_grid, entry_steps
-from spap.planners.safety import ConflictWindow, SafetyEvaluator, SafetyResult, safest_action
+from spap.planners.safety import (
+    Conflict,
+    ConflictWindow,
+    SafetyEvaluator,
+    SafetyResult,
+    safest_action,
+)
 from spap.planners.traffic import (
     adapt_every_vehicle,
     combined_safety,
@@ -104,6 +110,7 @@ class SpapEvaluator:
         entry_points_m: np.ndarray,
         diverge_m: float,
         s_params: tuple[np.ndarray, np.ndarray] | None = None,
+        conflict: Conflict | None = None,
     ) -> Evaluation:
         """SafetyEval and ExpectedReward for every action: one compiled pass (``spap.planners.fused``) for the
         sampled reward model, the plain numpy path (``evaluate_plain``, the fused pass's reference) otherwise.
@@ -112,7 +119,8 @@ class SpapEvaluator:
         ``s_params``: when S's parameters are uncertain (``adapted.s_box`` not a point), the samples' speed
         gains [1/s] and maximum accelerations [m/s^2], each shaped like ``entry_points_m`` (as (1, N) or (A, N)):
         ExpectedReward then draws both jointly (``spap.planners.joint_reward``); the reward models other
-        than ``sampled`` are not defined there.
+        than ``sampled`` are not defined there. ``conflict``: this decision's ``SafetyEvaluator.conflict``, if
+        the caller has it already.
         """
         s_known = adapted.s_box is None or adapted.s_box.is_point  # S's envelope is one trajectory
         if s_known and (self.reward_model is not RewardModel.sampled or self.keep_samples):
@@ -121,7 +129,7 @@ class SpapEvaluator:
             raise ValueError(
                 f"reward_model {self.reward_model.value} assumes S's motion is known (a point box)"
             )
-        c = self.safety.conflict(state, adapted, diverge_m)
+        c = self.safety.conflict(state, adapted, diverge_m) if conflict is None else conflict
         entries = np.ascontiguousarray(
             entry_points_m if entry_points_m.ndim == 2 else entry_points_m[None, :], dtype=float
         )
@@ -193,6 +201,12 @@ class SpapEvaluator:
         return Evaluation(
             self.actions, safe, min_gap, reward / self.reward_steps, c.window, samples
         )
+
+    def entries_beyond_m(self, conflict: Conflict) -> float:
+        """[m] The entry point past which a sample enters after the reward horizon (only that counts then, for
+        every reward model) when S's motion is known; +inf when it is not (each joint sample's own S path)."""
+        envelope = conflict.envelope
+        return float(envelope.d_low_m[self.reward_steps - 1]) if envelope.is_path else np.inf
 
     def evaluate_plain(
         self, state: State, adapted: AdaptedPrediction, entry_points_m: np.ndarray, diverge_m: float
@@ -425,15 +439,17 @@ class SpapPlanner(Planner):
         if state.others:
             return self._plan_in_traffic(state)
         adapted = self.tracker.update(state)
-        # every step, so later draws never depend on use
-        uniforms = self.rng.random(out=self._uniforms)
-        entries = (
-            self.tracker.sample_entry_points(adapted, uniforms)
-            if adapted.entry_is_uncertain
-            else self._no_entries
-        )  # unused (ExpectedReward needs their shape only)
+        diverge_m = self.tracker.prediction.diverge_m
+        conflict = self.evaluator.safety.conflict(state, adapted, diverge_m)
+        if adapted.entry_is_uncertain:
+            uniforms = self.rng.random(out=self._uniforms)
+            beyond_m = self.evaluator.entries_beyond_m(conflict)
+            entries = self.tracker.sample_entry_points(adapted, uniforms, beyond_m)
+        else:  # ExpectedReward needs the samples' shape only; the stream moves on as if drawn
+            skip_uniforms(self.rng, self._uniforms.size)
+            entries = self._no_entries
         result = self.evaluator.evaluate(
-            state, adapted, entries, self.tracker.prediction.diverge_m, self._speed_samples(adapted)
+            state, adapted, entries, diverge_m, self._speed_samples(adapted), conflict
         )
         index, fallback = choose_action(result, self.config, self.previous_accel)
         self.fallback_steps += fallback
@@ -491,6 +507,12 @@ class SpapPlanner(Planner):
             box.accel_max_high_mps2 - box.accel_max_low_mps2
         )
         return gains, accel_maxs
+
+
+def skip_uniforms(rng: np.random.Generator, count: int) -> None:
+    """Move ``rng`` on as if ``count`` uniforms had been drawn (``Generator.random`` takes one 64-bit output of
+    the bit generator per double), so that a step's draws are made every step whether they are used or not."""
+    rng.bit_generator.advance(count)
 
 
 def _check_traffic(config: SpapPlannerConfig, scenario: ScenarioConfig) -> None:

@@ -149,8 +149,11 @@ class PredictionTracker:
             self._second = ((low_m, high_m), self.prediction.second_gap(low_m - lc0, high_m - lc0))
         return self._second[1]
 
-    def sample_entry_points(self, adapted: AdaptedPrediction, uniforms: np.ndarray) -> np.ndarray:
-        """(...) draws of d_lc^2 [m] from the adapted distribution; ``uniforms`` is (..., 2) in [0, 1).
+    def sample_entry_points(
+        self, adapted: AdaptedPrediction, uniforms: np.ndarray, beyond_m: float = np.inf
+    ) -> np.ndarray:
+        """(...) draws of d_lc^2 [m] from the adapted distribution; ``uniforms`` is (..., 2) in [0, 1). A draw sure to
+        lie beyond ``beyond_m`` is +inf (``gaps.draw_entry_points``).
 
         In lane 0 both gaps are pending (the first truncated by the history); in
         lane 1 the first change point is uniform over its observed interval (its
@@ -161,11 +164,19 @@ class PredictionTracker:
         x_prev = adapted.previous_s_d_m
         u = np.ascontiguousarray(uniforms, dtype=float).reshape(-1, 2)
         if self._previous_lane != MIDDLE_LANE:  # the first change is still to come
-            entries = draw_entry_points(u, x_prev, lc0, True, 0.0, 0.0, gap, gap)
+            entries = draw_entry_points(u, x_prev, lc0, True, 0.0, 0.0, gap, gap, beyond_m)
         else:  # it has happened: uniform over where it was seen (over its support, if Adapt forgets it)
             low, high = self._first_change_interval()
             entries = draw_entry_points(
-                u, x_prev, lc0, False, low, max(high - low, 0.0), gap, self._second_gap(low, high)
+                u,
+                x_prev,
+                lc0,
+                False,
+                low,
+                max(high - low, 0.0),
+                gap,
+                self._second_gap(low, high),
+                beyond_m,
             )
         return entries.reshape(uniforms.shape[:-1])
 

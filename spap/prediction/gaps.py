@@ -141,14 +141,20 @@ def draw_entry_points(
     first_width_m: float,
     first_gap: GapDistribution,
     second_gap: GapDistribution,
+    beyond_m: float = np.inf,
 ) -> np.ndarray:
     """(M,) entry points d_lc^2 [m] from ``uniforms`` (M, 2): the first change point lc0 + a first gap drawn above
     ``x_prev - lc0`` (``first_pending``) or uniform over [first_low, first_low + first_width], then the second gap
-    drawn above ``x_prev - first``; both ``sample_above`` in one compiled pass, operation for operation."""
+    drawn above ``x_prev - first``; both ``sample_above`` in one compiled pass, operation for operation.
+
+    A draw that is sure to lie beyond ``beyond_m`` (its first change point plus the second gap's lowest value
+    is: the rest only adds to it) is returned as +inf without drawing its second gap; for a caller to whom only
+    which draws lie beyond a point matters (SPAP's reward horizon), every other draw is exact."""
     a1, b1 = first_gap._widths
     a2, b2 = second_gap._widths
     return _draw_entry_points(
         uniforms,
+        float(beyond_m),
         float(x_prev_m),
         float(lc0_m),
         first_pending,
@@ -175,6 +181,7 @@ def _above(
 @njit(cache=True)
 def _draw_entry_points(
     uniforms: np.ndarray,
+    beyond_m: float,
     x_prev_m: float,
     lc0_m: float,
     first_pending: bool,
@@ -187,8 +194,16 @@ def _draw_entry_points(
     a2: float,
     b2: float,
 ) -> np.ndarray:
-    """``draw_entry_points`` for each row of ``uniforms``."""
+    """``draw_entry_points`` for each row of ``uniforms``.
+
+    Rounding keeps the bounds: a draw of a gap is its low end plus a quantile >= 0 (or its truncation point,
+    when larger), the first change point is at least lc0 + the first gap's low end (pending) or first_low
+    (seen), and a rounded sum never falls when a term grows."""
     out = np.empty(uniforms.shape[0])
+    first_lowest = lc0_m + low1_m if first_pending else first_low_m
+    if first_lowest + low2_m > beyond_m:  # every draw lies beyond
+        out[:] = np.inf
+        return out
     knee1 = a1 / (2 * b1) if b1 > 0 else 0.0
     knee2 = a2 / (2 * b2) if b2 > 0 else 0.0
     lower1 = x_prev_m - lc0_m  # the first gap's bound, the same for every draw: F(lower) once
@@ -198,6 +213,9 @@ def _draw_entry_points(
             first = lc0_m + _above(start1, lower1, uniforms[i, 0], low1_m, a1, b1, knee1)
         else:
             first = first_low_m + uniforms[i, 0] * first_width_m
+        if first + low2_m > beyond_m:  # this draw lies beyond
+            out[i] = np.inf
+            continue
         lower2 = x_prev_m - first
         out[i] = first + _above(
             _cdf_at(lower2 - low2_m, a2, b2), lower2, uniforms[i, 1], low2_m, a2, b2, knee2
