@@ -153,10 +153,10 @@ def test_compiled_choice_is_alg1_over_safe_phi(
     cases, comfort: float, previous: float | None
 ) -> None:  # type: ignore[no-untyped-def]
     safe = np.array([c[0] for c in cases])
-    if not safe.any():
-        safe[3] = True
     reward, gap = np.array([c[1] for c in cases]), np.array([c[2] for c in cases])
     cfg = CFG.planner
+    if not safe.any():
+        safe[3] = True
     phi = safe_phi(reward, gap, safe, cfg)
     if comfort > 0 and previous is not None:
         phi = phi - comfort * np.abs(GRID - previous)
@@ -171,6 +171,23 @@ def test_compiled_choice_is_alg1_over_safe_phi(
         np.nan if previous is None else previous,
     )
     assert got == last_argmax(phi)
+
+
+@given(
+    st.lists(st.floats(0, 120), min_size=len(GRID), max_size=len(GRID)),
+    st.sampled_from([0.0, 2.0]),
+)
+def test_compiled_choice_is_minus_one_without_a_safe_action(
+    gaps: list[float], comfort: float
+) -> None:
+    """No safe action: nothing to choose (the planner falls back on the largest MinGap)."""
+    cfg = CFG.planner
+    gap = np.array(gaps)
+    args = (cfg.gap_weight_per_s, cfg.gap_cap_m, comfort, GRID, 0.0)
+    assert best_safe_action(gap, gap, np.zeros(len(GRID), bool), *args) == -1
+    one_safe = np.zeros(len(GRID), bool)
+    one_safe[5] = True
+    assert best_safe_action(gap, gap, one_safe, *args) == 5
 
 
 MPC_CFG = typed(overrides=["planner=mpc"])
@@ -392,12 +409,19 @@ def test_entry_draws_sure_to_lie_beyond_a_point_are_inf_and_the_rest_exact(
         assert np.all(cut == np.inf)
 
 
-@given(st.integers(0, 2**32 - 1), st.integers(0, 5000))
-def test_skipping_uniforms_moves_the_stream_as_drawing_them(seed: int, count: int) -> None:
-    """SPAP skips the step's draws it does not use; the next draws are those after drawing them."""
+@given(
+    st.integers(0, 2**32 - 1),
+    st.integers(0, 5000),
+    st.sampled_from([np.random.PCG64, np.random.MT19937, np.random.Philox]),
+)
+def test_skipping_uniforms_moves_the_stream_as_drawing_them(
+    seed: int, count: int, bit_generator: type
+) -> None:
+    """SPAP skips the step's draws it does not use; the next draws are those after drawing them (PCG64, the
+    planners' generator, jumps; any other draws)."""
     from spap.planners.spap import skip_uniforms
 
-    drawn, skipped = np.random.default_rng(seed), np.random.default_rng(seed)
+    drawn, skipped = (np.random.Generator(bit_generator(seed)) for _ in range(2))
     drawn.random(count)
     skip_uniforms(skipped, count)
     np.testing.assert_array_equal(skipped.random(7), drawn.random(7))

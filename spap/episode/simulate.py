@@ -166,24 +166,27 @@ def run_episode(
     states = [state]  # the true state at every step (the trace is built from them at the end)
     applied: list[float] = []  # [m/s^2] the ego's acceleration from each step
     clipped = 0
+    # looked up once: this loop runs every control step of every episode
+    plan, act, advance, v_max = planner.plan, driver.act, simulator.step, scenario.speed_limit_mps
+    keep_state, keep_accel = states.append, applied.append
     for _ in range(n):
-        wanted = planner.plan(state if observer is None else observer.observe(state))
+        wanted = plan(state if observer is None else observer.observe(state))
         if not asked_low <= wanted <= asked_high:
             wanted = min(max(wanted, accel_min), accel_max)
             clipped += 1
         if actuator is not None:
             wanted = actuator.apply(wanted)
-        ego_accel = bounded_accel(state.ego_v, wanted, step_s, scenario.speed_limit_mps)
+        ego_accel = bounded_accel(state.ego_v, wanted, step_s, v_max)
         if on_step is not None:
             on_step(state, ego_accel, planner)
-        s_accel, s_lane_cmd = driver.act(state)
+        s_accel, s_lane_cmd = act(state)
         s_accel = bounded_accel(state.s_v, s_accel, step_s)
         commands = _commands(others, state, step_s) if others else ()
-        state = simulator.step(ego_accel, s_accel, s_lane_cmd, commands)
+        state = advance(ego_accel, s_accel, s_lane_cmd, commands)
         if state.collision:  # a collision Eq. 6 calls safe stops the episode at its step
             _unsafe(state, scenario)
-        applied.append(ego_accel)
-        states.append(state)
+        keep_accel(ego_accel)
+        keep_state(state)
     if on_step is not None:
         on_step(state, float("nan"), planner)
     trace = _trace(spec, states, applied, scenario)

@@ -142,15 +142,15 @@ class Planner(ABC):
             wanted = self._plan(state)
         finally:
             self._times.append(perf_counter() - start)
-        if not (
-            (type(wanted) is float or _is_real(wanted)) and math.isfinite(wanted)
-        ):  # a float is checked at once: the ABC check of numbers.Real costs more than a decision of IDM
+        # a float is checked at once: the ABC check of numbers.Real costs more than a decision of IDM
+        accel = wanted if type(wanted) is float else float(wanted) if _is_real(wanted) else math.nan
+        if not math.isfinite(accel):
             raise PlannerError(
                 f"planner {self.display_name} returned {wanted!r} ({type(wanted).__name__}) at "
                 f"step {state.step}: expected a finite acceleration in m/s^2"
             )
-        self.last_accel_mps2 = float(wanted)
-        return self.last_accel_mps2
+        self.last_accel_mps2 = accel
+        return accel
 
     @abstractmethod
     def _plan(self, state: State) -> float:

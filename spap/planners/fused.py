@@ -212,9 +212,26 @@ def spap_decision(
                         last_bad[1, i, j] = tau
                 plan_reward[i, j] += speed
         rest = max(first, reward_steps + 1)  # the window's steps past the reward horizon
+        if (
+            by_extremes
+        ):  # the extreme follow-ups first; the middle ones only if those cannot decide (below)
+            window_min[0], window_min[n_f - 1] = _window_min_pair(
+                window_min[0],
+                window_min[n_f - 1],
+                rest,
+                window_stop,
+                s_rel,
+                s_high_rel,
+                v0_mps,
+                v1,
+                (f_dt[0], half_f_dt[0], bound[0], ramps[0]),
+                (f_dt[n_f - 1], half_f_dt[n_f - 1], bound[n_f - 1], ramps[n_f - 1]),
+                step_s,
+                v_max_mps,
+            )
         for j in range(n_f):
-            if by_extremes and 0 < j < n_f - 1:
-                continue  # the middle follow-ups: only if the extremes cannot decide (below)
+            if by_extremes:
+                break
             window_min[j] = _window_min(
                 window_min[j],
                 rest,
@@ -396,6 +413,35 @@ def _window_min(
 
 
 @njit(cache=True)
+def _window_min_pair(
+    smallest_a: float,
+    smallest_b: float,
+    start: int,
+    stop: int,
+    s_rel: np.ndarray,
+    s_high_rel: np.ndarray,
+    v0_mps: float,
+    v1_mps: float,
+    plan_a: tuple[float, float, float, float],
+    plan_b: tuple[float, float, float, float],
+    step_s: float,
+    v_max_mps: float,
+) -> tuple[float, float]:
+    """``_window_min`` of two plans in one loop (two independent chains: the processor overlaps them), each
+    plan given as its (f dt, f dt / 2, bound, ramp steps)."""
+    fa, half_a, bound_a, ramp_a = plan_a
+    fb, half_b, bound_b, ramp_b = plan_b
+    for tau in range(start, stop + 1):
+        t = float(tau)
+        position_a, _ = ego_at(t, v0_mps, v1_mps, fa, half_a, bound_a, ramp_a, step_s, v_max_mps)
+        position_b, _ = ego_at(t, v0_mps, v1_mps, fb, half_b, bound_b, ramp_b, step_s, v_max_mps)
+        low, high = s_rel[tau], s_high_rel[tau]
+        smallest_a = min(smallest_a, max(low - position_a, position_a - high))
+        smallest_b = min(smallest_b, max(low - position_b, position_b - high))
+    return smallest_a, smallest_b
+
+
+@njit(cache=True)
 def _pair_ok(
     j: int,
     window_min: np.ndarray,
@@ -464,8 +510,12 @@ def _expected_reward(
         if entry_uncertain and (i == 0 or entries_m.shape[0] > 1):
             row = i if entries_m.shape[0] > 1 else 0
             within = s_d_m[:reward_steps]
+            beyond = within[reward_steps - 1]
             for n in range(n_samples):  # min(1 + np.searchsorted(s_d_m, entry), T + 1)
-                starts[n] = 1 + searchsorted_left(within, entries_m[row, n])
+                entry = entries_m[row, n]
+                starts[n] = (
+                    reward_steps + 1 if entry > beyond else 1 + searchsorted_left(within, entry)
+                )
         total = 0.0
         for route in range(3):
             p = probs[route]
@@ -495,9 +545,14 @@ def best_safe_action(
     actions: np.ndarray,
     previous_accel: float,
 ) -> int:
-    """Alg. 1's choice among the safe actions (at least one): the last index of the largest phi = Omega / H +
-    w min(delta_d, cap), less ``comfort_weight_s`` |a - previous| when that weight is > 0 (NaN previous: none).
-    ``spap.planners.spap.safe_phi`` and ``last_argmax`` in one loop, operation for operation."""
+    """Alg. 1's choice among the safe actions: the last index of the largest phi = Omega / H + w min(delta_d, cap),
+    less ``comfort_weight_s`` |a - previous| when that weight is > 0 (NaN previous: none); -1 if no action is
+    safe. ``spap.planners.spap.safe_phi`` and ``last_argmax`` in one loop, operation for operation."""
+    any_safe = False
+    for j in range(actions.shape[0]):
+        any_safe = any_safe or safe[j]
+    if not any_safe:
+        return -1
     best, index = -np.inf, -1
     # from the top: ties keep the larger action (Alg. 1's ">=")
     for j in range(actions.shape[0] - 1, -1, -1):

@@ -74,6 +74,19 @@ def branch_bounds(
     lower, upper = np.empty((2, n_rows)), np.empty((2, n_rows))
     viable = np.ones(2, np.bool_)
     speed_last = n_blocks + steps - 1
+    # every plan lies between full acceleration and full braking: their positions on the window, both branches'
+    farthest, nearest = np.empty(width), np.empty(width)
+    for k in range(width):
+        tau = first + k
+        free_run = tau_dt_s[tau - 1] * v0_mps
+        farthest[k] = (
+            _extreme_position(float(tau), float(steps), v0_mps, accel_max_mps2, step_s, v_max_mps)
+            - free_run
+        )
+        nearest[k] = (
+            _extreme_position(float(tau), float(steps), v0_mps, accel_min_mps2, step_s, v_max_mps)
+            - free_run
+        )
     for b in range(2):
         lower[b, :n_blocks], upper[b, :n_blocks] = accel_min_mps2, accel_max_mps2
         lower[b, n_blocks : n_blocks + steps], upper[b, n_blocks : n_blocks + steps] = (
@@ -97,23 +110,11 @@ def branch_bounds(
         for row in range(n_rows):
             if lower[b, row] > upper[b, row]:
                 viable[b] = False
-        for k in range(width):  # every plan lies between full acceleration and full braking
-            tau = first + k
-            free_run = tau_dt_s[tau - 1] * v0_mps
-            farthest = (
-                _extreme_position(
-                    float(tau), float(steps), v0_mps, accel_max_mps2, step_s, v_max_mps
-                )
-                - free_run
-            )
-            nearest = (
-                _extreme_position(
-                    float(tau), float(steps), v0_mps, accel_min_mps2, step_s, v_max_mps
-                )
-                - free_run
-            )
+        for k in range(width):
             row = n_blocks + steps + k
-            if not (farthest >= lower[b, row] - slack_m and nearest <= upper[b, row] + slack_m):
+            if not (
+                farthest[k] >= lower[b, row] - slack_m and nearest[k] <= upper[b, row] + slack_m
+            ):
                 viable[b] = False
     return lower, upper, viable
 

@@ -512,7 +512,11 @@ class SpapPlanner(Planner):
 def skip_uniforms(rng: np.random.Generator, count: int) -> None:
     """Move ``rng`` on as if ``count`` uniforms had been drawn (``Generator.random`` takes one 64-bit output of
     the bit generator per double), so that a step's draws are made every step whether they are used or not."""
-    rng.bit_generator.advance(count)
+    bit_generator = rng.bit_generator
+    if isinstance(bit_generator, np.random.PCG64):  # ``default_rng``'s: a jump, without drawing
+        bit_generator.advance(count)
+    else:
+        rng.random(count)
 
 
 def _check_traffic(config: SpapPlannerConfig, scenario: ScenarioConfig) -> None:
@@ -560,18 +564,16 @@ def choose_action(
     """Alg. 1: index of the chosen action and whether it was the no-safe-action fallback. With our comfort term
     (``comfort_weight_s`` > 0, off by default), phi also pays for the change from ``previous_accel``. Compiled
     (``fused.best_safe_action``; ``safe_phi`` and ``last_argmax`` are its numpy reference)."""
-    if not result.safe.any():
+    index = best_safe_action(
+        result.expected_reward,
+        result.min_gap_m,
+        result.safe,
+        config.gap_weight_per_s,
+        config.gap_cap_m,
+        config.comfort_weight_s,
+        result.actions,
+        np.nan if previous_accel is None else previous_accel,
+    )
+    if index < 0:  # no action is safe
         return safest_action(result.min_gap_m), True
-    previous = np.nan if previous_accel is None else float(previous_accel)
-    return int(
-        best_safe_action(
-            result.expected_reward,
-            result.min_gap_m,
-            result.safe,
-            config.gap_weight_per_s,
-            config.gap_cap_m,
-            config.comfort_weight_s,
-            result.actions,
-            previous,
-        )
-    ), False
+    return index, False

@@ -109,14 +109,17 @@ class SumoSimulator(Simulator):
         for route, edges in ROUTE_EDGES.items():
             sumo.route.add(f"route{route}", list(edges))
         self._sumo = sumo
-        v = sumo.vehicle  # the functions every step calls, looked up once
-        self._set_accel = v.setAcceleration
-        self._change_lane = v.changeLane
-        self._get_distance = v.getDistance
-        self._get_speed = v.getSpeed
-        self._get_lane_id = v.getLaneID
-        self._simulation_step = sumo.simulationStep
-        self._get_collisions = sumo.simulation.getCollisions
+        # The functions every step calls, looked up once: libsumo's compiled entry points, which its Python
+        # wrappers (``vehicle.setAcceleration`` and the rest) call with the same arguments; its
+        # ``simulationStep`` is ``simulation_step`` and then traci's step listeners, of which spap registers none.
+        compiled = sumo._libsumo
+        self._set_accel = compiled.vehicle_setAcceleration
+        self._change_lane = compiled.vehicle_changeLane
+        self._get_distance = compiled.vehicle_getDistance
+        self._get_speed = compiled.vehicle_getSpeed
+        self._get_lane_id = compiled.vehicle_getLaneID
+        self._simulation_step = compiled.simulation_step
+        self._get_collisions = compiled.simulation_getCollisions
         self._paper_lanes = PaperLanes()
 
     def _add_vehicles(self, spec: EpisodeSpec, ids: tuple[str, ...]) -> None:
@@ -220,7 +223,7 @@ class SumoSimulator(Simulator):
                     set_accel(name, accel, step_s)
                     if lane_cmd is not None:
                         self._change_lane(name, sumo_lane_index(lane_cmd), step_s)
-            self._simulation_step()
+            self._simulation_step(0.0)  # 0: one step
         except Exception as exc:
             raise SimulationError(f"SUMO step {self._step} failed: {exc}") from None
 
