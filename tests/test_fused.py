@@ -491,6 +491,31 @@ def test_compiled_adapt_is_the_numpy_adapt(
     )
 
 
+@settings(max_examples=200, deadline=None)
+@given(decisions(), st.booleans(), st.floats(0.1, 1.0), st.floats(0.5, 3.0))
+def test_a_known_s_conflict_is_its_path_and_union_window(
+    decision, point_box: bool, gain: float, accel_max: float
+) -> None:  # type: ignore[no-untyped-def]
+    """With S's motion known (no box, or a point box), the conflict's path and window, built in one compiled
+    call, are ``s_envelope``'s and ``union_window``'s, and its ramp step the first step past the diverge point."""
+    from spap.planners.rollout import s_envelope
+    from spap.planners.safety import SafetyEvaluator
+    from spap.scenario.speed_box import SpeedBox
+
+    state, adapted, _ = decision
+    if point_box:
+        adapted = dataclasses.replace(adapted, s_box=SpeedBox(gain, gain, accel_max, accel_max))
+    evaluator = SafetyEvaluator(SCENARIO, GRID, STEPS, SCENARIO.min_gap_m, 10)
+    conflict = evaluator.conflict(state, adapted, DIVERGE_M)
+    envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, SCENARIO, STEPS)
+    assert conflict.envelope.is_path
+    np.testing.assert_array_equal(conflict.envelope.d_low_m, envelope.d_low_m)
+    np.testing.assert_array_equal(conflict.envelope.v_low_mps, envelope.v_low_mps)
+    assert conflict.window == union_window(adapted, envelope.d_high_m, DIVERGE_M)
+    exit_at = int(min(np.searchsorted(envelope.d_low_m, DIVERGE_M, side="left"), STEPS + 1))
+    assert conflict.exit_at == exit_at
+
+
 @settings(max_examples=300, deadline=None)
 @given(
     hnp.arrays(np.float64, st.integers(1, 90), elements=st.floats(-100.0, 500.0)),

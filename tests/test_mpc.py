@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 
 from spap.planners.base import EpisodeContext, build_planner
 from spap.planners.mpc import BRANCHES, EgoQp, blocking_matrix
-from spap.planners.rollout import SEnvelope, s_trajectory
-from spap.planners.safety import union_window
+from spap.planners.rollout import action_grid, s_trajectory
+from spap.planners.safety import SafetyEvaluator
 from spap.prediction.adapt import AdaptedPrediction
 from spap.prediction.gaps import GapDistribution
 from spap.prediction.model import Prediction
@@ -26,6 +26,14 @@ CFG = typed(overrides=["planner=mpc"])
 SCENARIO, CONFIG = CFG.scenario, CFG.planner
 STEPS = int(round(CONFIG.horizon_s / SCENARIO.step_s))
 DIVERGE_M = 350.0
+
+
+def _conflict(state: State, adapted: AdaptedPrediction):  # type: ignore[no-untyped-def]
+    """The union set MPC plans against (its fallback's SafetyEvaluator builds it)."""
+    grid = action_grid(SCENARIO.ego_accel_min_mps2, SCENARIO.ego_accel_max_mps2, 0.5)
+    return SafetyEvaluator(SCENARIO, grid, STEPS, CONFIG.safety_threshold_m).conflict(
+        state, adapted, DIVERGE_M
+    )
 
 
 def _adapted(feasible: list[bool], in_lane: bool, entry_low: float) -> AdaptedPrediction:
@@ -84,9 +92,10 @@ CASES = {
 def test_every_solved_plan_respects_every_constraint(name: str, solver: str) -> None:
     state, feasible, in_lane, entry = CASES[name]
     qp = EgoQp(STEPS, SCENARIO, dataclasses.replace(CONFIG, qp_solver=solver))
-    s_d, s_v = s_trajectory(state.s_d, state.s_v, SCENARIO, STEPS)
-    window = union_window(_adapted(feasible, in_lane, entry), s_d, DIVERGE_M)
-    plans = qp.solve(state, SEnvelope(s_d, s_v, s_d, s_v), window, last_accel=0.0)
+    s_d, _ = s_trajectory(state.s_d, state.s_v, SCENARIO, STEPS)
+    conflict = _conflict(state, _adapted(feasible, in_lane, entry))
+    window = conflict.window
+    plans = qp.solve(state, conflict, last_accel=0.0)
     assert plans, "a feasible plan exists in every hand-built case"
     for plan in plans:
         ego_d, ego_v = _simulate(state, plan.accels_mps2)
@@ -134,11 +143,10 @@ def test_daqp_and_osqp_find_the_same_plans(
     if in_lane:
         feasible = [False, *feasible[1:]] if any(feasible[1:]) else [False, True, False]
     state = State(0, 100.0, ego_v, 2, 100.0 + gap_m, s_v, s_lane, True)
-    s_d, s_v_path = s_trajectory(state.s_d, state.s_v, SCENARIO, STEPS)
-    window = union_window(_adapted(feasible, in_lane, state.s_d + entry_ahead_m), s_d, DIVERGE_M)
+    conflict = _conflict(state, _adapted(feasible, in_lane, state.s_d + entry_ahead_m))
     plans = {
         solver: EgoQp(STEPS, SCENARIO, dataclasses.replace(CONFIG, qp_solver=solver)).solve(
-            state, SEnvelope(s_d, s_v_path, s_d, s_v_path), window, last_accel=0.0
+            state, conflict, last_accel=0.0
         )
         for solver in ("daqp", "osqp")
     }

@@ -20,7 +20,7 @@ from spap.planners.fused import gaps_cannot_jump
 from spap.planners.joint_reward import expected_reward_joint, sample_paths
 from spap.planners.mpc import EgoQp
 from spap.planners.rollout import action_grid, plan_path, s_envelope
-from spap.planners.safety import SafetyEvaluator, union_window
+from spap.planners.safety import SafetyEvaluator
 from spap.planners.spap import SpapEvaluator
 from spap.prediction.adapt import PredictionTracker
 from spap.prediction.model import build_prediction
@@ -373,9 +373,11 @@ def test_mpc_plans_over_the_envelope_are_clear_of_every_parameter(decision, data
     state, adapted, _, _ = decision
     mpc = typed(overrides=["planner=mpc", "scenario=uncertain_speed"])
     qp = EgoQp(STEPS, SCENARIO, mpc.planner)
-    envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, SCENARIO, STEPS)
-    window = union_window(adapted, envelope.d_high_m, DIVERGE_M, envelope.d_low_m)
-    plans = qp.solve(state, envelope, window, 0.0)
+    conflict = SafetyEvaluator(SCENARIO, GRID, STEPS, mpc.planner.safety_threshold_m).conflict(
+        state, adapted, DIVERGE_M
+    )
+    window = conflict.window
+    plans = qp.solve(state, conflict, 0.0)
     assume(plans and not window.empty)
     gain, accel_max = data.draw(in_box(adapted.s_box))
     d, _ = s_path_by_steps(state, SCENARIO, STEPS, gain, accel_max)

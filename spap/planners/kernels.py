@@ -273,3 +273,28 @@ def union_steps(
         return 0, 0, exit_at
     start = 1 if in_ego_lane else min(1 + searchsorted_left(s_high_m, entry_low_m), steps + 1)
     return start, steps + 1 if stays else exit_at, exit_at
+
+
+@njit(cache=True)
+def s_path_and_window(
+    d0_m: float,
+    v0_mps: float,
+    gain_per_s: float,
+    desired_mps: float,
+    accel_min_mps2: float,
+    accel_max_mps2: float,
+    step_s: float,
+    steps: int,
+    entry_low_m: float,
+    in_ego_lane: bool,
+    stays: bool,
+    exits: bool,
+    diverge_m: float,
+) -> tuple[np.ndarray, np.ndarray, int, int, int]:
+    """``s_path`` and ``union_steps`` on it in one call (S's motion known: its envelope is that path):
+    (H+1,) positions [m] and speeds [m/s], then (start, stop, exit_at)."""
+    d, v = s_path(
+        d0_m, v0_mps, gain_per_s, desired_mps, accel_min_mps2, accel_max_mps2, step_s, steps
+    )
+    start, stop, exit_at = union_steps(d, d, entry_low_m, in_ego_lane, stays, exits, diverge_m)
+    return d, v, start, stop, exit_at

@@ -39,8 +39,8 @@ from spap.config.planners import MpcPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.planners.base import Diagnostics, EpisodeContext, Planner
 from spap.planners.qp_rows import branch_bounds, linear_cost, verified_plan
-from spap.planners.rollout import SEnvelope, action_grid, s_envelope
-from spap.planners.safety import ConflictWindow, SafetyEvaluator, safest_action, union_window
+from spap.planners.rollout import SEnvelope, action_grid
+from spap.planners.safety import Conflict, SafetyEvaluator, safest_action
 from spap.planners.traffic import (
     adapt_every_vehicle,
     combined_safety,
@@ -215,21 +215,19 @@ class EgoQp:
             *self._bound_constants,
         )
 
-    def _window_bounds(
-        self, state: State, envelope: SEnvelope, window: ConflictWindow
+    def _conflict_bounds(
+        self, state: State, conflict: Conflict
     ) -> tuple[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """The window's 1-based steps ((1, 0): none) and ``_bounds`` of a decision from ``state`` against
-        ``envelope`` on ``window``; S's speed after the horizon lies between its envelope's end speeds and v_d."""
-        v_d = self.scenario.desired_speed
-        v_low_end, v_high_end = float(envelope.v_low_mps[-1]), float(envelope.v_high_mps[-1])
-        steps = (1, 0) if window.empty else window.horizon_steps()
+        """The window's 1-based steps ((1, 0): none) and ``_bounds`` of a decision from ``state`` against the
+        union set ``conflict`` (S's speed after the horizon in its range there)."""
+        steps = (conflict.first, conflict.last)
         bounds = self._bounds(
             state.ego_v,
             state.ego_d,
-            envelope,
+            conflict.envelope,
             steps,
-            window.beyond_horizon,
-            (min(v_low_end, v_d), max(v_high_end, v_d)),
+            conflict.window.beyond_horizon,
+            (conflict.s_v_low_mps, conflict.s_v_high_mps),
         )
         return steps, bounds
 
@@ -264,15 +262,14 @@ class EgoQp:
         full[nb + h + first - 1 : nb + h + last] = bounded[nb + h :]
         return full
 
-    def solve(
-        self, state: State, envelope: SEnvelope, window: ConflictWindow, last_accel: float
-    ) -> list[Plan]:
-        """Feasible, verified plans of both branches (one if there is no conflict), best cost first."""
-        steps, (lower, upper, viable) = self._window_bounds(state, envelope, window)
+    def solve(self, state: State, conflict: Conflict, last_accel: float) -> list[Plan]:
+        """Feasible, verified plans of both branches (one if there is no conflict) against the union set
+        ``conflict`` (``SafetyEvaluator.conflict``), best cost first."""
+        steps, (lower, upper, viable) = self._conflict_bounds(state, conflict)
         linear = self._linear(state.ego_v, last_accel)
         rows = self._window_rows(steps)
         plans = []
-        for b, branch in enumerate(BRANCHES[:1] if window.empty else BRANCHES):
+        for b, branch in enumerate(BRANCHES[:1] if conflict.window.empty else BRANCHES):
             if not viable[b]:  # no plan can pass verification
                 continue
             solved = self._solve_branch(branch, linear, lower[b], upper[b], rows, steps)
@@ -315,23 +312,19 @@ class EgoQp:
         )
 
     def solve_in_traffic(
-        self,
-        state: State,
-        conflicts: list[tuple[SEnvelope, ConflictWindow]],
-        last_accel: float,
+        self, state: State, conflicts: list[Conflict], last_accel: float
     ) -> list[Plan]:
-        """Feasible, verified plans against several vehicles' union sets (S's envelope and window each, S
-        first), best cost first: one QP per choice of behind or ahead for every vehicle whose window meets the
-        horizon (2^K' choices), its rows each vehicle's branch rows intersected; a choice whose bounds
-        contradict each other (behind one vehicle and ahead of another where they cannot be so) is skipped
-        unsolved."""
+        """Feasible, verified plans against several vehicles' union sets (S's first), best cost first: one QP
+        per choice of behind or ahead for every vehicle whose window meets the horizon (2^K' choices), its rows
+        each vehicle's branch rows intersected; a choice whose bounds contradict each other (behind one vehicle
+        and ahead of another where they cannot be so) is skipped unsolved."""
+        meeting = [c for c in conflicts if not c.window.empty]
+        if not meeting:  # every window is empty: S's conflict is one without a window
+            return self.solve(state, conflicts[0], last_accel)
         h = self.steps
-        meeting = [(e, w) for e, w in conflicts if not w.empty]
-        if not meeting:
-            return self.solve(state, conflicts[0][0], ConflictWindow.none(h), last_accel)
         per_vehicle = []
-        for envelope, window in meeting:
-            steps, (lower, upper, viable) = self._window_bounds(state, envelope, window)
+        for conflict in meeting:
+            steps, (lower, upper, viable) = self._conflict_bounds(state, conflict)
             full = [
                 (self._full(lower[b], steps, -np.inf), self._full(upper[b], steps, np.inf))
                 for b in range(len(BRANCHES))
@@ -434,11 +427,9 @@ class MpcPlanner(Planner):
         if state.others:
             return self._plan_in_traffic(state)
         adapted = self.tracker.update(state)
-        envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, self.scenario, self.steps)
-        window = union_window(
-            adapted, envelope.d_high_m, self.tracker.prediction.diverge_m, envelope.d_low_m
-        )
-        plans = self.qp.solve(state, envelope, window, self._last_accel)
+        conflict = self.fallback.conflict(state, adapted, self.tracker.prediction.diverge_m)
+        window = conflict.window
+        plans = self.qp.solve(state, conflict, self._last_accel)
         if plans:
             best = plans[0]
             self.last_decision = Diagnostics(
@@ -456,19 +447,14 @@ class MpcPlanner(Planner):
         """The QP against every surrounding vehicle's union set; the fallback against all of them."""
         views, adapted = adapt_every_vehicle(self.trackers, state)
         diverge_m = self.tracker.prediction.diverge_m
-        conflicts = []
-        for view, a in zip(views, adapted):
-            envelope = s_envelope(view.s_d, view.s_v, a.s_box, self.scenario, self.steps)
-            conflicts.append(
-                (envelope, union_window(a, envelope.d_high_m, diverge_m, envelope.d_low_m))
-            )
+        conflicts = [self.fallback.conflict(v, a, diverge_m) for v, a in zip(views, adapted)]
         plans = self.qp.solve_in_traffic(state, conflicts, self._last_accel)
-        traffic = tuple((a, window) for a, (_, window) in zip(adapted[1:], conflicts[1:]))
+        traffic = tuple((a, c.window) for a, c in zip(adapted[1:], conflicts[1:]))
         if plans:
             best = plans[0]
             self.last_decision = Diagnostics(
                 adapted=adapted[0],
-                window=conflicts[0][1],
+                window=conflicts[0].window,
                 plan=best,
                 plans=tuple(plans),
                 traffic=traffic,
@@ -479,7 +465,7 @@ class MpcPlanner(Planner):
         _, results = safety_against_every_vehicle(self.fallback, views, adapted, diverge_m)
         _, min_gap = combined_safety(results)
         self.last_decision = Diagnostics(
-            adapted=adapted[0], window=conflicts[0][1], fallback=True, traffic=traffic
+            adapted=adapted[0], window=conflicts[0].window, fallback=True, traffic=traffic
         )
         self._last_accel = float(results[0].actions[safest_action(min_gap)])
         return self._last_accel

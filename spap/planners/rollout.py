@@ -65,20 +65,24 @@ class SEnvelope(NamedTuple):
         return self.d_low_m is self.d_high_m
 
 
+def known_speed_law(box: SpeedBox | None, scenario: ScenarioConfig) -> tuple[float, float] | None:
+    """S's (gain [1/s], maximum acceleration [m/s^2]) when ``box`` fixes them (None: the scenario's), else
+    None (S's motion is then an envelope)."""
+    if box is None:
+        return scenario.s_speed_gain_per_s, scenario.s_accel_max_mps2
+    return (box.gain_low_per_s, box.accel_max_low_mps2) if box.is_point else None
+
+
 def s_envelope(
     s_d_m: float, s_v_mps: float, box: SpeedBox | None, scenario: ScenarioConfig, steps: int
 ) -> SEnvelope:
     """S's envelope over ``box`` (None: the scenario's fixed parameters) from its state, tau = 0..H; one
     trajectory (``s_trajectory``'s, bit for bit) when the box is a point."""
-    if box is None or box.is_point:
-        d, v = (
-            s_trajectory(s_d_m, s_v_mps, scenario, steps)
-            if box is None
-            else _s_path_with(
-                s_d_m, s_v_mps, box.gain_low_per_s, box.accel_max_low_mps2, scenario, steps
-            )
-        )
+    law = known_speed_law(box, scenario)
+    if law is not None:
+        d, v = _s_path_with(s_d_m, s_v_mps, *law, scenario, steps)
         return SEnvelope(d, v, d, v)
+    assert box is not None
     low, high = box.corners(float(s_v_mps), scenario.desired_speed)
     return SEnvelope(
         *_s_path_with(s_d_m, s_v_mps, *low, scenario, steps),

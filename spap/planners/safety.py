@@ -25,8 +25,14 @@ from typing import NamedTuple
 import numpy as np
 
 from spap.config.schema import ScenarioConfig
-from spap.planners.kernels import gap_profile, union_steps
-from spap.planners.rollout import EgoRolloutModel, EgoRollouts, SEnvelope, s_envelope
+from spap.planners.kernels import gap_profile, s_path_and_window, union_steps
+from spap.planners.rollout import (
+    EgoRolloutModel,
+    EgoRollouts,
+    SEnvelope,
+    known_speed_law,
+    s_envelope,
+)
 from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.state import State
 
@@ -176,11 +182,33 @@ class SafetyEvaluator:
 
     def conflict(self, state: State, adapted: AdaptedPrediction, diverge_m: float) -> Conflict:
         """What the union set of ``adapted`` fixes for this decision, before any ego plan is looked at."""
-        envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, self.scenario, self.steps)
-        window, exit_at = _window_and_exit(adapted, envelope.d_high_m, envelope.d_low_m, diverge_m)
+        sc = self.scenario
+        law = known_speed_law(adapted.s_box, sc)
+        if law is None:  # an envelope
+            envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, sc, self.steps)
+            window, exit_at = _window_and_exit(
+                adapted, envelope.d_high_m, envelope.d_low_m, diverge_m
+            )
+        else:  # one path: it and the window in one compiled call (``s_envelope``, ``union_window``)
+            d, v, start, stop, exit_at = s_path_and_window(
+                float(state.s_d),
+                float(state.s_v),
+                float(law[0]),
+                sc.desired_speed,
+                sc.s_accel_min_mps2,
+                float(law[1]),
+                sc.step_s,
+                self.steps,
+                adapted.entry_low_m,
+                adapted.in_ego_lane,
+                bool(adapted.feasible[1]),
+                bool(adapted.feasible[2]),
+                diverge_m,
+            )
+            envelope, window = SEnvelope(d, v, d, v), ConflictWindow(start, stop, self.steps)
         first, last = (1, 0) if window.empty else window.horizon_steps()
         # each trajectory's speed moves monotonically to v_d after the horizon
-        v_d = self.scenario.desired_speed
+        v_d = sc.desired_speed
         v_low_end, v_high_end = float(envelope.v_low_mps[-1]), float(envelope.v_high_mps[-1])
         rows_exit = min(exit_at, self.reward_steps + 1) - 1  # reward-horizon steps before the ramp
         return Conflict(
