@@ -504,7 +504,7 @@ def test_a_known_s_conflict_is_its_path_and_union_window(
 
     state, adapted, _ = decision
     if point_box:
-        adapted = dataclasses.replace(adapted, s_box=SpeedBox(gain, gain, accel_max, accel_max))
+        adapted = adapted._replace(s_box=SpeedBox(gain, gain, accel_max, accel_max))
     evaluator = SafetyEvaluator(SCENARIO, GRID, STEPS, SCENARIO.min_gap_m, 10)
     conflict = evaluator.conflict(state, adapted, DIVERGE_M)
     envelope = s_envelope(state.s_d, state.s_v, adapted.s_box, SCENARIO, STEPS)

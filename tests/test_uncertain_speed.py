@@ -238,7 +238,7 @@ def decisions(draw):  # type: ignore[no-untyped-def]
     accels = box.accel_max_low_mps2 + rng.uniform(0, 1, shape) * (
         box.accel_max_high_mps2 - box.accel_max_low_mps2
     )
-    adapted = dataclasses.replace(adapted_prediction(draw, state, low, entries), s_box=box)
+    adapted = adapted_prediction(draw, state, low, entries)._replace(s_box=box)
     return state, adapted, entries, (gains, accels)
 
 
@@ -258,7 +258,7 @@ def test_an_action_safe_against_the_envelope_is_safe_against_every_parameter(
     np.testing.assert_array_equal(fused.safe, plain.safe)
     np.testing.assert_array_equal(fused.min_gap_m, plain.min_gap_m)
     gain, accel_max = data.draw(in_box(adapted.s_box))
-    point = dataclasses.replace(adapted, s_box=SpeedBox(gain, gain, accel_max, accel_max))
+    point = adapted._replace(s_box=SpeedBox(gain, gain, accel_max, accel_max))
     known = SafetyEvaluator(SCENARIO, GRID, STEPS, SCENARIO.min_gap_m, 10).evaluate(
         state, point, DIVERGE_M
     )
@@ -315,8 +315,7 @@ def test_with_a_point_box_the_joint_reward_is_the_known_speed_reward(
     """Every sample then has the same S: the joint kernel must give the fused known-speed pass's Omega, bit for bit."""
     state, adapted, entries, _ = decision
     box = adapted.s_box
-    point = dataclasses.replace(
-        adapted,
+    point = adapted._replace(
         s_box=SpeedBox(
             box.gain_low_per_s, box.gain_low_per_s, box.accel_max_low_mps2, box.accel_max_low_mps2
         ),

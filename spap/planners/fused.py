@@ -76,6 +76,25 @@ def _block_sum(values: np.ndarray, start: int, count: int) -> float:
 
 
 @njit(cache=True)
+def repeated_sum(value: float, count: int) -> float:
+    """``_block_sum`` of ``count`` <= ``_PAIRWISE_BLOCK`` copies of ``value``, without the copies: the 8
+    accumulators then hold the same sum, so the same additions are made once."""
+    if count < 8:
+        total = 0.0
+        for _ in range(count):
+            total += value
+        return total
+    accumulator = value
+    for _ in range(count // 8 - 1):
+        accumulator += value
+    pair = accumulator + accumulator
+    total = (pair + pair) + (pair + pair)
+    for _ in range(count % 8):
+        total += value
+    return total
+
+
+@njit(cache=True)
 def pairwise_sum(values: np.ndarray) -> float:
     """Sum of a contiguous float64 array in numpy's pairwise order (``np.add.reduce``): blocks of up to 128
     values, a longer run split in two halves (the first a multiple of 8) whose sums are added. The recursion
@@ -387,7 +406,7 @@ def gaps_cannot_jump(
     return max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M < 2 * limit_m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _window_min(
     smallest: float,
     start: int,
@@ -412,7 +431,7 @@ def _window_min(
     return smallest
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _window_min_pair(
     smallest_a: float,
     smallest_b: float,
@@ -441,7 +460,7 @@ def _window_min_pair(
     return smallest_a, smallest_b
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pair_ok(
     j: int,
     window_min: np.ndarray,
@@ -498,6 +517,7 @@ def _expected_reward(
     values = np.empty(n_samples)
     # each sample's first step in the ego's lane, capped at T + 1
     starts = np.ones(n_samples, np.int64)
+    one_start = True
     best_by_start = np.empty(reward_steps + 1)
     for i in range(n_a):
         free = -np.inf
@@ -516,6 +536,9 @@ def _expected_reward(
                 starts[n] = (
                     reward_steps + 1 if entry > beyond else 1 + searchsorted_left(within, entry)
                 )
+            one_start = True  # every sample enters at the same step: their values are equal
+            for n in range(1, n_samples):
+                one_start = one_start and starts[n] == starts[0]
         total = 0.0
         for route in range(3):
             p = probs[route]
@@ -527,9 +550,13 @@ def _expected_reward(
             best_reward_by_start_row(
                 plan_reward[i], last_bad[route - 1, i], reward_steps, best_by_start
             )
-            for n in range(n_samples):
-                values[n] = best_by_start[starts[n] - 1]
-            total += p * (pairwise_sum(values) / n_samples)
+            if one_start and n_samples <= _PAIRWISE_BLOCK:
+                summed = repeated_sum(best_by_start[starts[0] - 1], n_samples)
+            else:
+                for n in range(n_samples):
+                    values[n] = best_by_start[starts[n] - 1]
+                summed = pairwise_sum(values)
+            total += p * (summed / n_samples)
         reward[i] = total / weight
     return reward
 

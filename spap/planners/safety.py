@@ -40,8 +40,7 @@ NO_CONFLICT_GAP_M = 100.0  # [m] paper Alg. 1-2: the initial "minimum gap", and 
 ROUNDING_MARGIN_M = 1e-9  # [m] our rollouts and the simulator round differently in the last bits
 
 
-@dataclass(frozen=True)
-class ConflictWindow:
+class ConflictWindow(NamedTuple):
     """Horizon steps [start, stop) where S may be in the ego's lane, of a horizon of ``steps``.
 
     ``stop = steps + 1`` means the conflict may go on past the horizon: such a window is never

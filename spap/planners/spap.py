@@ -35,7 +35,7 @@ The loop-by-loop references every path is tested against live in ``tests/referen
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -70,8 +70,7 @@ from spap.scenario.speed_box import SpeedBox
 from spap.scenario.state import State
 
 
-@dataclass(frozen=True)
-class Evaluation:
+class Evaluation(NamedTuple):
     """Per-action results of one decision (A = number of actions)."""
 
     actions: np.ndarray  # (A,) [m/s^2]

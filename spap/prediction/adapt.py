@@ -19,7 +19,7 @@ longitudinal parameters from its observed speed (``SpeedBox.narrowed``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -34,8 +34,7 @@ _LIKELIHOOD_NODES = 5  # points averaging P(no change yet) over the first change
 _CONFLICT_ROUTES = np.array([False, True, True])  # routes 2 and 3 can put S in the ego's lane
 
 
-@dataclass(frozen=True)
-class AdaptedPrediction:
+class AdaptedPrediction(NamedTuple):
     """P conditioned on the history up to the current step.
 
     probs: (3,) renormalised p'_i, 0 for infeasible routes.
