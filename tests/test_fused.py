@@ -139,6 +139,16 @@ def test_pairwise_sum_is_numpys_sum(values: np.ndarray) -> None:
     assert pairwise_sum(values) == np.add.reduce(values)
 
 
+@given(st.floats(-1e6, 1e6), st.integers(0, 128))
+def test_the_sum_of_one_value_repeated_is_numpys_sum_of_the_copies(
+    value: float, count: int
+) -> None:
+    """The fused pass's shortcut when every sample enters at the same step: bit for bit numpy's sum."""
+    from spap.planners.fused import repeated_sum
+
+    assert repeated_sum(value, count) == np.full(count, value).sum()
+
+
 @settings(max_examples=300, deadline=None)
 @given(
     st.lists(

@@ -86,9 +86,9 @@ def test_a_plan_ending_exactly_the_threshold_ahead_of_s_is_not_safe_after_the_ho
 
 def test_omega_is_each_actions_best_q_when_no_feasible_route_has_any_probability() -> None:
     """p' on route 3 only, which is infeasible: the weight of the feasible routes is 0 and every action's
-    Omega is its best plan's Q (Alg. 3 with route 1's term alone), not 0 / 0."""
+    Omega is its best plan's Q (Alg. 3 with route 1's term alone), not 0 / 0 (given over the horizon's steps)."""
     _, _, omega, plan_reward = _decide(50.0, [0.0, 1.0], [0.0, 0.0, 1.0], [True, True, False])
-    assert np.array_equal(omega, plan_reward.max(axis=1))
+    assert np.array_equal(omega, plan_reward.max(axis=1) / STEPS)
     assert np.all(np.diff(omega) > 0)  # a larger action, a larger Q: three different values
 
 

@@ -285,20 +285,20 @@ def _trace(
     Eq. 6 and SUMO's collision), ``ego_accel`` (the acceleration applied from each step, 0 after the last)
     and, with several vehicles, vehicles 2..K (``spap.episode.traffic``)."""
     n = len(states) - 1
-    # State's fields 1..8: ego_d, ego_v, ego_lane, s_d, s_v, s_lane, s_indicating_right, collision
-    values = np.array([state[1:9] for state in states], dtype=float)
+    # State's fields 1..8, one row each: ego_d, ego_v, ego_lane, s_d, s_v, s_lane, s_indicating_right, collision
+    values = np.array(list(zip(*states))[1:9], dtype=float)
     trace = {
         "time_s": np.arange(n + 1) * scenario.step_s,
-        "ego_d": values[:, 0],
-        "ego_v": values[:, 1],
-        "s_d": values[:, 3],
-        "s_v": values[:, 4],
-        "s_lane": values[:, 5],
-        "s_indicating": values[:, 6],
-        "collision": values[:, 7],
+        "ego_d": values[0],
+        "ego_v": values[1],
+        "s_d": values[3],
+        "s_v": values[4],
+        "s_lane": values[5],
+        "s_indicating": values[6],
+        "collision": values[7],
         "ego_accel": np.array([*applied, 0.0]),
     }
-    ego_lane, ego_d, gap_m = values[:, 2], values[:, 0], scenario.min_gap_m
+    ego_lane, ego_d, gap_m = values[2], values[0], scenario.min_gap_m
     unsafe = eq6_unsafe(ego_lane, ego_d, trace["s_lane"], trace["s_d"], gap_m)
     if spec.traffic:
         add_trace_fields(trace, spec, n)

@@ -154,8 +154,8 @@ def spap_decision(
     feasible: np.ndarray,
     s_known: bool,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(A,) safe, MinGap [m] and Omega (the p'-weighted expected Q, a sum of speeds [m/s]) of every action, and
-    (A, F) Q of every plan.
+    """(A,) safe, MinGap [m] and Omega / H (the p'-weighted expected Q over the reward horizon's H steps: a mean
+    speed [m/s]) of every action, and (A, F) Q of every plan.
 
     ``s_low_m``, ``s_high_m`` (H+1,) S's envelope, equal with ``s_known`` (S's motion known: Omega uses it; else
     Omega is left to ``joint_reward.expected_reward_joint``, which samples S's parameters, and is returned as
@@ -509,8 +509,9 @@ def _expected_reward(
     feasible: np.ndarray,
     weight: float,
 ) -> np.ndarray:
-    """(A,) Alg. 3 (sampled model): p'_1 times the free best Q plus, for routes 2 and 3, p'_i times the mean over
-    samples of the best Q among follow-ups whose last unsafe step comes before the sample's entry step."""
+    """(A,) Alg. 3 (sampled model) over H: p'_1 times the free best Q plus, for routes 2 and 3, p'_i times the mean
+    over samples of the best Q among follow-ups whose last unsafe step comes before the sample's entry step, all
+    divided by the reward horizon's steps H (Omega / H, the mean ego speed [m/s], as numpy divides the array)."""
     n_a, n_f = plan_reward.shape
     n_samples = entries_m.shape[1]
     reward = np.empty(n_a)
@@ -524,7 +525,7 @@ def _expected_reward(
         for j in range(n_f):
             free = max(free, plan_reward[i, j])
         if weight <= 0:
-            reward[i] = free
+            reward[i] = free / reward_steps
             continue
         # a sample set per action, or one shared
         if entry_uncertain and (i == 0 or entries_m.shape[0] > 1):
@@ -557,7 +558,7 @@ def _expected_reward(
                     values[n] = best_by_start[starts[n] - 1]
                 summed = pairwise_sum(values)
             total += p * (summed / n_samples)
-        reward[i] = total / weight
+        reward[i] = total / weight / reward_steps
     return reward
 
 

@@ -136,7 +136,8 @@ def expected_reward_joint(
     diverge_m: float,
     by_sides: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(A,) Omega (a sum of speeds [m/s], as ``fused.spap_decision``'s) and (A, N) each sample's p'-weighted value.
+    """(A,) Omega (a sum of speeds [m/s]; ``fused.spap_decision`` gives it over H) and (A, N) each sample's
+    p'-weighted value.
 
     ``plan_reward`` (A, F) Q of each plan; ``paths_m`` (A or 1, N, R + 1) each sample's S positions over the reward
     horizon; ``entries_m`` (A or 1, N) its d_lc^2 (used when ``entry_uncertain``; else S is in the lane, may enter

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import daqp
 import numpy as np
@@ -72,8 +73,7 @@ class WindowRows:
     solved_index: np.ndarray
 
 
-@dataclass(frozen=True)
-class Plan:
+class Plan(NamedTuple):
     """A solved branch: step accelerations (H,) [m/s^2], its cost (lower is better), the branch name, and
     its smallest clearance [m] to S's envelope on the conflict window (inf without a window)."""
 
@@ -81,6 +81,10 @@ class Plan:
     cost: float
     branch: str
     min_gap_m: float = np.inf
+
+
+def _cost(plan: Plan) -> float:
+    return plan.cost
 
 
 def blocking_matrix(steps: int, block_steps: int) -> np.ndarray:
@@ -278,7 +282,7 @@ class EgoQp:
             )
             if plan is not None:
                 plans.append(plan)
-        return sorted(plans, key=lambda plan: plan.cost)
+        return plans if len(plans) < 2 else sorted(plans, key=_cost)
 
     def _verified(
         self,
@@ -359,7 +363,7 @@ class EgoQp:
             )
             if plan is not None:
                 plans.append(plan)
-        return sorted(plans, key=lambda plan: plan.cost)
+        return plans if len(plans) < 2 else sorted(plans, key=_cost)
 
     def _solve_branch(
         self,

@@ -196,10 +196,9 @@ class SpapEvaluator:
                     c.limit_m,
                 ),
             )
+            reward = reward / self.reward_steps  # the fused pass's Omega / H
             samples = per_sample / self.reward_steps if self.keep_samples else None
-        return Evaluation(
-            self.actions, safe, min_gap, reward / self.reward_steps, c.window, samples
-        )
+        return Evaluation(self.actions, safe, min_gap, reward, c.window, samples)
 
     def entries_beyond_m(self, conflict: Conflict) -> float:
         """[m] The entry point past which a sample enters after the reward horizon (only that counts then, for
@@ -429,8 +428,12 @@ class SpapPlanner(Planner):
                 )
                 for j in range(2, len(context.predictions) + 1)
             ]
-        # S's sampled parameters
-        self.speed_rng = episode_rng(context.seed, context.episode, PLANNER_SPEED_STREAM)
+        # S's sampled parameters (a stream of its own: made only when S's speed is uncertain)
+        self.speed_rng = (
+            None
+            if self._speed_uniforms is None
+            else episode_rng(context.seed, context.episode, PLANNER_SPEED_STREAM)
+        )
         # the last chosen action [m/s^2] (the comfort term's reference)
         self.previous_accel: float | None = None
 
@@ -497,7 +500,7 @@ class SpapPlanner(Planner):
     def _speed_samples(self, adapted: AdaptedPrediction) -> tuple[np.ndarray, np.ndarray] | None:
         """(rows, N) speed gains [1/s] and maximum accelerations [m/s^2] of S for this step's samples, uniform over
         the adapted box (drawn every step when S's speed is uncertain, so later draws never depend on use)."""
-        if self._speed_uniforms is None:
+        if self._speed_uniforms is None or self.speed_rng is None:
             return None
         u = self.speed_rng.random(out=self._speed_uniforms).reshape(-1, self.config.n_samples, 2)
         box = adapted.s_box if adapted.s_box is not None else self._scenario_box
