@@ -200,3 +200,49 @@ def test_mpc_rows_safe_and_between_idm3_and_spap_on_the_same_episodes(table1_run
     assert mpc_agg["average_speed"].mean() >= mpc["average_speed"].mean()
     # the paper's Table I relation
     assert spap["average_speed"].mean() > mpc_agg["average_speed"].mean()
+
+
+def _window_qps(name: str, last_accels: list[float]):  # type: ignore[no-untyped-def]
+    """(rows, [(linear, upper, lower)] of the behind branch) of hand-built case ``name`` for several last accelerations
+    and ego speeds: QPs with the same rows, as consecutive decisions with one window meet them."""
+    qp = EgoQp(STEPS, SCENARIO, CONFIG)
+    state, feasible, in_lane, entry = CASES[name]
+    problems = []
+    for last_accel in last_accels:
+        for ego_v in (state.ego_v - 1.0, state.ego_v):
+            moved = state._replace(ego_v=ego_v)
+            conflict = _conflict(moved, _adapted(feasible, in_lane, entry))
+            steps, (lower, upper, _) = qp._conflict_bounds(moved, conflict)
+            rows = qp._window_rows(steps)
+            linear = qp._linear(ego_v, last_accel)
+            problems.append((linear, upper[0][rows.solved_index], lower[0][rows.solved_index]))
+    return qp, rows, problems
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_a_cold_started_daqp_workspace_solves_each_qp_as_if_it_were_the_first(name: str) -> None:
+    """MPC keeps one DAQP workspace per conflict window: a QP's solution must not depend on which QPs that
+    workspace solved before (bit for bit, in any order), and must be DAQP's optimum of that QP (a fresh
+    ``daqp.solve``, which refactorises, agrees to solver precision)."""
+    import daqp
+
+    from spap.planners.mpc import ColdStartDaqp
+
+    qp, rows, problems = _window_qps(name, [-3.0, 0.0, 1.5])
+    first = [
+        ColdStartDaqp(qp._dense_hessian, rows.solved, qp.blocks.shape[1]).solve(*p)
+        for p in problems
+    ]
+    for order in (range(len(problems)), reversed(range(len(problems))), [2, 0, 5, 1, 4, 3]):
+        shared = ColdStartDaqp(qp._dense_hessian, rows.solved, qp.blocks.shape[1])
+        for k in order:
+            z, cost, flag = shared.solve(*problems[k])
+            assert np.array_equal(z, first[k][0]) and cost == first[k][1] and flag == first[k][2]
+    for (linear, upper, lower), (z, cost, flag) in zip(problems, first):
+        fresh_z, fresh_cost, fresh_flag, _ = daqp.solve(
+            qp._dense_hessian, linear, rows.solved, upper, lower
+        )
+        assert flag == fresh_flag
+        if flag >= 1:
+            np.testing.assert_allclose(z, fresh_z, rtol=0, atol=1e-8)
+            assert cost == pytest.approx(fresh_cost, rel=1e-9, abs=1e-9)

@@ -51,10 +51,38 @@ from spap.planners.traffic import (
 from spap.scenario.state import State
 
 BRANCHES = ("behind", "ahead")
-WINDOW_CACHE_SIZE = 512  # [-] ours: the bounded-row matrices kept per planner (~20 kB each)
+WINDOW_CACHE_SIZE = (
+    512  # [-] ours: the bounded-row matrices and their DAQP workspaces kept (~50 kB each)
+)
+DAQP_SETUP_BOUND = 1e30  # bounds of the set-up problem only: every solve replaces them
 # [m/s] speed of the set-up problem only: every solve replaces its vectors
 OSQP_SETUP_SPEED_MPS = 25.0
 _SOLVED = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
+
+
+class ColdStartDaqp:
+    """DAQP set up once for one QP's Hessian and rows, solving each QP of that shape from a cold start.
+
+    Between decisions with the same conflict window only the linear cost and the bounds change, so DAQP keeps
+    its factorisation of H and the rows it scaled by it; every solve starts from an empty working set (``sense``
+    all zero), so no solve depends on the one before (tests/test_mpc.py checks it). Its optimum is DAQP's own,
+    within ~1e-11 of a fresh ``daqp.solve`` of the same QP (which refactorises).
+    """
+
+    def __init__(self, hessian: np.ndarray, rows: np.ndarray, n_simple: int) -> None:
+        n_bounds = n_simple + rows.shape[0]  # DAQP: the first bounds are simple bounds on z
+        self._cold = np.zeros(n_bounds, dtype=np.intc)  # no constraint active at the start
+        self._model = daqp.Model()
+        far = np.full(n_bounds, DAQP_SETUP_BOUND)
+        self._model.setup(hessian, np.zeros(hessian.shape[0]), rows, far, -far, self._cold)
+
+    def solve(
+        self, linear: np.ndarray, upper: np.ndarray, lower: np.ndarray
+    ) -> tuple[np.ndarray, float, int]:
+        """(z, 0.5 z'Hz + q'z, DAQP's exit flag) of the QP with this linear cost and these bounds."""
+        self._model.update(f=linear, bupper=upper, blower=lower, sense=self._cold)
+        z, cost, flag, _ = self._model.solve()
+        return np.asarray(z), float(cost), int(flag)
 
 
 @dataclass(frozen=True)
@@ -71,6 +99,9 @@ class WindowRows:
     verified: np.ndarray
     solved: np.ndarray
     solved_index: np.ndarray
+    daqp: ColdStartDaqp | None = (
+        None  # DAQP set up for ``solved`` (a window's rows; None: solved afresh)
+    )
 
 
 class Plan(NamedTuple):
@@ -248,10 +279,16 @@ class EgoQp:
             qp_index = np.concatenate(
                 [np.arange(nb), nb + self._speed_kinks, np.arange(nb + h, nb + h + len(on_window))]
             )
+            solved = np.ascontiguousarray(
+                np.vstack([self.speed_rows[self._speed_kinks], on_window])
+            )
             rows = WindowRows(
                 np.ascontiguousarray(np.vstack([self.speed_rows, on_window])),
-                np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], on_window])),
+                solved,
                 qp_index,
+                ColdStartDaqp(self._dense_hessian, solved, nb)
+                if self.config.qp_solver == "daqp"
+                else None,
             )
             self._window_rows_cache[steps] = rows
         return rows
@@ -377,13 +414,11 @@ class EgoQp:
         """Block accelerations and cost (0.5 z'Hz + q'z) of one branch's QP given the bounds of the bounded rows
         (the window's 1-based ``steps``), or None if not solved."""
         if self.config.qp_solver == "daqp":  # the first nb bounds are DAQP's simple bounds on z
-            z, cost, flag, _ = daqp.solve(
-                self._dense_hessian,
-                linear,
-                rows.solved,
-                upper[rows.solved_index],
-                lower[rows.solved_index],
-            )
+            bounds = upper[rows.solved_index], lower[rows.solved_index]
+            if rows.daqp is not None:
+                z, cost, flag = rows.daqp.solve(linear, *bounds)
+            else:
+                z, cost, flag, _ = daqp.solve(self._dense_hessian, linear, rows.solved, *bounds)
             return (np.asarray(z), float(cost)) if flag >= 1 else None
         solver = self.solvers[branch]  # OSQP keeps every row: its matrix is set up once
         solver.update(
