@@ -140,6 +140,40 @@ def _spec(route: int, episode: int = 0):  # type: ignore[no-untyped-def]
     return sample_episode(0, episode, cfg.scenario, cfg.aggressiveness)
 
 
+@pytest.mark.parametrize("planner", ["spap", "spap_agg"])
+def test_no_entry_draw_falls_below_its_bound_nor_lies_within_a_skipped_reward_horizon(
+    planner: str,
+) -> None:
+    """SPAP skips a step's draws when even the lowest possible entry point lies past S's last position in the
+    reward horizon: over real episodes (both lanes before S's entry), every draw is at or above that bound, so
+    a skipped step's samples would all have entered after the horizon."""
+    cfg = typed(overrides=[f"planner={planner}"])
+    spap = build_planner(cfg.planner, cfg.scenario)
+    counts = {"drawn": 0, "skipped": 0, "middle lane": 0}
+
+    def check(state: State, _accel: float, planner_) -> None:  # type: ignore[no-untyped-def]
+        adapted, tracker = planner_.last_decision.adapted, planner_.tracker
+        if adapted is None or not adapted.entry_is_uncertain:
+            return
+        full = tracker.sample_entry_points(
+            adapted, np.random.default_rng(state.step).random((400, 2))
+        )
+        lowest = tracker.lowest_entry_m(adapted)
+        assert np.all(full >= lowest)
+        conflict = planner_.evaluator.safety.conflict(state, adapted, tracker.prediction.diverge_m)
+        beyond = planner_.evaluator.entries_beyond_m(conflict)
+        counts["skipped" if lowest > beyond else "drawn"] += 1
+        counts["middle lane"] += state.s_lane == 1
+
+    for episode in range(6):
+        spec = _spec(2, episode)
+        context = make_context(spec, spap, cfg.scenario, cfg.prediction)
+        run_episode(
+            spec, spap, KinematicSimulator(cfg.scenario), cfg.scenario, context, on_step=check
+        )
+    assert all(counts.values()), counts  # both kinds of step, in both lanes
+
+
 def test_certain_route_1_lets_spap_accelerate_to_the_limit() -> None:
     _, result = _run("spap", _spec(1))
     assert result.metrics["safe"] and result.metrics["final_speed"] == pytest.approx(30.0)

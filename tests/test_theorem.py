@@ -1,5 +1,10 @@
 """Theorem 3.1 in SUMO: with a conservative prediction and a safe start, SPAP (and the worst-case greedy
-planner, which shares its SafetyEval) never has an unsafe step."""
+planner, which shares its SafetyEval) never has an unsafe step.
+
+The theorem is Eq. 6's (lanes and gaps). One SUMO collision lies outside Eq. 6 and outside the planners' model,
+which lets route 3's S leave the ego's lane as its front takes the ramp: S's body still beside the ego there. An
+episode's metrics count it unsafe (``test_a_collision_at_the_ramp_is_counted_unsafe_though_eq6_holds``); with the
+d_m these tests draw (from 6 m, a vehicle is 5 m) it can happen, so here it is told apart from Eq. 6."""
 
 from __future__ import annotations
 
@@ -12,7 +17,7 @@ from hypothesis import strategies as st
 
 from spap.config.planners import GreedyPlannerConfig, MpcPlannerConfig, SpapPlannerConfig
 from spap.config.schema import PredictionConfig, ScenarioConfig
-from spap.episode.simulate import make_context, run_episode
+from spap.episode.simulate import make_context, run_episode, straddles_the_diverge
 from spap.episode.worker import worker_simulator
 from spap.errors import ConfigError
 from spap.planners.base import build_planner
@@ -217,8 +222,8 @@ def _check_mpc(case, simulator: str = "sumo") -> None:  # type: ignore[no-untype
         ),
         scenario,
     )
-    metrics = _episode_from_a_safe_start(spec, planner, scenario, prediction, simulator)
-    assert metrics["safe"], metrics
+    metrics, states = _episode_from_a_safe_start(spec, planner, scenario, prediction, simulator)
+    _assert_eq6_held(metrics, states, scenario)
 
 
 def _check_theorem(case, simulator: str = "sumo") -> None:  # type: ignore[no-untyped-def]
@@ -235,18 +240,34 @@ def _check_theorem(case, simulator: str = "sumo") -> None:  # type: ignore[no-un
         ),
         scenario,
     )
-    metrics = _episode_from_a_safe_start(spec, planner, scenario, prediction, simulator)
-    assert metrics["safe"], metrics
+    metrics, states = _episode_from_a_safe_start(spec, planner, scenario, prediction, simulator)
+    _assert_eq6_held(metrics, states, scenario)
     assert metrics["fallback_steps"] == 0  # a safe action existed at every step
 
 
+def _assert_eq6_held(metrics, states, scenario) -> None:  # type: ignore[no-untyped-def]
+    """No state breaks Eq. 6; an unsafe step of the metrics can only be a SUMO collision at the ramp."""
+    assert not any(state.is_unsafe(scenario.min_gap_m) for state in states), metrics
+    ramp = sum(straddles_the_diverge(state, scenario.vehicle_length_m) for state in states)
+    assert metrics["unsafe_steps"] <= ramp, metrics
+
+
 def _episode_from_a_safe_start(spec, planner, scenario, prediction, simulator="sumo"):  # type: ignore[no-untyped-def]
-    """The episode's metrics in ``simulator`` (SUMO unless told), if its first decision needed no
+    """The episode's metrics and every state in ``simulator`` (SUMO unless told), if its first decision needed no
     fallback (Theorem 3.1: "there exists a safe planning decision at the initial state");
     hypothesis discards the case otherwise."""
+    metrics, states, first_decision_safe = _episode(spec, planner, scenario, prediction, simulator)
+    assume(first_decision_safe)
+    return metrics, states
+
+
+def _episode(spec, planner, scenario, prediction, simulator="sumo"):  # type: ignore[no-untyped-def]
+    """(metrics, every state, whether the first decision needed no fallback) of the episode in ``simulator``."""
     first_decision_safe: list[bool] = []
+    states = []
 
     def premise(state, accel, p):  # type: ignore[no-untyped-def]
+        states.append(state)
         if not first_decision_safe:
             first_decision_safe.append(p.fallback_steps == 0)
 
@@ -254,8 +275,69 @@ def _episode_from_a_safe_start(spec, planner, scenario, prediction, simulator="s
     result = run_episode(
         spec, planner, worker_simulator(simulator, scenario, 0), scenario, context, on_step=premise
     )
-    assume(first_decision_safe[0])
-    return result.metrics
+    return result.metrics, states, first_decision_safe[0]
+
+
+@pytest.mark.sumo
+def test_a_collision_at_the_ramp_is_counted_unsafe_though_eq6_holds() -> None:
+    """Where the guarantee ends (found by the traffic theorem test): d_m = 6 m, one metre above a vehicle's
+    length. Route-3 S leaves the ego's lane, in the planners' model and in Eq. 6, when its front takes the ramp;
+    SPAP, 6 m behind it at 30 m/s against S's 24, keeps Eq. 6 at every step, yet closes under a vehicle length
+    before S's rear has left the approach, and SUMO reports the collision. The episode is not safe."""
+    scenario = ScenarioConfig(
+        desired_speed=24.0,
+        min_gap_m=6.0,
+        ego_accel_min_mps2=-4.0,
+        ego_accel_max_mps2=3.0,
+        s_gap0_m=[5.0, 5.0],
+        lc_aggr_coeff_m=-5.0,
+        lc_const_m=40.0,
+        lc_noise_halfwidth_m=0.0,
+        vehicles=2,
+    )
+    spec = EpisodeSpec(
+        seed=0,
+        episode=0,
+        route_probs=(0.0, 0.0, 1.0),
+        route=3,
+        q_a=1.0,
+        lc_gaps_m=(35.0, 35.0),
+        lc0_m=105.0,
+        ego_d0_m=100.0,
+        ego_v0_mps=5.0,
+        s_d0_m=105.0,
+        s_v0_mps=12.0,
+        s_speed_gain_per_s=0.5,
+        s_accel_max_mps2=2.0,
+        traffic=(
+            SurroundingSpec(
+                route_probs=(1.0, 0.0, 0.0),
+                route=1,
+                q_a=-1.0,
+                lc_gaps_m=(45.0, 45.0),
+                lc0_m=116.0,
+                d0_m=116.0,
+                v0_mps=11.0,
+                speed_gain_per_s=0.5,
+                accel_max_mps2=2.0,
+            ),
+        ),
+    )
+    config = SpapPlannerConfig(
+        _target_="spap.planners.spap.SpapPlanner",
+        name="spap",
+        display_name="spap",
+        safety_threshold_m=scenario.min_gap_m,
+        reward_horizon_s=3.0,
+    )
+    planner = build_planner(config, scenario)
+    metrics, states, safe_start = _episode(spec, planner, scenario, PredictionConfig())
+    assert safe_start
+    ramp = [s.step for s in states if straddles_the_diverge(s, scenario.vehicle_length_m)]
+    assert not metrics["safe"] and metrics["unsafe_steps"] == len(ramp) == 1
+    assert not any(state.is_unsafe(scenario.min_gap_m) for state in states)
+    at_ramp = states[ramp[0]]
+    assert at_ramp.s_lane == 3 and at_ramp.s_d - at_ramp.ego_d < scenario.vehicle_length_m
 
 
 def test_overconfident_prediction_can_break_safety() -> None:

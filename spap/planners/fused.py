@@ -27,7 +27,8 @@ Two exact shortcuts skip work whose outcome is known (never an approximation: th
   for an unsafe action whose MinGap might be a crossing plan's (at most half that jump), every follow-up is
   scanned.
 - **S out of reach.** If the window starts after the reward horizon and S is farther than the gap can shrink
-  within it (plus delta_d_s), the reward horizon needs the speeds only (no step there is unsafe).
+  within it (plus delta_d_s), or no route that can put S in the ego's lane has any probability (Omega is then
+  the free best Q), the reward horizon needs the speeds only (no step there is unsafe, or none counts).
 
 ``tests/test_fused.py`` checks it against the plain path and the loop-by-loop reference on random decisions.
 """
@@ -194,8 +195,14 @@ def spap_decision(
     by_extremes = ascending and n_f >= 2 and gap_jump_max < 2 * limit_m
     # [m] from step 0 on
     first_jump = max(max(v0_mps, v_max_mps) * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M
-    # S out of reach within the reward horizon, and the window starts after it:
-    quiet = first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m
+    # no step of the window in the reward horizon (none at all: first > last), and no step there can be unsafe
+    # (S out of reach) or none matters (no route that puts S in the ego's lane has any probability: Omega is
+    # route 1's, the free best Q)
+    conflicts_weigh = (feasible[1] and probs[1] != 0) or (feasible[2] and probs[2] != 0)
+    quiet = (first > reward_steps or first > last) and (
+        (first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m)
+        or not conflicts_weigh
+    )
     safe = np.zeros(n_a, np.bool_)
     min_gap = np.empty(n_a)
     plan_reward = np.zeros((n_a, n_f))

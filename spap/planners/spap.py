@@ -393,8 +393,9 @@ class SpapPlanner(Planner):
         )
         shape = (len(self.actions),) if config.samples_per_action else ()
         self._uniforms = np.empty((*shape, config.n_samples, 2))  # each step's draws, in place
-        # when S's entry is not uncertain
+        # when S's entry is not uncertain, and when every sample enters after the reward horizon
         self._no_entries = np.full(shape + (config.n_samples,), np.nan)
+        self._beyond = np.full(shape + (config.n_samples,), np.inf)
         self._speed_uniforms = (
             np.empty((*shape, config.n_samples, 2)) if scenario.s_speed_uncertain else None
         )
@@ -443,13 +444,14 @@ class SpapPlanner(Planner):
         adapted = self.tracker.update(state)
         diverge_m = self.tracker.prediction.diverge_m
         conflict = self.evaluator.safety.conflict(state, adapted, diverge_m)
-        if adapted.entry_is_uncertain:
+        beyond_m = self.evaluator.entries_beyond_m(conflict) if adapted.entry_is_uncertain else 0.0
+        if adapted.entry_is_uncertain and self.tracker.lowest_entry_m(adapted) <= beyond_m:
             uniforms = self.rng.random(out=self._uniforms)
-            beyond_m = self.evaluator.entries_beyond_m(conflict)
             entries = self.tracker.sample_entry_points(adapted, uniforms, beyond_m)
-        else:  # ExpectedReward needs the samples' shape only; the stream moves on as if drawn
+        else:  # the samples' values do not count (only their shape, or that all enter after the reward
+            # horizon): the stream moves on as if drawn
             skip_uniforms(self.rng, self._uniforms.size)
-            entries = self._no_entries
+            entries = self._beyond if adapted.entry_is_uncertain else self._no_entries
         result = self.evaluator.evaluate(
             state, adapted, entries, diverge_m, self._speed_samples(adapted), conflict
         )

@@ -148,6 +148,16 @@ class PredictionTracker:
             self._second = ((low_m, high_m), self.prediction.second_gap(low_m - lc0, high_m - lc0))
         return self._second[1]
 
+    def lowest_entry_m(self, adapted: AdaptedPrediction) -> float:
+        """[m] A bound no draw of ``sample_entry_points`` can fall below: the first change point's lowest value
+        (lc0 plus the gap's low end while it is to come, the seen interval's low end after it) plus the second
+        gap's low end (``gaps.draw_entry_points`` rounds so that each draw keeps it)."""
+        if self._previous_lane != MIDDLE_LANE:
+            gap = self.prediction.gap
+            return self.prediction.lc0_m + gap.low_m + gap.low_m
+        low, high = self._first_change_interval()
+        return low + self._second_gap(low, high).low_m
+
     def sample_entry_points(
         self, adapted: AdaptedPrediction, uniforms: np.ndarray, beyond_m: float = np.inf
     ) -> np.ndarray:

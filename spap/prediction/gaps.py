@@ -200,10 +200,6 @@ def _draw_entry_points(
     when larger), the first change point is at least lc0 + the first gap's low end (pending) or first_low
     (seen), and a rounded sum never falls when a term grows."""
     out = np.empty(uniforms.shape[0])
-    first_lowest = lc0_m + low1_m if first_pending else first_low_m
-    if first_lowest + low2_m > beyond_m:  # every draw lies beyond
-        out[:] = np.inf
-        return out
     knee1 = a1 / (2 * b1) if b1 > 0 else 0.0
     knee2 = a2 / (2 * b2) if b2 > 0 else 0.0
     lower1 = x_prev_m - lc0_m  # the first gap's bound, the same for every draw: F(lower) once
