@@ -38,11 +38,13 @@ class EpisodeContext:
         return self.predictions or (self.prediction,)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Diagnostics:
     """What a planner shows of its last decision; recordings read it after every decision.
 
-    Every field is optional: a planner sets what it has (``Planner.last_decision``).
+    Every field is optional: a planner sets what it has (``Planner.last_decision``), a new one per decision;
+    ``annotate`` replaces it too, so nothing changes a decision's diagnostics once made. (Not a frozen data
+    class: building one costs about three times as much, every decision.)
 
     - adapted: the ``AdaptedPrediction`` it decided on: the route-probability panel, and with a window
       the union-set strip on the road.

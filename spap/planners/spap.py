@@ -444,14 +444,15 @@ class SpapPlanner(Planner):
         adapted = self.tracker.update(state)
         diverge_m = self.tracker.prediction.diverge_m
         conflict = self.evaluator.safety.conflict(state, adapted, diverge_m)
-        beyond_m = self.evaluator.entries_beyond_m(conflict) if adapted.entry_is_uncertain else 0.0
-        if adapted.entry_is_uncertain and self.tracker.lowest_entry_m(adapted) <= beyond_m:
+        uncertain = adapted.entry_is_uncertain
+        beyond_m = self.evaluator.entries_beyond_m(conflict) if uncertain else 0.0
+        if uncertain and self.tracker.lowest_entry_m(adapted) <= beyond_m:
             uniforms = self.rng.random(out=self._uniforms)
             entries = self.tracker.sample_entry_points(adapted, uniforms, beyond_m)
         else:  # the samples' values do not count (only their shape, or that all enter after the reward
             # horizon): the stream moves on as if drawn
             skip_uniforms(self.rng, self._uniforms.size)
-            entries = self._beyond if adapted.entry_is_uncertain else self._no_entries
+            entries = self._beyond if uncertain else self._no_entries
         result = self.evaluator.evaluate(
             state, adapted, entries, diverge_m, self._speed_samples(adapted), conflict
         )
