@@ -3,7 +3,7 @@ defaults:
   - backend_schema
 
 name: loky
-chunk_episodes: 25   # [episodes] ours: per task; amortises task overhead and keeps the progress bar moving
+chunk_episodes: 100  # [episodes] ours: per task; each costs the driver a write and a round trip (25: +14 % wall time on 10,000 IDM1 episodes); 100 still moves the bar
 address: null        # unused by loky (dask only)
 connect_timeout_s: 10.0   # [s] ours: dask only, how long to wait for a scheduler at `address` before giving up
 no_worker_timeout_s: 60.0  # [s] ours: dask only, how long a sweep waits with no worker at all before it stops (chunks kept)
