@@ -59,11 +59,17 @@ def time_interleaved(
     bare_sumo: SweepConfig | None = None,
 ) -> dict[K | str, dict[str, Any]]:
     """Time every config on the same episodes, in ``rounds`` interleaved slices, so that a slow spell of a
-    shared machine hits every config alike; the statistics pool all slices. With ``bare_sumo``, the bare
-    SUMO loop of its episodes is timed in the same slices, under ``BARE_SUMO``."""
+    shared machine hits every config alike; the statistics pool all slices. Each config first runs one untimed
+    episode (its compiled code loads from the cache on first use, ~0.5 s, which would be the mean's). With
+    ``bare_sumo``, the bare SUMO loop of its episodes is timed in the same slices, under ``BARE_SUMO``."""
     slices = np.array_split(np.arange(episodes), rounds)
     pooled: dict[K, list[dict[str, np.ndarray]]] = {name: [] for name in configs}
     bare: list[np.ndarray] = []
+    warm_up = range(episodes, episodes + 1)  # one untimed episode each: compiled code loads on first use
+    if bare_sumo is not None:
+        time_bare_sumo(bare_sumo, warm_up)
+    for config in configs.values():
+        time_planner(config, warm_up, simulator_name)
     for ids in slices:
         chosen = range(int(ids[0]), int(ids[-1]) + 1)
         if bare_sumo is not None:
