@@ -238,9 +238,8 @@ def spap_decision(
                         last_bad[1, i, j] = tau
                 plan_reward[i, j] += speed
         rest = max(first, reward_steps + 1)  # the window's steps past the reward horizon
-        if (
-            by_extremes
-        ):  # the extreme follow-ups first; the middle ones only if those cannot decide (below)
+        # the extreme follow-ups first; the middle ones only if those cannot decide (below)
+        if by_extremes:
             window_min[0], window_min[n_f - 1] = _window_min_pair(
                 window_min[0],
                 window_min[n_f - 1],
@@ -255,24 +254,23 @@ def spap_decision(
                 step_s,
                 v_max_mps,
             )
-        for j in range(n_f):
-            if by_extremes:
-                break
-            window_min[j] = _window_min(
-                window_min[j],
-                rest,
-                window_stop,
-                s_rel,
-                s_high_rel,
-                v0_mps,
-                v1,
-                f_dt[j],
-                half_f_dt[j],
-                bound[j],
-                ramps[j],
-                step_s,
-                v_max_mps,
-            )
+        else:
+            for j in range(n_f):
+                window_min[j] = _window_min(
+                    window_min[j],
+                    rest,
+                    window_stop,
+                    s_rel,
+                    s_high_rel,
+                    v0_mps,
+                    v1,
+                    f_dt[j],
+                    half_f_dt[j],
+                    bound[j],
+                    ramps[j],
+                    step_s,
+                    v_max_mps,
+                )
         # the extreme follow-ups decide (module docstring), unless both are close to S
         if by_extremes:
             ok_low, gap_low = _pair_ok(
