@@ -51,9 +51,8 @@ from spap.planners.traffic import (
 from spap.scenario.state import State
 
 BRANCHES = ("behind", "ahead")
-WINDOW_CACHE_SIZE = (
-    512  # [-] ours: the bounded-row matrices and their DAQP workspaces kept (~50 kB each)
-)
+# [-] ours: the bounded-row matrices and their DAQP workspaces kept (~50 kB each)
+WINDOW_CACHE_SIZE = 512
 DAQP_SETUP_BOUND = 1e30  # bounds of the set-up problem only: every solve replaces them
 # [m/s] speed of the set-up problem only: every solve replaces its vectors
 OSQP_SETUP_SPEED_MPS = 25.0
@@ -66,7 +65,7 @@ class ColdStartDaqp:
     Between decisions with the same conflict window only the linear cost and the bounds change, so DAQP keeps
     its factorisation of H and the rows it scaled by it; every solve starts from an empty working set (``sense``
     all zero), so no solve depends on the one before (tests/test_mpc.py checks it). Its optimum is DAQP's own,
-    within ~1e-11 of a fresh ``daqp.solve`` of the same QP (which refactorises).
+    within ~1e-11 of a fresh ``daqp.solve`` of the same QP (which refactorises) on real episodes' QPs.
     """
 
     def __init__(self, hessian: np.ndarray, rows: np.ndarray, n_simple: int) -> None:
@@ -99,9 +98,8 @@ class WindowRows:
     verified: np.ndarray
     solved: np.ndarray
     solved_index: np.ndarray
-    daqp: ColdStartDaqp | None = (
-        None  # DAQP set up for ``solved`` (a window's rows; None: solved afresh)
-    )
+    # DAQP set up for ``solved`` (a window's rows; None: each QP is solved afresh)
+    daqp: ColdStartDaqp | None = None
 
 
 class Plan(NamedTuple):
