@@ -68,3 +68,27 @@ def test_the_second_gap_is_the_one_of_the_interval_asked_for() -> None:
     for low_m, high_m in ((180.0, 182.5), (180.0, 182.5), (210.0, 212.5)):
         expected = shared.second_gap(low_m - shared.lc0_m, high_m - shared.lc0_m)
         assert tracker._second_gap(low_m, high_m) == expected
+
+
+@pytest.mark.parametrize(
+    "history",
+    [
+        [(100.0, 0), (105.0, 0)],  # the first change still to come
+        [(175.0, 0), (180.0, 0), (185.0, 0), (190.0, 1), (195.0, 1)],  # seen in (180, 185]
+    ],
+    ids=["pending", "seen"],
+)
+def test_the_lowest_entry_point_bounds_every_draw_and_the_lowest_draw_reaches_it(history) -> None:  # type: ignore[no-untyped-def]
+    """SPAP skips a step's draws when ``lowest_entry_m`` lies past its reward horizon: no draw may fall below
+    it, and it is no lower than it must be: the draw at the lowest quantiles (uniforms 0, 0; the history's
+    truncation does not bind here) is exactly it."""
+    tracker = PredictionTracker(PRIOR)
+    adapted = [tracker.update(_state(k, d, lane)) for k, (d, lane) in enumerate(history)][-1]
+    assert adapted.entry_is_uncertain
+    lowest = tracker.lowest_entry_m(adapted)
+    draws = tracker.sample_entry_points(adapted, np.random.default_rng(3).random((2000, 2)))
+    assert draws.min() >= lowest
+    assert tracker.sample_entry_points(adapted, np.zeros((1, 2)))[0] == lowest
+    # the first change's lowest point, then the second gap's (the prior's here)
+    first_low = PRIOR.lc0_m + PRIOR.gap.low_m if history[-1][1] == 0 else 180.0
+    assert lowest == pytest.approx(first_low + PRIOR.gap.low_m)
