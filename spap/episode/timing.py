@@ -65,9 +65,7 @@ def time_interleaved(
     slices = np.array_split(np.arange(episodes), rounds)
     pooled: dict[K, list[dict[str, np.ndarray]]] = {name: [] for name in configs}
     bare: list[np.ndarray] = []
-    warm_up = range(
-        episodes, episodes + 1
-    )  # one untimed episode each: compiled code loads on first use
+    warm_up = range(episodes, episodes + 1)  # one untimed episode each, outside the timed ones
     if bare_sumo is not None:
         time_bare_sumo(bare_sumo, warm_up)
     for config in configs.values():

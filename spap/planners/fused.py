@@ -238,7 +238,8 @@ def spap_decision(
                         last_bad[1, i, j] = tau
                 plan_reward[i, j] += speed
         rest = max(first, reward_steps + 1)  # the window's steps past the reward horizon
-        # the extreme follow-ups first; the middle ones only if those cannot decide (below)
+        scan_from, scan_to = 0, n_f  # the follow-ups whose window is scanned one by one (below)
+        # the extreme follow-ups decide (module docstring), unless both are close to S
         if by_extremes:
             window_min[0], window_min[n_f - 1] = _window_min_pair(
                 window_min[0],
@@ -254,25 +255,6 @@ def spap_decision(
                 step_s,
                 v_max_mps,
             )
-        else:
-            for j in range(n_f):
-                window_min[j] = _window_min(
-                    window_min[j],
-                    rest,
-                    window_stop,
-                    s_rel,
-                    s_high_rel,
-                    v0_mps,
-                    v1,
-                    f_dt[j],
-                    half_f_dt[j],
-                    bound[j],
-                    ramps[j],
-                    step_s,
-                    v_max_mps,
-                )
-        # the extreme follow-ups decide (module docstring), unless both are close to S
-        if by_extremes:
             ok_low, gap_low = _pair_ok(
                 0,
                 window_min,
@@ -322,22 +304,23 @@ def spap_decision(
                 )
                 continue
             # an unsafe action whose MinGap may be a middle follow-up's: every one
-            for j in range(1, n_f - 1):
-                window_min[j] = _window_min(
-                    window_min[j],
-                    rest,
-                    window_stop,
-                    s_rel,
-                    s_high_rel,
-                    v0_mps,
-                    v1,
-                    f_dt[j],
-                    half_f_dt[j],
-                    bound[j],
-                    ramps[j],
-                    step_s,
-                    v_max_mps,
-                )
+            scan_from, scan_to = 1, n_f - 1
+        for j in range(scan_from, scan_to):
+            window_min[j] = _window_min(
+                window_min[j],
+                rest,
+                window_stop,
+                s_rel,
+                s_high_rel,
+                v0_mps,
+                v1,
+                f_dt[j],
+                half_f_dt[j],
+                bound[j],
+                ramps[j],
+                step_s,
+                v_max_mps,
+            )
         best_ok, best_any = -np.inf, -np.inf
         for j in range(n_f):
             ok, pair_gap = _pair_ok(

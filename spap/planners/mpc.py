@@ -317,7 +317,7 @@ class EgoQp:
             )
             if plan is not None:
                 plans.append(plan)
-        return plans if len(plans) < 2 else sorted(plans, key=_cost)
+        return sorted(plans, key=_cost)
 
     def _verified(
         self,
@@ -398,7 +398,7 @@ class EgoQp:
             )
             if plan is not None:
                 plans.append(plan)
-        return plans if len(plans) < 2 else sorted(plans, key=_cost)
+        return sorted(plans, key=_cost)
 
     def _solve_branch(
         self,

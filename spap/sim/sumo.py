@@ -21,8 +21,6 @@ from spap.errors import SimulationError
 from spap.network import NET_FILE, ROUTE_EDGES
 from spap.scenario.lanes import EGO_LANE, S_START_LANE, paper_lane, sumo_lane_index
 from spap.scenario.spec import EpisodeSpec
-from spap.scenario.state import State
-from spap.scenario.vehicle import indicates_right
 from spap.sim.base import Simulator, VehicleCommand
 
 VEHICLE_TYPE = "car"
@@ -228,38 +226,6 @@ class SumoSimulator(Simulator):
             self._simulation_step(0.0)  # 0: one step
         except Exception as exc:
             raise SimulationError(f"SUMO step {self._step} failed: {exc}") from None
-
-    def _snapshot(self) -> State:
-        """The step's State straight from libsumo's getters with one surrounding vehicle (the base's assembly of
-        ``_read``'s values, without its layers: this runs every step); in traffic, the base's."""
-        spec = self._spec
-        if spec is None or spec.traffic:
-            return super()._snapshot()
-        ego, surrounding = self._ids[0], self._ids[1]
-        distance, speed, lane_id, lanes = (
-            self._get_distance,
-            self._get_speed,
-            self._get_lane_id,
-            self._paper_lanes,
-        )
-        try:
-            s_d = self._depart_m[1] + distance(surrounding)
-            s_lane = lanes[lane_id(surrounding)]
-            collisions = self._get_collisions()
-            return State(
-                self._step,
-                self._depart_m[0] + distance(ego),
-                speed(ego),
-                lanes[lane_id(ego)],
-                s_d,
-                speed(surrounding),
-                s_lane,
-                indicates_right(spec.lc0_m, s_d, s_lane),
-                bool(collisions) and self._new_collision(ego, collisions),
-                (),
-            )
-        except Exception as exc:
-            raise SimulationError(f"SUMO state read failed at step {self._step}: {exc}") from None
 
     def _read(self) -> tuple[float, float, int, float, float, int, bool]:
         ego, surrounding = self._ids[0], self._ids[1]
