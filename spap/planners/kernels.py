@@ -298,3 +298,27 @@ def s_path_and_window(
     )
     start, stop, exit_at = union_steps(d, d, entry_low_m, in_ego_lane, stays, exits, diverge_m)
     return d, v, start, stop, exit_at
+
+
+@njit(cache=True)
+def conflict_steps(
+    start: int,
+    stop: int,
+    exit_at: int,
+    steps: int,
+    reward_steps: int,
+    v_low_end_mps: float,
+    v_high_end_mps: float,
+    desired_mps: float,
+) -> tuple[int, int, int, float, float]:
+    """What ``safety.Conflict`` derives from the union set's steps [start, stop) of a horizon of ``steps``:
+    (first, last) its 1-based steps inside the horizon ((1, 0) if it is empty; one that starts past the horizon
+    is judged at its last step), the reward-horizon steps before route 3's ramp step ``exit_at``, and S's
+    slowest and fastest speeds after the horizon (each of its trajectories moves monotonically to v_d from
+    the envelope's end speeds)."""
+    if start >= stop and stop <= steps:  # empty, and not one that may go on past the horizon
+        first, last = 1, 0
+    else:
+        first, last = min(start, steps), steps if stop > steps else stop - 1
+    rows_exit = min(exit_at, reward_steps + 1) - 1
+    return first, last, rows_exit, min(v_low_end_mps, desired_mps), max(v_high_end_mps, desired_mps)

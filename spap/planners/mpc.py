@@ -26,7 +26,7 @@ the planner falls back to the grid action with the largest worst-case gap
 
 from __future__ import annotations
 
-import itertools
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -39,12 +39,15 @@ from spap.config.checks import require
 from spap.config.planners import MpcPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.planners.base import Diagnostics, EpisodeContext, Planner
-from spap.planners.qp_rows import branch_bounds, linear_cost, verified_plan
+from spap.planners.fused_traffic import FIRST, LAST, TERMINAL
+from spap.planners.qp_rows import branch_bounds, linear_cost, traffic_choices, verified_plan
 from spap.planners.rollout import SEnvelope, action_grid
 from spap.planners.safety import Conflict, SafetyEvaluator, safest_action
 from spap.planners.traffic import (
+    VehicleConflicts,
     adapt_every_vehicle,
     combined_safety,
+    conflicts_of_every_vehicle,
     safety_against_every_vehicle,
     vehicle_trackers,
 )
@@ -163,6 +166,8 @@ class EgoQp:
         self._window_rows_cache: dict[
             tuple[int, int], WindowRows
         ] = {}  # window steps -> its bounded rows
+        # a traffic QP's bounded position rows -> its bounded rows and their indices among every row
+        self._traffic_rows_cache: dict[bytes, tuple[WindowRows, np.ndarray]] = {}
         self._block_of_step = self.blocks.argmax(axis=1)  # (H,) the block of each step
         new_block = np.append(self._block_of_step[1:] != self._block_of_step[:-1], True)
         # tau - 1 of the speeds after each block's last step
@@ -351,44 +356,35 @@ class EgoQp:
         )
 
     def solve_in_traffic(
-        self, state: State, conflicts: list[Conflict], last_accel: float
+        self,
+        state: State,
+        conflicts: VehicleConflicts,
+        s_conflict: Callable[[], Conflict],
+        last_accel: float,
     ) -> list[Plan]:
         """Feasible, verified plans against several vehicles' union sets (S's first), best cost first: one QP
         per choice of behind or ahead for every vehicle whose window meets the horizon (2^K' choices), its rows
         each vehicle's branch rows intersected; a choice whose bounds contradict each other (behind one vehicle
-        and ahead of another where they cannot be so) is skipped unsolved."""
-        meeting = [c for c in conflicts if not c.window.empty]
-        if not meeting:  # every window is empty: S's conflict is one without a window
-            return self.solve(state, conflicts[0], last_accel)
-        h = self.steps
-        per_vehicle = []
-        for conflict in meeting:
-            steps, (lower, upper, viable) = self._conflict_bounds(state, conflict)
-            full = [
-                (self._full(lower[b], steps, -np.inf), self._full(upper[b], steps, np.inf))
-                for b in range(len(BRANCHES))
-            ]
-            per_vehicle.append((full, viable))
+        and ahead of another where they cannot be so) is skipped unsolved (``qp_rows.traffic_choices``).
+        ``s_conflict``: S's ``SafetyEvaluator.conflict``, asked for only when no window meets the horizon."""
+        steps = conflicts.steps
+        if not (steps[:, FIRST] <= steps[:, LAST]).any():  # every window is empty
+            return self.solve(state, s_conflict(), last_accel)
+        lowers, uppers, choices = traffic_choices(
+            float(state.ego_v),
+            float(state.ego_d),
+            conflicts.paths_m,
+            steps[:, FIRST].copy(),
+            steps[:, LAST].copy(),
+            steps[:, TERMINAL] != 0,
+            conflicts.s_speeds_mps,
+            self._tau_dt,
+            *self._bound_constants,
+        )
         linear = self._linear(state.ego_v, last_accel)
-        nb = self.blocks.shape[1]
         plans = []
-        for choice in itertools.product(range(len(BRANCHES)), repeat=len(per_vehicle)):
-            if not all(viable[b] for (_, viable), b in zip(per_vehicle, choice)):
-                continue
-            lower = np.max([full[b][0] for (full, _), b in zip(per_vehicle, choice)], axis=0)
-            upper = np.min([full[b][1] for (full, _), b in zip(per_vehicle, choice)], axis=0)
-            if np.any(lower > upper):
-                continue
-            on = (
-                nb + h + np.flatnonzero(np.isfinite(lower[nb + h :]) | np.isfinite(upper[nb + h :]))
-            )
-            bounded = np.concatenate([np.arange(nb + h), on])
-            positions = self.position_rows[on - nb - h]
-            rows = WindowRows(
-                np.ascontiguousarray(np.vstack([self.speed_rows, positions])),
-                np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], positions])),
-                np.concatenate([np.arange(nb), nb + self._speed_kinks, on]),
-            )
+        for lower, upper, choice in zip(lowers, uppers, choices.tolist()):
+            rows, bounded = self._traffic_rows(lower, upper)
             branch = ", ".join(BRANCHES[b] for b in choice)
             solved = self._solve_branch(branch, linear, lower, upper, rows, (1, 0))
             plan = (
@@ -399,6 +395,26 @@ class EgoQp:
             if plan is not None:
                 plans.append(plan)
         return sorted(plans, key=_cost)
+
+    def _traffic_rows(self, lower: np.ndarray, upper: np.ndarray) -> tuple[WindowRows, np.ndarray]:
+        """The bounded rows of a traffic QP (bounds over every row: the z bounds, the speeds, and the position
+        rows some vehicle's window bounds) and their indices among every row, cached by those rows."""
+        nb, h = self.blocks.shape[1], self.steps
+        on = nb + h + np.flatnonzero(np.isfinite(lower[nb + h :]) | np.isfinite(upper[nb + h :]))
+        key = on.tobytes()
+        cached = self._traffic_rows_cache.get(key)
+        if cached is None:
+            if len(self._traffic_rows_cache) >= WINDOW_CACHE_SIZE:
+                self._traffic_rows_cache.clear()
+            positions = self.position_rows[on - nb - h]
+            rows = WindowRows(
+                np.ascontiguousarray(np.vstack([self.speed_rows, positions])),
+                np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], positions])),
+                np.concatenate([np.arange(nb), nb + self._speed_kinks, on]),
+            )
+            cached = rows, np.concatenate([np.arange(nb + h), on])
+            self._traffic_rows_cache[key] = cached
+        return cached
 
     def _solve_branch(
         self,
@@ -484,17 +500,19 @@ class MpcPlanner(Planner):
         """The QP against every surrounding vehicle's union set; the fallback against all of them."""
         views, adapted = adapt_every_vehicle(self.trackers, state)
         diverge_m = self.tracker.prediction.diverge_m
-        conflicts = [self.fallback.conflict(v, a, diverge_m) for v, a in zip(views, adapted)]
-        plans = self.qp.solve_in_traffic(state, conflicts, self._last_accel)
-        traffic = tuple((a, c.window) for a, c in zip(adapted[1:], conflicts[1:]))
+        conflicts = conflicts_of_every_vehicle(self.fallback, views, adapted, diverge_m)
+        plans = self.qp.solve_in_traffic(
+            state,
+            conflicts,
+            lambda: self.fallback.conflict(views[0], adapted[0], diverge_m),
+            self._last_accel,
+        )
+        traffic = tuple(zip(adapted[1:], conflicts.windows[1:]))
+        window = conflicts.windows[0]
         if plans:
             best = plans[0]
             self.last_decision = Diagnostics(
-                adapted=adapted[0],
-                window=conflicts[0].window,
-                plan=best,
-                plans=tuple(plans),
-                traffic=traffic,
+                adapted=adapted[0], window=window, plan=best, plans=tuple(plans), traffic=traffic
             )
             self._last_accel = float(best.accels_mps2[0])
             return self._last_accel
@@ -502,7 +520,7 @@ class MpcPlanner(Planner):
         _, results = safety_against_every_vehicle(self.fallback, views, adapted, diverge_m)
         _, min_gap = combined_safety(results)
         self.last_decision = Diagnostics(
-            adapted=adapted[0], window=conflicts[0].window, fallback=True, traffic=traffic
+            adapted=adapted[0], window=window, fallback=True, traffic=traffic
         )
         self._last_accel = float(results[0].actions[safest_action(min_gap)])
         return self._last_accel

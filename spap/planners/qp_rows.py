@@ -175,3 +175,85 @@ def verified_plan(
         if r >= first_position_row:
             clearance = min(clearance, value - low, high - value)
     return blocks, True, clearance
+
+
+@njit(cache=True)
+def traffic_choices(
+    v0_mps: float,
+    ego_d_m: float,
+    paths_m: np.ndarray,
+    first: np.ndarray,
+    last: np.ndarray,
+    terminal: np.ndarray,
+    s_speeds_mps: np.ndarray,
+    tau_dt_s: np.ndarray,
+    gap_m: float,
+    n_blocks: int,
+    accel_min_mps2: float,
+    accel_max_mps2: float,
+    v_max_mps: float,
+    step_s: float,
+    slack_m: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The QPs of MPC in traffic, one per choice of behind or ahead for each of the K' vehicles whose window
+    meets the horizon (``first[k] <= last[k]``; paths (K, H+1), windows' 1-based steps, past the horizon, and
+    (K, 2) speeds after it): (C, nb + 2H) lower and upper bounds over every row, each vehicle's branch rows
+    (``branch_bounds``, off its window unbounded) intersected, and (C, K') the choices' branches, in
+    ``itertools.product`` order (the first vehicle's branch varies slowest). A choice with a branch that
+    cannot pass verification, or whose bounds contradict each other, is left out."""
+    steps = paths_m.shape[1] - 1
+    n_full = n_blocks + 2 * steps
+    meeting = np.flatnonzero(first <= last)
+    n_m = meeting.shape[0]
+    full_lower, full_upper = np.empty((n_m, 2, n_full)), np.empty((n_m, 2, n_full))
+    viable = np.empty((n_m, 2), np.bool_)
+    for m in range(n_m):
+        k = meeting[m]
+        lower, upper, viable[m] = branch_bounds(
+            v0_mps,
+            ego_d_m,
+            paths_m[k],
+            paths_m[k],
+            tau_dt_s,
+            first[k],
+            last[k],
+            terminal[k],
+            s_speeds_mps[k, 0],
+            s_speeds_mps[k, 1],
+            gap_m,
+            n_blocks,
+            accel_min_mps2,
+            accel_max_mps2,
+            v_max_mps,
+            step_s,
+            slack_m,
+        )
+        on_window = n_blocks + steps + first[k] - 1
+        for b in range(2):  # ``mpc.EgoQp._full``: the window's position rows, the others unbounded
+            full_lower[m, b, :] = -np.inf
+            full_upper[m, b, :] = np.inf
+            full_lower[m, b, : n_blocks + steps] = lower[b, : n_blocks + steps]
+            full_upper[m, b, : n_blocks + steps] = upper[b, : n_blocks + steps]
+            full_lower[m, b, on_window : n_blocks + steps + last[k]] = lower[b, n_blocks + steps :]
+            full_upper[m, b, on_window : n_blocks + steps + last[k]] = upper[b, n_blocks + steps :]
+    n_choices = 1 << n_m
+    out_lower, out_upper = np.empty((n_choices, n_full)), np.empty((n_choices, n_full))
+    choices = np.empty((n_choices, n_m), np.int64)
+    count = 0
+    for code in range(n_choices):
+        ok = True
+        for m in range(n_m):
+            choices[count, m] = (code >> (n_m - 1 - m)) & 1
+            ok = ok and viable[m, choices[count, m]]
+        if not ok:
+            continue
+        for row in range(n_full):
+            low, high = -np.inf, np.inf
+            for m in range(n_m):
+                low = max(low, full_lower[m, choices[count, m], row])
+                high = min(high, full_upper[m, choices[count, m], row])
+            out_lower[count, row], out_upper[count, row] = low, high
+            ok = ok and low <= high
+        if ok:
+            count += 1
+    return out_lower[:count], out_upper[:count], choices[:count]

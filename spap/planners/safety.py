@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from spap.config.schema import ScenarioConfig
-from spap.planners.kernels import gap_profile, s_path_and_window, union_steps
+from spap.planners.kernels import conflict_steps, gap_profile, s_path_and_window, union_steps
 from spap.planners.rollout import (
     EgoRolloutModel,
     EgoRollouts,
@@ -205,11 +205,16 @@ class SafetyEvaluator:
                 diverge_m,
             )
             envelope, window = SEnvelope(d, v, d, v), ConflictWindow(start, stop, self.steps)
-        first, last = (1, 0) if window.empty else window.horizon_steps()
-        # each trajectory's speed moves monotonically to v_d after the horizon
-        v_d = sc.desired_speed
-        v_low_end, v_high_end = float(envelope.v_low_mps[-1]), float(envelope.v_high_mps[-1])
-        rows_exit = min(exit_at, self.reward_steps + 1) - 1  # reward-horizon steps before the ramp
+        first, last, rows_exit, s_v_low, s_v_high = conflict_steps(
+            window.start,
+            window.stop,
+            exit_at,
+            self.steps,
+            self.reward_steps,
+            float(envelope.v_low_mps[-1]),
+            float(envelope.v_high_mps[-1]),
+            sc.desired_speed,
+        )
         return Conflict(
             envelope,
             window,
@@ -218,10 +223,15 @@ class SafetyEvaluator:
             exit_at,
             self.reward_steps,
             rows_exit,
-            min(v_low_end, v_d),
-            max(v_high_end, v_d),
-            self.threshold_m + ROUNDING_MARGIN_M,
+            s_v_low,
+            s_v_high,
+            self.limit_m,
         )
+
+    @property
+    def limit_m(self) -> float:
+        """[m] The threshold gaps are judged against: delta_d_s and the rounding margin."""
+        return self.threshold_m + ROUNDING_MARGIN_M
 
     def evaluate(
         self,

@@ -45,6 +45,7 @@ from spap.config.schema import ScenarioConfig
 from spap.errors import ConfigError
 from spap.planners.base import Diagnostics, EpisodeContext, Planner
 from spap.planners.fused import best_safe_action, gaps_cannot_jump, spap_decision
+from spap.planners.fused_traffic import traffic_rewards
 from spap.planners.joint_reward import expected_reward_joint, sample_paths
 from spap.planners.kernels import best_reward_by_start, reward_after_reveal
 from spap.planners.rollout import EgoRollouts, action_grid, entry_steps
@@ -57,11 +58,9 @@ from spap.planners.safety import (
 )
 from spap.planners.traffic import (
     adapt_every_vehicle,
-    combined_safety,
-    joint_expected_reward,
-    safety_against_every_vehicle,
-    sample_starts,
-    sampled_routes,
+    compiled_traffic_safety,
+    draws_count,
+    route_edges,
     vehicle_trackers,
 )
 from spap.prediction.adapt import AdaptedPrediction
@@ -413,10 +412,12 @@ class SpapPlanner(Planner):
             )
         if scenario.vehicles > 1:
             _check_traffic(config, scenario)
-            # each step's draws per vehicle: the entry point's two uniforms and the route's one
-            self._traffic_uniforms = [
-                np.empty((*shape, config.n_samples, 3)) for _ in range(scenario.vehicles)
-            ]
+            # each step's draws per vehicle (rows: an action's, or one shared): the entry point's two uniforms
+            # and the route's one; the entry points drawn from them
+            rows = len(self.actions) if config.samples_per_action else 1
+            self._traffic_uniforms = np.empty((scenario.vehicles, rows, config.n_samples, 3))
+            self._traffic_entries = np.empty((scenario.vehicles, rows, config.n_samples))
+            self._route_edges = np.zeros((scenario.vehicles, 3))
 
     def _reset(self, context: EpisodeContext) -> None:
         self.trackers = vehicle_trackers(context.vehicle_predictions)
@@ -465,27 +466,49 @@ class SpapPlanner(Planner):
         return self.previous_accel
 
     def _plan_in_traffic(self, state: State) -> float:
-        """Alg. 1 against every surrounding vehicle (``spap.planners.traffic``)."""
+        """Alg. 1 against every surrounding vehicle (``spap.planners.traffic``), in compiled passes
+        (``spap.planners.fused_traffic``)."""
         views, adapted = adapt_every_vehicle(self.trackers, state)
-        # every step, so later draws never depend on use
-        uniforms = [rng.random(out=u) for rng, u in zip(self.rngs, self._traffic_uniforms)]
-        ego, results = safety_against_every_vehicle(
-            self.evaluator.safety, views, adapted, self.tracker.prediction.diverge_m
-        )
-        safe, min_gap = combined_safety(results)
         steps = self.evaluator.reward_steps
-        routes, starts = [], []
-        for tracker, a, r, u in zip(self.trackers, adapted, results, uniforms):
-            entries = tracker.sample_entry_points(a, u[..., :2]) if a.entry_is_uncertain else None
-            starts.append(sample_starts(r, entries, self.config.n_samples, steps))
-            routes.append(np.broadcast_to(sampled_routes(a, u[..., 2]), starts[-1].shape))
-        reward, per_sample = joint_expected_reward(ego, results, routes, starts, steps)
+        safety = compiled_traffic_safety(
+            self.evaluator.safety, state, views, adapted, self.tracker.prediction.diverge_m
+        )
+        conflicts = safety.conflicts
+        n_k = len(adapted)
+        drawn = np.zeros(n_k, dtype=bool)
+        for k, (tracker, a, rng) in enumerate(zip(self.trackers, adapted, self.rngs)):
+            uniforms = self._traffic_uniforms[k]
+            # the entry point past which a sample enters after the reward horizon
+            beyond_m = float(conflicts.paths_m[k, steps - 1])
+            if not draws_count(tracker, a, safety.unsafe_routes[k], beyond_m):
+                skip_uniforms(rng, uniforms.size)  # the stream moves on as if drawn
+                continue
+            drawn[k] = True
+            rng.random(out=uniforms)
+            edges = route_edges(a)  # some route has weight: its draws count
+            assert edges is not None
+            self._route_edges[k] = edges
+            if a.entry_is_uncertain:
+                self._traffic_entries[k] = tracker.sample_entry_points(
+                    a, uniforms[..., :2], beyond_m
+                )
+        reward, per_sample = traffic_rewards(
+            safety.plan_reward,
+            safety.last_bad,
+            drawn,
+            self._traffic_uniforms[:n_k],
+            self._route_edges[:n_k],
+            np.array([a.entry_is_uncertain for a in adapted]),
+            self._traffic_entries[:n_k],
+            conflicts.paths_m,
+            steps,
+        )
         result = Evaluation(
             self.actions,
-            safe,
-            min_gap,
+            safety.safe,
+            safety.min_gap_m,
             reward / steps,
-            results[0].window,
+            conflicts.windows[0],
             per_sample / steps if self.evaluator.keep_samples else None,
         )
         index, fallback = choose_action(result, self.config, self.previous_accel)
@@ -495,7 +518,7 @@ class SpapPlanner(Planner):
             evaluation=result,
             index=index,
             fallback=fallback,
-            traffic=tuple((a, r.window) for a, r in zip(adapted[1:], results[1:])),
+            traffic=tuple(zip(adapted[1:], conflicts.windows[1:])),
         )
         self.previous_accel = float(result.actions[index])
         return self.previous_accel

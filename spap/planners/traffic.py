@@ -11,17 +11,22 @@
   paper's driver looks at no other car). A sample's Q is the best plan reward among follow-ups whose last
   unsafe step against each vehicle on route 2 or 3 comes before that vehicle's entry (as Alg. 3's single
   vehicle), the least reward if there is none; Omega is the mean over samples.
+
+The planner runs the compiled passes of ``spap.planners.fused_traffic``; the numpy functions here are their plain
+reference (and MPC's fallback in traffic). A vehicle's draws count only if some sample of it could change a Q
+(``draws_count``); a vehicle whose draws cannot count moves its stream on without drawing.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
 
-from spap.planners.rollout import EgoRollouts, entry_steps
-from spap.planners.safety import SafetyEvaluator, SafetyResult
+from spap.planners.fused_traffic import traffic_safety, vehicle_conflicts
+from spap.planners.rollout import EgoRollouts, entry_steps, known_speed_law
+from spap.planners.safety import ConflictWindow, SafetyEvaluator, SafetyResult
 from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
 from spap.prediction.model import N_ROUTES
 from spap.scenario.state import State
@@ -51,6 +56,106 @@ def safety_against_every_vehicle(
     return ego, [safety.evaluate(v, a, diverge_m, ego) for v, a in zip(views, adapted)]
 
 
+class VehicleConflicts(NamedTuple):
+    """``SafetyEvaluator.conflict`` of every vehicle (``fused_traffic.vehicle_conflicts``), S first: (K, H+1) paths
+    [m], (K, 6) the conflicts' steps (columns ``fused_traffic.START``..``TERMINAL``), (K, 2) each vehicle's slowest
+    and fastest speeds [m/s] after the horizon, and the union sets' windows."""
+
+    paths_m: np.ndarray
+    steps: np.ndarray
+    s_speeds_mps: np.ndarray
+    windows: list[ConflictWindow]
+
+    @classmethod
+    def of(
+        cls, paths_m: np.ndarray, steps: np.ndarray, s_speeds_mps: np.ndarray, horizon: int
+    ) -> VehicleConflicts:
+        windows = [ConflictWindow(start, stop, horizon) for start, stop in steps[:, :2].tolist()]
+        return cls(paths_m, steps, s_speeds_mps, windows)
+
+
+def vehicle_rows(
+    safety: SafetyEvaluator, views: list[State], adapted: list[AdaptedPrediction]
+) -> np.ndarray:
+    """(K, 8) what each vehicle's conflict reads (columns ``fused_traffic.S_D``..``EXITS``); each vehicle's motion
+    must be known (a point box)."""
+    rows = []
+    for view, a in zip(views, adapted):
+        law = known_speed_law(a.s_box, safety.scenario)
+        if law is None:
+            raise ValueError(
+                "SafetyEval in traffic needs each vehicle's motion known (a point box)"
+            )
+        feasible = a.feasible
+        rows.append(
+            (view.s_d, view.s_v, *law, a.entry_low_m, a.in_ego_lane, feasible[1], feasible[2])
+        )
+    return np.array(rows, dtype=float)
+
+
+def conflicts_of_every_vehicle(
+    safety: SafetyEvaluator,
+    views: list[State],
+    adapted: list[AdaptedPrediction],
+    diverge_m: float,
+) -> VehicleConflicts:
+    """Each vehicle's conflict in one compiled call."""
+    sc = safety.scenario
+    return VehicleConflicts.of(
+        *vehicle_conflicts(
+            vehicle_rows(safety, views, adapted),
+            sc.step_s,
+            sc.desired_speed,
+            sc.s_accel_min_mps2,
+            diverge_m,
+            safety.steps,
+            safety.reward_steps,
+        ),
+        safety.steps,
+    )
+
+
+class TrafficSafety(NamedTuple):
+    """SafetyEval against every vehicle's union set (``fused_traffic.traffic_safety``): (A,) safe and MinGap [m],
+    (A, F) each plan's Q over the reward horizon, (K, 2, A, F) its last unsafe steps against each vehicle
+    (route 2, route 3; 0: none) and (K, 2) whether any plan has one; each vehicle's conflict."""
+
+    safe: np.ndarray
+    min_gap_m: np.ndarray
+    plan_reward: np.ndarray
+    last_bad: np.ndarray
+    unsafe_routes: np.ndarray
+    conflicts: VehicleConflicts
+
+
+def compiled_traffic_safety(
+    safety: SafetyEvaluator,
+    state: State,
+    views: list[State],
+    adapted: list[AdaptedPrediction],
+    diverge_m: float,
+) -> TrafficSafety:
+    """Each vehicle's conflict, ``safety_against_every_vehicle`` and ``combined_safety`` in one compiled pass."""
+    sc = safety.scenario
+    safe, min_gap, plan_reward, last_bad, unsafe_routes, paths, steps, s_speeds = traffic_safety(
+        float(state.ego_v),
+        float(state.ego_d),
+        vehicle_rows(safety, views, adapted),
+        safety.actions,
+        safety.actions,
+        sc.step_s,
+        sc.speed_limit_mps,
+        sc.desired_speed,
+        sc.s_accel_min_mps2,
+        diverge_m,
+        safety.limit_m,
+        safety.steps,
+        safety.reward_steps,
+    )
+    conflicts = VehicleConflicts.of(paths, steps, s_speeds, safety.steps)
+    return TrafficSafety(safe, min_gap, plan_reward, last_bad, unsafe_routes, conflicts)
+
+
 def combined_safety(results: list[SafetyResult]) -> tuple[np.ndarray, np.ndarray]:
     """(A,) safe and MinGap [m] against every vehicle's union set (module docstring)."""
     pair_ok = np.logical_and.reduce([r.pair_ok for r in results])
@@ -63,13 +168,39 @@ def combined_safety(results: list[SafetyResult]) -> tuple[np.ndarray, np.ndarray
 def sampled_routes(adapted: AdaptedPrediction, uniforms: np.ndarray) -> np.ndarray:
     """(...) route indices (0: route 1, 1: route 2, 2: route 3) drawn by ``uniforms`` (...) in [0, 1) from the
     adapted p' over the feasible routes; all route 1 (no conflict) when no feasible route has weight."""
+    edges = route_edges(adapted)
+    if edges is None:
+        return np.zeros(uniforms.shape, dtype=np.int64)
+    routes: np.ndarray = np.minimum(np.searchsorted(edges, uniforms, side="right"), N_ROUTES - 1)
+    return routes.astype(np.int64)
+
+
+def route_edges(adapted: AdaptedPrediction) -> np.ndarray | None:
+    """(3,) the adapted p' over the feasible routes as cumulative shares: a uniform u draws the first route whose
+    edge exceeds u (all 1 when only route 1 has weight); None when no feasible route has weight."""
     weights = np.where(adapted.feasible, adapted.probs, 0.0)
     total = weights.sum()
     if total <= 0:
-        return np.zeros(uniforms.shape, dtype=np.int64)
-    edges = np.cumsum(weights) / total
-    routes: np.ndarray = np.minimum(np.searchsorted(edges, uniforms, side="right"), N_ROUTES - 1)
-    return routes.astype(np.int64)
+        return None
+    edges: np.ndarray = np.cumsum(weights) / total
+    return edges
+
+
+def draws_count(
+    tracker: PredictionTracker,
+    adapted: AdaptedPrediction,
+    unsafe_routes: np.ndarray,
+    beyond_m: float,
+) -> bool:
+    """Whether a vehicle's samples can change any sample's Q: a route that puts it in the ego's lane has weight
+    and some plan an unsafe step against it on that route within the reward horizon (``unsafe_routes`` (2,):
+    route 2, route 3), and, while its entry is uncertain, a draw can enter before the reward horizon ends
+    (``beyond_m``: the entry point past which a sample enters after it). Otherwise every sample is route 1's
+    or clear of every plan."""
+    feasible, probs = adapted.feasible, adapted.probs
+    if not any(unsafe_routes[r] and feasible[r + 1] and probs[r + 1] != 0 for r in range(2)):
+        return False
+    return not adapted.entry_is_uncertain or tracker.lowest_entry_m(adapted) <= beyond_m
 
 
 def sample_starts(
