@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 
 import spap.planners.spap as spap_module
 from spap.episode.simulate import make_context, simulate_episode
+from spap.episode.worker import worker_simulator
 from spap.planners.base import build_planner
 from spap.planners.fused_traffic import FIRST, LAST, TERMINAL, traffic_rewards
 from spap.planners.qp_rows import traffic_choices
@@ -38,7 +39,6 @@ from spap.planners.traffic import (
 )
 from spap.scenario.spec import sample_episode
 from spap.scenario.state import State
-from spap.sim.sumo import SumoSimulator
 from tests.conftest import typed
 from tests.reference_traffic import (
     PlainTrafficSpap,
@@ -184,6 +184,7 @@ def test_without_draws_every_sample_is_the_best_plan_reward() -> None:
     assert np.array_equal(reward, np.full((2, 5), [[3.0], [0.7]]).mean(axis=1))
 
 
+@pytest.mark.sumo
 @pytest.mark.parametrize(
     ("vehicles", "overrides"),
     [(3, []), (4, ["planner.samples_per_action=false"]), (2, ["planner=spap_agg"])],
@@ -203,37 +204,34 @@ def test_spaps_traffic_decisions_in_sumo_are_the_plain_paths_drawing_every_sampl
     monkeypatch.setattr(
         spap_module, "skip_uniforms", lambda rng, count: (skipped.append(count), skip(rng, count))
     )
-    simulator = SumoSimulator(cfg.scenario, cfg.seed)
-    simulator.start()
+    simulator = worker_simulator("sumo", cfg.scenario, cfg.seed)  # the process's one libsumo
     checked = 0
-    try:
-        for episode in range(4):
-            states: list[State] = []
-            simulate_episode(
-                cfg,
-                episode,
-                plain,
-                simulator,
-                on_step=lambda s, a, p, states=states: states.append(s),
-            )
-            spec = sample_episode(cfg.seed, episode, cfg.scenario, cfg.aggressiveness, cfg.stress)
-            for planner in (compiled, plain):
-                planner.reset(make_context(spec, planner, cfg.scenario, cfg.prediction))
-            for state in states[:-1]:
-                assert compiled._plan(state) == plain._plan(state)
-                got, expected = compiled.last_decision, plain.last_decision
-                for field in ("safe", "min_gap_m", "expected_reward", "window"):
-                    assert np.array_equal(
-                        getattr(got.evaluation, field), getattr(expected.evaluation, field)
-                    )
-                assert [w for _, w in got.traffic] == [w for _, w in expected.traffic]
-                checked += 1
-    finally:
-        simulator.close()
+    for episode in range(4):
+        states: list[State] = []
+        simulate_episode(
+            cfg,
+            episode,
+            plain,
+            simulator,
+            on_step=lambda s, a, p, states=states: states.append(s),
+        )
+        spec = sample_episode(cfg.seed, episode, cfg.scenario, cfg.aggressiveness, cfg.stress)
+        for planner in (compiled, plain):
+            planner.reset(make_context(spec, planner, cfg.scenario, cfg.prediction))
+        for state in states[:-1]:
+            assert compiled._plan(state) == plain._plan(state)
+            got, expected = compiled.last_decision, plain.last_decision
+            for field in ("safe", "min_gap_m", "expected_reward", "window"):
+                assert np.array_equal(
+                    getattr(got.evaluation, field), getattr(expected.evaluation, field)
+                )
+            assert [w for _, w in got.traffic] == [w for _, w in expected.traffic]
+            checked += 1
     assert checked > 4 * 100  # every step of four episodes
     assert len(skipped) > checked  # most vehicles' draws skipped: the comparison is not vacuous
 
 
+@pytest.mark.sumo
 @pytest.mark.parametrize(("vehicles", "planner"), [(4, "mpc"), (3, "mpc_agg")])
 def test_mpcs_traffic_plans_in_sumo_are_the_numpy_choices_solved_afresh(
     vehicles: int, planner: str
@@ -244,54 +242,48 @@ def test_mpcs_traffic_plans_in_sumo_are_the_numpy_choices_solved_afresh(
         overrides=[f"planner={planner}", "scenario=traffic", f"scenario.vehicles={vehicles}"]
     )
     mpc = build_planner(cfg.planner, cfg.scenario)
-    simulator = SumoSimulator(cfg.scenario, cfg.seed)
-    simulator.start()
+    simulator = worker_simulator("sumo", cfg.scenario, cfg.seed)
     compared, several = 0, 0
-    try:
-        for episode in range(3):
-            states: list[State] = []
-            simulate_episode(
-                cfg,
-                episode,
-                mpc,
-                simulator,
-                on_step=lambda s, a, p, states=states: states.append(s),
+    for episode in range(3):
+        states: list[State] = []
+        simulate_episode(
+            cfg,
+            episode,
+            mpc,
+            simulator,
+            on_step=lambda s, a, p, states=states: states.append(s),
+        )
+        spec = sample_episode(cfg.seed, episode, cfg.scenario, cfg.aggressiveness, cfg.stress)
+        mpc.reset(make_context(spec, mpc, cfg.scenario, cfg.prediction))
+        last_accel = 0.0
+        for state in states[:-1]:
+            views, adapted = adapt_every_vehicle(mpc.trackers, state)
+            diverge_m = mpc.tracker.prediction.diverge_m
+            conflicts = [mpc.fallback.conflict(v, a, diverge_m) for v, a in zip(views, adapted)]
+            got = mpc.qp.solve_in_traffic(
+                state,
+                conflicts_of_every_vehicle(mpc.fallback, views, adapted, diverge_m),
+                lambda conflicts=conflicts: conflicts[0],
+                last_accel,
             )
-            spec = sample_episode(cfg.seed, episode, cfg.scenario, cfg.aggressiveness, cfg.stress)
-            mpc.reset(make_context(spec, mpc, cfg.scenario, cfg.prediction))
-            last_accel = 0.0
-            for state in states[:-1]:
-                views, adapted = adapt_every_vehicle(mpc.trackers, state)
-                diverge_m = mpc.tracker.prediction.diverge_m
-                conflicts = [mpc.fallback.conflict(v, a, diverge_m) for v, a in zip(views, adapted)]
-                got = mpc.qp.solve_in_traffic(
-                    state,
-                    conflicts_of_every_vehicle(mpc.fallback, views, adapted, diverge_m),
-                    lambda conflicts=conflicts: conflicts[0],
-                    last_accel,
+            expected = reference_solve_in_traffic(mpc.qp, state, conflicts, last_accel)
+            if not all(c.window.empty for c in conflicts):
+                lowers, uppers, choices = _choices(mpc, state, views, adapted, diverge_m)
+                reference = reference_choices(mpc.qp, state, conflicts)
+                assert [tuple(c) for c in choices.tolist()] == [c for c, _, _ in reference]
+                assert np.array_equal(
+                    lowers, np.array([low for _, low, _ in reference]).reshape(lowers.shape)
                 )
-                expected = reference_solve_in_traffic(mpc.qp, state, conflicts, last_accel)
-                if not all(c.window.empty for c in conflicts):
-                    lowers, uppers, choices = _choices(mpc, state, views, adapted, diverge_m)
-                    reference = reference_choices(mpc.qp, state, conflicts)
-                    assert [tuple(c) for c in choices.tolist()] == [c for c, _, _ in reference]
-                    assert np.array_equal(
-                        lowers, np.array([low for _, low, _ in reference]).reshape(lowers.shape)
-                    )
-                    assert np.array_equal(
-                        uppers, np.array([up for _, _, up in reference]).reshape(uppers.shape)
-                    )
-                assert [(p.branch, p.cost, p.min_gap_m) for p in got] == [
-                    (p.branch, p.cost, p.min_gap_m) for p in expected
-                ]
-                assert all(
-                    np.array_equal(p.accels_mps2, q.accels_mps2) for p, q in zip(got, expected)
+                assert np.array_equal(
+                    uppers, np.array([up for _, _, up in reference]).reshape(uppers.shape)
                 )
-                compared += 1
-                several += sum(not c.window.empty for c in conflicts) > 1
-                last_accel = float(got[0].accels_mps2[0]) if got else last_accel
-    finally:
-        simulator.close()
+            assert [(p.branch, p.cost, p.min_gap_m) for p in got] == [
+                (p.branch, p.cost, p.min_gap_m) for p in expected
+            ]
+            assert all(np.array_equal(p.accels_mps2, q.accels_mps2) for p, q in zip(got, expected))
+            compared += 1
+            several += sum(not c.window.empty for c in conflicts) > 1
+            last_accel = float(got[0].accels_mps2[0]) if got else last_accel
     assert compared > 3 * 100
     assert several > 0  # decisions whose QPs are choices over several vehicles' branches
 

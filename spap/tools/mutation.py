@@ -44,6 +44,7 @@ MIN_SCORE = 0.90  # [-] killed share of the non-equivalent mutants each module m
 # to fail first; a FILE::TEST entry runs that test alone (a plain module's tests are seconds, not the
 # compiled kernels' of the whole file)
 CONTRACTS = "tests/test_contracts.py"
+FUSED_TRAFFIC = "tests/test_fused_traffic.py"
 INTERVALS = tuple(
     f"{CONTRACTS}::{name}"
     for name in (
@@ -90,7 +91,20 @@ MODULES: dict[str, tuple[str, ...]] = {
     "spap/planners/qp_rows.py": (
         "tests/test_qp_rows.py",
         "tests/test_fused.py",
+        f"{FUSED_TRAFFIC}::test_compiled_traffic_choices_are_numpys_choices_of_branches",
         "tests/test_mpc.py",
+        "tests/test_theorem_kinematic.py",
+    ),
+    "spap/planners/fused_traffic.py": (
+        *(
+            f"{FUSED_TRAFFIC}::{name}"
+            for name in (
+                "test_compiled_traffic_safety_is_the_numpy_path_bit_for_bit",
+                "test_compiled_traffic_reward_is_the_numpy_path_bit_for_bit",
+                "test_without_draws_every_sample_is_the_best_plan_reward",
+                "test_compiled_traffic_choices_are_numpys_choices_of_branches",
+            )
+        ),
         "tests/test_theorem_kinematic.py",
     ),
     "spap/prediction/adapt.py": (
