@@ -22,13 +22,7 @@ import numpy as np
 from numba import njit
 
 from spap.planners.fused import pairwise_sum
-from spap.planners.kernels import (
-    conflict_steps,
-    ego_at,
-    ramp_cap,
-    s_path_and_window,
-    searchsorted_left,
-)
+from spap.planners.kernels import ego_at, known_conflict, ramp_cap, searchsorted_left
 from spap.planners.safety import NO_CONFLICT_GAP_M
 
 # columns of a vehicle's row in the (K, 8) inputs: position [m], speed [m/s], speed-law gain [1/s] and top
@@ -59,7 +53,7 @@ def vehicle_conflicts(
         np.empty((n_k, 2)),
     )
     for k in range(n_k):
-        d, v, start, stop, exit_at = s_path_and_window(
+        d, _, start, stop, _, first, last, rows_exit, speeds[k, 0], speeds[k, 1] = known_conflict(
             vehicles[k, S_D],
             vehicles[k, S_V],
             vehicles[k, GAIN],
@@ -73,11 +67,9 @@ def vehicle_conflicts(
             vehicles[k, STAYS] != 0.0,
             vehicles[k, EXITS] != 0.0,
             diverge_m,
+            reward_steps,
         )
         paths[k] = d
-        first, last, rows_exit, speeds[k, 0], speeds[k, 1] = conflict_steps(
-            start, stop, exit_at, steps, reward_steps, v[steps], v[steps], desired_mps
-        )
         numbers[k, START], numbers[k, STOP], numbers[k, FIRST], numbers[k, LAST] = (
             start,
             stop,

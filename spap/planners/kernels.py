@@ -276,7 +276,7 @@ def union_steps(
 
 
 @njit(cache=True)
-def s_path_and_window(
+def known_conflict(
     d0_m: float,
     v0_mps: float,
     gain_per_s: float,
@@ -290,14 +290,20 @@ def s_path_and_window(
     stays: bool,
     exits: bool,
     diverge_m: float,
-) -> tuple[np.ndarray, np.ndarray, int, int, int]:
-    """``s_path`` and ``union_steps`` on it in one call (S's motion known: its envelope is that path):
-    (H+1,) positions [m] and speeds [m/s], then (start, stop, exit_at)."""
+    reward_steps: int,
+) -> tuple[np.ndarray, np.ndarray, int, int, int, int, int, int, float, float]:
+    """``safety.SafetyEvaluator.conflict``'s numbers when S's motion is known (its envelope is one path), in one
+    call: ``s_path``'s (H+1,) positions [m] and speeds [m/s], ``union_steps`` on that path (start, stop,
+    exit_at), then ``conflict_steps`` (first, last, rows_exit, S's slowest and fastest speeds after the
+    horizon)."""
     d, v = s_path(
         d0_m, v0_mps, gain_per_s, desired_mps, accel_min_mps2, accel_max_mps2, step_s, steps
     )
     start, stop, exit_at = union_steps(d, d, entry_low_m, in_ego_lane, stays, exits, diverge_m)
-    return d, v, start, stop, exit_at
+    first, last, rows_exit, v_low, v_high = conflict_steps(
+        start, stop, exit_at, steps, reward_steps, v[steps], v[steps], desired_mps
+    )
+    return d, v, start, stop, exit_at, first, last, rows_exit, v_low, v_high
 
 
 @njit(cache=True)

@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from spap.config.schema import ScenarioConfig
-from spap.planners.kernels import conflict_steps, gap_profile, s_path_and_window, union_steps
+from spap.planners.kernels import conflict_steps, gap_profile, known_conflict, union_steps
 from spap.planners.rollout import (
     EgoRolloutModel,
     EgoRollouts,
@@ -188,8 +188,18 @@ class SafetyEvaluator:
             window, exit_at = _window_and_exit(
                 adapted, envelope.d_high_m, envelope.d_low_m, diverge_m
             )
-        else:  # one path: it and the window in one compiled call (``s_envelope``, ``union_window``)
-            d, v, start, stop, exit_at = s_path_and_window(
+            first, last, rows_exit, s_v_low, s_v_high = conflict_steps(
+                window.start,
+                window.stop,
+                exit_at,
+                self.steps,
+                self.reward_steps,
+                float(envelope.v_low_mps[-1]),
+                float(envelope.v_high_mps[-1]),
+                sc.desired_speed,
+            )
+        else:  # one path: it, its window and their numbers in one compiled call
+            d, v, start, stop, exit_at, first, last, rows_exit, s_v_low, s_v_high = known_conflict(
                 float(state.s_d),
                 float(state.s_v),
                 float(law[0]),
@@ -203,18 +213,9 @@ class SafetyEvaluator:
                 bool(adapted.feasible[1]),
                 bool(adapted.feasible[2]),
                 diverge_m,
+                self.reward_steps,
             )
             envelope, window = SEnvelope(d, v, d, v), ConflictWindow(start, stop, self.steps)
-        first, last, rows_exit, s_v_low, s_v_high = conflict_steps(
-            window.start,
-            window.stop,
-            exit_at,
-            self.steps,
-            self.reward_steps,
-            float(envelope.v_low_mps[-1]),
-            float(envelope.v_high_mps[-1]),
-            sc.desired_speed,
-        )
         return Conflict(
             envelope,
             window,
