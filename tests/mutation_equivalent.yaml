@@ -225,3 +225,33 @@
   before: "if not feasible[route] or p == 0:"
   after: "if not feasible[route] and p == 0:"
   reason: "Adapt's p' is 0 for every infeasible route (AdaptedPrediction's contract), so the routes the mutant adds have p = 0 and add 0 x a finite value (a plan's Q) to Omega"
+- module: spap/planners/fused_traffic.py
+  operator: core/ReplaceTrueWithFalse
+  before: "@njit(cache=True)"
+  after: "@njit(cache=False)"
+  reason: the on-disk cache only saves compiling again in a new process; the compiled function is the same
+- module: spap/planners/fused_traffic.py
+  operator: core/ReplaceBreakWithContinue
+  before: "break"
+  after: "continue"
+  reason: "in traffic_rewards' loop over the vehicles, once a vehicle blocks the follow-up (clear is False) the other vehicles can only leave it False (the loop's other break, taken once a clear follow-up is found, is not equivalent: a later, lower reward would replace the sample's Q)"
+- module: spap/planners/fused_traffic.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "bound[j] = v_max_mps if followups[j] > 0 else 0.0"
+  after: "bound[j] = v_max_mps if followups[j] >= 0 else 0.0"
+  reason: a follow-up of 0 never ramps (ramp_cap is the whole horizon when f dt = 0), so ego_at never reads its bound
+- module: spap/planners/fused_traffic.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "s_rel[k, steps] - position > limit_m and f <= 0 and v_end <= s_v_low_mps[k]"
+  after: "s_rel[k, steps] - position >= limit_m and f <= 0 and v_end <= s_v_low_mps[k]"
+  reason: "the terminal check runs only for a plan whose MinGap over the window, which holds the horizon's last step, is above the threshold; with a known path that step's clearance is |behind|, so behind equals the threshold only if the MinGap is at most it"
+- module: spap/planners/fused_traffic.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "position - s_rel[k, steps] > limit_m and f >= 0 and v_end >= s_v_high_mps[k]"
+  after: "position - s_rel[k, steps] >= limit_m and f >= 0 and v_end >= s_v_high_mps[k]"
+  reason: "the terminal check runs only for a plan whose MinGap over the window, which holds the horizon's last step, is above the threshold; with a known path that step's clearance is |ahead|, so ahead equals the threshold only if the MinGap is at most it"
+- module: spap/planners/fused_traffic.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "while at > 0 and -plan_reward[i, order[i, at - 1]] > key:"
+  after: "while at > 0 and -plan_reward[i, order[i, at - 1]] >= key:"
+  reason: it only reorders follow-ups of equal plan reward, and a sample's Q is the reward of the first clear one, the same whichever of the equal ones that is

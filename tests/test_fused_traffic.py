@@ -4,13 +4,14 @@ SPAP (``spap.planners.fused_traffic``): on random decisions of 1-4 vehicles, Saf
 (``traffic.safety_against_every_vehicle`` and ``combined_safety``) and the joint ExpectedReward
 (``sampled_routes``, ``sample_starts``, ``joint_expected_reward``). In SUMO: the planner's every decision against
 a SPAP whose traffic decision is the plain path drawing every vehicle's samples every step
-(``tests.reference_traffic``), so the draws it skips (``traffic.draws_count``) are seen not to count. MPC: its
+(``PlainTrafficSpap`` below), so the draws it skips (``traffic.draws_count``) are seen not to count. MPC: its
 QPs' choices of branches (``qp_rows.traffic_choices``) on random decisions and every QP of its episodes in SUMO
-against numpy's choices solved afresh (``tests.reference_traffic.reference_solve_in_traffic``).
+against numpy's choices solved afresh (``reference_solve_in_traffic`` below).
 """
 
 from __future__ import annotations
 
+import itertools
 import types
 
 import numpy as np
@@ -21,12 +22,15 @@ from hypothesis import strategies as st
 import spap.planners.spap as spap_module
 from spap.episode.simulate import make_context, simulate_episode
 from spap.episode.worker import worker_simulator
-from spap.planners.base import build_planner
-from spap.planners.fused_traffic import FIRST, LAST, TERMINAL, traffic_rewards
+from spap.planners.base import Diagnostics, build_planner
+from spap.planners.fused_traffic import FIRST, LAST, ROWS_EXIT, TERMINAL, traffic_rewards
+from spap.planners.mpc import BRANCHES, EgoQp, Plan, WindowRows
 from spap.planners.qp_rows import traffic_choices
-from spap.planners.safety import SafetyEvaluator
+from spap.planners.safety import NO_CONFLICT_GAP_M, Conflict, SafetyEvaluator
+from spap.planners.spap import Evaluation, SpapPlanner, choose_action
 from spap.planners.spap import skip_uniforms as skip
 from spap.planners.traffic import (
+    TrafficSafety,
     adapt_every_vehicle,
     combined_safety,
     compiled_traffic_safety,
@@ -37,14 +41,10 @@ from spap.planners.traffic import (
     sample_starts,
     sampled_routes,
 )
+from spap.prediction.adapt import AdaptedPrediction
 from spap.scenario.spec import sample_episode
 from spap.scenario.state import State
 from tests.conftest import typed
-from tests.reference_traffic import (
-    PlainTrafficSpap,
-    reference_choices,
-    reference_solve_in_traffic,
-)
 from tests.strategies import adapted_prediction
 from tests.test_fused import DIVERGE_M, GRID, SCENARIO, STEPS, decisions
 
@@ -80,45 +80,139 @@ def _evaluator() -> SafetyEvaluator:
     return SafetyEvaluator(SCENARIO, GRID, STEPS, SCENARIO.min_gap_m, REWARD_STEPS)
 
 
-@settings(max_examples=300, deadline=None)
-@given(traffic_decisions())
-def test_compiled_traffic_safety_is_the_numpy_path_bit_for_bit(decision) -> None:  # type: ignore[no-untyped-def]
-    """Safe, MinGap, each plan's Q, each vehicle's last unsafe steps, path and window: as one SafetyEval per
-    vehicle on shared rollouts combined with numpy."""
-    views, adapted, _, _ = decision
+def _assert_numpys_safety(
+    views: list[State], adapted: list[AdaptedPrediction], diverge_m: float = DIVERGE_M
+) -> TrafficSafety:
+    """The compiled SafetyEval of one decision against every vehicle is numpy's, bit for bit, and so is each
+    vehicle's conflict (``SafetyEvaluator.conflict``'s numbers); the compiled result."""
     safety = _evaluator()
-    got = compiled_traffic_safety(safety, views[0], views, adapted, DIVERGE_M)
+    got = compiled_traffic_safety(safety, views[0], views, adapted, diverge_m)
     conflicts = got.conflicts
-    ego, results = safety_against_every_vehicle(safety, views, adapted, DIVERGE_M)
+    ego, results = safety_against_every_vehicle(safety, views, adapted, diverge_m)
     safe, min_gap = combined_safety(results)
     assert np.array_equal(got.safe, safe)
     assert np.array_equal(got.min_gap_m, min_gap)
     assert np.array_equal(got.plan_reward, ego.speeds_mps[:REWARD_STEPS].sum(axis=0))
-    for k, r in enumerate(results):
+    for k, (r, view, a) in enumerate(zip(results, views, adapted)):
         assert np.array_equal(got.last_bad[k, 0], r.last_bad_stay)
         assert np.array_equal(got.last_bad[k, 1], r.last_bad_exit)
         assert list(got.unsafe_routes[k]) == [r.last_bad_stay.any(), r.last_bad_exit.any()]
         assert np.array_equal(conflicts.paths_m[k], r.envelope.d_low_m)
         assert conflicts.windows[k] == r.window
-    alone = conflicts_of_every_vehicle(safety, views, adapted, DIVERGE_M)
+        c = safety.conflict(view, a, diverge_m)
+        steps = conflicts.steps[k]
+        assert (steps[FIRST], steps[LAST], steps[ROWS_EXIT]) == (c.first, c.last, c.rows_exit)
+        assert bool(steps[TERMINAL]) == c.window.beyond_horizon
+        assert tuple(conflicts.s_speeds_mps[k]) == (c.s_v_low_mps, c.s_v_high_mps)
+    alone = conflicts_of_every_vehicle(safety, views, adapted, diverge_m)
     assert alone.windows == conflicts.windows
     for field in ("paths_m", "steps", "s_speeds_mps"):
         assert np.array_equal(getattr(alone, field), getattr(conflicts, field))
+    return got
 
 
 @settings(max_examples=300, deadline=None)
 @given(traffic_decisions())
-def test_compiled_traffic_reward_is_the_numpy_path_bit_for_bit(decision) -> None:  # type: ignore[no-untyped-def]
-    """Omega and each sample's Q of every action, every vehicle drawn that has a route with weight: as
-    numpy's routes, starts and joint best rewards."""
-    views, adapted, uniforms, entries = decision
+def test_compiled_traffic_safety_is_the_numpy_path_bit_for_bit(decision) -> None:  # type: ignore[no-untyped-def]
+    """Safe, MinGap, each plan's Q, each vehicle's last unsafe steps, path, window and conflict numbers: as one
+    SafetyEval per vehicle on shared rollouts combined with numpy."""
+    views, adapted, _, _ = decision
+    _assert_numpys_safety(views, adapted)
+
+
+def _vehicle(
+    ego_v_mps: float,
+    ahead_m: float,
+    v_mps: float,
+    lane: int,
+    routes: tuple[bool, bool, bool],
+    entry_m: float,
+) -> tuple[State, AdaptedPrediction]:
+    """A decision's view of one vehicle ``ahead_m`` of an ego at 100 m and its adapted prediction (routes
+    feasible as given, equally likely; the lowest entry point ``entry_m`` ahead of it)."""
+    view = State(5, 100.0, ego_v_mps, 2, 100.0 + ahead_m, v_mps, lane, True)
+    feasible = np.array(routes)
+    adapted = AdaptedPrediction(
+        probs=feasible / feasible.sum(),
+        feasible=feasible,
+        in_ego_lane=lane == 2,
+        entry_low_m=np.nan if lane == 2 else view.s_d + entry_m,
+        entry_high_m=np.nan if lane == 2 else view.s_d + entry_m + 10.0,
+        consistent=True,
+        first_change_m=None,
+        previous_s_d_m=view.s_d - 2.5,
+    )
+    return view, adapted
+
+
+def test_a_gap_of_exactly_the_threshold_is_unsafe() -> None:
+    """A standing ego (at 0 m) braking in place, S ahead in its lane exactly delta_d_s (and the rounding
+    margin) away at the window's closest step: MinGap equal to the threshold is unsafe (Alg. 2: unsafe iff
+    MinGap <= it)."""
+    safety = _evaluator()
+    s_d = safety.limit_m - 0.01  # S's first step (from rest at its top acceleration) is 0.01 m
+    for _ in range(
+        64
+    ):  # the start whose first step's gap is the threshold exactly, to the last bit
+        view, adapted = _vehicle(0.0, 0.0, 0.0, 2, (False, True, False), 0.0)
+        view = view._replace(ego_d=0.0, s_d=s_d)
+        gap = safety.conflict(view, adapted, DIVERGE_M).envelope.d_low_m[1]
+        if gap == safety.limit_m:
+            break
+        s_d = float(np.nextafter(s_d, np.inf if gap < safety.limit_m else -np.inf))
+    assert gap == safety.limit_m
+    got = _assert_numpys_safety([view], [adapted])
+    assert not got.safe[0]  # a_min: the ego stays where it is, exactly at the threshold
+    assert got.min_gap_m[0] == safety.limit_m
+
+
+def test_a_window_past_the_horizon_is_judged_at_its_last_step() -> None:
+    """A vehicle so slow it cannot reach its entry point within the horizon: its window (start past the
+    horizon) is judged at the horizon's last step, whose clearance (under 100 m) is each plan's MinGap."""
+    view, adapted = _vehicle(5.0, 10.0, 0.0, 0, (False, True, False), 200.0)
+    got = _assert_numpys_safety([view], [adapted])
+    window = got.conflicts.windows[0]
+    assert window.start > window.steps and window.beyond_horizon
+    assert (got.min_gap_m < NO_CONFLICT_GAP_M).any()
+
+
+def test_a_ramp_reached_at_the_horizons_last_step_ends_the_window_inside_it() -> None:
+    """Route 3 only, S's path reaching the diverge point exactly at the last step: its window stops at the
+    horizon's end (the conflict does not go on past it)."""
+    view, adapted = _vehicle(25.0, 30.0, 25.0, 0, (False, False, True), 5.0)
+    safety = _evaluator()
+    path = safety.conflict(view, adapted, DIVERGE_M).envelope.d_low_m
+    got = _assert_numpys_safety([view], [adapted], diverge_m=float(path[-1]))
+    assert got.conflicts.windows[0].stop == STEPS and not got.conflicts.windows[0].beyond_horizon
+
+
+def test_ahead_of_a_vehicle_at_its_top_speed_and_behind_another_at_theirs_is_safe() -> None:
+    """Between S 20 m behind and a vehicle 30 m ahead, all three at v_d: only holding v_d keeps clear of both
+    after the horizon (ahead of S no slower than its fastest speed, behind the other no faster than its
+    slowest: equal speeds count as safe)."""
+    v_d = SCENARIO.desired_speed
+    behind = _vehicle(v_d, -20.0, v_d, 2, (False, True, False), 0.0)
+    ahead = _vehicle(v_d, 30.0, v_d, 2, (False, True, False), 0.0)
+    got = _assert_numpys_safety([behind[0], ahead[0]], [behind[1], ahead[1]])
+    assert got.safe[list(GRID).index(0.0)]
+
+
+def _assert_numpys_reward(
+    views: list[State],
+    adapted: list[AdaptedPrediction],
+    uniforms: np.ndarray,
+    entries: np.ndarray,
+    undrawn: tuple[int, ...] = (),
+) -> np.ndarray:
+    """The compiled Omega and each sample's Q of one decision, every vehicle drawn that has a route with
+    weight but those ``undrawn`` (their samples route 1's), are numpy's routes, starts and joint best rewards,
+    bit for bit; the samples' Q (A, N)."""
     safety = _evaluator()
     got = compiled_traffic_safety(safety, views[0], views, adapted, DIVERGE_M)
-    conflicts = got.conflicts
     ego, results = safety_against_every_vehicle(safety, views, adapted, DIVERGE_M)
     n_samples = uniforms.shape[2]
     shares = [route_edges(a) for a in adapted]
-    drawn = np.array([e is not None for e in shares])  # every vehicle with a route of weight
+    drawn = np.array([e is not None and k not in undrawn for k, e in enumerate(shares)])
     edges = np.array([np.zeros(3) if e is None else e for e in shares])
     uncertain = np.array([a.entry_is_uncertain for a in adapted])
     reward, values = traffic_rewards(
@@ -129,7 +223,7 @@ def test_compiled_traffic_reward_is_the_numpy_path_bit_for_bit(decision) -> None
         edges,
         uncertain,
         entries,
-        conflicts.paths_m,
+        got.conflicts.paths_m,
         REWARD_STEPS,
     )
     routes, starts = [], []
@@ -138,11 +232,50 @@ def test_compiled_traffic_reward_is_the_numpy_path_bit_for_bit(decision) -> None
             sample_starts(r, e if a.entry_is_uncertain else None, n_samples, REWARD_STEPS)
         )
         routes.append(np.broadcast_to(sampled_routes(a, u[..., 2]), starts[-1].shape))
+    for k in undrawn:
+        routes[k] = np.zeros_like(routes[k])
     expected_reward, expected_values = joint_expected_reward(
         ego, results, routes, starts, REWARD_STEPS
     )
     assert np.array_equal(values, expected_values)
     assert np.array_equal(reward, expected_reward)
+    return values
+
+
+@settings(max_examples=300, deadline=None)
+@given(traffic_decisions())
+def test_compiled_traffic_reward_is_the_numpy_path_bit_for_bit(decision) -> None:  # type: ignore[no-untyped-def]
+    """Omega and each sample's Q of every action, every vehicle drawn that has a route with weight: as
+    numpy's routes, starts and joint best rewards."""
+    _assert_numpys_reward(*decision)
+
+
+def test_a_vehicle_entering_within_the_reward_horizon_costs_the_samples_it_enters_early() -> None:
+    """A vehicle beside the ego about to enter its lane, its entry point uncertain: the samples that enter
+    early cut some plans' Q, the late ones do not, each sample's Q as numpy's (its start step counted from 1)."""
+    view, adapted = _vehicle(25.0, 3.0, 25.0, 1, (False, True, False), 5.0)
+    rng = np.random.default_rng(7)
+    uniforms = rng.random((1, len(GRID), 50, 3))
+    entries = adapted.entry_low_m + 40.0 * uniforms[..., 0]
+    values = _assert_numpys_reward([view], [adapted], uniforms, entries)
+    assert adapted.entry_is_uncertain
+    assert (values.min(axis=1) < values.max(axis=1)).any()  # the samples' entries decide
+
+
+def test_a_vehicle_without_draws_leaves_the_others_samples_as_they_are() -> None:
+    """A vehicle without draws ahead of one entering: its samples are route 1's, and the entering vehicle's
+    samples count for every action, as numpy's with the first vehicle's routes all route 1."""
+    far = _vehicle(25.0, 80.0, 25.0, 1, (False, True, False), 5.0)
+    entering = _vehicle(25.0, 3.0, 25.0, 1, (False, True, False), 5.0)
+    rng = np.random.default_rng(11)
+    uniforms = rng.random((2, len(GRID), 50, 3))
+    entries = np.stack(
+        [a.entry_low_m + 40.0 * u[..., 0] for (_, a), u in zip((far, entering), uniforms)]
+    )
+    values = _assert_numpys_reward(
+        [far[0], entering[0]], [far[1], entering[1]], uniforms, entries, undrawn=(0,)
+    )
+    assert (values.min(axis=1) < values.max(axis=1)).any()
 
 
 MPC = build_planner(typed(overrides=["planner=mpc"]).planner, SCENARIO)
@@ -303,3 +436,97 @@ def _choices(mpc, state, views, adapted, diverge_m):  # type: ignore[no-untyped-
         qp._tau_dt,
         *qp._bound_constants,
     )
+
+
+# The plain references: the traffic decisions with numpy
+
+
+class PlainTrafficSpap(SpapPlanner):
+    """SPAP whose traffic decision is the numpy path over every vehicle's (H, A, F) rollouts."""
+
+    def _plan_in_traffic(self, state: State) -> float:
+        views, adapted = adapt_every_vehicle(self.trackers, state)
+        uniforms = [rng.random(out=u) for rng, u in zip(self.rngs, self._traffic_uniforms)]
+        ego, results = safety_against_every_vehicle(
+            self.evaluator.safety, views, adapted, self.tracker.prediction.diverge_m
+        )
+        safe, min_gap = combined_safety(results)
+        steps = self.evaluator.reward_steps
+        shape = (len(self.actions),) if self.config.samples_per_action else ()
+        routes, starts = [], []
+        for tracker, a, r, u in zip(self.trackers, adapted, results, uniforms):
+            u = u.reshape(*shape, self.config.n_samples, 3)
+            entries = tracker.sample_entry_points(a, u[..., :2]) if a.entry_is_uncertain else None
+            starts.append(sample_starts(r, entries, self.config.n_samples, steps))
+            routes.append(np.broadcast_to(sampled_routes(a, u[..., 2]), starts[-1].shape))
+        reward, per_sample = joint_expected_reward(ego, results, routes, starts, steps)
+        result = Evaluation(
+            self.actions, safe, min_gap, reward / steps, results[0].window, per_sample / steps
+        )
+        index, fallback = choose_action(result, self.config, self.previous_accel)
+        self.fallback_steps += fallback
+        self.last_decision = Diagnostics(
+            adapted=adapted[0],
+            evaluation=result,
+            index=index,
+            fallback=fallback,
+            traffic=tuple((a, r.window) for a, r in zip(adapted[1:], results[1:])),
+        )
+        self.previous_accel = float(result.actions[index])
+        return self.previous_accel
+
+
+def reference_choices(
+    qp: EgoQp, state: State, conflicts: list[Conflict]
+) -> list[tuple[tuple[int, ...], np.ndarray, np.ndarray]]:
+    """MPC's QPs in traffic with numpy: for each choice of branches of the vehicles whose window meets the
+    horizon (``itertools.product`` order), every row's lower and upper bounds, each meeting vehicle's branch
+    bounds intersected; the choices with a branch that cannot pass verification or contradictory bounds left
+    out."""
+    per_vehicle = []
+    for conflict in (c for c in conflicts if not c.window.empty):
+        steps, (lower, upper, viable) = qp._conflict_bounds(state, conflict)
+        full = [
+            (qp._full(lower[b], steps, -np.inf), qp._full(upper[b], steps, np.inf))
+            for b in range(len(BRANCHES))
+        ]
+        per_vehicle.append((full, viable))
+    out = []
+    for choice in itertools.product(range(len(BRANCHES)), repeat=len(per_vehicle)):
+        if not all(viable[b] for (_, viable), b in zip(per_vehicle, choice)):
+            continue
+        lower = np.max([full[b][0] for (full, _), b in zip(per_vehicle, choice)], axis=0)
+        upper = np.min([full[b][1] for (full, _), b in zip(per_vehicle, choice)], axis=0)
+        if not np.any(lower > upper):
+            out.append((choice, lower, upper))
+    return out
+
+
+def reference_solve_in_traffic(
+    qp: EgoQp, state: State, conflicts: list[Conflict], last_accel: float
+) -> list[Plan]:
+    """``EgoQp.solve_in_traffic`` with numpy: every choice of ``reference_choices`` solved afresh."""
+    if all(c.window.empty for c in conflicts):
+        return qp.solve(state, conflicts[0], last_accel)
+    h, nb = qp.steps, qp.blocks.shape[1]
+    linear = qp._linear(state.ego_v, last_accel)
+    plans = []
+    for choice, lower, upper in reference_choices(qp, state, conflicts):
+        on = nb + h + np.flatnonzero(np.isfinite(lower[nb + h :]) | np.isfinite(upper[nb + h :]))
+        bounded = np.concatenate([np.arange(nb + h), on])
+        positions = qp.position_rows[on - nb - h]
+        rows = WindowRows(
+            np.ascontiguousarray(np.vstack([qp.speed_rows, positions])),
+            np.ascontiguousarray(np.vstack([qp.speed_rows[qp._speed_kinks], positions])),
+            np.concatenate([np.arange(nb), nb + qp._speed_kinks, on]),
+        )
+        branch = ", ".join(BRANCHES[b] for b in choice)
+        solved = qp._solve_branch(branch, linear, lower, upper, rows, (1, 0))
+        plan = (
+            None
+            if solved is None
+            else qp._verified(solved, rows, lower[bounded], upper[bounded], branch)
+        )
+        if plan is not None:
+            plans.append(plan)
+    return sorted(plans, key=lambda p: p.cost)

@@ -96,17 +96,9 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/test_theorem_kinematic.py",
     ),
     "spap/planners/fused_traffic.py": (
-        *(
-            f"{FUSED_TRAFFIC}::{name}"
-            for name in (
-                "test_compiled_traffic_safety_is_the_numpy_path_bit_for_bit",
-                "test_compiled_traffic_reward_is_the_numpy_path_bit_for_bit",
-                "test_without_draws_every_sample_is_the_best_plan_reward",
-                "test_compiled_traffic_choices_are_numpys_choices_of_branches",
-            )
-        ),
+        FUSED_TRAFFIC,
         "tests/test_theorem_kinematic.py",
-    ),
+    ),  # its SUMO tests aside
     "spap/prediction/adapt.py": (
         "tests/test_adapt_boundaries.py",
         "tests/test_prediction.py",
