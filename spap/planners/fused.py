@@ -255,7 +255,7 @@ def spap_decision(
                 step_s,
                 v_max_mps,
             )
-            ok_low, gap_low = _pair_ok(
+            ok_low, gap_low = pair_ok(
                 0,
                 window_min,
                 terminal,
@@ -275,7 +275,7 @@ def spap_decision(
                 s_v_low_mps,
                 s_v_high_mps,
             )
-            ok_high, gap_high = _pair_ok(
+            ok_high, gap_high = pair_ok(
                 n_f - 1,
                 window_min,
                 terminal,
@@ -323,7 +323,7 @@ def spap_decision(
             )
         best_ok, best_any = -np.inf, -np.inf
         for j in range(n_f):
-            ok, pair_gap = _pair_ok(
+            ok, pair_gap = pair_ok(
                 j,
                 window_min,
                 terminal,
@@ -449,7 +449,7 @@ def _window_min_pair(
 
 
 @njit(cache=True, inline="always")
-def _pair_ok(
+def pair_ok(
     j: int,
     window_min: np.ndarray,
     terminal: bool,

@@ -21,9 +21,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spap.planners.fused import pairwise_sum
+from spap.planners.fused import pair_ok, pairwise_sum
 from spap.planners.kernels import ego_at, known_conflict, ramp_cap, searchsorted_left
-from spap.planners.safety import NO_CONFLICT_GAP_M
 
 # columns of a vehicle's row in the (K, 8) inputs: position [m], speed [m/s], speed-law gain [1/s] and top
 # acceleration [m/s^2], lowest entry point [m], in the ego's lane now, routes 2 and 3 feasible (1.0: true)
@@ -168,29 +167,27 @@ def traffic_safety(
         best_ok, best_any = -np.inf, -np.inf
         for j in range(n_f):
             ok, pair_gap = True, np.inf
-            for k in range(n_k):
-                gap = min(window_min[k, j], NO_CONFLICT_GAP_M)
-                vehicle_ok = gap > limit_m
-                if terminal[k] and vehicle_ok:
-                    position, v_end = ego_at(
-                        horizon,
-                        v0_mps,
-                        v1,
-                        f_dt[j],
-                        half_f_dt[j],
-                        bound[j],
-                        ramps[j],
-                        step_s,
-                        v_max_mps,
-                    )
-                    f = followups[j]
-                    behind = (
-                        s_rel[k, steps] - position > limit_m and f <= 0 and v_end <= s_v_low_mps[k]
-                    )
-                    ahead = (
-                        position - s_rel[k, steps] > limit_m and f >= 0 and v_end >= s_v_high_mps[k]
-                    )
-                    vehicle_ok = behind or ahead
+            for k in range(n_k):  # against each vehicle's union set, with its terminal check
+                vehicle_ok, gap = pair_ok(
+                    j,
+                    window_min[k],
+                    terminal[k],
+                    horizon,
+                    s_rel[k],
+                    s_rel[k],
+                    v0_mps,
+                    v1,
+                    followups,
+                    f_dt,
+                    half_f_dt,
+                    bound,
+                    ramps,
+                    step_s,
+                    v_max_mps,
+                    limit_m,
+                    s_v_low_mps[k],
+                    s_v_high_mps[k],
+                )
                 ok = ok and vehicle_ok
                 pair_gap = min(pair_gap, gap)
             if ok:
