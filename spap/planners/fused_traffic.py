@@ -12,8 +12,9 @@ that plain path (``tests/test_fused_traffic.py``):
 - Q (sum of v_E over the reward horizon) is summed step by step, as numpy sums along the leading axis; each
   action's Omega is numpy's pairwise mean over its samples (``fused.pairwise_sum`` / N).
 
-A vehicle whose draws cannot change any sample's Q (``vehicle_draws_count``) has none: its row of ``drawn`` is
-False and its routes count as route 1's, which is what any draw of it would give.
+``vehicle_conflicts`` gives every vehicle's ``SafetyEvaluator.conflict`` numbers, each checked against it. A
+vehicle whose draws cannot change any sample's Q (``traffic.draws_count``) draws nothing: its ``drawn`` is False
+and its samples count as route 1's, which changes no sample's Q.
 """
 
 from __future__ import annotations
