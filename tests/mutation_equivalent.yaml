@@ -255,3 +255,8 @@
   before: "while at > 0 and -plan_reward[i, order[i, at - 1]] > key:"
   after: "while at > 0 and -plan_reward[i, order[i, at - 1]] >= key:"
   reason: it only reorders follow-ups of equal plan reward, and a sample's Q is the reward of the first clear one, the same whichever of the equal ones that is
+- module: spap/planners/fused_traffic.py
+  operator: core/ReplaceTrueWithFalse
+  before: "@njit(cache=True, inline=\"always\")"
+  after: "@njit(cache=False, inline=\"always\")"
+  reason: the on-disk cache only saves compiling again in a new process; the compiled function is the same

@@ -32,6 +32,7 @@ from spap.planners.spap import skip_uniforms as skip
 from spap.planners.traffic import (
     TrafficSafety,
     adapt_every_vehicle,
+    best_rewards,
     combined_safety,
     compiled_traffic_safety,
     conflicts_of_every_vehicle,
@@ -276,6 +277,52 @@ def test_a_vehicle_without_draws_leaves_the_others_samples_as_they_are() -> None
         [far[0], entering[0]], [far[1], entering[1]], uniforms, entries, undrawn=(0,)
     )
     assert (values.min(axis=1) < values.max(axis=1)).any()
+
+
+def test_a_route_draw_on_an_edge_takes_the_next_route() -> None:
+    """A route draw equal to an edge of p''s cumulative shares takes the route above it (numpy's searchsorted,
+    side="right"): a draw of exactly 0.5 between two equally likely routes is route 2's."""
+    view, adapted = _vehicle(25.0, 3.0, 25.0, 1, (True, True, False), 5.0)
+    edges = route_edges(adapted)
+    assert edges is not None and edges[0] == 0.5
+    uniforms = np.random.default_rng(3).random((1, len(GRID), 50, 3))
+    uniforms[..., 2] = edges[0]
+    entries = adapted.entry_low_m + 40.0 * uniforms[..., 0]
+    values = _assert_numpys_reward([view], [adapted], uniforms, entries)
+    assert (
+        values.min(axis=1) < values.max(axis=1)
+    ).any()  # route 2's entries decide: none is route 1's
+
+
+def test_each_samples_q_is_the_best_plan_reward_clear_of_it_in_any_order_of_rewards() -> None:
+    """The joint reward's follow-ups ranked by plan reward, not by their order in the grid: rewards that do not
+    rise with the follow-up give numpy's ranking (stable argsort of -Q) and its best clear Q."""
+    plan_reward = np.array([[14.0, 11.0, 12.5, 10.0], [10.0, 12.0, 12.0, 11.0]])
+    last_bad = np.zeros((1, 2, 2, 4), np.int64)
+    last_bad[0, 0] = [[3, 0, 5, 0], [0, 2, 0, 4]]  # route 2's last unsafe steps
+    starts = np.array([1, 3, 4, 6] * 2)  # each sample's entry step
+    s_path = np.linspace(0.0, 100.0, 11)
+    entries = (s_path[starts - 1] - 1e-9)[None, None, :]  # entering at those steps
+    uniforms = np.full((1, 1, 8, 3), 0.5)
+    reward, values = traffic_rewards(
+        plan_reward,
+        last_bad,
+        np.ones(1, dtype=bool),
+        uniforms,
+        np.array([[0.0, 1.0, 1.0]]),  # route 2 only
+        np.ones(1, dtype=bool),
+        entries,
+        s_path[None, :],
+        10,
+    )
+    order = np.argsort(-plan_reward, axis=1, kind="stable")
+    routes = np.ones((1, 2, 8), np.int64)
+    expected = best_rewards(
+        plan_reward, order, last_bad, routes, np.broadcast_to(starts, (1, 2, 8)).copy()
+    )
+    assert np.array_equal(values, expected)
+    assert np.array_equal(reward, expected.mean(axis=1))
+    assert values[0].tolist() == [11.0, 11.0, 14.0, 14.0] * 2
 
 
 MPC = build_planner(typed(overrides=["planner=mpc"]).planner, SCENARIO)
