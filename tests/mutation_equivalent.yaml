@@ -260,3 +260,8 @@
   before: "@njit(cache=True, inline=\"always\")"
   after: "@njit(cache=False, inline=\"always\")"
   reason: the on-disk cache only saves compiling again in a new process; the compiled function is the same
+- module: spap/planners/fused_traffic.py
+  operator: core/ReplaceComparisonOperator_Lt_LtE
+  before: "while route < 3 and route_edges[k, route] <= u:  # searchsorted(edges, u, \"right\")"
+  after: "while route <= 3 and route_edges[k, route] <= u:  # searchsorted(edges, u, \"right\")"
+  reason: "the last edge is the feasible weights' cumulative sum over their sum, the same additions in the same order, so exactly 1.0: a draw in [0, 1) stops by route 3, and the loop never reads past the edges"

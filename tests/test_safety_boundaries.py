@@ -13,9 +13,10 @@ import pytest
 from spap.config.schema import ScenarioConfig
 from spap.planners.rollout import action_grid
 from spap.planners.safety import ConflictWindow, SafetyEvaluator
-from spap.prediction.adapt import PredictionTracker
+from spap.prediction.adapt import AdaptedPrediction, PredictionTracker
 from spap.prediction.gaps import GapDistribution
 from spap.prediction.model import Prediction
+from spap.scenario.speed_box import SpeedBox
 from spap.scenario.state import State
 
 LIMIT_M = 10.0  # [m] the threshold (with its rounding margin, as the evaluator passes it)
@@ -111,3 +112,32 @@ def test_s_speeds_past_the_horizon_run_from_its_speed_at_the_end_to_v_d(s_v0_mps
     assert min(s_v0_mps, v_d) < end < max(s_v0_mps, v_d)  # not there yet after 30 steps
     expected = (end, v_d) if s_v0_mps < v_d else (v_d, end)
     assert (conflict.s_v_low_mps, conflict.s_v_high_mps) == expected
+
+
+@pytest.mark.parametrize(
+    "s_v_mps", [12.0, 31.0]
+)  # S below v_d (speeding up) and above it (slowing)
+def test_an_envelopes_speeds_after_the_horizon_are_its_ends_toward_v_d(s_v_mps: float) -> None:
+    """With S's parameters in a box, S's slowest and fastest speeds after the horizon are its envelope's
+    end speeds, each met by v_d (every trajectory moves monotonically to v_d), not any earlier step's."""
+    scenario = ScenarioConfig()
+    evaluator = SafetyEvaluator(scenario, action_grid(-6.0, 2.0, 2.0), 30, LIMIT_M)
+    state = State(5, 100.0, 20.0, 2, 130.0, s_v_mps, 0, True)
+    adapted = AdaptedPrediction(
+        probs=np.array([0.0, 1.0, 0.0]),
+        feasible=np.array([False, True, False]),
+        in_ego_lane=False,
+        entry_low_m=150.0,
+        entry_high_m=160.0,
+        consistent=True,
+        first_change_m=None,
+        previous_s_d_m=127.5,
+        s_box=SpeedBox(0.2, 0.8, 1.0, 3.0),
+    )
+    conflict = evaluator.conflict(state, adapted, 350.0)
+    envelope, v_d = conflict.envelope, scenario.desired_speed
+    assert not envelope.is_path
+    assert conflict.s_v_low_mps == min(float(envelope.v_low_mps[-1]), v_d)
+    assert conflict.s_v_high_mps == max(float(envelope.v_high_mps[-1]), v_d)
+    assert envelope.v_low_mps[1] != envelope.v_low_mps[-1]  # the ends are not the first step's
+    assert envelope.v_high_mps[1] != envelope.v_high_mps[-1]
