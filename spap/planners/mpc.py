@@ -277,24 +277,31 @@ class EgoQp:
             if len(self._window_rows_cache) >= WINDOW_CACHE_SIZE:
                 self._window_rows_cache.clear()
             first, last = steps
-            nb, h = self.blocks.shape[1], self.steps
-            on_window = self.position_rows[first - 1 : last]
-            qp_index = np.concatenate(
-                [np.arange(nb), nb + self._speed_kinks, np.arange(nb + h, nb + h + len(on_window))]
-            )
-            solved = np.ascontiguousarray(
-                np.vstack([self.speed_rows[self._speed_kinks], on_window])
-            )
-            rows = WindowRows(
-                np.ascontiguousarray(np.vstack([self.speed_rows, on_window])),
-                solved,
-                qp_index,
-                ColdStartDaqp(self._dense_hessian, solved, nb)
-                if self.config.qp_solver == "daqp"
-                else None,
+            # the window's bounds follow the z and speed bounds
+            start = self.blocks.shape[1] + self.steps
+            rows = self._rows(
+                np.arange(first - 1, last), np.arange(start, start + last - first + 1)
             )
             self._window_rows_cache[steps] = rows
         return rows
+
+    def _rows(
+        self, steps_at: np.ndarray, bounds_at: np.ndarray, workspace: bool = True
+    ) -> WindowRows:
+        """The bounded rows with the position rows of the 0-based horizon steps ``steps_at``, whose bounds sit at
+        ``bounds_at`` of the caller's bounds (after the z and speed bounds); with ``workspace``, DAQP set up for
+        them (when it is the solver)."""
+        nb = self.blocks.shape[1]
+        positions = self.position_rows[steps_at]
+        solved = np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], positions]))
+        return WindowRows(
+            np.ascontiguousarray(np.vstack([self.speed_rows, positions])),
+            solved,
+            np.concatenate([np.arange(nb), nb + self._speed_kinks, bounds_at]),
+            ColdStartDaqp(self._dense_hessian, solved, nb)
+            if workspace and self.config.qp_solver == "daqp"
+            else None,
+        )
 
     def _full(self, bounded: np.ndarray, steps: tuple[int, int], infinite: float) -> np.ndarray:
         """Bounds over every row (OSQP's fixed structure) from those over the bounded rows: ``infinite`` (-inf for
@@ -406,13 +413,10 @@ class EgoQp:
         if cached is None:
             if len(self._traffic_rows_cache) >= WINDOW_CACHE_SIZE:
                 self._traffic_rows_cache.clear()
-            positions = self.position_rows[on - nb - h]
-            rows = WindowRows(
-                np.ascontiguousarray(np.vstack([self.speed_rows, positions])),
-                np.ascontiguousarray(np.vstack([self.speed_rows[self._speed_kinks], positions])),
-                np.concatenate([np.arange(nb), nb + self._speed_kinks, on]),
+            cached = (
+                self._rows(on - nb - h, on, workspace=False),
+                np.concatenate([np.arange(nb + h), on]),
             )
-            cached = rows, np.concatenate([np.arange(nb + h), on])
             self._traffic_rows_cache[key] = cached
         return cached
 
