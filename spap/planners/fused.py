@@ -256,19 +256,18 @@ def spap_decision(
                 v_max_mps,
             )
             ok_low, gap_low = pair_ok(
-                0,
-                window_min,
+                window_min[0],
                 terminal,
                 horizon,
-                s_rel,
-                s_high_rel,
+                s_rel[steps],
+                s_high_rel[steps],
                 v0_mps,
                 v1,
-                followups,
-                f_dt,
-                half_f_dt,
-                bound,
-                ramps,
+                followups[0],
+                f_dt[0],
+                half_f_dt[0],
+                bound[0],
+                ramps[0],
                 step_s,
                 v_max_mps,
                 limit_m,
@@ -276,19 +275,18 @@ def spap_decision(
                 s_v_high_mps,
             )
             ok_high, gap_high = pair_ok(
-                n_f - 1,
-                window_min,
+                window_min[n_f - 1],
                 terminal,
                 horizon,
-                s_rel,
-                s_high_rel,
+                s_rel[steps],
+                s_high_rel[steps],
                 v0_mps,
                 v1,
-                followups,
-                f_dt,
-                half_f_dt,
-                bound,
-                ramps,
+                followups[n_f - 1],
+                f_dt[n_f - 1],
+                half_f_dt[n_f - 1],
+                bound[n_f - 1],
+                ramps[n_f - 1],
                 step_s,
                 v_max_mps,
                 limit_m,
@@ -324,19 +322,18 @@ def spap_decision(
         best_ok, best_any = -np.inf, -np.inf
         for j in range(n_f):
             ok, pair_gap = pair_ok(
-                j,
-                window_min,
+                window_min[j],
                 terminal,
                 horizon,
-                s_rel,
-                s_high_rel,
+                s_rel[steps],
+                s_high_rel[steps],
                 v0_mps,
                 v1,
-                followups,
-                f_dt,
-                half_f_dt,
-                bound,
-                ramps,
+                followups[j],
+                f_dt[j],
+                half_f_dt[j],
+                bound[j],
+                ramps[j],
                 step_s,
                 v_max_mps,
                 limit_m,
@@ -450,37 +447,36 @@ def _window_min_pair(
 
 @njit(cache=True, inline="always")
 def pair_ok(
-    j: int,
-    window_min: np.ndarray,
+    window_min_m: float,
     terminal: bool,
     horizon: float,
-    s_rel: np.ndarray,
-    s_high_rel: np.ndarray,
+    s_end_low_m: float,
+    s_end_high_m: float,
     v0_mps: float,
     v1_mps: float,
-    followups: np.ndarray,
-    f_dt: np.ndarray,
-    half_f_dt: np.ndarray,
-    bound: np.ndarray,
-    ramps: np.ndarray,
+    followup_mps2: float,
+    f_dt: float,
+    half_f_dt: float,
+    bound_mps: float,
+    ramp_steps: float,
     step_s: float,
     v_max_mps: float,
     limit_m: float,
     s_v_low_mps: float,
     s_v_high_mps: float,
 ) -> tuple[bool, float]:
-    """(safe against the whole union set, MinGap capped at NO_CONFLICT_GAP_M [m]) of follow-up ``j``; with
-    ``terminal``, also the check that the gap can only grow after the horizon."""
-    pair_gap = min(window_min[j], NO_CONFLICT_GAP_M)
+    """(safe against the whole union set, MinGap capped at NO_CONFLICT_GAP_M [m]) of a follow-up whose smallest
+    clearance over the window is ``window_min_m``; with ``terminal``, also the check that the gap can only grow
+    after the horizon (S's envelope ahead of the ego at the horizon's end: ``s_end_low_m``, ``s_end_high_m``).
+    Scalars only: a caller's loop indexes its arrays (a view made per call would cost more than the check)."""
+    pair_gap = min(window_min_m, NO_CONFLICT_GAP_M)
     ok = pair_gap > limit_m
     if terminal and ok:
         position, v_end = ego_at(
-            horizon, v0_mps, v1_mps, f_dt[j], half_f_dt[j], bound[j], ramps[j], step_s, v_max_mps
+            horizon, v0_mps, v1_mps, f_dt, half_f_dt, bound_mps, ramp_steps, step_s, v_max_mps
         )
-        end = s_rel.shape[0] - 1
-        f = followups[j]
-        behind = s_rel[end] - position > limit_m and f <= 0 and v_end <= s_v_low_mps
-        ahead = position - s_high_rel[end] > limit_m and f >= 0 and v_end >= s_v_high_mps
+        behind = s_end_low_m - position > limit_m and followup_mps2 <= 0 and v_end <= s_v_low_mps
+        ahead = position - s_end_high_m > limit_m and followup_mps2 >= 0 and v_end >= s_v_high_mps
         ok = behind or ahead
     return ok, pair_gap
 
