@@ -212,11 +212,13 @@ def comfort(accel_mps2: np.ndarray, step_s: float) -> dict[str, float | int]:
     """Ride comfort of the applied accelerations of an episode's steps (ours, not in the paper): the largest
     and the mean absolute jerk, and the number of jumps of ACCEL_JUMP_MPS2 or more between consecutive steps."""
     change = np.abs(np.diff(accel_mps2))
+    if not change.size:
+        return {"max_abs_jerk_mps3": 0.0, "mean_abs_jerk_mps3": 0.0, "accel_jumps": 0}
     jerk = change / step_s
-    return {
-        "max_abs_jerk_mps3": float(jerk.max()) if jerk.size else 0.0,
-        "mean_abs_jerk_mps3": float(jerk.mean()) if jerk.size else 0.0,
-        "accel_jumps": int((change >= ACCEL_JUMP_MPS2).sum()),
+    return {  # a sum over the size is numpy's mean, without its wrapper's cost
+        "max_abs_jerk_mps3": float(jerk.max()),
+        "mean_abs_jerk_mps3": float(jerk.sum()) / jerk.size,
+        "accel_jumps": int(np.count_nonzero(change >= ACCEL_JUMP_MPS2)),
     }
 
 
@@ -318,9 +320,12 @@ def _trace(
 
 def _metrics(spec: EpisodeSpec, planner: Planner, trace: dict[str, np.ndarray]) -> dict[str, Any]:
     unsafe = trace["unsafe"].astype(bool)
+    unsafe_steps = int(np.count_nonzero(unsafe))
     same_lane = trace["s_lane"] == EGO_LANE
     gaps = np.abs(trace["s_d"] - trace["ego_d"])[same_lane]
     times = planner.decision_times_s
+    speeds = trace["ego_v"][1:]
+    # each mean is a sum over the size, as numpy's mean is (without its wrapper's cost)
     return {
         "episode": spec.episode,
         "planner": planner.display_name,
@@ -329,14 +334,14 @@ def _metrics(spec: EpisodeSpec, planner: Planner, trace: dict[str, np.ndarray]) 
         "p1": spec.route_probs[0],
         "p2": spec.route_probs[1],
         "p3": spec.route_probs[2],
-        "safe": bool(not unsafe.any()),
-        "unsafe_steps": int(unsafe.sum()),
-        "first_unsafe_step": int(np.argmax(unsafe)) if unsafe.any() else -1,
-        "collision_steps": int(trace["collision"].sum()),
+        "safe": unsafe_steps == 0,
+        "unsafe_steps": unsafe_steps,
+        "first_unsafe_step": int(unsafe.argmax()) if unsafe_steps else -1,
+        "collision_steps": int(np.count_nonzero(trace["collision"])),
         "min_gap_m": float(gaps.min()) if gaps.size else float("nan"),
-        "average_speed": float(trace["ego_v"][1:].mean()),
+        "average_speed": float(speeds.sum()) / speeds.size,
         "final_speed": float(trace["ego_v"][-1]),
-        "plan_time_mean_s": float(times.mean()),
+        "plan_time_mean_s": float(times.sum()) / times.size,
         "plan_time_max_s": float(times.max()),
         "fallback_steps": planner.fallback_steps,
         "lc1_m": spec.lane_change_points_m[0],

@@ -137,18 +137,20 @@ def _draw_behaviour(
     noise = rng.uniform(-1.0, 1.0, size=2) * (
         scenario.lc_noise_halfwidth_m + stress.lc_noise_excess_m
     )
-    probs = np.asarray(
-        scenario.route_probs if scenario.route_probs is not None else sampled_probs, dtype=float
-    )
-    probs = probs / probs.sum()
-    route = 1 + int(np.searchsorted(np.cumsum(probs), route_u, side="right"))
-    route = min(route, 3)
-    gaps = scenario.lc_aggr_coeff_m * q_a + scenario.lc_const_m + noise
+    # in Python floats, numpy's operations in numpy's order (a sum of three is ((p1 + p2) + p3) there too):
+    # numpy's calls on three numbers cost more than the arithmetic
+    raw = scenario.route_probs if scenario.route_probs is not None else sampled_probs.tolist()
+    total = float(raw[0]) + float(raw[1]) + float(raw[2])
+    p1, p2, p3 = float(raw[0]) / total, float(raw[1]) / total, float(raw[2]) / total
+    # the first route whose cumulative share exceeds the uniform draw (searchsorted, side="right")
+    route = 1 + (p1 <= route_u) + (p1 + p2 <= route_u) + (p1 + p2 + p3 <= route_u)
+    q_a = float(q_a)
+    mean_gap_m = scenario.lc_aggr_coeff_m * q_a + scenario.lc_const_m
     return (
-        (float(probs[0]), float(probs[1]), float(probs[2])),
-        route,
-        float(q_a),
-        (float(gaps[0]), float(gaps[1])),
+        (p1, p2, p3),
+        min(route, 3),
+        q_a,
+        (mean_gap_m + float(noise[0]), mean_gap_m + float(noise[1])),
     )
 
 
