@@ -203,8 +203,9 @@ def test_mpc_rows_safe_and_between_idm3_and_spap_on_the_same_episodes(table1_run
 
 
 def _window_qps(name: str, last_accels: list[float]):  # type: ignore[no-untyped-def]
-    """(rows, [(linear, upper, lower)] of the behind branch) of hand-built case ``name`` for several last accelerations
-    and ego speeds: QPs with the same rows, as consecutive decisions with one window meet them."""
+    """(rows, [(linear, upper, lower)] of the behind branch, bounds over every bounded row) of hand-built case
+    ``name`` for several last accelerations and ego speeds: QPs with the same rows, as consecutive decisions with
+    one window meet them."""
     qp = EgoQp(STEPS, SCENARIO, CONFIG)
     state, feasible, in_lane, entry = CASES[name]
     problems = []
@@ -215,7 +216,7 @@ def _window_qps(name: str, last_accels: list[float]):  # type: ignore[no-untyped
             steps, (lower, upper, _) = qp._conflict_bounds(moved, conflict)
             rows = qp._window_rows(steps)
             linear = qp._linear(ego_v, last_accel)
-            problems.append((linear, upper[0][rows.solved_index], lower[0][rows.solved_index]))
+            problems.append((linear, upper[0], lower[0]))
     return qp, rows, problems
 
 
@@ -226,21 +227,19 @@ def test_a_cold_started_daqp_workspace_solves_each_qp_as_if_it_were_the_first(na
     ``daqp.solve``, which refactorises, agrees to solver precision)."""
     import daqp
 
-    from spap.planners.mpc import ColdStartDaqp
+    from spap.planners.daqp_workspace import DaqpWorkspace
 
     qp, rows, problems = _window_qps(name, [-3.0, 0.0, 1.5])
-    first = [
-        ColdStartDaqp(qp._dense_hessian, rows.solved, qp.blocks.shape[1]).solve(*p)
-        for p in problems
-    ]
+    index, nb = rows.solved_index, qp.blocks.shape[1]
+    first = [DaqpWorkspace(qp._dense_hessian, rows.solved, nb).solve(*p, index) for p in problems]
     for order in (range(len(problems)), reversed(range(len(problems))), [2, 0, 5, 1, 4, 3]):
-        shared = ColdStartDaqp(qp._dense_hessian, rows.solved, qp.blocks.shape[1])
+        shared = DaqpWorkspace(qp._dense_hessian, rows.solved, nb)
         for k in order:
-            z, cost, flag = shared.solve(*problems[k])
+            z, cost, flag = shared.solve(*problems[k], index)
             assert np.array_equal(z, first[k][0]) and cost == first[k][1] and flag == first[k][2]
     for (linear, upper, lower), (z, cost, flag) in zip(problems, first):
         fresh_z, fresh_cost, fresh_flag, _ = daqp.solve(
-            qp._dense_hessian, linear, rows.solved, upper, lower
+            qp._dense_hessian, linear, rows.solved, upper[index], lower[index]
         )
         assert flag == fresh_flag
         if flag >= 1:

@@ -39,6 +39,7 @@ from spap.config.checks import require
 from spap.config.planners import MpcPlannerConfig
 from spap.config.schema import ScenarioConfig
 from spap.planners.base import Diagnostics, EpisodeContext, Planner
+from spap.planners.daqp_workspace import DaqpWorkspace
 from spap.planners.fused_traffic import FIRST, LAST, TERMINAL
 from spap.planners.qp_rows import branch_bounds, linear_cost, traffic_choices, verified_plan
 from spap.planners.rollout import SEnvelope, action_grid
@@ -56,35 +57,9 @@ from spap.scenario.state import State
 BRANCHES = ("behind", "ahead")
 # [-] ours: the bounded-row matrices and their DAQP workspaces kept (~50 kB each)
 WINDOW_CACHE_SIZE = 512
-DAQP_SETUP_BOUND = 1e30  # bounds of the set-up problem only: every solve replaces them
 # [m/s] speed of the set-up problem only: every solve replaces its vectors
 OSQP_SETUP_SPEED_MPS = 25.0
 _SOLVED = {int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE)}
-
-
-class ColdStartDaqp:
-    """DAQP set up once for one QP's Hessian and rows, solving each QP of that shape from a cold start.
-
-    Between decisions with the same conflict window only the linear cost and the bounds change, so DAQP keeps
-    its factorisation of H and the rows it scaled by it; every solve starts from an empty working set (``sense``
-    all zero), so no solve depends on the one before (tests/test_mpc.py checks it). Its optimum is DAQP's own,
-    within ~1e-11 of a fresh ``daqp.solve`` of the same QP (which refactorises) on real episodes' QPs.
-    """
-
-    def __init__(self, hessian: np.ndarray, rows: np.ndarray, n_simple: int) -> None:
-        n_bounds = n_simple + rows.shape[0]  # DAQP: the first bounds are simple bounds on z
-        self._cold = np.zeros(n_bounds, dtype=np.intc)  # no constraint active at the start
-        self._model = daqp.Model()
-        far = np.full(n_bounds, DAQP_SETUP_BOUND)
-        self._model.setup(hessian, np.zeros(hessian.shape[0]), rows, far, -far, self._cold)
-
-    def solve(
-        self, linear: np.ndarray, upper: np.ndarray, lower: np.ndarray
-    ) -> tuple[np.ndarray, float, int]:
-        """(z, 0.5 z'Hz + q'z, DAQP's exit flag) of the QP with this linear cost and these bounds."""
-        self._model.update(f=linear, bupper=upper, blower=lower, sense=self._cold)
-        z, cost, flag, _ = self._model.solve()
-        return np.asarray(z), float(cost), int(flag)
 
 
 @dataclass(frozen=True)
@@ -102,7 +77,7 @@ class WindowRows:
     solved: np.ndarray
     solved_index: np.ndarray
     # DAQP set up for ``solved`` (a window's rows; None: each QP is solved afresh)
-    daqp: ColdStartDaqp | None = None
+    daqp: DaqpWorkspace | None = None
 
 
 class Plan(NamedTuple):
@@ -298,7 +273,7 @@ class EgoQp:
             np.ascontiguousarray(np.vstack([self.speed_rows, positions])),
             solved,
             np.concatenate([np.arange(nb), nb + self._speed_kinks, bounds_at]),
-            ColdStartDaqp(self._dense_hessian, solved, nb)
+            DaqpWorkspace(self._dense_hessian, solved, nb)
             if workspace and self.config.qp_solver == "daqp"
             else None,
         )
@@ -432,11 +407,16 @@ class EgoQp:
         """Block accelerations and cost (0.5 z'Hz + q'z) of one branch's QP given the bounds of the bounded rows
         (the window's 1-based ``steps``), or None if not solved."""
         if self.config.qp_solver == "daqp":  # the first nb bounds are DAQP's simple bounds on z
-            bounds = upper[rows.solved_index], lower[rows.solved_index]
             if rows.daqp is not None:
-                z, cost, flag = rows.daqp.solve(linear, *bounds)
+                z, cost, flag = rows.daqp.solve(linear, upper, lower, rows.solved_index)
             else:
-                z, cost, flag, _ = daqp.solve(self._dense_hessian, linear, rows.solved, *bounds)
+                z, cost, flag, _ = daqp.solve(
+                    self._dense_hessian,
+                    linear,
+                    rows.solved,
+                    upper[rows.solved_index],
+                    lower[rows.solved_index],
+                )
             return (np.asarray(z), float(cost)) if flag >= 1 else None
         solver = self.solvers[branch]  # OSQP keeps every row: its matrix is set up once
         solver.update(

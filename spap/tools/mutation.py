@@ -99,6 +99,10 @@ MODULES: dict[str, tuple[str, ...]] = {
         FUSED_TRAFFIC,
         "tests/test_theorem_kinematic.py",
     ),  # its SUMO tests aside
+    "spap/planners/daqp_workspace.py": (
+        "tests/test_daqp_workspace.py",
+        "tests/test_mpc.py",
+    ),
     "spap/prediction/adapt.py": (
         "tests/test_adapt_boundaries.py",
         "tests/test_prediction.py",
