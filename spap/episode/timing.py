@@ -12,7 +12,7 @@ import numpy as np
 from spap.config.pipelines import SweepConfig
 from spap.episode.simulate import simulate_episode
 from spap.episode.worker import worker_simulator
-from spap.planners.base import build_planner
+from spap.planners.base import Planner, build_planner
 from spap.scenario.spec import sample_episode
 from spap.sim.sumo import SumoSimulator
 
@@ -22,10 +22,14 @@ K = TypeVar("K")  # what the timed configs are keyed by (a planner name, an N_s)
 
 
 def time_planner(
-    config: SweepConfig, episodes: range, simulator_name: str = "sumo"
+    config: SweepConfig,
+    episodes: range,
+    simulator_name: str = "sumo",
+    planner: Planner | None = None,
 ) -> dict[str, np.ndarray]:
-    """Decision times [ms] over every step of ``episodes``, and each episode's wall time [s]."""
-    planner = build_planner(config.planner, config.scenario)
+    """Decision times [ms] over every step of ``episodes``, and each episode's wall time [s]; with ``planner``
+    (built from ``config``), that one, as a sweep's worker keeps its planner over a chunk of episodes."""
+    planner = build_planner(config.planner, config.scenario) if planner is None else planner
     simulator = worker_simulator(simulator_name, config.scenario, config.seed)
     decisions, episode_s = [], []
     for episode in episodes:
@@ -59,23 +63,26 @@ def time_interleaved(
     bare_sumo: SweepConfig | None = None,
 ) -> dict[K | str, dict[str, Any]]:
     """Time every config on the same episodes, in ``rounds`` interleaved slices, so that a slow spell of a
-    shared machine hits every config alike; the statistics pool all slices. Each config first runs one untimed
-    episode (its compiled code loads from the cache on first use, ~0.5 s, which would be the mean's). With
-    ``bare_sumo``, the bare SUMO loop of its episodes is timed in the same slices, under ``BARE_SUMO``."""
+    shared machine hits every config alike; the statistics pool all slices. Each config's planner is built once
+    and kept over its slices (as a sweep's worker keeps one over a chunk of 100 episodes: its caches, such as
+    MPC's QP rows, stay warm) and first runs one untimed episode (its compiled code loads from the cache on
+    first use, ~0.5 s, which would be the mean's). With ``bare_sumo``, the bare SUMO loop of its episodes is
+    timed in the same slices, under ``BARE_SUMO``."""
     slices = np.array_split(np.arange(episodes), rounds)
     pooled: dict[K, list[dict[str, np.ndarray]]] = {name: [] for name in configs}
     bare: list[np.ndarray] = []
     warm_up = range(episodes, episodes + 1)  # one untimed episode each, outside the timed ones
     if bare_sumo is not None:
         time_bare_sumo(bare_sumo, warm_up)
-    for config in configs.values():
-        time_planner(config, warm_up, simulator_name)
+    planners = {name: build_planner(c.planner, c.scenario) for name, c in configs.items()}
+    for name, config in configs.items():
+        time_planner(config, warm_up, simulator_name, planners[name])
     for ids in slices:
         chosen = range(int(ids[0]), int(ids[-1]) + 1)
         if bare_sumo is not None:
             bare.append(time_bare_sumo(bare_sumo, chosen))
         for name, config in configs.items():
-            pooled[name].append(time_planner(config, chosen, simulator_name))
+            pooled[name].append(time_planner(config, chosen, simulator_name, planners[name]))
     out: dict[K | str, dict[str, Any]] = {}
     if bare:
         seconds = np.concatenate(bare)
