@@ -53,12 +53,16 @@ class State(NamedTuple):
     def with_s(self, vehicle: VehicleState) -> State:
         """This state with ``vehicle`` in S's place and no others: what reasoning about one vehicle reads
         (its Adapt, its SafetyEval)."""
-        return self._replace(
-            s_d=vehicle.d_m,
-            s_v=vehicle.v_mps,
-            s_lane=vehicle.lane,
-            s_indicating_right=vehicle.indicating_right,
-            others=(),
+        return State(  # positional: a third of ``_replace``'s cost, once per vehicle and decision
+            self.step,
+            self.ego_d,
+            self.ego_v,
+            self.ego_lane,
+            vehicle.d_m,
+            vehicle.v_mps,
+            vehicle.lane,
+            vehicle.indicating_right,
+            self.collision,
         )
 
     def is_unsafe(self, min_gap_m: float) -> bool:
