@@ -265,3 +265,18 @@
   before: "while route < 3 and route_edges[k, route] <= u:  # searchsorted(edges, u, \"right\")"
   after: "while route <= 3 and route_edges[k, route] <= u:  # searchsorted(edges, u, \"right\")"
   reason: "the last edge is the feasible weights' cumulative sum over their sum, the same additions in the same order, so exactly 1.0: a draw in [0, 1) stops by route 3, and the loop never reads past the edges"
+- module: spap/planners/daqp_workspace.py
+  operator: core/ReplaceComparisonOperator_Lt_LtE
+  before: "if set_up < 0:"
+  after: "if set_up <= 0:"
+  reason: DAQP's setup_daqp returns 1 on success and a negative flag otherwise, never 0
+- module: spap/planners/daqp_workspace.py
+  operator: core/ReplaceTrueWithFalse
+  before: "@njit(cache=True)"
+  after: "@njit(cache=False)"
+  reason: caching only spares the next process the compilation; the compiled code is the same
+- module: spap/planners/daqp_workspace.py
+  operator: core/ReplaceBinaryOperator_Add_Mul
+  before: "size = ctypes.sizeof(struct) + _STRUCT_PADDING_BYTES"
+  after: "size = ctypes.sizeof(struct) * _STRUCT_PADDING_BYTES"
+  reason: a larger zeroed buffer; DAQP reads only the struct at its start

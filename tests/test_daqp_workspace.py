@@ -69,7 +69,7 @@ def test_each_solve_gives_daqps_bits_of_a_fresh_set_up_in_any_order(
         linear, upper, lower = problems[k]
         z, cost, flag = workspace.solve(linear, upper, lower, np.arange(upper.size))
         if (lower > upper).any():
-            assert flag == EXIT_INFEASIBLE
+            assert flag == EXIT_INFEASIBLE and flag < 1  # MPC takes a flag >= 1 as solved
             continue
         want_z, want_cost, want_flag = _model_cold_solve(hessian, rows, linear, upper, lower)
         assert flag == want_flag

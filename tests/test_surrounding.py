@@ -29,6 +29,46 @@ def test_zero_probability_route_never_drawn() -> None:
     assert {sample_episode(1, k, scenario, AggressivenessConfig()).route for k in range(500)} == {3}
 
 
+class _FixedDraws:
+    """Stands in for an episode's generator: the Dirichlet shares and the route's uniform draw given."""
+
+    def __init__(self, shares: list[float], route_u: float) -> None:
+        self.shares, self.route_u = shares, route_u
+
+    def dirichlet(self, alpha: list[float]) -> np.ndarray:
+        return np.array(self.shares)
+
+    def random(self) -> float:
+        return self.route_u
+
+    def uniform(self, low: float, high: float, size: int | None = None) -> np.ndarray | float:
+        return np.zeros(size) if size is not None else 0.5 * (low + high)
+
+
+@pytest.mark.parametrize(
+    "shares, route_u, route",
+    [
+        ([0.25, 0.25, 0.5], 0.25 - 2**-50, 1),
+        ([0.25, 0.25, 0.5], 0.25, 2),  # a draw exactly on a cumulative share goes to the next route
+        ([0.25, 0.25, 0.5], 0.5, 3),
+        ([0.25, 0.25, 0.5], 1.0 - 2**-53, 3),
+        ([0.0, 0.5, 0.5], 0.0, 2),  # a route without share is never drawn, not even on its edge
+        ([0.5, 0.0, 0.5], 0.5, 3),
+    ],
+)
+def test_the_route_is_numpys_searchsorted_of_the_draw_in_the_cumulative_shares(
+    scenario, aggressiveness, shares: list[float], route_u: float, route: int
+) -> None:  # type: ignore[no-untyped-def]
+    from spap.config.schema import StressConfig
+    from spap.scenario.spec import _draw_behaviour
+
+    probs, got, _, _ = _draw_behaviour(
+        _FixedDraws(shares, route_u), scenario, aggressiveness, StressConfig()
+    )
+    numpy_route = min(1 + int(np.searchsorted(np.cumsum(shares), route_u, side="right")), 3)
+    assert got == numpy_route == route and probs == tuple(shares)
+
+
 def test_sampled_probabilities_are_uniform_on_the_simplex(scenario, aggressiveness) -> None:  # type: ignore[no-untyped-def]
     p = np.array([sample_episode(0, k, scenario, aggressiveness).route_probs for k in range(N)])
     assert np.allclose(p.sum(axis=1), 1.0)

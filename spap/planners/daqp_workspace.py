@@ -154,9 +154,9 @@ class DaqpWorkspace:
         )
         self._work = np.zeros(WORKSPACE_BYTES, dtype=np.uint8)
         setup_s = c_double(0.0)
-        flag = _LIB.setup_daqp(self._problem.ctypes.data, self._work.ctypes.data, setup_s)
-        if flag < 0:
-            raise RuntimeError(f"DAQP could not set up the QP (exit flag {flag})")
+        set_up = _LIB.setup_daqp(self._problem.ctypes.data, self._work.ctypes.data, setup_s)
+        if set_up < 0:
+            raise RuntimeError(f"DAQP could not set up the QP (exit flag {set_up})")
         weakref.finalize(self, _free, self._work)
 
     def solve(

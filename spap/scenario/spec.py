@@ -142,13 +142,14 @@ def _draw_behaviour(
     raw = scenario.route_probs if scenario.route_probs is not None else sampled_probs.tolist()
     total = float(raw[0]) + float(raw[1]) + float(raw[2])
     p1, p2, p3 = float(raw[0]) / total, float(raw[1]) / total, float(raw[2]) / total
-    # the first route whose cumulative share exceeds the uniform draw (searchsorted, side="right")
-    route = 1 + (p1 <= route_u) + (p1 + p2 <= route_u) + (p1 + p2 + p3 <= route_u)
+    # the first route whose cumulative share exceeds the uniform draw (numpy's searchsorted, side="right"),
+    # route 3 if none does (the shares' sum may round below the draw)
+    route = 1 + (p1 <= route_u) + (p1 + p2 <= route_u)
     q_a = float(q_a)
     mean_gap_m = scenario.lc_aggr_coeff_m * q_a + scenario.lc_const_m
     return (
         (p1, p2, p3),
-        min(route, 3),
+        route,
         q_a,
         (mean_gap_m + float(noise[0]), mean_gap_m + float(noise[1])),
     )
