@@ -101,6 +101,18 @@ def test_a_qp_with_no_rows_is_its_simple_bounds() -> None:
     assert flag >= 1 and np.array_equal(z, [-1.0, 1.0])
 
 
+def test_a_qp_of_another_shape_is_refused() -> None:
+    """The buffers DAQP reads hold this workspace's shape: a cost or a set of solved rows of another size
+    would leave some stale or write past them."""
+    workspace = DaqpWorkspace(np.eye(2), np.ones((1, 2)), 2)
+    bounds = np.ones(3)
+    with pytest.raises(ValueError, match="differ in number"):
+        workspace.solve(np.ones(3), bounds, -bounds, np.arange(3))
+    with pytest.raises(ValueError, match="differ in number"):
+        workspace.solve(np.ones(2), bounds, -bounds, np.arange(2))
+    assert workspace.solve(np.ones(2), bounds, -bounds, np.arange(3))[2] >= 1
+
+
 def test_a_hessian_that_is_not_positive_definite_is_refused() -> None:
     with pytest.raises(RuntimeError, match="could not set up"):
         DaqpWorkspace(-np.eye(3), np.ones((1, 3)), 3)

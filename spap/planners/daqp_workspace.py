@@ -249,6 +249,8 @@ def _cold_solve(
 ) -> tuple[np.ndarray, float, int]:
     """Copy the QP's numbers into the problem's buffers, refresh DAQP's scaled data, solve from an empty
     working set and read (z, cost, exit flag)."""
+    if linear.shape[0] != linear_buffer.shape[0] or index.shape[0] != upper_buffer.shape[0]:
+        raise ValueError("the QP's cost or solved rows differ in number from the workspace's")
     for i in range(linear.shape[0]):
         linear_buffer[i] = linear[i]
     contradictory = False
