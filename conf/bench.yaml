@@ -14,7 +14,7 @@ defaults:
 
 planners: [idm1, idm2, idm3, mpc, mpc_agg, spap, spap_agg]   # planners timed
 episodes: 40            # [episodes] ours: per planner, the decision timings in SUMO in one process (4,800 decisions each)
-rounds: 20             # [-] ours: interleaved slices of 2 episodes, so a slow spell of a shared machine (seconds) hits every planner alike
+rounds: 4              # [-] ours: interleaved slices of 10 episodes, so a slow spell of a shared machine hits every planner alike (finer slices lower every ratio: docs/benchmarks.md)
 n_samples: 50           # [-] N_s of the SPAP rows, the paper's Table II sweet spot
 n_samples_values: [10, 25, 50, 100, 200]   # [-] paper Table II: N_s for the time-against-N_s curve
 speedup_planner: spap   # planner of the n_jobs = 1 vs 2 comparison

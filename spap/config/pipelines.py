@@ -433,7 +433,7 @@ class BenchConfig(RunSettings):
     # code raising on an episode of the bench's sweeps: stop | carry_on (docs/failures.md)
     on_failure: OnFailure = OnFailure.stop
     # [-] interleaved slices of those episodes (a slow spell hits every planner alike)
-    rounds: int = 20
+    rounds: int = 4
     n_samples: int = 50  # [-] N_s of the SPAP rows (paper Table II's sweet spot)
     n_samples_values: list[int] = field(default_factory=lambda: [10, 25, 50, 100, 200])
     speedup_planner: str = "spap"
