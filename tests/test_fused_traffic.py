@@ -22,12 +22,12 @@ from hypothesis import strategies as st
 import spap.planners.spap as spap_module
 from spap.episode.simulate import make_context, simulate_episode
 from spap.episode.worker import worker_simulator
-from spap.planners.base import Diagnostics, build_planner
+from spap.planners.base import build_planner
 from spap.planners.fused_traffic import FIRST, LAST, ROWS_EXIT, TERMINAL, traffic_rewards
 from spap.planners.mpc import BRANCHES, EgoQp, Plan, WindowRows
 from spap.planners.qp_rows import traffic_choices
 from spap.planners.safety import NO_CONFLICT_GAP_M, Conflict, SafetyEvaluator
-from spap.planners.spap import Evaluation, SpapPlanner, choose_action
+from spap.planners.spap import Evaluation, SpapPlanner
 from spap.planners.spap import skip_uniforms as skip
 from spap.planners.traffic import (
     TrafficSafety,
@@ -510,17 +510,9 @@ class PlainTrafficSpap(SpapPlanner):
         result = Evaluation(
             self.actions, safe, min_gap, reward / steps, results[0].window, per_sample / steps
         )
-        index, fallback = choose_action(result, self.config, self.previous_accel)
-        self.fallback_steps += fallback
-        self.last_decision = Diagnostics(
-            adapted=adapted[0],
-            evaluation=result,
-            index=index,
-            fallback=fallback,
-            traffic=tuple((a, r.window) for a, r in zip(adapted[1:], results[1:])),
+        return self._choose(
+            result, adapted[0], tuple((a, r.window) for a, r in zip(adapted[1:], results[1:]))
         )
-        self.previous_accel = float(result.actions[index])
-        return self.previous_accel
 
 
 def reference_choices(

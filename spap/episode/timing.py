@@ -22,14 +22,10 @@ K = TypeVar("K")  # what the timed configs are keyed by (a planner name, an N_s)
 
 
 def time_planner(
-    config: SweepConfig,
-    episodes: range,
-    simulator_name: str = "sumo",
-    planner: Planner | None = None,
+    config: SweepConfig, planner: Planner, episodes: range, simulator_name: str = "sumo"
 ) -> dict[str, np.ndarray]:
-    """Decision times [ms] over every step of ``episodes``, and each episode's wall time [s]; with ``planner``
-    (built from ``config``), that one, as a sweep's worker keeps its planner over a chunk of episodes."""
-    planner = build_planner(config.planner, config.scenario) if planner is None else planner
+    """Decision times [ms] of ``planner`` (built from ``config``, kept across calls as a sweep's worker keeps
+    one over a chunk of episodes) over every step of ``episodes``, and each episode's wall time [s]."""
     simulator = worker_simulator(simulator_name, config.scenario, config.seed)
     decisions, episode_s = [], []
     for episode in episodes:
@@ -76,13 +72,13 @@ def time_interleaved(
         time_bare_sumo(bare_sumo, warm_up)
     planners = {name: build_planner(c.planner, c.scenario) for name, c in configs.items()}
     for name, config in configs.items():
-        time_planner(config, warm_up, simulator_name, planners[name])
+        time_planner(config, planners[name], warm_up, simulator_name)
     for ids in slices:
         chosen = range(int(ids[0]), int(ids[-1]) + 1)
         if bare_sumo is not None:
             bare.append(time_bare_sumo(bare_sumo, chosen))
         for name, config in configs.items():
-            pooled[name].append(time_planner(config, chosen, simulator_name, planners[name]))
+            pooled[name].append(time_planner(config, planners[name], chosen, simulator_name))
     out: dict[K | str, dict[str, Any]] = {}
     if bare:
         seconds = np.concatenate(bare)

@@ -127,7 +127,8 @@ class DaqpWorkspace:
         self._linear = np.zeros(n)
         self._upper = np.full(m, DAQP_SETUP_BOUND)
         self._lower = np.full(m, -DAQP_SETUP_BOUND)
-        self._sense = np.zeros(m, dtype=np.intc)  # no constraint active at the start
+        # no constraint active: each update copies it into DAQP's own working set, which DAQP alone writes
+        self._sense = np.zeros(m, dtype=np.intc)
         self._x, self._lam = np.zeros(n), np.zeros(m)
         problem = _Problem(
             n,
@@ -174,7 +175,6 @@ class DaqpWorkspace:
             self._linear,
             self._upper,
             self._lower,
-            self._sense,
             self._x,
             linear,
             upper,
@@ -240,7 +240,6 @@ def _cold_solve(
     linear_buffer: np.ndarray,
     upper_buffer: np.ndarray,
     lower_buffer: np.ndarray,
-    sense: np.ndarray,
     x: np.ndarray,
     linear: np.ndarray,
     upper: np.ndarray,
@@ -257,7 +256,6 @@ def _cold_solve(
     for i in range(index.shape[0]):
         upper_buffer[i] = upper[index[i]]
         lower_buffer[i] = lower[index[i]]
-        sense[i] = 0
         contradictory = contradictory or lower_buffer[i] > upper_buffer[i]
     # DAQP refuses such bounds in its update and keeps part of the refused data for the next solve (and a
     # solve after a refused update reports the QP solved): it never sees them, and the QP is infeasible

@@ -78,14 +78,9 @@ def is_leader(rule: LeaderRule, state: State) -> bool:
 def leader(rule: LeaderRule, state: State) -> tuple[float, float] | None:
     """(position [m], speed [m/s]) of the nearest surrounding vehicle ahead that leads the ego under ``rule``;
     None: none does."""
-    ego_d = state.ego_d
-    best = (
-        (state.s_d, state.s_v)
-        if leads(rule, ego_d, state.s_d, state.s_lane, state.s_indicating_right)
-        else None
-    )
+    best = (state.s_d, state.s_v) if is_leader(rule, state) else None
     for other in state.others:
-        if leads(rule, ego_d, other.d_m, other.lane, other.indicating_right) and (
+        if leads(rule, state.ego_d, other.d_m, other.lane, other.indicating_right) and (
             best is None or other.d_m < best[0]
         ):
             best = (other.d_m, other.v_mps)

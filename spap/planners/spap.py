@@ -457,10 +457,20 @@ class SpapPlanner(Planner):
         result = self.evaluator.evaluate(
             state, adapted, entries, diverge_m, self._speed_samples(adapted), conflict
         )
+        return self._choose(result, adapted)
+
+    def _choose(
+        self,
+        result: Evaluation,
+        adapted: AdaptedPrediction,
+        traffic: tuple[tuple[AdaptedPrediction, ConflictWindow], ...] = (),
+    ) -> float:
+        """Alg. 1's choice from ``result`` [m/s^2], counted if it falls back and recorded with S's adapted
+        prediction (and, in traffic, each further vehicle's with its window)."""
         index, fallback = choose_action(result, self.config, self.previous_accel)
         self.fallback_steps += fallback
         self.last_decision = Diagnostics(
-            adapted=adapted, evaluation=result, index=index, fallback=fallback
+            adapted=adapted, evaluation=result, index=index, fallback=fallback, traffic=traffic
         )
         self.previous_accel = float(result.actions[index])
         return self.previous_accel
@@ -511,17 +521,7 @@ class SpapPlanner(Planner):
             conflicts.windows[0],
             per_sample / steps if self.evaluator.keep_samples else None,
         )
-        index, fallback = choose_action(result, self.config, self.previous_accel)
-        self.fallback_steps += fallback
-        self.last_decision = Diagnostics(
-            adapted=adapted[0],
-            evaluation=result,
-            index=index,
-            fallback=fallback,
-            traffic=tuple(zip(adapted[1:], conflicts.windows[1:])),
-        )
-        self.previous_accel = float(result.actions[index])
-        return self.previous_accel
+        return self._choose(result, adapted[0], tuple(zip(adapted[1:], conflicts.windows[1:])))
 
     def _speed_samples(self, adapted: AdaptedPrediction) -> tuple[np.ndarray, np.ndarray] | None:
         """(rows, N) speed gains [1/s] and maximum accelerations [m/s^2] of S for this step's samples, uniform over

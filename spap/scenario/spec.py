@@ -140,8 +140,9 @@ def _draw_behaviour(
     # in Python floats, numpy's operations in numpy's order (a sum of three is ((p1 + p2) + p3) there too):
     # numpy's calls on three numbers cost more than the arithmetic
     raw = scenario.route_probs if scenario.route_probs is not None else sampled_probs.tolist()
-    total = float(raw[0]) + float(raw[1]) + float(raw[2])
-    p1, p2, p3 = float(raw[0]) / total, float(raw[1]) / total, float(raw[2]) / total
+    r1, r2, r3 = (float(share) for share in raw)
+    total = r1 + r2 + r3
+    p1, p2, p3 = r1 / total, r2 / total, r3 / total
     # the first route whose cumulative share exceeds the uniform draw (numpy's searchsorted, side="right"),
     # route 3 if none does (the shares' sum may round below the draw)
     route = 1 + (p1 <= route_u) + (p1 + p2 <= route_u)
