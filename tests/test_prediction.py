@@ -13,8 +13,8 @@ from scipy import stats
 from spap.config.schema import AggressivenessConfig, PredictionConfig
 from spap.prediction.adapt import PredictionTracker
 from spap.prediction.gaps import GapDistribution
-from spap.prediction.model import Prediction, build_prediction
-from spap.scenario.spec import sample_episode
+from spap.prediction.model import Prediction, PredictionInput, build_prediction
+from spap.scenario.spec import PREDICTION_STREAM, sample_episode
 from spap.scenario.speed_box import SpeedBox, SpeedNarrowing
 from spap.scenario.state import State
 from spap.scenario.surrounding import SurroundingDriver
@@ -119,6 +119,48 @@ def test_validate_rejects_bad_probabilities() -> None:
         Prediction(np.array([0.5, 0.2, 0.2]), gap, 100.0, 350.0).validate()
     with pytest.raises(ValueError, match="shape"):
         Prediction(np.array([0.5, 0.5]), gap, 100.0, 350.0).validate()
+
+
+SHARE = st.floats(-1e3, 1e3) | st.floats(-0.1, 1.1) | st.sampled_from([np.nan, np.inf, -np.inf])
+
+
+@settings(max_examples=400, deadline=None)
+@given(
+    shares=st.lists(SHARE, min_size=3, max_size=3),
+    sum_excess=st.none() | st.floats(-3e-5, 3e-5),
+)
+def test_validate_accepts_exactly_numpys_probability_vectors(
+    shares: list[float], sum_excess: float | None
+) -> None:
+    """validate's checks in Python floats accept what numpy's isfinite, < 0 and isclose(sum, 1) accept;
+    ``sum_excess`` rescales the shares to sum to 1 + it (across isclose's tolerance)."""
+    probs = np.array(shares)
+    with np.errstate(all="ignore"):
+        if sum_excess is not None and np.all(np.isfinite(probs)) and probs.sum() > 0:
+            probs = probs / probs.sum() * (1.0 + sum_excess)
+    gap = GapDistribution.from_eq8(-15.0, 50.0, 10.0, -1.0, 1.0)
+    with np.errstate(all="ignore"):
+        numpy_accepts = bool(
+            np.all(np.isfinite(probs)) and not np.any(probs < 0) and np.isclose(probs.sum(), 1.0)
+        )
+    try:
+        Prediction(probs, gap, 100.0, 350.0).validate()
+        accepted = True
+    except ValueError:
+        accepted = False
+    assert accepted == numpy_accepts
+
+
+def test_a_models_stream_is_its_vehicles_prediction_stream_made_once() -> None:
+    """PredictionInput.rng: S's is SeedSequence([seed, K, PREDICTION_STREAM]), vehicle j's adds j; made on
+    first use and the same generator after."""
+    spec = _spec()
+    for vehicle, key in ((1, [0, 3, PREDICTION_STREAM]), (3, [0, 3, PREDICTION_STREAM, 3])):
+        seen = PredictionInput.of(spec, SCENARIO, None, vehicle=1)
+        seen = dataclasses.replace(seen, vehicle=vehicle)
+        expected = np.random.default_rng(np.random.SeedSequence(key)).random(4)
+        assert seen.rng is seen.rng
+        assert np.array_equal(seen.rng.random(4), expected)
 
 
 # ------------------------------------------------------------------------------------- Adapt

@@ -51,11 +51,15 @@ def idm_accel_mps2(
     if gap_m is None:
         return c.max_accel_mps2 * free
     dv = v_mps - leader_v_mps
-    s_star = c.standstill_gap_m + max(
-        0.0, v_mps * c.time_headway_s + v_mps * dv / c.sqrt_ab_twice_mps2
-    )
-    gap = max(gap_m, 1e-3)
+    # max(0, ...) and max(gap, 1e-3) as comparisons (the same values; the builtins' calls cost more)
+    dynamic_m = v_mps * c.time_headway_s + v_mps * dv / c.sqrt_ab_twice_mps2
+    s_star = c.standstill_gap_m + (dynamic_m if dynamic_m > 0.0 else 0.0)
+    gap = 1e-3 if 1e-3 > gap_m else gap_m
     return c.max_accel_mps2 * (free - (s_star / gap) ** 2)
+
+
+# the rules compared every step, looked up once (an enum member's lookup costs more than the comparison)
+_ADJACENT_INDICATING, _ANY_LANE = LeaderRule.adjacent_indicating, LeaderRule.any_lane
 
 
 def leads(rule: LeaderRule, ego_d_m: float, d_m: float, lane: int, indicating_right: bool) -> bool:
@@ -65,9 +69,9 @@ def leads(rule: LeaderRule, ego_d_m: float, d_m: float, lane: int, indicating_ri
         return False
     if lane == EGO_LANE:
         return True
-    if rule is LeaderRule.adjacent_indicating:
+    if rule is _ADJACENT_INDICATING:
         return lane == EGO_LANE - 1 and indicating_right
-    return rule is LeaderRule.any_lane
+    return rule is _ANY_LANE
 
 
 def is_leader(rule: LeaderRule, state: State) -> bool:
@@ -110,4 +114,7 @@ class IdmPlanner(Planner):
             gap = front[0] - state.ego_d - self._length_m
             accel = idm_accel_mps2(state.ego_v, self._v0_mps, gap, front[1], self._constants)
         low, high = self._accel_range_mps2
-        return min(max(accel, low), high)
+        accel = (
+            low if accel < low else accel
+        )  # min(max(accel, low), high), as bounded_accel writes it
+        return high if accel > high else accel

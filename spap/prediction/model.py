@@ -28,6 +28,7 @@ names the class; its ``config_class`` types the config.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from functools import cached_property
@@ -103,10 +104,12 @@ class Prediction:
             raise ValueError(
                 f"probs is {self.probs!r}, expected a numpy array of shape ({N_ROUTES},)"
             )
+        # in Python floats (numpy's calls on three numbers cost more than the checks); the sum is numpy's and
+        # "close" is np.isclose's default tolerance (rtol 1e-5, atol 1e-8)
+        shares = self.probs.tolist()
         if (
-            not np.all(np.isfinite(self.probs))
-            or np.any(self.probs < 0)
-            or not np.isclose(self.probs.sum(), 1.0)
+            not all(math.isfinite(share) and share >= 0 for share in shares)
+            or abs(float(self.probs.sum()) - 1.0) > 1e-8 + 1e-5
         ):
             raise ValueError(f"probs {self.probs} must be finite, non-negative and sum to 1")
         if not isinstance(self.gap, GapDistribution):
@@ -163,8 +166,18 @@ class PredictionInput:
     s_v0_mps: float  # [m/s] S's initial speed
     told_q_a: float | None  # S's aggressiveness, for "+agg" planners only (None otherwise)
     scenario: ScenarioConfig  # the road, the episode length and Eq. 8's constants (public)
-    rng: np.random.Generator  # the vehicle's own prediction stream (the same for every planner)
     vehicle: int = 1  # [-] which surrounding vehicle (1: S; 2..K with scenario.vehicles > 1)
+
+    @cached_property
+    def rng(self) -> np.random.Generator:
+        """The vehicle's own prediction stream (the same for every planner): the episode's prediction stream
+        for S, ``SeedSequence([seed, episode, PREDICTION_STREAM, j])`` for vehicle j. Made on first use (a
+        generator costs ~10 us; most models draw nothing)."""
+        if self.vehicle == 1:
+            return episode_rng(self.seed, self.episode, PREDICTION_STREAM)
+        return np.random.default_rng(
+            np.random.SeedSequence([self.seed, self.episode, PREDICTION_STREAM, self.vehicle])
+        )
 
     @classmethod
     def of(
@@ -174,16 +187,8 @@ class PredictionInput:
         told_q_a: float | None,
         vehicle: int = 1,
     ) -> PredictionInput:
-        """What may be seen of surrounding vehicle ``vehicle`` of ``spec``; its stream is the episode's
-        prediction stream for S, ``SeedSequence([seed, episode, PREDICTION_STREAM, j])`` for vehicle j."""
+        """What may be seen of surrounding vehicle ``vehicle`` of ``spec`` (its stream: ``rng``)."""
         seen = spec.vehicles[vehicle - 1]
-        rng = (
-            episode_rng(spec.seed, spec.episode, PREDICTION_STREAM)
-            if vehicle == 1
-            else np.random.default_rng(
-                np.random.SeedSequence([spec.seed, spec.episode, PREDICTION_STREAM, vehicle])
-            )
-        )
         return cls(
             seed=spec.seed,
             episode=spec.episode,
@@ -194,7 +199,6 @@ class PredictionInput:
             s_v0_mps=seen.v0_mps,
             told_q_a=told_q_a,
             scenario=scenario,
-            rng=rng,
             vehicle=vehicle,
         )
 

@@ -54,7 +54,9 @@ def s_accel_mps2(
     """[m/s^2] the speed law at ``speed_mps`` with gain k and maximum ``accel_max_mps2``; plain floats, so the
     planners' model is bit-identical."""
     raw = gain_per_s * (scenario.desired_speed - speed_mps)
-    return min(max(raw, scenario.s_accel_min_mps2), accel_max_mps2)
+    low = scenario.s_accel_min_mps2
+    accel = low if raw < low else raw  # min(max(raw, low), a_max), as bounded_accel writes it
+    return accel_max_mps2 if accel > accel_max_mps2 else accel
 
 
 def lane_changes_of_route(route: int) -> int:
