@@ -36,6 +36,7 @@ from spap.planners.traffic import (
     combined_safety,
     compiled_traffic_safety,
     conflicts_of_every_vehicle,
+    draws_count,
     joint_expected_reward,
     route_edges,
     safety_against_every_vehicle,
@@ -292,6 +293,44 @@ def test_a_route_draw_on_an_edge_takes_the_next_route() -> None:
     assert (
         values.min(axis=1) < values.max(axis=1)
     ).any()  # route 2's entries decide: none is route 1's
+
+
+SHARES = st.lists(
+    st.floats(0.0, 1.0) | st.sampled_from([0.0, 1e-300, 1.0 / 3.0]), min_size=3, max_size=3
+)
+ROUTES = st.lists(st.booleans(), min_size=3, max_size=3)
+
+
+def _with_shares(probs: list[float], feasible: list[bool]) -> AdaptedPrediction:
+    return AdaptedPrediction(
+        np.array(probs), np.array(feasible), False, 300.0, 400.0, True, None, 250.0
+    )
+
+
+@settings(max_examples=400, deadline=None)
+@given(probs=SHARES, feasible=ROUTES)
+def test_route_edges_are_numpys_cumulative_shares_bit_for_bit(
+    probs: list[float], feasible: list[bool]
+) -> None:
+    """The edges in Python floats equal numpy's where, sum and cumsum; None exactly when nothing has weight."""
+    weights = np.where(np.array(feasible), np.array(probs), 0.0)
+    edges = route_edges(_with_shares(probs, feasible))
+    if weights.sum() <= 0:
+        assert edges is None
+    else:
+        assert edges is not None and edges.tolist() == (np.cumsum(weights) / weights.sum()).tolist()
+
+
+@settings(max_examples=400, deadline=None)
+@given(probs=SHARES, feasible=ROUTES, unsafe=st.lists(st.booleans(), min_size=2, max_size=2))
+def test_a_vehicles_draws_count_only_with_an_unsafe_route_that_has_weight(
+    probs: list[float], feasible: list[bool], unsafe: list[bool]
+) -> None:
+    """With the entry known (S in the ego's lane), draws count iff route 2 or 3 is feasible, has weight and
+    some plan is unsafe against it (numpy's reading of the same arrays)."""
+    adapted = _with_shares(probs, feasible)._replace(in_ego_lane=True)
+    weighs = [bool(unsafe[r] and feasible[r + 1] and probs[r + 1] != 0) for r in range(2)]
+    assert draws_count(None, adapted, np.array(unsafe), 0.0) is any(weighs)  # type: ignore[arg-type]
 
 
 def test_each_samples_q_is_the_best_plan_reward_clear_of_it_in_any_order_of_rewards() -> None:

@@ -16,7 +16,7 @@ from omegaconf import OmegaConf
 
 from spap.cli import EXIT_INTERRUPTED, EXIT_USER_ERROR
 from spap.episode.simulate import TIMING_COLUMNS
-from spap.sweep.chunks import SET_ASIDE_DIR, ChunkStore
+from spap.sweep.chunks import FINGERPRINT_KEY, SET_ASIDE_DIR, ChunkStore
 from tests.conftest import (
     ROOT,
     SMOKE,
@@ -236,3 +236,59 @@ def test_resuming_with_another_chunk_size_fills_the_gaps_and_keeps_episode_order
     a = pd.read_parquet(run_dir / "episodes.parquet").drop(columns=list(TIMING_COLUMNS))
     b = pd.read_parquet(clean / "episodes.parquet").drop(columns=list(TIMING_COLUMNS))
     pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def _rows(first: int, planner: str, conservative: bool | None, gap_m: float | None) -> list[dict]:
+    """Rows shaped like a sweep's: ints, floats (NaN), a string, a bool and a column that may be None; an
+    unsafe step count of None when ``gap_m`` is 0 (pandas makes that integer column a float one)."""
+    return [
+        {
+            "episode": first + k,
+            "planner": planner,
+            "safe": k % 3 != 0,
+            "unsafe_steps": None if gap_m == 0.0 and k == 2 else k % 3,
+            "min_gap_m": float("nan") if k == 1 else (gap_m if k == 2 else 10.0 + k),
+            "prediction_conservative": conservative,
+        }
+        for k in range(5)
+    ]
+
+
+@pytest.mark.parametrize(
+    "chunks",
+    [
+        [("IDM1", None, 3.0)] * 3,  # a column of None: arrow's null type, chunk after chunk
+        [("SPAP", True, 3.0), ("SPAP", False, 4.0)],
+        [
+            ("SPAP", None, 3.0),
+            ("SPAP", True, 3.0),
+        ],  # None first, a bool later: pandas types it again
+        [
+            ("MPC", True, 3.0),
+            ("MPC", True, None),
+        ],  # a None in a float column: null, as pandas makes it
+        [
+            ("MPC", True, 3.0),
+            ("MPC", True, 0.0),
+        ],  # a None in an integer column: pandas types it again
+    ],
+)
+def test_every_chunk_is_stored_as_pandas_would_store_its_rows(
+    tmp_path: Path, chunks: list[tuple[str, bool | None, float | None]]
+) -> None:
+    """ChunkStore.write builds later chunks straight from the rows in the first one's schema: each chunk file
+    holds exactly the table pandas makes of its rows (types, values, metadata and the run's fingerprint)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    store = ChunkStore(tmp_path)
+    store.open({"episodes": 100, "seed": 0}, resume=False)
+    for index, (planner, conservative, gap_m) in enumerate(chunks):
+        rows = _rows(10 * index, planner, conservative, gap_m)
+        store.write(rows)
+        expected = pa.Table.from_pandas(pd.DataFrame(rows), preserve_index=False)
+        got = pq.read_table(store.files()[index])
+        assert got.schema.metadata[FINGERPRINT_KEY] == store.fingerprint
+        assert got.replace_schema_metadata(
+            {k: v for k, v in got.schema.metadata.items() if k != FINGERPRINT_KEY}
+        ).equals(expected, check_metadata=True)

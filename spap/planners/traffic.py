@@ -86,10 +86,8 @@ def vehicle_rows(
             raise ValueError(
                 "SafetyEval in traffic needs each vehicle's motion known (a point box)"
             )
-        feasible = a.feasible
-        rows.append(
-            (view.s_d, view.s_v, *law, a.entry_low_m, a.in_ego_lane, feasible[1], feasible[2])
-        )
+        _, route_2, route_3 = a.feasible.tolist()  # Python bools: numpy's scalars cost more to read
+        rows.append((view.s_d, view.s_v, *law, a.entry_low_m, a.in_ego_lane, route_2, route_3))
     return np.array(rows, dtype=float)
 
 
@@ -178,12 +176,15 @@ def sampled_routes(adapted: AdaptedPrediction, uniforms: np.ndarray) -> np.ndarr
 def route_edges(adapted: AdaptedPrediction) -> np.ndarray | None:
     """(3,) the adapted p' over the feasible routes as cumulative shares: a uniform u draws the first route whose
     edge exceeds u (all 1 when only route 1 has weight); None when no feasible route has weight."""
-    weights = np.where(adapted.feasible, adapted.probs, 0.0)
-    total = weights.sum()
+    # in Python floats, numpy's where, sum and cumsum in numpy's order (left to right over three numbers)
+    w1, w2, w3 = (
+        share if feasible else 0.0
+        for share, feasible in zip(adapted.probs.tolist(), adapted.feasible.tolist())
+    )
+    total = w1 + w2 + w3
     if total <= 0:
         return None
-    edges: np.ndarray = np.cumsum(weights) / total
-    return edges
+    return np.array([w1 / total, (w1 + w2) / total, total / total])
 
 
 def draws_count(
@@ -197,8 +198,10 @@ def draws_count(
     route 2, route 3), and, while its entry is uncertain, a draw can enter before the reward horizon ends
     (``beyond_m``: the entry point past which a sample enters after it). Otherwise every sample is route 1's
     or clear of every plan."""
-    feasible, probs = adapted.feasible, adapted.probs
-    if not any(unsafe_routes[r] and feasible[r + 1] and probs[r + 1] != 0 for r in range(2)):
+    unsafe_2, unsafe_3 = unsafe_routes.tolist()  # Python values: numpy's scalars cost more to read
+    _, feasible_2, feasible_3 = adapted.feasible.tolist()
+    _, p_2, p_3 = adapted.probs.tolist()
+    if not ((unsafe_2 and feasible_2 and p_2 != 0) or (unsafe_3 and feasible_3 and p_3 != 0)):
         return False
     return not adapted.entry_is_uncertain or tracker.lowest_entry_m(adapted) <= beyond_m
 

@@ -122,16 +122,16 @@ class PredictionTracker:
             p.diverge_m,
             *second,
         )
-        return AdaptedPrediction(
-            probs=probs,
-            feasible=feasible,
-            in_ego_lane=lane == EGO_LANE,
-            entry_low_m=entry_low,
-            entry_high_m=entry_high,
-            consistent=consistent,
-            first_change_m=self._first_change,
-            previous_s_d_m=x_prev,
-            s_box=self._s_box,
+        return AdaptedPrediction(  # positional (its fields' order): half the cost, every vehicle and step
+            probs,
+            feasible,
+            lane == EGO_LANE,
+            entry_low,
+            entry_high,
+            consistent,
+            self._first_change,
+            x_prev,
+            self._s_box,
         )
 
     def _first_change_interval(self) -> tuple[float, float]:

@@ -89,6 +89,7 @@ class ChunkStore:
     def __init__(self, run_dir: Path) -> None:
         self.directory = Path(run_dir) / "chunks"
         self.fingerprint = b""  # of the run's results-defining config, set by ``open``
+        self._schema: pa.Schema | None = None  # the first written chunk's (``_table``)
 
     def files(self) -> list[Path]:
         return sorted(self.directory.glob("episodes_*.parquet"))
@@ -99,6 +100,7 @@ class ChunkStore:
         defining = results_defining(config)
         canonical = json.dumps(defining, sort_keys=True, default=str)
         self.fingerprint = hashlib.sha256(canonical.encode()).hexdigest().encode()
+        self._schema = None
         if not resume:
             if self.files():
                 raise UserError(
@@ -178,14 +180,40 @@ class ChunkStore:
         a resume runs them again)."""
         if rows:
             episodes = sorted(row["episode"] for row in rows)
-            table = pa.Table.from_pandas(pd.DataFrame(rows), preserve_index=False)
-            table = table.replace_schema_metadata(
-                {**(table.schema.metadata or {}), FINGERPRINT_KEY: self.fingerprint}
-            )
+            table = self._table(rows)
             path = self.directory / chunk_name(episodes[0], episodes[-1])
             tmp = path.with_name(f".{path.name}.tmp")
             pq.write_table(table, tmp)
             os.replace(tmp, path)
+
+    def _table(self, rows: list[dict[str, Any]]) -> pa.Table:
+        """The rows as pandas would store them (its types, NaN as null, its metadata) and the run's fingerprint.
+        The first chunk goes through pandas; later ones with the same columns are built column by column in its
+        schema (half the cost, in the driver, which shares the cores with the workers), through pandas again
+        if they do not fit it."""
+        schema = self._schema
+        if schema is not None and list(rows[0]) == schema.names:
+            try:
+                table = pa.Table.from_arrays(
+                    [
+                        pa.array([row[name] for row in rows], type=field.type, from_pandas=True)
+                        for name, field in zip(schema.names, schema)
+                    ],
+                    schema=schema,
+                )
+            except (pa.ArrowException, TypeError, ValueError):
+                table = None  # e.g. a column that held only None so far: pandas types it again
+            # a missing integer is a float column's NaN in pandas: pandas decides then
+            if table is not None and not any(
+                column.null_count for column in table.columns if pa.types.is_integer(column.type)
+            ):
+                return table
+        table = pa.Table.from_pandas(pd.DataFrame(rows), preserve_index=False)
+        table = table.replace_schema_metadata(
+            {**(table.schema.metadata or {}), FINGERPRINT_KEY: self.fingerprint}
+        )
+        self._schema = table.schema
+        return table
 
     def read(
         self, columns: list[str] | None = None, episodes: list[int] | None = None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import sys
 import time
 import warnings
@@ -29,11 +30,15 @@ log = logging.getLogger(__name__)
 
 
 def chunk_jobs(
-    config: SweepConfig, simulator: str = "sumo", ids: Sequence[int] | np.ndarray | None = None
+    config: SweepConfig,
+    simulator: str = "sumo",
+    ids: Sequence[int] | np.ndarray | None = None,
+    size: int | None = None,
 ) -> Iterator[ChunkJob]:
-    """Split episode ids (default 0..episodes-1) into consecutive chunks of ``backend.chunk_episodes``, one
-    job at a time (a 100,000-episode sweep's jobs are made as the workers take them, not held)."""
-    size = config.backend.chunk_episodes
+    """Split episode ids (default 0..episodes-1) into consecutive chunks of ``size`` (default
+    ``backend.chunk_episodes``), one job at a time (a 100,000-episode sweep's jobs are made as the workers take
+    them, not held)."""
+    size = config.backend.chunk_episodes if size is None else size
     ids = range(config.episodes) if ids is None else ids
     for i in range(0, len(ids), size):
         yield ChunkJob(
@@ -291,8 +296,10 @@ def record_episodes(
     expected: pd.DataFrame,
     simulator: str = "sumo",
 ) -> list[Path]:
-    """Re-simulate ``ids`` with recording; each must reproduce its row of ``expected`` (full rows) bit for bit."""
-    jobs = list(chunk_jobs(config, simulator, ids))
+    """Re-simulate ``ids`` with recording, spread evenly over ``n_jobs`` workers (a recording costs ~50 ms: a few
+    of them are worth both cores); each must reproduce its row of ``expected`` (full rows) bit for bit."""
+    per_worker = max(1, math.ceil(len(ids) / config.n_jobs))
+    jobs = list(chunk_jobs(config, simulator, ids, size=per_worker))
     parallel = Parallel(n_jobs=min(config.n_jobs, len(jobs)), backend="loky")
     replayed = {
         row["episode"]: row
