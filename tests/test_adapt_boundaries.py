@@ -58,6 +58,21 @@ def test_s_still_in_lane_0_after_passing_the_latest_first_change_point_is_incons
         assert tracker.update(_state(1, before_m + 2.5, 0)).consistent is consistent
 
 
+def test_a_first_change_seen_touching_the_earliest_point_keeps_route_1_and_one_past_the_latest_does_not() -> (
+    None
+):
+    """In lane 1, a first change seen in (170, 175] meets the support [175, 225] in its one point 175 m: route 1
+    still explains it. One seen in (230, 235], wholly past 225 m, cannot be route 1's first change."""
+    touching = PredictionTracker(PRIOR)
+    history = [(165.0, 0), (170.0, 0), (175.0, 0), (180.0, 1)]
+    last = [touching.update(_state(k, d, lane)) for k, (d, lane) in enumerate(history)][-1]
+    assert last.first_change_m == (170.0, 175.0) and bool(last.feasible[0])
+    past = PredictionTracker(PRIOR)
+    history = [(225.0, 0), (230.0, 0), (235.0, 0), (240.0, 1)]
+    last = [past.update(_state(k, d, lane)) for k, (d, lane) in enumerate(history)][-1]
+    assert last.first_change_m == (230.0, 235.0) and not bool(last.feasible[0])
+
+
 def test_the_second_gap_is_the_one_of_the_interval_asked_for() -> None:
     """With the gaps sharing q_a, the second gap depends on where the first change was seen; Adapt keeps
     the last one it built, and builds a new one for another interval."""

@@ -114,7 +114,6 @@ class IdmPlanner(Planner):
             gap = front[0] - state.ego_d - self._length_m
             accel = idm_accel_mps2(state.ego_v, self._v0_mps, gap, front[1], self._constants)
         low, high = self._accel_range_mps2
-        accel = (
-            low if accel < low else accel
-        )  # min(max(accel, low), high), as bounded_accel writes it
+        # min(max(accel, low), high), as bounded_accel writes it
+        accel = low if accel < low else accel
         return high if accel > high else accel

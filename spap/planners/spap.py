@@ -486,21 +486,22 @@ class SpapPlanner(Planner):
         conflicts = safety.conflicts
         n_k = len(adapted)
         drawn = np.zeros(n_k, dtype=bool)
+        uncertain = [a.entry_is_uncertain for a in adapted]
+        draws_per_vehicle = self._traffic_uniforms[0].size
+        # the entry point past which each vehicle's sample enters after the reward horizon
+        beyond = conflicts.paths_m[:, steps - 1].tolist()
         for k, (tracker, a, rng) in enumerate(zip(self.trackers, adapted, self.rngs)):
-            uniforms = self._traffic_uniforms[k]
-            # the entry point past which a sample enters after the reward horizon
-            beyond_m = float(conflicts.paths_m[k, steps - 1])
-            if not draws_count(tracker, a, safety.unsafe_routes[k], beyond_m):
-                skip_uniforms(rng, uniforms.size)  # the stream moves on as if drawn
+            if not draws_count(tracker, a, safety.unsafe_routes[k], beyond[k]):
+                skip_uniforms(rng, draws_per_vehicle)  # the stream moves on as if drawn
                 continue
             drawn[k] = True
-            rng.random(out=uniforms)
+            uniforms = rng.random(out=self._traffic_uniforms[k])
             edges = route_edges(a)  # some route has weight: its draws count
             assert edges is not None
             self._route_edges[k] = edges
-            if a.entry_is_uncertain:
+            if uncertain[k]:
                 self._traffic_entries[k] = tracker.sample_entry_points(
-                    a, uniforms[..., :2], beyond_m
+                    a, uniforms[..., :2], beyond[k]
                 )
         reward, per_sample = traffic_rewards(
             safety.plan_reward,
@@ -508,7 +509,7 @@ class SpapPlanner(Planner):
             drawn,
             self._traffic_uniforms[:n_k],
             self._route_edges[:n_k],
-            np.array([a.entry_is_uncertain for a in adapted]),
+            np.array(uncertain),
             self._traffic_entries[:n_k],
             conflicts.paths_m,
             steps,
