@@ -72,6 +72,13 @@ def _plain_idm(v: float, v0: float, gap: float, leader_v: float, c: IdmConstants
 
 
 _CONSTANTS = IdmConstants(1.5, 4.0, 2.0, 1.5, 2.0 * math.sqrt(1.5 * 2.0))
+_IDM1 = IdmPlannerConfig(
+    _target_="spap.planners.idm.IdmPlanner",
+    name="idm",
+    display_name="IDM",
+    leader_rule=LeaderRule.same_lane,
+    desired_speed_mps=_SCENARIO.desired_speed,
+)
 
 
 @settings(max_examples=500, deadline=None)
@@ -86,32 +93,17 @@ def test_idm_with_a_leader_is_the_textbook_formula(v: float, gap: float, leader_
 def test_idm_planner_output_is_its_formula_clipped_by_min_of_max(
     ego_v: float, gap: float, s_v: float
 ) -> None:
-    config = IdmPlannerConfig(
-        _target_="spap.planners.idm.IdmPlanner",
-        name="idm",
-        display_name="IDM",
-        leader_rule=LeaderRule.same_lane,
-        desired_speed_mps=_SCENARIO.desired_speed,
-    )
-    planner = IdmPlanner(config, _SCENARIO)
     state = State(0, 100.0, ego_v, 2, 100.0 + gap + _SCENARIO.vehicle_length_m, s_v, 2, False)
     gap_m = state.s_d - state.ego_d - _SCENARIO.vehicle_length_m  # the gap the planner sees
-    raw = idm_accel_mps2(ego_v, config.desired_speed_mps, gap_m, s_v, IdmConstants.of(config))
+    raw = idm_accel_mps2(ego_v, _IDM1.desired_speed_mps, gap_m, s_v, IdmConstants.of(_IDM1))
     plain = min(max(raw, _SCENARIO.ego_accel_min_mps2), _SCENARIO.ego_accel_max_mps2)
-    assert _same(planner._plan(state), plain)
+    assert _same(IdmPlanner(_IDM1, _SCENARIO)._plan(state), plain)
 
 
 @settings(max_examples=300, deadline=None)
 @given(ego_v=st.floats(0.0, 40.0))
 def test_idm_planner_without_a_leader_is_the_free_road_formula_clipped(ego_v: float) -> None:
-    config = IdmPlannerConfig(
-        _target_="spap.planners.idm.IdmPlanner",
-        name="idm",
-        display_name="IDM",
-        leader_rule=LeaderRule.same_lane,
-        desired_speed_mps=_SCENARIO.desired_speed,
-    )
     state = State(0, 100.0, ego_v, 2, 150.0, 20.0, 0, False)  # S in lane 0: no leader for IDM1
-    raw = idm_accel_mps2(ego_v, config.desired_speed_mps, None, 20.0, IdmConstants.of(config))
+    raw = idm_accel_mps2(ego_v, _IDM1.desired_speed_mps, None, 20.0, IdmConstants.of(_IDM1))
     plain = min(max(raw, _SCENARIO.ego_accel_min_mps2), _SCENARIO.ego_accel_max_mps2)
-    assert _same(IdmPlanner(config, _SCENARIO)._plan(state), plain)
+    assert _same(IdmPlanner(_IDM1, _SCENARIO)._plan(state), plain)

@@ -10,7 +10,7 @@ import pytest
 
 from spap.episode.simulate import TIMING_COLUMNS
 from spap.sweep.pipeline import run
-from spap.sweep.runner import run_sweep
+from spap.sweep.runner import recording_jobs, run_sweep
 from tests.conftest import SMOKE, run_process, typed
 
 pytestmark = pytest.mark.sumo
@@ -130,3 +130,18 @@ def test_run_can_be_called_directly_with_a_composed_config(sweep_cfg, tmp_path: 
     run(sweep_cfg("planner=idm1"), tmp_path)
     # debug=smoke
     assert pd.read_parquet(tmp_path / "episodes.parquet")["episode"].tolist() == list(range(8))
+
+
+@pytest.mark.parametrize(
+    ("n_ids", "n_jobs", "sizes"),
+    [(20, 2, [10, 10]), (5, 2, [3, 2]), (1, 2, [1]), (250, 2, [100, 100, 50]), (7, 1, [7])],
+)
+def test_recordings_are_spread_over_the_workers_in_chunks_of_at_most_a_chunk(
+    n_ids: int, n_jobs: int, sizes: list[int]
+) -> None:
+    """A row's recordings run on every worker (each costs ~0.1 s), never in chunks above the backend's."""
+    config = typed("sweep", [f"n_jobs={n_jobs}", "backend.chunk_episodes=100"])
+    ids = list(range(3, 3 + 2 * n_ids, 2))
+    jobs = recording_jobs(config, ids)
+    assert [len(job.episodes) for job in jobs] == sizes
+    assert [k for job in jobs for k in job.episodes] == ids

@@ -289,6 +289,14 @@ def episodes_to_record(config: SweepConfig, episodes: pd.DataFrame) -> list[int]
     return []
 
 
+def recording_jobs(config: SweepConfig, ids: list[int], simulator: str = "sumo") -> list[ChunkJob]:
+    """``ids`` spread evenly over ``n_jobs`` workers in chunks of at most ``backend.chunk_episodes`` (a recording
+    costs ~0.1 s: even a few are worth both cores)."""
+    per_worker = max(1, math.ceil(len(ids) / config.n_jobs))
+    size = min(per_worker, config.backend.chunk_episodes)
+    return list(chunk_jobs(config, simulator, ids, size=size))
+
+
 def record_episodes(
     config: SweepConfig,
     ids: list[int],
@@ -296,10 +304,9 @@ def record_episodes(
     expected: pd.DataFrame,
     simulator: str = "sumo",
 ) -> list[Path]:
-    """Re-simulate ``ids`` with recording, spread evenly over ``n_jobs`` workers (a recording costs ~50 ms: a few
-    of them are worth both cores); each must reproduce its row of ``expected`` (full rows) bit for bit."""
-    per_worker = max(1, math.ceil(len(ids) / config.n_jobs))
-    jobs = list(chunk_jobs(config, simulator, ids, size=per_worker))
+    """Re-simulate ``ids`` with recording (``recording_jobs``); each must reproduce its row of ``expected``
+    (full rows) bit for bit."""
+    jobs = recording_jobs(config, ids, simulator)
     parallel = Parallel(n_jobs=min(config.n_jobs, len(jobs)), backend="loky")
     replayed = {
         row["episode"]: row
