@@ -58,9 +58,7 @@ def test_s_still_in_lane_0_after_passing_the_latest_first_change_point_is_incons
         assert tracker.update(_state(1, before_m + 2.5, 0)).consistent is consistent
 
 
-def test_a_first_change_seen_touching_the_earliest_point_keeps_route_1_and_one_past_the_latest_does_not() -> (
-    None
-):
+def test_route_1_explains_a_first_change_touching_the_support_not_one_past_it() -> None:
     """In lane 1, a first change seen in (170, 175] meets the support [175, 225] in its one point 175 m: route 1
     still explains it. One seen in (230, 235], wholly past 225 m, cannot be route 1's first change."""
     touching = PredictionTracker(PRIOR)

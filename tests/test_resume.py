@@ -11,6 +11,8 @@ import sys
 from pathlib import Path
 
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 from omegaconf import OmegaConf
 
@@ -257,20 +259,19 @@ def _rows(first: int, planner: str, conservative: bool | None, gap_m: float | No
 @pytest.mark.parametrize(
     "chunks",
     [
-        [("IDM1", None, 3.0)] * 3,  # a column of None: arrow's null type, chunk after chunk
-        [("SPAP", True, 3.0), ("SPAP", False, 4.0)],
-        [
-            ("SPAP", None, 3.0),
-            ("SPAP", True, 3.0),
-        ],  # None first, a bool later: pandas types it again
-        [
-            ("MPC", True, 3.0),
-            ("MPC", True, None),
-        ],  # a None in a float column: null, as pandas makes it
-        [
-            ("MPC", True, 3.0),
-            ("MPC", True, 0.0),
-        ],  # a None in an integer column: pandas types it again
+        pytest.param(
+            [("IDM1", None, 3.0)] * 3, id="a column of None: arrow's null type throughout"
+        ),
+        pytest.param([("SPAP", True, 3.0), ("SPAP", False, 4.0)], id="bools"),
+        pytest.param(
+            [("SPAP", None, 3.0), ("SPAP", True, 3.0)], id="None first, a bool later: pandas again"
+        ),
+        pytest.param(
+            [("MPC", True, 3.0), ("MPC", True, None)], id="a None float: null, as pandas makes it"
+        ),
+        pytest.param(
+            [("MPC", True, 3.0), ("MPC", True, 0.0)], id="a None integer: pandas types it again"
+        ),
     ],
 )
 def test_every_chunk_is_stored_as_pandas_would_store_its_rows(
@@ -278,9 +279,6 @@ def test_every_chunk_is_stored_as_pandas_would_store_its_rows(
 ) -> None:
     """ChunkStore.write builds later chunks straight from the rows in the first one's schema: each chunk file
     holds exactly the table pandas makes of its rows (types, values, metadata and the run's fingerprint)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     store = ChunkStore(tmp_path)
     store.open({"episodes": 100, "seed": 0}, resume=False)
     for index, (planner, conservative, gap_m) in enumerate(chunks):
