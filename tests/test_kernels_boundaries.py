@@ -1,11 +1,13 @@
 """The compiled kernels (``spap.planners.kernels``) at the edges of their contracts: a clearance exactly
-at the threshold counts as a conflict, and a revealed plan clear of S keeps its reward."""
+at the threshold counts as a conflict, a revealed plan clear of S keeps its reward, and a union window's
+steps are cut at the horizon."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from spap.planners.kernels import gap_profile, reward_after_reveal, s_path
+from spap.planners.kernels import conflict_steps, gap_profile, reward_after_reveal, s_path
 from spap.sim.dynamics import ballistic_step, bounded_accel
 
 STEP_S, V_MAX_MPS = 0.1, 30.0  # [s], [m/s]
@@ -136,3 +138,37 @@ def test_after_the_reveal_a_step_at_exactly_the_threshold_is_a_conflict_and_the_
     close = np.array([1e3, 1e3, 10.0, 1e3, 1e3])
     assert _reveal(close) == -np.inf
     assert abs(_reveal(close, conflict_stop=3) - (50.0 + 25.1 + 25.2 + 25.3)) <= 1e-9
+
+
+STEPS_H = 80  # a horizon of 80 steps, reward horizon 20
+
+
+@pytest.mark.parametrize(
+    ("start", "stop", "first_last"),
+    [
+        pytest.param(5, 5, (1, 0), id="empty inside the horizon"),
+        pytest.param(7, 5, (1, 0), id="start past stop inside the horizon"),
+        pytest.param(STEPS_H, STEPS_H, (1, 0), id="empty, ending at the horizon's last step"),
+        pytest.param(3, 9, (3, 8), id="steps 3..8"),
+        pytest.param(
+            3, STEPS_H, (3, STEPS_H - 1), id="ending at the horizon: its last step outside"
+        ),
+        pytest.param(3, STEPS_H + 1, (3, STEPS_H), id="reaching the horizon's last step"),
+        pytest.param(3, STEPS_H + 9, (3, STEPS_H), id="going on past the horizon: cut at it"),
+        pytest.param(STEPS_H + 4, STEPS_H + 9, (STEPS_H, STEPS_H), id="starting past the horizon"),
+        pytest.param(
+            STEPS_H + 4, STEPS_H + 2, (STEPS_H, STEPS_H), id="past the horizon, start > stop"
+        ),
+    ],
+)
+def test_a_union_windows_steps_are_its_one_based_steps_inside_the_horizon(
+    start: int, stop: int, first_last: tuple[int, int]
+) -> None:
+    """``conflict_steps`` on the union window [start, stop): (1, 0) when it is empty inside the horizon; its
+    steps cut at the horizon otherwise, a window past the horizon judged at the horizon's last step; S's
+    speeds after the horizon reach towards v_d from the envelope's ends."""
+    first, last, rows_exit, v_low, v_high = conflict_steps(
+        start, stop, 12, STEPS_H, 20, 18.0, 27.0, 25.0
+    )
+    assert (first, last) == first_last
+    assert rows_exit == 11 and (v_low, v_high) == (18.0, 27.0)
