@@ -3,10 +3,11 @@ compiled call (MPC's QPs between decisions with the same conflict window, ``spap
 
 DAQP's Python ``Model`` wraps the same three C functions (``setup_daqp``, ``daqp_update_ldp``,
 ``daqp_solve``), but its wrapper costs about 5 us a solve, three times DAQP's own time on MPC's QPs. Here the
-C structs live in numpy buffers and ``_cold_solve`` gathers the solved rows' bounds into them, calls DAQP
-through ctypes and reads the result in compiled code: the same C code on the same numbers gives the same bits
-as ``daqp.Model`` (``tests/test_daqp_workspace.py``). The struct layouts are DAQP 0.11's (``pyproject.toml``
-pins 0.11); its Python extension module holds the C library and exports these functions.
+C structs live in numpy buffers and ``_cold_solve`` gathers the solved rows' bounds into them, calls DAQP's C
+functions at their addresses (ctypes only finds those and sets the QP up) and reads the result, all in
+compiled code: the same C code on the same numbers gives the same bits as ``daqp.Model``
+(``tests/test_daqp_workspace.py``). The struct layouts are DAQP 0.11's (``pyproject.toml`` pins 0.11); its
+Python extension module holds the C library and exports these functions.
 
 Between solves only the linear cost and the bounds change, so DAQP keeps its factorisation of H and the rows
 it scaled by it; every solve starts from an empty working set (``sense`` all zero), so no solve depends on the
