@@ -3,6 +3,9 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
+# make test on every core (pytest-xdist), each test file in one worker (its module fixtures built once);
+# PARALLEL= runs the suite in one process
+PARALLEL ?= -n auto --dist loadfile
 
 .PHONY: install lint format test test-fast test-slow mutation docs docs-serve reproduce reproduce-all network ui clean
 
@@ -27,11 +30,11 @@ format: install
 
 ## The test suite (slow full-scale checks excluded; `make test-slow` runs them).
 test: install
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest $(PARALLEL)
 
 ## The unit tests only (no SUMO process, server or install), for the edit-test loop: about a minute.
 test-fast: install
-	$(BIN)/python -m pytest -m "not sumo and not slow"
+	$(BIN)/python -m pytest $(PARALLEL) -m "not sumo and not slow"
 
 test-slow: install
 	$(BIN)/python -m pytest -m slow

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import pytest
 from hydra import compose, initialize_config_dir
+from hypothesis import HealthCheck, settings
 from omegaconf import DictConfig
 
 from spap.config.paths import CONF_DIR
@@ -33,6 +34,10 @@ from spap.config.typed import to_schema
 ROOT = Path(__file__).resolve().parent.parent
 SMOKE = "debug=smoke"  # conf/debug/smoke.yaml: the size tests and users share for a quick run
 register_configs()
+# No wall-time limit on an example or on drawing it: speed is measured by the bench, never asserted in a test;
+# on a shared machine a first call that loads compiled code from numba's cache takes far longer than the rest.
+settings.register_profile("spap", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("spap")
 
 
 def compose_config(name: str = "sweep", overrides: list[str] | None = None) -> DictConfig:

@@ -35,7 +35,7 @@ def _same(a: float, b: float) -> bool:
     return (math.isnan(a) and math.isnan(b)) or _bits(a) == _bits(b)
 
 
-@settings(max_examples=500, deadline=None)
+@settings(max_examples=500)
 @given(
     speed=ANY_FLOAT,
     accel=ANY_FLOAT,
@@ -47,7 +47,7 @@ def test_bounded_accel_is_min_of_max(speed: float, accel: float, step: float, v_
     assert _same(bounded_accel(speed, accel, step, v_max), plain)
 
 
-@settings(max_examples=500, deadline=None)
+@settings(max_examples=500)
 @given(
     speed=ANY_FLOAT,
     gain=ANY_FLOAT,
@@ -81,14 +81,14 @@ _IDM1 = IdmPlannerConfig(
 )
 
 
-@settings(max_examples=500, deadline=None)
+@settings(max_examples=500)
 @given(v=FINITE, gap=ANY_FLOAT, leader_v=FINITE)
 def test_idm_with_a_leader_is_the_textbook_formula(v: float, gap: float, leader_v: float) -> None:
     got = idm_accel_mps2(v, 25.0, gap, leader_v, _CONSTANTS)
     assert _same(got, _plain_idm(v, 25.0, gap, leader_v, _CONSTANTS))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(ego_v=st.floats(0.0, 40.0), gap=st.floats(-4.9, 200.0), s_v=st.floats(0.0, 40.0))
 def test_idm_planner_output_is_its_formula_clipped_by_min_of_max(
     ego_v: float, gap: float, s_v: float
@@ -100,7 +100,7 @@ def test_idm_planner_output_is_its_formula_clipped_by_min_of_max(
     assert _same(IdmPlanner(_IDM1, _SCENARIO)._plan(state), plain)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(ego_v=st.floats(0.0, 40.0))
 def test_idm_planner_without_a_leader_is_the_free_road_formula_clipped(ego_v: float) -> None:
     state = State(0, 100.0, ego_v, 2, 150.0, 20.0, 0, False)  # S in lane 0: no leader for IDM1

@@ -209,7 +209,7 @@ def test_episode_k_of_seed_s_is_the_episode_every_published_run_used(golden: Epi
 
 
 # ------------------------------------------------------------------------------------------- intervals
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(st.integers(1, 20_000).flatmap(lambda n: st.tuples(st.integers(0, n), st.just(n))))
 def test_a_wilson_interval_holds_its_rate(case: tuple[int, int]) -> None:
     successes, trials = case
@@ -218,7 +218,7 @@ def test_a_wilson_interval_holds_its_rate(case: tuple[int, int]) -> None:
     assert (low == 0.0) == (successes == 0) and (high == 1.0) == (successes == trials)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100)
 @given(st.lists(st.floats(0.0, 30.0), min_size=2, max_size=50))
 def test_a_t_interval_holds_its_mean(values: list[float]) -> None:
     low, high = mean_interval(np.array(values))
@@ -226,7 +226,7 @@ def test_a_t_interval_holds_its_mean(values: list[float]) -> None:
     assert low <= mean + 1e-9 and mean - 1e-9 <= high and high - low >= 0.0
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(
     st.lists(
         st.tuples(st.booleans(), st.floats(0.0, 30.0), st.floats(0.0, 30.0)),
@@ -257,7 +257,7 @@ def test_a_summary_holds_each_estimate_inside_its_interval(
         )
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(
     st.integers(1, 20_000).flatmap(lambda n: st.tuples(st.integers(0, n), st.just(n))),
     st.sampled_from([0.8, 0.9, 0.95, 0.99]),
@@ -277,7 +277,7 @@ def test_an_interval_over_no_trials_or_one_value_is_undefined() -> None:
     assert all(np.isfinite(mean_interval(np.array([27.0, 28.0]))))
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100)
 @given(
     st.lists(st.floats(0.0, 30.0), min_size=2, max_size=50).filter(lambda v: np.std(v) > 1e-6),
     st.sampled_from([0.9, 0.95, 0.99]),

@@ -54,7 +54,7 @@ def qp_family(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray, list[tuple[np.nd
     return hessian, rows, problems
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(family=qp_family(), reverse=st.booleans())
 def test_each_solve_gives_daqps_bits_of_a_fresh_set_up_in_any_order(
     family: tuple[np.ndarray, np.ndarray, list[tuple[np.ndarray, ...]]], reverse: bool

@@ -65,7 +65,7 @@ def decisions(draw, actions: int = len(GRID)):  # type: ignore[no-untyped-def]
     return state, adapted, entries
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=400)
 @given(decisions(), st.sampled_from([1, 10, 30, STEPS]))
 def test_fused_spap_decision_is_bit_identical_to_the_numpy_path(
     decision, reward_steps: int
@@ -80,7 +80,7 @@ def test_fused_spap_decision_is_bit_identical_to_the_numpy_path(
     assert fused.window == plain.window
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150)
 @given(decisions(actions=5), st.sampled_from([4, 12]))
 def test_fused_spap_decision_agrees_with_the_loop_by_loop_reference(
     decision, reward_steps: int
@@ -133,7 +133,7 @@ def test_a_grid_that_does_not_ascend_takes_the_full_scan() -> None:
     np.testing.assert_array_equal(fused.expected_reward, plain.expected_reward)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(hnp.arrays(np.float64, st.integers(0, 700), elements=st.floats(-1e6, 1e6)))
 def test_pairwise_sum_is_numpys_sum(values: np.ndarray) -> None:
     assert pairwise_sum(values) == np.add.reduce(values)
@@ -149,7 +149,7 @@ def test_the_sum_of_one_value_repeated_is_numpys_sum_of_the_copies(
     assert repeated_sum(value, count) == np.full(count, value).sum()
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(
     st.lists(
         st.tuples(st.booleans(), st.sampled_from([20.0, 25.0, 25.5, 30.0]), st.floats(0, 120)),
@@ -242,7 +242,7 @@ def full_row_bounds(
     return lower, upper
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150)
 @given(decisions(), st.floats(-6.0, 2.5))
 def test_mpc_qp_over_the_bounded_rows_is_the_qp_over_every_row(decision, last_accel: float) -> None:  # type: ignore[no-untyped-def]
     """The compiled bounds are numpy's; DAQP without the rows that bound nothing (positions off the window, speeds
@@ -310,7 +310,7 @@ def test_mpc_qp_over_the_bounded_rows_is_the_qp_over_every_row(decision, last_ac
                 assert not verified
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(
     st.floats(1.0, 80.0),
     st.floats(0.0, 40.0),
@@ -333,7 +333,7 @@ def test_compiled_mean_survival_is_numpys_mean_over_the_nodes(
     )
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(
     st.floats(1.0, 80.0),
     st.floats(0.0, 40.0),
@@ -376,7 +376,7 @@ def test_compiled_entry_draws_compose_two_truncated_draws(
     np.testing.assert_array_equal(got, expected)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(
     st.floats(1.0, 80.0),
     st.floats(0.0, 40.0),
@@ -437,7 +437,7 @@ def test_skipping_uniforms_moves_the_stream_as_drawing_them(
     np.testing.assert_array_equal(skipped.random(7), drawn.random(7))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(
     st.sampled_from(["oracle", "uniform", "shared_q", "overconfident"]),
     st.integers(0, 200),
@@ -501,7 +501,7 @@ def test_compiled_adapt_is_the_numpy_adapt(
     )
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(decisions(), st.booleans(), st.floats(0.1, 1.0), st.floats(0.5, 3.0))
 def test_a_known_s_conflict_is_its_path_and_union_window(
     decision, point_box: bool, gain: float, accel_max: float
@@ -526,7 +526,7 @@ def test_a_known_s_conflict_is_its_path_and_union_window(
     assert conflict.exit_at == exit_at
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(
     hnp.arrays(np.float64, st.integers(1, 90), elements=st.floats(-100.0, 500.0)),
     st.one_of(st.floats(-200.0, 700.0), st.sampled_from([np.nan, np.inf, -np.inf])),

@@ -113,7 +113,7 @@ def _assert_numpys_safety(
     return got
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(traffic_decisions())
 def test_compiled_traffic_safety_is_the_numpy_path_bit_for_bit(decision) -> None:  # type: ignore[no-untyped-def]
     """Safe, MinGap, each plan's Q, each vehicle's last unsafe steps, path, window and conflict numbers: as one
@@ -244,7 +244,7 @@ def _assert_numpys_reward(
     return values
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(traffic_decisions())
 def test_compiled_traffic_reward_is_the_numpy_path_bit_for_bit(decision) -> None:  # type: ignore[no-untyped-def]
     """Omega and each sample's Q of every action, every vehicle drawn that has a route with weight: as
@@ -307,7 +307,7 @@ def _with_shares(probs: list[float], feasible: list[bool]) -> AdaptedPrediction:
     )
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=400)
 @given(probs=SHARES, feasible=ROUTES)
 def test_route_edges_are_numpys_cumulative_shares_bit_for_bit(
     probs: list[float], feasible: list[bool]
@@ -321,7 +321,7 @@ def test_route_edges_are_numpys_cumulative_shares_bit_for_bit(
         assert edges is not None and edges.tolist() == (np.cumsum(weights) / weights.sum()).tolist()
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=400)
 @given(probs=SHARES, feasible=ROUTES, unsafe=st.lists(st.booleans(), min_size=2, max_size=2))
 def test_a_vehicles_draws_count_only_with_an_unsafe_route_that_has_weight(
     probs: list[float], feasible: list[bool], unsafe: list[bool]
@@ -367,7 +367,7 @@ def test_each_samples_q_is_the_best_plan_reward_clear_of_it_in_any_order_of_rewa
 MPC = build_planner(typed(overrides=["planner=mpc"]).planner, SCENARIO)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(traffic_decisions(), st.floats(0, 30))
 def test_compiled_traffic_choices_are_numpys_choices_of_branches(decision, v0_mps: float) -> None:  # type: ignore[no-untyped-def]
     """MPC's QPs in traffic on random decisions: the same choices of branches, in the same order, with the same

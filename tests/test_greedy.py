@@ -19,7 +19,7 @@ from tests.test_spap import (
 )
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100)
 @given(decision_inputs())
 def test_greedy_takes_the_largest_action_the_reference_judges_safe(inputs) -> None:  # type: ignore[no-untyped-def]
     state, adapted, entries = inputs

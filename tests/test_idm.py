@@ -75,7 +75,7 @@ def test_free_road_converges_to_desired_speed_and_never_exceeds_it(scenario) -> 
     assert speeds[-1] == pytest.approx(scenario.desired_speed, abs=0.3)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(v=st.floats(0, 30), gap=st.floats(0.5, 200), leader_v=st.floats(0, 30))
 def test_accel_is_within_bounds_and_speed_within_limit(
     v: float, gap: float, leader_v: float

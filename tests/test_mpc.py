@@ -120,7 +120,7 @@ def test_every_solved_plan_respects_every_constraint(name: str, solver: str) -> 
         assert plans[0].accels_mps2[0] > 0
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @example(
     27.5, 27.5, 27.5, 1, [False, True, True], 0.0
 )  # costs 0.00195 and 0.00211: OSQP's eps near zero

@@ -40,7 +40,7 @@ def test_gap_cdf_matches_eq8_sampling() -> None:
     )
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100)
 @given(wa=st.floats(0, 40), wb=st.floats(0, 40), u=st.floats(0, 1))
 def test_ppf_inverts_cdf(wa: float, wb: float, u: float) -> None:
     dist = GapDistribution(20.0, wa, wb)
@@ -50,7 +50,7 @@ def test_ppf_inverts_cdf(wa: float, wb: float, u: float) -> None:
         assert float(dist.cdf(x)) == pytest.approx(u, abs=1e-7)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100)
 @given(lower=st.floats(0, 100), u=st.floats(0, 0.999999))
 def test_truncated_draws_stay_above_the_bound_and_in_the_support(lower: float, u: float) -> None:
     dist = GapDistribution.from_eq8(-15.0, 50.0, 10.0, -1.0, 1.0)
@@ -124,7 +124,7 @@ def test_validate_rejects_bad_probabilities() -> None:
 SHARE = st.floats(-1e3, 1e3) | st.floats(-0.1, 1.1) | st.sampled_from([np.nan, np.inf, -np.inf])
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=400)
 @given(
     shares=st.lists(SHARE, min_size=3, max_size=3),
     sum_excess=st.none() | st.floats(-3e-5, 3e-5),
@@ -410,7 +410,7 @@ def test_forgetting_the_first_change_changes_the_planners_decisions(planner: str
     ).all()  # remembered: a safe action at every step (Theorem 3.1)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1), st.floats(0, 5))
 def test_shared_q_narrows_the_second_gap_and_keeps_the_truth_inside(
     q_a: float, u1: float, u2: float, seen_width_m: float

@@ -14,7 +14,7 @@ STEP_S, V_MAX_MPS, STEPS = 0.1, 30.0, 30  # [s], [m/s], horizon steps
 A_MIN, A_MAX = -6.0, 2.0  # [m/s^2]
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(
     tau=st.integers(1, STEPS),
     v0_mps=st.floats(0.0, V_MAX_MPS),

@@ -21,7 +21,7 @@ CONFIG = SpapPlannerConfig(
 )
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=80)
 @given(decision_inputs())
 def test_kept_samples_average_to_the_expected_reward(inputs) -> None:  # type: ignore[no-untyped-def]
     """The check's per-sample rewards are the planner's: their mean over samples is Omega, and keeping

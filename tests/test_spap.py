@@ -75,7 +75,7 @@ def reference_decision(
     )
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150)
 @given(decision_inputs())
 def test_vectorised_safety_eval_and_expected_reward_equal_the_reference(inputs) -> None:  # type: ignore[no-untyped-def]
     state, adapted, entries = inputs
@@ -87,7 +87,7 @@ def test_vectorised_safety_eval_and_expected_reward_equal_the_reference(inputs) 
     np.testing.assert_allclose(got.expected_reward, reward, atol=1e-6)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(decision_inputs(), st.integers(0, 2**32 - 1))
 def test_each_action_is_rewarded_on_its_own_samples(inputs, seed: int) -> None:  # type: ignore[no-untyped-def]
     """Alg. 1 calls Alg. 3 per action: row a of (A, N) samples drives action a's reward and nothing else."""
@@ -258,7 +258,7 @@ def test_conflict_only_past_the_horizon_reports_a_capped_min_gap() -> None:
     np.testing.assert_allclose(got.min_gap_m, min_gap, atol=1e-6)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(st.floats(-50, 500), st.floats(0, 35), st.floats(0, 30))
 def test_compiled_rollouts_follow_the_step_by_step_dynamics(
     s_d: float, s_v: float, ego_v: float
@@ -287,7 +287,7 @@ def test_compiled_rollouts_follow_the_step_by_step_dynamics(
             assert rollouts.reward[i, j] == pytest.approx(sum(v), abs=1e-9)
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=80)
 @given(
     decision_inputs(),
     st.sampled_from([REWARD_STEPS, STEPS]),
@@ -339,7 +339,7 @@ def _comfort_config(weight: float) -> SpapPlannerConfig:
     )
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(
     safe=st.lists(st.booleans(), min_size=len(COMFORT_ACTIONS), max_size=len(COMFORT_ACTIONS)),
     reward=st.lists(st.floats(0, 30), min_size=len(COMFORT_ACTIONS), max_size=len(COMFORT_ACTIONS)),

@@ -12,7 +12,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from spap.config.planners import GreedyPlannerConfig, MpcPlannerConfig, SpapPlannerConfig
@@ -172,13 +172,13 @@ PLANNER_CONFIGS = {
 
 
 # SUMO episodes are slow
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60)
 @given(theorem_cases())
 def test_spap_never_unsafe_with_a_conservative_prediction(case) -> None:  # type: ignore[no-untyped-def]
     _check_theorem(case)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40)
 @given(traffic_theorem_cases())
 def test_spap_never_unsafe_in_traffic(case) -> None:  # type: ignore[no-untyped-def]
     """Theorem 3.1 with K = 2..4 surrounding vehicles, each inside its own prediction's support: SafetyEval
@@ -186,7 +186,7 @@ def test_spap_never_unsafe_in_traffic(case) -> None:  # type: ignore[no-untyped-
     _check_theorem(case)
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60)
 @given(theorem_cases(with_speed_box=True))
 def test_spap_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: ignore[no-untyped-def]
     """Theorem 3.1 under ``scenario=uncertain_speed``'s model: S's gain and a_max anywhere in the predicted box,
@@ -194,7 +194,7 @@ def test_spap_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: ign
     _check_theorem(case)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40)
 @given(theorem_cases(with_speed_box=True))
 def test_mpc_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: ignore[no-untyped-def]
     """MPC and MPC+agg against the box's envelope: no theorem in the paper, but the same premise (a feasible
@@ -202,7 +202,7 @@ def test_mpc_never_unsafe_when_s_speed_is_uncertain(case) -> None:  # type: igno
     _check_mpc(case)  # from a feasible first QP
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40)
 @given(traffic_theorem_cases())
 def test_mpc_never_unsafe_in_traffic(case) -> None:  # type: ignore[no-untyped-def]
     """MPC and MPC+agg against K = 2..4 vehicles' union sets, behind or ahead of each: from a feasible first

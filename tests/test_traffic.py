@@ -44,7 +44,7 @@ seeds = st.integers(0, 2**31 - 1)
 episodes = st.integers(0, 10**6)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(seed=seeds, episode=episodes, vehicles=st.integers(2, 4))
 def test_vehicle_1_is_the_default_scenarios_s(seed: int, episode: int, vehicles: int) -> None:
     """Vehicle 1 and the ego of a traffic episode are the default episode's, draw for draw."""
@@ -54,7 +54,7 @@ def test_vehicle_1_is_the_default_scenarios_s(seed: int, episode: int, vehicles:
     assert replace(traffic, traffic=()) == alone
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40)
 @given(seed=seeds, episode=episodes)
 def test_adding_a_vehicle_never_changes_the_others(seed: int, episode: int) -> None:
     specs = [sample_episode(seed, episode, _scenario(k), AGGR) for k in (2, 3, 4)]
@@ -100,7 +100,7 @@ def test_placement_keeps_each_vehicles_route_frequencies() -> None:
         assert abs(share - p) < 4 * sd, (route, share, p)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(seed=seeds, episode=episodes)
 def test_placed_vehicles_keep_apart_and_route_3_reaches_the_ramp(seed: int, episode: int) -> None:
     sc = _scenario(4)
@@ -325,7 +325,7 @@ def test_the_traffic_config_composes_with_its_documented_keys() -> None:
     assert cfg.scenario.vehicles == 2 and list(cfg.scenario.traffic_gap0_m) == [20.0, 120.0]
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(seed=seeds, episode=episodes)
 def test_the_placements_path_is_the_planners_model_of_s(seed: int, episode: int) -> None:
     """The placement's compiled path and the planners' ``kernels.s_path`` are the same arithmetic."""

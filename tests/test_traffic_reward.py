@@ -20,7 +20,7 @@ from tests.test_spap import (
 )
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100)
 @given(decision_inputs())
 def test_the_joint_reward_of_one_vehicle_is_alg3s_route_by_route(inputs) -> None:  # type: ignore[no-untyped-def]
     """With one vehicle, every sample on route r gives the mean over the entry samples of Alg. 3's Q on route
@@ -58,7 +58,7 @@ def joint_samples(draw):  # type: ignore[no-untyped-def]
     return plan_reward, last_bad, routes, starts
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(joint_samples())
 def test_each_samples_q_is_the_best_follow_up_clear_of_every_vehicle_it_puts_in_the_lane(
     samples,  # type: ignore[no-untyped-def]

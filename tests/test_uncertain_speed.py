@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from spap.config.schema import ScenarioConfig
@@ -143,7 +143,7 @@ def test_a_prediction_that_misses_s_parameters_is_not_conservative() -> None:
 
 
 # ------------------------------------------------------------------------------------ the envelope
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(boxes(), st.floats(0.0, 32.0), st.data())
 def test_every_parameter_of_the_box_stays_inside_the_corner_envelope(
     box: SpeedBox, s_v: float, data
@@ -164,7 +164,7 @@ def test_every_parameter_of_the_box_stays_inside_the_corner_envelope(
     assert np.all(side * (SCENARIO.desired_speed - np.array(v)) >= -slack)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(boxes(), st.floats(0.0, 32.0), st.booleans(), st.data())
 def test_the_adapted_envelope_at_the_next_step_lies_inside_the_current_one(
     box: SpeedBox, s_v: float, narrows: bool, data
@@ -242,7 +242,7 @@ def decisions(draw):  # type: ignore[no-untyped-def]
     return state, adapted, entries, (gains, accels)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=150)
 @given(decisions(), st.data())
 def test_an_action_safe_against_the_envelope_is_safe_against_every_parameter(
     decision, data
@@ -266,7 +266,7 @@ def test_an_action_safe_against_the_envelope_is_safe_against_every_parameter(
     assert np.all(known.min_gap_m[fused.safe] >= fused.min_gap_m[fused.safe] - 1e-9)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=150)
 @given(decisions(), st.sampled_from([4, 12]))
 def test_the_joint_expected_reward_agrees_with_the_loop_by_loop_reference(
     decision, reward_steps: int
@@ -307,7 +307,7 @@ def test_the_joint_expected_reward_agrees_with_the_loop_by_loop_reference(
     np.testing.assert_allclose(kept.reward_samples.mean(axis=1), got.expected_reward, atol=1e-9)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=150)
 @given(decisions(), st.sampled_from([1, 10, 30]))
 def test_with_a_point_box_the_joint_reward_is_the_known_speed_reward(
     decision, reward_steps: int
@@ -365,7 +365,7 @@ def test_with_a_point_box_the_joint_reward_is_the_known_speed_reward(
     np.testing.assert_array_equal(reward / reward_steps, known.expected_reward)
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=100)
 @given(decisions(), st.data())
 def test_mpc_plans_over_the_envelope_are_clear_of_every_parameter(decision, data) -> None:  # type: ignore[no-untyped-def]
     """A verified MPC plan keeps delta_d_s from S on the union set for any parameter of the box."""
@@ -466,7 +466,7 @@ def test_an_uncertain_speed_episode_records_and_replays_identically(tmp_path) ->
     assert BOX.contains(replayed["s_speed_gain_per_s"], replayed["s_accel_max_mps2"])
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(st.integers(0, 2**32 - 1), st.integers(1, 40), st.integers(1, 40))
 def test_the_bisection_over_follow_ups_finds_the_full_scans_plan(
     seed: int, first: int, length: int
