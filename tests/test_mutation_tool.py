@@ -249,3 +249,48 @@ def test_a_session_whose_tests_changed_since_is_kept_as_a_stale_result_of_the_sa
     assert kept.killed == 1 and kept.pending >= 3
     (tmp_path / "spap" / "x" / "a.py").write_text("def f(x):\n    return x <= 1\n")
     assert mutation.current_sessions({}) == {}  # the module changed: its mutants are others
+
+
+def test_a_run_after_the_tests_changed_keeps_an_interrupted_sessions_kills(
+    tmp_path: Path, monkeypatch
+) -> None:  # type: ignore[no-untyped-def]
+    """``make mutation`` after an interrupted run whose tests changed since starts from that session's
+    outcomes (read as a stale result), not from the older recorded result, so the kills made before the
+    interruption are kept and only its survivors and the rest run again."""
+    from cosmic_ray.work_db import WorkDB, use_db
+    from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
+
+    (tmp_path / "spap" / "x").mkdir(parents=True)
+    (tmp_path / "spap" / "x" / "a.py").write_text("def f(x):\n    return x < 1 and x > -1\n")
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "tests" / "test_x.py").write_text("def test_x():\n    pass\n")
+    work = tmp_path / ".mutation"
+    work.mkdir()
+    monkeypatch.setattr(mutation, "REPO", tmp_path)
+    monkeypatch.setattr(mutation, "WORK", work)
+    monkeypatch.setattr(mutation, "REPORT", tmp_path / "mutation.md")
+    monkeypatch.setattr(mutation, "RESULTS", tmp_path / "mutation.json")
+    monkeypatch.setattr(mutation, "MODULES", {"spap/x/a.py": ("tests/test_x.py",)})
+    session = _session(work, "spap.x.a")
+    with use_db(str(session), WorkDB.Mode.open) as db:
+        for item in db.pending_work_items[:2]:
+            db.set_result(
+                item.job_id,
+                WorkResult(worker_outcome=WorkerOutcome.NORMAL, test_outcome=TestOutcome.KILLED),
+            )
+    (work / "spap.x.a.sha256").write_text("the sources before the tests changed")
+    (work / "spap.x.a.module_sha256").write_text(mutation.module_hash("spap/x/a.py"))
+    # what was recorded before the interrupted run began: nothing run yet
+    older = mutation.module_result("spap/x/a.py", _session(tmp_path, "older"), "older", 0.0)
+    monkeypatch.setattr(mutation, "load_results", lambda: {"spap/x/a.py": older})
+    monkeypatch.setattr(mutation, "save_results", lambda results: None)
+    started_from = []
+
+    def run_module(module, fresh, say, previous, workers):  # type: ignore[no-untyped-def]
+        started_from.append(previous)
+        return previous
+
+    monkeypatch.setattr(mutation, "run_module", run_module)
+    mutation.main(["--module", "spap/x/a.py", "--jobs", "1"])
+    assert older.killed == 0 and started_from[0].killed == 2
+    assert started_from[0].sources_sha256 == "the sources before the tests changed"

@@ -845,7 +845,8 @@ def main(argv: list[str] | None = None) -> int:
     say(
         f"mutation: {len(order)} modules, {args.jobs} at a time; sessions in {WORK.relative_to(REPO)}/"
     )
-    recorded = load_results()
+    # an interrupted session counts as its module's result, a stale one too: its kills are kept
+    recorded = current_sessions(load_results())
     lock_results = threading.Lock()
 
     def one(module: str) -> ModuleResult:
