@@ -280,3 +280,58 @@
   before: "size = ctypes.sizeof(struct) + _STRUCT_PADDING_BYTES"
   after: "size = ctypes.sizeof(struct) * _STRUCT_PADDING_BYTES"
   reason: a larger zeroed buffer; DAQP reads only the struct at its start
+- module: spap/planners/fused.py
+  operator: core/ReplaceAndWithOr
+  before: "conflicts_weigh = (feasible[1] and probs[1] != 0) or (feasible[2] and probs[2] != 0)"
+  after: "conflicts_weigh = (feasible[1] and probs[1] != 0) or (feasible[2] or probs[2] != 0)"
+  reason: "the mutant says route 3 weighs more often, so the speeds-only shortcut (quiet) is taken less often; the shortcut is exact, so the full pass gives the same results"
+- module: spap/planners/fused.py
+  operator: core/ReplaceOrWithAnd
+  before: "or not conflicts_weigh"
+  after: "and not conflicts_weigh"
+  reason: "the mutant takes the speeds-only shortcut (quiet) only when both of its reasons hold, so less often; the shortcut is exact, so the full pass gives the same results"
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "(first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m)"
+  after: "(first >= reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m)"
+  reason: "quiet's first clause already demands first > reward_steps or no window (first > last); first = reward_steps then means no window, where S out of reach leaves no step of the reward horizon unsafe and none in a window: the full pass finds nothing more"
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Gt_LtE
+  before: "(first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m)"
+  after: "(first <= reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m)"
+  reason: "with quiet's first clause the mutant can only add the case of no window (first > last) with S out of reach, where no step of the reward horizon is unsafe and none is in a window; and it drops windows past the reward horizon from the shortcut, which the full pass evaluates to the same results"
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_Gt_GtE
+  before: "(first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump > limit_m)"
+  after: "(first > reward_steps and abs(s_rel[0]) - reward_steps * first_jump >= limit_m)"
+  reason: "first_jump bounds a gap's change per step with ROUNDING_SLACK_M to spare, so at equality every gap within the reward horizon is still above the threshold and no step there is unsafe: skipping them gives the same results"
+- module: spap/planners/fused.py
+  operator: core/ReplaceTrueWithFalse
+  before: "@njit(cache=True, inline=\"always\")"
+  after: "@njit(cache=False, inline=\"always\")"
+  reason: numba's on-disk cache only saves compile time; the compiled code is the same
+- module: spap/planners/fused.py
+  operator: core/ReplaceTrueWithFalse
+  before: "one_start = True"
+  after: "one_start = False"
+  reason: "one_start only picks repeated_sum over pairwise_sum of the equal values, which give the same bits (tests/test_fused.py: repeated_sum is numpy's sum of the copies); the flag is set again wherever the samples' starts are computed"
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_LtE_Lt
+  before: "if values.shape[0] <= _PAIRWISE_BLOCK:"
+  after: "if values.shape[0] < _PAIRWISE_BLOCK:"
+  reason: "a run of exactly _PAIRWISE_BLOCK values then enters the stack, whose first frame sums a count <= _PAIRWISE_BLOCK with the same _block_sum"
+- module: spap/planners/fused.py
+  operator: core/ReplaceComparisonOperator_LtE_Lt
+  before: "if one_start and n_samples <= _PAIRWISE_BLOCK:"
+  after: "if one_start and n_samples < _PAIRWISE_BLOCK:"
+  reason: "with exactly _PAIRWISE_BLOCK equal values the mutant sums the copies with pairwise_sum, one block, which repeated_sum reproduces bit for bit (tests/test_fused.py)"
+- module: spap/planners/fused.py
+  operator: core/ReplaceBinaryOperator_Add_Sub
+  before: "gap_jump_max = max(v_max_mps * step_s - s_step_min, s_step_max) + ROUNDING_SLACK_M"
+  after: "gap_jump_max = max(v_max_mps * step_s - s_step_min, s_step_max) - ROUNDING_SLACK_M"
+  reason: "to jump the closed band [-delta, delta] a gap must change by more than 2 delta in one step, which the exact bound max(v_max dt - S's smallest step, S's largest step) excludes whenever it is <= 2 delta; the slack covers only the gaps' rounding (~1e-11 m), so a kill needs a gap rounded by 1e-6 m"
+- module: spap/planners/fused.py
+  operator: core/ReplaceTrueWithFalse
+  before: "one_start = True  # every sample enters at the same step: their values are equal"
+  after: "one_start = False  # every sample enters at the same step: their values are equal"
+  reason: "one_start only picks repeated_sum over pairwise_sum of the equal values, which give the same bits (tests/test_fused.py: repeated_sum is numpy's sum of the copies)"

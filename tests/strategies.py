@@ -21,7 +21,11 @@ def adapted_prediction(
         feasible[0] = False
     if not feasible.any():
         feasible[1] = True
-    probs = np.array(draw(st.lists(st.floats(0.01, 1), min_size=3, max_size=3))) * feasible
+    # a feasible route may have p' = 0 (a configured route_probs with a zero): SafetyEval still counts it
+    shares = st.one_of(st.floats(0.01, 1), st.just(0.0))
+    probs = np.array(draw(st.lists(shares, min_size=3, max_size=3))) * feasible
+    if probs.sum() == 0:
+        probs[np.flatnonzero(feasible)[0]] = 1.0
     return AdaptedPrediction(
         probs=probs / probs.sum(),
         feasible=feasible,

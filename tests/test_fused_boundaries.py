@@ -1,10 +1,13 @@
 """The fused pass (``spap.planners.fused``) at the edges of its contract: when the extreme follow-ups may
 decide (no gap jumps over the unsafe band), the terminal check's ties (a plan that ends at exactly S's
-speed keeps its gap), and Omega when no feasible route has any probability."""
+speed keeps its gap), Omega when no feasible route has any probability, a clearance of exactly the
+threshold, and where its speeds-only shortcut must not be taken (S that may enter now, a one-step window
+of a route without weight)."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -105,7 +108,7 @@ def test_the_pairwise_sum_of_every_block_size_is_numpys() -> None:
     assert pairwise_sum(eight) == np.add.reduce(eight) == 4.0
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(decisions(), st.sampled_from([0.0, 0.5, 1.0, 1.5]))
 def test_the_fused_pass_is_the_plain_path_at_thresholds_a_gap_can_jump(
     decision, threshold_m: float
@@ -149,3 +152,138 @@ def test_a_grid_that_falls_then_rises_is_scanned_not_decided_by_its_ends() -> No
     np.testing.assert_array_equal(fused.safe, plain.safe)
     np.testing.assert_array_equal(fused.min_gap_m, plain.min_gap_m)
     assert plain.safe[1] and abs(plain.min_gap_m[1] - 30.76) < 1e-9
+
+
+def test_s_that_may_enter_now_counts_in_the_reward_horizon_before_its_window() -> None:
+    """S stopped 25 m ahead in the next lane, route 2 sure, its prediction inconsistent with what S did (S may
+    enter now: every sample's entry step is 1), while the union window starts at step 11 (S reaches its entry
+    point 1 m ahead only after the 1 s reward horizon). An ego at 30 m/s comes within the 10 m threshold inside
+    the reward horizon, so ExpectedReward keeps only plans that stay clear from step 1: S is within reach (25 m
+    against 10 m plus 10 steps of at most 3 m), and the fused pass must not take its speeds-only shortcut for a
+    window past the reward horizon (which would give every action its free best Q, about 29.9 m/s)."""
+    from spap.prediction.adapt import AdaptedPrediction
+    from spap.scenario.state import State
+
+    state = State(5, 100.0, 30.0, 2, 125.0, 0.0, 0, True)
+    adapted = AdaptedPrediction(
+        probs=np.array([0.0, 1.0, 0.0]),
+        feasible=np.array([False, True, False]),
+        in_ego_lane=False,
+        entry_low_m=126.0,
+        entry_high_m=126.0,
+        consistent=False,
+        first_change_m=None,
+        previous_s_d_m=122.5,
+    )
+    entries = np.full((len(GRID), 50), 126.0)
+    evaluator = SpapEvaluator(SCENARIO, GRID, PLANNER_STEPS, SCENARIO.min_gap_m, 10)
+    fused = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
+    plain = evaluator.evaluate_plain(state, adapted, entries, DIVERGE_M)
+    assert not adapted.entry_is_uncertain and fused.window == plain.window
+    assert fused.window.start == 11  # past the reward horizon's 10 steps
+    np.testing.assert_array_equal(fused.expected_reward, plain.expected_reward)
+    assert plain.expected_reward.max() < 29.0  # below the free best Q's 29.9 m/s and more
+
+
+def test_gaps_that_can_jump_a_half_metre_band_are_scanned_follow_up_by_follow_up() -> None:
+    """Threshold 0.5 m: the ego at rest, S 29 m behind at 5 m/s two lanes over and free to enter now (route 2,
+    its prediction inconsistent). S moves 0.51 to 2.09 m a step and the ego up to 3 m, so a gap can change by
+    2.49 m in a step, more than the band's 1 m: a plan can pass S between two steps, the extreme follow-ups
+    cannot decide, and only a = 0.5 and 2.5 m/s^2 keep a safe follow-up, which the fused pass finds as the
+    plain path does."""
+    from spap.prediction.adapt import AdaptedPrediction
+    from spap.scenario.state import State
+
+    state = State(5, 100.0, 0.0, 2, 71.0, 5.0, 0, True)
+    adapted = AdaptedPrediction(
+        probs=np.array([0.0, 1.0, 0.0]),
+        feasible=np.array([False, True, False]),
+        in_ego_lane=False,
+        entry_low_m=71.0,
+        entry_high_m=71.0,
+        consistent=False,
+        first_change_m=None,
+        previous_s_d_m=68.5,
+    )
+    entries = np.full(1, 71.0)
+    evaluator = SpapEvaluator(SCENARIO, GRID, PLANNER_STEPS, 0.5, 10)
+    s_d = evaluator.safety.conflict(state, adapted, DIVERGE_M).envelope.d_low_m
+    assert not gaps_cannot_jump(s_d, s_d, SCENARIO.speed_limit_mps, SCENARIO.step_s, 0.5)
+    fused = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
+    plain = evaluator.evaluate_plain(state, adapted, entries, DIVERGE_M)
+    assert GRID[plain.safe].tolist() == [0.5, 2.5]
+    np.testing.assert_array_equal(fused.safe, plain.safe)
+    np.testing.assert_array_equal(fused.min_gap_m, plain.min_gap_m)
+
+
+@pytest.mark.parametrize(
+    ("reward_steps", "threshold_m"),
+    [(PLANNER_STEPS, 10.0), (1, 0.5)],
+    ids=["in-the-reward-horizon", "past-it-scanned-step-by-step"],
+)
+def test_a_one_step_window_of_a_route_without_weight_is_still_judged(
+    reward_steps: int, threshold_m: float
+) -> None:
+    """S at rest beside the ego at rest, route 3 feasible but with p' = 0 (route 1 sure), its entry 61 m ahead:
+    S reaches it at the horizon's last step, a window of one step (80) that may go on after it. No route with
+    weight puts S in the ego's lane, so the reward needs the speeds only, but SafetyEval still judges the
+    window's step: a = -6 m/s^2 (the ego stays at rest) keeps MinGap 64 m, S's distance then. Inside a reward
+    horizon of all 80 steps, or past a reward horizon of one step with a threshold a gap can jump (every
+    follow-up's window scanned step by step)."""
+    from spap.prediction.adapt import AdaptedPrediction
+    from spap.scenario.state import State
+
+    state = State(5, 100.0, 0.0, 2, 100.0, 0.0, 0, True)
+    adapted = AdaptedPrediction(
+        probs=np.array([1.0, 0.0, 0.0]),
+        feasible=np.array([True, False, True]),
+        in_ego_lane=False,
+        entry_low_m=161.0,
+        entry_high_m=161.0,
+        consistent=False,
+        first_change_m=None,
+        previous_s_d_m=97.5,
+    )
+    entries = np.full(1, 161.0)
+    evaluator = SpapEvaluator(SCENARIO, GRID, PLANNER_STEPS, threshold_m, reward_steps)
+    conflict = evaluator.safety.conflict(state, adapted, DIVERGE_M)
+    assert conflict.first == conflict.last == PLANNER_STEPS
+    fused = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
+    plain = evaluator.evaluate_plain(state, adapted, entries, DIVERGE_M)
+    np.testing.assert_array_equal(fused.safe, plain.safe)
+    np.testing.assert_array_equal(fused.min_gap_m, plain.min_gap_m)
+    assert abs(fused.min_gap_m[0] - 64.0) < 1e-9
+
+
+def test_a_clearance_of_exactly_the_threshold_in_the_reward_horizon_is_a_conflict() -> None:
+    """S 10 m (the threshold) ahead of the ego, both at 16 m/s in steps of 0.125 s (2 m a step: every position
+    exact), S entering now on route 2, sure. Holding its speed (a = 0) the ego keeps exactly 10 m at step 1
+    whatever follows, a conflict (Eq. 6's <=), so no follow-up of a = 0 counts as clear of S and route 2's term
+    is the worst plan's Q (braking after step 1), not the 16 m/s of the plan that holds 10 m throughout."""
+    steps = 30
+    s_d = 10.0 + 2.0 * np.arange(steps + 1)
+    _, _, omega, plan_reward = spap_decision(
+        16.0, 0.0, s_d, s_d, np.array([-1.0, 0.0, 1.0]), np.array([-1.0, 0.0]), 0.125, V_MAX_MPS,
+        LIMIT_M, 1, steps, steps, steps, True, 16.0, 16.0, steps, np.full((1, 8), 1e3), False,
+        np.array([0.0, 1.0, 0.0]), np.array([False, True, False]), True,
+    )  # fmt: skip
+    assert plan_reward[1].tolist() == [425.625, 480.0]
+    assert omega[1] == 425.625 / steps
+
+
+def test_s_exactly_at_the_edge_of_reach_is_judged_step_by_step() -> None:
+    """S 30 m ahead at 16 m/s, the ego at its top speed 32 m/s, in steps of 0.125 s (every position exact): a gap
+    shrinks by at most 2 m a step, so holding the top speed (a = 0, follow-up 0) brings it to exactly the 10 m
+    threshold at the reward horizon's last step (10), a conflict. The window starts after the reward horizon,
+    but S may enter now (route 2, every sample's entry step 1), so that plan is not clear of S and route 2's
+    term for a = 0 is braking's Q (314.375 m/s over the 10 steps), not the 320 of holding the top speed: S is
+    not out of reach by the bound's margin, and the speeds-only shortcut must not be taken."""
+    steps, reward_steps = 30, 10
+    s_d = 30.0 + 2.0 * np.arange(steps + 1)
+    _, _, omega, plan_reward = spap_decision(
+        32.0, 0.0, s_d, s_d, np.array([-1.0, 0.0]), np.array([-1.0, 0.0]), 0.125, 32.0,
+        LIMIT_M, reward_steps + 1, steps, reward_steps, reward_steps, True, 16.0, 16.0, reward_steps,
+        np.full((1, 8), 1e3), False, np.array([0.0, 1.0, 0.0]), np.array([False, True, False]), True,
+    )  # fmt: skip
+    assert plan_reward[1].tolist() == [314.375, 320.0]
+    assert omega[1] == 314.375 / reward_steps
