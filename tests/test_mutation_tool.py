@@ -218,11 +218,9 @@ def test_a_sessions_config_keeps_its_timeout_and_names_where_mutants_run(tmp_pat
     assert "--tests-of spap/planners/safety.py" in parsed["test-command"]
 
 
-def test_a_session_whose_tests_changed_since_is_kept_as_a_stale_result_of_the_same_module(
-    tmp_path: Path, monkeypatch
-) -> None:  # type: ignore[no-untyped-def]
-    """An interrupted run whose tests changed meanwhile loses nothing: its session is read as a stale result
-    of its own sources (so the next run keeps its kills), unless the module itself changed."""
+def _stale_session(tmp_path: Path, monkeypatch, kills: int) -> None:  # type: ignore[no-untyped-def]
+    """A repository in ``tmp_path`` with one module (``spap/x/a.py``) and one test file, and the module's
+    session in its ``.mutation/``: ``kills`` mutants killed, then interrupted, its tests changed since."""
     from cosmic_ray.work_db import WorkDB, use_db
     from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
 
@@ -237,13 +235,21 @@ def test_a_session_whose_tests_changed_since_is_kept_as_a_stale_result_of_the_sa
     monkeypatch.setattr(mutation, "MODULES", {"spap/x/a.py": ("tests/test_x.py",)})
     session = _session(work, "spap.x.a")
     with use_db(str(session), WorkDB.Mode.open) as db:
-        first = db.pending_work_items[0]
-        db.set_result(
-            first.job_id,
-            WorkResult(worker_outcome=WorkerOutcome.NORMAL, test_outcome=TestOutcome.KILLED),
-        )
+        for item in db.pending_work_items[:kills]:
+            db.set_result(
+                item.job_id,
+                WorkResult(worker_outcome=WorkerOutcome.NORMAL, test_outcome=TestOutcome.KILLED),
+            )
     (work / "spap.x.a.sha256").write_text("the sources before the tests changed")
     (work / "spap.x.a.module_sha256").write_text(mutation.module_hash("spap/x/a.py"))
+
+
+def test_a_session_whose_tests_changed_since_is_kept_as_a_stale_result_of_the_same_module(
+    tmp_path: Path, monkeypatch
+) -> None:  # type: ignore[no-untyped-def]
+    """An interrupted run whose tests changed meanwhile loses nothing: its session is read as a stale result
+    of its own sources (so the next run keeps its kills), unless the module itself changed."""
+    _stale_session(tmp_path, monkeypatch, kills=1)
     kept = mutation.current_sessions({})["spap/x/a.py"]
     assert kept.sources_sha256 == "the sources before the tests changed"
     assert kept.killed == 1 and kept.pending >= 3
@@ -257,29 +263,9 @@ def test_a_run_after_the_tests_changed_keeps_an_interrupted_sessions_kills(
     """``make mutation`` after an interrupted run whose tests changed since starts from that session's
     outcomes (read as a stale result), not from the older recorded result, so the kills made before the
     interruption are kept and only its survivors and the rest run again."""
-    from cosmic_ray.work_db import WorkDB, use_db
-    from cosmic_ray.work_item import TestOutcome, WorkerOutcome, WorkResult
-
-    (tmp_path / "spap" / "x").mkdir(parents=True)
-    (tmp_path / "spap" / "x" / "a.py").write_text("def f(x):\n    return x < 1 and x > -1\n")
-    (tmp_path / "tests").mkdir()
-    (tmp_path / "tests" / "test_x.py").write_text("def test_x():\n    pass\n")
-    work = tmp_path / ".mutation"
-    work.mkdir()
-    monkeypatch.setattr(mutation, "REPO", tmp_path)
-    monkeypatch.setattr(mutation, "WORK", work)
+    _stale_session(tmp_path, monkeypatch, kills=2)
     monkeypatch.setattr(mutation, "REPORT", tmp_path / "mutation.md")
     monkeypatch.setattr(mutation, "RESULTS", tmp_path / "mutation.json")
-    monkeypatch.setattr(mutation, "MODULES", {"spap/x/a.py": ("tests/test_x.py",)})
-    session = _session(work, "spap.x.a")
-    with use_db(str(session), WorkDB.Mode.open) as db:
-        for item in db.pending_work_items[:2]:
-            db.set_result(
-                item.job_id,
-                WorkResult(worker_outcome=WorkerOutcome.NORMAL, test_outcome=TestOutcome.KILLED),
-            )
-    (work / "spap.x.a.sha256").write_text("the sources before the tests changed")
-    (work / "spap.x.a.module_sha256").write_text(mutation.module_hash("spap/x/a.py"))
     # what was recorded before the interrupted run began: nothing run yet
     older = mutation.module_result("spap/x/a.py", _session(tmp_path, "older"), "older", 0.0)
     monkeypatch.setattr(mutation, "load_results", lambda: {"spap/x/a.py": older})
