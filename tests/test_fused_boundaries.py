@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from spap.planners.fused import gaps_cannot_jump, pairwise_sum, spap_decision
+from spap.planners.fused import gaps_cannot_jump, pairwise_sum, repeated_sum, spap_decision
 from spap.planners.spap import SpapEvaluator
 from tests.test_fused import DIVERGE_M, GRID, SCENARIO, decisions
 from tests.test_fused import STEPS as PLANNER_STEPS
@@ -106,6 +106,13 @@ def test_the_pairwise_sum_of_every_block_size_is_numpys() -> None:
     # eight values: eight accumulators (4.0), not one after the other (5.0)
     eight = np.array([1e16, 1.0, -1e16, 1.0, 1.0, 1.0, 1.0, 1.0])
     assert pairwise_sum(eight) == np.add.reduce(eight) == 4.0
+
+
+def test_eight_copies_are_summed_with_numpys_eight_accumulators() -> None:
+    """From eight values on numpy sums with eight accumulators: eight copies of 0.1 make 0.8, where adding them
+    one after the other makes 0.7999999999999999."""
+    assert repeated_sum(0.1, 8) == np.full(8, 0.1).sum() == 0.8
+    assert repeated_sum(0.1, 7) == np.full(7, 0.1).sum()
 
 
 @settings(max_examples=200)
