@@ -12,7 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spap.planners.fused import gaps_cannot_jump, pairwise_sum, repeated_sum, spap_decision
-from spap.planners.spap import SpapEvaluator
+from spap.planners.spap import Evaluation, SpapEvaluator
+from spap.prediction.adapt import AdaptedPrediction
+from spap.scenario.state import State
 from tests.test_fused import DIVERGE_M, GRID, SCENARIO, decisions
 from tests.test_fused import STEPS as PLANNER_STEPS
 
@@ -137,9 +139,6 @@ def test_a_grid_that_falls_then_rises_is_scanned_not_decided_by_its_ends() -> No
     scans every follow-up as the plain path does. With S 37 m ahead in the ego's lane at 18 m/s and the ego at
     28 m/s, braking at a = -6 m/s^2 keeps 30.76 m with the hardest follow-up (the middle one), which a pass
     decided by the grid's ends would miss."""
-    from spap.prediction.adapt import AdaptedPrediction
-    from spap.scenario.state import State
-
     grid = np.array([0.0, -6.0, 2.5])
     state = State(5, 100.0, 28.0, 2, 137.0, 18.0, 2, False)
     adapted = AdaptedPrediction(
@@ -161,6 +160,33 @@ def test_a_grid_that_falls_then_rises_is_scanned_not_decided_by_its_ends() -> No
     assert plain.safe[1] and abs(plain.min_gap_m[1] - 30.76) < 1e-9
 
 
+def _point_prediction(
+    state: State, entry_m: float, probs: list[float], feasible: list[bool]
+) -> AdaptedPrediction:
+    """What Adapt hands SPAP for S beside the ego's lane with one entry point and a first change that no
+    route explains (inconsistent: S may enter now)."""
+    return AdaptedPrediction(
+        probs=np.array(probs),
+        feasible=np.array(feasible),
+        in_ego_lane=False,
+        entry_low_m=entry_m,
+        entry_high_m=entry_m,
+        consistent=False,
+        first_change_m=None,
+        previous_s_d_m=state.s_d - 2.5,
+    )
+
+
+def _fused_and_plain(
+    evaluator: SpapEvaluator, state: State, adapted: AdaptedPrediction, entries_m: np.ndarray
+) -> tuple[Evaluation, Evaluation]:
+    """The fused pass's evaluation and the plain path's of one decision."""
+    return (
+        evaluator.evaluate(state, adapted, entries_m, DIVERGE_M),
+        evaluator.evaluate_plain(state, adapted, entries_m, DIVERGE_M),
+    )
+
+
 def test_s_that_may_enter_now_counts_in_the_reward_horizon_before_its_window() -> None:
     """S stopped 25 m ahead in the next lane, route 2 sure, its prediction inconsistent with what S did (S may
     enter now: every sample's entry step is 1), while the union window starts at step 11 (S reaches its entry
@@ -168,24 +194,10 @@ def test_s_that_may_enter_now_counts_in_the_reward_horizon_before_its_window() -
     the reward horizon, so ExpectedReward keeps only plans that stay clear from step 1: S is within reach (25 m
     against 10 m plus 10 steps of at most 3 m), and the fused pass must not take its speeds-only shortcut for a
     window past the reward horizon (which would give every action its free best Q, about 29.9 m/s)."""
-    from spap.prediction.adapt import AdaptedPrediction
-    from spap.scenario.state import State
-
     state = State(5, 100.0, 30.0, 2, 125.0, 0.0, 0, True)
-    adapted = AdaptedPrediction(
-        probs=np.array([0.0, 1.0, 0.0]),
-        feasible=np.array([False, True, False]),
-        in_ego_lane=False,
-        entry_low_m=126.0,
-        entry_high_m=126.0,
-        consistent=False,
-        first_change_m=None,
-        previous_s_d_m=122.5,
-    )
-    entries = np.full((len(GRID), 50), 126.0)
+    adapted = _point_prediction(state, 126.0, [0.0, 1.0, 0.0], [False, True, False])
     evaluator = SpapEvaluator(SCENARIO, GRID, PLANNER_STEPS, SCENARIO.min_gap_m, 10)
-    fused = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
-    plain = evaluator.evaluate_plain(state, adapted, entries, DIVERGE_M)
+    fused, plain = _fused_and_plain(evaluator, state, adapted, np.full((len(GRID), 50), 126.0))
     assert not adapted.entry_is_uncertain and fused.window == plain.window
     assert fused.window.start == 11  # past the reward horizon's 10 steps
     np.testing.assert_array_equal(fused.expected_reward, plain.expected_reward)
@@ -198,26 +210,12 @@ def test_gaps_that_can_jump_a_half_metre_band_are_scanned_follow_up_by_follow_up
     2.49 m in a step, more than the band's 1 m: a plan can pass S between two steps, the extreme follow-ups
     cannot decide, and only a = 0.5 and 2.5 m/s^2 keep a safe follow-up, which the fused pass finds as the
     plain path does."""
-    from spap.prediction.adapt import AdaptedPrediction
-    from spap.scenario.state import State
-
     state = State(5, 100.0, 0.0, 2, 71.0, 5.0, 0, True)
-    adapted = AdaptedPrediction(
-        probs=np.array([0.0, 1.0, 0.0]),
-        feasible=np.array([False, True, False]),
-        in_ego_lane=False,
-        entry_low_m=71.0,
-        entry_high_m=71.0,
-        consistent=False,
-        first_change_m=None,
-        previous_s_d_m=68.5,
-    )
-    entries = np.full(1, 71.0)
+    adapted = _point_prediction(state, 71.0, [0.0, 1.0, 0.0], [False, True, False])
     evaluator = SpapEvaluator(SCENARIO, GRID, PLANNER_STEPS, 0.5, 10)
     s_d = evaluator.safety.conflict(state, adapted, DIVERGE_M).envelope.d_low_m
     assert not gaps_cannot_jump(s_d, s_d, SCENARIO.speed_limit_mps, SCENARIO.step_s, 0.5)
-    fused = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
-    plain = evaluator.evaluate_plain(state, adapted, entries, DIVERGE_M)
+    fused, plain = _fused_and_plain(evaluator, state, adapted, np.full(1, 71.0))
     assert GRID[plain.safe].tolist() == [0.5, 2.5]
     np.testing.assert_array_equal(fused.safe, plain.safe)
     np.testing.assert_array_equal(fused.min_gap_m, plain.min_gap_m)
@@ -237,26 +235,12 @@ def test_a_one_step_window_of_a_route_without_weight_is_still_judged(
     window's step: a = -6 m/s^2 (the ego stays at rest) keeps MinGap 64 m, S's distance then. Inside a reward
     horizon of all 80 steps, or past a reward horizon of one step with a threshold a gap can jump (every
     follow-up's window scanned step by step)."""
-    from spap.prediction.adapt import AdaptedPrediction
-    from spap.scenario.state import State
-
     state = State(5, 100.0, 0.0, 2, 100.0, 0.0, 0, True)
-    adapted = AdaptedPrediction(
-        probs=np.array([1.0, 0.0, 0.0]),
-        feasible=np.array([True, False, True]),
-        in_ego_lane=False,
-        entry_low_m=161.0,
-        entry_high_m=161.0,
-        consistent=False,
-        first_change_m=None,
-        previous_s_d_m=97.5,
-    )
-    entries = np.full(1, 161.0)
+    adapted = _point_prediction(state, 161.0, [1.0, 0.0, 0.0], [True, False, True])
     evaluator = SpapEvaluator(SCENARIO, GRID, PLANNER_STEPS, threshold_m, reward_steps)
     conflict = evaluator.safety.conflict(state, adapted, DIVERGE_M)
     assert conflict.first == conflict.last == PLANNER_STEPS
-    fused = evaluator.evaluate(state, adapted, entries, DIVERGE_M)
-    plain = evaluator.evaluate_plain(state, adapted, entries, DIVERGE_M)
+    fused, plain = _fused_and_plain(evaluator, state, adapted, np.full(1, 161.0))
     np.testing.assert_array_equal(fused.safe, plain.safe)
     np.testing.assert_array_equal(fused.min_gap_m, plain.min_gap_m)
     assert abs(fused.min_gap_m[0] - 64.0) < 1e-9
